@@ -1,0 +1,37 @@
+# Set-up contract: `make demo` and `make test` each create .venv when missing,
+# install torch==2.13.0 (the CPU build on these machines) first, then the project.
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PIP := $(PY) -m pip
+TEST_EXTRAS := test,dino,rl,dist
+DEMO_OUT ?= runs/demo
+
+.PHONY: demo test test-slow clean-venv
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+
+$(VENV)/.torch: | $(PY)
+	$(PIP) install -q torch==2.13.0
+	touch $@
+
+$(VENV)/.core: pyproject.toml $(VENV)/.torch
+	$(PIP) install -q -e .
+	touch $@
+
+$(VENV)/.test: pyproject.toml $(VENV)/.torch
+	$(PIP) install -q -e ".[$(TEST_EXTRAS)]"
+	touch $@ $(VENV)/.core
+
+demo: $(VENV)/.core
+	$(VENV)/bin/go2trav world --scenario paper_sim --out $(DEMO_OUT)
+
+test: $(VENV)/.test
+	$(PY) -m pytest -q
+
+test-slow: $(VENV)/.test
+	$(PY) -m pytest -q -m slow
+
+clean-venv:
+	rm -rf $(VENV)

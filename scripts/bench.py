@@ -1,0 +1,56 @@
+"""Benchmark a component beside its ceiling or baseline, in one run.
+
+Components register in :data:`COMPONENTS` as ``name -> "module:function"``; the
+function takes the parsed arguments and returns a JSON-serialisable dict. With
+no component named, every registered component runs.
+
+Example::
+
+    go2trav bench world --out runs/bench_world.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import platform
+import time
+
+from scripts.cli import UserError
+from scripts.io import write_json_atomic
+
+#: component name -> "module:function" returning a dict of measurements
+COMPONENTS: dict[str, str] = {
+    "world": "scripts.bench_world:bench",
+}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("component", nargs="?", default=None,
+                        help=f"one of {sorted(COMPONENTS)}; all when omitted")
+    parser.add_argument("--out", required=True, help="JSON file to write")
+    parser.add_argument("--repeats", type=int, default=5, help="timed repetitions per measurement")
+    parser.add_argument("--quick", action="store_true", help="fewer repetitions, smaller problems")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.component is not None and args.component not in COMPONENTS:
+        raise UserError(f"component {args.component!r} is unknown; choose from {sorted(COMPONENTS)}")
+    names = [args.component] if args.component else sorted(COMPONENTS)
+    results: dict[str, object] = {
+        "machine": {"python": platform.python_version(), "processor": platform.processor(),
+                    "platform": platform.platform()},
+        "components": {},
+    }
+    for name in names:
+        module_name, func_name = COMPONENTS[name].split(":")
+        func = getattr(importlib.import_module(module_name), func_name)
+        t0 = time.perf_counter()
+        out = func(args)
+        out["bench_wall_s"] = round(time.perf_counter() - t0, 3)
+        results["components"][name] = out
+        print(f"{name}: {json.dumps(out)}")
+    write_json_atomic(args.out, results)
+    print(f"wrote {args.out}")
+    return 0
