@@ -17,12 +17,13 @@ import json
 import platform
 import time
 
-from scripts.cli import UserError
+from scripts.errors import UserError
 from scripts.io import write_json_atomic
 
 #: component name -> "module:function" returning a dict of measurements
 COMPONENTS: dict[str, str] = {
     "world": "scripts.bench_world:bench",
+    "map": "scripts.bench_map:bench",
 }
 
 

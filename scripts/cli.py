@@ -17,15 +17,15 @@ import importlib
 import sys
 from typing import Sequence
 
+from scripts.errors import UserError  # re-exported for subcommands
+
 #: subcommand name -> module implementing it
 COMMANDS: dict[str, str] = {
     "world": "scripts.world",
     "bench": "scripts.bench",
 }
 
-
-class UserError(Exception):
-    """A problem with what the user asked for; printed as one line, exit status 2."""
+__all__ = ["COMMANDS", "UserError", "build_parser", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:
