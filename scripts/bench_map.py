@@ -2,7 +2,9 @@
 
 Footprints come from a synthetic depth image of flat ground seen by the design camera
 (0.35 m high, 30 degrees down, 80 degree FOV, 576 x 576 px, depth 0.1-8 m) and from a
-steeper camera (45 degrees) where all 1296 patches have ground within range. Timed on one
+steeper camera (45 degrees) where all 1296 patches have ground within range, plus a stress
+case whose corners each lie on the ground at their own depth (far patches then cover many
+cells, unlike footprints at one median depth). Timed on one
 core (CPU affinity): ``integrate_frame`` (rasterisation + Eq. paper_spatial_moments + EMA +
 fusion), beside two references on the same frame: the bare ``rasterize_quads`` call it
 starts with (a floor: the map cannot be faster), and the same per-cell sums done with
@@ -22,7 +24,8 @@ from traversability.gridmap import N_PROPS, GridMapConfig, TraversabilityGridMap
 TARGET_MS = 5.0
 
 
-def _camera(pitch_deg: float, height_m: float = 0.35, size_px: int = 576, fov_deg: float = 80.0):
+def _camera(pitch_deg: float, height_m: float = 0.35, size_px: int = 576, fov_deg: float = 80.0,
+            true_ground: bool = False):
     f = 0.5 * size_px / np.tan(np.radians(fov_deg) / 2)
     K = np.array([[f, 0, size_px / 2], [0, f, size_px / 2], [0, 0, 1.0]])
     p = np.radians(pitch_deg)
@@ -38,6 +41,18 @@ def _camera(pitch_deg: float, height_m: float = 0.35, size_px: int = 576, fov_de
         depth = np.where(dz < 0, -height_m / dz, np.inf)
     grid = PatchGrid(size_px, size_px)
     corners, valid = deproject_patch_corners(depth, K, T, grid)
+    if true_ground:  # each corner on the ground at its own depth: larger far footprints
+        e = grid.col_edges().astype(float)
+        uu, vv = np.meshgrid(e, e)
+        r = np.stack([(uu - K[0, 2]) / f, (vv - K[1, 2]) / f, np.ones_like(uu)], axis=-1)
+        rz = r @ T[2, :3]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            zc = np.where(rz < 0, -height_m / rz, np.nan)
+        zc[zc > 8.0] = np.nan
+        g = (r * zc[..., None]) @ T[:3, :3].T + T[:3, 3]
+        n = grid.rows
+        corners = np.stack([g[:-1, :-1], g[:-1, 1:], g[1:, 1:], g[1:, :-1]], axis=2).reshape(n * n, 4, 3)
+        valid = np.all(np.isfinite(corners), axis=(1, 2))
     return corners[:, :, :2], valid
 
 
@@ -96,8 +111,10 @@ def bench(args) -> dict:
         os.sched_setaffinity(0, {min(cpus)})
     try:
         out = {"frames_per_repeat": frames, "repeats": repeats, "one_core": bool(cpus)}
-        for name, pitch in (("design_camera_pitch30", 30.0), ("all_valid_pitch45", 45.0)):
-            out[name] = _case(*_camera(pitch), frames, repeats)
+        cases = (("design_camera_pitch30", 30.0, False), ("all_valid_pitch45", 45.0, False),
+                 ("true_ground_footprints_pitch30", 30.0, True))
+        for name, pitch, ground in cases:
+            out[name] = _case(*_camera(pitch, true_ground=ground), frames, repeats)
     finally:
         if cpus:
             os.sched_setaffinity(0, cpus)
