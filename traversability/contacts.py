@@ -1,0 +1,397 @@
+"""Foot contacts from proprioception: touchdown/liftoff detection and the five indicators.
+
+Paper, Sec. III-B. Each foot is tracked independently from touchdown ``t_td`` to liftoff
+``t_lo``; at liftoff the contact yields the property vector (Eq. paper_property_vector)
+
+    y = [d_slip (m), mean F_n (N), r_tr (-), CoT (-), touchdown loading rate (N/s)]
+
+from Eqs. (paper_planar_foot_slip), (paper_mean_normal_grf), (paper_traction_index),
+(paper_cost_of_transport) and (paper_touchdown_loading_rate), and the confidences listed
+after them. Missing measurements give NaN in ``y`` and zero confidence; a contact whose
+smallest confidence is below ``reject_below`` (0.25) is rejected.
+
+Contact detection: from ``ProprioSample.contact_flags`` when a sample has them, otherwise
+from the estimated normal GRF with hysteresis: touchdown when ``F_n`` rises above
+``touchdown_force_n`` (default 20 N), liftoff when it falls below ``liftoff_force_n``
+(default 10 N). A Go2 (15 kg) in a trot carries 60-80 N per stance foot; the estimate of an
+unloaded swinging leg reads up to ~+-12 N (leg weight and inertia are not compensated), so
+the band sits between the two. Because a swing controller may set a foot down lightly and
+load it only later, and a foot landing on ice slides before it stops, a *light contact* is
+also accepted (ours): ``F_n > light_touch_force_n`` while the foot is still (odom speed from
+:meth:`ProprioSample.foot_vel_odom` below ``still_foot_speed_m_per_s``) or within
+``contact_height_band_m`` of the height at which that foot last stood. A light contact
+starts a stance and holds it; liftoff needs ``F_n < liftoff_force_n``, no light contact
+and a moving foot (or a missing speed). Setting both gate parameters to 0 leaves the plain
+force hysteresis. (A swing foot that halts in mid-air while its torques read a few newtons
+of push would count as touching down; at walking speeds swing feet move at > 0.6 m/s.)
+A contact's samples are those from the touchdown sample to the liftoff sample, both
+included. A foot already in stance at the first sample after construction or
+:meth:`ContactTracker.reset` has no observed touchdown; that contact is dropped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Optional, Sequence
+
+import numpy as np
+
+from traversability.grf import (GrfConfig, check_positive, dataclass_from_mapping, dataclass_from_yaml,
+                                estimate_grf)
+from traversability.indicators import INDICATORS
+from traversability.proprio import FOOT_NAMES, ProprioSample
+
+#: Go2 mass (kg): the sum of the URDF link masses
+GO2_MASS_KG = 15.017
+#: tolerance when testing whether a stamp lies in the touchdown window (s)
+_WINDOW_TOL_S = 1e-9
+
+
+@dataclass(frozen=True)
+class ContactTrackerConfig:
+    """Contact detection and indicator settings (defaults: DESIGN.md).
+
+    * ``n_min_samples`` (N_min): stance samples for full slip confidence.
+    * ``kappa_min``: Jacobian conditioning ratio for full force confidence.
+    * ``v_min_m_per_s``: mean planar base speed below which CoT gets zero confidence.
+    * ``eps_f_n`` (eps_F, N): regulariser of the traction index.
+    * ``reject_below``: a contact with min confidence below this is rejected.
+    * ``loading_window_s``: length of the touchdown window for the loading rate (s).
+    * ``touchdown_force_n`` / ``liftoff_force_n``: hysteresis thresholds on F_n (N).
+    * ``light_touch_force_n``, ``still_foot_speed_m_per_s``, ``contact_height_band_m``: the
+      light-contact gate (module docstring); 0 turns the speed or the height cue off.
+    * ``grf``: :class:`GrfConfig` (damping mu, support-plane checks).
+    """
+
+    n_min_samples: int = 25
+    kappa_min: float = 0.1
+    v_min_m_per_s: float = 0.05
+    eps_f_n: float = 1.0
+    reject_below: float = 0.25
+    loading_window_s: float = 0.05
+    touchdown_force_n: float = 20.0
+    liftoff_force_n: float = 10.0
+    still_foot_speed_m_per_s: float = 0.1
+    light_touch_force_n: float = 2.0
+    contact_height_band_m: float = 0.03
+    grf: GrfConfig = field(default_factory=GrfConfig)
+
+    def __post_init__(self) -> None:
+        name = "ContactTrackerConfig"
+        if not isinstance(self.n_min_samples, (int, np.integer)) or self.n_min_samples < 1:
+            raise ValueError(f"{name}.n_min_samples must be an integer >= 1, got {self.n_min_samples!r}")
+        for key in ("kappa_min", "v_min_m_per_s", "eps_f_n", "loading_window_s", "touchdown_force_n"):
+            check_positive(name, key, getattr(self, key))
+        for key in ("liftoff_force_n", "still_foot_speed_m_per_s", "light_touch_force_n", "contact_height_band_m"):
+            check_positive(name, key, getattr(self, key), allow_zero=True)
+        if not (0.0 <= self.reject_below <= 1.0):
+            raise ValueError(f"{name}.reject_below must be in [0, 1], got {self.reject_below!r}")
+        if self.liftoff_force_n >= self.touchdown_force_n:
+            raise ValueError(f"{name}: liftoff_force_n ({self.liftoff_force_n}) must be below "
+                             f"touchdown_force_n ({self.touchdown_force_n}) for hysteresis")
+        if not isinstance(self.grf, GrfConfig):
+            raise TypeError(f"{name}.grf must be a GrfConfig, got {type(self.grf).__name__}")
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "ContactTrackerConfig":
+        """From a mapping (``grf`` may be a nested mapping); unknown keys are refused by name."""
+        return dataclass_from_mapping(cls, data)
+
+    @classmethod
+    def from_yaml(cls, path: str) -> "ContactTrackerConfig":
+        """From a YAML file holding one mapping (see :meth:`from_dict`)."""
+        return dataclass_from_yaml(cls, path)
+
+
+def _readonly(a: Any, dtype: Any = np.float64) -> np.ndarray:
+    arr = np.array(a, dtype=dtype)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class ContactOutcome:
+    """One completed foot contact: where and when, the five indicators and confidences.
+
+    ``y`` and ``c`` are (5,) in the order of ``INDICATORS``; ``y`` is NaN where missing
+    (then ``c`` is 0). ``n_samples`` is N_k (stance samples), ``n_force_samples`` N_F,k
+    (valid force samples) and ``n_touchdown_samples`` N_k^td (force samples in the window).
+    """
+
+    foot: int
+    foot_name: str
+    touchdown_s: float
+    liftoff_s: float
+    touchdown_pos_odom: np.ndarray
+    y: np.ndarray
+    c: np.ndarray
+    n_samples: int
+    n_force_samples: int
+    n_touchdown_samples: int
+    rejected: bool
+
+    @property
+    def planar_slip_m(self) -> float:
+        """d_slip, Eq. (paper_planar_foot_slip), m."""
+        return float(self.y[0])
+
+    @property
+    def mean_normal_grf_n(self) -> float:
+        """Mean normal GRF, Eq. (paper_mean_normal_grf), N."""
+        return float(self.y[1])
+
+    @property
+    def traction_index(self) -> float:
+        """r_tr, Eq. (paper_traction_index), dimensionless."""
+        return float(self.y[2])
+
+    @property
+    def cost_of_transport(self) -> float:
+        """CoT, Eq. (paper_cost_of_transport), dimensionless."""
+        return float(self.y[3])
+
+    @property
+    def loading_rate_n_per_s(self) -> float:
+        """Touchdown loading rate, Eq. (paper_touchdown_loading_rate), N/s."""
+        return float(self.y[4])
+
+    @property
+    def stance_duration_s(self) -> float:
+        return self.liftoff_s - self.touchdown_s
+
+    def confidence(self, indicator: str) -> float:
+        """The confidence of the indicator named ``indicator`` (one of ``INDICATORS``)."""
+        if indicator not in INDICATORS:
+            raise KeyError(f"unknown indicator {indicator!r}; known: {list(INDICATORS)}")
+        return float(self.c[INDICATORS.index(indicator)])
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-friendly dict (NaN kept as float NaN)."""
+        out: dict[str, Any] = {"foot": self.foot, "foot_name": self.foot_name,
+                               "touchdown_s": self.touchdown_s, "liftoff_s": self.liftoff_s,
+                               "touchdown_pos_odom": self.touchdown_pos_odom.tolist(),
+                               "n_samples": self.n_samples, "n_force_samples": self.n_force_samples,
+                               "n_touchdown_samples": self.n_touchdown_samples, "rejected": self.rejected}
+        for i, name in enumerate(INDICATORS):
+            out[name] = float(self.y[i])
+            out[f"c_{name}"] = float(self.c[i])
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class StanceRecord:
+    """The per-sample series of one stance, touchdown to liftoff inclusive (N samples).
+
+    ``normal_n`` (N) and ``tangential_norm_n`` (N) are NaN where no force was estimated;
+    ``kappa`` is the Jacobian conditioning ratio; ``power_abs_w`` is sum_j |tau_j dq_j| over
+    the 12 joints (W); ``speed_xy_m_per_s`` the planar base speed; NaN = missing.
+    """
+
+    foot: int
+    stamps_s: np.ndarray          # (N,)
+    foot_pos_odom: np.ndarray     # (N, 3)
+    normal_n: np.ndarray          # (N,)
+    tangential_norm_n: np.ndarray  # (N,)
+    kappa: np.ndarray             # (N,)
+    power_abs_w: np.ndarray       # (N,)
+    speed_xy_m_per_s: np.ndarray  # (N,)
+
+    def __post_init__(self) -> None:
+        n = len(self.stamps_s)
+        if n < 1:
+            raise ValueError("StanceRecord needs at least one sample")
+        if not 0 <= self.foot < 4:
+            raise ValueError(f"StanceRecord.foot must be in 0..3, got {self.foot}")
+        expected = {"stamps_s": (n,), "foot_pos_odom": (n, 3), "normal_n": (n,), "tangential_norm_n": (n,),
+                    "kappa": (n,), "power_abs_w": (n,), "speed_xy_m_per_s": (n,)}
+        for key, shape in expected.items():
+            arr = _readonly(getattr(self, key))
+            if arr.shape != shape:
+                raise ValueError(f"StanceRecord.{key} must have shape {shape}, got {arr.shape}")
+            object.__setattr__(self, key, arr)
+        if not np.all(np.isfinite(self.stamps_s)) or np.any(np.diff(self.stamps_s) <= 0):
+            raise ValueError("StanceRecord.stamps_s must be finite and strictly increasing")
+
+
+def _nanmean_or_nan(x: np.ndarray) -> float:
+    x = x[np.isfinite(x)]
+    return float(np.mean(x)) if x.size else float("nan")
+
+
+def outcome_from_stance(record: StanceRecord, config: ContactTrackerConfig = ContactTrackerConfig(),
+                        robot_mass_kg: float = GO2_MASS_KG, g: float = 9.81) -> ContactOutcome:
+    """The five indicators and confidences of one stance (Sec. III-B).
+
+    * slip: ``||p(t_lo) - p(t_td)||_xy`` (m); ``c = min(1, N / N_min)``.
+    * mean F_n over the N_F valid force samples (N); ``c = min(1, mean kappa / kappa_min)``.
+    * traction ``mean ||F_t|| / (|mean F_n| + eps_F)``; ``c = c_Fn min(1, |mean F_n| / (10 eps_F))``.
+    * CoT ``mean P_abs / (m g mean v_xy)``; ``c = [mean v_xy >= v_min]``.
+    * loading rate ``(F_n(t_b) - F_n(t_a)) / (t_b - t_a)`` over the first and last valid force
+      samples in ``[t_td, t_td + window]`` (N/s); ``c = [N_td >= 2] min(1, N_td / 3)
+      min(1, mean kappa_td / kappa_min)``.
+    """
+    check_positive("outcome_from_stance", "robot_mass_kg", robot_mass_kg)
+    check_positive("outcome_from_stance", "g", g)
+    cfg = config
+    y = np.full(5, np.nan)
+    c = np.zeros(5)
+    t = record.stamps_s
+    n = len(t)
+
+    p_td, p_lo = record.foot_pos_odom[0], record.foot_pos_odom[-1]
+    if np.all(np.isfinite(p_td[:2])) and np.all(np.isfinite(p_lo[:2])):
+        y[0] = float(np.linalg.norm(p_lo[:2] - p_td[:2]))
+        c[0] = min(1.0, n / cfg.n_min_samples)
+
+    valid = np.isfinite(record.normal_n) & np.isfinite(record.tangential_norm_n) & np.isfinite(record.kappa)
+    n_force = int(valid.sum())
+    if n_force:
+        fn_mean = float(record.normal_n[valid].mean())
+        ft_mean = float(record.tangential_norm_n[valid].mean())
+        kappa_mean = float(record.kappa[valid].mean())
+        y[1] = fn_mean
+        c[1] = min(1.0, kappa_mean / cfg.kappa_min)
+        y[2] = ft_mean / (abs(fn_mean) + cfg.eps_f_n)
+        c[2] = c[1] * min(1.0, abs(fn_mean) / (10.0 * cfg.eps_f_n))
+
+    power = _nanmean_or_nan(record.power_abs_w)
+    speed = _nanmean_or_nan(record.speed_xy_m_per_s)
+    if np.isfinite(power) and np.isfinite(speed) and speed > 0:
+        y[3] = power / (robot_mass_kg * g * speed)
+        c[3] = 1.0 if speed >= cfg.v_min_m_per_s else 0.0
+
+    in_window = valid & (t <= t[0] + cfg.loading_window_s + _WINDOW_TOL_S)
+    n_td = int(in_window.sum())
+    if n_td >= 2:
+        idx = np.flatnonzero(in_window)
+        a, b = idx[0], idx[-1]
+        y[4] = float((record.normal_n[b] - record.normal_n[a]) / (t[b] - t[a]))
+        kappa_td = float(record.kappa[in_window].mean())
+        c[4] = min(1.0, n_td / 3.0) * min(1.0, kappa_td / cfg.kappa_min)
+
+    c = np.where(np.isfinite(y), np.clip(c, 0.0, 1.0), 0.0)
+    return ContactOutcome(foot=record.foot, foot_name=FOOT_NAMES[record.foot], touchdown_s=float(t[0]),
+                          liftoff_s=float(t[-1]), touchdown_pos_odom=_readonly(p_td), y=_readonly(y),
+                          c=_readonly(c), n_samples=n, n_force_samples=n_force, n_touchdown_samples=n_td,
+                          rejected=bool(c.min() < cfg.reject_below))
+
+
+def _record_from_rows(foot: int, rows: list[tuple[float, ...]]) -> StanceRecord:
+    """Rows of (stamp, x, y, z, F_n, |F_t|, kappa, P_abs, v_xy) -> :class:`StanceRecord`."""
+    a = np.array(rows, dtype=np.float64)
+    return StanceRecord(foot=foot, stamps_s=a[:, 0], foot_pos_odom=a[:, 1:4], normal_n=a[:, 4],
+                        tangential_norm_n=a[:, 5], kappa=a[:, 6], power_abs_w=a[:, 7], speed_xy_m_per_s=a[:, 8])
+
+
+class ContactTracker:
+    """Detects touchdown and liftoff per foot and emits a :class:`ContactOutcome` at liftoff.
+
+    Feed samples in time order with :meth:`update`. The support plane of each sample is
+    fitted to the feet in stance: the sample's contact flags when present, otherwise the
+    tracker's hysteresis state before this sample.
+    """
+
+    def __init__(self, config: ContactTrackerConfig = ContactTrackerConfig(),
+                 robot_mass_kg: float = GO2_MASS_KG, g: float = 9.81) -> None:
+        if not isinstance(config, ContactTrackerConfig):
+            raise TypeError(f"ContactTracker needs a ContactTrackerConfig, got {type(config).__name__}")
+        check_positive("ContactTracker", "robot_mass_kg", robot_mass_kg)
+        check_positive("ContactTracker", "g", g)
+        self.config = config
+        self.robot_mass_kg = float(robot_mass_kg)
+        self.g = float(g)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all state: the next sample is treated as the first one."""
+        self._in_stance = np.zeros(4, dtype=bool)
+        self._stand_z = np.full(4, np.nan)  # foot height (odom) at each foot's latest stance sample
+        # per foot: the rows of the ongoing stance (None in swing), and whether its touchdown was seen
+        self._rows: list[Optional[list[tuple[float, ...]]]] = [None] * 4
+        self._observed = np.zeros(4, dtype=bool)
+        self._last_stamp: Optional[float] = None
+
+    @property
+    def in_stance(self) -> np.ndarray:
+        """Current stance state per foot (a copy), (4,) bool."""
+        return self._in_stance.copy()
+
+    def _next_state(self, sample: ProprioSample, fn: np.ndarray) -> np.ndarray:
+        if sample.contact_flags is not None:
+            return sample.contact_flags.copy()
+        cfg = self.config
+        if cfg.still_foot_speed_m_per_s > 0:
+            still = np.linalg.norm(sample.foot_vel_odom(), axis=1) < cfg.still_foot_speed_m_per_s
+        else:
+            still = np.zeros(4, dtype=bool)  # a missing speed also compares False
+        near = np.abs(sample.foot_pos_odom[:, 2] - self._stand_z) < cfg.contact_height_band_m
+        light = (fn > cfg.light_touch_force_n) & (still | near)
+        state = self._in_stance.copy()
+        for leg in range(4):
+            if not np.isfinite(fn[leg]):
+                continue  # no force this tick: keep the previous state
+            if state[leg]:
+                state[leg] = not (fn[leg] < cfg.liftoff_force_n and not light[leg] and not still[leg])
+            else:
+                state[leg] = bool(fn[leg] > cfg.touchdown_force_n or light[leg])
+        return state
+
+    def update(self, sample: ProprioSample) -> list[ContactOutcome]:
+        """Process one sample; return the outcomes of the contacts that lifted off at it."""
+        if not isinstance(sample, ProprioSample):
+            raise TypeError(f"ContactTracker.update needs a ProprioSample, got {type(sample).__name__}")
+        first = self._last_stamp is None
+        if not first and sample.stamp_s <= self._last_stamp:
+            raise ValueError(f"ContactTracker.update: stamps must increase; got {sample.stamp_s} "
+                             f"after {self._last_stamp}")
+        self._last_stamp = sample.stamp_s
+        plane_stance = sample.contact_flags if sample.contact_flags is not None else self._in_stance
+        est = estimate_grf(sample, plane_stance, self.config.grf)
+        state = self._next_state(sample, est.normal_n)
+
+        joint_power = np.abs(sample.tau * sample.dq)
+        power = float(joint_power.sum()) if np.all(np.isfinite(joint_power)) else float("nan")
+        speed = float(np.linalg.norm(sample.base_lin_vel_odom[:2]))
+        ft = est.tangential_norm_n
+        outcomes: list[ContactOutcome] = []
+        for leg in range(4):
+            was, now = bool(self._in_stance[leg]), bool(state[leg])
+            if not was and not now:
+                continue
+            if not was and now:  # at the very first sample the touchdown itself was not seen
+                self._rows[leg], self._observed[leg] = [], not first
+            rows = self._rows[leg]
+            assert rows is not None  # a stance always has its rows
+            p = sample.foot_pos_odom[leg]
+            rows.append((sample.stamp_s, p[0], p[1], p[2], est.normal_n[leg], ft[leg], est.kappa[leg], power, speed))
+            if was and not now:
+                self._rows[leg] = None
+                if self._observed[leg]:
+                    outcomes.append(outcome_from_stance(_record_from_rows(leg, rows), self.config,
+                                                        self.robot_mass_kg, self.g))
+        z = sample.foot_pos_odom[:, 2]
+        self._stand_z = np.where(state & np.isfinite(z), z, self._stand_z)
+        self._in_stance = state
+        return outcomes
+
+
+def summarize_outcomes(outcomes: Sequence[ContactOutcome]) -> dict[str, Any]:
+    """Median and p90 of each indicator over the accepted contacts, and the acceptance rate.
+
+    Only values with positive confidence count. Returns ``{"n_contacts", "n_accepted",
+    "acceptance_rate", <indicator>: {"median", "p90", "iqr", "n"}}`` (NaN where none).
+    """
+    total = len(outcomes)
+    accepted = [o for o in outcomes if not o.rejected]
+    out: dict[str, Any] = {"n_contacts": total, "n_accepted": len(accepted),
+                           "acceptance_rate": (len(accepted) / total) if total else float("nan")}
+    y = np.array([o.y for o in accepted]).reshape(-1, 5)
+    c = np.array([o.c for o in accepted]).reshape(-1, 5)
+    for i, name in enumerate(INDICATORS):
+        vals = y[(c[:, i] > 0) & np.isfinite(y[:, i]), i]
+        if vals.size:
+            q25, q50, q75, q90 = np.percentile(vals, [25, 50, 75, 90])
+            out[name] = {"median": float(q50), "p90": float(q90), "iqr": float(q75 - q25), "n": int(vals.size)}
+        else:
+            out[name] = {"median": float("nan"), "p90": float("nan"), "iqr": float("nan"), "n": 0}
+    return out

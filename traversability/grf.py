@@ -1,0 +1,219 @@
+"""Ground-reaction forces from joint torques, and their normal/tangential split.
+
+Paper, Sec. III-B, Eq. (paper_damped_grf): at each stance sample the GRF is estimated with
+a damped inverse of the leg Jacobian, ``J (J^T J + mu^2 I)^-1 tau`` with ``mu = 1e-3``; the
+force is rotated into odom and resolved along the upward normal of the local support plane
+(fitted to >= 3 stance feet, horizontal otherwise or when degenerate) into the normal
+component ``F_n`` and the tangential component ``F_t``.
+
+Sign convention (ours; the paper leaves it implicit). In a quasi-static stance the motor
+torque that holds the leg balances the ground reaction, ``tau ~= -J^T F_ground``, where
+``F_ground`` (N) is the force the ground applies *to the foot*, in the base frame, and ``J``
+is d(foot position in base)/d(leg joints). Hence
+
+    F_ground_base = -J (J^T J + mu^2 I)^-1 tau            (Eq. paper_damped_grf, negated)
+
+so that ``F_n > 0`` when the ground pushes the foot up. Leg inertia and gravity are not
+compensated (as in the paper), so a swinging leg shows a few newtons.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Mapping, Optional, Type, TypeVar
+
+import numpy as np
+
+from traversability.proprio import ProprioSample, quat_xyzw_to_matrix
+
+T = TypeVar("T")
+
+
+def dataclass_from_mapping(cls: Type[T], data: Mapping[str, Any]) -> T:
+    """Build the frozen config dataclass ``cls`` from a mapping, refusing unknown keys by name.
+
+    A field whose default is itself a dataclass may be given as a nested mapping.
+    """
+    if not isinstance(data, Mapping):
+        raise TypeError(f"{cls.__name__}: configuration must be a mapping, got {type(data).__name__}")
+    by_name = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    unknown = sorted(str(k) for k in data if k not in by_name)
+    if unknown:
+        raise ValueError(f"{cls.__name__}: unknown key(s) {unknown}; known keys are {sorted(by_name)}")
+    kwargs: dict[str, Any] = {}
+    for key, value in data.items():
+        f = by_name[key]
+        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+        if dataclasses.is_dataclass(default) and isinstance(value, Mapping):
+            value = dataclass_from_mapping(type(default), value)
+        kwargs[key] = value
+    return cls(**kwargs)
+
+
+def dataclass_from_yaml(cls: Type[T], path: str) -> T:
+    """Read one YAML mapping from ``path`` and build ``cls`` with :func:`dataclass_from_mapping`."""
+    import yaml
+
+    with open(path, "r", encoding="utf-8") as fh:
+        data = yaml.safe_load(fh)
+    return dataclass_from_mapping(cls, {} if data is None else data)
+
+
+def check_positive(owner: str, name: str, value: float, allow_zero: bool = False) -> None:
+    """Raise ``ValueError`` naming ``owner.name`` unless ``value`` is finite and > 0 (>= 0)."""
+    ok = np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{owner}.{name} must be finite and {bound}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class GrfConfig:
+    """GRF estimation settings.
+
+    * ``damping_mu``: the damping ``mu`` of Eq. (paper_damped_grf) (m/rad, same units as J).
+    * ``plane_min_spread_m``: RMS spread of the stance feet across their main direction below
+      which the feet count as collinear and the plane as degenerate (m).
+    * ``plane_max_tilt_rad``: a fitted plane tilted more than this from horizontal is taken as
+      degenerate (rad).
+    """
+
+    damping_mu: float = 1e-3
+    plane_min_spread_m: float = 0.02
+    plane_max_tilt_rad: float = float(np.deg2rad(40.0))
+
+    def __post_init__(self) -> None:
+        check_positive("GrfConfig", "damping_mu", self.damping_mu, allow_zero=True)
+        check_positive("GrfConfig", "plane_min_spread_m", self.plane_min_spread_m, allow_zero=True)
+        if not (0.0 < self.plane_max_tilt_rad <= np.pi / 2):
+            raise ValueError(f"GrfConfig.plane_max_tilt_rad must be in (0, pi/2], got {self.plane_max_tilt_rad!r}")
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "GrfConfig":
+        """From a mapping; unknown keys are refused by name."""
+        return dataclass_from_mapping(cls, data)
+
+    @classmethod
+    def from_yaml(cls, path: str) -> "GrfConfig":
+        """From a YAML file holding one mapping."""
+        return dataclass_from_yaml(cls, path)
+
+
+@dataclass(frozen=True, eq=False)
+class GrfEstimate:
+    """Per-leg GRF of one sample (legs FL, FR, RL, RR). Forces in N, the ground on the foot.
+
+    ``valid[leg]`` is False where torques or the Jacobian were missing (those rows are NaN).
+    ``plane_fitted`` tells whether ``plane_normal_odom`` came from >= 3 stance feet (True)
+    or is the horizontal fallback (False).
+    """
+
+    force_base: np.ndarray        # (4, 3)
+    force_odom: np.ndarray        # (4, 3)
+    normal_n: np.ndarray          # (4,)   F_n = F . n
+    tangential_odom: np.ndarray   # (4, 3) F_t = F - F_n n
+    kappa: np.ndarray             # (4,)   sigma_min(J) / sigma_max(J)
+    plane_normal_odom: np.ndarray  # (3,)  unit, z > 0
+    plane_fitted: bool
+    valid: np.ndarray             # (4,) bool
+
+    @property
+    def tangential_norm_n(self) -> np.ndarray:
+        """``||F_t||`` per leg (N)."""
+        return np.linalg.norm(self.tangential_odom, axis=-1)
+
+
+def damped_grf_base(jacobians: np.ndarray, tau: np.ndarray, damping_mu: float = 1e-3) -> np.ndarray:
+    """Ground-on-foot force in the base frame, ``-J (J^T J + mu^2 I)^-1 tau`` (N).
+
+    Eq. (paper_damped_grf) with our sign convention (module docstring). ``jacobians`` is
+    (..., 3, 3) in m/rad, ``tau`` (..., 3) in N m; rows with a non-finite input give NaN.
+    """
+    J = np.asarray(jacobians, dtype=np.float64)
+    t = np.asarray(tau, dtype=np.float64)
+    if J.shape[-2:] != (3, 3) or t.shape[-1:] != (3,) or J.shape[:-2] != t.shape[:-1]:
+        raise ValueError(f"damped_grf_base: need J (..., 3, 3) and tau (..., 3), got {J.shape} and {t.shape}")
+    check_positive("damped_grf_base", "damping_mu", damping_mu, allow_zero=True)
+    ok = np.all(np.isfinite(J), axis=(-2, -1)) & np.all(np.isfinite(t), axis=-1)
+    Js = np.where(ok[..., None, None], J, np.eye(3))
+    ts = np.where(ok[..., None], t, 0.0)
+    A = np.swapaxes(Js, -1, -2) @ Js + (damping_mu ** 2) * np.eye(3)
+    try:
+        x = np.linalg.solve(A, ts[..., None])
+    except np.linalg.LinAlgError:  # singular J with mu = 0: fall back to the pseudo-inverse
+        x = np.linalg.pinv(A) @ ts[..., None]
+    force = -(Js @ x)[..., 0]
+    return np.where(ok[..., None], force, np.nan)
+
+
+def jacobian_conditioning(jacobians: np.ndarray) -> np.ndarray:
+    """``kappa = sigma_min(J) / sigma_max(J)`` in [0, 1] per Jacobian (..., 3, 3); NaN if missing."""
+    J = np.asarray(jacobians, dtype=np.float64)
+    ok = np.all(np.isfinite(J), axis=(-2, -1))
+    s = np.linalg.svd(np.where(ok[..., None, None], J, 0.0), compute_uv=False)
+    smax = s[..., 0]
+    kappa = np.divide(s[..., -1], smax, out=np.zeros_like(smax), where=smax > 0)
+    return np.where(ok, kappa, np.nan)
+
+
+def support_plane_normal(foot_pos_odom: np.ndarray, stance: Optional[np.ndarray],
+                         config: GrfConfig = GrfConfig()) -> tuple[np.ndarray, bool]:
+    """Upward unit normal of the support plane and whether it was fitted (Sec. III-B).
+
+    Least-squares plane through the odom positions of the stance feet (``stance`` (4,) bool;
+    None = unknown). Fewer than 3 stance feet with finite positions, collinear feet (RMS
+    spread across the main direction below ``plane_min_spread_m``) or a plane tilted more
+    than ``plane_max_tilt_rad`` give the horizontal plane ``(0, 0, 1)`` and ``False``.
+    """
+    horizontal = np.array([0.0, 0.0, 1.0])
+    pos = np.asarray(foot_pos_odom, dtype=np.float64)
+    if pos.shape != (4, 3):
+        raise ValueError(f"support_plane_normal: foot_pos_odom must be (4, 3), got {pos.shape}")
+    if stance is None:
+        return horizontal, False
+    mask = np.asarray(stance, dtype=bool)
+    if mask.shape != (4,):
+        raise ValueError(f"support_plane_normal: stance must be (4,) bool, got {mask.shape}")
+    pts = pos[mask & np.all(np.isfinite(pos), axis=1)]
+    if len(pts) < 3:
+        return horizontal, False
+    centred = pts - pts.mean(axis=0)
+    _, s, vt = np.linalg.svd(centred, full_matrices=True)
+    if s[1] / np.sqrt(len(pts)) < max(config.plane_min_spread_m, 1e-12):
+        return horizontal, False
+    normal = vt[2] / np.linalg.norm(vt[2])
+    if normal[2] < 0:
+        normal = -normal
+    if normal[2] < np.cos(config.plane_max_tilt_rad):
+        return horizontal, False
+    return normal, True
+
+
+def estimate_grf(sample: ProprioSample, stance: Optional[np.ndarray] = None,
+                 config: GrfConfig = GrfConfig()) -> GrfEstimate:
+    """Per-leg GRF of ``sample`` in odom, split along the support-plane normal.
+
+    ``stance`` (4,) bool chooses the feet that define the support plane; by default the
+    sample's ``contact_flags`` (horizontal plane when neither is available). Eq.
+    (paper_damped_grf), then ``F_n = F . n`` and ``F_t = F - F_n n`` (N).
+    """
+    if not isinstance(sample, ProprioSample):
+        raise TypeError(f"estimate_grf needs a ProprioSample, got {type(sample).__name__}")
+    J = sample.foot_jacobians_base
+    tau = sample.tau.reshape(4, 3)
+    force_base = damped_grf_base(J, tau, config.damping_mu)
+    kappa = jacobian_conditioning(J)
+    if np.all(np.isfinite(sample.base_quat_odom)):
+        R = quat_xyzw_to_matrix(sample.base_quat_odom)
+        force_odom = force_base @ R.T
+    else:
+        force_odom = np.full((4, 3), np.nan)
+    if stance is None:
+        stance = sample.contact_flags
+    normal, fitted = support_plane_normal(sample.foot_pos_odom, stance, config)
+    fn = force_odom @ normal
+    ft = force_odom - fn[:, None] * normal[None, :]
+    valid = np.all(np.isfinite(force_odom), axis=1)
+    return GrfEstimate(force_base=force_base, force_odom=force_odom, normal_n=fn, tangential_odom=ft,
+                       kappa=kappa, plane_normal_odom=normal, plane_fitted=fitted, valid=valid)

@@ -1,0 +1,165 @@
+"""One synchronized proprioceptive sample: what the robot side hands to the contact tracker.
+
+Paper, Sec. III-B: the contact indicators (Eqs. paper_planar_foot_slip to
+paper_touchdown_loading_rate) are computed from "joint torque measurements and the analytic
+leg Jacobian" at each synchronized stance sample ``t_r``, with foot positions and base
+motion expressed in the ROS 2 ``odom`` frame.
+
+The robot side fills a :class:`ProprioSample` every control tick: in simulation ``envs/``
+computes the foot Jacobians with its pinocchio model; on a real robot its own stack does.
+This module is plain numpy (no pybullet, no envs), so recorded logs can be replayed.
+
+Conventions
+-----------
+* Leg order ``FL, FR, RL, RR``; joint order per leg ``hip, thigh, calf``; the 12-vectors
+  ``q``, ``dq``, ``tau`` are ``[FL_hip, FL_thigh, FL_calf, FR_hip, ...]``.
+* ``tau`` is the *measured* joint torque (N m), ``q`` in rad, ``dq`` in rad/s.
+* ``base_quat_odom`` is ``(x, y, z, w)`` and rotates base-frame vectors into odom.
+* ``foot_jacobians_base[leg]`` is d(foot position in the base frame) / d(that leg's 3 joint
+  angles), in m/rad.
+* NaN entries mean "not measured"; the tracker then gives the affected indicators zero
+  confidence. Shapes are always checked.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any, Mapping, Optional
+
+import numpy as np
+
+#: leg names, in the order used by every per-leg array
+FOOT_NAMES: tuple[str, ...] = ("FL", "FR", "RL", "RR")
+#: joint names within one leg
+LEG_JOINT_NAMES: tuple[str, ...] = ("hip", "thigh", "calf")
+#: the 12 joint names in array order
+JOINT_NAMES: tuple[str, ...] = tuple(f"{leg}_{j}" for leg in FOOT_NAMES for j in LEG_JOINT_NAMES)
+
+_ARRAY_SHAPES: dict[str, tuple[int, ...]] = {
+    "q": (12,),
+    "dq": (12,),
+    "tau": (12,),
+    "base_pos_odom": (3,),
+    "base_quat_odom": (4,),
+    "base_lin_vel_odom": (3,),
+    "base_ang_vel_odom": (3,),
+    "foot_pos_odom": (4, 3),
+    "foot_jacobians_base": (4, 3, 3),
+}
+
+
+def _as_float_array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    try:
+        arr = np.array(value, dtype=np.float64)  # copy: the sample owns its data
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"ProprioSample.{name} must be numeric with shape {shape}: {exc}") from None
+    if arr.shape != shape:
+        raise ValueError(f"ProprioSample.{name} must have shape {shape}, got {arr.shape}")
+    arr.setflags(write=False)
+    return arr
+
+
+def quat_xyzw_to_matrix(quat_xyzw: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3 x 3) of a quaternion ``(x, y, z, w)``; normalised first."""
+    q = np.asarray(quat_xyzw, dtype=np.float64)
+    if q.shape != (4,):
+        raise ValueError(f"quaternion must have shape (4,), got {q.shape}")
+    n = np.linalg.norm(q)
+    if not np.isfinite(n) or n < 1e-9:
+        raise ValueError(f"quaternion must be finite and non-zero, got {q.tolist()}")
+    x, y, z, w = q / n
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+@dataclass(frozen=True, eq=False)
+class ProprioSample:
+    """A synchronized proprioceptive sample at ``stamp_s`` (seconds, monotonic clock).
+
+    Arrays are copied to read-only float64 arrays; ``contact_flags`` (when given) to a
+    read-only bool array of shape (4,). See the module docstring for frames and units.
+    """
+
+    stamp_s: float
+    q: np.ndarray
+    dq: np.ndarray
+    tau: np.ndarray
+    base_pos_odom: np.ndarray
+    base_quat_odom: np.ndarray
+    base_lin_vel_odom: np.ndarray
+    base_ang_vel_odom: np.ndarray
+    foot_pos_odom: np.ndarray
+    foot_jacobians_base: np.ndarray
+    contact_flags: Optional[np.ndarray] = None
+
+    def __post_init__(self) -> None:
+        try:
+            stamp = float(self.stamp_s)
+        except (TypeError, ValueError):
+            raise TypeError(f"ProprioSample.stamp_s must be a number, got {self.stamp_s!r}") from None
+        if not np.isfinite(stamp):
+            raise ValueError(f"ProprioSample.stamp_s must be finite, got {stamp}")
+        object.__setattr__(self, "stamp_s", stamp)
+        for name, shape in _ARRAY_SHAPES.items():
+            object.__setattr__(self, name, _as_float_array(name, getattr(self, name), shape))
+        quat = self.base_quat_odom
+        if np.all(np.isfinite(quat)) and np.linalg.norm(quat) < 1e-9:
+            raise ValueError("ProprioSample.base_quat_odom must be a non-zero quaternion (x, y, z, w)")
+        if self.contact_flags is not None:
+            flags = np.asarray(self.contact_flags)
+            if flags.shape != (4,):
+                raise ValueError(f"ProprioSample.contact_flags must have shape (4,), got {flags.shape}")
+            if flags.dtype != np.bool_:
+                if not np.all(np.isin(flags, (0, 1))):
+                    raise ValueError("ProprioSample.contact_flags must be booleans (or 0/1), "
+                                     f"got {flags.tolist()}")
+            flags = flags.astype(bool).copy()
+            flags.setflags(write=False)
+            object.__setattr__(self, "contact_flags", flags)
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """Names of all fields, in declaration order (the keys :meth:`from_mapping` accepts)."""
+        return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> "ProprioSample":
+        """Build a sample from a mapping with the field names as keys.
+
+        ``contact_flags`` may be omitted or ``None``; every other field is required.
+        Unknown keys are refused by name.
+        """
+        if not isinstance(data, Mapping):
+            raise TypeError(f"ProprioSample.from_mapping needs a mapping, got {type(data).__name__}")
+        known = cls.field_names()
+        unknown = sorted(str(k) for k in data if k not in known)
+        if unknown:
+            raise ValueError(f"ProprioSample: unknown key(s) {unknown}; known keys are {list(known)}")
+        missing = [k for k in known if k != "contact_flags" and k not in data]
+        if missing:
+            raise ValueError(f"ProprioSample: missing key(s) {missing}")
+        return cls(**{k: data[k] for k in known if k in data})
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The inverse of :meth:`from_mapping` (arrays as numpy arrays)."""
+        return {name: getattr(self, name) for name in self.field_names()}
+
+    def foot_vel_odom(self) -> np.ndarray:
+        """Foot velocities in odom (4, 3), m/s, from the base twist and the leg Jacobians.
+
+        ``v_f = v_b + w_b x (p_f - p_b) + R (J dq_leg)`` (rigid-body kinematics, no
+        differencing); NaN rows where an input is missing.
+        """
+        if not np.all(np.isfinite(self.base_quat_odom)):
+            return np.full((4, 3), np.nan)
+        R = quat_xyzw_to_matrix(self.base_quat_odom)
+        rel = self.foot_pos_odom - self.base_pos_odom
+        v_leg_base = np.einsum("lij,lj->li", self.foot_jacobians_base, self.dq.reshape(4, 3))
+        return self.base_lin_vel_odom + np.cross(self.base_ang_vel_odom, rel) + v_leg_base @ R.T
+
+    def leg_tau(self, leg: int) -> np.ndarray:
+        """The 3 joint torques (N m) of ``leg`` (0..3 = FL, FR, RL, RR)."""
+        return self.tau[3 * leg: 3 * leg + 3]
