@@ -1,0 +1,186 @@
+"""Train the evidential regressor offline and report Table I (paper, Sec. III-C and IV-A).
+
+Loads the shards under --data, splits them 70/15/15 with groups kept together (same
+touchdown stamp or identical descriptor), trains with early stopping on validation NLL,
+and writes into --out:
+
+  model.pt          weights, frozen scalers, score percentiles and configuration
+  report.json       per indicator {"mae", "r2", "c80", "nll", ...} on the test split
+  report.md         the paper's Table I layout beside the paper's numbers
+  reliability.png   nominal vs empirical coverage of the predictive Student-t
+  scatter.png       predicted vs measured, per indicator
+
+Example::
+
+    go2trav train --data runs/collect_paper_sim --out runs/train_sim --seed 0
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from scripts.cli import UserError
+
+#: the paper's Table I: domain -> indicator -> (MAE, R^2, C80 %)
+PAPER_TABLE_I: dict[str, dict[str, tuple[float, float, float]]] = {
+    "sim": {"planar_slip_m": (0.0050, 0.3958, 82.11), "traction_index": (0.0711, 0.6037, 74.80)},
+    "real": {"planar_slip_m": (0.0047, 0.4110, 80.21), "mean_normal_grf_n": (3.6191, 0.3470, 80.21),
+             "traction_index": (0.0296, 0.5269, 82.81), "cost_of_transport": (0.235608, 0.3128, 85.42),
+             "loading_rate_n_per_s": (321.605, 0.5908, 71.36)},
+}
+#: targets of the regressor issue: indicator -> minimum R^2 (sim), and C80 within 80 +- 5
+R2_TARGETS = {"planar_slip_m": 0.40, "traction_index": 0.60}
+MIN_SAMPLES = 30
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--data", required=True, nargs="+", help="folder(s) holding shard_NNNNNN.npz files")
+    parser.add_argument("--out", required=True, help="run folder to write")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the split, initialisation and batches")
+    parser.add_argument("--config", default=None,
+                        help="YAML with optional sections 'regressor' (RegressorConfig) and 'train' (TrainConfig)")
+    parser.add_argument("--domain", choices=("sim", "real"), default="sim",
+                        help="which of the paper's columns to compare with (sim: GRF, CoT, loading rate "
+                             "are marked not informative)")
+    parser.add_argument("--max-epochs", type=int, default=None, help="override train.max_epochs")
+    parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+
+def _configs(args):
+    import yaml
+
+    from traversability.regressor import RegressorConfig
+    from traversability.training import TrainConfig
+
+    data = {}
+    if args.config:
+        path = Path(args.config)
+        if not path.is_file():
+            raise UserError(f"--config {path} does not exist")
+        data = yaml.safe_load(path.read_text()) or {}
+        unknown = sorted(set(data) - {"regressor", "train"})
+        if unknown:
+            raise UserError(f"--config {path}: unknown section(s) {unknown}; use 'regressor' and 'train'")
+    try:
+        reg = RegressorConfig.from_dict(data.get("regressor") or {})
+        train = dict(data.get("train") or {})
+        if args.max_epochs is not None:
+            train["max_epochs"] = args.max_epochs
+        return reg, TrainConfig.from_dict(train)
+    except (TypeError, ValueError) as exc:
+        raise UserError(str(exc)) from exc
+
+
+def _markdown(report: dict, domain: str) -> str:
+    from traversability.indicators import INDICATORS, INFORMATIVE_SIM, LABELS
+
+    paper = PAPER_TABLE_I[domain]
+    lines = [f"# Offline prediction on the held-out test split (Table I, {domain})", "",
+             f"Samples: train {report['split']['train']}, validation {report['split']['val']}, "
+             f"test {report['split']['test']}; best epoch {report['fit']['best_epoch']} of "
+             f"{report['fit']['epochs_run']}; seed {report['seed']}.", "",
+             "| Indicator (units) | MAE | R^2 | C80 | NLL | paper MAE | paper R^2 | paper C80 | note |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name, label in zip(INDICATORS, LABELS):
+        r = report["indicators"][name]
+        p = paper.get(name)
+        ref = "| ".join(f"{v:.4g} " for v in p[:2]) + f"| {p[2]:.2f}% " if p else "- | - | - "
+        note = "" if domain == "real" or name in INFORMATIVE_SIM else "not informative in a rigid simulator"
+        lines.append(f"| {label} | {r['mae']:.4g} | {r['r2']:.4f} | {r['c80']:.2f}% | {r['nll']:.3f} | {ref}| {note} |")
+    lines += ["", "Targets (issue 6): " + "; ".join(
+        f"{n} R^2 >= {t}: {'met' if report['indicators'][n]['r2'] >= t else 'NOT met'}" for n, t in R2_TARGETS.items())
+        + "; C80 within 80 +- 5 for " + ", ".join(
+        f"{n}: {'met' if abs(report['indicators'][n]['c80'] - 80) <= 5 else 'NOT met'}" for n in R2_TARGETS), "",
+        "NLL: confidence-weighted NIG negative log-likelihood in standardised target units. "
+        "MAE, R^2 and C80 count every test contact with c > 0 equally.", ""]
+    return "\n".join(lines)
+
+
+def _figures(out: Path, prediction, Y, C, curve) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from scripts.io import save_figure_atomic
+    from traversability.indicators import INDICATORS, LABELS
+
+    fig, ax = plt.subplots(figsize=(4.5, 4.5))
+    ax.plot([0, 100], [0, 100], "k--", lw=1, label="ideal")
+    for name, label in zip(INDICATORS, LABELS):
+        ax.plot(curve["nominal"], curve[name], marker="o", ms=3, label=label)
+    ax.set(xlabel="nominal coverage (%)", ylabel="empirical coverage (%)", title="Reliability (test split)",
+           xlim=(0, 100), ylim=(0, 100))
+    ax.legend(fontsize=7)
+    save_figure_atomic(fig, out / "reliability.png")
+
+    fig, axes = plt.subplots(1, len(INDICATORS), figsize=(3.2 * len(INDICATORS), 3.2))
+    for p, (ax, label) in enumerate(zip(axes, LABELS)):
+        ok = (C[:, p] > 0) & np.isfinite(Y[:, p])
+        y, m = Y[ok, p], prediction.mean[ok, p]
+        ax.scatter(y, m, s=4, alpha=0.5)
+        if ok.any():
+            lo, hi = float(min(y.min(), m.min())), float(max(y.max(), m.max()))
+            ax.plot([lo, hi], [lo, hi], "k--", lw=1)
+        ax.set(xlabel="measured", ylabel="predicted", title=label)
+    fig.tight_layout()
+    save_figure_atomic(fig, out / "scatter.png")
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+    import torch
+
+    from scripts.io import write_json_atomic, write_text_atomic
+    from traversability import metrics
+    from traversability.dataset import grouped_split, load_samples
+    from traversability.regressor import TraversabilityModel
+    from traversability.training import fit
+
+    torch.set_num_threads(max(1, args.threads))
+    reg_cfg, train_cfg = _configs(args)
+    try:
+        samples = load_samples(args.data)
+    except (FileNotFoundError, ValueError) as exc:
+        raise UserError(str(exc)) from exc
+    if len(samples) < MIN_SAMPLES:
+        raise UserError(f"--data holds {len(samples)} samples; training needs at least {MIN_SAMPLES}")
+    if samples.X.shape[1] != reg_cfg.input_dim:
+        raise UserError(f"descriptors have {samples.X.shape[1]} dims but regressor.input_dim is {reg_cfg.input_dim}")
+    tr, va, te = grouped_split(samples, (0.7, 0.15, 0.15), seed=args.seed)
+    if min(len(tr), len(va), len(te)) == 0:
+        raise UserError(f"the grouped split left an empty partition ({len(tr)}/{len(va)}/{len(te)}): "
+                        "too few distinct touchdown stamps")
+    train, val, test = samples[tr], samples[va], samples[te]
+    try:
+        model = TraversabilityModel.from_training_data(*train.arrays, config=reg_cfg, seed=args.seed)
+    except ValueError as exc:
+        raise UserError(f"cannot fit the scalers on the training split: {exc}") from exc
+    result = fit(model, train, val, train_cfg, seed=args.seed, progress=not args.no_progress)
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    model.save(out / "model.pt")
+    pred = model.predict(test.X)
+    per = metrics.evaluate(pred, test.Y, test.C, model.y_scaler.mean, model.y_scaler.std)
+    report = {
+        "data": [str(d) for d in args.data], "seed": args.seed, "domain": args.domain,
+        "split": {"train": len(tr), "val": len(va), "test": len(te)},
+        "fit": {"best_epoch": result.best_epoch, "best_val_nll": result.best_val_nll,
+                "epochs_run": result.epochs_run, "stopped_early": result.stopped_early,
+                "wall_s": round(result.wall_s, 2)},
+        "config": {"regressor": reg_cfg.to_dict(), "train": train_cfg.to_dict()},
+        "indicators": per,
+        "paper": {k: {"mae": v[0], "r2": v[1], "c80": v[2]} for k, v in PAPER_TABLE_I[args.domain].items()},
+        "history": result.history,
+    }
+    write_json_atomic(out / "report.json", report)
+    write_text_atomic(out / "report.md", _markdown(report, args.domain))
+    _figures(out, pred, test.Y, test.C, metrics.reliability_curve(pred, test.Y, test.C))
+    for name, r in per.items():
+        print(f"{name:>22s}: MAE {r['mae']:.4g}  R2 {r['r2']:.3f}  C80 {r['c80']:.1f}%  NLL {r['nll']:.3f}")
+    print(f"wrote {out / 'model.pt'}, report.json, report.md, reliability.png, scatter.png")
+    return 0

@@ -1,0 +1,71 @@
+"""`go2trav train` end to end on synthetic shards written with the dataset module."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+from scripts import train as train_cmd
+from scripts.cli import UserError
+from traversability.dataset import ShardWriter
+from traversability.indicators import INDICATORS
+from traversability.regressor import TraversabilityModel
+
+
+def _args(argv):
+    parser = argparse.ArgumentParser()
+    train_cmd.add_arguments(parser)
+    return parser.parse_args(argv)
+
+
+def _write_shards(path, n=400, seed=0):
+    rng = np.random.default_rng(seed)
+    direction = rng.normal(size=384)
+    with ShardWriter(path, shard_size=64) as w:
+        for i in range(n):
+            friction = rng.choice([0.45, 1.1])
+            d = friction * direction + 0.05 * rng.normal(size=384)
+            slip = 0.02 * (1.2 - friction) + 0.002 * rng.normal()
+            y = [slip, 100 + rng.normal(), 0.3 + 0.2 * friction + 0.02 * rng.normal(), 1.0 + 0.1 * rng.normal(),
+                 500 + 50 * rng.normal()]
+            c = np.ones(5)
+            if i % 9 == 0:
+                c[4], y[4] = 0.0, np.nan
+            stamp = float(i // 2) * 0.002  # pairs of feet touch down together
+            w.append(d, y, c, "synthetic", stamp, i % 4, 0.0, 0.0, "floor" if friction > 1 else "ice")
+
+
+def test_train_writes_model_report_and_figures(tmp_path, capsys):
+    data, out = tmp_path / "data", tmp_path / "run"
+    _write_shards(data)
+    rc = train_cmd.run(_args(["--data", str(data), "--out", str(out), "--seed", "1", "--max-epochs", "15",
+                              "--no-progress"]))
+    assert rc == 0
+    for name in ("model.pt", "report.json", "report.md", "reliability.png", "scatter.png"):
+        assert (out / name).stat().st_size > 0, name
+    report = json.loads((out / "report.json").read_text())
+    assert sum(report["split"].values()) == 400
+    assert set(report["indicators"]) == set(INDICATORS)
+    for r in report["indicators"].values():
+        assert {"mae", "r2", "c80", "nll"} <= set(r)
+    assert report["indicators"]["planar_slip_m"]["r2"] > 0.5  # friction is visible in the descriptor
+    md = (out / "report.md").read_text()
+    assert "0.3958" in md and "not informative in a rigid simulator" in md
+    model = TraversabilityModel.load(out / "model.pt")
+    assert model.score is not None
+    assert "planar_slip_m" in capsys.readouterr().out
+
+
+def test_train_refuses_bad_input(tmp_path):
+    with pytest.raises(UserError, match="does not exist"):
+        train_cmd.run(_args(["--data", str(tmp_path / "nothing"), "--out", str(tmp_path / "o")]))
+    _write_shards(tmp_path / "few", n=10)
+    with pytest.raises(UserError, match="at least"):
+        train_cmd.run(_args(["--data", str(tmp_path / "few"), "--out", str(tmp_path / "o")]))
+    (tmp_path / "cfg.yaml").write_text("train:\n  learning_rate: 0.1\n")
+    with pytest.raises(UserError, match="learning_rate"):
+        train_cmd.run(_args(["--data", str(tmp_path / "few"), "--out", str(tmp_path / "o"),
+                             "--config", str(tmp_path / "cfg.yaml")]))
