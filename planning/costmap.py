@@ -1,0 +1,248 @@
+"""A planning costmap built from traversability layers (tau).
+
+Conventions (the same as ``traversability/footprints.py``): arrays are indexed ``[ix, iy]``
+with shape ``(nx, ny)``; ``origin_xy`` is the odom position of the lower corner of cell
+(0, 0); cell (ix, iy) spans ``origin + [ix, ix + 1) * resolution_m`` along x and likewise
+along y.
+
+Cell costs are normalised to [0, 1] (SMAC's ``cell cost / 252``): ``1 - tau`` on known
+cells, ``CostmapConfig.unknown_cost`` where tau is NaN (unknown is traversable, never
+"safe"), and lethal where tau is below ``lethal_tau``, where the optional ``lethal`` mask is
+set, or off the map. The robot's footprint (the Go2's body, about 0.70 x 0.31 m) is checked
+as an oriented rectangle: for each of ``footprint_bins`` heading bins the lethal mask is
+dilated by the cells the rectangle can cover over that bin, so a lookup per pose answers
+"does the footprint touch a lethal cell or leave the world" (conservatively).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from planning._config import check_positive, config_from_dict
+
+
+@dataclass(frozen=True)
+class CostmapConfig:
+    """How tau becomes cost, and the footprint checked against lethal cells."""
+
+    unknown_cost: float = 0.5          #: normalised cost of unknown (NaN) cells
+    lethal_tau: float = 0.05           #: tau strictly below this is lethal
+    use_footprint: bool = True         #: False: check the centre cell only (a point robot)
+    footprint_length_m: float = 0.70   #: along the base's x axis
+    footprint_width_m: float = 0.31    #: along the base's y axis
+    footprint_padding_m: float = 0.0   #: added on every side
+    footprint_bins: int = 32           #: heading bins for the oriented-rectangle check
+    #: each cell takes the highest cost within this radius (0: SMAC's centre-cell cost); e.g. 0.2 m
+    #: keeps a Go2's feet (about 0.19 m either side of the centre line) off costly ground
+    cost_inflation_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.unknown_cost <= 1.0:
+            raise ValueError(f"CostmapConfig.unknown_cost must lie in [0, 1], got {self.unknown_cost}")
+        if not 0.0 <= self.lethal_tau <= 1.0:
+            raise ValueError(f"CostmapConfig.lethal_tau must lie in [0, 1], got {self.lethal_tau}")
+        check_positive("CostmapConfig", footprint_length_m=self.footprint_length_m,
+                       footprint_width_m=self.footprint_width_m)
+        if self.footprint_padding_m < 0:
+            raise ValueError(f"CostmapConfig.footprint_padding_m must be >= 0, got {self.footprint_padding_m}")
+        if not self.cost_inflation_m >= 0:
+            raise ValueError(f"CostmapConfig.cost_inflation_m must be >= 0, got {self.cost_inflation_m}")
+        if int(self.footprint_bins) != self.footprint_bins or self.footprint_bins < 1:
+            raise ValueError(f"CostmapConfig.footprint_bins must be a positive integer, got {self.footprint_bins}")
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any] | None) -> "CostmapConfig":
+        """Build from a mapping; unknown keys are refused by name."""
+        return config_from_dict(cls, data)
+
+
+class Costmap:
+    """Normalised cell costs in [0, 1] and a lethal mask, both ``(nx, ny)`` indexed ``[ix, iy]``."""
+
+    def __init__(self, cost: np.ndarray, lethal: np.ndarray, origin_xy: Any, resolution_m: float,
+                 config: CostmapConfig | None = None) -> None:
+        cost = np.asarray(cost, dtype=np.float64)
+        lethal = np.asarray(lethal, dtype=bool)
+        if cost.ndim != 2 or cost.shape[0] < 1 or cost.shape[1] < 1:
+            raise ValueError(f"cost must be a non-empty 2-D array (nx, ny), got shape {cost.shape}")
+        if lethal.shape != cost.shape:
+            raise ValueError(f"lethal mask has shape {lethal.shape}, cost has {cost.shape}")
+        if not np.all(np.isfinite(cost[~lethal])) or np.any((cost[~lethal] < 0) | (cost[~lethal] > 1)):
+            raise ValueError("cost of non-lethal cells must be finite and lie in [0, 1]")
+        origin = np.asarray(origin_xy, dtype=np.float64).reshape(-1)
+        if origin.shape != (2,) or not np.all(np.isfinite(origin)):
+            raise ValueError(f"origin_xy must be two finite numbers, got {origin_xy!r}")
+        check_positive("Costmap", resolution_m=float(resolution_m))
+        self.cost = cost.copy()
+        self.cost[lethal] = 1.0
+        self.cost.setflags(write=False)
+        self.lethal = lethal.copy()
+        self.lethal.setflags(write=False)
+        self.origin_xy = origin
+        self.resolution_m = float(resolution_m)
+        self.config = config or CostmapConfig()
+        self._stacks: dict[int, np.ndarray] = {}
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_tau(cls, tau: np.ndarray, origin_xy: Any, resolution_m: float,
+                 config: CostmapConfig | None = None, lethal: np.ndarray | None = None) -> "Costmap":
+        """Costmap from a tau layer ``(nx, ny)`` (NaN = unknown) and an optional lethal mask."""
+        config = config or CostmapConfig()
+        tau = np.asarray(tau, dtype=np.float64)
+        if tau.ndim != 2:
+            raise ValueError(f"tau must be a 2-D array indexed [ix, iy], got shape {tau.shape}")
+        known = np.isfinite(tau)
+        if np.any(known & ((tau < 0) | (tau > 1))):
+            raise ValueError("tau must lie in [0, 1] (NaN marks unknown cells)")
+        cost = np.where(known, 1.0 - np.where(known, tau, 0.0), config.unknown_cost)
+        dead = known & (tau < config.lethal_tau)
+        if lethal is not None:
+            lethal = np.asarray(lethal, dtype=bool)
+            if lethal.shape != tau.shape:
+                raise ValueError(f"lethal mask has shape {lethal.shape}, tau has {tau.shape}")
+            dead = dead | lethal
+        if config.cost_inflation_m > 0:
+            from scipy import ndimage
+
+            r = int(math.floor(config.cost_inflation_m / resolution_m + 1e-9))
+            if r > 0:
+                u = np.arange(-r, r + 1)
+                disc = (u[:, None] ** 2 + u[None, :] ** 2) <= r * r
+                cost = ndimage.maximum_filter(np.where(dead, 0.0, cost), footprint=disc, mode="nearest")
+        return cls(cost, dead, origin_xy, resolution_m, config)
+
+    @classmethod
+    def load_npz(cls, path: str | os.PathLike, config: CostmapConfig | None = None) -> "Costmap":
+        """Read ``tau``, ``origin_xy``, ``resolution_m`` (and optional ``lethal``) from an npz file."""
+        with np.load(path) as data:
+            missing = [k for k in ("tau", "origin_xy", "resolution_m") if k not in data.files]
+            if missing:
+                raise ValueError(f"{os.fspath(path)}: missing key(s) {missing}; found {sorted(data.files)}")
+            lethal = data["lethal"] if "lethal" in data.files else None
+            return cls.from_tau(data["tau"], data["origin_xy"], float(data["resolution_m"]), config, lethal)
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(nx, ny)``."""
+        return self.cost.shape  # type: ignore[return-value]
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """``(x0, x1, y0, y1)`` of the map in odom."""
+        nx, ny = self.shape
+        x0, y0 = self.origin_xy
+        return x0, x0 + nx * self.resolution_m, y0, y0 + ny * self.resolution_m
+
+    def world_to_cell(self, x: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Cell indices (floor) of odom points; may lie outside the map."""
+        ix = np.floor((np.asarray(x, dtype=np.float64) - self.origin_xy[0]) / self.resolution_m).astype(np.int64)
+        iy = np.floor((np.asarray(y, dtype=np.float64) - self.origin_xy[1]) / self.resolution_m).astype(np.int64)
+        return ix, iy
+
+    def cell_center(self, ix: Any, iy: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Odom coordinates of cell centres."""
+        r = self.resolution_m
+        return (self.origin_xy[0] + (np.asarray(ix) + 0.5) * r, self.origin_xy[1] + (np.asarray(iy) + 0.5) * r)
+
+    def in_bounds(self, x: Any, y: Any) -> np.ndarray:
+        """True where an odom point lies on the map."""
+        ix, iy = self.world_to_cell(x, y)
+        return (ix >= 0) & (iy >= 0) & (ix < self.shape[0]) & (iy < self.shape[1])
+
+    def cost_at(self, x: Any, y: Any) -> np.ndarray:
+        """Normalised cost of the cells under odom points; ``inf`` where lethal or off the map."""
+        ix, iy = self.world_to_cell(x, y)
+        ok = (ix >= 0) & (iy >= 0) & (ix < self.shape[0]) & (iy < self.shape[1])
+        cx, cy = np.where(ok, ix, 0), np.where(ok, iy, 0)
+        out = np.where(self.lethal[cx, cy], np.inf, self.cost[cx, cy])
+        return np.where(ok, out, np.inf)
+
+    # ------------------------------------------------------------------ footprint
+    def footprint_bin(self, yaw: Any) -> np.ndarray:
+        """Footprint heading bin of yaw angles (bin b is centred on ``2 pi b / bins``)."""
+        n = self.config.footprint_bins
+        return (np.round(np.asarray(yaw, dtype=np.float64) / (2 * math.pi) * n).astype(np.int64)) % n
+
+    def footprint_offsets(self, bin_index: int) -> tuple[np.ndarray, np.ndarray]:
+        """Cell offsets a footprint centred in a cell can touch over heading bin ``bin_index``.
+
+        The rectangle is grown by half a cell on every side (the pose may lie anywhere in its
+        cell) and swept over the bin's yaw span, so the check errs on the safe side.
+        """
+        cfg, r = self.config, self.resolution_m
+        if not cfg.use_footprint:
+            return np.zeros(1, np.int64), np.zeros(1, np.int64)
+        half_l = cfg.footprint_length_m / 2 + cfg.footprint_padding_m + r / 2
+        half_w = cfg.footprint_width_m / 2 + cfg.footprint_padding_m + r / 2
+        step = r / 3.0
+        u = np.linspace(-half_l, half_l, max(2, int(math.ceil(2 * half_l / step)) + 1))
+        v = np.linspace(-half_w, half_w, max(2, int(math.ceil(2 * half_w / step)) + 1))
+        uu, vv = (a.reshape(-1) for a in np.meshgrid(u, v, indexing="ij"))
+        width = 2 * math.pi / cfg.footprint_bins
+        centre = bin_index * width
+        cells = set()
+        for yaw in np.linspace(centre - width / 2, centre + width / 2, 5):
+            c, s = math.cos(yaw), math.sin(yaw)
+            px, py = c * uu - s * vv, s * uu + c * vv
+            # offsets from the centre of the cell holding the pose
+            dx = np.floor(px / r + 0.5).astype(np.int64)
+            dy = np.floor(py / r + 0.5).astype(np.int64)
+            cells.update(zip(dx.tolist(), dy.tolist()))
+        arr = np.array(sorted(cells), dtype=np.int64)
+        return arr[:, 0], arr[:, 1]
+
+    def footprint_lethal_stack(self, pad: int = 0) -> np.ndarray:
+        """``(bins, nx + 2 pad, ny + 2 pad)`` bool: the footprint at a cell and bin hits lethal or leaves the map.
+
+        Cell (ix, iy) of the map is at ``[b, ix + pad, iy + pad]``; the padding ring is lethal.
+        """
+        if pad < 0:
+            raise ValueError(f"pad must be >= 0, got {pad}")
+        if pad in self._stacks:
+            return self._stacks[pad]
+        offsets = [self.footprint_offsets(b) for b in range(self.config.footprint_bins)]
+        nx, ny = self.shape
+        out = np.zeros((len(offsets), nx + 2 * pad, ny + 2 * pad), dtype=bool)
+        ix = np.arange(nx + 2 * pad) - pad
+        iy = np.arange(ny + 2 * pad) - pad
+        lx, ly = np.nonzero(self.lethal)
+        for b, (dx, dy) in enumerate(offsets):
+            # the map is a rectangle, so the footprint leaves it exactly when its offset box does
+            out[b] |= ((ix + dx.min() < 0) | (ix + dx.max() >= nx))[:, None]
+            out[b] |= ((iy + dy.min() < 0) | (iy + dy.max() >= ny))[None, :]
+            if len(lx) == 0:
+                continue
+            if len(lx) * len(dx) <= 4_000_000:
+                # lethal at c if c + k is lethal for some offset k: mark every l - k
+                cx = (lx[:, None] - dx[None, :] + pad).reshape(-1)
+                cy = (ly[:, None] - dy[None, :] + pad).reshape(-1)
+                keep = (cx >= 0) & (cy >= 0) & (cx < nx + 2 * pad) & (cy < ny + 2 * pad)
+                out[b, cx[keep], cy[keep]] = True
+            else:
+                from scipy import ndimage
+
+                reach = int(max(np.abs(dx).max(), np.abs(dy).max()))
+                structure = np.zeros((2 * reach + 1, 2 * reach + 1), dtype=bool)
+                structure[reach - dx, reach - dy] = True  # reflected kernel
+                big = np.pad(self.lethal, pad + reach + 1)
+                m = reach + 1
+                out[b] |= ndimage.binary_dilation(big, structure=structure)[m: m + nx + 2 * pad, m: m + ny + 2 * pad]
+        out.setflags(write=False)
+        self._stacks[pad] = out
+        return out
+
+    def pose_lethal(self, x: Any, y: Any, yaw: Any) -> np.ndarray:
+        """True where the footprint at an odom pose touches a lethal cell or leaves the map."""
+        stack = self.footprint_lethal_stack(0)
+        ix, iy = self.world_to_cell(x, y)
+        ok = (ix >= 0) & (iy >= 0) & (ix < self.shape[0]) & (iy < self.shape[1])
+        b = self.footprint_bin(yaw)
+        b, ix, iy = np.broadcast_arrays(b, np.where(ok, ix, 0), np.where(ok, iy, 0))
+        return np.where(ok, stack[b, ix, iy], True)

@@ -1,0 +1,377 @@
+"""A state-lattice A* in the manner of Nav2's SMAC State Lattice planner.
+
+States are (cell, heading index); a state's pose is its cell centre and the heading's
+angle. Expanding a state applies the primitives of its heading. A primitive's cost uses
+the maximum normalised cell cost ``n`` under its (densified) poses, and any pose whose
+footprint touches a lethal cell or leaves the map invalidates it. With ``L`` the primitive's
+length in cells (SMAC's traversal cost, ``node_lattice.cpp``):
+
+* rotation in place: ``rotation_penalty (1 + cost_penalty n)``;
+* otherwise ``raw = L ((1 - retrospective_penalty) + cost_penalty n)``; straight: ``raw``;
+  turn in the parent's direction, or after a straight move or sideways move: ``raw *
+  non_straight_penalty``; turn against the parent's: ``raw * (non_straight_penalty +
+  change_penalty)``; sideways (omni): ``raw * non_straight_penalty``.
+
+(SMAC decides "same direction" from the primitives' ``left_turn`` flags, so a right turn
+after a straight move pays the change penalty there; here no turn follows a straight one
+"against" it. The change penalty makes costs depend on the parent, as in SMAC.)
+
+Costs are in cells; :attr:`PlanResult.cost` is reported in metres (cells x resolution).
+The heuristic is ``max(obstacle, distance)`` (see :mod:`planning.heuristics`). An analytic
+expansion (an OMPL Dubins / SE2 curve to the exact goal pose, checked against the footprint
+and ``analytic_expansion_max_cost``) is tried on the first expansion and then every
+``max(ratio, h / ratio)`` expansions once the goal is within
+``analytic_expansion_max_length_m``. Otherwise the search ends when it pops a state within
+``goal_tolerance_m`` of the goal cell whose heading is within
+``goal_heading_tolerance_bins`` of the goal's; start and goal are snapped to their cells
+and nearest headings, and the returned poses begin with the exact start pose.
+
+Building a :class:`LatticePlanner` precomputes the footprint stack for its costmap
+(~40 ms for 300 x 200 cells); build a new one when the map changes.
+
+Speed: per heading the primitives' sample cells are precomputed as flat offsets into a
+padded ``(footprint bins, nx, ny)`` cost stack whose lethal entries are ``inf``, so one
+numpy gather and one ``maximum.reduceat`` cost all of a state's primitives; OMPL is
+called only for the distance heuristic (once per generated state near the goal) and for
+analytic expansions.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from planning._config import config_from_dict
+from planning.costmap import Costmap
+from planning.heuristics import DistanceHeuristic, obstacle_heuristic
+from planning.primitives import MotionPrimitives, Primitive
+
+
+class PlanningError(ValueError):
+    """The request cannot be planned at all (start or goal lethal or off the map)."""
+
+
+@dataclass(frozen=True)
+class LatticeConfig:
+    """Search settings; the defaults are SMAC State Lattice's (except where noted)."""
+
+    goal_tolerance_m: float = 0.25
+    goal_heading_tolerance_bins: int = 0
+    max_iterations: int = 1_000_000
+    max_planning_time_s: float = 5.0
+    change_penalty: float = 0.05
+    non_straight_penalty: float = 1.05
+    cost_penalty: float = 2.0
+    retrospective_penalty: float = 0.015
+    rotation_penalty: float = 5.0
+    use_analytic_expansion: bool = True
+    analytic_expansion_ratio: float = 3.5
+    analytic_expansion_max_length_m: float = 3.0
+    analytic_expansion_max_cost: float = 200.0 / 252.0   #: normalised (SMAC: 200 of 252)
+    use_obstacle_heuristic: bool = True
+    #: SMAC downsamples by 2 by default; here the full-resolution grid is the default because
+    #: its tighter estimate saves more Python expansions than the Dijkstra costs (paper_sim,
+    #: 15 m: 533 vs 3913 expansions, 27 vs 73 ms)
+    downsample_obstacle_heuristic: bool = False
+    distance_heuristic: str = "auto"   #: auto (Dubins; SE2 for omni), dubins, reeds_shepp, se2, none
+    distance_heuristic_radius_m: float = 10.0  #: beyond it the Euclidean lower bound is used
+    sample_spacing_cells: float = 0.5  #: primitives are densified to this spacing for checks
+
+    def __post_init__(self) -> None:
+        for name in ("goal_tolerance_m", "change_penalty", "cost_penalty", "retrospective_penalty",
+                     "rotation_penalty", "analytic_expansion_max_length_m", "distance_heuristic_radius_m"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"LatticeConfig.{name} must be >= 0, got {getattr(self, name)}")
+        if self.non_straight_penalty < 1.0:
+            raise ValueError(f"LatticeConfig.non_straight_penalty must be >= 1, got {self.non_straight_penalty}")
+        if not 0 <= self.retrospective_penalty < 1:
+            raise ValueError("LatticeConfig.retrospective_penalty must lie in [0, 1)")
+        tol = self.goal_heading_tolerance_bins
+        if int(tol) != tol or tol < 0:
+            raise ValueError("LatticeConfig.goal_heading_tolerance_bins must be a non-negative integer")
+        if self.max_iterations < 1 or not self.max_planning_time_s > 0:
+            raise ValueError("LatticeConfig.max_iterations and max_planning_time_s must be positive")
+        if self.distance_heuristic not in ("auto", "dubins", "reeds_shepp", "se2", "none"):
+            raise ValueError(f"LatticeConfig.distance_heuristic {self.distance_heuristic!r} is not one of "
+                             "auto, dubins, reeds_shepp, se2, none")
+        if not 0 < self.sample_spacing_cells <= 1:
+            raise ValueError("LatticeConfig.sample_spacing_cells must lie in (0, 1]")
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any] | None) -> "LatticeConfig":
+        """Build from a mapping; unknown keys are refused by name."""
+        return config_from_dict(cls, data)
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """Outcome of one planning request."""
+
+    status: str                 #: "found", "not_found" or "timed_out"
+    reason: str
+    poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  #: (N, 3) x, y, yaw
+    cost: float = math.inf      #: search cost in metres (cells x resolution)
+    length_m: float = 0.0
+    expansions: int = 0
+    plan_ms: float = 0.0
+
+    @property
+    def found(self) -> bool:
+        """True when a path was found."""
+        return self.status == "found"
+
+
+def densify(prim: Primitive, start_yaw: float, resolution_m: float, spacing_cells: float) -> np.ndarray:
+    """The primitive's relative poses, linearly refined so consecutive poses are <= spacing apart."""
+    pts = np.vstack([[0.0, 0.0, start_yaw], prim.poses])
+    out = []
+    for a, b in zip(pts[:-1], pts[1:]):
+        d = math.hypot(b[0] - a[0], b[1] - a[1]) / resolution_m
+        k = max(1, int(math.ceil(d / spacing_cells - 1e-9)))
+        dyaw = math.atan2(math.sin(b[2] - a[2]), math.cos(b[2] - a[2]))
+        for i in range(1, k + 1):
+            t = i / k
+            out.append((a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * dyaw))
+    out[-1] = tuple(prim.poses[-1])
+    return np.asarray(out)
+
+
+def path_length(poses: np.ndarray) -> float:
+    """Planar length of a pose sequence."""
+    p = np.asarray(poses)
+    return float(np.sum(np.hypot(np.diff(p[:, 0]), np.diff(p[:, 1])))) if len(p) > 1 else 0.0
+
+
+class LatticePlanner:
+    """State-lattice A* over a :class:`Costmap` with a :class:`MotionPrimitives` set."""
+
+    def __init__(self, costmap: Costmap, primitives: MotionPrimitives, config: LatticeConfig | None = None) -> None:
+        primitives.check_resolution(costmap.resolution_m)
+        self.costmap, self.primitives = costmap, primitives
+        self.config = cfg = config or LatticeConfig()
+        self.H = primitives.num_headings
+        res = costmap.resolution_m
+        self._dense = [[densify(p, primitives.heading_angles[h], res, cfg.sample_spacing_cells)
+                        for p in primitives.for_heading(h)]
+                       for h in range(self.H)]
+        self._prims = [primitives.for_heading(h) for h in range(self.H)]
+        reach = max(int(np.max(np.abs(np.floor(d[:, :2] / res + 0.5)))) for ds in self._dense for d in ds)
+        self.pad = pad = reach + 1
+        stack = costmap.footprint_lethal_stack(pad)
+        cpad = np.pad(costmap.cost, pad, constant_values=np.inf)
+        cpad = np.where(np.pad(costmap.lethal, pad, constant_values=True), np.inf, cpad)
+        self._cf = np.where(stack, np.inf, cpad[None]).reshape(-1)
+        nb, nxp, nyp = stack.shape
+        self._nyp, plane = nyp, nxp * nyp
+        self._blocked = stack.all(axis=0)[pad:pad + costmap.shape[0], pad:pad + costmap.shape[1]]
+        self._tables = []
+        a, cp = 1.0 - cfg.retrospective_penalty, cfg.cost_penalty
+        for h in range(self.H):
+            offs, starts = [], []
+            for d in self._dense[h]:
+                o = np.floor(d[:, :2] / res + 0.5).astype(np.int64)
+                b = costmap.footprint_bin(d[:, 2])
+                flat = np.unique(b * plane + o[:, 0] * nyp + o[:, 1])
+                starts.append(sum(len(x) for x in offs))
+                offs.append(flat)
+            prims = self._prims[h]
+            lc = np.array([p.length_m / res for p in prims])
+            rot = np.array([p.kind == "rotate" for p in prims])
+            turn = np.array([p.turn if p.kind in ("turn", "rotate") else 0 for p in prims])
+            fac = {}
+            for parent in (-1, 0, 1):
+                f = np.ones(len(prims))
+                f[turn != 0] = cfg.non_straight_penalty
+                f[(turn != 0) & (parent != 0) & (turn != parent)] += cfg.change_penalty
+                f[np.array([p.kind == "lateral" for p in prims])] = cfg.non_straight_penalty
+                f[rot] = 1.0
+                fac[parent] = f
+            self._tables.append(dict(
+                offs=np.concatenate(offs), starts=np.array(starts, np.int64), lc=lc, rot=rot, fac=fac,
+                a_lc=a * lc, cp_lc=cp * np.where(rot, 1.0, lc), turn=turn.tolist(),  # no 0 * inf
+                dx=[p.end_cell[0] for p in prims], dy=[p.end_cell[1] for p in prims],
+                hj=[p.end_heading for p in prims]))
+        model = cfg.distance_heuristic
+        if model == "auto":
+            model = "se2" if primitives.motion_model == "omni" else "dubins"
+        self._dist = None if model == "none" else DistanceHeuristic(model, primitives.turning_radius_m)
+        curve = model if model != "none" else ("se2" if primitives.motion_model == "omni" else "dubins")
+        self._curve = self._dist if self._dist is not None else DistanceHeuristic(curve, primitives.turning_radius_m)
+
+    # ------------------------------------------------------------------ helpers
+    def _check_pose(self, name: str, pose: np.ndarray) -> None:
+        cm = self.costmap
+        if pose.shape != (3,) or not np.all(np.isfinite(pose)):
+            raise PlanningError(f"{name} must be three finite numbers x, y, yaw; got {pose.tolist()}")
+        if not bool(cm.in_bounds(pose[0], pose[1])):
+            x0, x1, y0, y1 = cm.extent
+            raise PlanningError(f"{name} ({pose[0]:.2f}, {pose[1]:.2f}) is off the map "
+                                f"[{x0:.2f}, {x1:.2f}] x [{y0:.2f}, {y1:.2f}]")
+        if bool(cm.pose_lethal(pose[0], pose[1], pose[2])):
+            raise PlanningError(f"{name} ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}) is in collision: the "
+                                "footprint touches a lethal cell or the map's edge")
+
+    def state_pose(self, ix: int, iy: int, h: int) -> tuple[float, float, float]:
+        """Pose of lattice state (ix, iy, heading index)."""
+        x, y = self.costmap.cell_center(ix, iy)
+        return float(x), float(y), float(self.primitives.heading_angles[h])
+
+    def successors(self, ix: int, iy: int, h: int, parent_turn: int = 0) -> list[tuple[int, int, int, float, int, int]]:
+        """Valid moves from a state: ``(ix', iy', h', cost_cells, turn, primitive index)``."""
+        t = self._tables[h]
+        base = (ix + self.pad) * self._nyp + (iy + self.pad)
+        m = np.maximum.reduceat(self._cf[t["offs"] + base], t["starts"])
+        c = np.where(t["rot"], self.config.rotation_penalty * (1.0 + self.config.cost_penalty * m),
+                     t["a_lc"] + t["cp_lc"] * m) * t["fac"][parent_turn]
+        out = []
+        for k, ck in enumerate(c.tolist()):
+            if ck != math.inf:
+                out.append((ix + t["dx"][k], iy + t["dy"][k], t["hj"][k], ck, t["turn"][k], k))
+        return out
+
+    def _analytic(self, pose: tuple[float, float, float], goal: np.ndarray) -> tuple[np.ndarray, float] | None:
+        cfg, cm = self.config, self.costmap
+        length = self._curve.distance(pose, goal)
+        if length > cfg.analytic_expansion_max_length_m:
+            return None
+        pts = self._curve.interpolate(pose, goal, cfg.sample_spacing_cells * cm.resolution_m)
+        if np.any(cm.pose_lethal(pts[:, 0], pts[:, 1], pts[:, 2])):
+            return None
+        n = cm.cost_at(pts[:, 0], pts[:, 1])
+        if np.any(n > cfg.analytic_expansion_max_cost):
+            return None
+        seg = np.hypot(np.diff(np.r_[pose[0], pts[:, 0]]), np.diff(np.r_[pose[1], pts[:, 1]])) / cm.resolution_m
+        cost = float(np.sum(seg * ((1 - cfg.retrospective_penalty) + cfg.cost_penalty * n)))
+        curved = abs(math.atan2(math.sin(goal[2] - pose[2]), math.cos(goal[2] - pose[2]))) > 1e-6
+        return pts, cost * (cfg.non_straight_penalty if curved else 1.0)
+
+    # ------------------------------------------------------------------ search
+    def plan(self, start_xyyaw: Any, goal_xyyaw: Any) -> PlanResult:
+        """Plan from ``start`` to ``goal`` (x, y, yaw in odom); raises :class:`PlanningError` for bad poses."""
+        t0 = time.perf_counter()
+        cfg, cm, H, res = self.config, self.costmap, self.H, self.costmap.resolution_m
+        start = np.asarray(start_xyyaw, dtype=np.float64).reshape(-1)
+        goal = np.asarray(goal_xyyaw, dtype=np.float64).reshape(-1)
+        self._check_pose("start", start)
+        self._check_pose("goal", goal)
+        sx, sy = (int(v) for v in cm.world_to_cell(start[0], start[1]))
+        gx, gy = (int(v) for v in cm.world_to_cell(goal[0], goal[1]))
+        sh, gh = self.primitives.heading_index(start[2]), self.primitives.heading_index(goal[2])
+        goal_lat = self.state_pose(gx, gy, gh)
+        ny = cm.shape[1]
+        a = 1.0 - cfg.retrospective_penalty
+        if cfg.use_obstacle_heuristic:
+            hobs = obstacle_heuristic(cm.cost, self._blocked, (gx, gy), cfg.cost_penalty,
+                                      cfg.retrospective_penalty, cfg.downsample_obstacle_heuristic).reshape(-1)
+        else:
+            hobs = np.zeros(cm.shape[0] * ny)
+        angles = self.primitives.heading_angles
+        gxw, gyw = goal_lat[0], goal_lat[1]
+        rad2 = cfg.distance_heuristic_radius_m ** 2
+        dist = self._dist
+
+        def heuristic(ix: int, iy: int, h: int) -> float:
+            ho = hobs[ix * ny + iy]
+            x, y = cm.origin_xy[0] + (ix + 0.5) * res, cm.origin_xy[1] + (iy + 0.5) * res
+            d2 = (x - gxw) ** 2 + (y - gyw) ** 2
+            if dist is not None and d2 <= rad2:
+                hd = dist.distance((x, y, angles[h]), goal_lat)
+            else:
+                hd = math.sqrt(d2)
+            return max(ho, a * hd / res)
+
+        tol_cells2 = (cfg.goal_tolerance_m / res) ** 2
+        tol_h = cfg.goal_heading_tolerance_bins
+
+        def is_goal(ix: int, iy: int, h: int) -> bool:
+            dh = abs(h - gh) % H
+            return (ix - gx) ** 2 + (iy - gy) ** 2 <= tol_cells2 + 1e-9 and min(dh, H - dh) <= tol_h
+
+        def sid(ix: int, iy: int, h: int) -> int:
+            return (ix * ny + iy) * H + h
+
+        s0 = sid(sx, sy, sh)
+        h0 = heuristic(sx, sy, sh)
+        if not math.isfinite(h0):
+            return self._result(t0, "not_found",
+                                "no path: the 2-D obstacle heuristic finds the goal unreachable from the start", 0)
+        g = {s0: 0.0}
+        parent: dict[int, tuple[int, int, int]] = {}
+        turn_of = {s0: 0}
+        closed: set[int] = set()
+        heap = [(h0, s0, sx, sy, sh)]
+        iterations = 0
+        countdown = 0
+        while heap:
+            f, s, ix, iy, h = heapq.heappop(heap)
+            if s in closed:
+                continue
+            closed.add(s)
+            iterations += 1
+            gs = g[s]
+            if is_goal(ix, iy, h):
+                return self._finish(t0, start, s, None, gs, parent, iterations, "reached the goal lattice state")
+            if iterations >= cfg.max_iterations:
+                return self._result(t0, "not_found", f"iteration limit {cfg.max_iterations} reached", iterations)
+            if (iterations & 127) == 0 and time.perf_counter() - t0 > cfg.max_planning_time_s:
+                return self._result(t0, "timed_out", f"planning time limit {cfg.max_planning_time_s:g} s reached",
+                                    iterations)
+            if cfg.use_analytic_expansion:
+                countdown -= 1
+                if countdown <= 0:
+                    hnode = f - gs
+                    countdown = int(max(cfg.analytic_expansion_ratio, hnode / cfg.analytic_expansion_ratio))
+                    pose = self.state_pose(ix, iy, h)
+                    if math.hypot(pose[0] - goal[0], pose[1] - goal[1]) <= cfg.analytic_expansion_max_length_m:
+                        shot = self._analytic(pose, goal)
+                        if shot is not None:
+                            return self._finish(t0, start, s, shot[0], gs + shot[1], parent, iterations,
+                                                "analytic expansion to the goal")
+            for jx, jy, jh, c, turn, k in self.successors(ix, iy, h, turn_of[s]):
+                j = (jx * ny + jy) * H + jh
+                if j in closed:
+                    continue
+                gj = gs + c
+                if gj < g.get(j, math.inf):
+                    hj = heuristic(jx, jy, jh)
+                    if hj == math.inf:
+                        continue
+                    g[j] = gj
+                    parent[j] = (s, h, k)
+                    turn_of[j] = turn
+                    heapq.heappush(heap, (gj + hj, j, jx, jy, jh))
+        return self._result(t0, "not_found", "search space exhausted: no path to the goal", iterations)
+
+    def _result(self, t0: float, status: str, reason: str, iterations: int) -> PlanResult:
+        return PlanResult(status, reason, expansions=iterations, plan_ms=(time.perf_counter() - t0) * 1e3)
+
+    def _finish(self, t0: float, start: np.ndarray, s: int, tail: np.ndarray | None, cost: float,
+                parent: dict[int, tuple[int, int, int]], iterations: int, reason: str) -> PlanResult:
+        H, ny = self.H, self.costmap.shape[1]
+        chain = []
+        while s in parent:
+            ps, h, k = parent[s]
+            chain.append((ps, h, k))
+            s = ps
+        cell, h0 = divmod(s, H)
+        ix, iy = divmod(cell, ny)
+        poses = [np.asarray(self.state_pose(ix, iy, h0))]
+        for ps, h, k in reversed(chain):
+            pc, _ = divmod(ps, H)
+            px, py = divmod(pc, ny)
+            x, y, _ = self.state_pose(px, py, h)
+            rel = self._prims[h][k].poses
+            poses.append(np.column_stack([x + rel[:, 0], y + rel[:, 1], rel[:, 2]]))
+        if tail is not None:
+            poses.append(tail)
+        path = np.vstack(poses)
+        if np.hypot(*(path[0, :2] - start[:2])) > 1e-9 or abs(path[0, 2] - start[2]) > 1e-9:
+            path = np.vstack([start, path])
+        path[:, 2] = np.arctan2(np.sin(path[:, 2]), np.cos(path[:, 2]))
+        return PlanResult("found", reason, path, cost * self.costmap.resolution_m, path_length(path),
+                          iterations, (time.perf_counter() - t0) * 1e3)
