@@ -103,7 +103,7 @@ class AssociationHistory:
             hi = np.floor(xy[finite].reshape(-1, 2).max(axis=0) / res).astype(np.int64) + 1
             q, ix, iy = rasterize_quads(xy, lo * res, res, tuple((hi - lo + 1).tolist()))
             gx, gy = ix + lo[0], iy + lo[1]
-            centre = np.nanmean(xy, axis=1)
+            centre = xy.mean(axis=1)  # NaN rows belong to invalid patches, which cover no cell
             d2 = ((gx + 0.5) * res - centre[q, 0]) ** 2 + ((gy + 0.5) * res - centre[q, 1]) ** 2
             keys = _cell_key(gx, gy)
             order = np.lexsort((d2, keys))           # by key, nearest patch first

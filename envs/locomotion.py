@@ -1,0 +1,386 @@
+"""Velocity-tracking trot for the Go2: phase-clock gait, QP stance forces, PD swing.
+
+Commands (vx, vy, wz) are in the base's yaw-aligned frame, m/s and rad/s, and reach the
+controller through acceleration-limited ramps. Rates (defaults, 2 ms physics):
+
+* every physics step (500 Hz), the joint law tau = tau_ff + Kq (q_des - q) - Dq dq per
+  leg (3 x 3 gains), clamped to the effort limits by :class:`Go2Robot`;
+* every ``control_every`` steps (250 Hz), a control tick: state read, gait clock with
+  early/late touchdown (:mod:`envs.gait`, touchdown estimated from the commanded torques,
+  never from the simulator's contacts), Raibert landing points and swing curves
+  (:mod:`envs.swing`); swing legs get a Cartesian PD through J^T plus gravity
+  compensation, held until the next tick as the joint impedance Kq = J^T Kp J;
+* every ``qp_every`` ticks (125 Hz) and whenever the stance set changes, the stance
+  force QP (:mod:`envs.stance_qp`) on height, attitude, velocity and integrated
+  position/yaw; stance legs get tau_ff = -J^T R^T f.
+
+Base state is read from the simulator (no estimator). The QP assumes a fixed friction
+(0.4): on less friction the feet really slip.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from envs.gait import LATE, STANCE, GaitClock, GaitConfig
+from envs.kinematics import FOOT_RADIUS_M, HIP_OFFSET_X_M, LEG_SIGNS, go2_urdf_path, nominal_q
+from envs.robot import Go2Robot, RobotState
+from envs.stance_qp import StanceQPConfig, solve_stance_forces
+from envs.swing import raibert_landing_xy, swing_point
+
+log = logging.getLogger(__name__)
+G = 9.81
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Gains and limits of the trot controller (SI units; accelerations per unit error).
+
+    body_height_m: base origin above the ground estimate; foot_y_m: lateral foot
+    distance from the body axis; kp/kd_*: desired-acceleration gains (1/s^2, 1/s) of the
+    base on horizontal position/velocity, height, and attitude (roll, pitch, yaw);
+    max_pos_err_m, max_yaw_err_rad: clamps on the integrated command tracking error;
+    swing_kp, swing_kd: Cartesian swing gains, N/m and N s/m; raibert_gain_s,
+    max_foot_offset_m: landing point rule; max_cmd: |vx|, |vy|, |wz| limits; max_acc:
+    ramp limits, m/s^2 and rad/s^2; control_every: physics steps per control tick (the
+    joint law runs every step); qp_every: control ticks per stance QP solve;
+    contact_band_m: a touchdown is accepted only this close above the foot's ground
+    estimate; max_ground_step_m: largest change of a foot's ground estimate per step.
+    """
+
+    body_height_m: float = 0.30
+    foot_y_m: float = 0.142
+    kp_xy: float = 25.0
+    kd_xy: float = 12.0
+    kp_z: float = 150.0
+    kd_z: float = 20.0
+    kp_att: tuple[float, float, float] = (200.0, 200.0, 100.0)
+    kd_att: tuple[float, float, float] = (20.0, 20.0, 60.0)
+    max_pos_err_m: float = 0.05
+    max_yaw_err_rad: float = 0.15
+    swing_kp: float = 600.0
+    swing_kd: float = 15.0
+    raibert_gain_s: float = 0.05
+    max_foot_offset_m: float = 0.15
+    max_cmd: tuple[float, float, float] = (1.0, 0.5, 1.2)
+    max_acc: tuple[float, float, float] = (0.5, 0.5, 1.0)
+    control_every: int = 2
+    qp_every: int = 2
+    contact_band_m: float = 0.03
+    max_ground_step_m: float = 0.04
+    qp: StanceQPConfig = field(default_factory=StanceQPConfig)
+
+    def __post_init__(self) -> None:
+        if not 0.2 <= self.body_height_m <= 0.36:
+            raise ValueError(f"body_height_m must be in [0.2, 0.36] m, got {self.body_height_m}")
+        if self.control_every < 1:
+            raise ValueError(f"control_every must be >= 1, got {self.control_every}")
+        if self.qp_every < 1:
+            raise ValueError(f"qp_every must be >= 1, got {self.qp_every}")
+        if min(self.max_acc) <= 0:
+            raise ValueError(f"max_acc must be positive, got {self.max_acc}")
+
+
+def _rot_error(R_des: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """World-frame rotation vector (small-angle) taking R to R_des."""
+    E = R_des @ R.T
+    return 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+
+
+def _centroidal_inertia() -> tuple[np.ndarray, np.ndarray]:
+    """COM (base frame, m) and inertia about it (base axes, kg m^2) at the nominal stand."""
+    model = pin.buildModelFromUrdf(go2_urdf_path(), pin.JointModelFreeFlyer())
+    data = model.createData()
+    q = np.concatenate([np.zeros(6), [1.0], nominal_q()])
+    pin.ccrba(model, data, q, np.zeros(model.nv))
+    com = np.asarray(pin.centerOfMass(model, data, q)).copy()
+    return com, np.asarray(data.Ig.inertia).copy()
+
+
+class TrotController:
+    """Trot controller driving a :class:`Go2Robot`; one :meth:`step` = one physics step.
+
+    Public state: ``command`` (set) and ``ramped`` (tracked) velocity commands; ``state``,
+    the :class:`RobotState` of the last control tick; ``gait``, the :class:`GaitClock`
+    (``mode`` per leg, ``touchdown_event`` / ``liftoff_event`` of the last tick);
+    ``forces``, the last stance QP forces (world, N, on the feet); ``landing``, the swing
+    landing points (world, m). A zero command parks the gait in a four-foot stand.
+    """
+
+    def __init__(self, robot: Go2Robot, gait: GaitConfig = GaitConfig(),
+                 config: ControllerConfig = ControllerConfig()) -> None:
+        self.robot = robot
+        self.kin = robot.kin
+        self.config = config
+        self.gait = GaitClock(gait)
+        self.dt = robot.time_step_s
+        self.mass = robot.total_mass
+        self.com_b, self.inertia_b = _centroidal_inertia()
+        self._acc_step = np.asarray(config.max_acc) * (self.dt * config.control_every)
+        self._kp_att = np.asarray(config.kp_att, dtype=float)
+        self._kd_att = np.asarray(config.kd_att, dtype=float)
+        self.hips_b = np.array([[sx * HIP_OFFSET_X_M, sy * config.foot_y_m, 0.0] for sx, sy in LEG_SIGNS])
+        self._hips_xy = [(float(h[0]), float(h[1])) for h in self.hips_b]
+        self.reset()
+
+    # --- commands -------------------------------------------------------------------
+    def set_command(self, vx: float, vy: float, wz: float) -> None:
+        """Target base velocity: vx, vy (m/s, yaw-aligned base frame), wz (rad/s); clipped."""
+        if not all(math.isfinite(v) for v in (vx, vy, wz)):
+            raise ValueError(f"command must be finite, got {(vx, vy, wz)}")
+        lim = self.config.max_cmd
+        self.command = np.array([np.clip(vx, -lim[0], lim[0]), np.clip(vy, -lim[1], lim[1]),
+                                 np.clip(wz, -lim[2], lim[2])], dtype=float)
+
+    def reset(self) -> None:
+        """Forget targets and gait state; call after :meth:`Go2Robot.reset`."""
+        self.gait.reset()
+        self.command = np.zeros(3)
+        self.ramped = np.zeros(3)
+        s = self.robot.read_state()
+        self.state = s
+        self.p_des = s.base_pos[:2].copy()
+        self.yaw_des = float(s.rpy[2])
+        self.ground_z = s.foot_pos[:, 2] - FOOT_RADIUS_M
+        self.liftoff_pos = s.foot_pos.copy()
+        self.landing = s.foot_pos.copy()
+        self.forces = np.zeros((4, 3))
+        self._qp_count = 0
+        self._last_stance = np.ones(4, dtype=bool)
+        self._g_tau = self.kin.gravity_torques(s.q, s.base_quat)
+        self._step_count = 0
+        self._tau_ff = np.zeros((4, 3))
+        self._Kq = np.zeros((4, 3, 3))
+        self._Dq = np.zeros((4, 3, 3))
+        self._q_des = s.q.copy()
+
+    @property
+    def stance_mask(self) -> np.ndarray:
+        """(4,) bool: legs the controller treats as in stance now."""
+        return self.gait.mode == STANCE
+
+    def planned_stance(self) -> np.ndarray:
+        """(4,) bool: the gait clock's planned stance."""
+        return self.gait.planned_stance()
+
+    def phases(self) -> np.ndarray:
+        """(4,) gait phases in [0, 1)."""
+        return self.gait.phases()
+
+    # --- one step -----------------------------------------------------------------------
+    def _contact_estimate(self, s: RobotState) -> np.ndarray:
+        """(4,) upward foot force (world z, N) estimated from the commanded torques."""
+        rhs = (self._g_tau - s.tau).reshape(4, 3, 1)
+        try:
+            f_b = np.linalg.solve(s.foot_jacobians_base.transpose(0, 2, 1), rhs)[:, :, 0]
+        except np.linalg.LinAlgError:
+            return np.zeros(4)
+        return f_b @ s.rot[2]
+
+    def step(self) -> RobotState | None:
+        """One physics step: a control tick every ``control_every`` steps, then the joint law.
+
+        The joint law tau = tau_ff + Kq (q_des - q) - Dq dq (per leg, 3 x 3 gains) runs
+        every step; returns the state read at a control tick, else None.
+        """
+        s = None
+        if self._step_count % self.config.control_every == 0:
+            s = self.robot.read_state()
+            self.state = s
+            self._control_tick(s)
+            q, dq = s.q, s.dq
+        else:
+            q, dq = self.robot.read_joints()
+        self._step_count += 1
+        e = (self._q_des - q).reshape(4, 3, 1)
+        tau = self._tau_ff + ((self._Kq @ e) - (self._Dq @ dq.reshape(4, 3, 1)))[:, :, 0]
+        self.robot.apply_torques(tau.reshape(12))
+        self.robot.step_simulation()
+        return s
+
+    def _control_tick(self, s: RobotState) -> None:
+        """Gait, stance QP and swing targets; sets the joint law's terms."""
+        c = self.config
+        gcfg = self.gait.config
+        dt = self.dt * c.control_every
+        self.ramped += np.minimum(np.maximum(self.command - self.ramped, -self._acc_step), self._acc_step)
+        vx, vy, wz = self.ramped.tolist()
+        walking = bool(np.abs(self.command).max() > 1e-3 or max(abs(vx), abs(vy), abs(wz)) > 1e-3)
+        self._g_tau = g_tau = self.kin.gravity_torques(s.q, s.base_quat)
+        fz_est = self._contact_estimate(s)
+        # touchdown: the legs feel the ground push, near where the ground is expected
+        near_ground = s.foot_pos[:, 2] - FOOT_RADIUS_M - self.ground_z < c.contact_band_m
+        gait = self.gait
+        gait.advance(dt, (fz_est > gcfg.contact_force_n) & near_ground, walking)
+        mode = gait.mode
+        stance = mode == STANCE
+        if gait.touchdown_event.any():
+            td = gait.touchdown_event
+            z = s.foot_pos[td, 2] - FOOT_RADIUS_M
+            self.ground_z[td] = np.clip(z, self.ground_z[td] - c.max_ground_step_m,
+                                        self.ground_z[td] + c.max_ground_step_m)
+        if gait.liftoff_event.any():
+            lo = gait.liftoff_event
+            self.liftoff_pos[lo] = s.foot_pos[lo]
+
+        R = s.rot
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        v_des = np.array([cy * vx - sy * vy, sy * vx + cy * vy, 0.0])
+        w_des = np.array([0.0, 0.0, wz])
+        # integrated command targets, clamped near the measured pose
+        self.p_des += v_des[:2] * dt
+        err = self.p_des - s.base_pos[:2]
+        n = math.hypot(err[0], err[1])
+        if n > c.max_pos_err_m:
+            err = err * (c.max_pos_err_m / n)
+            self.p_des = s.base_pos[:2] + err
+        self.yaw_des += wz * dt
+        e_yaw = (self.yaw_des - yaw + math.pi) % (2 * math.pi) - math.pi
+        e_yaw = min(max(e_yaw, -c.max_yaw_err_rad), c.max_yaw_err_rad)
+        self.yaw_des = yaw + e_yaw
+
+        J = s.foot_jacobians_base
+        JT = J.transpose(0, 2, 1)
+        # --- stance: QP forces, tau = -J^T R^T f ---
+        if stance.any():
+            if self._qp_count % c.qp_every == 0 or np.any(stance != self._last_stance):
+                com_w = s.base_pos + R @ self.com_b
+                z_des = float(self.ground_z.mean()) + c.body_height_m
+                v = s.base_lin_vel
+                a_des = np.array([c.kp_xy * err[0] + c.kd_xy * (v_des[0] - v[0]),
+                                  c.kp_xy * err[1] + c.kd_xy * (v_des[1] - v[1]),
+                                  c.kp_z * (z_des - s.base_pos[2]) - c.kd_z * v[2] + G])
+                cd, sd = math.cos(yaw + e_yaw), math.sin(yaw + e_yaw)
+                R_des = np.array([[cd, -sd, 0.0], [sd, cd, 0.0], [0.0, 0.0, 1.0]])
+                alpha = self._kp_att * _rot_error(R_des, R) + self._kd_att * (w_des - s.base_ang_vel)
+                wrench = np.concatenate([self.mass * a_des, R @ (self.inertia_b @ (R.T @ alpha))])
+                self.forces = solve_stance_forces(c.qp, stance, s.foot_pos - com_w, wrench)
+            self._qp_count += 1
+        self._tau_ff = -(JT @ (self.forces @ R)[:, :, None])[:, :, 0]
+        self._q_des = s.q
+        self._last_stance = stance
+        swing = ~stance
+        if not swing.any():
+            self._Kq = self._Dq = np.zeros((4, 3, 3))
+            return
+        # --- swing: Raibert landing points, swing curve, Cartesian PD through J^T + gravity ---
+        p_ref, v_ref = self._swing_references(s, mode, swing, cy, sy, v_des, wz)
+        # Cartesian PD through J^T, held as a joint impedance until the next tick:
+        # tau = g + J^T (Kp e_p + Kd v_ref,rel) + J^T Kp J (q_tick - q) - J^T Kd J dq
+        v_ref_rel = (v_ref - s.base_lin_vel - _cross(s.base_ang_vel, s.foot_pos - s.base_pos)) @ R
+        F_b = (c.swing_kp * (p_ref - s.foot_pos)) @ R + c.swing_kd * v_ref_rel
+        tau_sw = (JT @ F_b[:, :, None])[:, :, 0] + g_tau.reshape(4, 3)
+        sw = swing[:, None]
+        self._tau_ff = np.where(sw, tau_sw, self._tau_ff)
+        JTJ = (JT @ J) * sw[:, :, None]
+        self._Kq = c.swing_kp * JTJ
+        self._Dq = c.swing_kd * JTJ
+
+
+    def _swing_references(self, s: RobotState, mode: np.ndarray, swing: np.ndarray, cy: float,
+                          sy: float, v_des: np.ndarray, wz: float) -> tuple[np.ndarray, np.ndarray]:
+        """(4, 3) swing foot position and velocity references, world (zero on stance legs).
+
+        Landing points follow the Raibert rule until 85 % of the swing, then freeze; a LATE
+        leg keeps reaching down below its landing point.
+        """
+        c = self.config
+        gcfg = self.gait.config
+        gait = self.gait
+        t_sw = gcfg.swing_s
+        progress = gait.swing_progress().tolist()
+        R = s.rot.tolist()
+        bx, by, _ = s.base_pos.tolist()
+        vbx, vby, _ = s.base_lin_vel.tolist()
+        wx, wy, wzb = s.base_ang_vel.tolist()
+        vdx, vdy = float(v_des[0]), float(v_des[1])
+        p_ref = np.zeros((4, 3))
+        v_ref = np.zeros((4, 3))
+        for i in np.flatnonzero(swing).tolist():
+            u = progress[i]
+            land = self.landing[i]
+            if mode[i] == LATE:
+                depth = min(gcfg.late_descent_m_s * (gait.t_s - gait.late_since_s[i]), gcfg.late_max_depth_m)
+                p_ref[i] = (land[0], land[1], land[2] - depth)
+                v_ref[i] = (0.0, 0.0, -gcfg.late_descent_m_s)
+                continue
+            if u < 0.85:
+                hx, hy = self._hips_xy[i]
+                rx = R[0][0] * hx + R[0][1] * hy
+                ry = R[1][0] * hx + R[1][1] * hy
+                rz = R[2][0] * hx + R[2][1] * hy
+                v_hip = (vbx + wy * rz - wzb * ry, vby + wzb * rx - wx * rz)
+                v_hip_des = (vdx - wz * ry, vdy + wz * rx)
+                hip_xy = (bx + cy * hx - sy * hy, by + sy * hx + cy * hy)
+                lx, ly = raibert_landing_xy(hip_xy, v_hip, v_hip_des, (1.0 - u) * t_sw, gcfg.stance_s,
+                                            c.raibert_gain_s, c.max_foot_offset_m)
+                land[0], land[1] = lx, ly
+                land[2] = self.ground_z[i] + FOOT_RADIUS_M - 0.01
+            p, v = swing_point(u, self.liftoff_pos[i].tolist(), land.tolist(), gcfg.swing_height_m, t_sw)
+            p_ref[i] = p
+            v_ref[i] = v
+        return p_ref, v_ref
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of a (3,) vector ``a`` with each row of the (n, 3) array ``b``."""
+    out = np.empty(b.shape)
+    out[:, 0] = a[1] * b[:, 2] - a[2] * b[:, 1]
+    out[:, 1] = a[2] * b[:, 0] - a[0] * b[:, 2]
+    out[:, 2] = a[0] * b[:, 1] - a[1] * b[:, 0]
+    return out
+
+
+class Walker:
+    """Robot plus controller: steps the simulation and reports falls (never silently).
+
+    ``falls`` counts fall events (logged as warnings); ``fallen`` is True from a fall
+    until :meth:`reset`. The fall test (:meth:`Go2Robot.is_fallen`) runs every
+    ``fall_check_every`` control ticks (every 5 ticks = 50 Hz by default).
+    """
+
+    def __init__(self, robot: Go2Robot, controller: TrotController, fall_check_every: int = 5) -> None:
+        if fall_check_every < 1:
+            raise ValueError(f"fall_check_every must be >= 1, got {fall_check_every}")
+        self.robot = robot
+        self.controller = controller
+        self.fall_check_every = fall_check_every
+        self.falls = 0
+        self.fallen = False
+        self._ticks = 0
+
+    @property
+    def state(self) -> RobotState:
+        """The state read at the last control tick (before its torques were applied)."""
+        return self.controller.state
+
+    def set_command(self, vx: float, vy: float, wz: float) -> None:
+        """See :meth:`TrotController.set_command`."""
+        self.controller.set_command(vx, vy, wz)
+
+    def reset(self, x: float, y: float, yaw: float) -> RobotState:
+        """Put the robot at (x, y, yaw) on the ground, standing, and restart the gait."""
+        s = self.robot.reset(x, y, yaw)
+        self.controller.reset()
+        self.fallen = False
+        return s
+
+    def step(self, n: int = 1) -> bool:
+        """Advance ``n`` physics steps; returns False (and logs a warning) once fallen."""
+        for _ in range(n):
+            s = self.controller.step()
+            if s is None:
+                continue
+            self._ticks += 1
+            if self._ticks % self.fall_check_every == 0 and self.robot.is_fallen(s):
+                if not self.fallen:
+                    self.falls += 1
+                    log.warning("Go2 fell at t=%.2f s, base at %s", s.stamp_s, np.round(s.base_pos, 3))
+                self.fallen = True
+        return not self.fallen

@@ -1,0 +1,215 @@
+"""The Go2 in PyBullet: load, reset to a stand, batched state reads, torque commands.
+
+Frames: ``world`` is the PyBullet world (= odom in simulation). PyBullet reports the
+base's centre-of-mass frame; :class:`RobotState` gives the URDF base link origin, which
+is what :mod:`envs.kinematics` and a real robot's state estimator use.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import pybullet as p
+
+from envs.kinematics import (FOOT_LINK_NAMES, FOOT_RADIUS_M, JOINT_NAMES, Go2Kinematics,
+                             go2_urdf_path, nominal_q)
+
+#: base height below which (above the ground under it, m) the robot counts as fallen
+FALL_HEIGHT_M = 0.15
+#: |roll| or |pitch| above which (rad) the robot counts as fallen
+FALL_TILT_RAD = 1.0
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """One proprioceptive snapshot.
+
+    stamp_s: simulation time, s. q, dq, tau: (12,) joint angles (rad), velocities
+    (rad/s) and torques (N m; the commanded torque, which is what the motor applied).
+    base_pos: (3,) URDF base link origin in world, m; base_quat: (4,) xyzw;
+    base_lin_vel: (3,) velocity of the base link origin in world, m/s; base_ang_vel:
+    (3,) in world, rad/s. foot_pos: (4, 3) foot centres in world, m.
+    foot_jacobians_base: (4, 3, 3) per-leg Jacobians in the base frame, m/rad.
+    foot_pos_base: (4, 3) foot centres in the base frame, m. rot: (3, 3) base-to-world.
+    """
+
+    stamp_s: float
+    q: np.ndarray
+    dq: np.ndarray
+    tau: np.ndarray
+    base_pos: np.ndarray
+    base_quat: np.ndarray
+    base_lin_vel: np.ndarray
+    base_ang_vel: np.ndarray
+    foot_pos: np.ndarray
+    foot_jacobians_base: np.ndarray
+    foot_pos_base: np.ndarray
+    rot: np.ndarray
+
+    @property
+    def rpy(self) -> np.ndarray:
+        """(roll, pitch, yaw), rad, of the base in world (ZYX convention)."""
+        R = self.rot
+        return np.array([np.arctan2(R[2, 1], R[2, 2]), -np.arcsin(np.clip(R[2, 0], -1, 1)),
+                         np.arctan2(R[1, 0], R[0, 0])])
+
+
+class Go2Robot:
+    """A Go2 body in an existing PyBullet client, driven by joint torques.
+
+    Parameters
+    ----------
+    client_id: PyBullet client. time_step_s: the client's physics step (s), used for the
+    time stamp. ground_height: function (x, y) -> ground height (m, world) used by
+    :meth:`reset` and :meth:`is_fallen`; flat z = 0 by default.
+    kinematics: shared :class:`Go2Kinematics`; a new one when omitted.
+    """
+
+    def __init__(self, client_id: int, time_step_s: float = 0.002,
+                 ground_height: Callable[[float, float], float] | None = None,
+                 kinematics: Go2Kinematics | None = None) -> None:
+        if time_step_s <= 0:
+            raise ValueError(f"time_step_s must be > 0, got {time_step_s}")
+        self.client_id = client_id
+        self.time_step_s = float(time_step_s)
+        self.kin = kinematics or Go2Kinematics()
+        self.ground_height = ground_height or (lambda x, y: 0.0)
+        self.body_id = p.loadURDF(go2_urdf_path(), [0, 0, 0.4], useFixedBase=False,
+                                  flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client_id)
+        name_to_index: dict[str, int] = {}
+        link_to_index: dict[str, int] = {}
+        for j in range(p.getNumJoints(self.body_id, physicsClientId=client_id)):
+            info = p.getJointInfo(self.body_id, j, physicsClientId=client_id)
+            name_to_index[info[1].decode()] = j
+            link_to_index[info[12].decode()] = j
+        self.joint_ids = [name_to_index[n] for n in JOINT_NAMES]
+        self.foot_link_ids = [link_to_index[n] for n in FOOT_LINK_NAMES]
+        self._foot_link_to_leg = {lid: i for i, lid in enumerate(self.foot_link_ids)}
+        self.effort_limits = np.array([p.getJointInfo(self.body_id, j, physicsClientId=client_id)[10]
+                                       for j in self.joint_ids])
+        self._neg_effort = -self.effort_limits
+        dyn = p.getDynamicsInfo(self.body_id, -1, physicsClientId=client_id)
+        # PyBullet's base frame is the inertial frame: offset and rotated (principal axes)
+        self.com_local = np.asarray(dyn[3])
+        self._inertial_quat = tuple(dyn[4])
+        self._inv_inertial = p.invertTransform(dyn[3], dyn[4])
+        self.total_mass = float(sum(p.getDynamicsInfo(self.body_id, j, physicsClientId=client_id)[0]
+                                    for j in range(-1, p.getNumJoints(self.body_id, physicsClientId=client_id))))
+        # default velocity motors off: the joints are driven by torques only
+        p.setJointMotorControlArray(self.body_id, self.joint_ids, p.VELOCITY_CONTROL,
+                                    forces=[0.0] * 12, physicsClientId=client_id)
+        self._tau = np.zeros(12)
+        self._steps = 0
+        self.stand_height_m = float(-self.kin.foot_positions_base(nominal_q())[:, 2].mean() + FOOT_RADIUS_M)
+
+    # --- reset -----------------------------------------------------------------
+    def reset(self, x: float, y: float, yaw: float, z: float | None = None,
+              q: np.ndarray | None = None) -> RobotState:
+        """Place the base link origin at (x, y, z) with ``yaw`` (rad), legs at ``q``, at rest.
+
+        ``z`` defaults to the nominal stand height above the ground at (x, y); ``q``
+        defaults to the nominal stand. The clock (``stamp_s``) restarts at 0.
+        """
+        q = nominal_q() if q is None else np.asarray(q, dtype=float)
+        if q.shape != (12,):
+            raise ValueError(f"q must have shape (12,), got {q.shape}")
+        if z is None:
+            z = float(self.ground_height(x, y)) + self.stand_height_m + 0.005
+        quat = p.getQuaternionFromEuler([0.0, 0.0, yaw])
+        R = np.asarray(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        com = np.array([x, y, z]) + R @ self.com_local
+        cid = self.client_id
+        _, com_quat = p.multiplyTransforms([0, 0, 0], quat, [0, 0, 0], self._inertial_quat)
+        p.resetBasePositionAndOrientation(self.body_id, com.tolist(), com_quat, physicsClientId=cid)
+        p.resetBaseVelocity(self.body_id, [0, 0, 0], [0, 0, 0], physicsClientId=cid)
+        for j, qj in zip(self.joint_ids, q):
+            p.resetJointState(self.body_id, j, float(qj), 0.0, physicsClientId=cid)
+        p.setJointMotorControlArray(self.body_id, self.joint_ids, p.VELOCITY_CONTROL,
+                                    forces=[0.0] * 12, physicsClientId=cid)
+        self._tau = np.zeros(12)
+        self._steps = 0
+        return self.read_state()
+
+    # --- reads -------------------------------------------------------------------
+    def read_state(self) -> RobotState:
+        """Read joints and base in batched calls; derive feet and Jacobians."""
+        cid = self.client_id
+        js = p.getJointStates(self.body_id, self.joint_ids, physicsClientId=cid)
+        q = np.array([s[0] for s in js])
+        dq = np.array([s[1] for s in js])
+        com, com_quat = p.getBasePositionAndOrientation(self.body_id, physicsClientId=cid)
+        v_com, w = p.getBaseVelocity(self.body_id, physicsClientId=cid)
+        pos, quat = p.multiplyTransforms(com, com_quat, self._inv_inertial[0], self._inv_inertial[1])
+        R = np.asarray(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        w = np.asarray(w)
+        base_pos = np.asarray(pos)
+        offset = np.asarray(com) - base_pos
+        base_vel = np.array([v_com[0] - (w[1] * offset[2] - w[2] * offset[1]),
+                             v_com[1] - (w[2] * offset[0] - w[0] * offset[2]),
+                             v_com[2] - (w[0] * offset[1] - w[1] * offset[0])])
+        feet_b, jac = self.kin.feet_and_jacobians_base(q)
+        feet_w = base_pos + feet_b @ R.T
+        return RobotState(self._steps * self.time_step_s, q, dq, self._tau.copy(), base_pos,
+                          np.asarray(quat), base_vel, w, feet_w, jac, feet_b, R)
+
+    def read_joints(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q, dq): the 12 joint angles (rad) and velocities (rad/s), one batched call."""
+        js = p.getJointStates(self.body_id, self.joint_ids, physicsClientId=self.client_id)
+        return np.array([s[0] for s in js]), np.array([s[1] for s in js])
+
+    # --- commands ------------------------------------------------------------------
+    def apply_torques(self, tau: np.ndarray) -> np.ndarray:
+        """Command joint torques (N m) for the next physics step, clamped to the effort limits.
+
+        Returns the clamped torques, which are recorded as the measured torques. Must be
+        called before every ``stepSimulation`` (TORQUE_CONTROL lasts one step).
+        """
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (12,):
+            raise ValueError(f"tau must have shape (12,), got {tau.shape}")
+        tau = np.minimum(np.maximum(tau, self._neg_effort), self.effort_limits)
+        p.setJointMotorControlArray(self.body_id, self.joint_ids, p.TORQUE_CONTROL,
+                                    forces=tau.tolist(), physicsClientId=self.client_id)
+        self._tau = tau
+        return tau
+
+    def step_simulation(self) -> None:
+        """Advance physics one step and the robot's clock."""
+        p.stepSimulation(physicsClientId=self.client_id)
+        self._steps += 1
+
+    @property
+    def time_s(self) -> float:
+        """Simulation time since the last reset, s."""
+        return self._steps * self.time_step_s
+
+    # --- validation ------------------------------------------------------------------
+    def contact_forces_ground_truth(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Ground truth from the simulator, for validation only (controllers must not use it).
+
+        Returns (forces (4, 3): world force exerted on each foot by what it touches, N;
+        in_contact (4,) bool; body_ids (4,) int: the body each foot touches, -1 if none).
+        """
+        forces = np.zeros((4, 3))
+        flags = np.zeros(4, dtype=bool)
+        bodies = np.full(4, -1, dtype=int)
+        for c in p.getContactPoints(bodyA=self.body_id, physicsClientId=self.client_id):
+            leg = self._foot_link_to_leg.get(c[3])
+            if leg is None or c[2] == self.body_id:
+                continue
+            f = c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
+            forces[leg] += f
+            flags[leg] = True
+            bodies[leg] = c[2]
+        return forces, flags, bodies
+
+    def is_fallen(self, state: RobotState | None = None) -> bool:
+        """True when the base is below 0.15 m above the ground or |roll|/|pitch| > 1 rad."""
+        s = state or self.read_state()
+        R = s.rot
+        roll = np.arctan2(R[2, 1], R[2, 2])
+        pitch = -np.arcsin(min(max(R[2, 0], -1.0), 1.0))
+        h = s.base_pos[2] - float(self.ground_height(s.base_pos[0], s.base_pos[1]))
+        return bool(h < FALL_HEIGHT_M or abs(roll) > FALL_TILT_RAD or abs(pitch) > FALL_TILT_RAD)

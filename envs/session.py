@@ -1,0 +1,151 @@
+"""One simulated Go2 in one scenario: world, robot, trot controller and body camera, with rates.
+
+:class:`Go2Session` is the sim side of every closed loop (``collect``, ``map``, ``trials``,
+the Gymnasium envs). Each :meth:`Go2Session.tick` advances physics to the next control
+tick of the gait controller (``SimConfig.time_step_s * ControllerConfig.control_every``,
+4 ms by default) and returns a :class:`Tick` with the robot state, plus a camera frame when
+one is due (``CameraConfig.rate_hz``, 2 Hz by default; the frame is rendered at the tick's
+state, so its stamp is exact). :func:`proprio_mapping` turns a state into the plain mapping
+that ``traversability.proprio.ProprioSample.from_mapping`` takes, so ``envs`` never
+imports ``traversability``.
+
+Falls are detected by the :class:`~envs.locomotion.Walker` (base height below 0.15 m or
+|roll|, |pitch| above 1 rad), counted, and reported in every tick; :meth:`recover` puts
+the robot back on its feet where it fell (an "intervention", which trials count as failure).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from envs.camera import BodyCamera, CameraConfig, CameraFrame
+from envs.locomotion import ControllerConfig, TrotController, Walker
+from envs.robot import Go2Robot, RobotState
+from envs.scenario import Scenario
+from envs.sim import SimConfig, configure
+from envs.terrain import TerrainConfig, World, build_world
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    """Physics, controller and camera settings; ``camera=None`` runs without a camera."""
+
+    sim: SimConfig = SimConfig()
+    controller: ControllerConfig = ControllerConfig()
+    camera: CameraConfig | None = CameraConfig()
+    terrain: TerrainConfig = TerrainConfig()
+
+
+@dataclass(frozen=True)
+class Tick:
+    state: RobotState
+    frame: CameraFrame | None
+    fallen: bool
+
+
+def proprio_mapping(state: RobotState, contact_flags: np.ndarray | None = None) -> dict:
+    """The fields of ``ProprioSample`` from a robot state (odom = the simulator's world frame)."""
+    return {"stamp_s": state.stamp_s, "q": state.q, "dq": state.dq, "tau": state.tau,
+            "base_pos_odom": state.base_pos, "base_quat_odom": state.base_quat,
+            "base_lin_vel_odom": state.base_lin_vel, "base_ang_vel_odom": state.base_ang_vel,
+            "foot_pos_odom": state.foot_pos, "foot_jacobians_base": state.foot_jacobians_base,
+            "contact_flags": contact_flags}
+
+
+def yaw_of(state: RobotState) -> float:
+    R = state.rot
+    return math.atan2(R[1, 0], R[0, 0])
+
+
+class Go2Session:
+    """World + Go2 + trot controller + body camera for one scenario."""
+
+    def __init__(self, scenario: Scenario, config: SessionConfig = SessionConfig(),
+                 world: World | None = None) -> None:
+        self.scenario = scenario
+        self.config = config
+        self.world = world if world is not None else build_world(scenario, config=config.terrain)
+        self.client_id = self.world.client_id
+        configure(self.client_id, config.sim)
+        gt = self.world.ground_truth
+        self.robot = Go2Robot(self.client_id, config.sim.time_step_s,
+                              ground_height=lambda x, y: float(gt.height_at(x, y)))
+        self.controller = TrotController(self.robot, config=config.controller)
+        self.walker = Walker(self.robot, self.controller)
+        self.camera = BodyCamera(self.client_id, config.camera) if config.camera is not None else None
+        self.control_dt_s = config.sim.time_step_s * config.controller.control_every
+        self._next_frame_s = 0.0
+        self.interventions = 0
+        self._state: RobotState | None = None
+        self._saved_state: int | None = None
+
+    @property
+    def ground_truth(self):
+        return self.world.ground_truth
+
+    @property
+    def state(self) -> RobotState:
+        if self._state is None:
+            raise RuntimeError("call Go2Session.reset() first")
+        return self._state
+
+    @property
+    def time_s(self) -> float:
+        return self.state.stamp_s
+
+    @property
+    def falls(self) -> int:
+        return self.walker.falls
+
+    def reset(self, pose: tuple[float, float, float] | None = None) -> RobotState:
+        """Stand the robot at ``pose`` (x, y, yaw; default: the scenario's start); time restarts at 0."""
+        x, y, yaw = pose if pose is not None else self.scenario.start
+        self._state = self.walker.reset(float(x), float(y), float(yaw))
+        self.walker.falls = 0
+        self.interventions = 0
+        self._next_frame_s = 0.0
+        return self._state
+
+    def set_command(self, vx: float, vy: float, wz: float) -> None:
+        """Base-frame velocity command (m/s, m/s, rad/s) for the gait controller."""
+        self.walker.set_command(vx, vy, wz)
+
+    def tick(self, want_frame: bool = True) -> Tick:
+        """Advance to the next control tick; a camera frame comes with it when one is due."""
+        every = self.config.controller.control_every
+        self.walker.step(every)
+        self._state = self.walker.state
+        frame = None
+        if want_frame and self.camera is not None and self._state.stamp_s + 1e-9 >= self._next_frame_s:
+            frame = self.camera.capture(self._state.stamp_s, self._state.base_pos, self._state.base_quat)
+            self._next_frame_s += 1.0 / self.config.camera.rate_hz
+            while self._next_frame_s <= self._state.stamp_s:
+                self._next_frame_s += 1.0 / self.config.camera.rate_hz
+        return Tick(self._state, frame, self.walker.fallen)
+
+    def recover(self) -> RobotState:
+        """Put a fallen robot back on its feet where it is (counts an intervention).
+
+        Time keeps running: the robot's clock continues from the fall."""
+        s = self.state
+        t = s.stamp_s
+        self.interventions += 1
+        falls = self.walker.falls
+        self._state = self.walker.reset(float(s.base_pos[0]), float(s.base_pos[1]), yaw_of(s))
+        self.walker.falls = falls
+        self.robot._steps = int(round(t / self.config.sim.time_step_s))
+        self._state = self.robot.read_state()
+        self.controller.reset()
+        return self._state
+
+    def close(self) -> None:
+        self.world.close()
+
+    def __enter__(self) -> "Go2Session":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

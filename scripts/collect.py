@@ -1,0 +1,117 @@
+"""Collect causal visual-contact samples by walking an exploration route through every surface.
+
+Example::
+
+    go2trav collect --scenario paper_sim --minutes 10 --seed 0 --out runs/collect
+
+The Go2 trots along a seeded route that visits every surface (waypoints deep inside each
+surface region, a heading follower at 10 Hz); the body camera (288 x 288, 2 Hz) feeds the
+frozen backbone and the 5 cm association history; each accepted contact is associated with
+the newest earlier frame covering its touchdown cell and appended to ``OUT/shard_*.npz``
+(written atomically: killing the run leaves every written shard loadable). Writes
+``OUT/summary.json`` with ``{"samples", "rejected", "per_surface": {name: count}, "sim_s",
+"wall_s"}`` plus contact, association and fall counts.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", default="paper_sim", help="built-in name or scenario YAML path")
+    parser.add_argument("--minutes", type=float, required=True, help="simulated walking time, minutes")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the exploration route")
+    parser.add_argument("--backbone", default="texture", choices=("texture", "dinov3"))
+    parser.add_argument("--speed", type=float, default=0.5, help="walking speed on the route, m/s")
+    parser.add_argument("--session-id", default=None, help="session id stored with each sample")
+    parser.add_argument("--out", required=True, help="output folder (shards + summary.json)")
+    parser.add_argument("--no-progress", action="store_true")
+
+
+def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "texture", speed: float = 0.5,
+            session_id: str | None = None, progress: bool = True) -> dict:
+    """Walk and record; returns the summary dict (also written to ``out/summary.json``)."""
+    from collections import Counter
+    from dataclasses import replace
+
+    import numpy as np
+    from tqdm import tqdm
+
+    from envs.camera import CameraConfig
+    from envs.exploration import ExplorationConfig, ExplorationRoute, WaypointFollower
+    from envs.session import Go2Session, SessionConfig
+    from scripts.io import write_json_atomic
+    from scripts.rollout import drive
+    from traversability.dataset import ShardWriter
+    from traversability.features import make_backbone
+    from traversability.pipeline import TraversabilityPipeline
+
+    bb = make_backbone(backbone)
+    cam = CameraConfig() if backbone == "texture" else CameraConfig(width_px=576, height_px=576)
+    session = Go2Session(scenario, SessionConfig(camera=cam))
+    gt = session.ground_truth
+    follower = WaypointFollower(ExplorationRoute(gt, seed, replace(ExplorationConfig(), max_speed_mps=speed)))
+    pipeline = TraversabilityPipeline(bb, model=None, robot_mass_kg=session.robot.total_mass)
+    sid = session_id or f"{scenario.name}-collect-{seed}"
+    per_surface: Counter = Counter()
+    session.reset()
+    duration = 60.0 * minutes
+
+    with ShardWriter(out) as writer:
+        def on_samples(samples):
+            for smp in samples:
+                surface = gt.surface_at(smp.x, smp.y_pos)
+                writer.append(smp.descriptor, smp.y, smp.c, sid, smp.touchdown_s, smp.foot, smp.x, smp.y_pos,
+                              surface)
+                per_surface[surface] += 1
+
+        bar = tqdm(total=round(duration), unit="sim s", desc=f"collect {scenario.name}", disable=not progress)
+        try:
+            stats = drive(session, pipeline, lambda t, x, y, yaw: follower.command(x, y, yaw), duration,
+                          on_samples=on_samples, progress=bar)
+        finally:
+            bar.close()
+    touchdowns = np.asarray(stats.touchdowns).reshape(-1, 2)
+    contact_surfaces = Counter(gt.surface_at(touchdowns[:, 0], touchdowns[:, 1]).tolist()) if len(touchdowns) else {}
+    summary = {
+        "samples": pipeline.stats.samples,
+        "rejected": pipeline.stats.rejected,
+        "per_surface": {n: per_surface.get(n, 0) for n in gt.surface_names},
+        "sim_s": round(stats.sim_s, 3),
+        "wall_s": round(stats.wall_s, 3),
+        "rtf": round(stats.rtf, 3),
+        "contacts": pipeline.stats.contacts,
+        "contacts_per_surface": {n: contact_surfaces.get(n, 0) for n in gt.surface_names},
+        "unassociated": pipeline.stats.unassociated,
+        "frames": pipeline.stats.frames,
+        "ms_per_frame": round(pipeline.stats.as_dict()["ms_per_frame"], 2),
+        "falls": stats.falls,
+        "waypoints_reached": follower.reached,
+        "session_id": sid,
+        "backbone": backbone,
+        "scenario": scenario.name,
+        "seed": seed,
+    }
+    write_json_atomic(out / "summary.json", summary)
+    session.close()
+    return summary
+
+
+def run(args: argparse.Namespace) -> int:
+    from envs.scenario import ScenarioError, load_scenario
+    from scripts.errors import UserError
+
+    if args.minutes <= 0:
+        raise UserError(f"--minutes must be > 0, got {args.minutes}")
+    try:
+        scenario = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        raise UserError(str(exc)) from None
+    out = Path(args.out)
+    s = collect(scenario, args.minutes, args.seed, out, args.backbone, args.speed, args.session_id,
+                progress=not args.no_progress)
+    print(f"collected {s['samples']} samples ({s['rejected']} contacts rejected, {s['unassociated']} unassociated) "
+          f"in {s['sim_s']:.0f} sim s / {s['wall_s']:.0f} wall s (x{s['rtf']:.2f}); wrote {out}")
+    return 0

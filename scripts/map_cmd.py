@@ -1,0 +1,138 @@
+"""Walk the exploration route with the pipeline live and measure the map (Delta tau).
+
+Example::
+
+    go2trav map --scenario paper_sim --model runs/train/model.pt --minutes 3 --out runs/map
+
+The deployed model scores every patch of every frame (2 Hz); the robot-centred 15 x 15 m map
+(0.1 m) is accumulated into a global map over the scenario. Writes ``OUT/map.npz`` (every
+layer and the geometry), ``OUT/tau.png`` and one PNG per property layer (unknown in grey),
+a Nav2 map_server pair ``OUT/traversability.pgm`` + ``.yaml`` of the cost 1 - tau,
+``OUT/report.md`` (per-surface tau) and ``OUT/summary.json`` with ``{"delta_tau",
+"per_surface_tau", "frames", "ms_per_frame"}``. Delta tau follows the paper's protocol:
+mapped cells inside ground-truth surfaces, excluding 0.2 m at borders, averaged within each
+surface first (``--weights`` and ``--fusion-lambda`` change the fusion at query time).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+PAPER_DELTA_TAU_SIM = 0.2991
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", default="paper_sim", help="built-in name or scenario YAML path")
+    parser.add_argument("--model", required=True, help="model.pt written by `go2trav train`")
+    parser.add_argument("--minutes", type=float, required=True, help="simulated walking time, minutes")
+    parser.add_argument("--seed", type=int, default=1, help="seed of the exploration route")
+    parser.add_argument("--speed", type=float, default=0.5, help="walking speed on the route, m/s")
+    parser.add_argument("--weights", default=None, help="five fusion weights w_p (default w_sim)")
+    parser.add_argument("--fusion-lambda", type=float, default=None, help="lambda of q = mu - lambda sqrt(v)")
+    parser.add_argument("--out", required=True, help="output folder")
+    parser.add_argument("--no-progress", action="store_true")
+
+
+def measure_delta_tau(global_map, ground_truth, weights=None, fusion_lambda=None) -> dict:
+    """Delta tau of a global map over the scenario, with per-surface means by name."""
+    import numpy as np
+
+    from traversability.map_metrics import delta_tau
+
+    labels = ground_truth.label_raster(global_map.resolution_m)
+    tau = global_map.tau(weights=weights, fusion_lambda=fusion_lambda)
+    if labels.shape != tau.shape:
+        raise ValueError(f"global map {tau.shape} does not cover the scenario grid {labels.shape}")
+    fav = {i: bool(v) for i, v in enumerate(ground_truth.favorable_by_label)}
+    res = delta_tau(tau, labels.astype(np.int64), fav, border_m=0.2, resolution_m=global_map.resolution_m)
+    names = dict(enumerate(ground_truth.surface_names))
+    return {"delta_tau": res.delta_tau, "tau_favorable": res.tau_favorable,
+            "tau_unfavorable": res.tau_unfavorable,
+            "per_surface_tau": {names[k]: v for k, v in res.per_surface.items()},
+            "cells_per_surface": {names[k]: v for k, v in res.cells_per_surface.items()}}
+
+
+def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: float = 0.5,
+              progress: bool = True):
+    """Walk with the pipeline live; returns (global_map, session ground truth, pipeline stats, rollout stats)."""
+    from dataclasses import replace
+
+    from tqdm import tqdm
+
+    from envs.exploration import ExplorationConfig, ExplorationRoute, WaypointFollower
+    from envs.session import Go2Session
+    from scripts.rollout import drive
+    from traversability.features import make_backbone
+    from traversability.global_map import GlobalTraversabilityMap
+    from traversability.pipeline import TraversabilityPipeline
+    from traversability.regressor import TraversabilityModel
+
+    model = TraversabilityModel.load(model_path)
+    session = Go2Session(scenario)
+    gt = session.ground_truth
+    pipeline = TraversabilityPipeline(make_backbone("texture"), model=model, robot_mass_kg=session.robot.total_mass)
+    global_map = GlobalTraversabilityMap((0.0, 0.0), scenario.size, pipeline.map.resolution_m, pipeline.map.config)
+    pipeline.on_map_update.append(global_map.absorb)
+    follower = WaypointFollower(ExplorationRoute(gt, seed, replace(ExplorationConfig(), max_speed_mps=speed)))
+    session.reset()
+    bar = tqdm(total=round(60 * minutes), unit="sim s", desc=f"map {scenario.name}", disable=not progress)
+    try:
+        stats = drive(session, pipeline, lambda t, x, y, yaw: follower.command(x, y, yaw), 60.0 * minutes,
+                      progress=bar)
+    finally:
+        bar.close()
+        session.close()
+    return global_map, gt, pipeline.stats, stats
+
+
+def run(args: argparse.Namespace) -> int:
+    from envs.scenario import ScenarioError, load_scenario
+    from scripts.errors import UserError
+
+    if args.minutes <= 0:
+        raise UserError(f"--minutes must be > 0, got {args.minutes}")
+    model_path = Path(args.model)
+    if not model_path.is_file():
+        raise UserError(f"--model {args.model!r} does not exist (write one with `go2trav train`)")
+    weights = None
+    if args.weights is not None:
+        try:
+            weights = [float(v) for v in args.weights.split(",")]
+        except ValueError:
+            weights = []
+        if len(weights) != 5:
+            raise UserError(f"--weights must be five comma-separated numbers, got {args.weights!r}")
+    try:
+        scenario = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        raise UserError(str(exc)) from None
+
+    from scripts.io import write_json_atomic, write_text_atomic
+    from traversability.map_export import export_nav2, export_pngs
+
+    out = Path(args.out)
+    global_map, gt, pstats, rstats = build_map(scenario, model_path, args.minutes, args.seed, args.speed,
+                                               progress=not args.no_progress)
+    m = measure_delta_tau(global_map, gt, weights, args.fusion_lambda)
+    global_map.save_npz(out / "map.npz")
+    export_pngs(global_map, out)
+    export_nav2(global_map, out, "traversability")
+    summary = {"delta_tau": m["delta_tau"], "per_surface_tau": m["per_surface_tau"],
+               "frames": pstats.frames, "ms_per_frame": round(pstats.as_dict()["ms_per_frame"], 2),
+               "tau_favorable": m["tau_favorable"], "tau_unfavorable": m["tau_unfavorable"],
+               "cells_per_surface": m["cells_per_surface"], "sim_s": round(rstats.sim_s, 2),
+               "wall_s": round(rstats.wall_s, 2), "falls": rstats.falls, "scenario": scenario.name,
+               "model": str(model_path), "weights": weights, "fusion_lambda": args.fusion_lambda}
+    write_json_atomic(out / "summary.json", summary)
+    rows = "\n".join(f"| {n} | {'favourable' if scenario.surfaces[n].favorable else 'unfavourable'} | "
+                     f"{scenario.surfaces[n].friction:g} | {v:.3f} | {m['cells_per_surface'][n]} |"
+                     for n, v in m["per_surface_tau"].items())
+    write_text_atomic(out / "report.md", (
+        f"# Traversability map on `{scenario.name}`\n\n"
+        f"Delta tau = E[tau | favourable] - E[tau | unfavourable] = **{m['delta_tau']:.4f}** "
+        f"(paper, sim: {PAPER_DELTA_TAU_SIM}); {pstats.frames} frames, "
+        f"{summary['ms_per_frame']:.1f} ms per frame (backbone + association + regressor + map).\n\n"
+        "| surface | class | friction | mean tau | cells |\n| --- | --- | --- | --- | --- |\n" + rows + "\n"))
+    print(f"Delta tau {m['delta_tau']:.4f} over {pstats.frames} frames; wrote {out}")
+    return 0
