@@ -25,13 +25,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the exploration route")
     parser.add_argument("--backbone", default="texture", choices=("texture", "dinov3"))
     parser.add_argument("--speed", type=float, default=0.5, help="walking speed on the route, m/s")
+    parser.add_argument("--views", type=int, default=1,
+                        help="pre-touchdown views per contact (1 = the paper's most recent frame)")
     parser.add_argument("--session-id", default=None, help="session id stored with each sample")
     parser.add_argument("--out", required=True, help="output folder (shards + summary.json)")
     parser.add_argument("--no-progress", action="store_true")
 
 
 def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "texture", speed: float = 0.5,
-            session_id: str | None = None, progress: bool = True) -> dict:
+            session_id: str | None = None, progress: bool = True, views: int = 1) -> dict:
     """Walk and record; returns the summary dict (also written to ``out/summary.json``)."""
     from collections import Counter
     from dataclasses import replace
@@ -46,14 +48,15 @@ def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "tex
     from scripts.rollout import drive
     from traversability.dataset import ShardWriter
     from traversability.features import make_backbone
-    from traversability.pipeline import TraversabilityPipeline
+    from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
     bb = make_backbone(backbone)
     cam = CameraConfig() if backbone == "texture" else CameraConfig(width_px=576, height_px=576)
     session = Go2Session(scenario, SessionConfig(camera=cam))
     gt = session.ground_truth
     follower = WaypointFollower(ExplorationRoute(gt, seed, replace(ExplorationConfig(), max_speed_mps=speed)))
-    pipeline = TraversabilityPipeline(bb, model=None, robot_mass_kg=session.robot.total_mass)
+    pipeline = TraversabilityPipeline(bb, model=None, robot_mass_kg=session.robot.total_mass,
+                                      config=PipelineConfig(association_views=views))
     sid = session_id or f"{scenario.name}-collect-{seed}"
     per_surface: Counter = Counter()
     session.reset()
@@ -93,6 +96,7 @@ def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "tex
         "backbone": backbone,
         "scenario": scenario.name,
         "seed": seed,
+        "views": views,
     }
     write_json_atomic(out / "summary.json", summary)
     session.close()
@@ -110,8 +114,10 @@ def run(args: argparse.Namespace) -> int:
     except ScenarioError as exc:
         raise UserError(str(exc)) from None
     out = Path(args.out)
+    if args.views < 1:
+        raise UserError(f"--views must be >= 1, got {args.views}")
     s = collect(scenario, args.minutes, args.seed, out, args.backbone, args.speed, args.session_id,
-                progress=not args.no_progress)
+                progress=not args.no_progress, views=args.views)
     print(f"collected {s['samples']} samples ({s['rejected']} contacts rejected, {s['unassociated']} unassociated) "
           f"in {s['sim_s']:.0f} sim s / {s['wall_s']:.0f} wall s (x{s['rtf']:.2f}); wrote {out}")
     return 0

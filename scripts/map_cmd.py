@@ -30,6 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speed", type=float, default=0.5, help="walking speed on the route, m/s")
     parser.add_argument("--weights", default=None, help="five fusion weights w_p (default w_sim)")
     parser.add_argument("--fusion-lambda", type=float, default=None, help="lambda of q = mu - lambda sqrt(v)")
+    parser.add_argument("--max-range", type=float, default=None,
+                        help="map only patches within this distance of the camera, m (default: all)")
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--no-progress", action="store_true")
 
@@ -54,7 +56,7 @@ def measure_delta_tau(global_map, ground_truth, weights=None, fusion_lambda=None
 
 
 def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: float = 0.5,
-              progress: bool = True):
+              progress: bool = True, max_range_m: float | None = None):
     """Walk with the pipeline live; returns (global_map, session ground truth, pipeline stats, rollout stats)."""
     from dataclasses import replace
 
@@ -65,13 +67,14 @@ def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: floa
     from scripts.rollout import drive
     from traversability.features import make_backbone
     from traversability.global_map import GlobalTraversabilityMap
-    from traversability.pipeline import TraversabilityPipeline
+    from traversability.pipeline import PipelineConfig, TraversabilityPipeline
     from traversability.regressor import TraversabilityModel
 
     model = TraversabilityModel.load(model_path)
     session = Go2Session(scenario)
     gt = session.ground_truth
-    pipeline = TraversabilityPipeline(make_backbone("texture"), model=model, robot_mass_kg=session.robot.total_mass)
+    pipeline = TraversabilityPipeline(make_backbone("texture"), model=model, robot_mass_kg=session.robot.total_mass,
+                                      config=PipelineConfig(map_max_range_m=max_range_m))
     global_map = GlobalTraversabilityMap((0.0, 0.0), scenario.size, pipeline.map.resolution_m, pipeline.map.config)
     pipeline.on_map_update.append(global_map.absorb)
     follower = WaypointFollower(ExplorationRoute(gt, seed, replace(ExplorationConfig(), max_speed_mps=speed)))
@@ -113,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     global_map, gt, pstats, rstats = build_map(scenario, model_path, args.minutes, args.seed, args.speed,
-                                               progress=not args.no_progress)
+                                               progress=not args.no_progress, max_range_m=args.max_range)
     m = measure_delta_tau(global_map, gt, weights, args.fusion_lambda)
     global_map.save_npz(out / "map.npz")
     export_pngs(global_map, out)

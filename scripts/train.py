@@ -20,7 +20,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from scripts.cli import UserError
+from scripts.errors import UserError
 
 #: the paper's Table I: domain -> indicator -> (MAE, R^2, C80 %)
 PAPER_TABLE_I: dict[str, dict[str, tuple[float, float, float]]] = {
@@ -130,11 +130,35 @@ def _figures(out: Path, prediction, Y, C, curve) -> None:
     save_figure_atomic(fig, out / "scatter.png")
 
 
+def _npz_bytes(**arrays) -> bytes:
+    import io
+
+    import numpy as np
+
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    return buf.getvalue()
+
+
+def load_training_split(run_dir):
+    """(samples, train_idx, val_idx, test_idx) of a `go2trav train` run folder."""
+    import json
+
+    import numpy as np
+
+    from traversability.dataset import load_samples
+
+    run_dir = Path(run_dir)
+    report = json.loads((run_dir / "report.json").read_text())
+    split = np.load(run_dir / "split.npz")
+    return load_samples(report["data"]), split["train"], split["val"], split["test"]
+
+
 def run(args: argparse.Namespace) -> int:
     import numpy as np
     import torch
 
-    from scripts.io import write_json_atomic, write_text_atomic
+    from scripts.io import write_bytes_atomic, write_json_atomic, write_text_atomic
     from traversability import metrics
     from traversability.dataset import grouped_split, load_samples
     from traversability.regressor import TraversabilityModel
@@ -164,10 +188,13 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.pt")
+    # the split travels with the model: the continual learner's anchor is the test split,
+    # which took no part in fitting or model selection (paper, Sec. III-D)
+    write_bytes_atomic(out / "split.npz", _npz_bytes(train=tr, val=va, test=te))
     pred = model.predict(test.X)
     per = metrics.evaluate(pred, test.Y, test.C, model.y_scaler.mean, model.y_scaler.std)
     report = {
-        "data": [str(d) for d in args.data], "seed": args.seed, "domain": args.domain,
+        "data": [str(Path(d).resolve()) for d in args.data], "seed": args.seed, "domain": args.domain,
         "split": {"train": len(tr), "val": len(va), "test": len(te)},
         "fit": {"best_epoch": result.best_epoch, "best_val_nll": result.best_val_nll,
                 "epochs_run": result.epochs_run, "stopped_early": result.stopped_early,

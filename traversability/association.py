@@ -129,8 +129,20 @@ class AssociationHistory:
     def lookup(self, x: float, y: float, t_touchdown_s: float) -> AssociationMatch | None:
         """Descriptor of the newest frame with ``t_td - max_age <= stamp <= t_td`` whose
         footprints cover the 5 cm cell of (x, y); ``None`` if there is none."""
+        found = self.lookup_views(x, y, t_touchdown_s, max_views=1)
+        return found[0] if found else None
+
+    def lookup_views(self, x: float, y: float, t_touchdown_s: float, max_views: int = 1) -> list[AssociationMatch]:
+        """Up to ``max_views`` qualifying frames for a touchdown, newest first.
+
+        ``max_views=1`` is the paper's rule (the most recent frame). More views pair the same
+        contact with earlier, farther views of the same cell, all taken before touchdown.
+        """
+        if max_views < 1:
+            raise ValueError(f"max_views must be >= 1, got {max_views}")
         res = self.config.cell_m
         key = _cell_key(np.array([int(np.floor(x / res))]), np.array([int(np.floor(y / res))]))[0]
+        out: list[AssociationMatch] = []
         for f in reversed(self._frames):
             if f.stamp_s > t_touchdown_s:
                 continue
@@ -139,9 +151,11 @@ class AssociationHistory:
             j = np.searchsorted(f.keys, key)
             if j < len(f.keys) and f.keys[j] == key:
                 patch = int(f.patch_of_key[j])
-                return AssociationMatch(descriptor=f.features[patch].copy(), frame_stamp_s=f.stamp_s,
-                                        patch_index=patch)
-        return None
+                out.append(AssociationMatch(descriptor=f.features[patch].copy(), frame_stamp_s=f.stamp_s,
+                                            patch_index=patch))
+                if len(out) >= max_views:
+                    break
+        return out
 
     def clear(self) -> None:
         self._frames.clear()

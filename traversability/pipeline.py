@@ -46,13 +46,28 @@ class ScoreModel(Protocol):
 
 @dataclass(frozen=True)
 class PipelineConfig:
-    """``min_depth_m`` / ``max_depth_m``: depths a patch footprint may use (DESIGN.md 0.1-8 m)."""
+    """``min_depth_m`` / ``max_depth_m``: depths a patch footprint may use (DESIGN.md 0.1-8 m).
+
+    ``map_max_range_m``: patches whose footprint centre lies farther than this (horizontally)
+    from the camera are not written into the map (they still enter the association
+    history). ``None`` maps every valid patch, as the paper does; a finite range keeps
+    distant views, which contacts never supervise (association picks the newest, hence
+    nearest, view), from initialising cells that a closer view will see later.
+
+    ``association_views``: how many pre-touchdown views of the touchdown cell become samples
+    (newest first). 1 is the paper's rule; more pairs each contact with earlier, farther
+    views too, so the regressor also learns how terrain looks from the distances the map
+    is built from. All views of one contact share its touchdown stamp, so the grouped split
+    keeps them together.
+    """
 
     association: AssociationConfig = AssociationConfig()
     contacts: ContactTrackerConfig = ContactTrackerConfig()
     map: GridMapConfig = GridMapConfig()
     min_depth_m: float = 0.1
     max_depth_m: float = 8.0
+    map_max_range_m: float | None = None
+    association_views: int = 1
 
 
 @dataclass(frozen=True)
@@ -122,7 +137,12 @@ class TraversabilityPipeline:
         if model is not None:
             centre = robot_xy if robot_xy is not None else frame.T_odom_cam[:2, 3]
             self.map.recenter(float(centre[0]), float(centre[1]))
-            idx = np.nonzero(valid)[0]
+            use = valid
+            if self.config.map_max_range_m is not None:
+                centre_xy = np.nanmean(corners[:, :, :2], axis=1) if valid.any() else corners[:, 0, :2]
+                dist = np.hypot(*(centre_xy - frame.T_odom_cam[:2, 3]).T)
+                use = valid & (dist <= self.config.map_max_range_m)
+            idx = np.nonzero(use)[0]
             if idx.size:
                 mean, var = model.predict_scores(feats[idx])
                 updated = self.map.integrate_frame(corners[idx, :, :2], mean, var, frame.stamp_s)
@@ -142,12 +162,13 @@ class TraversabilityPipeline:
                 self.stats.rejected += 1
                 continue
             x, y = float(oc.touchdown_pos_odom[0]), float(oc.touchdown_pos_odom[1])
-            match = self.association.lookup(x, y, oc.touchdown_s)
-            if match is None:
+            matches = self.association.lookup_views(x, y, oc.touchdown_s, self.config.association_views)
+            if not matches:
                 self.stats.unassociated += 1
                 continue
-            out.append(CausalSample(descriptor=match.descriptor, y=np.asarray(oc.y), c=np.asarray(oc.c),
-                                    touchdown_s=oc.touchdown_s, frame_stamp_s=match.frame_stamp_s,
-                                    foot=oc.foot, x=x, y_pos=y, outcome=oc))
+            for match in matches:
+                out.append(CausalSample(descriptor=match.descriptor, y=np.asarray(oc.y), c=np.asarray(oc.c),
+                                        touchdown_s=oc.touchdown_s, frame_stamp_s=match.frame_stamp_s,
+                                        foot=oc.foot, x=x, y_pos=y, outcome=oc))
         self.stats.samples += len(out)
         return out

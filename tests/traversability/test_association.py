@@ -105,3 +105,17 @@ def test_nearest_patch_owns_shared_cells():
     h.add_frame(0.0, big, np.array([[1.0], [2.0]], np.float32))
     assert h.lookup(0.52, 0.52, 0.1).descriptor[0] == 2.0   # small patch centred here wins
     assert h.lookup(0.1, 0.9, 0.1).descriptor[0] == 1.0
+
+
+def test_lookup_views_are_newest_first_and_causal():
+    h = AssociationHistory()
+    c, f = _square_patches(0.0, 0.0)
+    for k, stamp in enumerate((1.0, 2.0, 3.0, 4.0)):
+        h.add_frame(stamp, c, f + 100 * k)
+    views = h.lookup_views(0.1, 0.1, t_touchdown_s=3.5, max_views=5)
+    assert [v.frame_stamp_s for v in views] == [3.0, 2.0, 1.0]
+    assert [v.descriptor[0] for v in views] == [200, 100, 0]
+    assert [v.frame_stamp_s for v in h.lookup_views(0.1, 0.1, 3.5, max_views=2)] == [3.0, 2.0]
+    assert h.lookup(0.1, 0.1, 3.5).frame_stamp_s == 3.0
+    with pytest.raises(ValueError, match="max_views"):
+        h.lookup_views(0.1, 0.1, 3.5, max_views=0)
