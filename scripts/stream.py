@@ -1,0 +1,214 @@
+"""Continual-learning stream benchmark: CL-P vs Replay vs naive (paper Table II, Fig. 2).
+
+Reads one recorded contact stream (ShardWriter shards) laid out as
+
+    DATA/initial/   floor contacts the initial model is fitted on (fit + model selection)
+    DATA/anchor/    floor contacts held out from fitting and selection: the gate's anchor
+                    (optional: without it, a grouped --anchor-fraction of DATA/initial)
+    DATA/stream/    the ordered stream through the new surfaces (phases = surface runs)
+    DATA/test/      independent test contacts of every surface, reporting only
+
+Surface names come from each sample's ground-truth ``surface`` meta and are used for
+phases and reporting only, never as a training input. Writes OUT/summary.json,
+OUT/report.md, OUT/fig2_anchor_nll*.png, OUT/runs.json and per-run event logs under
+OUT/events/. ``--synthetic`` first writes a synthetic stream (Gaussian surface clusters)
+to OUT/data and uses it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from scripts.errors import UserError
+
+LAYOUT = ("initial", "anchor", "stream", "test")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", default="stream", help="scenario the stream was recorded in (for the report)")
+    parser.add_argument("--seeds", default="42-46", help="optimisation seeds: '42-46' or '42,43' (default 42-46)")
+    parser.add_argument("--out", required=True, type=Path, help="run folder for the results")
+    parser.add_argument("--data", type=Path, default=None,
+                        help="recorded shards: DATA/{initial,anchor,stream,test}/shard_*.npz")
+    parser.add_argument("--synthetic", action="store_true", help="write and use a synthetic stream in OUT/data")
+    parser.add_argument("--recording", type=Path, default=None,
+                        help="one mixed recording (e.g. a `collect` run's shards) split by surface into the "
+                             "layout above (time blocks; see traversability.stream_study.split_recording)")
+    parser.add_argument("--initial-surface", default="floor", help="surface of the initial model (--recording)")
+    parser.add_argument("--order", default=None, help="comma list: stream order of the new surfaces (--recording)")
+    parser.add_argument("--quick", action="store_true", help="short initial fit (smoke runs)")
+    parser.add_argument("--stream-orders", type=int, default=1, help="repeat over this many surface orders")
+    parser.add_argument("--methods", default="clp,replay,naive", help="comma list of clp, replay, naive")
+    parser.add_argument("--indicators", default="all",
+                        help="indicators in the standardised MAE: 'all', 'sim' (slip, traction) or a comma list")
+    parser.add_argument("--config", type=Path, default=None, help="YAML of StreamStudyConfig overrides")
+    parser.add_argument("--anchor-fraction", type=float, default=0.2,
+                        help="share of DATA/initial held out as anchor when DATA/anchor is absent (default 0.2)")
+
+
+def parse_seeds(text: str) -> list[int]:
+    """'42-46' -> [42, ..., 46]; '1,5,7' -> [1, 5, 7]."""
+    try:
+        if "-" in text.strip().lstrip("-"):
+            a, b = text.split("-", 1)
+            seeds = list(range(int(a), int(b) + 1))
+        else:
+            seeds = [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise UserError(f"--seeds {text!r}: expected 'A-B' or a comma list of integers") from None
+    if not seeds:
+        raise UserError(f"--seeds {text!r} gives no seed")
+    return seeds
+
+
+def load_stream_data(data: Path, anchor_fraction: float = 0.2):
+    """The four parts of the layout above; test contacts split by their surface meta."""
+    import numpy as np
+
+    from traversability.dataset import grouped_split, load_samples
+
+    needed = [p for p in LAYOUT if p != "anchor" or (data / "anchor").is_dir()]
+    missing = [p for p in needed if not (data / p).is_dir()]
+    if missing:
+        raise UserError(f"--data {data}: missing folder(s) {missing}; expected {', '.join(LAYOUT)}")
+    try:
+        parts = {p: load_samples(data / p) for p in needed}
+    except (FileNotFoundError, ValueError) as exc:
+        raise UserError(f"--data {data}: {exc}") from None
+    if "anchor" not in parts:
+        if not 0.0 < anchor_fraction < 1.0:
+            raise UserError(f"--anchor-fraction must lie in (0, 1), got {anchor_fraction}")
+        fit_idx, anc_idx, _ = grouped_split(parts["initial"], (1.0 - anchor_fraction, anchor_fraction, 0.0), seed=0)
+        parts["anchor"], parts["initial"] = parts["initial"][anc_idx], parts["initial"][fit_idx]
+    test = parts.pop("test")
+    surf = test.surface.astype(str)
+    tests = {str(s): test[np.flatnonzero(surf == s)] for s in dict.fromkeys(surf)}
+    return parts["initial"], parts["anchor"], parts["stream"], tests
+
+
+def _write_synthetic(out: Path, seed: int = 0) -> Path:
+    from traversability.dataset import ShardWriter
+    from traversability.synthetic_stream import make_study_sets
+
+    sets = make_study_sets(seed=seed)
+    root = out / "data"
+    for name in LAYOUT:
+        folder = root / name
+        if folder.is_dir():
+            for p in folder.glob("shard_*.npz"):
+                p.unlink()
+        parts = list(sets["tests"].values()) if name == "test" else [sets[name]]
+        with ShardWriter(folder) as w:
+            for s in parts:
+                for i in range(len(s)):
+                    w.append(s.X[i], s.Y[i], s.C[i], s.session_id[i], s.stamp_s[i], s.foot[i], s.x[i], s.y[i],
+                             s.surface[i])
+    return root
+
+
+def _study_config(args, seeds):
+    from traversability.indicators import INDICATORS, INFORMATIVE_SIM
+    from traversability.stream_study import StreamStudyConfig
+    from traversability.training import TrainConfig
+
+    base: dict = {}
+    if args.config is not None:
+        import yaml
+
+        try:
+            base = yaml.safe_load(args.config.read_text()) or {}
+        except (OSError, yaml.YAMLError) as exc:
+            raise UserError(f"--config {args.config}: {exc}") from None
+    ind = {"all": INDICATORS, "sim": INFORMATIVE_SIM}.get(args.indicators,
+                                                          tuple(s.strip() for s in args.indicators.split(",")))
+    base.update(methods=tuple(m.strip() for m in args.methods.split(",") if m.strip()), seeds=tuple(seeds),
+                eval_indicators=ind)
+    try:
+        cfg = StreamStudyConfig.from_dict(base)
+        if args.quick:
+            from dataclasses import replace
+
+            cfg = replace(cfg, init_train=TrainConfig.from_dict({**cfg.init_train.to_dict(), "max_epochs": 60,
+                                                                 "patience": 10}))
+    except (TypeError, ValueError) as exc:
+        raise UserError(str(exc)) from None
+    return cfg
+
+
+def run(args: argparse.Namespace) -> int:
+    seeds = parse_seeds(args.seeds)
+    out: Path = args.out
+    data = args.data
+    if data is None and not args.synthetic and args.recording is None:
+        raise UserError("the stream benchmark needs a recorded contact stream: pass --data DIR with "
+                        f"{'/, '.join(LAYOUT)}/ shard folders, or --recording DIR with one mixed recording "
+                        "(e.g. from `go2trav collect`), or --synthetic for a synthetic stream")
+    if sum(x is not None and x is not False for x in (data, args.recording, args.synthetic or None)) > 1:
+        raise UserError("give only one of --data, --recording and --synthetic")
+    import torch
+
+    torch.set_num_threads(1)
+    from dataclasses import asdict
+
+    from scripts.io import save_figure_atomic, write_json_atomic, write_text_atomic
+    from traversability.stream_report import anchor_figure, report_markdown, target_check
+    from traversability.stream_study import (reorder_stream, run_stream_study, stream_orders,
+                                             train_initial_model)
+
+    cfg = _study_config(args, seeds)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.recording is not None:
+        from traversability.dataset import load_samples
+        from traversability.stream_study import split_recording
+
+        try:
+            order = None if args.order is None else [s.strip() for s in args.order.split(",") if s.strip()]
+            initial, anchor, stream, tests = split_recording(load_samples(args.recording), args.initial_surface,
+                                                             order)
+        except (FileNotFoundError, ValueError) as exc:
+            raise UserError(f"--recording {args.recording}: {exc}") from None
+        data = args.recording
+    else:
+        if data is None:
+            data = _write_synthetic(out)
+        initial, anchor, stream, tests = load_stream_data(Path(data), args.anchor_fraction)
+    try:
+        orders = stream_orders(stream, args.stream_orders)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    t0 = time.perf_counter()
+    model = train_initial_model(initial, cfg, progress=True)
+    results, figures = [], []
+    for k, order in enumerate(orders):
+        s = reorder_stream(stream, order)
+        try:
+            res = run_stream_study(initial, anchor, s, tests, cfg, initial_model=model,
+                                   event_dir=out / "events" / f"order{k}",
+                                   progress=lambda msg, k=k: print(f"[stream] order {k}: {msg}", flush=True))
+        except ValueError as exc:
+            raise UserError(str(exc)) from None
+        name = "fig2_anchor_nll.png" if k == 0 else f"fig2_anchor_nll_order{k}.png"
+        save_figure_atomic(anchor_figure(res, title=" -> ".join(order)), out / name)
+        results.append(res)
+        figures.append(name)
+    wall = time.perf_counter() - t0
+    keep = ("promoted", "gate_rejected", "recent_rejected")
+    fmt = lambda summ: {m: {**{kk: v for kk, v in row.items()}, **{kk: int(row[kk]) for kk in keep}}
+                        for m, row in summ.items()}
+    summary = {"methods": fmt(results[0]["summary"]), "seeds": seeds, "order": results[0]["order"],
+               "target": target_check(results[0]["summary"]), "scenario": args.scenario, "data": str(data),
+               "n_stream": len(stream), "wall_s": round(wall, 1),
+               "orders": [{"order": r["order"], "methods": fmt(r["summary"]), "target": target_check(r["summary"])}
+                          for r in results],
+               "config": asdict(cfg)}
+    write_json_atomic(out / "summary.json", summary)
+    write_json_atomic(out / "runs.json", [{k: v for k, v in r.items() if k != "initial_model"} for r in results])
+    header = {"scenario": args.scenario, "data": str(data), "seeds": seeds, "initial set": len(initial),
+              "anchor set": len(anchor), "stream": len(stream),
+              "tests": {str(s): len(t) for s, t in tests.items()}, "indicators": list(cfg.eval_indicators),
+              "wall time (s)": round(wall, 1)}
+    write_text_atomic(out / "report.md", report_markdown(results, header, figures))
+    print(f"[stream] wrote {out / 'summary.json'}, {out / 'report.md'} and {len(figures)} figure(s) in {wall:.0f} s")
+    return 0

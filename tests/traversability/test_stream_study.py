@@ -1,0 +1,175 @@
+"""Stream benchmark (Sec. IV-C, Table II, Fig. 2): phases, metrics, and the command end to end."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from scripts.cli import main
+from scripts.stream import load_stream_data
+from traversability.dataset import SampleSet, ShardWriter
+from traversability.stream_study import (StreamStudyConfig, reorder_stream, run_stream_study, split_recording,
+                                         stream_orders, stream_phases)
+from traversability.synthetic_stream import make_study_sets
+from traversability.training import TrainConfig
+
+torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="module")
+def sets():
+    return make_study_sets(seed=1, n_initial=240, n_anchor=80, n_stream=(130, 130, 130), n_test=60)
+
+
+def _write(folder: Path, parts):
+    with ShardWriter(folder, shard_size=100) as w:
+        for s in parts:
+            for i in range(len(s)):
+                w.append(s.X[i], s.Y[i], s.C[i], s.session_id[i], s.stamp_s[i], s.foot[i], s.x[i], s.y[i],
+                         s.surface[i])
+
+
+@pytest.fixture(scope="module")
+def data_dir(sets, tmp_path_factory):
+    root = tmp_path_factory.mktemp("stream_data")
+    _write(root / "initial", [sets["initial"]])
+    _write(root / "anchor", [sets["anchor"]])
+    _write(root / "stream", [sets["stream"]])
+    _write(root / "test", list(sets["tests"].values()))
+    return root
+
+
+def test_phases_and_orders(sets):
+    s = sets["stream"]
+    ph = stream_phases(s)
+    assert [p.surface for p in ph] == ["grass", "textured_foam", "foam"]
+    assert [(p.start, p.end) for p in ph] == [(0, 130), (130, 260), (260, 390)]
+    orders = stream_orders(s, 3)
+    assert len({tuple(o) for o in orders}) == 3 and orders[0] == ["grass", "textured_foam", "foam"]
+    r = reorder_stream(s, orders[1])
+    assert [p.surface for p in stream_phases(r)] == orders[1]
+    np.testing.assert_array_equal(r.X[:130], s.X[130:260])         # phases keep their recorded order
+    with pytest.raises(ValueError, match="contiguous"):
+        stream_phases(SampleSet.concatenate([s[np.arange(0, 10)], s[np.arange(200, 210)], s[np.arange(10, 20)]]))
+    with pytest.raises(ValueError, match="stream-orders"):
+        stream_orders(s, 4)
+
+
+def test_study_metrics_are_consistent(sets):
+    cfg = StreamStudyConfig(seeds=(42,), init_train=TrainConfig(max_epochs=40, patience=10))
+    res = run_stream_study(sets["initial"], sets["anchor"], sets["stream"], sets["tests"], cfg)
+    runs = {r["method"]: r for r in res["runs"]}
+    assert set(runs) == {"clp", "replay", "naive"}
+    init = {m: r["smae_by_phase"][0] for m, r in runs.items()}
+    assert init["clp"] == init["replay"] == init["naive"]           # one shared initial model
+    for m, r in runs.items():
+        smae = r["smae_by_phase"]
+        assert len(smae) == 4
+        for i, surf in enumerate(res["order"]):
+            assert r["adapt_per_surface_pct"][surf] == pytest.approx(
+                100 * (smae[i][surf] - smae[i + 1][surf]) / smae[i][surf])
+        assert r["adapt_pct"] == pytest.approx(np.mean(list(r["adapt_per_surface_pct"].values())))
+        assert r["lab_pct"] == pytest.approx(100 * (smae[-1]["floor"] - smae[0]["floor"]) / smae[0]["floor"])
+        assert r["final_macro_mae"] == pytest.approx(np.mean(list(smae[-1].values())))
+        assert r["promoted"] + r["gate_rejected"] + r["recent_rejected"] + r["non_finite"] == r["opportunities"]
+        assert r["opportunities"] == runs["clp"]["opportunities"] >= 3  # the same stream for everyone
+        deployed = [e["J_anc_deployed"] for e in r["events"]]
+        assert r["anchor_nll_final"] == pytest.approx(deployed[-1])
+        assert r["max_memory"] <= 1000 and r["max_replay_drawn"] <= 150
+    assert runs["replay"]["gate_rejected"] == 0 and runs["naive"]["gate_rejected"] == 0
+    assert runs["naive"]["promoted"] + runs["naive"]["non_finite"] == runs["naive"]["opportunities"]
+    assert runs["naive"]["max_replay_drawn"] == 0
+    # CL-P never deploys a model whose anchor NLL exceeds the per-step tolerance of its predecessor
+    prev = runs["clp"]["anchor_nll_initial"]
+    for e in runs["clp"]["events"]:
+        assert e["J_anc_deployed"] <= prev + 0.0015 * max(abs(prev), 1e-6) + 1e-12
+        prev = e["J_anc_deployed"]
+
+
+def test_stream_command_end_to_end(data_dir, tmp_path):
+    out = tmp_path / "run"
+    rc = main(["stream", "--scenario", "stream", "--data", str(data_dir), "--out", str(out), "--seeds", "42-43",
+               "--quick"])
+    assert rc == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["seeds"] == [42, 43]
+    assert set(summary["methods"]) == {"clp", "replay", "naive"}
+    for row in summary["methods"].values():
+        for key in ("adapt_pct", "lab_pct", "anchor_nll_pct", "final_macro_mae", "promoted", "gate_rejected",
+                    "recent_rejected"):
+            assert key in row and np.isfinite(row[key])
+    report = (out / "report.md").read_text()
+    assert "CL-P (paper, hardware) | 1.658" in report and "| CL-P (ours) |" in report
+    assert (out / "fig2_anchor_nll.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(list((out / "events" / "order0").glob("events_*.jsonl"))) == 6
+    first = (out / "events" / "order0" / "events_clp_42.jsonl").read_text()
+    # rerun: the recorded stream is replayed identically, so the event logs are identical
+    rc = main(["stream", "--data", str(data_dir), "--out", str(tmp_path / "again"), "--seeds", "42", "--quick",
+               "--methods", "clp"])
+    assert rc == 0
+    assert (tmp_path / "again" / "events" / "order0" / "events_clp_42.jsonl").read_text() == first
+
+
+def test_stream_command_three_orders(data_dir, tmp_path):
+    out = tmp_path / "orders"
+    assert main(["stream", "--data", str(data_dir), "--out", str(out), "--seeds", "42", "--quick",
+                 "--methods", "clp,replay", "--stream-orders", "3"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert len(summary["orders"]) == 3 and len({tuple(o["order"]) for o in summary["orders"]}) == 3
+    assert all((out / f).exists() for f in ("fig2_anchor_nll.png", "fig2_anchor_nll_order1.png",
+                                             "fig2_anchor_nll_order2.png"))
+
+
+def test_anchor_split_from_initial_when_absent(data_dir, tmp_path):
+    root = tmp_path / "noanchor"
+    for p in ("initial", "stream", "test"):
+        shutil.copytree(data_dir / p, root / p)
+    initial, anchor, stream, tests = load_stream_data(root, 0.25)
+    assert len(initial) + len(anchor) == 240 and 50 <= len(anchor) <= 70
+    keys = lambda s: set(zip(s.session_id.tolist(), np.round(s.stamp_s, 6).tolist()))
+    assert not keys(initial) & keys(anchor)                         # grouped: no stamp on both sides
+    assert sorted(tests) == ["floor", "foam", "grass", "textured_foam"] and len(stream) == 390
+
+
+def test_split_recording_interleaved_walk(sets):
+    # a walk that wanders floor -> grass -> floor -> foam -> grass ... (runs of 30 contacts)
+    rng = np.random.default_rng(0)
+    pool = {n: sets["tests"][n] for n in ("floor", "grass", "foam")}
+    runs, t = [], 0.0
+    for k in range(24):
+        name = ("floor", "grass", "floor", "foam")[k % 4]
+        part = pool[name][np.arange(30 * (k // 4) % 60, 30 * (k // 4) % 60 + 30)]
+        part = SampleSet(**{**{f: getattr(part, f) for f in part.__dataclass_fields__},
+                            "session_id": np.full(30, "walk"), "stamp_s": t + 0.25 * (np.arange(30) // 2)})
+        runs.append(part)
+        t += 10.0
+    rec = SampleSet.concatenate(runs)
+    rec = rec[rng.permutation(len(rec))]                               # shard order need not be time order
+    initial, anchor, stream, tests = split_recording(rec, "floor", order=["foam", "grass"], block=10, seed=0)
+    assert [p.surface for p in stream_phases(stream)] == ["foam", "grass"]
+    assert len(initial) + len(anchor) + len(tests["floor"]) == 360
+    assert len(stream) + len(tests["grass"]) + len(tests["foam"]) == 360
+    assert abs(len(anchor) - 72) <= 10 and abs(len(tests["foam"]) - 45) <= 10
+    for ph in stream_phases(stream):
+        assert np.all(np.diff(stream.stamp_s[ph.start:ph.end]) >= 0)   # each phase in time order
+    key = lambda s: set(np.round(s.stamp_s, 6).tolist())
+    assert not key(initial) & key(anchor) and not key(anchor) & key(tests["floor"])
+    with pytest.raises(ValueError, match="permutation"):
+        split_recording(rec, "floor", order=["foam"])
+    with pytest.raises(ValueError, match="initial surface"):
+        split_recording(rec, "lab")
+
+
+def test_stream_command_errors(tmp_path, capsys):
+    assert main(["stream", "--out", str(tmp_path / "x")]) == 2
+    assert "needs a recorded contact stream" in capsys.readouterr().err
+    (tmp_path / "d" / "initial").mkdir(parents=True)
+    assert main(["stream", "--out", str(tmp_path / "x"), "--data", str(tmp_path / "d")]) == 2
+    assert "missing folder(s)" in capsys.readouterr().err
+    assert main(["stream", "--out", str(tmp_path / "x"), "--data", str(tmp_path / "d"), "--seeds", "a-b"]) == 2
+    assert "--seeds" in capsys.readouterr().err

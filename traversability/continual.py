@@ -1,0 +1,414 @@
+"""Guarded continual adaptation, CL-P (paper, Sec. III-D), and its two ablations.
+
+Mechanism (DESIGN.md, "continual", "candidate", "gate"):
+
+1. Each accepted sample goes to recent validation or recent training by a stable hash
+   of (session id, touchdown stamp) (:func:`traversability.replay.is_validation`, 20 %
+   validation); a descriptor with cosine similarity > 0.995 to one already held (recent
+   buffers, the block being trained, the online memory) is rejected as a near-duplicate.
+2. With >= 50 recent-train and >= 10 recent-validation samples an update opportunity
+   starts: the recent-train block is joined by a replay draw of <= 150 samples
+   (Eq. paper_replay_set) from the online memory (<= 1000, slip-stratified), plus
+   offline samples when given; a candidate copied from the deployed parameters is
+   trained for <= 50 optimiser steps.
+3. The candidate is judged by Eq. (paper_promotion_gate) (:mod:`traversability.gate`)
+   on J_rec (recent validation block) and J_anc (the anchor, never used for gradients).
+   An accepted candidate is written to a staging checkpoint, reloaded, run on a probe
+   batch (finite outputs required), renamed over the live checkpoint and swapped in
+   under a lock; otherwise the deployed model keeps serving.
+4. Afterwards the recent-train block is consolidated into the online memory and both
+   recent buffers start over. The recent-validation block is *discarded*: it served one
+   decision as recent held-out data and never enters gradients or the memory, so every
+   J_rec is measured on contacts no model has trained on.
+
+Variants: ``clp`` (both gate tests), ``replay`` (recent test only, no anchor constraint),
+``naive`` (no replay and no gate; non-finite candidates are still refused).
+Modes: ``thread`` trains candidates in a background thread (:meth:`predict` never waits
+for training), ``inline`` runs the same steps synchronously, reproducibly.
+Every candidate leaves one JSON line in the event log.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import threading
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from traversability import gate as _gate
+from traversability.regressor import Prediction, TraversabilityModel
+from traversability.replay import DescriptorIndex, SlipMemory, is_validation
+from traversability.training import train_steps
+
+VARIANTS: tuple[str, ...] = ("clp", "replay", "naive")
+MODES: tuple[str, ...] = ("inline", "thread")
+
+#: trainer(candidate, X, Y, C, steps, seed) -> None: updates the candidate in place
+Trainer = Callable[[TraversabilityModel, np.ndarray, np.ndarray, np.ndarray, int, int], None]
+
+
+@dataclass(frozen=True)
+class ContinualConfig:
+    """Settings of the continual learner; defaults are the paper's (DESIGN.md) or ours where silent."""
+
+    variant: str = "clp"
+    mode: str = "inline"
+    val_fraction: float = 0.2
+    duplicate_cosine: float = 0.995
+    min_recent_train: int = 50
+    min_recent_val: int = 10
+    replay_max: int = 150
+    memory_capacity: int = 1000
+    slip_bins: int = 10
+    offline_fraction: float = 0.5
+    max_steps: int = 50
+    lr: float = 1e-3
+    batch_size: int = 64
+    lambda_e: float = 0.01
+    weight_decay: float = 0.0
+    delta_min: float = 0.0
+    rho_max: float = 0.0015
+    probe_size: int = 64
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):  # YAML may hand over numbers as text ("1e-5"): coerce, naming the key
+            kind = {"int": int, "float": float}.get(str(f.type))
+            if kind is not None:
+                value = getattr(self, f.name)
+                try:
+                    coerced = kind(value)
+                    if kind is int and coerced != float(value):
+                        raise ValueError
+                except (TypeError, ValueError):
+                    raise ValueError(f"ContinualConfig.{f.name} must be a{'n integer' if kind is int else ' number'},"
+                                     f" got {value!r}") from None
+                object.__setattr__(self, f.name, coerced)
+        if self.variant not in VARIANTS:
+            raise ValueError(f"ContinualConfig.variant must be one of {list(VARIANTS)}, got {self.variant!r}")
+        if self.mode not in MODES:
+            raise ValueError(f"ContinualConfig.mode must be one of {list(MODES)}, got {self.mode!r}")
+        for name in ("val_fraction", "offline_fraction"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"ContinualConfig.{name} must lie in [0, 1], got {getattr(self, name)}")
+        if not -1.0 <= self.duplicate_cosine <= 1.0:
+            raise ValueError(f"ContinualConfig.duplicate_cosine must lie in [-1, 1], got {self.duplicate_cosine}")
+        for name in ("min_recent_train", "min_recent_val", "memory_capacity", "slip_bins", "max_steps",
+                     "batch_size", "probe_size"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"ContinualConfig.{name} must be >= 1, got {getattr(self, name)}")
+        if self.replay_max < 0:
+            raise ValueError(f"ContinualConfig.replay_max must be >= 0, got {self.replay_max}")
+        if not self.lr > 0 or self.lambda_e < 0 or self.weight_decay < 0:
+            raise ValueError(f"ContinualConfig needs lr > 0, lambda_e >= 0, weight_decay >= 0; got "
+                             f"{self.lr}, {self.lambda_e}, {self.weight_decay}")
+        self.gate()  # validates delta_min and rho_max
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "ContinualConfig":
+        """Build from a mapping; unknown keys are refused by name."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"ContinualConfig: unknown key(s) {unknown}; known keys are {sorted(known)}")
+        return cls(**dict(data))
+
+    @classmethod
+    def from_yaml(cls, path: str | os.PathLike) -> "ContinualConfig":
+        import yaml
+
+        with open(path) as fh:
+            return cls.from_dict(yaml.safe_load(fh) or {})
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def gate(self) -> _gate.GateConfig:
+        """The gate of this variant (Eq. paper_promotion_gate, switched per ablation)."""
+        return _gate.GateConfig(delta_min=self.delta_min, rho_max=self.rho_max,
+                                use_recent=self.variant != "naive", use_anchor=self.variant == "clp")
+
+    @property
+    def uses_replay(self) -> bool:
+        return self.variant != "naive"
+
+
+def _xyc(data) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if hasattr(data, "X") and hasattr(data, "Y") and hasattr(data, "C"):
+        return np.asarray(data.X, np.float32), np.asarray(data.Y, np.float64), np.asarray(data.C, np.float64)
+    X, Y, C = data
+    return np.asarray(X, np.float32), np.asarray(Y, np.float64), np.asarray(C, np.float64)
+
+
+class _Buffer:
+    """Growable (X, Y, C) block."""
+
+    def __init__(self, dim: int) -> None:
+        self.X: list[np.ndarray] = []
+        self.Y: list[np.ndarray] = []
+        self.C: list[np.ndarray] = []
+        self.dim = dim
+
+    def __len__(self) -> int:
+        return len(self.X)
+
+    def append(self, x: np.ndarray, y: np.ndarray, c: np.ndarray) -> None:
+        self.X.append(x)
+        self.Y.append(y)
+        self.C.append(c)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if not self.X:
+            return np.zeros((0, self.dim), np.float32), np.zeros((0, 5)), np.zeros((0, 5))
+        return np.stack(self.X).astype(np.float32), np.stack(self.Y), np.stack(self.C)
+
+
+def _finite_outputs(model: TraversabilityModel, X: np.ndarray) -> bool:
+    if len(X) == 0:
+        return True
+    return all(bool(np.all(np.isfinite(p))) for p in model.predict_standardised(X))
+
+
+class ContinualLearner:
+    """Online learner that serves a deployed model and promotes gated candidates.
+
+    ``model``: the deployed starting checkpoint (it is copied; the caller's object is not
+    modified). ``anchor``: (X, Y, C) or a SampleSet held out from every gradient step.
+    ``checkpoint_path``: the live checkpoint; written now (atomically) with the deployed
+    model, afterwards replaced only by validated candidates. ``event_log``: JSONL path (appended) or None. ``offline``:
+    optional (X, Y, C) replayed beside the online memory. ``trainer`` replaces the default
+    candidate optimiser (:func:`traversability.training.train_steps`), e.g. in tests.
+    """
+
+    def __init__(self, model: TraversabilityModel, anchor, config: ContinualConfig | None = None,
+                 checkpoint_path: str | os.PathLike | None = None, event_log: str | os.PathLike | None = None,
+                 offline=None, trainer: Trainer | None = None) -> None:
+        self.config = config or ContinualConfig()
+        self._anchor = _xyc(anchor)
+        if len(self._anchor[0]) == 0:
+            raise ValueError("ContinualLearner needs a non-empty anchor set")
+        self._offline = _xyc(offline) if offline is not None else None
+        self._dim = model.config.input_dim
+        self._deployed = model.copy()
+        self._model_lock = threading.Lock()   # guards only the deployed reference
+        self._lock = threading.RLock()        # guards buffers, memory, index, counters
+        self._trainer = trainer or self._default_trainer
+        self.checkpoint_path = Path(checkpoint_path) if checkpoint_path is not None else None
+        if self.checkpoint_path is not None:  # the live checkpoint always holds the deployed model
+            self._deployed.save(self.checkpoint_path)
+        self.event_log = Path(event_log) if event_log is not None else None
+        self.memory = SlipMemory(self._dim, self.config.memory_capacity, self.config.slip_bins,
+                                 seed=self.config.seed)
+        self._train, self._val = _Buffer(self._dim), _Buffer(self._dim)
+        self._index = DescriptorIndex(self._dim)
+        self._pending: np.ndarray | None = None
+        self._worker: threading.Thread | None = None
+        self._error: BaseException | None = None
+        self.events: list[dict[str, Any]] = []
+        self.counts = {"observed": 0, "recent_train": 0, "recent_val": 0, "duplicates": 0, "updates": 0,
+                       **{r: 0 for r in _gate.REASONS}}
+        self.max_replay_drawn = 0
+
+    @classmethod
+    def resume(cls, checkpoint_path: str | os.PathLike, anchor, config: ContinualConfig | None = None,
+               **kwargs) -> "ContinualLearner":
+        """Restart from the live checkpoint (e.g. after a crash): it becomes the deployed model."""
+        model = TraversabilityModel.load(checkpoint_path)
+        return cls(model, anchor, config, checkpoint_path=checkpoint_path, **kwargs)
+
+    # ---- serving --------------------------------------------------------------------
+    @property
+    def deployed(self) -> TraversabilityModel:
+        """The model serving predictions now (never one being trained)."""
+        with self._model_lock:
+            return self._deployed
+
+    def predict(self, X: np.ndarray) -> Prediction:
+        """Predict with the deployed model; never waits for a candidate's training."""
+        return self.deployed.predict(X)
+
+    # ---- data in --------------------------------------------------------------------
+    def observe(self, x: np.ndarray, y: np.ndarray, c: np.ndarray, session_id: str, stamp_s: float) -> str:
+        """Take one accepted sample: 'train', 'validation' or 'duplicate'. May start an update."""
+        self._raise_worker_error()
+        x = np.asarray(x, np.float32).reshape(-1)
+        if x.size != self._dim:
+            raise ValueError(f"descriptor has {x.size} values; the model expects {self._dim}")
+        y, c = np.asarray(y, np.float64).reshape(-1), np.asarray(c, np.float64).reshape(-1)
+        if y.size != 5 or c.size != 5:
+            raise ValueError(f"y and c need 5 values each, got {y.size} and {c.size}")
+        with self._lock:
+            self.counts["observed"] += 1
+            if self._index.max_cosine(x) > self.config.duplicate_cosine:
+                self.counts["duplicates"] += 1
+                return "duplicate"
+            self._index.add(x)
+            if is_validation(session_id, stamp_s, self.config.val_fraction):
+                self._val.append(x, y, c)
+                self.counts["recent_val"] += 1
+                status = "validation"
+            else:
+                self._train.append(x, y, c)
+                self.counts["recent_train"] += 1
+                status = "train"
+            self._maybe_start()
+        return status
+
+    def observe_set(self, samples, on_event: Callable[[dict[str, Any]], None] | None = None) -> None:
+        """Feed a SampleSet in order; ``on_event`` is called after each finished update."""
+        n_events = len(self.events)
+        for i in range(len(samples)):
+            self.observe(samples.X[i], samples.Y[i], samples.C[i], str(samples.session_id[i]),
+                         float(samples.stamp_s[i]))
+            if on_event is not None:
+                while n_events < len(self.events):
+                    on_event(self.events[n_events])
+                    n_events += 1
+
+    def _maybe_start(self) -> None:
+        cfg = self.config
+        w = self._worker
+        if w is not None and w.is_alive() and w is not threading.current_thread():
+            return
+        if len(self._train) < cfg.min_recent_train or len(self._val) < cfg.min_recent_val:
+            return
+        rec_train, rec_val = self._train.arrays(), self._val.arrays()
+        self._train, self._val = _Buffer(self._dim), _Buffer(self._dim)
+        self._pending = rec_train[0]
+        k = self.counts["updates"]
+        self.counts["updates"] += 1
+        if cfg.mode == "inline":
+            self._update(k, rec_train, rec_val)
+        else:
+            self._worker = threading.Thread(target=self._run_worker, args=(k, rec_train, rec_val),
+                                            name=f"clp-candidate-{k}", daemon=True)
+            self._worker.start()
+
+    def _run_worker(self, k, rec_train, rec_val) -> None:
+        try:
+            self._update(k, rec_train, rec_val)
+        except BaseException as exc:  # surfaced on the next observe / wait
+            self._error = exc
+
+    def _raise_worker_error(self) -> None:
+        if self._error is not None:
+            err, self._error = self._error, None
+            raise RuntimeError("the background candidate update failed") from err
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Wait for a candidate in flight (thread mode); True when none is left running."""
+        import time
+
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while (w := self._worker) is not None and w.is_alive():
+            w.join(None if deadline is None else max(deadline - time.monotonic(), 0.0))
+            if deadline is not None and time.monotonic() >= deadline:
+                break
+        self._raise_worker_error()
+        return not self.training
+
+    close = wait
+
+    @property
+    def training(self) -> bool:
+        """True while a background candidate is being trained or judged."""
+        return self._worker is not None and self._worker.is_alive()
+
+    # ---- one update opportunity -----------------------------------------------------
+    def _default_trainer(self, cand, X, Y, C, steps, seed) -> None:
+        cfg = self.config
+        train_steps(cand, X, Y, C, steps=steps, lr=cfg.lr, batch_size=cfg.batch_size, seed=seed,
+                    lambda_e=cfg.lambda_e, weight_decay=cfg.weight_decay)
+
+    def _replay(self, rng: np.random.Generator):
+        """Replay set of Eq. (paper_replay_set): <= replay_max rows from memory and offline samples."""
+        cfg = self.config
+        empty = (np.zeros((0, self._dim), np.float32), np.zeros((0, 5)), np.zeros((0, 5)))
+        if not cfg.uses_replay or cfg.replay_max == 0:
+            return empty
+        n_offline = 0 if self._offline is None else len(self._offline[0])
+        with self._lock:
+            # offline samples take their share and fill whatever the memory cannot supply
+            n_mem = min(len(self.memory), cfg.replay_max - int(round(cfg.replay_max * cfg.offline_fraction))
+                        if n_offline else cfg.replay_max)
+            n_off = min(cfg.replay_max - n_mem, n_offline)
+            idx = self.memory.draw(n_mem, rng)
+            parts = [(self.memory.X[idx], self.memory.Y[idx], self.memory.C[idx])]
+        if n_off:
+            j = np.sort(rng.choice(len(self._offline[0]), n_off, replace=False))
+            parts.append(tuple(a[j] for a in self._offline))
+        return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
+
+    def _update(self, k: int, rec_train, rec_val) -> None:
+        cfg = self.config
+        rng = np.random.default_rng([cfg.seed, k])
+        rep = self._replay(rng)
+        X, Y, C = (np.concatenate([a, b]) for a, b in zip(rec_train, rep))
+        current = self.deployed
+        cand = current.copy()
+        self._trainer(cand, X, Y, C, cfg.max_steps, int(rng.integers(2 ** 31)))
+        Xa, Ya, Ca = self._anchor
+        probe = np.concatenate([rec_val[0], Xa[:cfg.probe_size]])
+        finite = _finite_outputs(cand, probe)
+        j = {"J_rec_cur": current.nll(*rec_val), "J_anc_cur": current.nll(Xa, Ya, Ca)}
+        if finite:
+            j.update(J_rec_cand=cand.nll(*rec_val), J_anc_cand=cand.nll(Xa, Ya, Ca))
+        else:
+            j.update(J_rec_cand=float("nan"), J_anc_cand=float("nan"))
+        dec = _gate.decide(j["J_rec_cur"], j["J_rec_cand"], j["J_anc_cur"], j["J_anc_cand"], cfg.gate(),
+                           candidate_finite=finite)
+        reason = dec.reason
+        if dec.promote and not self._install(cand, probe):
+            reason = _gate.CHECKPOINT_FAILED
+        promoted = reason == _gate.PROMOTED
+        with self._lock:
+            self.memory.add(*rec_train)
+            self._pending = None
+            held = [self.memory.X] + [np.stack(b.X) for b in (self._train, self._val) if len(b)]
+            self._index.reset(np.concatenate(held))
+            self.counts[reason] += 1
+            self.max_replay_drawn = max(self.max_replay_drawn, len(rep[0]))
+        event = {"update": k, "variant": cfg.variant, "n_observed": self.counts["observed"],
+                 "n_recent_train": len(rec_train[0]), "n_recent_val": len(rec_val[0]), "n_replay": len(rep[0]),
+                 "n_memory": len(self.memory), "steps": cfg.max_steps, **{n: float(v) for n, v in j.items()},
+                 "anchor_limit": dec.anchor_limit, "decision": "promoted" if promoted else "rejected",
+                 "reason": reason,
+                 "J_anc_deployed": float(j["J_anc_cand"] if promoted else j["J_anc_cur"])}
+        self.events.append(event)
+        if self.event_log is not None:
+            self.event_log.parent.mkdir(parents=True, exist_ok=True)
+            with open(self.event_log, "a") as fh:
+                fh.write(json.dumps(event) + "\n")
+        with self._lock:
+            self._maybe_start()  # thread mode: samples gathered meanwhile may already suffice
+
+    def _install(self, cand: TraversabilityModel, probe: np.ndarray) -> bool:
+        """Checkpoint, reload, probe and swap in a promoted candidate; False leaves all as it was."""
+        if self.checkpoint_path is None:
+            with self._model_lock:
+                self._deployed = cand
+            return True
+        staging = self.checkpoint_path.with_name(self.checkpoint_path.name + ".candidate")
+        try:
+            cand.save(staging)
+            loaded = TraversabilityModel.load(staging, expected=cand.config)
+            if not _finite_outputs(loaded, probe):
+                raise ValueError("reloaded candidate gives non-finite outputs on the probe batch")
+            os.replace(staging, self.checkpoint_path)
+        except (OSError, ValueError, RuntimeError):
+            if staging.exists():
+                staging.unlink()
+            return False
+        with self._model_lock:
+            self._deployed = loaded
+        return True
+
+    def stats(self) -> dict[str, Any]:
+        """Counters, memory size and the largest replay draw so far."""
+        with self._lock:
+            return {**self.counts, "memory": len(self.memory), "max_replay_drawn": self.max_replay_drawn,
+                    "pending": 0 if self._pending is None else len(self._pending)}

@@ -1,0 +1,300 @@
+"""Continual acquisition and retention benchmark (paper, Sec. IV-C, Table II, Fig. 2).
+
+One initial model is fitted on the first ("floor") surface only, with a grouped
+train / model-selection split; the anchor set is a separate partition, never used for
+fitting or selection. One recorded stream through the new surfaces, in a fixed order, is
+replayed identically for every method (``clp``, ``replay``, ``naive``) and optimisation
+seed, each run an ``inline`` :class:`~traversability.continual.ContinualLearner` with a
+real checkpoint. Independent test sets per surface are used for reporting only.
+
+Per run (Sec. IV-C):
+
+* adaptation: % reduction of a new surface's test standardised MAE from immediately
+  before to immediately after its stream phase, averaged over the new surfaces;
+* Lab degradation: % increase of the floor test standardised MAE, initial -> final;
+* anchor NLL degradation: % change of the anchor NLL (the gate's J_anc), initial -> final;
+* final macro MAE: mean of the final standardised MAEs over all test surfaces.
+
+A test set's standardised MAE is the mean over ``eval_indicators`` of MAE / (training
+target std of the initial model's frozen scaler), over entries with c > 0.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from traversability.continual import VARIANTS, ContinualConfig, ContinualLearner
+from traversability.dataset import SampleSet, grouped_split
+from traversability.indicators import INDICATORS
+from traversability.metrics import standardised_mae
+from traversability.regressor import RegressorConfig, TraversabilityModel
+from traversability.training import TrainConfig, fit
+
+#: summary fields per method, in report order
+SUMMARY_FIELDS: tuple[str, ...] = ("adapt_pct", "lab_pct", "anchor_nll_pct", "final_macro_mae", "promoted",
+                                   "gate_rejected", "recent_rejected")
+
+#: the paper's Table II (hardware stream), for the report
+PAPER_TABLE_II: dict[str, dict[str, float]] = {
+    "clp": {"adapt_pct": 1.658, "lab_pct": 0.801, "anchor_nll_pct": 0.608, "final_macro_mae": 1.03711,
+            "promoted": 53, "gate_rejected": 24, "recent_rejected": 3},
+    "replay": {"adapt_pct": 1.664, "lab_pct": 0.924, "anchor_nll_pct": 0.790, "final_macro_mae": 1.03633,
+               "promoted": 70, "gate_rejected": 0, "recent_rejected": 10},
+}
+
+
+@dataclass(frozen=True)
+class StreamStudyConfig:
+    """What to run; continual settings apply to every method (its ``variant`` is set per method)."""
+
+    methods: tuple[str, ...] = VARIANTS
+    seeds: tuple[int, ...] = (42, 43, 44, 45, 46)
+    init_seed: int = 0
+    init_val_fraction: float = 0.15
+    init_train: TrainConfig = field(default_factory=TrainConfig)
+    eval_indicators: tuple[str, ...] = INDICATORS
+    continual: ContinualConfig = field(default_factory=ContinualConfig)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "methods", tuple(self.methods))
+        object.__setattr__(self, "seeds", tuple(int(s) for s in self.seeds))
+        object.__setattr__(self, "eval_indicators", tuple(self.eval_indicators))
+        bad = [m for m in self.methods if m not in VARIANTS]
+        if bad or not self.methods:
+            raise ValueError(f"StreamStudyConfig.methods must be a non-empty subset of {list(VARIANTS)}, got "
+                             f"{list(self.methods)}")
+        if not self.seeds:
+            raise ValueError("StreamStudyConfig.seeds must not be empty")
+        bad = [n for n in self.eval_indicators if n not in INDICATORS]
+        if bad or not self.eval_indicators:
+            raise ValueError(f"StreamStudyConfig.eval_indicators: unknown {bad}; choose from {list(INDICATORS)}")
+        if not 0.0 < self.init_val_fraction < 1.0:
+            raise ValueError(f"StreamStudyConfig.init_val_fraction must lie in (0, 1), got {self.init_val_fraction}")
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "StreamStudyConfig":
+        """Build from a mapping (nested ``init_train`` / ``continual`` mappings); unknown keys refused."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"StreamStudyConfig: unknown key(s) {unknown}; known keys are {sorted(known)}")
+        d = dict(data)
+        if isinstance(d.get("init_train"), Mapping):
+            d["init_train"] = TrainConfig.from_dict(d["init_train"])
+        if isinstance(d.get("continual"), Mapping):
+            d["continual"] = ContinualConfig.from_dict(d["continual"])
+        return cls(**d)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Phase:
+    surface: str
+    start: int   # first stream index
+    end: int     # one past the last
+
+
+def stream_phases(stream: SampleSet) -> list[Phase]:
+    """Contiguous surface blocks of the stream, in order; a surface may form only one block."""
+    surf = np.asarray(stream.surface).astype(str)
+    if len(surf) == 0:
+        raise ValueError("the stream is empty")
+    cuts = np.flatnonzero(surf[1:] != surf[:-1]) + 1
+    starts, ends = np.r_[0, cuts], np.r_[cuts, len(surf)]
+    phases = [Phase(str(surf[a]), int(a), int(b)) for a, b in zip(starts, ends)]
+    names = [p.surface for p in phases]
+    if len(set(names)) != len(names):
+        raise ValueError(f"each surface must form one contiguous stream phase; phases in order are {names}")
+    return phases
+
+
+def reorder_stream(stream: SampleSet, order: Sequence[str]) -> SampleSet:
+    """The same phases (each kept in its recorded order) concatenated in another surface order."""
+    by_name = {p.surface: p for p in stream_phases(stream)}
+    if sorted(order) != sorted(by_name):
+        raise ValueError(f"order {list(order)} must be a permutation of the stream's surfaces {sorted(by_name)}")
+    return SampleSet.concatenate([stream[np.arange(by_name[s].start, by_name[s].end)] for s in order])
+
+
+def stream_orders(stream: SampleSet, n_orders: int) -> list[list[str]]:
+    """The recorded order first, then its cyclic rotations (distinct surface orders)."""
+    names = [p.surface for p in stream_phases(stream)]
+    if not 1 <= n_orders <= len(names):
+        raise ValueError(f"--stream-orders must lie in 1..{len(names)} for {len(names)} phases, got {n_orders}")
+    return [names[k:] + names[:k] for k in range(n_orders)]
+
+
+def _block_partition(n: int, keys: np.ndarray, fractions: Sequence[float], block: int,
+                     rng: np.random.Generator) -> list[np.ndarray]:
+    """Cut ``n`` time-ordered rows into blocks of ~``block`` (never inside one key) and deal
+    the blocks to partitions, each block to the one furthest below its target share."""
+    starts = [0]
+    for i in range(block, n, block):
+        j = i
+        while j < n and keys[j] == keys[j - 1]:
+            j += 1
+        if j < n and j > starts[-1]:
+            starts.append(j)
+    bounds = list(zip(starts, starts[1:] + [n]))
+    frac = np.asarray(fractions, float)
+    filled, parts = np.zeros(len(frac)), [[] for _ in frac]
+    for b in rng.permutation(len(bounds)):
+        k = int(np.argmax(np.where(frac > 0, (frac * n - filled) / np.maximum(frac * n, 1e-12), -np.inf)))
+        a, e = bounds[b]
+        parts[k].extend(range(a, e))
+        filled[k] += e - a
+    return [np.sort(np.asarray(p, dtype=np.int64)) for p in parts]
+
+
+def split_recording(samples: SampleSet, initial_surface: str = "floor", order: Sequence[str] | None = None,
+                    initial_fractions: Sequence[float] = (0.6, 0.2, 0.2), stream_fraction: float = 0.75,
+                    block: int = 40, seed: int = 0):
+    """Benchmark parts from one mixed recording (e.g. a ``collect`` run), by surface meta.
+
+    Contacts are put in touchdown order; each surface's sequence is cut into blocks of
+    ~``block`` consecutive contacts (so neighbouring, correlated contacts stay on one
+    side) and the blocks are dealt out: the initial surface's to (initial fit, anchor,
+    test) by ``initial_fractions``, every other surface's to (stream, test) by
+    ``stream_fraction``. The stream concatenates the surfaces' stream blocks in ``order``
+    (default: order of first appearance), each in time order. Returns
+    ``(initial, anchor, stream, tests)``. The test sets are held out of everything but,
+    unlike separate acquisitions, come from the same walk.
+    """
+    if not 0.0 < stream_fraction < 1.0 or block < 1:
+        raise ValueError(f"split_recording needs 0 < stream_fraction < 1 and block >= 1, got {stream_fraction}, {block}")
+    srt = samples[np.argsort(np.asarray(samples.stamp_s, float), kind="stable")]
+    surf = srt.surface.astype(str)
+    names = list(dict.fromkeys(surf.tolist()))
+    if initial_surface not in names:
+        raise ValueError(f"initial surface {initial_surface!r} is not in the recording's surfaces {names}")
+    new = [n for n in names if n != initial_surface]
+    order = list(order) if order is not None else new
+    if sorted(order) != sorted(new) or not new:
+        raise ValueError(f"order {order} must be a permutation of the new surfaces {new}")
+    rng = np.random.default_rng(seed)
+    keys = np.char.add(np.char.add(srt.session_id.astype(str), "|"), np.round(srt.stamp_s, 6).astype(str))
+    tests: dict[str, SampleSet] = {}
+    streams: dict[str, SampleSet] = {}
+    for name in [initial_surface] + new:
+        rows = np.flatnonzero(surf == name)
+        fr = initial_fractions if name == initial_surface else (stream_fraction, 1.0 - stream_fraction)
+        parts = [rows[p] for p in _block_partition(len(rows), keys[rows], fr, block, rng)]
+        if any(len(p) == 0 for p in parts):
+            raise ValueError(f"surface {name!r} has too few contacts ({len(rows)}) for blocks of {block}")
+        if name == initial_surface:
+            initial, anchor, tests[name] = (srt[p] for p in parts)
+        else:
+            streams[name], tests[name] = srt[parts[0]], srt[parts[1]]
+    return initial, anchor, SampleSet.concatenate([streams[n] for n in order]), tests
+
+
+def train_initial_model(initial: SampleSet, config: StreamStudyConfig,
+                        regressor: RegressorConfig | None = None, progress: bool = False) -> TraversabilityModel:
+    """Floor-only model: grouped split of ``initial`` into fit / model selection (anchor not involved)."""
+    regressor = regressor or RegressorConfig(input_dim=initial.X.shape[1])
+    v = config.init_val_fraction
+    tr, va, _ = grouped_split(initial, (1.0 - v, v, 0.0), seed=config.init_seed)
+    model = TraversabilityModel.from_training_data(*initial[tr].arrays, config=regressor, seed=config.init_seed)
+    fit(model, initial[tr], initial[va], config.init_train, seed=config.init_seed, progress=progress)
+    return model
+
+
+def surface_smae(model: TraversabilityModel, test: SampleSet, indicators: Sequence[str]) -> float:
+    """Mean standardised MAE over ``indicators`` (training std of the model's frozen target scaler)."""
+    mean = model.predict(test.X).mean
+    cols = [INDICATORS.index(n) for n in indicators]
+    vals = [standardised_mae(test.Y[:, p], mean[:, p], float(model.y_scaler.std[p]), test.C[:, p]) for p in cols]
+    return float(np.nanmean(vals))
+
+
+def _pct(before: float, after: float) -> float:
+    return 100.0 * (after - before) / max(abs(before), 1e-12)
+
+
+def run_one(model: TraversabilityModel, anchor: SampleSet, stream: SampleSet, tests: Mapping[str, SampleSet],
+            method: str, seed: int, config: StreamStudyConfig, workdir: Path,
+            event_log: Path | None = None) -> dict[str, Any]:
+    """One (method, seed) pass over the stream; metrics, counts and the anchor trajectory."""
+    phases = stream_phases(stream)
+    floor = [s for s in tests if s not in {p.surface for p in phases}]
+    cfg = ContinualConfig.from_dict({**config.continual.to_dict(), "variant": method, "mode": "inline",
+                                     "seed": int(seed)})
+    learner = ContinualLearner(model, anchor, cfg, checkpoint_path=workdir / f"{method}_{seed}.pt",
+                               event_log=event_log)
+    ind = config.eval_indicators
+    smae = [{s: surface_smae(learner.deployed, t, ind) for s, t in tests.items()}]
+    for ph in phases:
+        learner.observe_set(stream[np.arange(ph.start, ph.end)])
+        smae.append({s: surface_smae(learner.deployed, t, ind) for s, t in tests.items()})
+    j0 = float(model.nll(*anchor.arrays))
+    j_final = float(learner.deployed.nll(*anchor.arrays))
+    adapt = {ph.surface: -_pct(smae[i][ph.surface], smae[i + 1][ph.surface]) for i, ph in enumerate(phases)}
+    st = learner.stats()
+    return {
+        "method": method, "seed": int(seed),
+        "adapt_pct": float(np.mean(list(adapt.values()))), "adapt_per_surface_pct": adapt,
+        "lab_pct": float(np.mean([_pct(smae[0][f], smae[-1][f]) for f in floor])) if floor else float("nan"),
+        "anchor_nll_pct": _pct(j0, j_final), "anchor_nll_initial": j0, "anchor_nll_final": j_final,
+        "final_macro_mae": float(np.mean(list(smae[-1].values()))), "smae_by_phase": smae,
+        "opportunities": st["updates"], "promoted": st["promoted"], "gate_rejected": st["anchor_degraded"],
+        "recent_rejected": st["recent_not_improved"], "non_finite": st["non_finite_candidate"],
+        "duplicates": st["duplicates"], "max_memory": st["memory"], "max_replay_drawn": st["max_replay_drawn"],
+        "events": [{k: e[k] for k in ("n_observed", "J_anc_cur", "J_anc_cand", "J_anc_deployed", "reason")}
+                   for e in learner.events],
+    }
+
+
+def summarise(runs: Sequence[Mapping[str, Any]], methods: Sequence[str]) -> dict[str, dict[str, float]]:
+    """Seed means of the Table II figures; candidate counts are totals over the seeds (as the paper's)."""
+    out: dict[str, dict[str, float]] = {}
+    for m in methods:
+        rs = [r for r in runs if r["method"] == m]
+        row: dict[str, float] = {k: float(np.mean([r[k] for r in rs])) for k in SUMMARY_FIELDS[:4]}
+        row.update({f"{k}_min": float(np.min([r[k] for r in rs])) for k in SUMMARY_FIELDS[:4]})
+        row.update({f"{k}_max": float(np.max([r[k] for r in rs])) for k in SUMMARY_FIELDS[:4]})
+        for k in ("promoted", "gate_rejected", "recent_rejected", "non_finite", "opportunities"):
+            row[k] = int(sum(r[k] for r in rs))
+        out[m] = row
+    return out
+
+
+def run_stream_study(initial_floor_set: SampleSet, anchor_set: SampleSet, stream_set: SampleSet,
+                     test_sets: Mapping[str, SampleSet], config: StreamStudyConfig | None = None,
+                     initial_model: TraversabilityModel | None = None, event_dir: str | Path | None = None,
+                     progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Table II and Fig. 2 data for one stream order: ``{"summary", "runs", "phases", ...}``.
+
+    ``test_sets`` must hold every stream surface plus at least one other (the floor).
+    ``initial_model`` skips the floor fit (it must not have seen the anchor).
+    """
+    config = config or StreamStudyConfig()
+    phases = stream_phases(stream_set)
+    missing = [p.surface for p in phases if p.surface not in test_sets]
+    if missing:
+        raise ValueError(f"no independent test set for stream surface(s) {missing}; have {sorted(test_sets)}")
+    if len(test_sets) <= len(phases):
+        raise ValueError("test_sets needs the initial (floor) surface besides the stream surfaces")
+    if len(anchor_set) == 0 or len(initial_floor_set) == 0:
+        raise ValueError("the initial and anchor sets must not be empty")
+    model = initial_model or train_initial_model(initial_floor_set, config)
+    runs = []
+    with tempfile.TemporaryDirectory(prefix="go2trav_stream_") as tmp:
+        for method in config.methods:
+            for seed in config.seeds:
+                if progress is not None:
+                    progress(f"{method} seed {seed}")
+                log = None if event_dir is None else Path(event_dir) / f"events_{method}_{seed}.jsonl"
+                if log is not None and log.exists():
+                    log.unlink()
+                runs.append(run_one(model, anchor_set, stream_set, test_sets, method, seed, config, Path(tmp),
+                                    event_log=log))
+    return {"summary": summarise(runs, config.methods), "runs": runs, "order": [p.surface for p in phases],
+            "phases": [asdict(p) for p in phases], "n_stream": len(stream_set), "seeds": list(config.seeds),
+            "initial_model": model}
