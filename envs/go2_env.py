@@ -1,0 +1,334 @@
+"""``Go2Terrain-v0``: a Gymnasium environment where the simulated Go2 walks to a goal over
+terrain whose friction it cannot see directly.
+
+The agent commands base velocities; the trot controller of :mod:`envs.locomotion` turns
+them into joint torques inside the step (50 physics steps of 2 ms per env step).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pybullet as p
+from gymnasium import spaces
+
+from envs.camera import CameraConfig, CameraFrame, look_at, render
+from envs.kinematics import nominal_q
+from envs.robot import RobotState
+from envs.scenario import Scenario, load_scenario
+from envs.session import Go2Session, SessionConfig, yaw_of
+
+#: paper's success tolerances (DESIGN.md, trials)
+SUCCESS_POS_M = 0.2
+SUCCESS_YAW_RAD = 0.25
+#: 180 s at 0.1 s per step
+MAX_EPISODE_STEPS = 1800
+
+_CHASE = CameraConfig(width_px=320, height_px=240, fov_deg=60.0, near_m=0.05, far_m=30.0)
+_PROPRIO_DIM = 3 + 3 + 3 + 12 + 12
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class Go2TerrainEnv(gym.Env):
+    """Walk a simulated Unitree Go2 (PyBullet, trot controller inside) to a goal pose while
+    keeping its feet off unfavourable (slippery) ground.
+
+    ## Action space
+    ``Box(-1, 1, (3,), float32)``, scaled by ``command_limits`` to the base-frame velocity
+    command of the gait controller (which ramps towards it with its acceleration limits).
+
+    | Num | Action                          | Default limit | Unit  |
+    |-----|---------------------------------|---------------|-------|
+    | 0   | forward velocity vx             | 1.0           | m/s   |
+    | 1   | lateral velocity vy (left +)    | 0.5           | m/s   |
+    | 2   | yaw rate wz (counter-clockwise) | 1.2           | rad/s |
+
+    One step holds the command for ``frame_skip`` control ticks of 4 ms (0.1 s by default).
+
+    ## Observation space
+    A ``Dict``:
+
+    | Key       | Shape       | dtype   | Content (units)                                                  |
+    |-----------|-------------|---------|------------------------------------------------------------------|
+    | `proprio` | (33,)       | float32 | [0:3] base linear velocity, base frame (m/s); [3:6] base angular  |
+    |           |             |         | velocity, base frame (rad/s); [6:9] gravity direction in the base |
+    |           |             |         | frame (unit vector); [9:21] joint angles minus the nominal stand  |
+    |           |             |         | (rad, legs FL FR RL RR x hip thigh calf); [21:33] joint velocities|
+    |           |             |         | (rad/s)                                                           |
+    | `goal`    | (3,)        | float32 | goal in the base's yaw frame: dx, dy (m), dyaw in [-pi, pi) (rad)|
+    | `rgb`     | (H, W, 3)   | uint8   | body camera image, only with ``observe_rgb=True``                |
+    | `depth`   | (H, W, 1)   | float32 | body camera z-depth (m), clipped to [0, far_m] (no return = far_m), |
+    |           |             |         | only with ``observe_depth=True``                                  |
+
+    The camera renders at ``camera.rate_hz`` (2 Hz); in between, ``rgb``/``depth`` hold the
+    latest frame. The frames captured during the last step (and at reset) are in
+    :attr:`last_frames` for wrappers (e.g. :class:`envs.wrappers.TraversabilityObservation`).
+
+    ## Rewards
+    ``reward = progress - bad_touchdown + success - fall`` (all terms are in ``info``):
+
+    * ``reward_progress``: ``progress_weight`` x (decrease of the distance to the goal, m)
+      + ``yaw_progress_weight`` x (decrease of |yaw error|, rad);
+    * ``reward_bad_touchdown``: ``bad_touchdown_penalty`` per foot touchdown (swing ->
+      stance of the gait controller) whose point lies on an unfavourable surface;
+    * ``reward_fall``: ``fall_penalty`` once, at a fall;
+    * ``reward_success``: ``success_bonus`` once, at success.
+
+    ## Episode end
+    Terminated on a fall (base below 0.15 m above the ground or |roll|, |pitch| > 1 rad) or
+    on success (position error <= 0.2 m and yaw error <= 0.25 rad). Truncated after 180 s
+    (``max_episode_steps=1800`` at registration).
+
+    ## Info
+    ``distance_m``, ``yaw_error_rad``, ``is_success``, ``fallen``, ``touchdowns``,
+    ``bad_touchdowns``, ``e_bad_pct`` (% of touchdowns on unfavourable ground so far; 0
+    before the first), ``path_length_m`` (planar base path so far), ``foot_surfaces`` (the
+    surface name under each foot, FL FR RL RR), ``base_pose`` (x, y, yaw), the reward terms.
+
+    ## Arguments
+    ``scenario``: a built-in name (``quick``, ``paper_sim``, ``stream``), a YAML path or a
+    :class:`~envs.scenario.Scenario`. ``start_xy_noise_m`` / ``start_yaw_noise_rad``: half
+    widths of a uniform random start around the scenario's start, drawn from
+    ``np_random`` (0: the fixed start). ``capture_frames``: run the body camera without
+    putting images into the observation (the map wrapper sets it). ``camera``: the
+    body camera's :class:`~envs.camera.CameraConfig`. ``render_mode="rgb_array"``: a
+    third-person chase view, uint8 (240, 320, 3).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(self, scenario: str | Path | Scenario = "quick", *, frame_skip: int = 25,
+                 command_limits: tuple[float, float, float] = (1.0, 0.5, 1.2),
+                 progress_weight: float = 10.0, yaw_progress_weight: float = 1.0,
+                 bad_touchdown_penalty: float = 0.2, fall_penalty: float = 10.0,
+                 success_bonus: float = 10.0, start_xy_noise_m: float = 0.0,
+                 start_yaw_noise_rad: float = 0.0, observe_rgb: bool = False,
+                 observe_depth: bool = False, capture_frames: bool = False,
+                 camera: CameraConfig | None = None, render_mode: str | None = None) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                             f"got {render_mode!r}")
+        if int(frame_skip) < 1:
+            raise ValueError(f"frame_skip must be >= 1, got {frame_skip}")
+        limits = np.asarray(command_limits, dtype=np.float64)
+        if limits.shape != (3,) or not np.all(np.isfinite(limits)) or np.any(limits <= 0):
+            raise ValueError(f"command_limits must be 3 positive numbers, got {command_limits}")
+        if start_xy_noise_m < 0 or start_yaw_noise_rad < 0:
+            raise ValueError("start_xy_noise_m and start_yaw_noise_rad must be >= 0")
+        self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+        self.frame_skip = int(frame_skip)
+        self.command_limits = limits
+        self.progress_weight = float(progress_weight)
+        self.yaw_progress_weight = float(yaw_progress_weight)
+        self.bad_touchdown_penalty = float(bad_touchdown_penalty)
+        self.fall_penalty = float(fall_penalty)
+        self.success_bonus = float(success_bonus)
+        self.start_xy_noise_m = float(start_xy_noise_m)
+        self.start_yaw_noise_rad = float(start_yaw_noise_rad)
+        self.observe_rgb, self.observe_depth = bool(observe_rgb), bool(observe_depth)
+        self.render_mode = render_mode
+        use_camera = self.observe_rgb or self.observe_depth or bool(capture_frames)
+        self.camera_config = camera or CameraConfig()
+        self.session = Go2Session(self.scenario, SessionConfig(camera=self.camera_config if use_camera else None))
+        self.control_dt_s = self.session.control_dt_s
+        self.dt = self.control_dt_s * self.frame_skip
+        # Bit-exact episodes whatever came before: overlapping pairs in a deterministic
+        # order, and one snapshot of the freshly built world that every reset restores.
+        p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=self.session.client_id)
+        self._snapshot = p.saveState(physicsClientId=self.session.client_id)
+        self.session.reset(self.scenario.start)   # a valid state before the first reset()
+        self._nominal_q = nominal_q()
+
+        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        obs: dict[str, spaces.Space] = {
+            "proprio": spaces.Box(-np.inf, np.inf, (_PROPRIO_DIM,), np.float32),
+            "goal": spaces.Box(-np.inf, np.inf, (3,), np.float32),
+        }
+        h, w = self.camera_config.height_px, self.camera_config.width_px
+        if self.observe_rgb:
+            obs["rgb"] = spaces.Box(0, 255, (h, w, 3), np.uint8)
+        if self.observe_depth:
+            obs["depth"] = spaces.Box(0.0, self.camera_config.far_m, (h, w, 1), np.float32)
+        self.observation_space = spaces.Dict(obs)
+
+        self.last_frames: list[CameraFrame] = []
+        self._frame: CameraFrame | None = None
+        self._episode_t_s = 0.0
+        self._next_frame_s = 0.0
+        self._reset_counters()
+
+    # ------------------------------------------------------------------ state helpers
+    def _reset_counters(self) -> None:
+        self._touchdowns = 0
+        self._bad_touchdowns = 0
+        self._path_length_m = 0.0
+        self._last_xy = np.zeros(2)
+        self._prev_dist = 0.0
+        self._prev_yaw_err = 0.0
+
+    @property
+    def state(self) -> RobotState:
+        """The robot state at the end of the last step."""
+        return self.session.state
+
+    @property
+    def base_pose(self) -> tuple[float, float, float]:
+        """Current base pose (x, y, yaw) in odom, m and rad."""
+        s = self.session.state
+        return float(s.base_pos[0]), float(s.base_pos[1]), yaw_of(s)
+
+    @property
+    def goal(self) -> tuple[float, float, float]:
+        return self.scenario.goal
+
+    def _goal_error(self) -> tuple[float, float, float]:
+        x, y, yaw = self.base_pose
+        gx, gy, gyaw = self.scenario.goal
+        c, s = math.cos(yaw), math.sin(yaw)
+        dxw, dyw = gx - x, gy - y
+        return c * dxw + s * dyw, -s * dxw + c * dyw, _wrap(gyaw - yaw)
+
+    def _capture(self) -> None:
+        s = self.session.state
+        frame = self.session.camera.capture(s.stamp_s, s.base_pos, s.base_quat)
+        self.last_frames.append(frame)
+        self._frame = frame
+        self._next_frame_s += 1.0 / self.camera_config.rate_hz
+
+    def _get_obs(self) -> dict[str, np.ndarray]:
+        s = self.session.state
+        R = s.rot
+        proprio = np.concatenate([R.T @ s.base_lin_vel, R.T @ s.base_ang_vel, R.T @ np.array([0.0, 0.0, -1.0]),
+                                  s.q - self._nominal_q, s.dq]).astype(np.float32)
+        obs = {"proprio": proprio, "goal": np.asarray(self._goal_error(), dtype=np.float32)}
+        if self.observe_rgb:
+            obs["rgb"] = self._frame.rgb.copy()
+        if self.observe_depth:
+            far = self.camera_config.far_m
+            d = np.nan_to_num(self._frame.depth_m, posinf=far)
+            obs["depth"] = np.clip(d, 0.0, far).astype(np.float32)[:, :, None]
+        return obs
+
+    def _foot_surfaces(self) -> list[str]:
+        f = self.session.state.foot_pos
+        return [str(n) for n in self.session.ground_truth.surface_at(f[:, 0], f[:, 1])]
+
+    def _info(self, terms: dict[str, float], success: bool, fallen: bool) -> dict[str, Any]:
+        dx, dy, dyaw = self._goal_error()
+        e_bad = 100.0 * self._bad_touchdowns / self._touchdowns if self._touchdowns else 0.0
+        info = {"distance_m": math.hypot(dx, dy), "yaw_error_rad": abs(dyaw), "is_success": bool(success),
+                "fallen": bool(fallen), "touchdowns": self._touchdowns, "bad_touchdowns": self._bad_touchdowns,
+                "e_bad_pct": e_bad, "path_length_m": self._path_length_m,
+                "foot_surfaces": self._foot_surfaces(), "base_pose": np.asarray(self.base_pose)}
+        info.update(terms)
+        return info
+
+    def _sample_start(self) -> tuple[float, float, float]:
+        x, y, yaw = self.scenario.start
+        if self.start_xy_noise_m == 0.0 and self.start_yaw_noise_rad == 0.0:
+            return float(x), float(y), float(yaw)
+        sx, sy = self.scenario.size
+        margin = 0.5
+        for _ in range(50):
+            nx, ny = self.np_random.uniform(-self.start_xy_noise_m, self.start_xy_noise_m, 2)
+            cx, cy = float(np.clip(x + nx, margin, sx - margin)), float(np.clip(y + ny, margin, sy - margin))
+            if not any(w.rect[0] - margin <= cx <= w.rect[2] + margin and w.rect[1] - margin <= cy <= w.rect[3] + margin
+                       for w in self.scenario.walls):
+                break
+        else:
+            cx, cy = float(x), float(y)
+        dyaw = float(self.np_random.uniform(-self.start_yaw_noise_rad, self.start_yaw_noise_rad))
+        return cx, cy, _wrap(float(yaw) + dyaw)
+
+    # ------------------------------------------------------------------ Gymnasium API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Restore the world, stand the robot at the (possibly randomised) start.
+
+        ``options={"start": (x, y, yaw)}`` overrides the start pose."""
+        super().reset(seed=seed)
+        p.restoreState(stateId=self._snapshot, physicsClientId=self.session.client_id)
+        if options and options.get("start") is not None:
+            start = tuple(float(v) for v in options["start"])
+            if len(start) != 3:
+                raise ValueError(f"options['start'] must be (x, y, yaw), got {options['start']}")
+        else:
+            start = self._sample_start()
+        self.session.reset(start)
+        self.session.walker._ticks = 0   # the fall check's phase restarts with the episode
+        self._reset_counters()
+        self._last_xy = self.session.state.base_pos[:2].copy()
+        dx, dy, dyaw = self._goal_error()
+        self._prev_dist, self._prev_yaw_err = math.hypot(dx, dy), abs(dyaw)
+        self._episode_t_s = 0.0
+        self._next_frame_s = 0.0
+        self.last_frames = []
+        self._frame = None
+        if self.session.camera is not None:
+            self._capture()
+        terms = {"reward_progress": 0.0, "reward_bad_touchdown": 0.0, "reward_fall": 0.0, "reward_success": 0.0}
+        return self._get_obs(), self._info(terms, False, False)
+
+    def step(self, action):
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != (3,) or not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be 3 finite numbers, got {action!r}")
+        cmd = np.clip(a, -1.0, 1.0) * self.command_limits
+        self.session.set_command(float(cmd[0]), float(cmd[1]), float(cmd[2]))
+        self.last_frames = []
+        gt = self.session.ground_truth
+        gait = self.session.controller.gait
+        fallen = False
+        bad = 0
+        for _ in range(self.frame_skip):
+            tick = self.session.tick(want_frame=False)
+            self._episode_t_s += self.control_dt_s
+            td = gait.touchdown_event
+            if td.any():
+                feet = tick.state.foot_pos[td]
+                n_bad = int(np.count_nonzero(~np.asarray(gt.favorable_at(feet[:, 0], feet[:, 1]), dtype=bool)))
+                self._touchdowns += int(td.sum())
+                bad += n_bad
+            xy = tick.state.base_pos[:2]
+            self._path_length_m += float(math.hypot(xy[0] - self._last_xy[0], xy[1] - self._last_xy[1]))
+            self._last_xy = xy.copy()
+            if self.session.camera is not None and self._episode_t_s + 1e-9 >= self._next_frame_s:
+                self._capture()
+            if tick.fallen:
+                fallen = True
+                break
+        if not fallen:
+            fallen = self.session.robot.is_fallen(self.session.state)
+        self._bad_touchdowns += bad
+        dx, dy, dyaw = self._goal_error()
+        dist, yaw_err = math.hypot(dx, dy), abs(dyaw)
+        success = (not fallen) and dist <= SUCCESS_POS_M and yaw_err <= SUCCESS_YAW_RAD
+        terms = {"reward_progress": self.progress_weight * (self._prev_dist - dist)
+                 + self.yaw_progress_weight * (self._prev_yaw_err - yaw_err),
+                 "reward_bad_touchdown": -self.bad_touchdown_penalty * bad,
+                 "reward_fall": -self.fall_penalty if fallen else 0.0,
+                 "reward_success": self.success_bonus if success else 0.0}
+        self._prev_dist, self._prev_yaw_err = dist, yaw_err
+        reward = float(sum(terms.values()))
+        return self._get_obs(), reward, bool(fallen or success), False, self._info(terms, success, fallen)
+
+    def render(self) -> np.ndarray | None:
+        """Third-person chase view (uint8 (240, 320, 3)) with ``render_mode="rgb_array"``."""
+        if self.render_mode != "rgb_array":
+            return None
+        x, y, yaw = self.base_pose
+        z = float(self.session.state.base_pos[2])
+        eye = np.array([x - 2.2 * math.cos(yaw), y - 2.2 * math.sin(yaw), z + 1.3])
+        rgb, _, _ = render(self.session.client_id, look_at(eye, np.array([x, y, z])), _CHASE)
+        return rgb
+
+    def close(self) -> None:
+        if getattr(self, "session", None) is not None:
+            self.session.close()
+            self.session = None
