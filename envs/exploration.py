@@ -33,10 +33,12 @@ class ExplorationConfig:
 
 
 class ExplorationRoute:
-    """An endless, seeded sequence of waypoints that visits every surface in turn."""
+    """An endless, seeded sequence of waypoints that visits every surface in turn
+    (or only ``surfaces``, when given)."""
 
     def __init__(self, ground_truth: GroundTruth, seed: int = 0,
-                 config: ExplorationConfig = ExplorationConfig()) -> None:
+                 config: ExplorationConfig = ExplorationConfig(),
+                 surfaces: tuple[str, ...] | None = None) -> None:
         self.gt = ground_truth
         self.config = config
         self.rng = np.random.default_rng(seed)
@@ -49,7 +51,13 @@ class ExplorationRoute:
         inner[edge:nx - edge, edge:ny - edge] = True
         free &= inner
         self._candidates: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        for lab in range(len(ground_truth.surface_names)):
+        wanted = range(len(ground_truth.surface_names))
+        if surfaces is not None:
+            unknown = sorted(set(surfaces) - set(ground_truth.surface_names))
+            if unknown:
+                raise ValueError(f"surfaces {unknown} are not in the scenario ({', '.join(ground_truth.surface_names)})")
+            wanted = [ground_truth.surface_names.index(n) for n in surfaces]
+        for lab in wanted:
             mask = ((labels == lab) & free).astype(np.uint8)
             if not mask.any():
                 continue

@@ -28,7 +28,13 @@ import numpy as np
 import pinocchio as pin
 
 from envs.gait import LATE, STANCE, GaitClock, GaitConfig
-from envs.kinematics import FOOT_RADIUS_M, HIP_OFFSET_X_M, LEG_SIGNS, go2_urdf_path, nominal_q
+from envs.kinematics import (
+    FOOT_RADIUS_M,
+    HIP_OFFSET_X_M,
+    LEG_SIGNS,
+    go2_urdf_path,
+    nominal_q,
+)
 from envs.robot import Go2Robot, RobotState
 from envs.stance_qp import StanceQPConfig, solve_stance_forces
 from envs.swing import raibert_landing_xy, swing_point

@@ -13,8 +13,14 @@ from typing import Callable
 import numpy as np
 import pybullet as p
 
-from envs.kinematics import (FOOT_LINK_NAMES, FOOT_RADIUS_M, JOINT_NAMES, Go2Kinematics,
-                             go2_urdf_path, nominal_q)
+from envs.kinematics import (
+    FOOT_LINK_NAMES,
+    FOOT_RADIUS_M,
+    JOINT_NAMES,
+    Go2Kinematics,
+    go2_urdf_path,
+    nominal_q,
+)
 
 #: base height below which (above the ground under it, m) the robot counts as fallen
 FALL_HEIGHT_M = 0.15

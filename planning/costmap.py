@@ -19,15 +19,16 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
-from planning._config import check_positive, config_from_dict
+from planning._config import check_positive
+from traversability.config import ConfigMixin
 
 
 @dataclass(frozen=True)
-class CostmapConfig:
+class CostmapConfig(ConfigMixin):
     """How tau becomes cost, and the footprint checked against lethal cells."""
 
     unknown_cost: float = 0.5          #: normalised cost of unknown (NaN) cells
@@ -54,11 +55,6 @@ class CostmapConfig:
             raise ValueError(f"CostmapConfig.cost_inflation_m must be >= 0, got {self.cost_inflation_m}")
         if int(self.footprint_bins) != self.footprint_bins or self.footprint_bins < 1:
             raise ValueError(f"CostmapConfig.footprint_bins must be a positive integer, got {self.footprint_bins}")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any] | None) -> "CostmapConfig":
-        """Build from a mapping; unknown keys are refused by name."""
-        return config_from_dict(cls, data)
 
 
 class Costmap:

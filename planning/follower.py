@@ -21,11 +21,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
-from planning._config import check_positive, config_from_dict
+from planning._config import check_positive
+from traversability.config import ConfigMixin
 
 
 def _wrap(a: float) -> float:
@@ -33,7 +34,7 @@ def _wrap(a: float) -> float:
 
 
 @dataclass(frozen=True)
-class FollowerConfig:
+class FollowerConfig(ConfigMixin):
     """Limits and gains of the follower; defaults suit a Go2 trotting at <= 0.6 m/s."""
 
     max_vx_m_s: float = 0.6
@@ -62,11 +63,6 @@ class FollowerConfig:
             raise ValueError("FollowerConfig.min_vx_m_s must lie in [0, max_vx_m_s]")
         if not 0 <= self.min_approach_vx_m_s <= self.max_vx_m_s:
             raise ValueError("FollowerConfig.min_approach_vx_m_s must lie in [0, max_vx_m_s]")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any] | None) -> "FollowerConfig":
-        """Build from a mapping; unknown keys are refused by name."""
-        return config_from_dict(cls, data)
 
 
 class RegulatedPurePursuit:

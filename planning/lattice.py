@@ -42,14 +42,14 @@ import heapq
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
-from planning._config import config_from_dict
 from planning.costmap import Costmap
 from planning.heuristics import DistanceHeuristic, obstacle_heuristic
 from planning.primitives import MotionPrimitives, Primitive
+from traversability.config import ConfigMixin
 
 
 class PlanningError(ValueError):
@@ -57,7 +57,7 @@ class PlanningError(ValueError):
 
 
 @dataclass(frozen=True)
-class LatticeConfig:
+class LatticeConfig(ConfigMixin):
     """Search settings; the defaults are SMAC State Lattice's (except where noted)."""
 
     goal_tolerance_m: float = 0.25
@@ -101,11 +101,6 @@ class LatticeConfig:
                              "auto, dubins, reeds_shepp, se2, none")
         if not 0 < self.sample_spacing_cells <= 1:
             raise ValueError("LatticeConfig.sample_spacing_cells must lie in (0, 1]")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any] | None) -> "LatticeConfig":
-        """Build from a mapping; unknown keys are refused by name."""
-        return config_from_dict(cls, data)
 
 
 @dataclass(frozen=True)

@@ -24,21 +24,23 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
-from planning._config import config_from_dict
 from planning.costmap import Costmap
 from planning.lattice import PlanningError, PlanResult, path_length
+from traversability.config import ConfigMixin
 
 PLANNERS = ("bitstar", "rrtstar", "aorrtc")
+
+
 SPACES = ("dubins", "reeds_shepp", "se2")
 _SEEDED: list[int] = []  # OMPL's RNG is process-global: remember that it was seeded
 
 
 @dataclass(frozen=True)
-class SamplingConfig:
+class SamplingConfig(ConfigMixin):
     """Settings of a sampling baseline."""
 
     planner: str = "bitstar"
@@ -70,11 +72,6 @@ class SamplingConfig:
         for name in ("time_limit_s", "turning_radius_m", "goal_tolerance_m", "check_resolution_m"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"SamplingConfig.{name} must be positive, got {getattr(self, name)}")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any] | None) -> "SamplingConfig":
-        """Build from a mapping; unknown keys are refused by name."""
-        return config_from_dict(cls, data)
 
 
 class SamplingPlanner:

@@ -23,7 +23,12 @@ from scripts.io import write_json_atomic
 #: component name -> "module:function" returning a dict of measurements
 COMPONENTS: dict[str, str] = {
     "world": "scripts.bench_world:bench",
+    "locomotion": "scripts.bench_locomotion:bench",
+    "regressor": "scripts.bench_regressor:bench",
     "map": "scripts.bench_map:bench",
+    "backbones": "scripts.bench_backbones:bench",
+    "planning": "scripts.bench_planning:bench",
+    "env": "scripts.bench_env:bench",
 }
 
 

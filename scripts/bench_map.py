@@ -18,7 +18,11 @@ import time
 
 import numpy as np
 
-from traversability.footprints import PatchGrid, deproject_patch_corners, rasterize_quads
+from traversability.footprints import (
+    PatchGrid,
+    deproject_patch_corners,
+    rasterize_quads,
+)
 from traversability.gridmap import N_PROPS, GridMapConfig, TraversabilityGridMap
 
 TARGET_MS = 5.0

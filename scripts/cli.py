@@ -23,6 +23,15 @@ from scripts.errors import UserError  # re-exported for subcommands
 COMMANDS: dict[str, str] = {
     "world": "scripts.world",
     "bench": "scripts.bench",
+    "collect": "scripts.collect",
+    "map": "scripts.map_cmd",
+    "trials": "scripts.trials",
+    "reproduce": "scripts.reproduce",
+    "stream": "scripts.stream",
+    "train": "scripts.train",
+    "walk": "scripts.walk",
+    "plan": "scripts.plan",
+    "rl": "scripts.rl",
 }
 
 __all__ = ["COMMANDS", "UserError", "build_parser", "main"]

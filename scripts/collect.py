@@ -70,7 +70,7 @@ def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "tex
                               surface)
                 per_surface[surface] += 1
 
-        bar = tqdm(total=round(duration), unit="sim s", desc=f"collect {scenario.name}", disable=not progress)
+        bar = tqdm(total=round(duration), unit="sim s", desc=f"collect {scenario.name}", disable=None if progress else True)
         try:
             stats = drive(session, pipeline, lambda t, x, y, yaw: follower.command(x, y, yaw), duration,
                           on_samples=on_samples, progress=bar)

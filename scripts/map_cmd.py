@@ -28,7 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--minutes", type=float, required=True, help="simulated walking time, minutes")
     parser.add_argument("--seed", type=int, default=1, help="seed of the exploration route")
     parser.add_argument("--speed", type=float, default=0.5, help="walking speed on the route, m/s")
-    parser.add_argument("--weights", default=None, help="five fusion weights w_p (default w_sim)")
+    parser.add_argument("--weights", default="sim",
+                        help="fusion weights: a preset (sim, real, slip) or five numbers (default sim = w_sim)")
     parser.add_argument("--fusion-lambda", type=float, default=None, help="lambda of q = mu - lambda sqrt(v)")
     parser.add_argument("--max-range", type=float, default=None,
                         help="map only patches within this distance of the camera, m (default: all)")
@@ -79,7 +80,7 @@ def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: floa
     pipeline.on_map_update.append(global_map.absorb)
     follower = WaypointFollower(ExplorationRoute(gt, seed, replace(ExplorationConfig(), max_speed_mps=speed)))
     session.reset()
-    bar = tqdm(total=round(60 * minutes), unit="sim s", desc=f"map {scenario.name}", disable=not progress)
+    bar = tqdm(total=round(60 * minutes), unit="sim s", desc=f"map {scenario.name}", disable=None if progress else True)
     try:
         stats = drive(session, pipeline, lambda t, x, y, yaw: follower.command(x, y, yaw), 60.0 * minutes,
                       progress=bar)
@@ -98,14 +99,12 @@ def run(args: argparse.Namespace) -> int:
     model_path = Path(args.model)
     if not model_path.is_file():
         raise UserError(f"--model {args.model!r} does not exist (write one with `go2trav train`)")
-    weights = None
-    if args.weights is not None:
-        try:
-            weights = [float(v) for v in args.weights.split(",")]
-        except ValueError:
-            weights = []
-        if len(weights) != 5:
-            raise UserError(f"--weights must be five comma-separated numbers, got {args.weights!r}")
+    from traversability.indicators import WEIGHT_PRESETS, parse_weights
+
+    try:
+        weights = list(parse_weights(args.weights))
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
     try:
         scenario = load_scenario(args.scenario)
     except ScenarioError as exc:
@@ -121,7 +120,11 @@ def run(args: argparse.Namespace) -> int:
     global_map.save_npz(out / "map.npz")
     export_pngs(global_map, out)
     export_nav2(global_map, out, "traversability")
+    # Delta tau under every preset too (weights act at query time: same layers, no re-mapping)
+    by_preset = {name: measure_delta_tau(global_map, gt, list(w), args.fusion_lambda)["delta_tau"]
+                 for name, w in WEIGHT_PRESETS.items()}
     summary = {"delta_tau": m["delta_tau"], "per_surface_tau": m["per_surface_tau"],
+               "delta_tau_by_weights": by_preset,
                "frames": pstats.frames, "ms_per_frame": round(pstats.as_dict()["ms_per_frame"], 2),
                "tau_favorable": m["tau_favorable"], "tau_unfavorable": m["tau_unfavorable"],
                "cells_per_surface": m["cells_per_surface"], "sim_s": round(rstats.sim_s, 2),
@@ -136,6 +139,8 @@ def run(args: argparse.Namespace) -> int:
         f"Delta tau = E[tau | favourable] - E[tau | unfavourable] = **{m['delta_tau']:.4f}** "
         f"(paper, sim: {PAPER_DELTA_TAU_SIM}); {pstats.frames} frames, "
         f"{summary['ms_per_frame']:.1f} ms per frame (backbone + association + regressor + map).\n\n"
-        "| surface | class | friction | mean tau | cells |\n| --- | --- | --- | --- | --- |\n" + rows + "\n"))
+        "| surface | class | friction | mean tau | cells |\n| --- | --- | --- | --- | --- |\n" + rows + "\n\n"
+        "Delta tau under each weight preset (same map layers, fusion at query time): "
+        + ", ".join(f"{k} {v:.4f}" for k, v in by_preset.items()) + ".\n"))
     print(f"Delta tau {m['delta_tau']:.4f} over {pstats.frames} frames; wrote {out}")
     return 0

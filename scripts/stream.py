@@ -12,7 +12,10 @@ Surface names come from each sample's ground-truth ``surface`` meta and are used
 phases and reporting only, never as a training input. Writes OUT/summary.json,
 OUT/report.md, OUT/fig2_anchor_nll*.png, OUT/runs.json and per-run event logs under
 OUT/events/. ``--synthetic`` first writes a synthetic stream (Gaussian surface clusters)
-to OUT/data and uses it.
+to OUT/data and uses it. With none of ``--data``, ``--recording`` and ``--synthetic``, the
+stream is recorded in ``--scenario`` (default ``stream``) into OUT/data first, once: a
+floor walk, one walk per new surface in order, and one test walk per surface
+(``scripts.stream_record``), and reused when OUT/data already holds it.
 """
 
 from __future__ import annotations
@@ -108,6 +111,29 @@ def _write_synthetic(out: Path, seed: int = 0) -> Path:
     return root
 
 
+def _record(args, out: Path) -> Path:
+    """Record the stream in --scenario (initial floor walk, ordered stream, test walks) under OUT/data."""
+    from envs.scenario import ScenarioError, load_scenario
+    from scripts.stream_record import record_stream
+
+    try:
+        scenario = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        raise UserError(str(exc)) from None
+    order = None if args.order is None else [s.strip() for s in args.order.split(",") if s.strip()]
+    minutes = (1.0, 1.0, 0.5) if args.quick else (4.0, 3.0, 1.5)
+    data = out / "data"
+    if (data / "recording.json").is_file():
+        print(f"[stream] reusing the recording in {data}")
+        return data
+    try:
+        counts = record_stream(scenario, data, args.initial_surface, order, *minutes, seed=0)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    print(f"[stream] recorded {counts} into {data}")
+    return data
+
+
 def _study_config(args, seeds):
     from traversability.indicators import INDICATORS, INFORMATIVE_SIM
     from traversability.stream_study import StreamStudyConfig
@@ -141,10 +167,6 @@ def run(args: argparse.Namespace) -> int:
     seeds = parse_seeds(args.seeds)
     out: Path = args.out
     data = args.data
-    if data is None and not args.synthetic and args.recording is None:
-        raise UserError("the stream benchmark needs a recorded contact stream: pass --data DIR with "
-                        f"{'/, '.join(LAYOUT)}/ shard folders, or --recording DIR with one mixed recording "
-                        "(e.g. from `go2trav collect`), or --synthetic for a synthetic stream")
     if sum(x is not None and x is not False for x in (data, args.recording, args.synthetic or None)) > 1:
         raise UserError("give only one of --data, --recording and --synthetic")
     import torch
@@ -153,12 +175,22 @@ def run(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
     from scripts.io import save_figure_atomic, write_json_atomic, write_text_atomic
-    from traversability.stream_report import anchor_figure, report_markdown, target_check
-    from traversability.stream_study import (reorder_stream, run_stream_study, stream_orders,
-                                             train_initial_model)
+    from traversability.stream_report import (
+        anchor_figure,
+        report_markdown,
+        target_check,
+    )
+    from traversability.stream_study import (
+        reorder_stream,
+        run_stream_study,
+        stream_orders,
+        train_initial_model,
+    )
 
     cfg = _study_config(args, seeds)
     out.mkdir(parents=True, exist_ok=True)
+    if data is None and not args.synthetic and args.recording is None:
+        data = _record(args, out)
     if args.recording is not None:
         from traversability.dataset import load_samples
         from traversability.stream_study import split_recording

@@ -155,7 +155,6 @@ def load_training_split(run_dir):
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
     import torch
 
     from scripts.io import write_bytes_atomic, write_json_atomic, write_text_atomic

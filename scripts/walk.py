@@ -6,7 +6,9 @@ one friction (``--friction``). Commands are fixed (``--cmd vx,vy,wz``, base fram
 rad/s) or random (``--random-commands``: piecewise constant, redrawn every 2-5 s, and
 steered back towards the middle of the world near its edges). Planar slip per stance is
 ``||p(liftoff) - p(touchdown)||_xy`` of the foot centre (DESIGN.md), grouped by the ground
-truth surface under the touchdown point; touchdown and liftoff are the controller's.
+truth surface under the touchdown point; touchdown and liftoff are the controller's. The
+summary also holds, per surface, the five contact indicators of the proprioceptive
+``ContactTracker`` (median, p90, IQR) and its acceptance rate under ``indicators``.
 Because the 22 mm foot sphere rolls as the leg sweeps (r * dtheta, ~1 cm per stance at
 0.5 m/s), ``rolling_corrected_slip_m`` also reports the displacement minus the rolling
 r (phi x n), phi the foot link's rotation over the stance and n = z: the sliding alone.
@@ -141,6 +143,12 @@ def run(args: argparse.Namespace) -> int:
     ctrl = TrotController(robot, config=ControllerConfig(control_every=ce))
     walker = Walker(robot, ctrl)
     walker.reset(*start)
+    from envs.session import proprio_mapping
+    from traversability.contacts import ContactTracker, summarize_outcomes
+    from traversability.proprio import ProprioSample
+
+    tracker = ContactTracker(robot_mass_kg=robot.total_mass)   # the five indicators (issue 4)
+    outcomes = []
     commands = RandomCommands(np.random.default_rng(args.seed), bounds) if fixed is None else None
 
     tick_s = args.dt * ce
@@ -172,6 +180,10 @@ def run(args: argparse.Namespace) -> int:
             walker.set_command(*cmd)
         ok = walker.step(ce)
         s = walker.state
+        if ok:
+            done = tracker.update(ProprioSample.from_mapping(proprio_mapping(s)))
+            if k >= n_settle:
+                outcomes.extend(done)
         g = ctrl.gait
         if g.touchdown_event.any() or g.liftoff_event.any():
             foot_rot = s.rot @ robot.kin.foot_rotations_base(s.q)  # (4, 3, 3) foot-to-world
@@ -194,6 +206,7 @@ def run(args: argparse.Namespace) -> int:
             yaw = math.atan2(s.rot[1, 0], s.rot[0, 0])
             walker.reset(float(s.base_pos[0]), float(s.base_pos[1]), yaw)
             td_pos = [None] * 4
+            tracker.reset()
     wall_s = time.perf_counter() - t0
     progress.close()
     sim_s = (n_settle + n_walk) * tick_s
@@ -211,6 +224,9 @@ def run(args: argparse.Namespace) -> int:
                                "planar_slip_m": _stats(v),
                                "rolling_corrected_slip_m": _stats(rolled[name])}
                         for name, v in sorted(slips.items())},
+        "indicators": {name: summarize_outcomes([o for o in outcomes
+                                                 if str(surface_at(*o.touchdown_pos_odom[:2])) == name])
+                       for name in sorted({str(surface_at(*o.touchdown_pos_odom[:2])) for o in outcomes})},
         "final_pose": [float(x) for x in walker.state.base_pos],
         "planar_displacement_m": float(np.hypot(*(walker.state.base_pos - walk_start)[:2])),
     }
@@ -231,7 +247,7 @@ def _stats(values: list[float]) -> dict[str, float]:
     return {"median": float(np.median(values)), "p90": float(np.percentile(values, 90))}
 
 
-def _rotvec(R) -> "np.ndarray":
+def _rotvec(R):
     """Rotation vector (axis * angle, rad) of a rotation matrix."""
     import numpy as np
     angle = float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))

@@ -32,23 +32,28 @@ included. A foot already in stance at the first sample after construction or
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 
-from traversability.grf import (GrfConfig, check_positive, dataclass_from_mapping, dataclass_from_yaml,
-                                estimate_grf)
+from traversability.config import ConfigMixin
+
+#: Go2 mass (kg): the sum of the URDF link masses
+from traversability.grf import (
+    GrfConfig,
+    check_positive,
+    estimate_grf,
+)
 from traversability.indicators import INDICATORS
 from traversability.proprio import FOOT_NAMES, ProprioSample
 
-#: Go2 mass (kg): the sum of the URDF link masses
 GO2_MASS_KG = 15.017
 #: tolerance when testing whether a stamp lies in the touchdown window (s)
 _WINDOW_TOL_S = 1e-9
 
 
 @dataclass(frozen=True)
-class ContactTrackerConfig:
+class ContactTrackerConfig(ConfigMixin):
     """Contact detection and indicator settings (defaults: DESIGN.md).
 
     * ``n_min_samples`` (N_min): stance samples for full slip confidence.
@@ -91,16 +96,6 @@ class ContactTrackerConfig:
                              f"touchdown_force_n ({self.touchdown_force_n}) for hysteresis")
         if not isinstance(self.grf, GrfConfig):
             raise TypeError(f"{name}.grf must be a GrfConfig, got {type(self.grf).__name__}")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "ContactTrackerConfig":
-        """From a mapping (``grf`` may be a nested mapping); unknown keys are refused by name."""
-        return dataclass_from_mapping(cls, data)
-
-    @classmethod
-    def from_yaml(cls, path: str) -> "ContactTrackerConfig":
-        """From a YAML file holding one mapping (see :meth:`from_dict`)."""
-        return dataclass_from_yaml(cls, path)
 
 
 def _readonly(a: Any, dtype: Any = np.float64) -> np.ndarray:

@@ -33,18 +33,21 @@ from __future__ import annotations
 import json
 import os
 import threading
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable
 
 import numpy as np
 
 from traversability import gate as _gate
+from traversability.config import ConfigMixin
 from traversability.regressor import Prediction, TraversabilityModel
 from traversability.replay import DescriptorIndex, SlipMemory, is_validation
 from traversability.training import train_steps
 
 VARIANTS: tuple[str, ...] = ("clp", "replay", "naive")
+
+
 MODES: tuple[str, ...] = ("inline", "thread")
 
 #: trainer(candidate, X, Y, C, steps, seed) -> None: updates the candidate in place
@@ -52,7 +55,7 @@ Trainer = Callable[[TraversabilityModel, np.ndarray, np.ndarray, np.ndarray, int
 
 
 @dataclass(frozen=True)
-class ContinualConfig:
+class ContinualConfig(ConfigMixin):
     """Settings of the continual learner; defaults are the paper's (DESIGN.md) or ours where silent."""
 
     variant: str = "clp"
@@ -107,25 +110,6 @@ class ContinualConfig:
             raise ValueError(f"ContinualConfig needs lr > 0, lambda_e >= 0, weight_decay >= 0; got "
                              f"{self.lr}, {self.lambda_e}, {self.weight_decay}")
         self.gate()  # validates delta_min and rho_max
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "ContinualConfig":
-        """Build from a mapping; unknown keys are refused by name."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"ContinualConfig: unknown key(s) {unknown}; known keys are {sorted(known)}")
-        return cls(**dict(data))
-
-    @classmethod
-    def from_yaml(cls, path: str | os.PathLike) -> "ContinualConfig":
-        import yaml
-
-        with open(path) as fh:
-            return cls.from_dict(yaml.safe_load(fh) or {})
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
 
     def gate(self) -> _gate.GateConfig:
         """The gate of this variant (Eq. paper_promotion_gate, switched per ablation)."""

@@ -17,10 +17,13 @@ Defaults (DESIGN.md, "gate"): delta_min = 0, rho_max = 0.0015.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
-from typing import Any, Mapping
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from traversability.config import ConfigMixin
 
 #: reasons a decision can carry (the event log's ``reason`` field)
+
 PROMOTED = "promoted"
 NON_FINITE = "non_finite_candidate"
 RECENT_REJECTED = "recent_not_improved"
@@ -33,7 +36,7 @@ ANCHOR_SCALE_FLOOR = 1e-6
 
 
 @dataclass(frozen=True)
-class GateConfig:
+class GateConfig(ConfigMixin):
     """Thresholds and switches of Eq. (paper_promotion_gate)."""
 
     delta_min: float = 0.0
@@ -46,18 +49,6 @@ class GateConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"GateConfig.{name} must be a finite number >= 0, got {v!r}")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "GateConfig":
-        """Build from a mapping; unknown keys are refused by name."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"GateConfig: unknown key(s) {unknown}; known keys are {sorted(known)}")
-        return cls(**dict(data))
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
 
 
 @dataclass(frozen=True)

@@ -16,8 +16,13 @@ from typing import Sequence
 
 import numpy as np
 
-from traversability.gridmap import (GridMapConfig, LayeredGrid, TraversabilityGridMap, _COUNT,
-                                    LAYER_NAMES)
+from traversability.gridmap import (
+    _COUNT,
+    LAYER_NAMES,
+    GridMapConfig,
+    LayeredGrid,
+    TraversabilityGridMap,
+)
 
 
 class GlobalTraversabilityMap(LayeredGrid):

@@ -19,45 +19,13 @@ compensated (as in the paper), so a swinging leg shows a few newtons.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
-from typing import Any, Mapping, Optional, Type, TypeVar
+from typing import Optional
 
 import numpy as np
 
+from traversability.config import ConfigMixin
 from traversability.proprio import ProprioSample, quat_xyzw_to_matrix
-
-T = TypeVar("T")
-
-
-def dataclass_from_mapping(cls: Type[T], data: Mapping[str, Any]) -> T:
-    """Build the frozen config dataclass ``cls`` from a mapping, refusing unknown keys by name.
-
-    A field whose default is itself a dataclass may be given as a nested mapping.
-    """
-    if not isinstance(data, Mapping):
-        raise TypeError(f"{cls.__name__}: configuration must be a mapping, got {type(data).__name__}")
-    by_name = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    unknown = sorted(str(k) for k in data if k not in by_name)
-    if unknown:
-        raise ValueError(f"{cls.__name__}: unknown key(s) {unknown}; known keys are {sorted(by_name)}")
-    kwargs: dict[str, Any] = {}
-    for key, value in data.items():
-        f = by_name[key]
-        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
-        if dataclasses.is_dataclass(default) and isinstance(value, Mapping):
-            value = dataclass_from_mapping(type(default), value)
-        kwargs[key] = value
-    return cls(**kwargs)
-
-
-def dataclass_from_yaml(cls: Type[T], path: str) -> T:
-    """Read one YAML mapping from ``path`` and build ``cls`` with :func:`dataclass_from_mapping`."""
-    import yaml
-
-    with open(path, "r", encoding="utf-8") as fh:
-        data = yaml.safe_load(fh)
-    return dataclass_from_mapping(cls, {} if data is None else data)
 
 
 def check_positive(owner: str, name: str, value: float, allow_zero: bool = False) -> None:
@@ -69,7 +37,7 @@ def check_positive(owner: str, name: str, value: float, allow_zero: bool = False
 
 
 @dataclass(frozen=True)
-class GrfConfig:
+class GrfConfig(ConfigMixin):
     """GRF estimation settings.
 
     * ``damping_mu``: the damping ``mu`` of Eq. (paper_damped_grf) (m/rad, same units as J).
@@ -88,16 +56,6 @@ class GrfConfig:
         check_positive("GrfConfig", "plane_min_spread_m", self.plane_min_spread_m, allow_zero=True)
         if not (0.0 < self.plane_max_tilt_rad <= np.pi / 2):
             raise ValueError(f"GrfConfig.plane_max_tilt_rad must be in (0, pi/2], got {self.plane_max_tilt_rad!r}")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "GrfConfig":
-        """From a mapping; unknown keys are refused by name."""
-        return dataclass_from_mapping(cls, data)
-
-    @classmethod
-    def from_yaml(cls, path: str) -> "GrfConfig":
-        """From a YAML file holding one mapping."""
-        return dataclass_from_yaml(cls, path)
 
 
 @dataclass(frozen=True, eq=False)

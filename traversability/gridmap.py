@@ -30,19 +30,22 @@ from __future__ import annotations
 import io
 import math
 import os
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from traversability._atomic import write_bytes_atomic
+from traversability.atomic import write_bytes_atomic
+from traversability.config import ConfigMixin
 from traversability.footprints import rasterize_quads
 from traversability.indicators import INDICATORS, W_REAL, W_SIM
 
 N_PROPS = len(INDICATORS)
 
 #: every layer of a map, in storage order
+
+
 LAYER_NAMES: tuple[str, ...] = (tuple(f"mean_{p}" for p in INDICATORS)
                                 + tuple(f"var_{p}" for p in INDICATORS)
                                 + ("tau", "count", "last_seen_s"))
@@ -102,7 +105,7 @@ def fuse_tau(means: np.ndarray, variances: np.ndarray,
 
 
 @dataclass(frozen=True)
-class GridMapConfig:
+class GridMapConfig(ConfigMixin):
     """Map geometry, temporal update and fusion defaults (DESIGN.md, Sec. III-E)."""
 
     size_m: float = 15.0
@@ -133,34 +136,6 @@ class GridMapConfig:
     def cells(self) -> int:
         """Cells along each side."""
         return int(round(self.size_m / self.resolution_m))
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any] | None) -> "GridMapConfig":
-        """Build from a mapping; unknown keys are refused by name."""
-        d = dict(d or {})
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"GridMapConfig: unknown key(s) {unknown}; known: {sorted(known)}")
-        if "weights" in d and not isinstance(d["weights"], Mapping):
-            d["weights"] = tuple(d["weights"])
-        return cls(**d)
-
-    @classmethod
-    def from_yaml(cls, path: str | os.PathLike) -> "GridMapConfig":
-        """Load from a YAML file holding one mapping."""
-        import yaml
-
-        with open(path, encoding="utf-8") as fh:
-            data = yaml.safe_load(fh)
-        if data is not None and not isinstance(data, Mapping):
-            raise ValueError(f"{path}: expected a mapping of GridMapConfig keys, got {type(data).__name__}")
-        return cls.from_dict(data)
-
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["weights"] = list(self.weights)
-        return d
 
 
 def empty_layers(shape: tuple[int, int]) -> np.ndarray:

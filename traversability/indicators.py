@@ -39,3 +39,24 @@ LABELS: tuple[str, ...] = (
 
 #: indicators that carry terrain information in a rigid simulator (the paper's Table I, Sim.)
 INFORMATIVE_SIM: tuple[str, ...] = ("planar_slip_m", "traction_index")
+
+#: slip alone: for simulators where the traction index is not oriented as the paper assumes
+#: (in ours the controller demands more tangential force on slippery ground)
+W_SLIP: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 0.0)
+
+#: named fusion-weight presets accepted by the command line
+WEIGHT_PRESETS: dict[str, tuple[float, ...]] = {"sim": W_SIM, "real": W_REAL, "slip": W_SLIP}
+
+
+def parse_weights(text: str) -> tuple[float, ...]:
+    """A preset name (``sim``, ``real``, ``slip``) or five comma-separated non-negative weights."""
+    if text in WEIGHT_PRESETS:
+        return WEIGHT_PRESETS[text]
+    try:
+        w = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        w = ()
+    if len(w) != N_INDICATORS or any(not v >= 0 for v in w) or sum(w) <= 0:
+        raise ValueError(f"weights {text!r}: give a preset ({', '.join(WEIGHT_PRESETS)}) or "
+                         f"{N_INDICATORS} comma-separated non-negative numbers with a positive sum")
+    return w

@@ -27,7 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from traversability._atomic import save_figure_atomic, write_bytes_atomic, write_text_atomic
+from traversability.atomic import (
+    save_figure_atomic,
+    write_bytes_atomic,
+    write_text_atomic,
+)
 from traversability.gridmap import INDICATORS, LayeredGrid
 
 UNKNOWN_TRINARY = 205

@@ -139,7 +139,7 @@ class TraversabilityPipeline:
             self.map.recenter(float(centre[0]), float(centre[1]))
             use = valid
             if self.config.map_max_range_m is not None:
-                centre_xy = np.nanmean(corners[:, :, :2], axis=1) if valid.any() else corners[:, 0, :2]
+                centre_xy = corners[:, :, :2].mean(axis=1)   # NaN for invalid patches, excluded below
                 dist = np.hypot(*(centre_xy - frame.T_odom_cam[:2, 3]).T)
                 use = valid & (dist <= self.config.map_max_range_m)
             idx = np.nonzero(use)[0]

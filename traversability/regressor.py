@@ -17,8 +17,7 @@ from __future__ import annotations
 import copy as _copy
 import os
 import pickle
-import tempfile
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -27,6 +26,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from traversability.atomic import write_atomic
+from traversability.config import ConfigMixin
 from traversability.indicators import INDICATORS, N_INDICATORS
 from traversability.scoring import ScoreNormalizer
 
@@ -36,7 +37,7 @@ _MIN_POSITIVE = 1e-6  # floor added after softplus so nu, alpha - 1 and beta sta
 
 
 @dataclass(frozen=True)
-class RegressorConfig:
+class RegressorConfig(ConfigMixin):
     """Architecture of the evidential MLP (defaults: DESIGN.md, "regressor")."""
 
     input_dim: int = 384
@@ -51,27 +52,6 @@ class RegressorConfig:
                 raise ValueError(f"RegressorConfig.{name} must be positive, got {getattr(self, name)}")
         if not self.trunk_dims or min(self.trunk_dims) <= 0:
             raise ValueError(f"RegressorConfig.trunk_dims must be non-empty and positive, got {self.trunk_dims}")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "RegressorConfig":
-        """Build from a mapping; unknown keys are refused by name."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"RegressorConfig: unknown key(s) {unknown}; known keys are {sorted(known)}")
-        return cls(**dict(data))
-
-    @classmethod
-    def from_yaml(cls, path: str | os.PathLike) -> "RegressorConfig":
-        import yaml
-
-        with open(path) as fh:
-            return cls.from_dict(yaml.safe_load(fh) or {})
-
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["trunk_dims"] = list(self.trunk_dims)
-        return d
 
 
 class EvidentialRegressor(nn.Module):
@@ -378,20 +358,8 @@ class TraversabilityModel:
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the checkpoint atomically (temporary file in the same folder, then rename)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                torch.save(self.state_dict(), fh)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return path
+        state = self.state_dict()
+        return write_atomic(path, lambda fh: torch.save(state, fh))
 
     @classmethod
     def load(cls, path: str | os.PathLike, expected: RegressorConfig | None = None) -> "TraversabilityModel":

@@ -22,12 +22,15 @@ target std of the initial model's frozen scaler), over entries with c > 0.
 from __future__ import annotations
 
 import tempfile
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from traversability.config import ConfigMixin
+
+#: summary fields per method, in report order
 from traversability.continual import VARIANTS, ContinualConfig, ContinualLearner
 from traversability.dataset import SampleSet, grouped_split
 from traversability.indicators import INDICATORS
@@ -35,7 +38,6 @@ from traversability.metrics import standardised_mae
 from traversability.regressor import RegressorConfig, TraversabilityModel
 from traversability.training import TrainConfig, fit
 
-#: summary fields per method, in report order
 SUMMARY_FIELDS: tuple[str, ...] = ("adapt_pct", "lab_pct", "anchor_nll_pct", "final_macro_mae", "promoted",
                                    "gate_rejected", "recent_rejected")
 
@@ -49,7 +51,7 @@ PAPER_TABLE_II: dict[str, dict[str, float]] = {
 
 
 @dataclass(frozen=True)
-class StreamStudyConfig:
+class StreamStudyConfig(ConfigMixin):
     """What to run; continual settings apply to every method (its ``variant`` is set per method)."""
 
     methods: tuple[str, ...] = VARIANTS
@@ -75,23 +77,6 @@ class StreamStudyConfig:
             raise ValueError(f"StreamStudyConfig.eval_indicators: unknown {bad}; choose from {list(INDICATORS)}")
         if not 0.0 < self.init_val_fraction < 1.0:
             raise ValueError(f"StreamStudyConfig.init_val_fraction must lie in (0, 1), got {self.init_val_fraction}")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "StreamStudyConfig":
-        """Build from a mapping (nested ``init_train`` / ``continual`` mappings); unknown keys refused."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"StreamStudyConfig: unknown key(s) {unknown}; known keys are {sorted(known)}")
-        d = dict(data)
-        if isinstance(d.get("init_train"), Mapping):
-            d["init_train"] = TrainConfig.from_dict(d["init_train"])
-        if isinstance(d.get("continual"), Mapping):
-            d["continual"] = ContinualConfig.from_dict(d["continual"])
-        return cls(**d)
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
 
 
 @dataclass(frozen=True)

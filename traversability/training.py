@@ -16,19 +16,18 @@ from __future__ import annotations
 
 import copy
 import math
-import os
 import time
-from dataclasses import asdict, dataclass, field, fields
-from typing import Any, Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 
+from traversability.config import ConfigMixin
 from traversability.regressor import TraversabilityModel, evidential_loss
 
 
 @dataclass(frozen=True)
-class TrainConfig:
+class TrainConfig(ConfigMixin):
     """Optimisation settings; defaults are ours where the paper is silent (lambda_e: DESIGN.md)."""
 
     lr: float = 1e-3
@@ -47,25 +46,6 @@ class TrainConfig:
         for name in ("weight_decay", "min_delta", "lambda_e"):
             if getattr(self, name) < 0:
                 raise ValueError(f"TrainConfig.{name} must be >= 0, got {getattr(self, name)}")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "TrainConfig":
-        """Build from a mapping; unknown keys are refused by name."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"TrainConfig: unknown key(s) {unknown}; known keys are {sorted(known)}")
-        return cls(**dict(data))
-
-    @classmethod
-    def from_yaml(cls, path: str | os.PathLike) -> "TrainConfig":
-        import yaml
-
-        with open(path) as fh:
-            return cls.from_dict(yaml.safe_load(fh) or {})
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
 
 
 @dataclass

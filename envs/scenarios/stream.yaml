@@ -2,14 +2,15 @@ name: stream
 description: >
   The continual-learning stream world: the "floor" area the initial model is trained on,
   then three new surfaces that differ in friction and look, laid out as separate areas
-  along x and visited in order (grass-like, gravel-like, planks-like).
+  along x and visited in order (grass-like, gravel-like, planks-like). The unfavourable
+  frictions (0.3, 0.25) are below the paper's 0.45 so that slip at least doubles (see quick).
 size: [32.0, 8.0]
 default_surface: floor
 surfaces:
   floor:  {friction: 1.1, favorable: true,  texture: {kind: tiles,  seed: 1}}
   grass:  {friction: 0.8, favorable: true,  texture: {kind: grass,  seed: 4}}
-  gravel: {friction: 0.45, favorable: false, texture: {kind: gravel, seed: 5}}
-  planks: {friction: 0.3, favorable: false, texture: {kind: planks, seed: 6}}
+  gravel: {friction: 0.3, favorable: false, texture: {kind: gravel, seed: 5}}
+  planks: {friction: 0.25, favorable: false, texture: {kind: planks, seed: 6}}
 patches:
   - {surface: grass,  rect: [8.0, 0.0, 16.0, 8.0]}
   - {surface: gravel, rect: [16.0, 0.0, 24.0, 8.0]}

@@ -9,7 +9,12 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from envs.scenario import ScenarioError, builtin_scenarios, load_scenario, parse_scenario
+from envs.scenario import (
+    ScenarioError,
+    builtin_scenarios,
+    load_scenario,
+    parse_scenario,
+)
 
 VALID = {
     "name": "t",

@@ -16,23 +16,16 @@ from envs.wrappers import MAP_CHANNELS, TraversabilityObservation, make_map_env
 from traversability.features import make_backbone
 from traversability.gridmap import TraversabilityGridMap
 from traversability.pipeline import TraversabilityPipeline
-from traversability.regressor import RegressorConfig, TraversabilityModel
+from traversability.regressor import TraversabilityModel
 
 torch.set_num_threads(1)
 
-
-def _tiny_model(dim: int = 384, seed: int = 0) -> TraversabilityModel:
-    rng = np.random.default_rng(seed)
-    X = rng.normal(size=(200, dim)).astype(np.float32)
-    Y = rng.normal(size=(200, 5)) * [0.01, 50, 0.3, 1.0, 300] + [0.02, 100, 0.5, 2.0, 500]
-    m = TraversabilityModel.from_training_data(X, Y, np.ones_like(Y), RegressorConfig(input_dim=dim), seed=seed)
-    m.set_score_reference(X)
-    return m
+from tests.helpers import tiny_model  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def model_path(tmp_path_factory):
-    return _tiny_model().save(tmp_path_factory.mktemp("model") / "model.pt")
+    return tiny_model().save(tmp_path_factory.mktemp("model") / "model.pt")
 
 
 @pytest.fixture(scope="module")
@@ -124,7 +117,7 @@ def test_stable_baselines3_check_env(map_env):
 def test_errors(tmp_path, model_path):
     with pytest.raises(FileNotFoundError, match="does not exist"):
         make_map_env(tmp_path / "missing.pt")
-    narrow = _tiny_model(dim=16).save(tmp_path / "narrow.pt")
+    narrow = tiny_model(dim=16).save(tmp_path / "narrow.pt")
     with pytest.raises(ValueError, match="384"):
         make_map_env(narrow)
     env = Go2TerrainEnv("quick")   # no camera

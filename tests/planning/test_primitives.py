@@ -9,7 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from planning.primitives import generate_primitives, lattice_vectors, load_nav2_primitives
+from planning.primitives import (
+    generate_primitives,
+    lattice_vectors,
+    load_nav2_primitives,
+)
 
 
 @pytest.mark.parametrize("model,count,kinds", [

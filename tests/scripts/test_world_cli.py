@@ -20,7 +20,7 @@ def test_world_writes_three_files(tmp_path):
     assert s["scenario"] == "quick" and s["size"] == [8.0, 6.0]
     assert set(s["surfaces"]) == {"floor", "ice"}
     assert abs(sum(v["area_m2"] for v in s["surfaces"].values()) - 48.0) < 1e-6
-    assert s["surfaces"]["ice"] == {"friction": 0.45, "favorable": False, "area_m2": 5.6}
+    assert s["surfaces"]["ice"] == {"friction": 0.3, "favorable": False, "area_m2": 5.6}
     assert s["build_s"] > 0
 
 

@@ -5,8 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from traversability.contacts import (GO2_MASS_KG, ContactTracker, ContactTrackerConfig, StanceRecord,
-                                     outcome_from_stance, summarize_outcomes)
+from traversability.contacts import (
+    GO2_MASS_KG,
+    ContactTracker,
+    ContactTrackerConfig,
+    StanceRecord,
+    outcome_from_stance,
+    summarize_outcomes,
+)
 from traversability.grf import GrfConfig
 from traversability.indicators import INDICATORS
 from traversability.proprio import ProprioSample

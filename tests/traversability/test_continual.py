@@ -18,7 +18,12 @@ import torch
 from traversability import gate
 from traversability.continual import ContinualConfig, ContinualLearner
 from traversability.regressor import RegressorConfig, TraversabilityModel
-from traversability.replay import DescriptorIndex, SlipMemory, is_validation, partition_key
+from traversability.replay import (
+    DescriptorIndex,
+    SlipMemory,
+    is_validation,
+    partition_key,
+)
 from traversability.training import train_steps
 
 torch.set_num_threads(1)

@@ -13,7 +13,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from traversability.dataset import SampleSet, ShardWriter, grouped_split, group_ids, load_samples
+from traversability.dataset import (
+    SampleSet,
+    ShardWriter,
+    group_ids,
+    grouped_split,
+    load_samples,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -10,8 +10,14 @@ torch = pytest.importorskip("torch")
 
 from transformers import DINOv3ViTModel  # noqa: E402
 
-from traversability.dino import (ENV_DIR, IMAGENET_MEAN, BackboneUnavailable, DINOv3Backbone,  # noqa: E402
-                                 DINOv3Config, vits16_config)
+from traversability.dino import (  # noqa: E402
+    ENV_DIR,
+    IMAGENET_MEAN,
+    BackboneUnavailable,
+    DINOv3Backbone,
+    DINOv3Config,
+    vits16_config,
+)
 from traversability.features import Backbone, make_backbone  # noqa: E402
 from traversability.footprints import PatchGrid  # noqa: E402
 

@@ -8,8 +8,13 @@ import cv2
 import numpy as np
 import pytest
 
-from traversability.features import (Backbone, FeatureGrid, TextureBackbone, TextureBackboneConfig,
-                                     make_backbone)
+from traversability.features import (
+    Backbone,
+    FeatureGrid,
+    TextureBackbone,
+    TextureBackboneConfig,
+    make_backbone,
+)
 from traversability.footprints import PatchGrid
 
 

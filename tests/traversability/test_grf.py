@@ -7,8 +7,14 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from traversability.grf import (GrfConfig, damped_grf_base, estimate_grf, jacobian_conditioning,
-                                quat_xyzw_to_matrix, support_plane_normal)
+from traversability.grf import (
+    GrfConfig,
+    damped_grf_base,
+    estimate_grf,
+    jacobian_conditioning,
+    quat_xyzw_to_matrix,
+    support_plane_normal,
+)
 from traversability.proprio import JOINT_NAMES, ProprioSample
 
 # a Go2-like leg Jacobian (m/rad): hip abduction, thigh and calf pitch, leg bent

@@ -6,8 +6,15 @@ import numpy as np
 import pytest
 
 from traversability.global_map import GlobalTraversabilityMap
-from traversability.gridmap import (INDICATORS, LAYER_NAMES, W_REAL, W_SIM, GridMapConfig,
-                                    TraversabilityGridMap, fuse_tau)
+from traversability.gridmap import (
+    INDICATORS,
+    LAYER_NAMES,
+    W_REAL,
+    W_SIM,
+    GridMapConfig,
+    TraversabilityGridMap,
+    fuse_tau,
+)
 
 P = len(INDICATORS)
 

@@ -7,7 +7,12 @@ import pytest
 import yaml
 
 from traversability.gridmap import INDICATORS, GridMapConfig, TraversabilityGridMap
-from traversability.map_export import UNKNOWN_TRINARY, export_nav2, export_pngs, load_nav2
+from traversability.map_export import (
+    UNKNOWN_TRINARY,
+    export_nav2,
+    export_pngs,
+    load_nav2,
+)
 
 P = len(INDICATORS)
 

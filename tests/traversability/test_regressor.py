@@ -8,8 +8,13 @@ import torch
 from scipy import stats
 
 from traversability.indicators import INDICATORS
-from traversability.regressor import (EvidentialRegressor, RegressorConfig, TraversabilityModel,
-                                      evidential_loss, nig_nll)
+from traversability.regressor import (
+    EvidentialRegressor,
+    RegressorConfig,
+    TraversabilityModel,
+    evidential_loss,
+    nig_nll,
+)
 
 torch.set_num_threads(1)
 

@@ -13,8 +13,14 @@ import torch
 from scripts.cli import main
 from scripts.stream import load_stream_data
 from traversability.dataset import SampleSet, ShardWriter
-from traversability.stream_study import (StreamStudyConfig, reorder_stream, run_stream_study, split_recording,
-                                         stream_orders, stream_phases)
+from traversability.stream_study import (
+    StreamStudyConfig,
+    reorder_stream,
+    run_stream_study,
+    split_recording,
+    stream_orders,
+    stream_phases,
+)
 from traversability.synthetic_stream import make_study_sets
 from traversability.training import TrainConfig
 
@@ -166,8 +172,9 @@ def test_split_recording_interleaved_walk(sets):
 
 
 def test_stream_command_errors(tmp_path, capsys):
-    assert main(["stream", "--out", str(tmp_path / "x")]) == 2
-    assert "needs a recorded contact stream" in capsys.readouterr().err
+    # without a data source the stream is recorded in --scenario: a bad scenario fails first
+    assert main(["stream", "--out", str(tmp_path / "x"), "--scenario", "no_such_world"]) == 2
+    assert "neither a file nor a built-in" in capsys.readouterr().err
     (tmp_path / "d" / "initial").mkdir(parents=True)
     assert main(["stream", "--out", str(tmp_path / "x"), "--data", str(tmp_path / "d")]) == 2
     assert "missing folder(s)" in capsys.readouterr().err

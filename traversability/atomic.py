@@ -1,8 +1,8 @@
-"""Atomic file writes for exports from ``traversability/`` (temporary file, then ``os.replace``).
+"""Atomic file writes (temporary file in the same folder, fsync, then ``os.replace``).
 
-``traversability/`` may not import ``scripts/``, so this is a small local twin of
-``scripts/io.py``: a reader never sees a half-written map, and an interrupted export
-leaves the previous file in place.
+Every file the project writes goes through here (``scripts/io.py`` builds on it): a reader
+never sees a half-written map, checkpoint or report, and an interrupted write leaves the
+previous file in place.
 """
 
 from __future__ import annotations
@@ -11,16 +11,17 @@ import io
 import os
 import tempfile
 from pathlib import Path
+from typing import BinaryIO, Callable
 
 
-def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same folder."""
+def write_atomic(path: str | os.PathLike, write: Callable[[BinaryIO], None]) -> Path:
+    """Call ``write(fh)`` on a temporary file next to ``path``, then rename it over ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+            write(fh)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -31,6 +32,11 @@ def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
     return path
 
 
+def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically."""
+    return write_atomic(path, lambda fh: fh.write(data))
+
+
 def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
     """Write a UTF-8 text file atomically."""
     return write_bytes_atomic(path, text.encode("utf-8"))
@@ -38,6 +44,9 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
 
 def save_figure_atomic(fig, path: str | os.PathLike, dpi: int = 120) -> Path:
     """Render a matplotlib ``Figure`` to PNG bytes and write them atomically."""
+    import matplotlib.pyplot as plt
+
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
     return write_bytes_atomic(path, buf.getvalue())

@@ -1,0 +1,146 @@
+"""Reproduce the paper's experiments in one command: collect -> train -> map -> stream -> trials.
+
+Example::
+
+    go2trav reproduce --quick --out runs/reproduce_quick     # ~10 min on 2 cores
+    go2trav reproduce --out runs/reproduce                   # the full study
+
+Each step runs the same subcommand a user would run, into its own folder under OUT
+(``collect/``, ``train/``, ``map/``, ``stream/``, ``trials/``), then ``OUT/report.md``
+gathers every table (Table I, Delta tau, Table II, the navigation table) and figure, the
+paper's numbers beside ours, and notes on where the simulation differs from the paper's.
+``OUT/reproduce.json`` records each step's command, wall time and exit status. A step that
+fails is reported and the steps that need its output are skipped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+#: (quick, full) settings of each step
+PLAN = {
+    "collect_minutes": (2.0, 10.0),
+    "views": (8, 8),
+    "map_minutes": (1.0, 3.0),
+    "stream_seeds": ("42-43", "42-46"),
+    "trials": (1, 5),
+    "trial_scenario": ("quick", "paper_sim"),
+}
+
+DIFFERENCES = """\
+## Where this simulation differs from the paper's
+
+- Simulator and controller: PyBullet with our own QP trot controller, not Isaac Sim with
+  the Go2's stock controller. Contacts are rigid, so mean normal GRF, CoT and loading rate
+  carry little terrain information (the paper also fuses only slip and traction in sim).
+- Backbone: the weight-free texture backbone, not DINOv3 (no weights can be downloaded
+  here; `--backbone dinov3` takes local weights).
+- Foot: a 22 mm sphere that rolls about 1 cm per stance, so raw planar slip on friction
+  0.45 is only ~1.4x that on 1.1.
+- Traction index: the GRF estimate comes from commanded torques, and on low-friction
+  ground the controller demands *more* tangential force while correcting slips, so the
+  traction index is higher there; with the paper's sign (+1) its score points the wrong
+  way in this simulation and lowers Delta tau under w_sim.
+- Association views: each contact is paired with up to 8 pre-touchdown views of its cell
+  (`collect --views 8`; the paper uses the most recent view only). With one view, the
+  regressor only ever sees terrain from < 1 m and the map's distant patches are out of
+  distribution.
+- Continual-learning stream: recorded in the `stream` scenario in simulation, not on
+  hardware; surfaces differ in friction (0.8, 0.3, 0.25) from the paper's foams.
+- Navigation trials: start poses are perturbed by up to 5 cm / 0.05 rad per trial (seeded)
+  so that trials of a deterministic simulator are not identical copies.
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quick", action="store_true", help="small settings that finish in ~10 minutes")
+    parser.add_argument("--out", required=True, help="run folder")
+    parser.add_argument("--workers", type=int, default=2, help="parallel trial processes")
+    parser.add_argument("--seed", type=int, default=0)
+
+
+def _step(name: str, argv: list[str], log: list[dict]) -> bool:
+    from scripts.cli import main
+
+    print(f"[reproduce] {name}: go2trav {' '.join(argv)}", flush=True)
+    t0 = time.perf_counter()
+    try:
+        rc = main(argv)
+        error = None
+    except Exception as exc:  # a failed step is reported; later steps that need it are skipped
+        rc, error = 1, f"{type(exc).__name__}: {exc}"
+    log.append({"step": name, "argv": argv, "rc": rc, "wall_s": round(time.perf_counter() - t0, 1),
+                **({"error": error} if error else {})})
+    return rc == 0
+
+
+def _section(title: str, path: Path, figures: list[str], base: Path) -> str:
+    """A sub-report under its own heading, its image links made relative to ``base``."""
+    import re
+
+    if not path.is_file():
+        return f"## {title}\n\n(not produced: the step failed or was skipped)\n"
+    sub = path.parent.relative_to(base).as_posix()
+    lines = path.read_text().strip().splitlines()
+    if lines and lines[0].startswith("# "):
+        lines = lines[1:]                                  # the section heading replaces the title
+    body = "\n".join("#" + ln if ln.startswith("#") else ln for ln in lines)   # demote sub-headings
+    body = re.sub(r"!\[([^\]]*)\]\((?![a-z]+:|/)([^)]+)\)", lambda m: f"![{m.group(1)}]({sub}/{m.group(2)})", body)
+    figs = [f"![{f}]({sub}/{f})" for f in figures if (path.parent / f).is_file() and f"{sub}/{f}" not in body]
+    return f"## {title}\n\n{body.strip()}" + ("\n\n" + "\n".join(figs) if figs else "") + "\n"
+
+
+def run(args: argparse.Namespace) -> int:
+    from scripts.io import write_json_atomic, write_text_atomic
+
+    q = 0 if args.quick else 1
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    log: list[dict] = []
+    t0 = time.perf_counter()
+    d = {k: out / k for k in ("collect", "train", "map", "stream", "trials")}
+    ok_collect = _step("collect", ["collect", "--scenario", "paper_sim", "--minutes", str(PLAN["collect_minutes"][q]),
+                                   "--views", str(PLAN["views"][q]), "--seed", str(args.seed), "--out", str(d["collect"]),
+                                   "--no-progress"], log)
+    ok_train = ok_collect and _step("train", ["train", "--data", str(d["collect"]), "--out", str(d["train"]),
+                                              "--seed", str(args.seed), "--no-progress"]
+                                    + (["--max-epochs", "60"] if args.quick else []), log)
+    model = d["train"] / "model.pt"
+    if ok_train:
+        _step("map", ["map", "--scenario", "paper_sim", "--model", str(model), "--minutes",
+                      str(PLAN["map_minutes"][q]), "--seed", str(args.seed + 1), "--out", str(d["map"]),
+                      "--no-progress"], log)
+    _step("stream", ["stream", "--scenario", "stream", "--seeds", PLAN["stream_seeds"][q], "--out", str(d["stream"])]
+          + (["--quick"] if args.quick else []), log)
+    if ok_train:
+        _step("trials", ["trials", "--scenario", PLAN["trial_scenario"][q], "--model", str(model),
+                         "--methods", "offline,clp,naive,oracle", "--trials", str(PLAN["trials"][q]),
+                         "--seed", str(args.seed), "--workers", str(args.workers), "--out", str(d["trials"])], log)
+    wall = time.perf_counter() - t0
+    write_json_atomic(out / "reproduce.json", {"quick": args.quick, "wall_s": round(wall, 1), "steps": log})
+    def status(step: dict) -> str:
+        return "ok" if step["rc"] == 0 else f"FAILED ({step.get('error') or 'exit status ' + str(step['rc'])})"
+
+    steps = "\n".join(f"| {s['step']} | {status(s)} | {s['wall_s']} |" for s in log)
+    parts = [
+        f"# go2-traversability: reproduction of the paper's experiments ({'quick' if args.quick else 'full'})",
+        "",
+        f"Total wall time {wall / 60:.1f} min on this machine. Each section is the report of the "
+        "subcommand that produced it; the paper's numbers stand beside ours.",
+        "",
+        "| step | status | wall (s) |", "| --- | --- | --- |", steps, "",
+        "## Data collection\n\n```json\n" + ((d["collect"] / "summary.json").read_text().strip()
+                                             if (d["collect"] / "summary.json").is_file() else "{}") + "\n```\n",
+        _section("Offline prediction (Table I)", d["train"] / "report.md", ["reliability.png", "scatter.png"], out),
+        _section("Traversability map (Delta tau)", d["map"] / "report.md", ["tau.png", "mean_planar_slip_m.png"], out),
+        _section("Continual learning (Table II, Fig. 2)", d["stream"] / "report.md", ["fig2_anchor_nll.png"], out),
+        _section("Navigation trials", d["trials"] / "report.md", ["paths.png", "tau_offline.png", "tau_clp.png"], out),
+        DIFFERENCES,
+    ]
+    write_text_atomic(out / "report.md", "\n".join(parts))
+    failed = [s["step"] for s in log if s["rc"] != 0]
+    print(f"[reproduce] done in {wall / 60:.1f} min{'; failed: ' + ', '.join(failed) if failed else ''}; "
+          f"wrote {out / 'report.md'}")
+    return 1 if failed else 0

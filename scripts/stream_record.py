@@ -1,0 +1,106 @@
+"""Record the continual-learning stream in a scenario: initial floor acquisition, ordered stream, tests.
+
+The layout is the one ``go2trav stream --data`` reads (paper, Sec. IV-C):
+
+* ``initial/``: a walk on the initial surface only (``floor``): the initial model is fitted
+  and selected on it; the stream study holds a grouped share of it out as the anchor;
+* ``stream/``: one continuous walk through the new surfaces in a fixed order, each visited
+  for ``minutes_per_phase`` (waypoints only inside that surface), recorded once;
+* ``test/``: independent acquisitions, one walk per surface with its own seed and session,
+  used only for reporting.
+
+Each part is a separate session (its own session id), so no contact appears in two parts.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def _walk(session, pipeline, writer, gt, surface, minutes, seed, sid, speed, progress, desc) -> dict:
+    from dataclasses import replace
+
+    from tqdm import tqdm
+
+    from envs.exploration import ExplorationConfig, ExplorationRoute, WaypointFollower
+    from scripts.rollout import drive
+
+    follower = WaypointFollower(ExplorationRoute(gt, seed, replace(ExplorationConfig(), max_speed_mps=speed),
+                                                 surfaces=(surface,)))
+    kept = {"written": 0, "off_surface": 0}
+
+    def on_samples(samples):
+        for smp in samples:
+            here = gt.surface_at(smp.x, smp.y_pos)
+            if here != surface:          # a foot outside the phase's area: not part of this phase
+                kept["off_surface"] += 1
+                continue
+            writer.append(smp.descriptor, smp.y, smp.c, sid, smp.touchdown_s, smp.foot, smp.x, smp.y_pos, here)
+            kept["written"] += 1
+
+    bar = tqdm(total=round(60 * minutes), unit="sim s", desc=desc, disable=None if progress else True)
+    try:
+        stats = drive(session, pipeline, lambda t, x, y, yaw: follower.command(x, y, yaw), 60.0 * minutes,
+                      on_samples=on_samples, progress=bar)
+    finally:
+        bar.close()
+    return {**kept, "falls": stats.falls, "sim_s": round(stats.sim_s, 2), "wall_s": round(stats.wall_s, 2)}
+
+
+def _start_on(gt, surface: str, seed: int) -> tuple[float, float, float]:
+    from envs.exploration import ExplorationRoute
+
+    x, y = ExplorationRoute(gt, seed, surfaces=(surface,)).next_waypoint()
+    return float(x), float(y), 0.0
+
+
+def record_stream(scenario, out: Path, initial_surface: str = "floor", order: list[str] | None = None,
+                  initial_minutes: float = 4.0, minutes_per_phase: float = 3.0, test_minutes: float = 1.5,
+                  seed: int = 0, speed: float = 0.5, progress: bool = True) -> dict:
+    """Record the three parts under ``out``; returns counts per part and surface."""
+    from collections import Counter
+
+    from envs.session import Go2Session
+    from scripts.io import write_json_atomic
+    from traversability.dataset import ShardWriter, load_samples
+    from traversability.features import make_backbone
+    from traversability.pipeline import TraversabilityPipeline
+
+    names = list(scenario.surfaces)
+    if initial_surface not in names:
+        raise ValueError(f"initial surface {initial_surface!r} is not in the scenario ({', '.join(names)})")
+    order = order or [n for n in names if n != initial_surface]
+    unknown = sorted(set(order) - set(names))
+    if unknown:
+        raise ValueError(f"stream order names unknown surfaces {unknown} (known: {', '.join(names)})")
+    backbone = make_backbone("texture")
+    session = Go2Session(scenario)
+    gt = session.ground_truth
+
+    log: list[dict] = []
+
+    def phase(part_name: str, surface: str, minutes: float, phase_seed: int) -> None:
+        """One walk on one surface: its own start on that surface, session id and tracker."""
+        session.reset(_start_on(gt, surface, phase_seed))
+        pipeline = TraversabilityPipeline(backbone, robot_mass_kg=session.robot.total_mass)
+        sid = f"{scenario.name}-{part_name}-{surface}-{phase_seed}"
+        with ShardWriter(out / part_name) as writer:
+            r = _walk(session, pipeline, writer, gt, surface, minutes, phase_seed, sid, speed, progress,
+                      f"{part_name}: {surface}")
+        log.append({"part": part_name, "surface": surface, "session_id": sid, **r})
+
+    phase("initial", initial_surface, initial_minutes, seed)
+    for k, surface in enumerate(order):
+        phase("stream", surface, minutes_per_phase, seed + 1 + k)
+    for j, surface in enumerate([initial_surface] + order):
+        phase("test", surface, test_minutes, seed + 100 + j)
+    session.close()
+    counts = {}
+    for p in ("initial", "stream", "test"):
+        counts[p] = dict(Counter(load_samples(out / p).surface.tolist()))
+    write_json_atomic(out / "recording.json", {"scenario": scenario.name, "initial_surface": initial_surface,
+                                                "order": order, "counts": counts, "seed": seed,
+                                                "minutes": {"initial": initial_minutes, "phase": minutes_per_phase,
+                                                            "test": test_minutes},
+                                                "phases": log})
+    return counts
