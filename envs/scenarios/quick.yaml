@@ -2,8 +2,10 @@ name: quick
 description: >
   A small world for tests and CI: a favourable floor and one slippery patch across the
   straight line from start to goal (6 m), with room to walk around it. The patch's
-  friction is 0.3, not the paper's 0.45: at 0.45 the Go2's median planar slip is only ~1.4x
-  that on 1.1 (the sphere foot's rolling dominates), at 0.3 it is >= 2x on terrain meshes.
+  friction is 0.3, not the paper's 0.45, for a larger contrast: the Go2's median planar
+  slip at 0.5 m/s is 10.1 mm on 1.1, 14.2 mm on 0.45 (1.4x) and 16.8 mm on 0.3 (1.7x); the
+  22 mm sphere foot's rolling (~1 cm per stance) keeps the ratio below 2x at every
+  friction the trot survives (it falls at 0.2).
 size: [8.0, 6.0]
 default_surface: floor
 surfaces:
