@@ -112,11 +112,12 @@ class Go2Robot:
 
     # --- reset -----------------------------------------------------------------
     def reset(self, x: float, y: float, yaw: float, z: float | None = None,
-              q: np.ndarray | None = None) -> RobotState:
+              q: np.ndarray | None = None, keep_clock: bool = False) -> RobotState:
         """Place the base link origin at (x, y, z) with ``yaw`` (rad), legs at ``q``, at rest.
 
         ``z`` defaults to the nominal stand height above the ground at (x, y); ``q``
-        defaults to the nominal stand. The clock (``stamp_s``) restarts at 0.
+        defaults to the nominal stand. The clock (``stamp_s``) restarts at 0 unless
+        ``keep_clock`` (a recovery in place: time goes on).
         """
         q = nominal_q() if q is None else np.asarray(q, dtype=float)
         if q.shape != (12,):
@@ -135,7 +136,8 @@ class Go2Robot:
         p.setJointMotorControlArray(self.body_id, self.joint_ids, p.VELOCITY_CONTROL,
                                     forces=[0.0] * 12, physicsClientId=cid)
         self._tau = np.zeros(12)
-        self._steps = 0
+        if not keep_clock:
+            self._steps = 0
         return self.read_state()
 
     # --- reads -------------------------------------------------------------------

@@ -131,14 +131,11 @@ class Go2Session:
 
         Time keeps running: the robot's clock continues from the fall."""
         s = self.state
-        t = s.stamp_s
         self.interventions += 1
-        falls = self.walker.falls
-        self._state = self.walker.reset(float(s.base_pos[0]), float(s.base_pos[1]), yaw_of(s))
-        self.walker.falls = falls
-        self.robot._steps = int(round(t / self.config.sim.time_step_s))
-        self._state = self.robot.read_state()
+        self.robot.reset(float(s.base_pos[0]), float(s.base_pos[1]), yaw_of(s), keep_clock=True)
         self.controller.reset()
+        self.walker.fallen = False
+        self._state = self.controller.state
         return self._state
 
     def close(self) -> None:
