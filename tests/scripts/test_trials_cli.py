@@ -49,3 +49,20 @@ def test_wilson_interval_and_bad_arguments(tmp_path):
     assert wilson_ci95(0, 0) == (0.0, 1.0)
     assert main(["trials", "--methods", "offline", "--out", str(tmp_path)]) == 2        # no model
     assert main(["trials", "--methods", "teleport", "--out", str(tmp_path)]) == 2
+
+
+def test_trials_run_on_an_unseen_scenario_file(tmp_path):
+    import yaml
+
+    from tests.envs.scenario_gen import random_scenario_dict
+
+    d = random_scenario_dict(21)
+    d["goal"] = [min(d["size"][0] - 1.0, d["start"][0] + 2.0), d["start"][1], 0.0]
+    f = tmp_path / "unseen.yaml"
+    f.write_text(yaml.safe_dump(d))
+    out = tmp_path / "t"
+    assert main(["trials", "--scenario", str(f), "--methods", "oracle,naive", "--trials", "1", "--max-time", "15",
+                 "--out", str(out)]) == 0
+    rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    assert len(rows) == 2 and all("error" not in r for r in rows)
+    assert json.loads((out / "summary.json").read_text())["scenario"] == "random_21"
