@@ -23,6 +23,7 @@ process pool or Ray can run it unchanged.
 from __future__ import annotations
 
 import math
+import re
 import time
 import traceback
 from dataclasses import asdict, dataclass
@@ -50,6 +51,8 @@ class TrialSpec:
     cost_inflation_m: float = 0.2
     goal_tol_m: float = 0.2
     goal_tol_rad: float = 0.25
+    final_rotate_m: float = 0.15       # within this of the goal, only turn in place to its heading
+    switch_margin: float = 0.1         # a replan replaces a valid path only if >= 10 % cheaper
     record_path_every_s: float = 0.5
     weights: tuple[float, ...] | None = None   # fusion weights w_p (None: the map's default, w_sim)
     lethal_tau: float = 0.05                   # planning: tau below this is lethal
@@ -63,6 +66,17 @@ class TrialSpec:
 
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _better(costmap, new_path: np.ndarray, old_path: np.ndarray, pose: np.ndarray, margin: float) -> bool:
+    """Whether ``new_path`` is cheaper than what is left of ``old_path`` by ``margin``, both charged
+    on the current costmap; keeps the robot from flip-flopping between near-equal detours."""
+    from planning.evaluate import path_cost_integral
+
+    nearest = int(np.argmin(np.hypot(old_path[:, 0] - pose[0], old_path[:, 1] - pose[1])))
+    rest = np.vstack([pose[None, :], old_path[nearest:]])
+    old_cost = path_cost_integral(costmap, rest)
+    return not math.isfinite(old_cost) or path_cost_integral(costmap, new_path) < (1.0 - margin) * old_cost
 
 
 def _start_pose(spec: TrialSpec, scenario) -> tuple[float, float, float]:
@@ -147,6 +161,7 @@ def _run(spec: TrialSpec) -> dict:
     path: np.ndarray | None = None
     plan_ms: list[float] = []
     replans = failed_plans = 0
+    plan_failures: dict[str, int] = {}
     next_replan = next_cmd = next_rec = 0.0
     trajectory: list[tuple[float, float]] = []
     touchdown_fav: list[bool] = []
@@ -170,7 +185,8 @@ def _run(spec: TrialSpec) -> dict:
                 break
             invalid = path is not None and planner is not None and bool(
                 planner.costmap.pose_lethal(path[:, 0], path[:, 1], path[:, 2]).any())
-            if t + 1e-9 >= next_replan or path is None or invalid:
+            near_goal = math.hypot(*(goal[:2] - pose[:2])) <= spec.final_rotate_m
+            if not near_goal and (t + 1e-9 >= next_replan or path is None or invalid):
                 next_replan = t + 1.0 / spec.replan_hz
                 if learned:
                     costmap = costmap_now()
@@ -180,12 +196,28 @@ def _run(spec: TrialSpec) -> dict:
                     plan_ms.append(result.plan_ms)
                     replans += 1
                     if result.found and len(result.poses):
-                        path = result.poses
+                        new_path = result.poses
+                        if np.hypot(*(new_path[-1, :2] - goal[:2])) > 1e-3:
+                            # the search stops within its goal tolerance: finish at the goal itself
+                            new_path = np.vstack([new_path, goal[None, :]])
+                        if path is None or invalid or _better(planner.costmap, new_path, path, pose,
+                                                               spec.switch_margin):
+                            path = new_path
                     else:
                         failed_plans += 1
-                except PlanningError:
+                        plan_failures[result.status] = plan_failures.get(result.status, 0) + 1
+                except PlanningError as exc:
                     failed_plans += 1
-            cmd = follower.command(pose, path) if path is not None else (0.0, 0.0, 0.0)
+                    key = re.sub(r"\s*\([^)]*\)", "", str(exc)).split(":")[0][:60]   # drop coordinates
+                    plan_failures[key] = plan_failures.get(key, 0) + 1
+            d_goal = math.hypot(*(goal[:2] - pose[:2]))
+            if d_goal <= spec.final_rotate_m:
+                # inside the position tolerance: turn in place to the goal heading instead of
+                # replanning a loop to approach it again (a rotate-to-goal-heading behaviour)
+                err = _wrap(goal[2] - pose[2])
+                cmd = (0.0, 0.0, float(np.clip(2.0 * err, -0.8, 0.8)))
+            else:
+                cmd = follower.command(pose, path) if path is not None else (0.0, 0.0, 0.0)
             session.set_command(*cmd)
         tick = session.tick(want_frame=learned)
         if tick.fallen:
@@ -224,6 +256,7 @@ def _run(spec: TrialSpec) -> dict:
         "e_bad_pct": 100.0 * (n_td - sum(touchdown_fav)) / n_td if n_td else 0.0,
         "bad_time_pct": 100.0 * bad_ticks / ticks if ticks else 0.0,
         "touchdowns": n_td, "falls": session.falls, "replans": replans, "failed_plans": failed_plans,
+        "plan_failures": plan_failures,
         "plan_ms": {"median": float(np.median(plan_ms)) if plan_ms else None,
                     "max": float(np.max(plan_ms)) if plan_ms else None},
         "final_pos_err_m": round(float(math.hypot(*(goal[:2] - pose[:2]))), 4),

@@ -41,7 +41,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="uniform start perturbation per trial (m, rad); 0 0 for identical starts")
     parser.add_argument("--weights", default="sim",
                         help="fusion weights of the learned methods' tau: preset (sim, real, slip) or five numbers")
-    parser.add_argument("--lethal-tau", type=float, default=0.05, help="planning: tau below this is lethal")
+    parser.add_argument("--lethal-tau", type=float, default=0.05,
+                        help="planning: tau below this is lethal (0 disables learned lethal cells)")
     parser.add_argument("--out", required=True, help="output folder")
 
 
@@ -121,11 +122,13 @@ def paths_figure(results: list[dict], world_textures, ground_truth):
     ax.imshow(np.transpose(colours[gt.labels], (1, 0, 2)), origin="lower",
               extent=(0, scn.size[0], 0, scn.size[1]), alpha=0.8)
     cmap = plt.get_cmap("tab10")
+    styles = ("-", "--", ":", "-.")
     methods = sorted({r["method"] for r in results})
-    for i, m in enumerate(methods):
+    for i, m in enumerate(methods):       # distinct dashes: identical paths (e.g. clp = offline) stay visible
         for j, r in enumerate(x for x in results if x["method"] == m and x.get("trajectory")):
             tr = np.asarray(r["trajectory"])
-            ax.plot(tr[:, 0], tr[:, 1], color=cmap(i), lw=1.2, alpha=0.8, label=m if j == 0 else None)
+            ax.plot(tr[:, 0], tr[:, 1], color=cmap(i), ls=styles[i % len(styles)], lw=1.6 - 0.25 * (i % 3),
+                    alpha=0.85, label=m if j == 0 else None)
     ax.plot(*scn.start[:2], "o", color="green", ms=8, mec="k")
     ax.plot(*scn.goal[:2], "*", color="red", ms=14, mec="k")
     ax.legend(loc="upper right", fontsize=8)
