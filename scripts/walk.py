@@ -6,11 +6,14 @@ one friction (``--friction``). Commands are fixed (``--cmd vx,vy,wz``, base fram
 rad/s) or random (``--random-commands``: piecewise constant, redrawn every 2-5 s, and
 steered back towards the middle of the world near its edges). Planar slip per stance is
 ``||p(liftoff) - p(touchdown)||_xy`` of the foot centre (DESIGN.md), grouped by the ground
-truth surface under the touchdown point; touchdown and liftoff are the controller's. The
+truth surface under the touchdown point, with touchdown and liftoff taken from the
+simulator's contact events (first and last contact of a stance of >= 80 ms, contact gaps
+under 20 ms merged): the physical stance. ``gait_events`` gives the same between the controller's touchdown and liftoff,
+which come later than the physical touchdown, after the touchdown slide on slippery ground. The
 summary also holds, per surface, the five contact indicators of the proprioceptive
 ``ContactTracker`` (median, p90, IQR) and its acceptance rate under ``indicators``.
 Because the 22 mm foot sphere rolls as the leg sweeps (r * dtheta, ~1 cm per stance at
-0.5 m/s), ``rolling_corrected_slip_m`` also reports the displacement minus the rolling
+0.5 m/s), ``gait_events.rolling_corrected_slip_m`` also reports the displacement minus the rolling
 r (phi x n), phi the foot link's rotation over the stance and n = z: the sliding alone.
 A fall is counted, logged, and the robot is set back on its feet where it fell.
 
@@ -162,6 +165,15 @@ def run(args: argparse.Namespace) -> int:
     td_surface = [None] * 4
     slips: dict[str, list[float]] = {}
     rolled: dict[str, list[float]] = {}
+    # planar slip between the simulator's own contact events (first contact to last), for
+    # evaluation: the controller only declares touchdown once the foot loads, after a
+    # slippery surface's touchdown slide is over
+    phys_td: list = [None] * 4        # foot position at the stance's first contact
+    phys_last: list = [None] * 4      # foot position at its latest contact
+    phys_n = np.zeros(4, dtype=int)   # ticks since the first contact
+    phys_gap = np.zeros(4, dtype=int)  # ticks since the latest contact
+    phys_slips: dict[str, list[float]] = {}
+    min_stance_ticks, max_gap_ticks = 20, 5   # >= 80 ms stances; bounces < 20 ms are merged
     from tqdm import tqdm
     progress = tqdm(total=round(args.settle + args.duration), unit="sim s", mininterval=2.0,
                     disable=args.settle + args.duration < 60)
@@ -184,6 +196,22 @@ def run(args: argparse.Namespace) -> int:
             done = tracker.update(ProprioSample.from_mapping(proprio_mapping(s)))
             if k >= n_settle:
                 outcomes.extend(done)
+            in_contact = robot.contact_forces_ground_truth()[1]
+            for i in range(4):
+                if in_contact[i]:
+                    if phys_td[i] is None:
+                        phys_td[i], phys_n[i] = s.foot_pos[i].copy(), 0
+                    phys_last[i], phys_gap[i] = s.foot_pos[i].copy(), 0
+                elif phys_td[i] is not None:
+                    phys_gap[i] += 1
+                    if phys_gap[i] > max_gap_ticks:      # lifted off at the latest contact
+                        if k >= n_settle and phys_n[i] - phys_gap[i] >= min_stance_ticks:
+                            d = phys_last[i] - phys_td[i]
+                            phys_slips.setdefault(str(surface_at(phys_td[i][0], phys_td[i][1])), []).append(
+                                float(np.hypot(d[0], d[1])))
+                        phys_td[i] = None
+                if phys_td[i] is not None:
+                    phys_n[i] += 1
         g = ctrl.gait
         if g.touchdown_event.any() or g.liftoff_event.any():
             foot_rot = s.rot @ robot.kin.foot_rotations_base(s.q)  # (4, 3, 3) foot-to-world
@@ -206,6 +234,7 @@ def run(args: argparse.Namespace) -> int:
             yaw = math.atan2(s.rot[1, 0], s.rot[0, 0])
             walker.reset(float(s.base_pos[0]), float(s.base_pos[1]), yaw)
             td_pos = [None] * 4
+            phys_td = [None] * 4
             tracker.reset()
     wall_s = time.perf_counter() - t0
     progress.close()
@@ -220,9 +249,10 @@ def run(args: argparse.Namespace) -> int:
         "falls": walker.falls,
         "tracking": {"vx_mae": float(err[:, 0].mean()), "vy_mae": float(err[:, 1].mean()),
                      "wz_mae": float(err[:, 2].mean())},
-        "per_surface": {name: {"touchdowns": len(v),
-                               "planar_slip_m": _stats(v),
-                               "rolling_corrected_slip_m": _stats(rolled[name])}
+        "per_surface": {name: {"touchdowns": len(phys_slips.get(name, [])),
+                               "planar_slip_m": _stats(phys_slips.get(name, [])),
+                               "gait_events": {"touchdowns": len(v), "planar_slip_m": _stats(v),
+                                               "rolling_corrected_slip_m": _stats(rolled[name])}}
                         for name, v in sorted(slips.items())},
         "indicators": {name: summarize_outcomes([o for o in outcomes
                                                  if str(surface_at(*o.touchdown_pos_odom[:2])) == name])
@@ -244,6 +274,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _stats(values: list[float]) -> dict[str, float]:
     import numpy as np
+    if not values:
+        return {"median": float("nan"), "p90": float("nan")}
     return {"median": float(np.median(values)), "p90": float(np.percentile(values, 90))}
 
 

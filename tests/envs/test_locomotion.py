@@ -327,8 +327,10 @@ def test_slip_grows_on_low_friction(tmp_path):
         assert main(["walk", "--friction", str(mu), "--duration", "20", "--cmd", "0.5,0,0",
                      "--out", str(out)]) == 0
         surf = json.loads((out / "summary.json").read_text())["per_surface"][f"flat_mu{mu:g}"]
-        med[mu] = (surf["planar_slip_m"]["median"], surf["rolling_corrected_slip_m"]["median"])
-    assert med[0.45][0] > med[1.1][0]            # foot-centre displacement (rolling included)
+        med[mu] = (surf["planar_slip_m"]["median"], surf["gait_events"]["rolling_corrected_slip_m"]["median"],
+                   surf["gait_events"]["planar_slip_m"]["median"])
+    assert med[0.45][0] > 1.5 * med[1.1][0]      # physical stance, foot centre (rolling included)
+    assert med[0.45][0] > med[0.45][2]           # the gait's late touchdown misses the touchdown slide
     assert med[0.45][1] >= 2.0 * med[1.1][1]     # sliding alone
     assert math.isfinite(med[0.45][0])
 
