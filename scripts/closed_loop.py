@@ -114,16 +114,15 @@ def run_trial(spec: TrialSpec) -> dict:
 def _run(spec: TrialSpec) -> dict:
     from envs.camera import CameraConfig
     from envs.scenario import load_scenario
-    from envs.session import Go2Session, SessionConfig, proprio_mapping, yaw_of
+    from envs.session import Go2Session, SessionConfig, yaw_of
     from planning.costmap import Costmap, CostmapConfig
     from planning.follower import FollowerConfig, RegulatedPurePursuit
     from planning.lattice import LatticeConfig, LatticePlanner, PlanningError
     from planning.primitives import generate_primitives
-    from traversability.contacts import ContactTracker
+    from scripts.rollout import drive
     from traversability.features import make_backbone
     from traversability.global_map import GlobalTraversabilityMap
     from traversability.pipeline import TraversabilityPipeline
-    from traversability.proprio import ProprioSample
     from traversability.regressor import TraversabilityModel
 
     scenario = load_scenario(spec.scenario)
@@ -139,17 +138,16 @@ def _run(spec: TrialSpec) -> dict:
     follower = RegulatedPurePursuit(FollowerConfig())
     goal = np.asarray(scenario.goal, dtype=float)
 
-    pipeline = learner = global_map = None
+    learner = global_map = None
+    model = TraversabilityModel.load(spec.model_path) if learned else None
+    # without a model the pipeline only tracks contacts (no camera: no frames, no map)
+    pipeline = TraversabilityPipeline(make_backbone("texture"), model, robot_mass_kg=session.robot.total_mass)
     if learned:
-        model = TraversabilityModel.load(spec.model_path)
-        pipeline = TraversabilityPipeline(make_backbone("texture"), model, robot_mass_kg=session.robot.total_mass)
         global_map = GlobalTraversabilityMap((0.0, 0.0), scenario.size, res, pipeline.map.config)
         pipeline.on_map_update.append(global_map.absorb)
         if spec.method in ("clp", "replay"):
             learner = _learner(spec, model)
-        tracker = pipeline.tracker
     else:
-        tracker = ContactTracker(robot_mass_kg=session.robot.total_mass)
         fav = gt.favorable_raster(res)
         tau_fixed = np.where(fav, 1.0, ORACLE_UNFAVORABLE_TAU) if spec.method == "oracle" else np.ones(fav.shape)
 
@@ -162,90 +160,67 @@ def _run(spec: TrialSpec) -> dict:
     plan_ms: list[float] = []
     replans = failed_plans = 0
     plan_failures: dict[str, int] = {}
-    next_replan = next_cmd = next_rec = 0.0
-    trajectory: list[tuple[float, float]] = []
-    touchdown_fav: list[bool] = []
-    bad_ticks = ticks = 0
-    length = 0.0
-    s = session.state
-    last = (float(s.base_pos[0]), float(s.base_pos[1]))
-    reason = "timeout"
-    costmap = costmap_now() if not learned else None
-    planner = LatticePlanner(costmap, primitives, planner_cfg) if costmap is not None else None
-    while session.time_s < spec.max_time_s:
-        t = session.time_s
-        s = session.state
-        pose = np.array([s.base_pos[0], s.base_pos[1], yaw_of(s)])
-        if t + 1e-9 >= next_cmd:
-            next_cmd += 1.0 / spec.command_hz
-            # goal checker: inside both tolerances ends the trial (as Nav2's goal checker does)
-            if (math.hypot(*(goal[:2] - pose[:2])) <= spec.goal_tol_m
-                    and abs(_wrap(goal[2] - pose[2])) <= spec.goal_tol_rad):
-                reason = "success"
-                break
-            invalid = path is not None and planner is not None and bool(
-                planner.costmap.pose_lethal(path[:, 0], path[:, 1], path[:, 2]).any())
-            near_goal = math.hypot(*(goal[:2] - pose[:2])) <= spec.final_rotate_m
-            if not near_goal and (t + 1e-9 >= next_replan or path is None or invalid):
-                next_replan = t + 1.0 / spec.replan_hz
-                if learned:
-                    costmap = costmap_now()
-                    planner = LatticePlanner(costmap, primitives, planner_cfg)
-                try:
-                    result = planner.plan(pose, goal)
-                    plan_ms.append(result.plan_ms)
-                    replans += 1
-                    if result.found and len(result.poses):
-                        new_path = result.poses
-                        if np.hypot(*(new_path[-1, :2] - goal[:2])) > 1e-3:
-                            # the search stops within its goal tolerance: finish at the goal itself
-                            new_path = np.vstack([new_path, goal[None, :]])
-                        if path is None or invalid or _better(planner.costmap, new_path, path, pose,
-                                                               spec.switch_margin):
-                            path = new_path
-                    else:
-                        failed_plans += 1
-                        plan_failures[result.status] = plan_failures.get(result.status, 0) + 1
-                except PlanningError as exc:
+    next_replan = 0.0
+    rec = {"next_s": 0.0, "ticks": 0, "bad_ticks": 0, "trajectory": [], "success": False}
+    planner = None if learned else LatticePlanner(costmap_now(), primitives, planner_cfg)
+
+    def command(t: float, x: float, y: float, yaw: float) -> tuple[float, float, float]:
+        """Goal check, replanning (1 Hz or when the path turns invalid) and path following."""
+        nonlocal path, planner, next_replan, replans, failed_plans
+        pose = np.array([x, y, yaw])
+        d_goal = math.hypot(*(goal[:2] - pose[:2]))
+        # goal checker: inside both tolerances ends the trial (as Nav2's goal checker does)
+        if d_goal <= spec.goal_tol_m and abs(_wrap(goal[2] - pose[2])) <= spec.goal_tol_rad:
+            rec["success"] = True
+            return 0.0, 0.0, 0.0
+        invalid = path is not None and planner is not None and bool(
+            planner.costmap.pose_lethal(path[:, 0], path[:, 1], path[:, 2]).any())
+        if d_goal > spec.final_rotate_m and (t + 1e-9 >= next_replan or path is None or invalid):
+            next_replan = t + 1.0 / spec.replan_hz
+            if learned:
+                planner = LatticePlanner(costmap_now(), primitives, planner_cfg)
+            try:
+                result = planner.plan(pose, goal)
+                plan_ms.append(result.plan_ms)
+                replans += 1
+                if result.found and len(result.poses):
+                    new_path = result.poses
+                    if np.hypot(*(new_path[-1, :2] - goal[:2])) > 1e-3:
+                        # the search stops within its goal tolerance: finish at the goal itself
+                        new_path = np.vstack([new_path, goal[None, :]])
+                    if path is None or invalid or _better(planner.costmap, new_path, path, pose, spec.switch_margin):
+                        path = new_path
+                else:
                     failed_plans += 1
-                    key = re.sub(r"\s*\([^)]*\)", "", str(exc)).split(":")[0][:60]   # drop coordinates
-                    plan_failures[key] = plan_failures.get(key, 0) + 1
-            d_goal = math.hypot(*(goal[:2] - pose[:2]))
-            if d_goal <= spec.final_rotate_m:
-                # inside the position tolerance: turn in place to the goal heading instead of
-                # replanning a loop to approach it again (a rotate-to-goal-heading behaviour)
-                err = _wrap(goal[2] - pose[2])
-                cmd = (0.0, 0.0, float(np.clip(2.0 * err, -0.8, 0.8)))
-            else:
-                cmd = follower.command(pose, path) if path is not None else (0.0, 0.0, 0.0)
-            session.set_command(*cmd)
-        tick = session.tick(want_frame=learned)
-        if tick.fallen:
-            reason = "fall"
-            break
-        st = tick.state
-        if pipeline is not None:
-            if tick.frame is not None:
-                pipeline.on_frame(tick.frame, robot_xy=(float(st.base_pos[0]), float(st.base_pos[1])))
-            n0 = len(pipeline.outcomes)
-            samples = pipeline.on_proprio(ProprioSample.from_mapping(proprio_mapping(st)))
-            new = pipeline.outcomes[n0:]
-            if learner is not None:
-                for smp in samples:
-                    learner.observe(smp.descriptor, smp.y, smp.c, f"trial-{spec.trial}", smp.touchdown_s)
-                pipeline.set_model(learner.deployed)
-        else:
-            new = tracker.update(ProprioSample.from_mapping(proprio_mapping(st)))
-        for oc in new:
-            touchdown_fav.append(bool(gt.favorable_at(oc.touchdown_pos_odom[0], oc.touchdown_pos_odom[1])))
-        xy = (float(st.base_pos[0]), float(st.base_pos[1]))
-        length += math.hypot(xy[0] - last[0], xy[1] - last[1])
-        last = xy
-        ticks += 1
-        bad_ticks += not gt.favorable_at(*xy)
-        if st.stamp_s >= next_rec:
-            trajectory.append((round(xy[0], 3), round(xy[1], 3)))
-            next_rec += spec.record_path_every_s
+                    plan_failures[result.status] = plan_failures.get(result.status, 0) + 1
+            except PlanningError as exc:
+                failed_plans += 1
+                key = re.sub(r"\s*\([^)]*\)", "", str(exc)).split(":")[0][:60]   # drop coordinates
+                plan_failures[key] = plan_failures.get(key, 0) + 1
+        if d_goal <= spec.final_rotate_m:
+            # inside the position tolerance: turn in place to the goal heading instead of
+            # replanning a loop to approach it again (a rotate-to-goal-heading behaviour)
+            return 0.0, 0.0, float(np.clip(2.0 * _wrap(goal[2] - pose[2]), -0.8, 0.8))
+        return follower.command(pose, path) if path is not None else (0.0, 0.0, 0.0)
+
+    def on_samples(samples) -> None:
+        for smp in samples:
+            learner.observe(smp.descriptor, smp.y, smp.c, f"trial-{spec.trial}", smp.touchdown_s)
+        pipeline.set_model(learner.deployed)   # a promoted candidate serves the next frames
+
+    def on_tick(state) -> None:
+        x, y = float(state.base_pos[0]), float(state.base_pos[1])
+        rec["ticks"] += 1
+        rec["bad_ticks"] += not gt.favorable_at(x, y)
+        if state.stamp_s >= rec["next_s"]:
+            rec["trajectory"].append((round(x, 3), round(y, 3)))
+            rec["next_s"] += spec.record_path_every_s
+
+    stats = drive(session, pipeline, command, spec.max_time_s, on_samples=on_samples if learner else None,
+                  stop=lambda _s: rec["success"], command_hz=spec.command_hz, recover_falls=False, on_tick=on_tick)
+    reason = "success" if rec["success"] else "fall" if stats.falls else "timeout"
+    touchdown_fav = [bool(gt.favorable_at(x, y)) for x, y in stats.touchdowns]
+    trajectory, ticks, bad_ticks, length = rec["trajectory"], rec["ticks"], rec["bad_ticks"], stats.path_length_m
     s = session.state
     pose = np.array([s.base_pos[0], s.base_pos[1], yaw_of(s)])
     trajectory.append((round(float(pose[0]), 3), round(float(pose[1]), 3)))

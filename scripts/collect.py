@@ -36,16 +36,13 @@ def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "tex
             session_id: str | None = None, progress: bool = True, views: int = 1) -> dict:
     """Walk and record; returns the summary dict (also written to ``out/summary.json``)."""
     from collections import Counter
-    from dataclasses import replace
 
     import numpy as np
-    from tqdm import tqdm
 
     from envs.camera import CameraConfig
-    from envs.exploration import ExplorationConfig, ExplorationRoute, WaypointFollower
     from envs.session import Go2Session, SessionConfig
     from scripts.io import write_json_atomic
-    from scripts.rollout import drive
+    from scripts.rollout import explore
     from traversability.dataset import ShardWriter
     from traversability.features import make_backbone
     from traversability.pipeline import PipelineConfig, TraversabilityPipeline
@@ -54,13 +51,11 @@ def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "tex
     cam = CameraConfig() if backbone == "texture" else CameraConfig(width_px=576, height_px=576)
     session = Go2Session(scenario, SessionConfig(camera=cam))
     gt = session.ground_truth
-    follower = WaypointFollower(ExplorationRoute(gt, seed, replace(ExplorationConfig(), max_speed_mps=speed)))
     pipeline = TraversabilityPipeline(bb, model=None, robot_mass_kg=session.robot.total_mass,
                                       config=PipelineConfig(association_views=views))
     sid = session_id or f"{scenario.name}-collect-{seed}"
     per_surface: Counter = Counter()
     session.reset()
-    duration = 60.0 * minutes
 
     with ShardWriter(out) as writer:
         def on_samples(samples):
@@ -70,12 +65,8 @@ def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "tex
                               surface)
                 per_surface[surface] += 1
 
-        bar = tqdm(total=round(duration), unit="sim s", desc=f"collect {scenario.name}", disable=None if progress else True)
-        try:
-            stats = drive(session, pipeline, lambda t, x, y, yaw: follower.command(x, y, yaw), duration,
-                          on_samples=on_samples, progress=bar)
-        finally:
-            bar.close()
+        stats, reached = explore(session, pipeline, seed, minutes, speed, on_samples=on_samples,
+                                 desc=f"collect {scenario.name}", progress=progress)
     touchdowns = np.asarray(stats.touchdowns).reshape(-1, 2)
     contact_surfaces = Counter(gt.surface_at(touchdowns[:, 0], touchdowns[:, 1]).tolist()) if len(touchdowns) else {}
     summary = {
@@ -91,7 +82,7 @@ def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "tex
         "frames": pipeline.stats.frames,
         "ms_per_frame": round(pipeline.stats.as_dict()["ms_per_frame"], 2),
         "falls": stats.falls,
-        "waypoints_reached": follower.reached,
+        "waypoints_reached": reached,
         "session_id": sid,
         "backbone": backbone,
         "scenario": scenario.name,

@@ -59,13 +59,8 @@ def measure_delta_tau(global_map, ground_truth, weights=None, fusion_lambda=None
 def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: float = 0.5,
               progress: bool = True, max_range_m: float | None = None):
     """Walk with the pipeline live; returns (global_map, session ground truth, pipeline stats, rollout stats)."""
-    from dataclasses import replace
-
-    from tqdm import tqdm
-
-    from envs.exploration import ExplorationConfig, ExplorationRoute, WaypointFollower
     from envs.session import Go2Session
-    from scripts.rollout import drive
+    from scripts.rollout import explore
     from traversability.features import make_backbone
     from traversability.global_map import GlobalTraversabilityMap
     from traversability.pipeline import PipelineConfig, TraversabilityPipeline
@@ -78,14 +73,10 @@ def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: floa
                                       config=PipelineConfig(map_max_range_m=max_range_m))
     global_map = GlobalTraversabilityMap((0.0, 0.0), scenario.size, pipeline.map.resolution_m, pipeline.map.config)
     pipeline.on_map_update.append(global_map.absorb)
-    follower = WaypointFollower(ExplorationRoute(gt, seed, replace(ExplorationConfig(), max_speed_mps=speed)))
     session.reset()
-    bar = tqdm(total=round(60 * minutes), unit="sim s", desc=f"map {scenario.name}", disable=None if progress else True)
     try:
-        stats = drive(session, pipeline, lambda t, x, y, yaw: follower.command(x, y, yaw), 60.0 * minutes,
-                      progress=bar)
+        stats, _ = explore(session, pipeline, seed, minutes, speed, desc=f"map {scenario.name}", progress=progress)
     finally:
-        bar.close()
         session.close()
     return global_map, gt, pipeline.stats, stats
 

@@ -39,11 +39,14 @@ def drive(session: Go2Session, pipeline: TraversabilityPipeline,
           command: Callable[[float, float, float, float], tuple[float, float, float]],
           duration_s: float, on_samples: Callable[[list[CausalSample]], None] | None = None,
           stop: Callable[[Go2Session], bool] | None = None, command_hz: float = 10.0,
-          progress=None, recover_falls: bool = True) -> RolloutStats:
+          progress=None, recover_falls: bool = True,
+          on_tick: Callable[[object], None] | None = None) -> RolloutStats:
     """Run the loop for ``duration_s`` of sim time (or until ``stop(session)`` is true).
 
-    ``command(t, x, y, yaw)`` returns the base-frame velocity command; ``progress`` is an
-    optional tqdm bar advanced in sim seconds.
+    ``command(t, x, y, yaw)`` returns the base-frame velocity command; ``stop`` is asked
+    right after each command; ``on_tick(state)`` sees every control tick's robot state
+    (not the falling one); ``progress`` is an optional tqdm bar advanced in sim seconds.
+    With ``recover_falls=False`` a fall ends the run (``stats.falls == 1``).
     """
     stats = RolloutStats()
     t_wall = time.perf_counter()
@@ -78,6 +81,8 @@ def drive(session: Go2Session, pipeline: TraversabilityPipeline,
             stats.touchdowns.append((float(oc.touchdown_pos_odom[0]), float(oc.touchdown_pos_odom[1])))
         if samples and on_samples is not None:
             on_samples(samples)
+        if on_tick is not None:
+            on_tick(tick.state)
         xy = (float(tick.state.base_pos[0]), float(tick.state.base_pos[1]))
         stats.path_length_m += math.hypot(xy[0] - last_xy[0], xy[1] - last_xy[1])
         last_xy = xy
@@ -87,3 +92,27 @@ def drive(session: Go2Session, pipeline: TraversabilityPipeline,
     stats.sim_s = session.time_s - t0
     stats.wall_s = time.perf_counter() - t_wall
     return stats
+
+
+def explore(session: Go2Session, pipeline: TraversabilityPipeline, seed: int, minutes: float,
+            speed_mps: float = 0.5, surfaces: tuple[str, ...] | None = None,
+            on_samples: Callable[[list[CausalSample]], None] | None = None,
+            desc: str = "explore", progress: bool = True) -> tuple[RolloutStats, int]:
+    """Walk a seeded exploration route (every surface, or only ``surfaces``) for ``minutes``
+    of sim time with a tqdm bar; returns the rollout stats and the waypoints reached."""
+    from dataclasses import replace
+
+    from tqdm import tqdm
+
+    from envs.exploration import ExplorationConfig, ExplorationRoute, WaypointFollower
+
+    route = ExplorationRoute(session.ground_truth, seed, replace(ExplorationConfig(), max_speed_mps=speed_mps),
+                             surfaces=surfaces)
+    follower = WaypointFollower(route)
+    bar = tqdm(total=round(60 * minutes), unit="sim s", desc=desc, disable=None if progress else True)
+    try:
+        stats = drive(session, pipeline, lambda t, x, y, yaw: follower.command(x, y, yaw), 60.0 * minutes,
+                      on_samples=on_samples, progress=bar)
+    finally:
+        bar.close()
+    return stats, follower.reached

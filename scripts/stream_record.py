@@ -18,15 +18,8 @@ from pathlib import Path
 
 
 def _walk(session, pipeline, writer, gt, surface, minutes, seed, sid, speed, progress, desc) -> dict:
-    from dataclasses import replace
+    from scripts.rollout import explore
 
-    from tqdm import tqdm
-
-    from envs.exploration import ExplorationConfig, ExplorationRoute, WaypointFollower
-    from scripts.rollout import drive
-
-    follower = WaypointFollower(ExplorationRoute(gt, seed, replace(ExplorationConfig(), max_speed_mps=speed),
-                                                 surfaces=(surface,)))
     kept = {"written": 0, "off_surface": 0}
 
     def on_samples(samples):
@@ -38,12 +31,8 @@ def _walk(session, pipeline, writer, gt, surface, minutes, seed, sid, speed, pro
             writer.append(smp.descriptor, smp.y, smp.c, sid, smp.touchdown_s, smp.foot, smp.x, smp.y_pos, here)
             kept["written"] += 1
 
-    bar = tqdm(total=round(60 * minutes), unit="sim s", desc=desc, disable=None if progress else True)
-    try:
-        stats = drive(session, pipeline, lambda t, x, y, yaw: follower.command(x, y, yaw), 60.0 * minutes,
-                      on_samples=on_samples, progress=bar)
-    finally:
-        bar.close()
+    stats, _ = explore(session, pipeline, seed, minutes, speed, surfaces=(surface,), on_samples=on_samples,
+                       desc=desc, progress=progress)
     return {**kept, "falls": stats.falls, "sim_s": round(stats.sim_s, 2), "wall_s": round(stats.wall_s, 2)}
 
 
