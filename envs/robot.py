@@ -199,6 +199,9 @@ class Go2Robot:
 
         Returns (forces (4, 3): world force exerted on each foot by what it touches, N;
         in_contact (4,) bool; body_ids (4,) int: the body each foot touches, -1 if none).
+        A foot is in contact when a contact point touches (distance <= 0) or carries normal
+        force: Bullet also reports speculative points up to a millimetre above a triangle
+        mesh, with no force, which would start stances early and end them late.
         """
         forces = np.zeros((4, 3))
         flags = np.zeros(4, dtype=bool)
@@ -209,8 +212,9 @@ class Go2Robot:
                 continue
             f = c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
             forces[leg] += f
-            flags[leg] = True
-            bodies[leg] = c[2]
+            if c[8] <= 0.0 or c[9] > 0.0:
+                flags[leg] = True
+                bodies[leg] = c[2]
         return forces, flags, bodies
 
     def is_fallen(self, state: RobotState | None = None) -> bool:

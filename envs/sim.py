@@ -40,11 +40,17 @@ def connect(config: SimConfig = SimConfig()) -> int:
 
 
 def configure(client_id: int, config: SimConfig = SimConfig()) -> None:
-    """Apply ``config`` to an existing client (time step, solver, gravity, no cone friction)."""
+    """Apply ``config`` to an existing client (time step, solver, gravity, cone friction).
+
+    Cone friction (PyBullet's default) keeps friction isotropic. The pyramid approximation
+    (``enableConeFriction=0``, used by some public controllers) bounds the two lateral
+    friction directions separately, so a foot sliding diagonally to them meets up to
+    sqrt(2) times the surface's friction: slip on a patch would depend on the heading.
+    """
     p.setGravity(0.0, 0.0, -config.gravity_m_s2, physicsClientId=client_id)
     p.setPhysicsEngineParameter(fixedTimeStep=config.time_step_s,
                                 numSolverIterations=config.solver_iterations,
-                                enableConeFriction=0, physicsClientId=client_id)
+                                enableConeFriction=1, physicsClientId=client_id)
 
 
 def add_flat_ground(client_id: int, friction: float, half_extent_m: float = 50.0) -> int:

@@ -18,12 +18,17 @@ import quadprog
 class StanceQPConfig:
     """friction: the controller's friction estimate mu (-); f_min_n, f_max_n: normal force
     bounds per stance foot, N; weights: S on (Fx, Fy, Fz, Mx, My, Mz); regularisation:
-    eps on ||f||^2."""
+    eps on ||f||^2.
+
+    The roll-moment weight is kept low (5, against 20 on pitch): with two diagonal feet in
+    stance, a roll moment can only come from lateral forces on the 0.3 m lever of the
+    legs, and a high weight made the QP ask for lateral forces beyond the friction of
+    ice (the trot fell at friction 0.2; with 5 it walks at 0.2 and 0.15, see ``walk``)."""
 
     friction: float = 0.4
     f_min_n: float = 5.0
     f_max_n: float = 180.0
-    weights: tuple[float, float, float, float, float, float] = (1.0, 1.0, 2.0, 20.0, 20.0, 10.0)
+    weights: tuple[float, float, float, float, float, float] = (1.0, 1.0, 2.0, 5.0, 20.0, 10.0)
     regularisation: float = 1e-4
 
     def __post_init__(self) -> None:
