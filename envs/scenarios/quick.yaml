@@ -2,10 +2,9 @@ name: quick
 description: >
   A small world for tests and CI: a favourable floor and one slippery patch across the
   straight line from start to goal (6 m), with room to walk around it. The patch's
-  friction is 0.3, not the paper's 0.45, for a larger contrast: the Go2's median planar
-  slip at 0.5 m/s is 10.1 mm on 1.1, 14.2 mm on 0.45 (1.4x) and 16.8 mm on 0.3 (1.7x); the
-  22 mm sphere foot's rolling (~1 cm per stance) keeps the ratio below 2x at every
-  friction the trot survives (it falls at 0.2).
+  friction is 0.3, not the paper's 0.45, so that slip doubles: the Go2's median planar
+  slip over the stance at 0.5 m/s (go2trav walk) is 11.8 mm on flat 1.1, 22.5 mm on 0.45
+  (1.9x) and 25.9 mm on 0.3 (2.2x); on this world's meshes, floor 12.3 mm and ice 25-26 mm.
 size: [8.0, 6.0]
 default_surface: floor
 surfaces:

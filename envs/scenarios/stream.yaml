@@ -3,8 +3,9 @@ description: >
   The continual-learning stream world: the "floor" area the initial model is trained on,
   then three new surfaces that differ in friction and look, laid out as separate areas
   along x and visited in order (grass-like, gravel-like, planks-like). The unfavourable
-  frictions (0.3, 0.25) are below the paper's 0.45 for a larger slip contrast (median
-  planar slip at 0.5 m/s: floor 10.1 mm, grass 10.4, gravel 16.2, planks 17.5; see quick).
+  frictions (0.3, 0.25) are below the paper's 0.45 so that slip doubles (median planar
+  slip at 0.5 m/s along x: floor 11.8 mm, grass 15.4, gravel 25.6 (2.2x), planks 26.7
+  (2.3x); at 0.45 it would be 1.9x, see quick).
 size: [32.0, 8.0]
 default_surface: floor
 surfaces:

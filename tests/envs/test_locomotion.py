@@ -288,7 +288,7 @@ def test_zero_command_drift_over_10_s(flat):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("friction, speed", [(0.45, 0.5), (0.3, 0.3)])
+@pytest.mark.parametrize("friction, speed", [(0.45, 0.5), (0.3, 0.3), (0.2, 0.3)])
 def test_low_friction_60_s_without_falling(flat, friction, speed):
     _, _, walker = flat(friction)
     _, states = _walk(walker, (speed, 0.0, 0.0), 60.0)
@@ -322,7 +322,7 @@ def test_paper_sim_ramp_and_bump_at_0_4(start, end_x):
 def test_slip_grows_on_low_friction(tmp_path):
     from scripts.cli import main
     med = {}
-    for mu in (1.1, 0.45):
+    for mu in (1.1, 0.45, 0.3):
         out = tmp_path / f"mu{mu}"
         assert main(["walk", "--friction", str(mu), "--duration", "20", "--cmd", "0.5,0,0",
                      "--out", str(out)]) == 0
@@ -330,6 +330,7 @@ def test_slip_grows_on_low_friction(tmp_path):
         med[mu] = (surf["planar_slip_m"]["median"], surf["gait_events"]["rolling_corrected_slip_m"]["median"],
                    surf["gait_events"]["planar_slip_m"]["median"])
     assert med[0.45][0] > 1.5 * med[1.1][0]      # physical stance, foot centre (rolling included)
+    assert med[0.3][0] >= 2.0 * med[1.1][0]      # the friction quick and stream use doubles it
     assert med[0.45][0] > med[0.45][2]           # the gait's late touchdown misses the touchdown slide
     assert med[0.45][1] >= 2.0 * med[1.1][1]     # sliding alone
     assert math.isfinite(med[0.45][0])
