@@ -37,8 +37,9 @@ DIFFERENCES = """\
   carry little terrain information (the paper also fuses only slip and traction in sim).
 - Backbone: the weight-free texture backbone, not DINOv3 (no weights can be downloaded
   here; `--backbone dinov3` takes local weights).
-- Foot: a 22 mm sphere that rolls about 1 cm per stance, so raw planar slip on friction
-  0.45 is only ~1.4x that on 1.1.
+- Foot: a 22 mm sphere that rolls about 1 cm per stance, so planar slip on friction 0.45
+  is only 1.9x that on 1.1 over the physical stance (1.4x between the contact tracker's
+  touchdown and liftoff, which come after the touchdown slide).
 - Traction index: the GRF estimate comes from commanded torques, and on low-friction
   ground the controller demands *more* tangential force while correcting slips, so the
   traction index is higher there; with the paper's sign (+1) its score points the wrong

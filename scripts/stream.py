@@ -21,6 +21,8 @@ floor walk, one walk per new surface in order, and one test walk per surface
 from __future__ import annotations
 
 import argparse
+import json
+import shutil
 import time
 from pathlib import Path
 
@@ -114,7 +116,7 @@ def _write_synthetic(out: Path, seed: int = 0) -> Path:
 def _record(args, out: Path) -> Path:
     """Record the stream in --scenario (initial floor walk, ordered stream, test walks) under OUT/data."""
     from envs.scenario import ScenarioError, load_scenario
-    from scripts.stream_record import record_stream
+    from scripts.stream_record import record_stream, recording_key
 
     try:
         scenario = load_scenario(args.scenario)
@@ -123,9 +125,21 @@ def _record(args, out: Path) -> Path:
     order = None if args.order is None else [s.strip() for s in args.order.split(",") if s.strip()]
     minutes = (1.0, 1.0, 0.5) if args.quick else (4.0, 3.0, 1.5)
     data = out / "data"
+    key = recording_key(scenario, args.initial_surface, order, minutes, seed=0)
     if (data / "recording.json").is_file():
-        print(f"[stream] reusing the recording in {data}")
-        return data
+        try:
+            old_key = json.loads((data / "recording.json").read_text()).get("key")
+        except (OSError, ValueError):
+            old_key = None
+        if old_key == key:
+            print(f"[stream] reusing the recording in {data} (key {key})")
+            return data
+        stale = data.with_name("data.stale")
+        if stale.exists():
+            shutil.rmtree(stale)
+        data.rename(stale)
+        print(f"[stream] the recording in {data} was made with other code, scenario or settings "
+              f"(key {old_key}, now {key}): moved to {stale}, recording anew")
     try:
         counts = record_stream(scenario, data, args.initial_surface, order, *minutes, seed=0)
     except ValueError as exc:

@@ -43,6 +43,30 @@ def _start_on(gt, surface: str, seed: int) -> tuple[float, float, float]:
     return float(x), float(y), 0.0
 
 
+def recording_key(scenario, initial_surface: str, order: list[str] | None, minutes: tuple[float, float, float],
+                  seed: int, speed: float = 0.5) -> str:
+    """Fingerprint of what a recording depends on: the scenario's contents, the settings, and
+    the source of the simulator and contact code (``envs/``, ``traversability/``).
+
+    ``go2trav stream`` reuses a recording only when its key matches, so a changed controller,
+    scenario or minute budget records anew instead of reusing stale contacts.
+    """
+    import hashlib
+    import json
+
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    resolved = order or [n for n in scenario.surfaces if n != initial_surface]
+    h.update(json.dumps({"scenario": repr(scenario), "initial": initial_surface, "order": resolved,
+                         "minutes": list(minutes), "seed": seed, "speed": speed}).encode())
+    for package in ("envs", "traversability"):
+        for f in sorted((root / package).rglob("*")):
+            if f.suffix in (".py", ".yaml") and f.is_file():
+                h.update(f.relative_to(root).as_posix().encode())
+                h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def record_stream(scenario, out: Path, initial_surface: str = "floor", order: list[str] | None = None,
                   initial_minutes: float = 4.0, minutes_per_phase: float = 3.0, test_minutes: float = 1.5,
                   seed: int = 0, speed: float = 0.5, progress: bool = True) -> dict:
@@ -87,7 +111,9 @@ def record_stream(scenario, out: Path, initial_surface: str = "floor", order: li
     counts = {}
     for p in ("initial", "stream", "test"):
         counts[p] = dict(Counter(load_samples(out / p).surface.tolist()))
-    write_json_atomic(out / "recording.json", {"scenario": scenario.name, "initial_surface": initial_surface,
+    key = recording_key(scenario, initial_surface, order, (initial_minutes, minutes_per_phase, test_minutes),
+                        seed, speed)
+    write_json_atomic(out / "recording.json", {"key": key, "scenario": scenario.name, "initial_surface": initial_surface,
                                                 "order": order, "counts": counts, "seed": seed,
                                                 "minutes": {"initial": initial_minutes, "phase": minutes_per_phase,
                                                             "test": test_minutes},

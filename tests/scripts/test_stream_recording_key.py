@@ -1,0 +1,52 @@
+"""``go2trav stream`` reuses a recording only when it was made by the same code, scenario and settings."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import pytest
+
+pytest.importorskip("yaml")
+
+from envs.scenario import load_scenario  # noqa: E402
+from scripts import stream, stream_record  # noqa: E402
+from scripts.stream_record import recording_key  # noqa: E402
+
+
+def test_key_depends_on_settings_and_scenario():
+    sc = load_scenario("stream")
+    base = recording_key(sc, "floor", None, (4.0, 3.0, 1.5), seed=0)
+    assert base == recording_key(sc, "floor", ["grass", "gravel", "planks"], (4.0, 3.0, 1.5), seed=0)
+    assert base != recording_key(sc, "floor", None, (1.0, 1.0, 0.5), seed=0)
+    assert base != recording_key(sc, "floor", ["planks", "gravel", "grass"], (4.0, 3.0, 1.5), seed=0)
+    assert base != recording_key(sc, "floor", None, (4.0, 3.0, 1.5), seed=1)
+    assert base != recording_key(load_scenario("quick"), "floor", None, (4.0, 3.0, 1.5), seed=0)
+
+
+def _args(tmp_path):
+    return argparse.Namespace(scenario="stream", initial_surface="floor", order=None, quick=True)
+
+
+def test_a_stale_recording_is_moved_aside_and_recorded_anew(tmp_path, monkeypatch):
+    calls = []
+
+    def fake_record(scenario, out, initial_surface, order, *minutes, seed):
+        calls.append(minutes)
+        out.mkdir(parents=True, exist_ok=True)
+        key = recording_key(scenario, initial_surface, order, minutes, seed)
+        (out / "recording.json").write_text(json.dumps({"key": key}))
+        return {}
+
+    monkeypatch.setattr(stream_record, "record_stream", fake_record)
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / "recording.json").write_text(json.dumps({"key": "made-by-old-code"}))
+    (data / "old_shard.npz").write_bytes(b"old contacts")
+
+    assert stream._record(_args(tmp_path), tmp_path) == data
+    assert calls == [(1.0, 1.0, 0.5)]
+    assert (tmp_path / "data.stale" / "old_shard.npz").read_bytes() == b"old contacts"   # kept, not lost
+    # the same code and settings: reused, not recorded again
+    assert stream._record(_args(tmp_path), tmp_path) == data
+    assert len(calls) == 1
