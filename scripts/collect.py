@@ -29,6 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="pre-touchdown views per contact (1 = the paper's most recent frame)")
     parser.add_argument("--session-id", default=None, help="session id stored with each sample")
     parser.add_argument("--out", required=True, help="output folder (shards + summary.json)")
+    parser.add_argument("--append", action="store_true",
+                        help="add shards to a folder that already holds some (default: refuse)")
     parser.add_argument("--no-progress", action="store_true")
 
 
@@ -107,6 +109,12 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if args.views < 1:
         raise UserError(f"--views must be >= 1, got {args.views}")
+    if not args.append and out.is_dir():
+        from traversability.dataset import SHARD_PATTERN
+        old = sum(1 for f in out.iterdir() if SHARD_PATTERN.match(f.name))
+        if old:
+            raise UserError(f"--out {out} already holds {old} shards of an earlier collect; training on the "
+                            f"folder would mix both runs. Choose a new folder, or pass --append")
     s = collect(scenario, args.minutes, args.seed, out, args.backbone, args.speed, args.session_id,
                 progress=not args.no_progress, views=args.views)
     print(f"collected {s['samples']} samples ({s['rejected']} contacts rejected, {s['unassociated']} unassociated) "

@@ -98,6 +98,11 @@ def run(args: argparse.Namespace) -> int:
 
     q = 0 if args.quick else 1
     out = Path(args.out)
+    if out.is_dir() and any(out.iterdir()):
+        # a rerun starts clean: collect would otherwise add to the old shards
+        previous = out.with_name(f"{out.name}.prev-{time.strftime('%Y%m%d-%H%M%S')}")
+        out.rename(previous)
+        print(f"[reproduce] {out} held an earlier run: moved to {previous}", flush=True)
     out.mkdir(parents=True, exist_ok=True)
     log: list[dict] = []
     t0 = time.perf_counter()

@@ -55,3 +55,11 @@ def test_map_command_writes_exports(tmp_path, tiny_model_path):
     assert z["tau"].shape == (80, 60)                    # the quick world at 0.1 m
     assert main(["map", "--scenario", "quick", "--model", str(tmp_path / "none.pt"), "--minutes", "1",
                  "--out", str(out)]) == 2
+
+
+def test_collect_refuses_a_folder_with_earlier_shards(tmp_path, capsys):
+    from scripts.cli import main
+    (tmp_path / "shard_000000.npz").write_bytes(b"an earlier run")
+    assert main(["collect", "--scenario", "quick", "--minutes", "0.1", "--out", str(tmp_path)]) == 2
+    assert "already holds 1 shards" in capsys.readouterr().err
+    assert (tmp_path / "shard_000000.npz").read_bytes() == b"an earlier run"

@@ -1,0 +1,28 @@
+"""A rerun of ``go2trav reproduce`` into an existing run folder starts clean and keeps the old run."""
+
+from __future__ import annotations
+
+import argparse
+
+from scripts import reproduce
+
+
+def test_a_rerun_moves_the_earlier_run_aside(tmp_path, monkeypatch):
+    steps = []
+
+    def failing_step(name, argv, log):
+        steps.append(name)
+        log.append({"step": name, "argv": argv, "rc": 1, "wall_s": 0.0})
+        return False
+
+    monkeypatch.setattr(reproduce, "_step", failing_step)
+    out = tmp_path / "run"
+    (out / "collect").mkdir(parents=True)
+    (out / "collect" / "shard_000000.npz").write_bytes(b"earlier contacts")
+
+    assert reproduce.run(argparse.Namespace(quick=True, out=str(out), workers=1, seed=0)) == 1   # the steps failed
+    previous = [p for p in tmp_path.iterdir() if p.name.startswith("run.prev-")]
+    assert len(previous) == 1
+    assert (previous[0] / "collect" / "shard_000000.npz").read_bytes() == b"earlier contacts"
+    assert not (out / "collect" / "shard_000000.npz").exists()
+    assert steps and steps[0] == "collect"
