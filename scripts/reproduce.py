@@ -6,7 +6,8 @@ Example::
     go2trav reproduce --out runs/reproduce                   # the full study
 
 Each step runs the same subcommand a user would run, into its own folder under OUT
-(``collect/``, ``train/``, ``map/``, ``stream/``, ``trials/``), then ``OUT/report.md``
+(``collect/``, ``train/``, ``map/``, ``stream/``, ``trials/`` with slip weights,
+``trials_wsim/`` with the paper's w_sim), then ``OUT/report.md``
 gathers every table (Table I, Delta tau, Table II, the navigation table) and figure, the
 paper's numbers beside ours, and notes on where the simulation differs from the paper's.
 ``OUT/reproduce.json`` records each step's command, wall time and exit status. A step that
@@ -51,7 +52,9 @@ DIFFERENCES = """\
 - Continual-learning stream: recorded in the `stream` scenario in simulation, not on
   hardware; surfaces differ in friction (0.8, 0.3, 0.25) from the paper's foams.
 - Navigation trials: start poses are perturbed by up to 5 cm / 0.05 rad per trial (seeded)
-  so that trials of a deterministic simulator are not identical copies.
+  so that trials of a deterministic simulator are not identical copies. The learned methods
+  fuse planar slip only (`--weights slip`): with the paper's w_sim the inverted traction
+  score cancels most of the slip contrast and the planner crosses the ice (second table).
 """
 
 
@@ -106,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     log: list[dict] = []
     t0 = time.perf_counter()
-    d = {k: out / k for k in ("collect", "train", "map", "stream", "trials")}
+    d = {k: out / k for k in ("collect", "train", "map", "stream", "trials", "trials_wsim")}
     ok_collect = _step("collect", ["collect", "--scenario", "paper_sim", "--minutes", str(PLAN["collect_minutes"][q]),
                                    "--views", str(PLAN["views"][q]), "--seed", str(args.seed), "--out", str(d["collect"]),
                                    "--no-progress"], log)
@@ -124,6 +127,10 @@ def run(args: argparse.Namespace) -> int:
         _step("trials", ["trials", "--scenario", PLAN["trial_scenario"][q], "--model", str(model),
                          "--methods", "offline,clp,naive,oracle", "--trials", str(PLAN["trials"][q]),
                          "--seed", str(args.seed), "--workers", str(args.workers), "--out", str(d["trials"])], log)
+        _step("trials_wsim", ["trials", "--scenario", PLAN["trial_scenario"][q], "--model", str(model),
+                              "--methods", "offline,clp", "--trials", str(PLAN["trials"][q]), "--weights", "sim",
+                              "--seed", str(args.seed), "--workers", str(args.workers), "--out", str(d["trials_wsim"])],
+              log)
     wall = time.perf_counter() - t0
     write_json_atomic(out / "reproduce.json", {"quick": args.quick, "wall_s": round(wall, 1), "steps": log})
     def status(step: dict) -> str:
@@ -143,6 +150,7 @@ def run(args: argparse.Namespace) -> int:
         _section("Traversability map (Delta tau)", d["map"] / "report.md", ["tau.png", "mean_planar_slip_m.png"], out),
         _section("Continual learning (Table II, Fig. 2)", d["stream"] / "report.md", ["fig2_anchor_nll.png"], out),
         _section("Navigation trials", d["trials"] / "report.md", ["paths.png", "tau_offline.png", "tau_clp.png"], out),
+        _section("Navigation trials with the paper's w_sim", d["trials_wsim"] / "report.md", ["paths.png"], out),
         DIFFERENCES,
     ]
     write_text_atomic(out / "report.md", "\n".join(parts))

@@ -39,8 +39,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-time", type=float, default=180.0, help="time limit per trial, sim s")
     parser.add_argument("--start-jitter", type=float, nargs=2, default=(0.05, 0.05), metavar=("M", "RAD"),
                         help="uniform start perturbation per trial (m, rad); 0 0 for identical starts")
-    parser.add_argument("--weights", default="sim",
-                        help="fusion weights of the learned methods' tau: preset (sim, real, slip) or five numbers")
+    parser.add_argument("--weights", default="slip",
+                        help="fusion weights of the learned methods' tau: preset (sim, real, slip) or five "
+                             "numbers. Default slip: in this simulation the traction index is higher on "
+                             "slippery ground, so the paper's w_sim (slip + traction) cancels the slip "
+                             "contrast and the robot crosses the ice; 'sim' gives the paper's setting")
     parser.add_argument("--lethal-tau", type=float, default=0.05,
                         help="planning: tau below this is lethal (0 disables learned lethal cells)")
     parser.add_argument("--out", required=True, help="output folder")
