@@ -50,7 +50,7 @@ DIFFERENCES = """\
   regressor only ever sees terrain from < 1 m and the map's distant patches are out of
   distribution.
 - Continual-learning stream: recorded in the `stream` scenario in simulation, not on
-  hardware; surfaces differ in friction (0.8, 0.3, 0.25) from the paper's foams.
+  hardware; surfaces differ in friction (0.8, 0.3, 0.3) from the paper's foams.
 - Navigation trials: start poses are perturbed by up to 5 cm / 0.05 rad per trial (seeded)
   so that trials of a deterministic simulator are not identical copies. The learned methods
   fuse planar slip only (`--weights slip`): with the paper's w_sim the inverted traction

@@ -6,7 +6,7 @@ description: >
   goal (15 m) crosses the ice patch; detours exist above and below it (the lower one
   squeezes between ice and sand). Frictions are kept at the paper's values, although at
   0.45 the Go2's median planar slip at 0.5 m/s is only 1.9x that on 1.1 (22.7 against
-  11.8 mm here); quick and stream use 0.3 and 0.25, where it is 2.2x and 2.3x.
+  11.8 mm here); quick and stream use 0.3, where it is 2.2x.
 size: [30.0, 20.0]
 default_surface: floor
 surfaces:
