@@ -97,21 +97,17 @@ def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "tex
 
 
 def run(args: argparse.Namespace) -> int:
-    from envs.scenario import ScenarioError, load_scenario
-    from scripts.errors import UserError
+    from scripts.errors import UserError, load_scenario_arg
 
     if args.minutes <= 0:
         raise UserError(f"--minutes must be > 0, got {args.minutes}")
-    try:
-        scenario = load_scenario(args.scenario)
-    except ScenarioError as exc:
-        raise UserError(str(exc)) from None
+    scenario = load_scenario_arg(args.scenario)
     out = Path(args.out)
     if args.views < 1:
         raise UserError(f"--views must be >= 1, got {args.views}")
     if not args.append and out.is_dir():
-        from traversability.dataset import SHARD_PATTERN
-        old = sum(1 for f in out.iterdir() if SHARD_PATTERN.match(f.name))
+        from traversability.dataset import shard_paths
+        old = len(shard_paths(out))
         if old:
             raise UserError(f"--out {out} already holds {old} shards of an earlier collect; training on the "
                             f"folder would mix both runs. Choose a new folder, or pass --append")

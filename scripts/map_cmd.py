@@ -82,24 +82,17 @@ def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: floa
 
 
 def run(args: argparse.Namespace) -> int:
-    from envs.scenario import ScenarioError, load_scenario
-    from scripts.errors import UserError
+    from scripts.errors import UserError, load_scenario_arg, parse_weights_arg
 
     if args.minutes <= 0:
         raise UserError(f"--minutes must be > 0, got {args.minutes}")
     model_path = Path(args.model)
     if not model_path.is_file():
         raise UserError(f"--model {args.model!r} does not exist (write one with `go2trav train`)")
-    from traversability.indicators import WEIGHT_PRESETS, parse_weights
+    from traversability.indicators import WEIGHT_PRESETS
 
-    try:
-        weights = list(parse_weights(args.weights))
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
-    try:
-        scenario = load_scenario(args.scenario)
-    except ScenarioError as exc:
-        raise UserError(str(exc)) from None
+    weights = list(parse_weights_arg(args.weights))
+    scenario = load_scenario_arg(args.scenario)
 
     from scripts.io import write_json_atomic, write_text_atomic
     from traversability.map_export import export_nav2, export_pngs

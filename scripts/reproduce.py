@@ -124,12 +124,10 @@ def run(args: argparse.Namespace) -> int:
     _step("stream", ["stream", "--scenario", "stream", "--seeds", PLAN["stream_seeds"][q], "--out", str(d["stream"])]
           + (["--quick"] if args.quick else []), log)
     if ok_train:
-        _step("trials", ["trials", "--scenario", PLAN["trial_scenario"][q], "--model", str(model),
-                         "--methods", "offline,clp,naive,oracle", "--trials", str(PLAN["trials"][q]),
-                         "--seed", str(args.seed), "--workers", str(args.workers), "--out", str(d["trials"])], log)
-        _step("trials_wsim", ["trials", "--scenario", PLAN["trial_scenario"][q], "--model", str(model),
-                              "--methods", "offline,clp", "--trials", str(PLAN["trials"][q]), "--weights", "sim",
-                              "--seed", str(args.seed), "--workers", str(args.workers), "--out", str(d["trials_wsim"])],
+        trials = ["trials", "--scenario", PLAN["trial_scenario"][q], "--model", str(model), "--trials",
+                  str(PLAN["trials"][q]), "--seed", str(args.seed), "--workers", str(args.workers)]
+        _step("trials", trials + ["--methods", "offline,clp,naive,oracle", "--out", str(d["trials"])], log)
+        _step("trials_wsim", trials + ["--methods", "offline,clp", "--weights", "sim", "--out", str(d["trials_wsim"])],
               log)
     wall = time.perf_counter() - t0
     write_json_atomic(out / "reproduce.json", {"quick": args.quick, "wall_s": round(wall, 1), "steps": log})

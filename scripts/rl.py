@@ -88,14 +88,11 @@ def run(args: argparse.Namespace) -> int:
 
     import envs  # noqa: F401  (registers the envs)
     from envs.go2_env import MAX_EPISODE_STEPS
-    from envs.scenario import ScenarioError, load_scenario
+    from scripts.errors import load_scenario_arg
     from scripts.io import write_json_atomic
 
     torch.set_num_threads(1)
-    try:
-        load_scenario(args.scenario)
-    except ScenarioError as exc:
-        raise UserError(str(exc)) from None
+    load_scenario_arg(args.scenario)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     kwargs = {"scenario": args.scenario, "start_xy_noise_m": args.start_noise}

@@ -115,14 +115,15 @@ def _write_synthetic(out: Path, seed: int = 0) -> Path:
 
 def _record(args, out: Path) -> Path:
     """Record the stream in --scenario (initial floor walk, ordered stream, test walks) under OUT/data."""
-    from envs.scenario import ScenarioError, load_scenario
-    from scripts.stream_record import record_stream, recording_key
+    from scripts.errors import load_scenario_arg
+    from scripts.stream_record import record_stream, recording_key, stream_order
 
-    try:
-        scenario = load_scenario(args.scenario)
-    except ScenarioError as exc:
-        raise UserError(str(exc)) from None
+    scenario = load_scenario_arg(args.scenario)
     order = None if args.order is None else [s.strip() for s in args.order.split(",") if s.strip()]
+    try:
+        order = stream_order(scenario, args.initial_surface, order)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
     minutes = (1.0, 1.0, 0.5) if args.quick else (4.0, 3.0, 1.5)
     data = out / "data"
     key = recording_key(scenario, args.initial_surface, order, minutes, seed=0)
@@ -140,10 +141,7 @@ def _record(args, out: Path) -> Path:
         data.rename(stale)
         print(f"[stream] the recording in {data} was made with other code, scenario or settings "
               f"(key {old_key}, now {key}): moved to {stale}, recording anew")
-    try:
-        counts = record_stream(scenario, data, args.initial_surface, order, *minutes, seed=0)
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
+    counts = record_stream(scenario, data, args.initial_surface, order, *minutes, seed=0)
     print(f"[stream] recorded {counts} into {data}")
     return data
 

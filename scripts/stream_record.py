@@ -43,6 +43,21 @@ def _start_on(gt, surface: str, seed: int) -> tuple[float, float, float]:
     return float(x), float(y), 0.0
 
 
+def stream_order(scenario, initial_surface: str, order: list[str] | None) -> list[str]:
+    """The new surfaces in stream order: ``order``, or every surface but the initial one.
+
+    Raises ValueError naming an initial surface or an order entry the scenario lacks.
+    """
+    names = list(scenario.surfaces)
+    if initial_surface not in names:
+        raise ValueError(f"initial surface {initial_surface!r} is not in the scenario ({', '.join(names)})")
+    order = order or [n for n in names if n != initial_surface]
+    unknown = sorted(set(order) - set(names))
+    if unknown:
+        raise ValueError(f"stream order names unknown surfaces {unknown} (known: {', '.join(names)})")
+    return order
+
+
 def recording_key(scenario, initial_surface: str, order: list[str] | None, minutes: tuple[float, float, float],
                   seed: int, speed: float = 0.5) -> str:
     """Fingerprint of what a recording depends on: the scenario's contents, the settings, and
@@ -56,8 +71,8 @@ def recording_key(scenario, initial_surface: str, order: list[str] | None, minut
 
     root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256()
-    resolved = order or [n for n in scenario.surfaces if n != initial_surface]
-    h.update(json.dumps({"scenario": repr(scenario), "initial": initial_surface, "order": resolved,
+    h.update(json.dumps({"scenario": repr(scenario), "initial": initial_surface,
+                         "order": stream_order(scenario, initial_surface, order),
                          "minutes": list(minutes), "seed": seed, "speed": speed}).encode())
     for package in ("envs", "traversability"):
         for f in sorted((root / package).rglob("*")):
@@ -79,13 +94,7 @@ def record_stream(scenario, out: Path, initial_surface: str = "floor", order: li
     from traversability.features import make_backbone
     from traversability.pipeline import TraversabilityPipeline
 
-    names = list(scenario.surfaces)
-    if initial_surface not in names:
-        raise ValueError(f"initial surface {initial_surface!r} is not in the scenario ({', '.join(names)})")
-    order = order or [n for n in names if n != initial_surface]
-    unknown = sorted(set(order) - set(names))
-    if unknown:
-        raise ValueError(f"stream order names unknown surfaces {unknown} (known: {', '.join(names)})")
+    order = stream_order(scenario, initial_surface, order)
     backbone = make_backbone("texture")
     session = Go2Session(scenario)
     gt = session.ground_truth

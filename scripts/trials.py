@@ -242,9 +242,8 @@ def _tau_figures(taus: dict, out: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from envs.scenario import ScenarioError, load_scenario
     from scripts.closed_loop import LEARNED, METHODS
-    from scripts.errors import UserError
+    from scripts.errors import UserError, load_scenario_arg, parse_weights_arg
 
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     bad = [m for m in methods if m not in METHODS]
@@ -256,16 +255,8 @@ def run(args: argparse.Namespace) -> int:
                             "need a model.pt from `go2trav train`")
     if args.trials < 1 or args.workers < 1:
         raise UserError(f"--trials and --workers must be >= 1, got {args.trials} and {args.workers}")
-    try:
-        load_scenario(args.scenario)
-    except ScenarioError as exc:
-        raise UserError(str(exc)) from None
-    from traversability.indicators import parse_weights
-
-    try:
-        weights = parse_weights(args.weights)
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
+    load_scenario_arg(args.scenario)
+    weights = parse_weights_arg(args.weights)
     model = str(Path(args.model).resolve()) if args.model else None
     summary = run_trials(args.scenario, methods, args.trials, args.seed, model, Path(args.out), args.workers,
                          args.backend, args.max_time, tuple(args.start_jitter), weights=weights,

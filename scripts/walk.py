@@ -124,12 +124,9 @@ def run(args: argparse.Namespace) -> int:
         start = (0.0, 0.0, 0.0)
         world_desc = {"flat_friction": args.friction}
     else:
-        from envs.scenario import ScenarioError, load_scenario
         from envs.terrain import build_world
-        try:
-            scenario = load_scenario(args.scenario or "paper_sim")
-        except (ScenarioError, OSError) as exc:
-            raise UserError(str(exc)) from None
+        from scripts.errors import load_scenario_arg
+        scenario = load_scenario_arg(args.scenario or "paper_sim")
         world = build_world(scenario, cid)
         configure(cid, sim_cfg)
         gt = world.ground_truth

@@ -82,13 +82,9 @@ def overview_view(world, width: int, height: int):
 
 
 def run(args: argparse.Namespace) -> int:
-    from envs.scenario import ScenarioError, load_scenario
-    from scripts.errors import UserError
+    from scripts.errors import load_scenario_arg
 
-    try:  # validate before the simulator is imported, so a bad file gives one clean line
-        scenario = load_scenario(args.scenario)
-    except ScenarioError as exc:
-        raise UserError(str(exc)) from None
+    scenario = load_scenario_arg(args.scenario)   # before the simulator is imported: one clean line
 
     import cv2
 

@@ -24,7 +24,7 @@ def test_key_depends_on_settings_and_scenario():
     assert base != recording_key(load_scenario("quick"), "floor", None, (4.0, 3.0, 1.5), seed=0)
 
 
-def _args(tmp_path):
+def _args():
     return argparse.Namespace(scenario="stream", initial_surface="floor", order=None, quick=True)
 
 
@@ -44,9 +44,9 @@ def test_a_stale_recording_is_moved_aside_and_recorded_anew(tmp_path, monkeypatc
     (data / "recording.json").write_text(json.dumps({"key": "made-by-old-code"}))
     (data / "old_shard.npz").write_bytes(b"old contacts")
 
-    assert stream._record(_args(tmp_path), tmp_path) == data
+    assert stream._record(_args(), tmp_path) == data
     assert calls == [(1.0, 1.0, 0.5)]
     assert (tmp_path / "data.stale" / "old_shard.npz").read_bytes() == b"old contacts"   # kept, not lost
     # the same code and settings: reused, not recorded again
-    assert stream._record(_args(tmp_path), tmp_path) == data
+    assert stream._record(_args(), tmp_path) == data
     assert len(calls) == 1
