@@ -1,4 +1,4 @@
-"""Argument checks shared by the planning configuration dataclasses (loading: traversability.config)."""
+"""Argument checks shared by the planning configuration dataclasses (loading: common.config)."""
 
 from __future__ import annotations
 

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from planning._config import check_positive
-from traversability.config import ConfigMixin
+from common.config import ConfigMixin
 
 
 @dataclass(frozen=True)

@@ -49,7 +49,7 @@ import numpy as np
 from planning.costmap import Costmap
 from planning.heuristics import DistanceHeuristic, obstacle_heuristic
 from planning.primitives import MotionPrimitives, Primitive
-from traversability.config import ConfigMixin
+from common.config import ConfigMixin
 
 
 class PlanningError(ValueError):

@@ -30,7 +30,7 @@ import numpy as np
 
 from planning.costmap import Costmap
 from planning.lattice import PlanningError, PlanResult, path_length
-from traversability.config import ConfigMixin
+from common.config import ConfigMixin
 
 PLANNERS = ("bitstar", "rrtstar", "aorrtc")
 

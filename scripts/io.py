@@ -1,6 +1,6 @@
 """Writers for run folders: JSON, text and figures, each written atomically.
 
-The atomic mechanism itself lives in :mod:`traversability.atomic`; this adds JSON with
+The atomic mechanism itself lives in :mod:`common.atomic`; this adds JSON with
 numpy values.
 """
 
@@ -11,7 +11,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from traversability.atomic import (
+from common.atomic import (
     save_figure_atomic,
     write_bytes_atomic,
     write_text_atomic,

@@ -36,7 +36,7 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 
-from traversability.config import ConfigMixin
+from common.config import ConfigMixin
 
 #: Go2 mass (kg): the sum of the URDF link masses
 from traversability.grf import (

@@ -40,7 +40,7 @@ from typing import Any, Callable
 import numpy as np
 
 from traversability import gate as _gate
-from traversability.config import ConfigMixin
+from common.config import ConfigMixin
 from traversability.regressor import Prediction, TraversabilityModel
 from traversability.replay import DescriptorIndex, SlipMemory, is_validation
 from traversability.training import train_steps

@@ -24,7 +24,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from traversability.atomic import write_bytes_atomic
+from common.atomic import write_bytes_atomic
 from traversability.indicators import N_INDICATORS
 
 FEET: tuple[str, ...] = ("FL", "FR", "RL", "RR")

@@ -20,7 +20,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from traversability.config import ConfigMixin
+from common.config import ConfigMixin
 
 #: reasons a decision can carry (the event log's ``reason`` field)
 

@@ -24,7 +24,7 @@ from typing import Optional
 
 import numpy as np
 
-from traversability.config import ConfigMixin
+from common.config import ConfigMixin
 from traversability.proprio import ProprioSample, quat_xyzw_to_matrix
 
 

@@ -36,8 +36,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from traversability.atomic import write_bytes_atomic
-from traversability.config import ConfigMixin
+from common.atomic import write_bytes_atomic
+from common.config import ConfigMixin
 from traversability.footprints import rasterize_quads
 from traversability.indicators import INDICATORS, W_REAL, W_SIM
 

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from traversability.atomic import (
+from common.atomic import (
     save_figure_atomic,
     write_bytes_atomic,
     write_text_atomic,

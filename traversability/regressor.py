@@ -26,8 +26,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from traversability.atomic import write_atomic
-from traversability.config import ConfigMixin
+from common.atomic import write_atomic
+from common.config import ConfigMixin
 from traversability.indicators import INDICATORS, N_INDICATORS
 from traversability.scoring import ScoreNormalizer
 

@@ -28,7 +28,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from traversability.config import ConfigMixin
+from common.config import ConfigMixin
 
 #: summary fields per method, in report order
 from traversability.continual import VARIANTS, ContinualConfig, ContinualLearner

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from traversability.config import ConfigMixin
+from common.config import ConfigMixin
 from traversability.regressor import TraversabilityModel, evidential_loss
 
 
