@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from common.angles import wrap_angle
 from envs.groundtruth import GroundTruth
 
 
@@ -99,7 +100,7 @@ class WaypointFollower:
             self.target = self.route.next_waypoint()
             self.reached += 1
         heading = math.atan2(self.target[1] - y, self.target[0] - x)
-        err = (heading - yaw + math.pi) % (2 * math.pi) - math.pi
+        err = wrap_angle(heading - yaw)
         wz = float(np.clip(c.yaw_gain * err, -c.max_yaw_rate, c.max_yaw_rate))
         vx = c.max_speed_mps * max(0.0, math.cos(err)) ** 3
         return vx, 0.0, wz

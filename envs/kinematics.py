@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from common.angles import wrap_angle
+
 LEG_NAMES: tuple[str, ...] = ("FL", "FR", "RL", "RR")
 JOINT_KINDS: tuple[str, ...] = ("hip", "thigh", "calf")
 JOINT_NAMES: tuple[str, ...] = tuple(f"{leg}_{kind}_joint" for leg in LEG_NAMES for kind in JOINT_KINDS)
@@ -138,7 +140,7 @@ class Go2Kinematics:
         r_yz2 = max(y * y + z * z - d * d, 1e-8)
         pz_h = -np.sqrt(r_yz2)
         q_hip = np.arctan2(z, y) - np.arctan2(pz_h, d)
-        q_hip = (q_hip + np.pi) % (2 * np.pi) - np.pi
+        q_hip = wrap_angle(q_hip)
         L1, L2 = THIGH_LENGTH_M, CALF_LENGTH_M
         r2 = x * x + pz_h * pz_h
         c3 = np.clip((r2 - L1 * L1 - L2 * L2) / (2 * L1 * L2), -1.0, 1.0)

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from common.angles import wrap_angle
 from envs.gait import LATE, STANCE, GaitClock, GaitConfig
 from envs.kinematics import (
     FOOT_RADIUS_M,
@@ -247,7 +248,7 @@ class TrotController:
             err = err * (c.max_pos_err_m / n)
             self.p_des = s.base_pos[:2] + err
         self.yaw_des += wz * dt
-        e_yaw = (self.yaw_des - yaw + math.pi) % (2 * math.pi) - math.pi
+        e_yaw = wrap_angle(self.yaw_des - yaw)
         e_yaw = min(max(e_yaw, -c.max_yaw_err_rad), c.max_yaw_err_rad)
         self.yaw_des = yaw + e_yaw
 

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from planning._config import check_positive
+from common.checks import check_positive
 from common.config import ConfigMixin
 
 
@@ -47,8 +47,8 @@ class CostmapConfig(ConfigMixin):
             raise ValueError(f"CostmapConfig.unknown_cost must lie in [0, 1], got {self.unknown_cost}")
         if not 0.0 <= self.lethal_tau <= 1.0:
             raise ValueError(f"CostmapConfig.lethal_tau must lie in [0, 1], got {self.lethal_tau}")
-        check_positive("CostmapConfig", footprint_length_m=self.footprint_length_m,
-                       footprint_width_m=self.footprint_width_m)
+        for key in ("footprint_length_m", "footprint_width_m"):
+            check_positive("CostmapConfig", key, getattr(self, key))
         if self.footprint_padding_m < 0:
             raise ValueError(f"CostmapConfig.footprint_padding_m must be >= 0, got {self.footprint_padding_m}")
         if not self.cost_inflation_m >= 0:
@@ -73,7 +73,7 @@ class Costmap:
         origin = np.asarray(origin_xy, dtype=np.float64).reshape(-1)
         if origin.shape != (2,) or not np.all(np.isfinite(origin)):
             raise ValueError(f"origin_xy must be two finite numbers, got {origin_xy!r}")
-        check_positive("Costmap", resolution_m=float(resolution_m))
+        check_positive("Costmap", "resolution_m", resolution_m)
         self.cost = cost.copy()
         self.cost[lethal] = 1.0
         self.cost.setflags(write=False)

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from planning._config import check_positive
+from common.checks import check_positive
 from common.config import ConfigMixin
 
 
@@ -54,11 +54,9 @@ class FollowerConfig(ConfigMixin):
     yaw_tolerance_rad: float = 0.12
 
     def __post_init__(self) -> None:
-        check_positive("FollowerConfig", max_vx_m_s=self.max_vx_m_s, max_vy_m_s=self.max_vy_m_s,
-                       max_wz_rad_s=self.max_wz_rad_s, lookahead_m=self.lookahead_m,
-                       regulated_min_radius_m=self.regulated_min_radius_m, approach_dist_m=self.approach_dist_m,
-                       rotate_gain=self.rotate_gain, goal_tolerance_m=self.goal_tolerance_m,
-                       yaw_tolerance_rad=self.yaw_tolerance_rad)
+        for key in ("max_vx_m_s", "max_vy_m_s", "max_wz_rad_s", "lookahead_m", "regulated_min_radius_m",
+                    "approach_dist_m", "rotate_gain", "goal_tolerance_m", "yaw_tolerance_rad"):
+            check_positive("FollowerConfig", key, getattr(self, key))
         if not 0 <= self.min_vx_m_s <= self.max_vx_m_s:
             raise ValueError("FollowerConfig.min_vx_m_s must lie in [0, max_vx_m_s]")
         if not 0 <= self.min_approach_vx_m_s <= self.max_vx_m_s:

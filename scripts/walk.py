@@ -28,6 +28,7 @@ import argparse
 import math
 import time
 
+from common.angles import wrap_angle
 from scripts.cli import UserError
 
 
@@ -80,7 +81,7 @@ class RandomCommands:
         if outside or (self.homing and not inner):
             self.homing = True
             heading = math.atan2((y0 + y1) / 2 - y, (x0 + x1) / 2 - x)
-            err = (heading - yaw + math.pi) % (2 * math.pi) - math.pi
+            err = wrap_angle(heading - yaw)
             self.until = -1.0
             return (0.4 if abs(err) < 0.5 else 0.0, 0.0, max(-0.6, min(0.6, 1.5 * err)))
         self.homing = False

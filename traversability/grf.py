@@ -24,16 +24,9 @@ from typing import Optional
 
 import numpy as np
 
+from common.checks import check_positive  # noqa: F401  (re-exported for contacts.py)
 from common.config import ConfigMixin
 from traversability.proprio import ProprioSample, quat_xyzw_to_matrix
-
-
-def check_positive(owner: str, name: str, value: float, allow_zero: bool = False) -> None:
-    """Raise ``ValueError`` naming ``owner.name`` unless ``value`` is finite and > 0 (>= 0)."""
-    ok = np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
-    if not ok:
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{owner}.{name} must be finite and {bound}, got {value!r}")
 
 
 @dataclass(frozen=True)
