@@ -121,7 +121,7 @@ def make_map_env(model_path: str | Path, backbone: str = "texture", map_size: in
     """``Go2TerrainMap-v0``: a :class:`Go2TerrainEnv` (camera on) wrapped with
     :class:`TraversabilityObservation` around a pipeline of ``make_backbone(backbone)`` and
     the model checkpoint at ``model_path``; other keyword arguments go to the env."""
-    from traversability.features import make_backbone
+    from traversability.backbones import make_backbone
     from traversability.regressor import TraversabilityModel
 
     path = Path(model_path)

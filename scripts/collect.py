@@ -45,8 +45,8 @@ def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "tex
     from envs.session import Go2Session, SessionConfig
     from scripts.io import write_json_atomic
     from scripts.rollout import explore
+    from traversability.backbones import make_backbone
     from traversability.dataset import ShardWriter
-    from traversability.features import make_backbone
     from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
     bb = make_backbone(backbone)

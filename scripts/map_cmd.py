@@ -61,7 +61,7 @@ def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: floa
     """Walk with the pipeline live; returns (global_map, session ground truth, pipeline stats, rollout stats)."""
     from envs.session import Go2Session
     from scripts.rollout import explore
-    from traversability.features import make_backbone
+    from traversability.backbones import make_backbone
     from traversability.global_map import GlobalTraversabilityMap
     from traversability.pipeline import PipelineConfig, TraversabilityPipeline
     from traversability.regressor import TraversabilityModel

@@ -90,8 +90,8 @@ def record_stream(scenario, out: Path, initial_surface: str = "floor", order: li
 
     from envs.session import Go2Session
     from scripts.io import write_json_atomic
+    from traversability.backbones import make_backbone
     from traversability.dataset import ShardWriter, load_samples
-    from traversability.features import make_backbone
     from traversability.pipeline import TraversabilityPipeline
 
     order = stream_order(scenario, initial_surface, order)

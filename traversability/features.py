@@ -19,7 +19,7 @@ Two backbones:
 
 Example::
 
-    backbone = make_backbone("texture")
+    backbone = make_backbone("texture")   # traversability.backbones
     out = backbone(frame.rgb)            # out.features: (36, 36, 384) float32
     corners, valid = deproject_patch_corners(frame.depth_m, frame.K, frame.T_odom_cam,
                                              out.patch_grid)
@@ -28,7 +28,7 @@ Example::
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import cv2
 import numpy as np
@@ -306,17 +306,3 @@ class TextureBackbone:
         out.append(take(12) * 2.0 - 0.5)                       # colour-bin fractions
         assert i == m.shape[-1]
         return np.concatenate(out, axis=-1)
-
-
-# ---------------------------------------------------------------------------- factory
-
-
-def make_backbone(name: str = "texture", **config: Any) -> Backbone:
-    """Build a backbone by name: ``'texture'`` or ``'dinov3'``; ``config`` sets its config fields."""
-    key = name.lower().replace("-", "").replace("_", "")
-    if key == "texture":
-        return TextureBackbone(TextureBackboneConfig(**config))
-    if key in ("dinov3", "dino"):
-        from traversability.dino import DINOv3Backbone, DINOv3Config
-        return DINOv3Backbone(DINOv3Config(**config))
-    raise ValueError(f"backbone {name!r} is unknown; choose 'texture' or 'dinov3'")

@@ -13,7 +13,7 @@ from gymnasium.utils.env_checker import check_env
 import envs  # noqa: F401  (registers the envs)
 from envs.go2_env import Go2TerrainEnv
 from envs.wrappers import MAP_CHANNELS, TraversabilityObservation, make_map_env
-from traversability.features import make_backbone
+from traversability.backbones import make_backbone
 from traversability.gridmap import TraversabilityGridMap
 from traversability.pipeline import TraversabilityPipeline
 from traversability.regressor import TraversabilityModel

@@ -10,6 +10,7 @@ torch = pytest.importorskip("torch")
 
 from transformers import DINOv3ViTModel  # noqa: E402
 
+from traversability.backbones import make_backbone  # noqa: E402
 from traversability.dino import (  # noqa: E402
     ENV_DIR,
     IMAGENET_MEAN,
@@ -18,7 +19,7 @@ from traversability.dino import (  # noqa: E402
     DINOv3Config,
     vits16_config,
 )
-from traversability.features import Backbone, make_backbone  # noqa: E402
+from traversability.features import Backbone  # noqa: E402
 from traversability.footprints import PatchGrid  # noqa: E402
 
 

@@ -8,12 +8,12 @@ import cv2
 import numpy as np
 import pytest
 
+from traversability.backbones import make_backbone
 from traversability.features import (
     Backbone,
     FeatureGrid,
     TextureBackbone,
     TextureBackboneConfig,
-    make_backbone,
 )
 from traversability.footprints import PatchGrid
 
