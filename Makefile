@@ -7,7 +7,7 @@ PIP := $(PY) -m pip
 TEST_EXTRAS := test,dino,rl,dist
 DEMO_OUT ?= runs/demo
 
-.PHONY: demo test test-slow clean-venv
+.PHONY: demo lint test test-slow clean-venv
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -27,7 +27,13 @@ $(VENV)/.test: pyproject.toml $(VENV)/.torch
 demo: $(VENV)/.core
 	$(VENV)/bin/go2trav reproduce --quick --out $(DEMO_OUT)
 
-test: $(VENV)/.test
+# layer rules (import-linter contracts in pyproject.toml), ruff lint and ruff format
+lint: $(VENV)/.test
+	$(VENV)/bin/lint-imports
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+test: lint
 	$(PY) -m pytest -q
 
 test-slow: $(VENV)/.test

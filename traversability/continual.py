@@ -39,8 +39,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from traversability import gate as _gate
 from common.config import ConfigMixin
+from traversability import gate as _gate
 from traversability.regressor import Prediction, TraversabilityModel
 from traversability.replay import DescriptorIndex, SlipMemory, is_validation
 from traversability.training import train_steps

@@ -172,7 +172,7 @@ def test_raibert_landing_leads_the_hip_and_is_clipped():
 def test_gait_trot_pairs_and_early_late_contact():
     cfg = GaitConfig(period_s=0.4, duty=0.6, late_max_s=0.04)
     g = GaitClock(cfg)
-    no, yes = np.zeros(4, dtype=bool), np.ones(4, dtype=bool)
+    no = np.zeros(4, dtype=bool)
     g.advance(0.01, no, walking=True)
     assert list(g.mode) == [STANCE, STANCE, STANCE, STANCE]  # FR/RL still in their stance
     # run to mid-swing of FR/RL
