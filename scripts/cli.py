@@ -5,9 +5,10 @@ Each subcommand lives in its own module under ``scripts/`` and exposes
 * ``add_arguments(parser: argparse.ArgumentParser) -> None``
 * ``run(args: argparse.Namespace) -> int`` (the exit status)
 
-and a module docstring whose first line is the subcommand's help. Heavy
-imports (pybullet, torch, ompl) happen inside ``run`` so that ``go2trav --help``
-stays instant. Add a subcommand by adding one line to :data:`COMMANDS`.
+and a module docstring whose first line is the subcommand's help. Subcommands register
+lazily: ``go2trav --help`` imports none of them and ``go2trav trials ...`` imports only
+``scripts.trials``, so a subcommand module may import what it needs at the top. Add a
+subcommand by adding one line to :data:`COMMANDS`.
 """
 
 from __future__ import annotations
@@ -19,33 +20,45 @@ from typing import Sequence
 
 from scripts.errors import UserError  # re-exported for subcommands
 
-#: subcommand name -> module implementing it
-COMMANDS: dict[str, str] = {
-    "world": "scripts.world",
-    "bench": "scripts.bench",
-    "collect": "scripts.collect",
-    "map": "scripts.map_cmd",
-    "trials": "scripts.trials",
-    "reproduce": "scripts.reproduce",
-    "stream": "scripts.stream",
-    "train": "scripts.train",
-    "walk": "scripts.walk",
-    "plan": "scripts.plan",
-    "rl": "scripts.rl",
+#: subcommand name -> (module implementing it, one-line help = the module docstring's first line).
+#: The help is written here so that ``go2trav --help`` imports no subcommand module;
+#: ``tests/scripts/test_cli.py`` checks it against each module's docstring.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "world": ("scripts.world", "Build a scenario's world and write its pictures and a summary."),
+    "bench": ("scripts.bench", "Benchmark a component beside its ceiling or baseline, in one run."),
+    "collect": ("scripts.collect", "Collect causal visual-contact samples by walking an exploration route "
+                                   "through every surface."),
+    "map": ("scripts.map_cmd", "Walk the exploration route with the pipeline live and measure the map (Delta tau)."),
+    "trials": ("scripts.trials", "Closed-loop navigation trials: Offline vs CL-P, with oracle and naive baselines "
+                                 "(paper, Sec. IV-D)."),
+    "reproduce": ("scripts.reproduce", "Reproduce the paper's experiments in one command: collect -> train -> map "
+                                       "-> stream -> trials."),
+    "stream": ("scripts.stream", "Continual-learning stream benchmark: CL-P vs Replay vs naive "
+                                 "(paper Table II, Fig. 2)."),
+    "train": ("scripts.train", "Train the evidential regressor offline and report Table I "
+                               "(paper, Sec. III-C and IV-A)."),
+    "walk": ("scripts.walk", "Walk the Go2 with the trot controller and report tracking, falls, slip and speed."),
+    "plan": ("scripts.plan", "Plan a path on a traversability costmap (lattice, BIT*, RRT* or AORRTC) and write "
+                             "path, figure and summary."),
+    "rl": ("scripts.rl", "Train a PPO agent (stable-baselines3, MultiInputPolicy) on a Go2 terrain env."),
 }
 
 __all__ = ["COMMANDS", "UserError", "build_parser", "main"]
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The ``go2trav`` parser. Subcommands register lazily: only ``only``'s module is imported
+    (and its arguments added); ``only=None`` imports and registers every subcommand."""
     parser = argparse.ArgumentParser(
         prog="go2trav",
         description="Experience-driven traversability for a simulated Unitree Go2.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name, module_name in COMMANDS.items():
+    for name, (module_name, doc) in COMMANDS.items():
+        if only is not None and name != only:
+            sub.add_parser(name, help=doc, add_help=False)
+            continue
         module = importlib.import_module(module_name)
-        doc = (module.__doc__ or name).strip().splitlines()[0]
         p = sub.add_parser(name, help=doc, description=(module.__doc__ or doc).strip(),
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         module.add_arguments(p)
@@ -53,8 +66,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _command_of(argv: Sequence[str]) -> str:
+    """The subcommand named in ``argv`` ("" when none is: only the top-level help is built)."""
+    for a in argv:
+        if not a.startswith("-"):
+            return a if a in COMMANDS else ""
+    return ""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(_command_of(argv))
     args = parser.parse_args(argv)
     try:
         return int(args._module.run(args) or 0)
