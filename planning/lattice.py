@@ -46,14 +46,13 @@ from typing import Any
 
 import numpy as np
 
+from common.config import ConfigMixin
 from planning.costmap import Costmap
+from planning.errors import FailureKind, PlanningError
 from planning.heuristics import DistanceHeuristic, obstacle_heuristic
 from planning.primitives import MotionPrimitives, Primitive
-from common.config import ConfigMixin
 
-
-class PlanningError(ValueError):
-    """The request cannot be planned at all (start or goal lethal or off the map)."""
+__all__ = ["FailureKind", "LatticeConfig", "LatticePlanner", "PlanResult", "PlanningError", "densify", "path_length"]
 
 
 @dataclass(frozen=True)
@@ -206,10 +205,10 @@ class LatticePlanner:
         if not bool(cm.in_bounds(pose[0], pose[1])):
             x0, x1, y0, y1 = cm.extent
             raise PlanningError(f"{name} ({pose[0]:.2f}, {pose[1]:.2f}) is off the map "
-                                f"[{x0:.2f}, {x1:.2f}] x [{y0:.2f}, {y1:.2f}]")
+                                f"[{x0:.2f}, {x1:.2f}] x [{y0:.2f}, {y1:.2f}]", FailureKind.OFF_MAP)
         if bool(cm.pose_lethal(pose[0], pose[1], pose[2])):
             raise PlanningError(f"{name} ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}) is in collision: the "
-                                "footprint touches a lethal cell or the map's edge")
+                                "footprint touches a lethal cell or the map's edge", FailureKind.IN_COLLISION)
 
     def state_pose(self, ix: int, iy: int, h: int) -> tuple[float, float, float]:
         """Pose of lattice state (ix, iy, heading index)."""

@@ -28,9 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from planning.costmap import Costmap
-from planning.lattice import PlanningError, PlanResult, path_length
 from common.config import ConfigMixin
+from planning.costmap import Costmap
+from planning.errors import FailureKind, PlanningError
+from planning.lattice import PlanResult, path_length
 
 PLANNERS = ("bitstar", "rrtstar", "aorrtc")
 
@@ -106,9 +107,10 @@ class SamplingPlanner:
             if pose.shape != (3,) or not np.all(np.isfinite(pose)):
                 raise PlanningError(f"{name} must be three finite numbers x, y, yaw; got {pose.tolist()}")
             if not bool(cm.in_bounds(pose[0], pose[1])):
-                raise PlanningError(f"{name} ({pose[0]:.2f}, {pose[1]:.2f}) is off the map")
+                raise PlanningError(f"{name} ({pose[0]:.2f}, {pose[1]:.2f}) is off the map", FailureKind.OFF_MAP)
             if bool(cm.pose_lethal(*pose)):
-                raise PlanningError(f"{name} ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}) is in collision")
+                raise PlanningError(f"{name} ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}) is in collision",
+                                    FailureKind.IN_COLLISION)
         if cfg.state_space == "dubins":
             space = ob.DubinsStateSpace(cfg.turning_radius_m, False)
         elif cfg.state_space == "reeds_shepp":

@@ -23,20 +23,29 @@ process pool or Ray can run it unchanged.
 from __future__ import annotations
 
 import math
-import re
 import time
 import traceback
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
+
+from common.angles import wrap_angle
+from planning.costmap import Costmap, CostmapConfig
+from planning.navigator import Navigator, NavigatorConfig
+from traversability.continual import ContinualConfig
+from traversability.gridmap import GridMapConfig
 
 METHODS = ("offline", "clp", "replay", "naive", "oracle")
 LEARNED = ("offline", "clp", "replay")
 ORACLE_UNFAVORABLE_TAU = 0.2
+#: the trials' costmap: unknown cells at half cost, costs inflated by 0.2 m (a Go2's feet)
+TRIAL_COSTMAP = CostmapConfig(unknown_cost=0.5, cost_inflation_m=0.2)
 
 
 @dataclass(frozen=True)
 class TrialSpec:
+    """One trial: which method on which scenario, and every setting of the loop (picklable)."""
+
     scenario: str                      # built-in name or YAML path
     method: str
     trial: int = 0
@@ -45,17 +54,12 @@ class TrialSpec:
     max_time_s: float = 180.0
     start_jitter_m: float = 0.05       # per-trial start perturbation (seeded); 0 = identical starts
     start_jitter_rad: float = 0.05
-    replan_hz: float = 1.0
     command_hz: float = 10.0
-    unknown_cost: float = 0.5
-    cost_inflation_m: float = 0.2
-    goal_tol_m: float = 0.2
-    goal_tol_rad: float = 0.25
-    final_rotate_m: float = 0.15       # within this of the goal, only turn in place to its heading
-    switch_margin: float = 0.1         # a replan replaces a valid path only if >= 10 % cheaper
     record_path_every_s: float = 0.5
-    weights: tuple[float, ...] | None = None   # fusion weights w_p (None: the map's default, w_sim)
-    lethal_tau: float = 0.05                   # planning: tau below this is lethal
+    navigator: NavigatorConfig = NavigatorConfig()
+    costmap: CostmapConfig = TRIAL_COSTMAP
+    map: GridMapConfig = GridMapConfig()           # its weights fuse the learned methods' tau
+    continual: ContinualConfig = ContinualConfig()  # clp / replay; variant, mode and seed set per trial
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -64,19 +68,9 @@ class TrialSpec:
             raise ValueError(f"method {self.method!r} needs model_path (a model.pt from `go2trav train`)")
 
 
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def _better(costmap, new_path: np.ndarray, old_path: np.ndarray, pose: np.ndarray, margin: float) -> bool:
-    """Whether ``new_path`` is cheaper than what is left of ``old_path`` by ``margin``, both charged
-    on the current costmap; keeps the robot from flip-flopping between near-equal detours."""
-    from planning.evaluate import path_cost_integral
-
-    nearest = int(np.argmin(np.hypot(old_path[:, 0] - pose[0], old_path[:, 1] - pose[1])))
-    rest = np.vstack([pose[None, :], old_path[nearest:]])
-    old_cost = path_cost_integral(costmap, rest)
-    return not math.isfinite(old_cost) or path_cost_integral(costmap, new_path) < (1.0 - margin) * old_cost
+def oracle_tau(favorable: np.ndarray, unfavorable_tau: float = ORACLE_UNFAVORABLE_TAU) -> np.ndarray:
+    """The oracle's tau from a ground-truth favourable raster: 1 on good ground, ``unfavorable_tau`` on bad."""
+    return np.where(favorable, 1.0, unfavorable_tau)
 
 
 def _start_pose(spec: TrialSpec, scenario) -> tuple[float, float, float]:
@@ -91,10 +85,10 @@ def _learner(spec: TrialSpec, model):
     from pathlib import Path
 
     from scripts.train import load_training_split
-    from traversability.continual import ContinualConfig, ContinualLearner
+    from traversability.continual import ContinualLearner
 
     samples, tr, _va, te = load_training_split(Path(spec.model_path).parent)
-    cfg = ContinualConfig(variant=spec.method, mode="inline", seed=spec.seed * 1000 + spec.trial)
+    cfg = replace(spec.continual, variant=spec.method, mode="inline", seed=spec.seed * 1000 + spec.trial)
     return ContinualLearner(model, samples[te].arrays, cfg, offline=samples[tr].arrays)
 
 
@@ -115,132 +109,68 @@ def _run(spec: TrialSpec) -> dict:
     from envs.camera import CameraConfig
     from envs.scenario import load_scenario
     from envs.session import Go2Session, SessionConfig, yaw_of
-    from planning.costmap import Costmap, CostmapConfig
-    from planning.follower import FollowerConfig, RegulatedPurePursuit
-    from planning.lattice import LatticeConfig, LatticePlanner, PlanningError
-    from planning.primitives import generate_primitives
-    from scripts.rollout import drive
-    from traversability.features import make_backbone
+    from scripts.rollout import ContinualCallback, TrajectoryCallback, drive
+    from traversability.backbones import make_backbone
     from traversability.global_map import GlobalTraversabilityMap
-    from traversability.pipeline import TraversabilityPipeline
+    from traversability.pipeline import PipelineConfig, TraversabilityPipeline
     from traversability.regressor import TraversabilityModel
 
     scenario = load_scenario(spec.scenario)
     learned = spec.method in LEARNED
     session = Go2Session(scenario, SessionConfig(camera=CameraConfig() if learned else None))
     gt = session.ground_truth
-    res = 0.1
+    res = spec.map.resolution_m
     walls = gt.wall_raster(res)
-    cm_cfg = CostmapConfig(unknown_cost=spec.unknown_cost, cost_inflation_m=spec.cost_inflation_m,
-                           lethal_tau=spec.lethal_tau)
-    primitives = generate_primitives(res, 0.5, "diff", 16)
-    planner_cfg = LatticeConfig(max_planning_time_s=2.0)
-    follower = RegulatedPurePursuit(FollowerConfig())
-    goal = np.asarray(scenario.goal, dtype=float)
+    weights = spec.map.weights
 
     learner = global_map = None
     model = TraversabilityModel.load(spec.model_path) if learned else None
     # without a model the pipeline only tracks contacts (no camera: no frames, no map)
-    pipeline = TraversabilityPipeline(make_backbone("texture"), model, robot_mass_kg=session.robot.total_mass)
+    pipeline = TraversabilityPipeline(make_backbone("texture"), model, PipelineConfig(map=spec.map),
+                                      robot_mass_kg=session.robot.total_mass)
     if learned:
         global_map = GlobalTraversabilityMap((0.0, 0.0), scenario.size, res, pipeline.map.config)
         pipeline.on_map_update.append(global_map.absorb)
         if spec.method in ("clp", "replay"):
             learner = _learner(spec, model)
+
+        def costmap() -> Costmap:
+            return Costmap.from_tau(global_map.tau(weights=weights), (0.0, 0.0), res, spec.costmap, lethal=walls)
     else:
         fav = gt.favorable_raster(res)
-        tau_fixed = np.where(fav, 1.0, ORACLE_UNFAVORABLE_TAU) if spec.method == "oracle" else np.ones(fav.shape)
-
-    def costmap_now() -> Costmap:
-        tau = global_map.tau(weights=spec.weights) if learned else tau_fixed
-        return Costmap.from_tau(tau, (0.0, 0.0), res, cm_cfg, lethal=walls)
+        tau_fixed = oracle_tau(fav) if spec.method == "oracle" else np.ones(fav.shape)
+        costmap = Costmap.from_tau(tau_fixed, (0.0, 0.0), res, spec.costmap, lethal=walls)
 
     session.reset(_start_pose(spec, scenario))
-    path: np.ndarray | None = None
-    plan_ms: list[float] = []
-    replans = failed_plans = 0
-    plan_failures: dict[str, int] = {}
-    next_replan = 0.0
-    rec = {"next_s": 0.0, "ticks": 0, "bad_ticks": 0, "trajectory": [], "success": False}
-    planner = None if learned else LatticePlanner(costmap_now(), primitives, planner_cfg)
-
-    def command(t: float, x: float, y: float, yaw: float) -> tuple[float, float, float]:
-        """Goal check, replanning (1 Hz or when the path turns invalid) and path following."""
-        nonlocal path, planner, next_replan, replans, failed_plans
-        pose = np.array([x, y, yaw])
-        d_goal = math.hypot(*(goal[:2] - pose[:2]))
-        # goal checker: inside both tolerances ends the trial (as Nav2's goal checker does)
-        if d_goal <= spec.goal_tol_m and abs(_wrap(goal[2] - pose[2])) <= spec.goal_tol_rad:
-            rec["success"] = True
-            return 0.0, 0.0, 0.0
-        invalid = path is not None and planner is not None and bool(
-            planner.costmap.pose_lethal(path[:, 0], path[:, 1], path[:, 2]).any())
-        if d_goal > spec.final_rotate_m and (t + 1e-9 >= next_replan or path is None or invalid):
-            next_replan = t + 1.0 / spec.replan_hz
-            if learned:
-                planner = LatticePlanner(costmap_now(), primitives, planner_cfg)
-            try:
-                result = planner.plan(pose, goal)
-                plan_ms.append(result.plan_ms)
-                replans += 1
-                if result.found and len(result.poses):
-                    new_path = result.poses
-                    if np.hypot(*(new_path[-1, :2] - goal[:2])) > 1e-3:
-                        # the search stops within its goal tolerance: finish at the goal itself
-                        new_path = np.vstack([new_path, goal[None, :]])
-                    if path is None or invalid or _better(planner.costmap, new_path, path, pose, spec.switch_margin):
-                        path = new_path
-                else:
-                    failed_plans += 1
-                    plan_failures[result.status] = plan_failures.get(result.status, 0) + 1
-            except PlanningError as exc:
-                failed_plans += 1
-                key = re.sub(r"\s*\([^)]*\)", "", str(exc)).split(":")[0][:60]   # drop coordinates
-                plan_failures[key] = plan_failures.get(key, 0) + 1
-        if d_goal <= spec.final_rotate_m:
-            # inside the position tolerance: turn in place to the goal heading instead of
-            # replanning a loop to approach it again (a rotate-to-goal-heading behaviour)
-            return 0.0, 0.0, float(np.clip(2.0 * _wrap(goal[2] - pose[2]), -0.8, 0.8))
-        return follower.command(pose, path) if path is not None else (0.0, 0.0, 0.0)
-
-    def on_samples(samples) -> None:
-        for smp in samples:
-            learner.observe(smp.descriptor, smp.y, smp.c, f"trial-{spec.trial}", smp.touchdown_s)
-        pipeline.set_model(learner.deployed)   # a promoted candidate serves the next frames
-
-    def on_tick(state) -> None:
-        x, y = float(state.base_pos[0]), float(state.base_pos[1])
-        rec["ticks"] += 1
-        rec["bad_ticks"] += not gt.favorable_at(x, y)
-        if state.stamp_s >= rec["next_s"]:
-            rec["trajectory"].append((round(x, 3), round(y, 3)))
-            rec["next_s"] += spec.record_path_every_s
-
-    stats = drive(session, pipeline, command, spec.max_time_s, on_samples=on_samples if learner else None,
-                  stop=lambda _s: rec["success"], command_hz=spec.command_hz, recover_falls=False, on_tick=on_tick)
-    reason = "success" if rec["success"] else "fall" if stats.falls else "timeout"
-    touchdown_fav = [bool(gt.favorable_at(x, y)) for x, y in stats.touchdowns]
-    trajectory, ticks, bad_ticks, length = rec["trajectory"], rec["ticks"], rec["bad_ticks"], stats.path_length_m
+    navigator = Navigator(spec.navigator, scenario.goal, costmap, resolution_m=res)
+    goal = navigator.goal
+    trajectory = TrajectoryCallback(spec.record_path_every_s)
+    callbacks = [trajectory] + ([ContinualCallback(learner, pipeline, f"trial-{spec.trial}")] if learner else [])
+    stats = drive(session, pipeline, lambda t, x, y, yaw: navigator.command(t, (x, y, yaw)), spec.max_time_s,
+                  stop=lambda _s: navigator.succeeded, command_hz=spec.command_hz, recover_falls=False,
+                  callbacks=callbacks, favorable_at=gt.favorable_at)
+    reason = "success" if navigator.succeeded else "fall" if stats.falls else "timeout"
     s = session.state
     pose = np.array([s.base_pos[0], s.base_pos[1], yaw_of(s)])
-    trajectory.append((round(float(pose[0]), 3), round(float(pose[1]), 3)))
-    n_td = len(touchdown_fav)
+    path = trajectory.points + [(round(float(pose[0]), 3), round(float(pose[1]), 3))]
+    exposure = stats.exposure
+    nav = navigator.stats
     out = {
         "success": reason == "success", "reason": reason, "time_s": round(session.time_s, 3),
-        "path_length_m": round(length, 3),
-        "e_bad_pct": 100.0 * (n_td - sum(touchdown_fav)) / n_td if n_td else 0.0,
-        "bad_time_pct": 100.0 * bad_ticks / ticks if ticks else 0.0,
-        "touchdowns": n_td, "falls": session.falls, "replans": replans, "failed_plans": failed_plans,
-        "plan_failures": plan_failures,
-        "plan_ms": {"median": float(np.median(plan_ms)) if plan_ms else None,
-                    "max": float(np.max(plan_ms)) if plan_ms else None},
+        "path_length_m": round(exposure.path_length_m, 3),
+        "e_bad_pct": exposure.e_bad_pct,
+        "bad_time_pct": exposure.bad_time_pct,
+        "touchdowns": exposure.touchdowns, "falls": session.falls, "replans": nav.replans,
+        "failed_plans": nav.failed_plans, "plan_failures": nav.failure_counts(),
+        "plan_ms": {"median": float(np.median(nav.plan_ms)) if nav.plan_ms else None,
+                    "max": float(np.max(nav.plan_ms)) if nav.plan_ms else None},
         "final_pos_err_m": round(float(math.hypot(*(goal[:2] - pose[:2]))), 4),
-        "final_yaw_err_rad": round(abs(_wrap(goal[2] - pose[2])), 4),
-        "trajectory": trajectory,
+        "final_yaw_err_rad": round(abs(wrap_angle(goal[2] - pose[2])), 4),
+        "trajectory": path,
     }
     if learner is not None:
         out["continual"] = {k: int(v) for k, v in learner.counts.items()}
     if global_map is not None:
-        out["_tau"] = global_map.tau(weights=spec.weights)
+        out["_tau"] = global_map.tau(weights=weights)
     session.close()
     return out

@@ -176,17 +176,21 @@ def run_trials(scenario_arg: str, methods: list[str], n_trials: int, seed: int, 
                start_jitter: tuple[float, float] = (0.05, 0.05), progress: bool = True,
                weights: tuple[float, ...] | None = None, lethal_tau: float = 0.05) -> dict:
     """Run the sweep and write every output; returns the summary."""
+    from dataclasses import replace
+
     from tqdm import tqdm
 
     from envs.scenario import load_scenario
     from envs.terrain import build_world
-    from scripts.closed_loop import TrialSpec
+    from scripts.closed_loop import TRIAL_COSTMAP, TrialSpec
     from scripts.io import save_figure_atomic, write_json_atomic, write_text_atomic
+    from traversability.gridmap import GridMapConfig
 
     scenario = load_scenario(scenario_arg)
+    map_cfg = GridMapConfig() if weights is None else GridMapConfig(weights=tuple(weights))
     specs = [TrialSpec(scenario_arg, m, k, seed, model if m in ("offline", "clp", "replay") else None,
                        max_time_s=max_time_s, start_jitter_m=start_jitter[0], start_jitter_rad=start_jitter[1],
-                       weights=weights, lethal_tau=lethal_tau)
+                       map=map_cfg, costmap=replace(TRIAL_COSTMAP, lethal_tau=lethal_tau))
              for m in methods for k in range(n_trials)]
     out.mkdir(parents=True, exist_ok=True)
     jsonl = out / "trials.jsonl"

@@ -20,6 +20,7 @@ learner does so when a candidate is promoted).
 from __future__ import annotations
 
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol
 
@@ -68,6 +69,7 @@ class PipelineConfig:
     max_depth_m: float = 8.0
     map_max_range_m: float | None = None
     association_views: int = 1
+    outcome_history: int = 1000   #: how many recent contact outcomes ``pipeline.outcomes`` keeps
 
 
 @dataclass(frozen=True)
@@ -114,8 +116,17 @@ class TraversabilityPipeline:
         self.tracker = ContactTracker(config.contacts, **tracker_kwargs)
         self.map = TraversabilityGridMap(config.map)
         self.stats = PipelineStats()
-        self.outcomes: list[ContactOutcome] = []
+        #: the most recent contact outcomes (bounded; subscribe to ``on_outcome`` to see every one)
+        self.outcomes: deque[ContactOutcome] = deque(maxlen=config.outcome_history)
         self.on_map_update: list[Callable[[TraversabilityGridMap], None]] = []
+        #: called with every contact outcome (accepted or rejected) as it completes
+        self.on_outcome: list[Callable[[ContactOutcome], None]] = []
+
+    def reset(self) -> None:
+        """Start a new episode: the contact tracker restarts, so no stance straddles the cut
+        (a fall, a teleport), and the outcome history empties. Map and association history stay."""
+        self.tracker.reset()
+        self.outcomes.clear()
 
     def set_model(self, model: ScoreModel | None) -> None:
         """Deploy ``model`` for the next frames (thread-safe: a single reference swap)."""
@@ -158,6 +169,8 @@ class TraversabilityPipeline:
         for oc in self.tracker.update(sample):
             self.stats.contacts += 1
             self.outcomes.append(oc)
+            for hook in self.on_outcome:
+                hook(oc)
             if oc.rejected:
                 self.stats.rejected += 1
                 continue

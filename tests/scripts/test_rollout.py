@@ -9,7 +9,7 @@ from envs.scenario import load_scenario
 from envs.session import Go2Session
 from scripts.rollout import drive
 from tests.helpers import tiny_model
-from traversability.features import make_backbone
+from traversability.backbones import make_backbone
 from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
 
