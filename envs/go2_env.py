@@ -16,6 +16,7 @@ import numpy as np
 import pybullet as p
 from gymnasium import spaces
 
+from common.exposure import Exposure
 from envs.camera import CameraConfig, CameraFrame, look_at, render
 from envs.kinematics import nominal_q
 from envs.robot import RobotState
@@ -166,10 +167,8 @@ class Go2TerrainEnv(gym.Env):
 
     # ------------------------------------------------------------------ state helpers
     def _reset_counters(self) -> None:
-        self._touchdowns = 0
-        self._bad_touchdowns = 0
-        self._path_length_m = 0.0
-        self._last_xy = np.zeros(2)
+        self._exposure = Exposure()   # E_bad and L, counted as everywhere else
+        self._exposure.start(0.0, 0.0)
         self._prev_dist = 0.0
         self._prev_yaw_err = 0.0
 
@@ -222,10 +221,10 @@ class Go2TerrainEnv(gym.Env):
 
     def _info(self, terms: dict[str, float], success: bool, fallen: bool) -> dict[str, Any]:
         dx, dy, dyaw = self._goal_error()
-        e_bad = 100.0 * self._bad_touchdowns / self._touchdowns if self._touchdowns else 0.0
+        ex = self._exposure
         info = {"distance_m": math.hypot(dx, dy), "yaw_error_rad": abs(dyaw), "is_success": bool(success),
-                "fallen": bool(fallen), "touchdowns": self._touchdowns, "bad_touchdowns": self._bad_touchdowns,
-                "e_bad_pct": e_bad, "path_length_m": self._path_length_m,
+                "fallen": bool(fallen), "touchdowns": ex.touchdowns, "bad_touchdowns": ex.bad_touchdowns,
+                "e_bad_pct": ex.e_bad_pct, "path_length_m": ex.path_length_m,
                 "foot_surfaces": self._foot_surfaces(), "base_pose": np.asarray(self.base_pose)}
         info.update(terms)
         return info
@@ -261,9 +260,9 @@ class Go2TerrainEnv(gym.Env):
         else:
             start = self._sample_start()
         self.session.reset(start)
-        self.session.walker._ticks = 0   # the fall check's phase restarts with the episode
+        self.session.restart_fall_check()   # the fall check's phase restarts with the episode
         self._reset_counters()
-        self._last_xy = self.session.state.base_pos[:2].copy()
+        self._exposure.start(*self.session.state.base_pos[:2])
         dx, dy, dyaw = self._goal_error()
         self._prev_dist, self._prev_yaw_err = math.hypot(dx, dy), abs(dyaw)
         self._episode_t_s = 0.0
@@ -283,7 +282,7 @@ class Go2TerrainEnv(gym.Env):
         self.session.set_command(float(cmd[0]), float(cmd[1]), float(cmd[2]))
         self.last_frames = []
         gt = self.session.ground_truth
-        gait = self.session.controller.gait
+        gait = self.session.gait
         fallen = False
         bad = 0
         for _ in range(self.frame_skip):
@@ -293,11 +292,9 @@ class Go2TerrainEnv(gym.Env):
             if td.any():
                 feet = tick.state.foot_pos[td]
                 n_bad = int(np.count_nonzero(~np.asarray(gt.favorable_at(feet[:, 0], feet[:, 1]), dtype=bool)))
-                self._touchdowns += int(td.sum())
+                self._exposure.add_touchdowns(int(td.sum()), n_bad)
                 bad += n_bad
-            xy = tick.state.base_pos[:2]
-            self._path_length_m += float(math.hypot(xy[0] - self._last_xy[0], xy[1] - self._last_xy[1]))
-            self._last_xy = xy.copy()
+            self._exposure.add_position(*tick.state.base_pos[:2])
             if self.session.camera is not None and self._episode_t_s + 1e-9 >= self._next_frame_s:
                 self._capture()
             if tick.fallen:
@@ -305,7 +302,6 @@ class Go2TerrainEnv(gym.Env):
                 break
         if not fallen:
             fallen = self.session.robot.is_fallen(self.session.state)
-        self._bad_touchdowns += bad
         dx, dy, dyaw = self._goal_error()
         dist, yaw_err = math.hypot(dx, dy), abs(dyaw)
         success = (not fallen) and dist <= SUCCESS_POS_M and yaw_err <= SUCCESS_YAW_RAD

@@ -378,6 +378,10 @@ class Walker:
         self.fallen = False
         return s
 
+    def restart_fall_check(self) -> None:
+        """Count control ticks for the fall check from zero again (a new episode)."""
+        self._ticks = 0
+
     def step(self, n: int = 1) -> bool:
         """Advance ``n`` physics steps; returns False (and logs a warning) once fallen."""
         for _ in range(n):

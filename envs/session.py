@@ -109,6 +109,15 @@ class Go2Session:
         self._next_frame_s = 0.0
         return self._state
 
+    @property
+    def gait(self):
+        """The trot controller's gait clock (touchdown and liftoff events of the last tick)."""
+        return self.controller.gait
+
+    def restart_fall_check(self) -> None:
+        """Restart the fall check's phase (every ``fall_check_every`` ticks) from this tick."""
+        self.walker.restart_fall_check()
+
     def set_command(self, vx: float, vy: float, wz: float) -> None:
         """Base-frame velocity command (m/s, m/s, rad/s) for the gait controller."""
         self.walker.set_command(vx, vy, wz)
