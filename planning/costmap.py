@@ -242,3 +242,11 @@ class Costmap:
         b = self.footprint_bin(yaw)
         b, ix, iy = np.broadcast_arrays(b, np.where(ok, ix, 0), np.where(ok, iy, 0))
         return np.where(ok, stack[b, ix, iy], True)
+
+
+def oracle_costmap(favorable: np.ndarray, walls: np.ndarray, resolution_m: float, unfavorable_tau: float = 0.2,
+                   config: CostmapConfig | None = None, origin_xy=(0.0, 0.0)) -> Costmap:
+    """The oracle's costmap from ground-truth rasters: tau 1 on favourable cells, ``unfavorable_tau``
+    elsewhere, walls lethal (the one oracle of ``plan --oracle`` and the ``oracle`` trials)."""
+    tau = np.where(favorable, 1.0, float(unfavorable_tau))
+    return Costmap.from_tau(tau, origin_xy, resolution_m, config, lethal=walls)

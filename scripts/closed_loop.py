@@ -30,7 +30,7 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from common.angles import wrap_angle
-from planning.costmap import Costmap, CostmapConfig
+from planning.costmap import Costmap, CostmapConfig, oracle_costmap
 from planning.navigator import Navigator, NavigatorConfig
 from traversability.continual import ContinualConfig
 from traversability.gridmap import GridMapConfig
@@ -66,11 +66,6 @@ class TrialSpec:
             raise ValueError(f"method {self.method!r} is unknown; choose from {list(METHODS)}")
         if self.method in LEARNED and not self.model_path:
             raise ValueError(f"method {self.method!r} needs model_path (a model.pt from `go2trav train`)")
-
-
-def oracle_tau(favorable: np.ndarray, unfavorable_tau: float = ORACLE_UNFAVORABLE_TAU) -> np.ndarray:
-    """The oracle's tau from a ground-truth favourable raster: 1 on good ground, ``unfavorable_tau`` on bad."""
-    return np.where(favorable, 1.0, unfavorable_tau)
 
 
 def _start_pose(spec: TrialSpec, scenario) -> tuple[float, float, float]:
@@ -136,10 +131,10 @@ def _run(spec: TrialSpec) -> dict:
 
         def costmap() -> Costmap:
             return Costmap.from_tau(global_map.tau(weights=weights), (0.0, 0.0), res, spec.costmap, lethal=walls)
-    else:
-        fav = gt.favorable_raster(res)
-        tau_fixed = oracle_tau(fav) if spec.method == "oracle" else np.ones(fav.shape)
-        costmap = Costmap.from_tau(tau_fixed, (0.0, 0.0), res, spec.costmap, lethal=walls)
+    elif spec.method == "oracle":
+        costmap = oracle_costmap(gt.favorable_raster(res), walls, res, ORACLE_UNFAVORABLE_TAU, spec.costmap)
+    else:   # naive: the planner sees no terrain
+        costmap = Costmap.from_tau(np.ones(walls.shape), (0.0, 0.0), res, spec.costmap, lethal=walls)
 
     session.reset(_start_pose(spec, scenario))
     navigator = Navigator(spec.navigator, scenario.goal, costmap, resolution_m=res)

@@ -60,15 +60,12 @@ def parse_pose(text: str, name: str) -> tuple[float, float, float]:
 
 def oracle_costmap(scenario: Any, resolution_m: float, unfavorable_tau: float = 0.2, config: Any = None):
     """Costmap from a scenario's ground truth: tau 1 favourable, ``unfavorable_tau`` elsewhere, walls lethal."""
-    import numpy as np
-
     from envs.groundtruth import GroundTruth
-    from planning.costmap import Costmap
+    from planning.costmap import oracle_costmap as from_rasters
 
     gt = GroundTruth(scenario)
-    fav = gt.favorable_raster(resolution_m)
-    tau = np.where(fav, 1.0, float(unfavorable_tau))
-    return Costmap.from_tau(tau, (0.0, 0.0), resolution_m, config, lethal=gt.wall_raster(resolution_m)), gt
+    return from_rasters(gt.favorable_raster(resolution_m), gt.wall_raster(resolution_m), resolution_m,
+                        unfavorable_tau, config), gt
 
 
 def make_planner(name: str, costmap: Any, sections: dict, args: argparse.Namespace):
