@@ -41,7 +41,7 @@ def measure_delta_tau(global_map, ground_truth, weights=None, fusion_lambda=None
     """Delta tau of a global map over the scenario, with per-surface means by name."""
     import numpy as np
 
-    from traversability.map_metrics import delta_tau
+    from scripts.experiments.map_metrics import delta_tau
 
     labels = ground_truth.label_raster(global_map.resolution_m)
     tau = global_map.tau(weights=weights, fusion_lambda=fusion_lambda)

@@ -40,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--synthetic", action="store_true", help="write and use a synthetic stream in OUT/data")
     parser.add_argument("--recording", type=Path, default=None,
                         help="one mixed recording (e.g. a `collect` run's shards) split by surface into the "
-                             "layout above (time blocks; see traversability.stream_study.split_recording)")
+                             "layout above (time blocks; see scripts.experiments.stream_study.split_recording)")
     parser.add_argument("--initial-surface", default="floor", help="surface of the initial model (--recording)")
     parser.add_argument("--order", default=None, help="comma list: stream order of the new surfaces (--recording)")
     parser.add_argument("--quick", action="store_true", help="short initial fit (smoke runs)")
@@ -94,8 +94,8 @@ def load_stream_data(data: Path, anchor_fraction: float = 0.2):
 
 
 def _write_synthetic(out: Path, seed: int = 0) -> Path:
+    from scripts.experiments.synthetic_stream import make_study_sets
     from traversability.dataset import ShardWriter
-    from traversability.synthetic_stream import make_study_sets
 
     sets = make_study_sets(seed=seed)
     root = out / "data"
@@ -147,8 +147,8 @@ def _record(args, out: Path) -> Path:
 
 
 def _study_config(args, seeds):
+    from scripts.experiments.stream_study import StreamStudyConfig
     from traversability.indicators import INDICATORS, INFORMATIVE_SIM
-    from traversability.stream_study import StreamStudyConfig
     from traversability.training import TrainConfig
 
     base: dict = {}
@@ -186,26 +186,26 @@ def run(args: argparse.Namespace) -> int:
     torch.set_num_threads(1)
     from dataclasses import asdict
 
-    from scripts.io import save_figure_atomic, write_json_atomic, write_text_atomic
-    from traversability.stream_report import (
+    from scripts.experiments.stream_report import (
         anchor_figure,
         report_markdown,
         target_check,
     )
-    from traversability.stream_study import (
+    from scripts.experiments.stream_study import (
         reorder_stream,
         run_stream_study,
         stream_orders,
         train_initial_model,
     )
+    from scripts.io import save_figure_atomic, write_json_atomic, write_text_atomic
 
     cfg = _study_config(args, seeds)
     out.mkdir(parents=True, exist_ok=True)
     if data is None and not args.synthetic and args.recording is None:
         data = _record(args, out)
     if args.recording is not None:
+        from scripts.experiments.stream_study import split_recording
         from traversability.dataset import load_samples
-        from traversability.stream_study import split_recording
 
         try:
             order = None if args.order is None else [s.strip() for s in args.order.split(",") if s.strip()]

@@ -11,9 +11,7 @@ import pytest
 import torch
 
 from scripts.cli import main
-from scripts.stream import load_stream_data
-from traversability.dataset import SampleSet, ShardWriter
-from traversability.stream_study import (
+from scripts.experiments.stream_study import (
     StreamStudyConfig,
     reorder_stream,
     run_stream_study,
@@ -21,7 +19,9 @@ from traversability.stream_study import (
     stream_orders,
     stream_phases,
 )
-from traversability.synthetic_stream import make_study_sets
+from scripts.experiments.synthetic_stream import make_study_sets
+from scripts.stream import load_stream_data
+from traversability.dataset import SampleSet, ShardWriter
 from traversability.training import TrainConfig
 
 torch.set_num_threads(1)

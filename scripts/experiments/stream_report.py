@@ -12,7 +12,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from traversability.stream_study import PAPER_TABLE_II
+from scripts.experiments.stream_study import PAPER_TABLE_II
 
 _COLOURS = {"clp": "tab:blue", "replay": "tab:orange", "naive": "tab:gray"}
 _LABELS = {"clp": "CL-P", "replay": "Replay", "naive": "Naive"}

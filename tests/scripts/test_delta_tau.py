@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from traversability.map_metrics import NO_LABEL, delta_tau, interior_mask, label_raster
+from scripts.experiments.map_metrics import NO_LABEL, delta_tau, interior_mask, label_raster
 
 
 def _two_surfaces(n=40):
