@@ -10,13 +10,15 @@ pytestmark = pytest.mark.slow
 
 
 def test_paper_sim_plan_time_within_target():
+    from envs.groundtruth import GroundTruth
     from envs.scenario import load_scenario
+    from planning.costmap import oracle_costmap
     from planning.lattice import LatticePlanner
     from planning.primitives import generate_primitives
-    from scripts.plan import oracle_costmap
 
     scenario = load_scenario("paper_sim")
-    costmap, gt = oracle_costmap(scenario, 0.1)
+    gt = GroundTruth(scenario)
+    costmap = oracle_costmap(gt.favorable_raster(0.1), gt.wall_raster(0.1), 0.1)
     planner = LatticePlanner(costmap, generate_primitives(0.1, 0.5, "diff", 16))
     planner.plan(scenario.start, scenario.goal)
     results = [planner.plan(scenario.start, scenario.goal) for _ in range(5)]
