@@ -17,10 +17,11 @@ from typing import Any, Mapping, TypeVar
 T = TypeVar("T")
 
 
-def config_from_dict(cls: type[T], data: Mapping[str, Any] | None) -> T:
-    """Build the dataclass ``cls`` from ``data`` (None: all defaults)."""
+def config_from_dict(cls: type[T], data: Mapping[str, Any] | None, base: T | None = None) -> T:
+    """Build the dataclass ``cls`` from ``data`` (None: all defaults); keys ``data`` leaves out
+    keep their value in ``base`` (default: the class defaults)."""
     if data is None:
-        return cls()
+        return cls() if base is None else base
     if not isinstance(data, Mapping):
         raise ValueError(f"{cls.__name__} expects a mapping, got {type(data).__name__}")
     by_name = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
@@ -32,11 +33,12 @@ def config_from_dict(cls: type[T], data: Mapping[str, Any] | None) -> T:
         f = by_name[key]
         default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
         if dataclasses.is_dataclass(default) and isinstance(value, Mapping):
-            value = config_from_dict(type(default), value)
+            # a nested mapping overrides the field's default, which may differ from its class's
+            value = config_from_dict(type(default), value, base=default)
         elif isinstance(value, list):
             value = tuple(value)
         kwargs[key] = value
-    return cls(**kwargs)
+    return cls(**kwargs) if base is None else dataclasses.replace(base, **kwargs)
 
 
 def config_from_yaml(cls: type[T], path: str | os.PathLike) -> T:

@@ -62,6 +62,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=doc, description=(module.__doc__ or doc).strip(),
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         module.add_arguments(p)
+        if not any(a.dest == "config" for a in p._actions):
+            p.add_argument("--config", metavar="YAML", dest="_config_path", default=None,
+                           help="experiment YAML (the tree of scripts.config, or a run's config.yaml); "
+                                "flags given here override it")
         p.set_defaults(_module=module)
     return parser
 
@@ -74,17 +78,46 @@ def _command_of(argv: Sequence[str]) -> str:
     return ""
 
 
+def _run(parser: argparse.ArgumentParser, command: str, argv: list[str]) -> int:
+    """Parse with ``--config`` applied (see :mod:`scripts.config`), run, and write ``config.yaml``."""
+    from pathlib import Path
+
+    from scripts import config as xc
+
+    sub = parser._subparsers._group_actions[0].choices[command]
+    own_config = any(a.dest == "config" for a in sub._actions)   # plan, stream, train: their own YAML
+    file_tree: dict = {}
+    rest, path = xc.split_config_argv(argv)
+    if path is not None:
+        data = xc.load_yaml(path)
+        if not own_config or xc.is_experiment_file(data):
+            argv, file_tree = rest, data
+            xc.apply_file_args(sub, command, data)
+    args = parser.parse_args(argv)
+    module = args._module
+    explicit = xc.explicit_dests(sub, argv[argv.index(command) + 1:])
+    args.experiment = xc.resolve(args, getattr(module, "CONFIG_BINDINGS", {}), explicit, file_tree)
+    rc = int(module.run(args) or 0)
+    out = getattr(args, "out", None)
+    if rc == 0 and out is not None and Path(out).is_dir():
+        xc.write_run_config(out, command, args, args.experiment)
+    return rc
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser(_command_of(argv))
-    args = parser.parse_args(argv)
+    command = _command_of(argv)
+    parser = build_parser(command)
+    if not command:
+        parser.parse_args(argv)   # --help, or an error naming the missing or unknown command
+        return 2
     try:
-        return int(args._module.run(args) or 0)
+        return _run(parser, command, argv)
     except UserError as exc:
-        print(f"go2trav {args.command}: error: {exc}", file=sys.stderr)
+        print(f"go2trav {command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"go2trav {args.command}: interrupted", file=sys.stderr)
+        print(f"go2trav {command}: interrupted", file=sys.stderr)
         return 130
 
 

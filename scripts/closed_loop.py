@@ -30,36 +30,27 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from common.angles import wrap_angle
-from planning.costmap import Costmap, CostmapConfig, oracle_costmap
-from planning.navigator import Navigator, NavigatorConfig
-from traversability.continual import ContinualConfig
-from traversability.gridmap import GridMapConfig
+from planning.costmap import Costmap, oracle_costmap
+from planning.navigator import Navigator
+from scripts.config import ExperimentConfig
 
 METHODS = ("offline", "clp", "replay", "naive", "oracle")
 LEARNED = ("offline", "clp", "replay")
 ORACLE_UNFAVORABLE_TAU = 0.2
-#: the trials' costmap: unknown cells at half cost, costs inflated by 0.2 m (a Go2's feet)
-TRIAL_COSTMAP = CostmapConfig(unknown_cost=0.5, cost_inflation_m=0.2)
 
 
 @dataclass(frozen=True)
 class TrialSpec:
-    """One trial: which method on which scenario, and every setting of the loop (picklable)."""
+    """One trial: which method, which trial of the sweep, and the experiment tree it runs with (picklable).
 
-    scenario: str                      # built-in name or YAML path
+    From the tree: ``scenario``, ``seed``, ``trials`` (time limit, start jitter, command and
+    path-recording rates), ``navigator``, ``costmap``, ``map`` (whose weights fuse the learned
+    methods' tau) and ``continual`` (clp / replay; variant, mode and seed are set per trial)."""
+
     method: str
     trial: int = 0
-    seed: int = 0
     model_path: str | None = None      # model.pt of a `go2trav train` run (learned methods)
-    max_time_s: float = 180.0
-    start_jitter_m: float = 0.05       # per-trial start perturbation (seeded); 0 = identical starts
-    start_jitter_rad: float = 0.05
-    command_hz: float = 10.0
-    record_path_every_s: float = 0.5
-    navigator: NavigatorConfig = NavigatorConfig()
-    costmap: CostmapConfig = TRIAL_COSTMAP
-    map: GridMapConfig = GridMapConfig()           # its weights fuse the learned methods' tau
-    continual: ContinualConfig = ContinualConfig()  # clp / replay; variant, mode and seed set per trial
+    experiment: ExperimentConfig = ExperimentConfig()
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -67,12 +58,17 @@ class TrialSpec:
         if self.method in LEARNED and not self.model_path:
             raise ValueError(f"method {self.method!r} needs model_path (a model.pt from `go2trav train`)")
 
+    @property
+    def seed(self) -> int:
+        return self.experiment.seed
+
 
 def _start_pose(spec: TrialSpec, scenario) -> tuple[float, float, float]:
     rng = np.random.default_rng([spec.seed, spec.trial])
     x, y, yaw = scenario.start
-    dx, dy = rng.uniform(-1, 1, 2) * spec.start_jitter_m
-    return float(x + dx), float(y + dy), float(yaw + rng.uniform(-1, 1) * spec.start_jitter_rad)
+    tc = spec.experiment.trials
+    dx, dy = rng.uniform(-1, 1, 2) * tc.start_jitter_m
+    return float(x + dx), float(y + dy), float(yaw + rng.uniform(-1, 1) * tc.start_jitter_rad)
 
 
 def _learner(spec: TrialSpec, model):
@@ -83,7 +79,7 @@ def _learner(spec: TrialSpec, model):
     from traversability.continual import ContinualLearner
 
     samples, tr, _va, te = load_training_split(Path(spec.model_path).parent)
-    cfg = replace(spec.continual, variant=spec.method, mode="inline", seed=spec.seed * 1000 + spec.trial)
+    cfg = replace(spec.experiment.continual, variant=spec.method, mode="inline", seed=spec.seed * 1000 + spec.trial)
     return ContinualLearner(model, samples[te].arrays, cfg, offline=samples[tr].arrays)
 
 
@@ -110,18 +106,19 @@ def _run(spec: TrialSpec) -> dict:
     from traversability.pipeline import PipelineConfig, TraversabilityPipeline
     from traversability.regressor import TraversabilityModel
 
-    scenario = load_scenario(spec.scenario)
+    exp = spec.experiment
+    scenario = load_scenario(exp.scenario)
     learned = spec.method in LEARNED
     session = Go2Session(scenario, SessionConfig(camera=CameraConfig() if learned else None))
     gt = session.ground_truth
-    res = spec.map.resolution_m
+    res = exp.map.resolution_m
     walls = gt.wall_raster(res)
-    weights = spec.map.weights
+    weights = exp.map.weights
 
     learner = global_map = None
     model = TraversabilityModel.load(spec.model_path) if learned else None
     # without a model the pipeline only tracks contacts (no camera: no frames, no map)
-    pipeline = TraversabilityPipeline(make_backbone("texture"), model, PipelineConfig(map=spec.map),
+    pipeline = TraversabilityPipeline(make_backbone("texture"), model, PipelineConfig(map=exp.map),
                                       robot_mass_kg=session.robot.total_mass)
     if learned:
         global_map = GlobalTraversabilityMap((0.0, 0.0), scenario.size, res, pipeline.map.config)
@@ -130,19 +127,19 @@ def _run(spec: TrialSpec) -> dict:
             learner = _learner(spec, model)
 
         def costmap() -> Costmap:
-            return Costmap.from_tau(global_map.tau(weights=weights), (0.0, 0.0), res, spec.costmap, lethal=walls)
+            return Costmap.from_tau(global_map.tau(weights=weights), (0.0, 0.0), res, exp.costmap, lethal=walls)
     elif spec.method == "oracle":
-        costmap = oracle_costmap(gt.favorable_raster(res), walls, res, ORACLE_UNFAVORABLE_TAU, spec.costmap)
+        costmap = oracle_costmap(gt.favorable_raster(res), walls, res, ORACLE_UNFAVORABLE_TAU, exp.costmap)
     else:   # naive: the planner sees no terrain
-        costmap = Costmap.from_tau(np.ones(walls.shape), (0.0, 0.0), res, spec.costmap, lethal=walls)
+        costmap = Costmap.from_tau(np.ones(walls.shape), (0.0, 0.0), res, exp.costmap, lethal=walls)
 
     session.reset(_start_pose(spec, scenario))
-    navigator = Navigator(spec.navigator, scenario.goal, costmap, resolution_m=res)
+    navigator = Navigator(exp.navigator, scenario.goal, costmap, resolution_m=res)
     goal = navigator.goal
-    trajectory = TrajectoryCallback(spec.record_path_every_s)
+    trajectory = TrajectoryCallback(exp.trials.record_path_every_s)
     callbacks = [trajectory] + ([ContinualCallback(learner, pipeline, f"trial-{spec.trial}")] if learner else [])
-    stats = drive(session, pipeline, lambda t, x, y, yaw: navigator.command(t, (x, y, yaw)), spec.max_time_s,
-                  stop=lambda _s: navigator.succeeded, command_hz=spec.command_hz, recover_falls=False,
+    stats = drive(session, pipeline, lambda t, x, y, yaw: navigator.command(t, (x, y, yaw)), exp.trials.max_time_s,
+                  stop=lambda _s: navigator.succeeded, command_hz=exp.trials.command_hz, recover_falls=False,
                   callbacks=callbacks, favorable_at=gt.favorable_at)
     reason = "success" if navigator.succeeded else "fall" if stats.falls else "timeout"
     s = session.state

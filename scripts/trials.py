@@ -171,27 +171,36 @@ def _run_all(specs, workers: int, backend: str, on_result):
             on_result(f.result())
 
 
-def run_trials(scenario_arg: str, methods: list[str], n_trials: int, seed: int, model: str | None,
-               out: Path, workers: int = 1, backend: str = "process", max_time_s: float = 180.0,
-               start_jitter: tuple[float, float] = (0.05, 0.05), progress: bool = True,
-               weights: tuple[float, ...] | None = None, lethal_tau: float = 0.05) -> dict:
-    """Run the sweep and write every output; returns the summary."""
-    from dataclasses import replace
+def run_trials(scenario_arg: str | None = None, methods: list[str] | None = None, n_trials: int | None = None,
+               seed: int | None = None, model: str | None = None, out: Path | None = None, workers: int | None = None,
+               backend: str | None = None, max_time_s: float | None = None,
+               start_jitter: tuple[float, float] | None = None, progress: bool = True,
+               weights: tuple[float, ...] | None = None, lethal_tau: float | None = None,
+               experiment=None) -> dict:
+    """Run the sweep and write every output; returns the summary.
 
+    ``experiment`` (a :class:`scripts.config.ExperimentConfig`, default: all defaults) holds every
+    setting; the other arguments, where given, override its keys."""
     from tqdm import tqdm
 
     from envs.scenario import load_scenario
     from envs.terrain import build_world
-    from scripts.closed_loop import TRIAL_COSTMAP, TrialSpec
+    from scripts.closed_loop import LEARNED, TrialSpec
+    from scripts.config import ExperimentConfig, override
     from scripts.io import save_figure_atomic, write_json_atomic, write_text_atomic
-    from traversability.gridmap import GridMapConfig
 
-    scenario = load_scenario(scenario_arg)
-    map_cfg = GridMapConfig() if weights is None else GridMapConfig(weights=tuple(weights))
-    specs = [TrialSpec(scenario_arg, m, k, seed, model if m in ("offline", "clp", "replay") else None,
-                       max_time_s=max_time_s, start_jitter_m=start_jitter[0], start_jitter_rad=start_jitter[1],
-                       map=map_cfg, costmap=replace(TRIAL_COSTMAP, lethal_tau=lethal_tau))
-             for m in methods for k in range(n_trials)]
+    given = {"scenario": scenario_arg, "seed": seed, "trials.methods": methods, "trials.trials": n_trials,
+             "trials.model": model, "trials.workers": workers, "trials.backend": backend,
+             "trials.max_time_s": max_time_s, "map.weights": weights, "costmap.lethal_tau": lethal_tau}
+    if start_jitter is not None:
+        given.update({"trials.start_jitter_m": start_jitter[0], "trials.start_jitter_rad": start_jitter[1]})
+    exp = override(experiment if experiment is not None else ExperimentConfig(),
+                   {k: v for k, v in given.items() if v is not None})
+    tc = exp.trials
+    methods, n_trials, seed, weights = list(tc.methods), tc.trials, exp.seed, exp.map.weights
+    scenario = load_scenario(exp.scenario)
+    specs = [TrialSpec(m, k, tc.model if m in LEARNED else None, exp) for m in methods for k in range(n_trials)]
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     jsonl = out / "trials.jsonl"
     jsonl.write_text("")
@@ -210,12 +219,12 @@ def run_trials(scenario_arg: str, methods: list[str], n_trials: int, seed: int, 
         bar.set_postfix_str(f"{r['method']}#{r['trial']}: {r.get('reason')}")
 
     try:
-        _run_all(specs, workers, backend, on_result)
+        _run_all(specs, tc.workers, tc.backend, on_result)
     finally:
         bar.close()
     results.sort(key=lambda r: (methods.index(r["method"]), r["trial"]))
     summary = {"scenario": scenario.name, "trials_per_method": n_trials, "seed": seed,
-               "weights": list(weights) if weights is not None else None, "lethal_tau": lethal_tau,
+               "weights": list(weights) if weights is not None else None, "lethal_tau": exp.costmap.lethal_tau,
                "methods": summarise(results, methods)}
     write_json_atomic(out / "summary.json", summary)
     write_text_atomic(out / "report.md", report_markdown(summary["methods"], scenario.name, n_trials, weights))
@@ -245,29 +254,51 @@ def _tau_figures(taus: dict, out: Path) -> None:
         save_figure_atomic(fig, out / f"tau_{method}.png")
 
 
+def _methods(text: str) -> tuple[str, ...]:
+    return tuple(m.strip() for m in text.split(",") if m.strip())
+
+
+def _weights(text):
+    from scripts.errors import parse_weights_arg
+
+    return parse_weights_arg(text) if isinstance(text, str) else tuple(text)
+
+
+#: flag dest -> (experiment-tree key(s), converter): `--config` YAML and these flags set the same keys
+CONFIG_BINDINGS = {
+    "scenario": ("scenario", None), "seed": ("seed", None), "methods": ("trials.methods", _methods),
+    "trials": ("trials.trials", None), "model": ("trials.model", None), "workers": ("trials.workers", None),
+    "backend": ("trials.backend", None), "max_time": ("trials.max_time_s", None),
+    "start_jitter": (("trials.start_jitter_m", "trials.start_jitter_rad"), None),
+    "weights": ("map.weights", _weights), "lethal_tau": ("costmap.lethal_tau", None),
+}
+
+
 def run(args: argparse.Namespace) -> int:
     from scripts.closed_loop import LEARNED, METHODS
-    from scripts.errors import UserError, load_scenario_arg, parse_weights_arg
+    from scripts.config import ExperimentConfig, override
+    from scripts.errors import UserError, load_scenario_arg
 
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    exp = getattr(args, "experiment", None) or ExperimentConfig()
+    tc = exp.trials
+    methods = list(tc.methods)
     bad = [m for m in methods if m not in METHODS]
     if bad or not methods:
-        raise UserError(f"--methods {args.methods!r}: unknown {bad}; choose from {list(METHODS)}")
+        raise UserError(f"--methods {','.join(methods)!r}: unknown {bad}; choose from {list(METHODS)}")
     if any(m in LEARNED for m in methods):
-        if not args.model or not Path(args.model).is_file():
-            raise UserError(f"--model {args.model!r} does not exist; methods {sorted(set(methods) & set(LEARNED))} "
+        if not tc.model or not Path(tc.model).is_file():
+            raise UserError(f"--model {tc.model!r} does not exist; methods {sorted(set(methods) & set(LEARNED))} "
                             "need a model.pt from `go2trav train`")
-    if args.trials < 1 or args.workers < 1:
-        raise UserError(f"--trials and --workers must be >= 1, got {args.trials} and {args.workers}")
-    load_scenario_arg(args.scenario)
-    weights = parse_weights_arg(args.weights)
-    model = str(Path(args.model).resolve()) if args.model else None
-    summary = run_trials(args.scenario, methods, args.trials, args.seed, model, Path(args.out), args.workers,
-                         args.backend, args.max_time, tuple(args.start_jitter), weights=weights,
-                         lethal_tau=args.lethal_tau)
+    if tc.trials < 1 or tc.workers < 1:
+        raise UserError(f"--trials and --workers must be >= 1, got {tc.trials} and {tc.workers}")
+    load_scenario_arg(exp.scenario)
+    if tc.model:
+        exp = override(exp, {"trials.model": str(Path(tc.model).resolve())})
+    args.experiment = exp   # what config.yaml records
+    summary = run_trials(out=Path(args.out), experiment=exp)
     for m, s in summary["methods"].items():
         e = s["e_bad_pct"]["mean"]
         print(f"{m:>8s}: success {s['successes']}/{s['trials']}, E_bad "
               f"{'n/a' if e is None else f'{e:.2f} %'}, L {s['path_length_m']['mean']}")
-    print(f"wrote {args.out}/trials.jsonl, summary.json, report.md, paths.png")
+    print(f"wrote {args.out}/trials.jsonl, summary.json, report.md, paths.png, config.yaml")
     return 0
