@@ -7,6 +7,6 @@ through entry-point strings, so nothing heavy (pybullet, torch) is imported here
 from gymnasium.envs.registration import register, registry
 
 if "Go2Terrain-v0" not in registry:
-    register(id="Go2Terrain-v0", entry_point="envs.go2_env:Go2TerrainEnv", max_episode_steps=1800)
+    register(id="Go2Terrain-v0", entry_point="envs.gym.go2_env:Go2TerrainEnv", max_episode_steps=1800)
 if "Go2TerrainMap-v0" not in registry:
-    register(id="Go2TerrainMap-v0", entry_point="envs.wrappers:make_map_env", max_episode_steps=1800)
+    register(id="Go2TerrainMap-v0", entry_point="envs.gym.wrappers:make_map_env", max_episode_steps=1800)

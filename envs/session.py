@@ -6,10 +6,10 @@ tick of the gait controller (``SimConfig.time_step_s * ControllerConfig.control_
 4 ms by default) and returns a :class:`Tick` with the robot state, plus a camera frame when
 one is due (``CameraConfig.rate_hz``, 2 Hz by default; the frame is rendered at the tick's
 state, so its stamp is exact). :func:`proprio_mapping` turns a state into the plain mapping
-that ``traversability.proprio.ProprioSample.from_mapping`` takes, so ``envs`` never
+that ``traversability.contacts.proprio.ProprioSample.from_mapping`` takes, so ``envs`` never
 imports ``traversability``.
 
-Falls are detected by the :class:`~envs.locomotion.Walker` (base height below 0.15 m or
+Falls are detected by the :class:`~envs.go2.locomotion.Walker` (base height below 0.15 m or
 |roll|, |pitch| above 1 rad), counted, and reported in every tick; :meth:`recover` puts
 the robot back on its feet where it fell (an "intervention", which trials count as failure).
 """
@@ -21,12 +21,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from envs.camera import BodyCamera, CameraConfig, CameraFrame
-from envs.locomotion import ControllerConfig, TrotController, Walker
-from envs.robot import Go2Robot, RobotState
-from envs.scenario import Scenario
-from envs.sim import SimConfig, configure
-from envs.terrain import TerrainConfig, World, build_world
+from envs.go2.camera import BodyCamera, CameraConfig, CameraFrame
+from envs.go2.locomotion import ControllerConfig, TrotController, Walker
+from envs.go2.robot import Go2Robot, RobotState
+from envs.world.scenario import Scenario
+from envs.world.sim import SimConfig, configure
+from envs.world.terrain import TerrainConfig, World, build_world
 
 
 @dataclass(frozen=True)

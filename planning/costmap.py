@@ -1,6 +1,6 @@
 """A planning costmap built from traversability layers (tau).
 
-Conventions (the same as ``traversability/footprints.py``): arrays are indexed ``[ix, iy]``
+Conventions (the same as ``traversability/perception/footprints.py``): arrays are indexed ``[ix, iy]``
 with shape ``(nx, ny)``; ``origin_xy`` is the odom position of the lower corner of cell
 (0, 0); cell (ix, iy) spans ``origin + [ix, ix + 1) * resolution_m`` along x and likewise
 along y.

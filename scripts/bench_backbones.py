@@ -25,9 +25,9 @@ TEXTURE_TARGET_MS = 15.0
 
 def _frame() -> np.ndarray:
     """One 288 x 288 body-camera frame of paper_sim looking across the ice border."""
-    from envs.camera import CameraConfig, base_camera_pose, render
-    from envs.scenario import load_scenario
-    from envs.terrain import build_world
+    from envs.go2.camera import CameraConfig, base_camera_pose, render
+    from envs.world.scenario import load_scenario
+    from envs.world.terrain import build_world
 
     with build_world(load_scenario("paper_sim")) as world:
         x, y, yaw = 4.5, 9.0, 0.3
@@ -41,7 +41,7 @@ def _frame() -> np.ndarray:
 def _texture(rgb: np.ndarray, frames: int, repeats: int) -> dict:
     import cv2
 
-    from traversability.features import TextureBackbone
+    from traversability.perception.features import TextureBackbone
 
     cpus = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
     old_threads = cv2.getNumThreads()
@@ -77,7 +77,7 @@ def _dinov3(rgb: np.ndarray, repeats: int, threads: int = 2) -> dict:
         import torch
         from transformers import DINOv3ViTModel
 
-        from traversability.dino import DINOv3Backbone, DINOv3Config, vits16_config
+        from traversability.perception.dino import DINOv3Backbone, DINOv3Config, vits16_config
     except ImportError as exc:
         return {"skipped": f"transformers is not installed ({exc}); pip install go2-traversability[dino]"}
     old = torch.get_num_threads()

@@ -22,7 +22,7 @@ from pathlib import Path
 def _random_model(path: Path) -> Path:
     import numpy as np
 
-    from traversability.regressor import RegressorConfig, TraversabilityModel
+    from traversability.learning.regressor import RegressorConfig, TraversabilityModel
 
     rng = np.random.default_rng(0)
     X = rng.normal(size=(256, 384)).astype(np.float32)

@@ -16,9 +16,9 @@ def _measure(world_name: str, steps: int, repeats: int) -> dict:
     import numpy as np
     import pybullet as p
 
-    from envs.locomotion import TrotController, Walker
-    from envs.robot import Go2Robot
-    from envs.sim import SimConfig, add_flat_ground, configure, connect
+    from envs.go2.locomotion import TrotController, Walker
+    from envs.go2.robot import Go2Robot
+    from envs.world.sim import SimConfig, add_flat_ground, configure, connect
 
     cfg = SimConfig()
     cid = connect(cfg)
@@ -28,8 +28,8 @@ def _measure(world_name: str, steps: int, repeats: int) -> dict:
     if world_name == "flat":
         add_flat_ground(cid, 1.1)
     else:
-        from envs.scenario import load_scenario
-        from envs.terrain import build_world
+        from envs.world.scenario import load_scenario
+        from envs.world.terrain import build_world
         world = build_world(load_scenario(world_name), cid)
         configure(cid, cfg)
         gt = world.ground_truth

@@ -18,12 +18,12 @@ import time
 
 import numpy as np
 
-from traversability.footprints import (
+from traversability.mapping.gridmap import N_PROPS, GridMapConfig, TraversabilityGridMap
+from traversability.perception.footprints import (
     PatchGrid,
     deproject_patch_corners,
     rasterize_quads,
 )
-from traversability.gridmap import N_PROPS, GridMapConfig, TraversabilityGridMap
 
 TARGET_MS = 5.0
 

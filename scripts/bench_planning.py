@@ -15,7 +15,7 @@ import time
 
 
 def bench(args: argparse.Namespace) -> dict:
-    from envs.scenario import load_scenario
+    from envs.world.scenario import load_scenario
     from planning.evaluate import bad_fraction, path_cost_integral
     from planning.lattice import LatticePlanner
     from planning.primitives import generate_primitives

@@ -15,7 +15,7 @@ def bench(args) -> dict:
     import numpy as np
     import torch
 
-    from traversability.regressor import TraversabilityModel
+    from traversability.learning.regressor import TraversabilityModel
 
     n = 50_000 if getattr(args, "quick", False) else 200_000
     repeats = max(1, int(getattr(args, "repeats", 5)))

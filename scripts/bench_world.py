@@ -9,8 +9,8 @@ import time
 def bench(args) -> dict:
     import pybullet as p
 
-    from envs.scenario import load_scenario
-    from envs.terrain import build_world
+    from envs.world.scenario import load_scenario
+    from envs.world.terrain import build_world
 
     scenario = load_scenario(getattr(args, "scenario", None) or "paper_sim")
     repeats = 2 if args.quick else args.repeats

@@ -76,7 +76,7 @@ def _learner(spec: TrialSpec, model):
     from pathlib import Path
 
     from scripts.train import load_training_split
-    from traversability.continual import ContinualLearner
+    from traversability.continual.learner import ContinualLearner
 
     samples, tr, _va, te = load_training_split(Path(spec.model_path).parent)
     cfg = replace(spec.experiment.continual, variant=spec.method, mode="inline", seed=spec.seed * 1000 + spec.trial)
@@ -97,14 +97,14 @@ def run_trial(spec: TrialSpec) -> dict:
 
 
 def _run(spec: TrialSpec) -> dict:
-    from envs.camera import CameraConfig
-    from envs.scenario import load_scenario
+    from envs.go2.camera import CameraConfig
     from envs.session import Go2Session, SessionConfig, yaw_of
+    from envs.world.scenario import load_scenario
     from scripts.rollout import ContinualCallback, TrajectoryCallback, drive
-    from traversability.backbones import make_backbone
-    from traversability.global_map import GlobalTraversabilityMap
+    from traversability.learning.regressor import TraversabilityModel
+    from traversability.mapping.global_map import GlobalTraversabilityMap
+    from traversability.perception.backbones import make_backbone
     from traversability.pipeline import PipelineConfig, TraversabilityPipeline
-    from traversability.regressor import TraversabilityModel
 
     exp = spec.experiment
     scenario = load_scenario(exp.scenario)

@@ -41,12 +41,12 @@ def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "tex
 
     import numpy as np
 
-    from envs.camera import CameraConfig
+    from envs.go2.camera import CameraConfig
     from envs.session import Go2Session, SessionConfig
     from scripts.io import write_json_atomic
     from scripts.rollout import explore
-    from traversability.backbones import make_backbone
-    from traversability.dataset import ShardWriter
+    from traversability.learning.dataset import ShardWriter
+    from traversability.perception.backbones import make_backbone
     from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
     bb = make_backbone(backbone)
@@ -106,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
     if args.views < 1:
         raise UserError(f"--views must be >= 1, got {args.views}")
     if not args.append and out.is_dir():
-        from traversability.dataset import shard_paths
+        from traversability.learning.dataset import shard_paths
         old = len(shard_paths(out))
         if old:
             raise UserError(f"--out {out} already holds {old} shards of an earlier collect; training on the "

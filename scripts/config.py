@@ -1,9 +1,9 @@
 """One experiment configuration tree, loadable from one YAML with ``--config`` on every command.
 
 :class:`ExperimentConfig` composes the frozen configuration dataclasses of the packages
-(``map``: :class:`~traversability.gridmap.GridMapConfig`, ``costmap``:
+(``map``: :class:`~traversability.mapping.gridmap.GridMapConfig`, ``costmap``:
 :class:`~planning.costmap.CostmapConfig`, ``navigator``: :class:`~planning.navigator.NavigatorConfig`,
-``continual``: :class:`~traversability.continual.ContinualConfig`, ``trials``: :class:`TrialsConfig`);
+``continual``: :class:`~traversability.continual.learner.ContinualConfig`, ``trials``: :class:`TrialsConfig`);
 each value has its default in exactly one of them. A YAML file holds any part of the tree
 (nested mappings; keys left out keep their defaults) and, under ``args:``, values of the
 command's own flags by their argparse name.
@@ -30,8 +30,8 @@ from common.config import ConfigMixin, config_to_dict
 from planning.costmap import CostmapConfig
 from planning.navigator import NavigatorConfig
 from scripts.errors import UserError
-from traversability.continual import ContinualConfig
-from traversability.gridmap import GridMapConfig
+from traversability.continual.learner import ContinualConfig
+from traversability.mapping.gridmap import GridMapConfig
 
 #: the trials' costmap: unknown cells at half cost, costs inflated by 0.2 m (a Go2's feet)
 TRIAL_COSTMAP = CostmapConfig(unknown_cost=0.5, cost_inflation_m=0.2)

@@ -8,12 +8,12 @@ class UserError(Exception):
 
 
 def load_scenario_arg(name: str):
-    """:func:`envs.scenario.load_scenario` for a command-line value: a missing, unreadable or
+    """:func:`envs.world.scenario.load_scenario` for a command-line value: a missing, unreadable or
     malformed file becomes a one-line :class:`UserError` naming the key and value.
 
     Imports only the scenario module, so it validates before the simulator is loaded.
     """
-    from envs.scenario import ScenarioError, load_scenario
+    from envs.world.scenario import ScenarioError, load_scenario
 
     try:
         return load_scenario(name)
@@ -22,8 +22,8 @@ def load_scenario_arg(name: str):
 
 
 def parse_weights_arg(text: str) -> tuple[float, ...]:
-    """:func:`traversability.indicators.parse_weights` for ``--weights``, as a :class:`UserError`."""
-    from traversability.indicators import parse_weights
+    """:func:`traversability.contacts.indicators.parse_weights` for ``--weights``, as a :class:`UserError`."""
+    from traversability.contacts.indicators import parse_weights
 
     try:
         return parse_weights(text)

@@ -61,10 +61,10 @@ def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: floa
     """Walk with the pipeline live; returns (global_map, session ground truth, pipeline stats, rollout stats)."""
     from envs.session import Go2Session
     from scripts.rollout import explore
-    from traversability.backbones import make_backbone
-    from traversability.global_map import GlobalTraversabilityMap
+    from traversability.learning.regressor import TraversabilityModel
+    from traversability.mapping.global_map import GlobalTraversabilityMap
+    from traversability.perception.backbones import make_backbone
     from traversability.pipeline import PipelineConfig, TraversabilityPipeline
-    from traversability.regressor import TraversabilityModel
 
     model = TraversabilityModel.load(model_path)
     session = Go2Session(scenario)
@@ -89,13 +89,13 @@ def run(args: argparse.Namespace) -> int:
     model_path = Path(args.model)
     if not model_path.is_file():
         raise UserError(f"--model {args.model!r} does not exist (write one with `go2trav train`)")
-    from traversability.indicators import WEIGHT_PRESETS
+    from traversability.contacts.indicators import WEIGHT_PRESETS
 
     weights = list(parse_weights_arg(args.weights))
     scenario = load_scenario_arg(args.scenario)
 
     from scripts.io import write_json_atomic, write_text_atomic
-    from traversability.map_export import export_nav2, export_pngs
+    from traversability.mapping.map_export import export_nav2, export_pngs
 
     out = Path(args.out)
     global_map, gt, pstats, rstats = build_map(scenario, model_path, args.minutes, args.seed, args.speed,

@@ -60,7 +60,7 @@ def parse_pose(text: str, name: str) -> tuple[float, float, float]:
 
 def oracle_costmap(scenario: Any, resolution_m: float, unfavorable_tau: float = 0.2, config: Any = None):
     """Costmap from a scenario's ground truth: tau 1 favourable, ``unfavorable_tau`` elsewhere, walls lethal."""
-    from envs.groundtruth import GroundTruth
+    from envs.world.groundtruth import GroundTruth
     from planning.costmap import oracle_costmap as from_rasters
 
     gt = GroundTruth(scenario)
@@ -137,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
         cm_cfg = CostmapConfig.from_dict(sections.get("costmap"))
         scenario = gt = None
         if args.scenario:
-            from envs.scenario import load_scenario
+            from envs.world.scenario import load_scenario
             scenario = load_scenario(args.scenario)
         if args.oracle:
             costmap, gt = oracle_costmap(scenario, args.resolution, args.unfavorable_tau, cm_cfg)
@@ -146,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
                 raise UserError(f"--costmap {args.costmap!r}: no such file")
             costmap = Costmap.load_npz(args.costmap, cm_cfg)
             if scenario is not None:
-                from envs.groundtruth import GroundTruth
+                from envs.world.groundtruth import GroundTruth
                 gt = GroundTruth(scenario)
         if args.start:
             start = parse_pose(args.start, "start")

@@ -87,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     from gymnasium.wrappers import RecordEpisodeStatistics
 
     import envs  # noqa: F401  (registers the envs)
-    from envs.go2_env import MAX_EPISODE_STEPS
+    from envs.gym.go2_env import MAX_EPISODE_STEPS
     from scripts.errors import load_scenario_arg
     from scripts.io import write_json_atomic
 

@@ -22,8 +22,8 @@ from typing import Callable, Sequence
 
 from common.exposure import Exposure
 from envs.session import Go2Session, proprio_mapping, yaw_of
+from traversability.contacts.proprio import ProprioSample
 from traversability.pipeline import CausalSample, TraversabilityPipeline
-from traversability.proprio import ProprioSample
 
 
 @dataclass
@@ -199,7 +199,7 @@ def explore(session: Go2Session, pipeline: TraversabilityPipeline, seed: int, mi
 
     from tqdm import tqdm
 
-    from envs.exploration import ExplorationConfig, ExplorationRoute, WaypointFollower
+    from envs.world.exploration import ExplorationConfig, ExplorationRoute, WaypointFollower
 
     route = ExplorationRoute(session.ground_truth, seed, replace(ExplorationConfig(), max_speed_mps=speed_mps),
                              surfaces=surfaces)

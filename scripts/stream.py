@@ -72,7 +72,7 @@ def load_stream_data(data: Path, anchor_fraction: float = 0.2):
     """The four parts of the layout above; test contacts split by their surface meta."""
     import numpy as np
 
-    from traversability.dataset import grouped_split, load_samples
+    from traversability.learning.dataset import grouped_split, load_samples
 
     needed = [p for p in LAYOUT if p != "anchor" or (data / "anchor").is_dir()]
     missing = [p for p in needed if not (data / p).is_dir()]
@@ -95,7 +95,7 @@ def load_stream_data(data: Path, anchor_fraction: float = 0.2):
 
 def _write_synthetic(out: Path, seed: int = 0) -> Path:
     from scripts.experiments.synthetic_stream import make_study_sets
-    from traversability.dataset import ShardWriter
+    from traversability.learning.dataset import ShardWriter
 
     sets = make_study_sets(seed=seed)
     root = out / "data"
@@ -148,8 +148,8 @@ def _record(args, out: Path) -> Path:
 
 def _study_config(args, seeds):
     from scripts.experiments.stream_study import StreamStudyConfig
-    from traversability.indicators import INDICATORS, INFORMATIVE_SIM
-    from traversability.training import TrainConfig
+    from traversability.contacts.indicators import INDICATORS, INFORMATIVE_SIM
+    from traversability.learning.training import TrainConfig
 
     base: dict = {}
     if args.config is not None:
@@ -205,7 +205,7 @@ def run(args: argparse.Namespace) -> int:
         data = _record(args, out)
     if args.recording is not None:
         from scripts.experiments.stream_study import split_recording
-        from traversability.dataset import load_samples
+        from traversability.learning.dataset import load_samples
 
         try:
             order = None if args.order is None else [s.strip() for s in args.order.split(",") if s.strip()]

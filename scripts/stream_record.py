@@ -37,7 +37,7 @@ def _walk(session, pipeline, writer, gt, surface, minutes, seed, sid, speed, pro
 
 
 def _start_on(gt, surface: str, seed: int) -> tuple[float, float, float]:
-    from envs.exploration import ExplorationRoute
+    from envs.world.exploration import ExplorationRoute
 
     x, y = ExplorationRoute(gt, seed, surfaces=(surface,)).next_waypoint()
     return float(x), float(y), 0.0
@@ -90,8 +90,8 @@ def record_stream(scenario, out: Path, initial_surface: str = "floor", order: li
 
     from envs.session import Go2Session
     from scripts.io import write_json_atomic
-    from traversability.backbones import make_backbone
-    from traversability.dataset import ShardWriter, load_samples
+    from traversability.learning.dataset import ShardWriter, load_samples
+    from traversability.perception.backbones import make_backbone
     from traversability.pipeline import TraversabilityPipeline
 
     order = stream_order(scenario, initial_surface, order)

@@ -51,8 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _configs(args):
     import yaml
 
-    from traversability.regressor import RegressorConfig
-    from traversability.training import TrainConfig
+    from traversability.learning.regressor import RegressorConfig
+    from traversability.learning.training import TrainConfig
 
     data = {}
     if args.config:
@@ -74,7 +74,7 @@ def _configs(args):
 
 
 def _markdown(report: dict, domain: str) -> str:
-    from traversability.indicators import INDICATORS, INFORMATIVE_SIM, LABELS
+    from traversability.contacts.indicators import INDICATORS, INFORMATIVE_SIM, LABELS
 
     paper = PAPER_TABLE_I[domain]
     lines = [f"# Offline prediction on the held-out test split (Table I, {domain})", "",
@@ -106,7 +106,7 @@ def _figures(out: Path, prediction, Y, C, curve) -> None:
     import numpy as np
 
     from scripts.io import save_figure_atomic
-    from traversability.indicators import INDICATORS, LABELS
+    from traversability.contacts.indicators import INDICATORS, LABELS
 
     fig, ax = plt.subplots(figsize=(4.5, 4.5))
     ax.plot([0, 100], [0, 100], "k--", lw=1, label="ideal")
@@ -146,7 +146,7 @@ def load_training_split(run_dir):
 
     import numpy as np
 
-    from traversability.dataset import load_samples
+    from traversability.learning.dataset import load_samples
 
     run_dir = Path(run_dir)
     report = json.loads((run_dir / "report.json").read_text())
@@ -158,10 +158,10 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     from scripts.io import write_bytes_atomic, write_json_atomic, write_text_atomic
-    from traversability import metrics
-    from traversability.dataset import grouped_split, load_samples
-    from traversability.regressor import TraversabilityModel
-    from traversability.training import fit
+    from traversability.learning import metrics
+    from traversability.learning.dataset import grouped_split, load_samples
+    from traversability.learning.regressor import TraversabilityModel
+    from traversability.learning.training import fit
 
     torch.set_num_threads(max(1, args.threads))
     reg_cfg, train_cfg = _configs(args)

@@ -183,8 +183,8 @@ def run_trials(scenario_arg: str | None = None, methods: list[str] | None = None
     setting; the other arguments, where given, override its keys."""
     from tqdm import tqdm
 
-    from envs.scenario import load_scenario
-    from envs.terrain import build_world
+    from envs.world.scenario import load_scenario
+    from envs.world.terrain import build_world
     from scripts.closed_loop import LEARNED, TrialSpec
     from scripts.config import ExperimentConfig, override
     from scripts.io import save_figure_atomic, write_json_atomic, write_text_atomic

@@ -98,10 +98,10 @@ class RandomCommands:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from envs.kinematics import FOOT_RADIUS_M
-    from envs.locomotion import ControllerConfig, TrotController, Walker
-    from envs.robot import Go2Robot
-    from envs.sim import SimConfig, add_flat_ground, configure, connect
+    from envs.go2.kinematics import FOOT_RADIUS_M
+    from envs.go2.locomotion import ControllerConfig, TrotController, Walker
+    from envs.go2.robot import Go2Robot
+    from envs.world.sim import SimConfig, add_flat_ground, configure, connect
     from scripts.io import write_json_atomic
 
     if args.duration <= 0 or args.settle < 0:
@@ -125,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
         start = (0.0, 0.0, 0.0)
         world_desc = {"flat_friction": args.friction}
     else:
-        from envs.terrain import build_world
+        from envs.world.terrain import build_world
         from scripts.errors import load_scenario_arg
         scenario = load_scenario_arg(args.scenario or "paper_sim")
         world = build_world(scenario, cid)
@@ -145,8 +145,8 @@ def run(args: argparse.Namespace) -> int:
     walker = Walker(robot, ctrl)
     walker.reset(*start)
     from envs.session import proprio_mapping
-    from traversability.contacts import ContactTracker, summarize_outcomes
-    from traversability.proprio import ProprioSample
+    from traversability.contacts.proprio import ProprioSample
+    from traversability.contacts.tracker import ContactTracker, summarize_outcomes
 
     tracker = ContactTracker(robot_mass_kg=robot.total_mass)   # the five indicators (issue 4)
     outcomes = []

@@ -67,7 +67,7 @@ def overview_view(world, width: int, height: int):
     """RGB image from 2.5 m above and 2 m behind the start, looking toward the goal."""
     import numpy as np
 
-    from envs.camera import CameraConfig, look_at, render
+    from envs.go2.camera import CameraConfig, look_at, render
 
     scn = world.scenario
     sx, sy, _ = scn.start
@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
 
     import cv2
 
-    from envs.terrain import build_world
+    from envs.world.terrain import build_world
     from scripts.io import save_figure_atomic, write_bytes_atomic, write_json_atomic
     out = Path(args.out)
     with build_world(scenario) as world:

@@ -7,7 +7,7 @@ import numpy as np
 
 def tiny_model(dim: int = 384, seed: int = 0):
     """An untrained-but-valid TraversabilityModel (scalers and score reference fitted on noise)."""
-    from traversability.regressor import RegressorConfig, TraversabilityModel
+    from traversability.learning.regressor import RegressorConfig, TraversabilityModel
 
     rng = np.random.default_rng(seed)
     X = rng.normal(size=(200, dim)).astype(np.float32)

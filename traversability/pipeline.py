@@ -12,7 +12,7 @@ It wires, without any simulator import (paper, Fig. 2):
   continual learner.
 
 A frame is anything with ``stamp_s``, ``rgb``, ``depth_m``, ``K`` and ``T_odom_cam``
-(e.g. ``envs.camera.CameraFrame`` or a real robot's message converted to arrays).
+(e.g. ``envs.go2.camera.CameraFrame`` or a real robot's message converted to arrays).
 The deployed model may be swapped at any time with :meth:`set_model` (the continual
 learner does so when a candidate is promoted).
 """
@@ -26,11 +26,11 @@ from typing import Any, Callable, Protocol
 
 import numpy as np
 
-from traversability.association import AssociationConfig, AssociationHistory
-from traversability.contacts import ContactOutcome, ContactTracker, ContactTrackerConfig
-from traversability.footprints import deproject_patch_corners
-from traversability.gridmap import GridMapConfig, TraversabilityGridMap
-from traversability.proprio import ProprioSample
+from traversability.contacts.proprio import ProprioSample
+from traversability.contacts.tracker import ContactOutcome, ContactTracker, ContactTrackerConfig
+from traversability.mapping.gridmap import GridMapConfig, TraversabilityGridMap
+from traversability.perception.association import AssociationConfig, AssociationHistory
+from traversability.perception.footprints import deproject_patch_corners
 
 
 class FrameLike(Protocol):

@@ -4,7 +4,7 @@ One initial model is fitted on the first ("floor") surface only, with a grouped
 train / model-selection split; the anchor set is a separate partition, never used for
 fitting or selection. One recorded stream through the new surfaces, in a fixed order, is
 replayed identically for every method (``clp``, ``replay``, ``naive``) and optimisation
-seed, each run an ``inline`` :class:`~traversability.continual.ContinualLearner` with a
+seed, each run an ``inline`` :class:`~traversability.continual.learner.ContinualLearner` with a
 real checkpoint. Independent test sets per surface are used for reporting only.
 
 Per run (Sec. IV-C):
@@ -29,14 +29,14 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from common.config import ConfigMixin
+from traversability.contacts.indicators import INDICATORS
 
 #: summary fields per method, in report order
-from traversability.continual import VARIANTS, ContinualConfig, ContinualLearner
-from traversability.dataset import SampleSet, grouped_split
-from traversability.indicators import INDICATORS
-from traversability.metrics import standardised_mae
-from traversability.regressor import RegressorConfig, TraversabilityModel
-from traversability.training import TrainConfig, fit
+from traversability.continual.learner import VARIANTS, ContinualConfig, ContinualLearner
+from traversability.learning.dataset import SampleSet, grouped_split
+from traversability.learning.metrics import standardised_mae
+from traversability.learning.regressor import RegressorConfig, TraversabilityModel
+from traversability.learning.training import TrainConfig, fit
 
 SUMMARY_FIELDS: tuple[str, ...] = ("adapt_pct", "lab_pct", "anchor_nll_pct", "final_macro_mae", "promoted",
                                    "gate_rejected", "recent_rejected")

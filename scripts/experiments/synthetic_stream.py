@@ -18,7 +18,7 @@ from typing import Sequence
 
 import numpy as np
 
-from traversability.dataset import FEET, SampleSet
+from traversability.learning.dataset import FEET, SampleSet
 
 #: per-surface indicator means: slip (m), normal GRF (N), traction (-), CoT (-), loading rate (N/s)
 _BASE = {"high": (0.010, 38.0, 0.32, 0.80, 900.0), "low": (0.016, 37.5, 0.27, 0.85, 820.0)}

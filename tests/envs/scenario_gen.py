@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from envs.scenario import TEXTURE_KINDS
+from envs.world.scenario import TEXTURE_KINDS
 
 
 def random_scenario_dict(seed: int) -> dict:

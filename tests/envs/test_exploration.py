@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 from collections import Counter
 
-from envs.exploration import ExplorationRoute, WaypointFollower
-from envs.groundtruth import GroundTruth
-from envs.scenario import load_scenario
+from envs.world.exploration import ExplorationRoute, WaypointFollower
+from envs.world.groundtruth import GroundTruth
+from envs.world.scenario import load_scenario
 
 
 def _drive(gt, seed, steps=6000, dt=0.1):

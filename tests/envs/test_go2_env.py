@@ -13,9 +13,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import envs  # noqa: F401  (registers the envs)
-from envs.camera import CameraConfig
-from envs.go2_env import MAX_EPISODE_STEPS, Go2TerrainEnv
-from envs.scenario import ScenarioError, load_scenario
+from envs.go2.camera import CameraConfig
+from envs.gym.go2_env import MAX_EPISODE_STEPS, Go2TerrainEnv
+from envs.world.scenario import ScenarioError, load_scenario
 
 SMALL_CAM = CameraConfig(width_px=64, height_px=48)
 

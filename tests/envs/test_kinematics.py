@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from envs.kinematics import JOINT_NAMES, LEG_NAMES, Go2Kinematics, nominal_q
+from envs.go2.kinematics import JOINT_NAMES, LEG_NAMES, Go2Kinematics, nominal_q
 
 KIN = Go2Kinematics()
 

@@ -14,13 +14,13 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from envs.gait import LATE, STANCE, SWING, GaitClock, GaitConfig
-from envs.kinematics import nominal_q
-from envs.locomotion import ControllerConfig, TrotController, Walker
-from envs.robot import Go2Robot
-from envs.sim import SimConfig, add_flat_ground, connect
-from envs.stance_qp import StanceQPConfig, solve_stance_forces
-from envs.swing import raibert_landing_xy, swing_point
+from envs.go2.gait import LATE, STANCE, SWING, GaitClock, GaitConfig
+from envs.go2.kinematics import nominal_q
+from envs.go2.locomotion import ControllerConfig, TrotController, Walker
+from envs.go2.robot import Go2Robot
+from envs.go2.stance_qp import StanceQPConfig, solve_stance_forces
+from envs.go2.swing import raibert_landing_xy, swing_point
+from envs.world.sim import SimConfig, add_flat_ground, connect
 
 
 @pytest.fixture
@@ -113,7 +113,7 @@ def test_fall_is_detected_and_reported(flat, caplog):
     quat = p.getQuaternionFromEuler([1.4, 0.0, 0.0])
     com, _ = p.getBasePositionAndOrientation(robot.body_id, physicsClientId=cid)
     p.resetBasePositionAndOrientation(robot.body_id, com, quat, physicsClientId=cid)
-    with caplog.at_level(logging.WARNING, logger="envs.locomotion"):
+    with caplog.at_level(logging.WARNING, logger="envs.go2.locomotion"):
         ok = walker.step(50)
     assert not ok and walker.fallen and walker.falls == 1
     assert "fell" in caplog.text
@@ -299,9 +299,9 @@ def test_low_friction_60_s_without_falling(flat, friction, speed):
 @pytest.mark.slow
 @pytest.mark.parametrize("start, end_x", [((14.8, 10.0, 0.0), 18.5), ((8.0, 16.8, 0.0), 12.3)])
 def test_paper_sim_ramp_and_bump_at_0_4(start, end_x):
-    from envs.scenario import load_scenario
-    from envs.sim import configure
-    from envs.terrain import build_world
+    from envs.world.scenario import load_scenario
+    from envs.world.sim import configure
+    from envs.world.terrain import build_world
     cid = connect(SimConfig())
     try:
         world = build_world(load_scenario("paper_sim"), cid)

@@ -9,7 +9,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from envs.scenario import (
+from envs.world.scenario import (
     ScenarioError,
     builtin_scenarios,
     load_scenario,

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from envs.scenario import load_scenario
 from envs.session import Go2Session, proprio_mapping
+from envs.world.scenario import load_scenario
 
 
 def test_ticks_frames_and_recovery():

@@ -6,10 +6,10 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from envs.groundtruth import GroundTruth
-from envs.scenario import TEXTURE_KINDS, TextureSpec, load_scenario, parse_scenario
-from envs.terrain import build_world
-from envs.textures import make_texture
+from envs.world.groundtruth import GroundTruth
+from envs.world.scenario import TEXTURE_KINDS, TextureSpec, load_scenario, parse_scenario
+from envs.world.terrain import build_world
+from envs.world.textures import make_texture
 from tests.envs.scenario_gen import random_scenario_dict
 
 

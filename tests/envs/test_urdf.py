@@ -8,7 +8,7 @@ import pybullet as p
 import pytest
 import yaml
 
-from envs.kinematics import FOOT_LINK_NAMES, JOINT_NAMES, Go2Kinematics, go2_urdf_path
+from envs.go2.kinematics import FOOT_LINK_NAMES, JOINT_NAMES, Go2Kinematics, go2_urdf_path
 
 FACTS = "/work/shared/reference/go2_facts.yaml"
 

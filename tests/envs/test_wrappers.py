@@ -11,12 +11,12 @@ import torch
 from gymnasium.utils.env_checker import check_env
 
 import envs  # noqa: F401  (registers the envs)
-from envs.go2_env import Go2TerrainEnv
-from envs.wrappers import MAP_CHANNELS, TraversabilityObservation, make_map_env
-from traversability.backbones import make_backbone
-from traversability.gridmap import TraversabilityGridMap
+from envs.gym.go2_env import Go2TerrainEnv
+from envs.gym.wrappers import MAP_CHANNELS, TraversabilityObservation, make_map_env
+from traversability.learning.regressor import TraversabilityModel
+from traversability.mapping.gridmap import TraversabilityGridMap
+from traversability.perception.backbones import make_backbone
 from traversability.pipeline import TraversabilityPipeline
-from traversability.regressor import TraversabilityModel
 
 torch.set_num_threads(1)
 

@@ -10,8 +10,8 @@ pytestmark = pytest.mark.slow
 
 
 def test_paper_sim_plan_time_within_target():
-    from envs.groundtruth import GroundTruth
-    from envs.scenario import load_scenario
+    from envs.world.groundtruth import GroundTruth
+    from envs.world.scenario import load_scenario
     from planning.costmap import oracle_costmap
     from planning.lattice import LatticePlanner
     from planning.primitives import generate_primitives

@@ -12,8 +12,8 @@ import time
 import numpy as np
 
 from scripts.cli import main
-from traversability.dataset import load_samples, shard_paths
-from traversability.map_export import load_nav2
+from traversability.learning.dataset import load_samples, shard_paths
+from traversability.mapping.map_export import load_nav2
 
 
 def test_killing_collect_leaves_every_shard_loadable(tmp_path):

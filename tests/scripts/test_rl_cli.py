@@ -48,7 +48,7 @@ def test_ppo_short_run_on_map_env(tmp_path):
     pytest.importorskip("stable_baselines3")
     import torch
 
-    from traversability.regressor import RegressorConfig, TraversabilityModel
+    from traversability.learning.regressor import RegressorConfig, TraversabilityModel
     torch.set_num_threads(1)
     rng = np.random.default_rng(0)
     X = rng.normal(size=(200, 384)).astype(np.float32)

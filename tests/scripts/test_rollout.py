@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from envs.scenario import load_scenario
 from envs.session import Go2Session
+from envs.world.scenario import load_scenario
 from scripts.rollout import drive
 from tests.helpers import tiny_model
-from traversability.backbones import make_backbone
+from traversability.perception.backbones import make_backbone
 from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
 

@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("yaml")
 
-from envs.scenario import load_scenario  # noqa: E402
+from envs.world.scenario import load_scenario  # noqa: E402
 from scripts import stream, stream_record  # noqa: E402
 from scripts.stream_record import recording_key  # noqa: E402
 

@@ -21,8 +21,8 @@ from scripts.experiments.stream_study import (
 )
 from scripts.experiments.synthetic_stream import make_study_sets
 from scripts.stream import load_stream_data
-from traversability.dataset import SampleSet, ShardWriter
-from traversability.training import TrainConfig
+from traversability.learning.dataset import SampleSet, ShardWriter
+from traversability.learning.training import TrainConfig
 
 torch.set_num_threads(1)
 

@@ -10,9 +10,9 @@ import pytest
 
 from scripts import train as train_cmd
 from scripts.cli import UserError
-from traversability.dataset import ShardWriter
-from traversability.indicators import INDICATORS
-from traversability.regressor import TraversabilityModel
+from traversability.contacts.indicators import INDICATORS
+from traversability.learning.dataset import ShardWriter
+from traversability.learning.regressor import TraversabilityModel
 
 
 def _args(argv):

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from traversability.association import AssociationConfig, AssociationHistory
+from traversability.perception.association import AssociationConfig, AssociationHistory
 
 
 def _square_patches(x0, y0, n=4, size=0.2):

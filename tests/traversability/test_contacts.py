@@ -5,7 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from traversability.contacts import (
+from traversability.contacts.grf import GrfConfig
+from traversability.contacts.indicators import INDICATORS
+from traversability.contacts.proprio import ProprioSample
+from traversability.contacts.tracker import (
     GO2_MASS_KG,
     ContactTracker,
     ContactTrackerConfig,
@@ -13,9 +16,6 @@ from traversability.contacts import (
     outcome_from_stance,
     summarize_outcomes,
 )
-from traversability.grf import GrfConfig
-from traversability.indicators import INDICATORS
-from traversability.proprio import ProprioSample
 
 DT = 0.002
 G = 9.81

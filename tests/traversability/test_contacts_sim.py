@@ -16,8 +16,8 @@ import pytest
 pytest.importorskip("pybullet")
 pytest.importorskip("pinocchio")
 
-from traversability.contacts import ContactTracker  # noqa: E402
-from traversability.proprio import ProprioSample  # noqa: E402
+from traversability.contacts.proprio import ProprioSample  # noqa: E402
+from traversability.contacts.tracker import ContactTracker  # noqa: E402
 
 WALK_S = 4.0
 DT = 0.002
@@ -34,9 +34,9 @@ def to_sample(state) -> ProprioSample:
 def walk():
     import pybullet as p
 
-    from envs.locomotion import TrotController, Walker
-    from envs.robot import Go2Robot
-    from envs.sim import SimConfig, add_flat_ground, connect
+    from envs.go2.locomotion import TrotController, Walker
+    from envs.go2.robot import Go2Robot
+    from envs.world.sim import SimConfig, add_flat_ground, connect
 
     cid = connect(SimConfig(time_step_s=DT))
     try:

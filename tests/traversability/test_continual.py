@@ -15,16 +15,16 @@ import numpy as np
 import pytest
 import torch
 
-from traversability import gate
-from traversability.continual import ContinualConfig, ContinualLearner
-from traversability.regressor import RegressorConfig, TraversabilityModel
-from traversability.replay import (
+from traversability.continual import gate
+from traversability.continual.learner import ContinualConfig, ContinualLearner
+from traversability.continual.replay import (
     DescriptorIndex,
     SlipMemory,
     is_validation,
     partition_key,
 )
-from traversability.training import train_steps
+from traversability.learning.regressor import RegressorConfig, TraversabilityModel
+from traversability.learning.training import train_steps
 
 torch.set_num_threads(1)
 ROOT = Path(__file__).resolve().parents[2]
@@ -62,7 +62,7 @@ def _no_train(cand, X, Y, C, steps, seed):
 def test_partition_is_stable_across_processes():
     keys = [("sess_a", 0.1 * i) for i in range(300)] + [("sess_b", 1234.5678901 + i) for i in range(300)]
     here = [is_validation(s, t) for s, t in keys]
-    code = ("import json,sys; from traversability.replay import is_validation; "
+    code = ("import json,sys; from traversability.continual.replay import is_validation; "
             "keys=json.loads(sys.stdin.read()); print(json.dumps([is_validation(s,t) for s,t in keys]))")
     out = subprocess.run([sys.executable, "-c", code], input=json.dumps(keys), capture_output=True, text=True,
                          env={**os.environ, "PYTHONHASHSEED": "987"}, cwd=ROOT, check=True)
@@ -208,7 +208,7 @@ _CHILD = textwrap.dedent("""
     torch.set_num_threads(1)
     sys.path.insert(0, {tests!r})
     from test_continual import _data, _model, _feed
-    from traversability.continual import ContinualConfig, ContinualLearner
+    from traversability.continual.learner import ContinualConfig, ContinualLearner
     out = {out!r}
     m = _model()
     learner = ContinualLearner(m, _data(50, 9), ContinualConfig(variant="naive"), checkpoint_path=out + "/live.pt")

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from traversability.dataset import (
+from traversability.learning.dataset import (
     SampleSet,
     ShardWriter,
     group_ids,
@@ -81,7 +81,7 @@ def test_killed_writer_leaves_every_shard_loadable(tmp_path):
     script = textwrap.dedent(f"""
         import sys, numpy as np
         sys.path.insert(0, {str(ROOT)!r})
-        from traversability.dataset import ShardWriter
+        from traversability.learning.dataset import ShardWriter
         rng = np.random.default_rng(0)
         w = ShardWriter({str(tmp_path)!r}, shard_size=16)
         i = 0

@@ -10,8 +10,8 @@ torch = pytest.importorskip("torch")
 
 from transformers import DINOv3ViTModel  # noqa: E402
 
-from traversability.backbones import make_backbone  # noqa: E402
-from traversability.dino import (  # noqa: E402
+from traversability.perception.backbones import make_backbone  # noqa: E402
+from traversability.perception.dino import (  # noqa: E402
     ENV_DIR,
     IMAGENET_MEAN,
     BackboneUnavailable,
@@ -19,8 +19,8 @@ from traversability.dino import (  # noqa: E402
     DINOv3Config,
     vits16_config,
 )
-from traversability.features import Backbone  # noqa: E402
-from traversability.footprints import PatchGrid  # noqa: E402
+from traversability.perception.features import Backbone  # noqa: E402
+from traversability.perception.footprints import PatchGrid  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -8,14 +8,14 @@ import cv2
 import numpy as np
 import pytest
 
-from traversability.backbones import make_backbone
-from traversability.features import (
+from traversability.perception.backbones import make_backbone
+from traversability.perception.features import (
     Backbone,
     FeatureGrid,
     TextureBackbone,
     TextureBackboneConfig,
 )
-from traversability.footprints import PatchGrid
+from traversability.perception.footprints import PatchGrid
 
 
 def _image(seed: int = 0, size: tuple[int, int] = (288, 288)) -> np.ndarray:

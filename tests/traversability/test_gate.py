@@ -6,9 +6,9 @@ import math
 
 import pytest
 
-from traversability import gate
-from traversability.continual import ContinualConfig
-from traversability.gate import GateConfig, anchor_limit, decide
+from traversability.continual import gate
+from traversability.continual.gate import GateConfig, anchor_limit, decide
+from traversability.continual.learner import ContinualConfig
 
 CLP = GateConfig()
 REPLAY = GateConfig(use_anchor=False)

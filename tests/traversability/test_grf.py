@@ -7,7 +7,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from traversability.grf import (
+from traversability.contacts.grf import (
     GrfConfig,
     damped_grf_base,
     estimate_grf,
@@ -15,7 +15,7 @@ from traversability.grf import (
     quat_xyzw_to_matrix,
     support_plane_normal,
 )
-from traversability.proprio import JOINT_NAMES, ProprioSample
+from traversability.contacts.proprio import JOINT_NAMES, ProprioSample
 
 # a Go2-like leg Jacobian (m/rad): hip abduction, thigh and calf pitch, leg bent
 J_LEG = np.array([[0.0, -0.19, -0.10],

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from traversability.global_map import GlobalTraversabilityMap
-from traversability.gridmap import (
+from traversability.mapping.global_map import GlobalTraversabilityMap
+from traversability.mapping.gridmap import (
     INDICATORS,
     LAYER_NAMES,
     W_REAL,

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import yaml
 
-from traversability.gridmap import INDICATORS, GridMapConfig, TraversabilityGridMap
-from traversability.map_export import (
+from traversability.mapping.gridmap import INDICATORS, GridMapConfig, TraversabilityGridMap
+from traversability.mapping.map_export import (
     UNKNOWN_TRINARY,
     export_nav2,
     export_pngs,

@@ -7,8 +7,8 @@ import pytest
 import torch
 from scipy import stats
 
-from traversability import metrics
-from traversability.regressor import Prediction, nig_nll
+from traversability.learning import metrics
+from traversability.learning.regressor import Prediction, nig_nll
 
 
 def _prediction(n, rng, nu=1.0, alpha=3.0, beta=2.0, mean=0.0):

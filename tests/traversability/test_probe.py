@@ -24,11 +24,11 @@ import time
 import numpy as np
 import torch
 
-from envs.camera import CameraConfig, base_camera_pose, render
-from envs.scenario import load_scenario
-from envs.terrain import build_world
-from traversability.features import TextureBackbone
-from traversability.footprints import deproject_patch_corners
+from envs.go2.camera import CameraConfig, base_camera_pose, render
+from envs.world.scenario import load_scenario
+from envs.world.terrain import build_world
+from traversability.perception.features import TextureBackbone
+from traversability.perception.footprints import deproject_patch_corners
 
 BASE_HEIGHT_M = 0.30          # base origin above the ground; the camera sits 0.05 m higher
 NEAR_M, FAR_M = 1.0, 4.0      # kept patches: ground point this far ahead (horizontal)

@@ -7,8 +7,8 @@ import pytest
 import torch
 from scipy import stats
 
-from traversability.indicators import INDICATORS
-from traversability.regressor import (
+from traversability.contacts.indicators import INDICATORS
+from traversability.learning.regressor import (
     EvidentialRegressor,
     RegressorConfig,
     TraversabilityModel,

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from traversability.indicators import SIGNS
-from traversability.scoring import ScoreNormalizer
+from traversability.contacts.indicators import SIGNS
+from traversability.learning.scoring import ScoreNormalizer
 
 
 def test_orientation_and_percentiles():

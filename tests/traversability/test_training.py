@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import torch
 
-from traversability import metrics
-from traversability.regressor import TraversabilityModel
-from traversability.training import TrainConfig, fit, train_steps
+from traversability.learning import metrics
+from traversability.learning.regressor import TraversabilityModel
+from traversability.learning.training import TrainConfig, fit, train_steps
 
 torch.set_num_threads(1)
 

@@ -25,7 +25,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from common.atomic import write_bytes_atomic
-from traversability.indicators import N_INDICATORS
+from traversability.contacts.indicators import N_INDICATORS
 
 FEET: tuple[str, ...] = ("FL", "FR", "RL", "RR")
 SHARD_PATTERN = re.compile(r"^shard_(\d{6})\.npz$")

@@ -39,13 +39,13 @@ import numpy as np
 from common.config import ConfigMixin
 
 #: Go2 mass (kg): the sum of the URDF link masses
-from traversability.grf import (
+from traversability.contacts.grf import (
     GrfConfig,
     check_positive,
     estimate_grf,
 )
-from traversability.indicators import INDICATORS
-from traversability.proprio import FOOT_NAMES, ProprioSample
+from traversability.contacts.indicators import INDICATORS
+from traversability.contacts.proprio import FOOT_NAMES, ProprioSample
 
 GO2_MASS_KG = 15.017
 #: tolerance when testing whether a stamp lies in the touchdown window (s)

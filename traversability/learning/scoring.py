@@ -14,7 +14,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from traversability.indicators import SIGNS
+from traversability.contacts.indicators import SIGNS
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Build the PyBullet world of a scenario: few static meshes, one friction per surface.
 
-The ground is the ground-truth grid of :class:`envs.groundtruth.GroundTruth` (0.1 m cells):
+The ground is the ground-truth grid of :class:`envs.world.groundtruth.GroundTruth` (0.1 m cells):
 flat cells of one surface are merged greedily into rectangles (each inside one texture
 tile, so UVs stay in [0, 1]), cells with elevation keep their own two triangles, and every
 vertex takes its height from the shared corner-height grid, so neighbouring surfaces meet
@@ -27,9 +27,9 @@ import cv2
 import numpy as np
 import pybullet as p
 
-from envs.groundtruth import GroundTruth
-from envs.scenario import Scenario
-from envs.textures import make_texture
+from envs.world.groundtruth import GroundTruth
+from envs.world.scenario import Scenario
+from envs.world.textures import make_texture
 
 #: Bullet's per-shape vertex cap is 8192 (B3_MAX_NUM_VERTICES); stay well below it.
 _MAX_QUADS_PER_BODY = 1800

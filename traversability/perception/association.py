@@ -7,7 +7,7 @@ most 5 s old, and (iii) contains a projected patch footprint covering the same 5
 contact-association cell".
 
 Each frame's patch footprints (4 corners deprojected at the patch's median depth, see
-:mod:`traversability.footprints`) are rasterised onto a world-fixed 5 cm lattice in odom;
+:mod:`traversability.perception.footprints`) are rasterised onto a world-fixed 5 cm lattice in odom;
 where several patches of one frame cover a cell, the patch whose footprint centre is
 nearest the cell centre owns it. The history is bounded in time and in frame count.
 A frame stamped after a touchdown is never returned for it, whatever order frames arrive in.
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from traversability.footprints import rasterize_quads
+from traversability.perception.footprints import rasterize_quads
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from common.config import ConfigMixin
-from traversability.regressor import TraversabilityModel, evidential_loss
+from traversability.learning.regressor import TraversabilityModel, evidential_loss
 
 
 @dataclass(frozen=True)
@@ -129,7 +129,7 @@ def fit(model: TraversabilityModel, train_set, val_set, config: TrainConfig | No
         progress: bool = True) -> FitResult:
     """Train with early stopping on validation NLL; restore the best epoch; set score reference.
 
-    ``train_set`` / ``val_set``: a :class:`~traversability.dataset.SampleSet` or a tuple
+    ``train_set`` / ``val_set``: a :class:`~traversability.learning.dataset.SampleSet` or a tuple
     (X, Y, C). The model's scalers must already be fitted on the training split
     (:meth:`TraversabilityModel.from_training_data`).
     """

@@ -32,7 +32,7 @@ from common.atomic import (
     write_bytes_atomic,
     write_text_atomic,
 )
-from traversability.gridmap import INDICATORS, LayeredGrid
+from traversability.mapping.gridmap import INDICATORS, LayeredGrid
 
 UNKNOWN_TRINARY = 205
 UNKNOWN_RAW = 255

@@ -2,7 +2,7 @@
 
 Frames: ``world`` is the PyBullet world (= odom in simulation). PyBullet reports the
 base's centre-of-mass frame; :class:`RobotState` gives the URDF base link origin, which
-is what :mod:`envs.kinematics` and a real robot's state estimator use.
+is what :mod:`envs.go2.kinematics` and a real robot's state estimator use.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from typing import Callable
 import numpy as np
 import pybullet as p
 
-from envs.kinematics import (
+from envs.go2.kinematics import (
     FOOT_LINK_NAMES,
     FOOT_RADIUS_M,
     JOINT_NAMES,

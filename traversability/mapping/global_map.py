@@ -1,6 +1,6 @@
 """Global traversability map for planning (issue 7, item 3).
 
-Accumulates the rolling window of :class:`~traversability.gridmap.TraversabilityGridMap`
+Accumulates the rolling window of :class:`~traversability.mapping.gridmap.TraversabilityGridMap`
 in the scenario's frame: each :meth:`GlobalTraversabilityMap.absorb` copies the window's
 *observed* cells (every layer) into the global grid; cells that have left the window keep
 the last values they had in it. The global grid must sit on the same lattice as the local
@@ -16,7 +16,7 @@ from typing import Sequence
 
 import numpy as np
 
-from traversability.gridmap import (
+from traversability.mapping.gridmap import (
     _COUNT,
     LAYER_NAMES,
     GridMapConfig,

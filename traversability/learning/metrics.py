@@ -14,7 +14,7 @@ from typing import Sequence
 import numpy as np
 from scipy.special import gammaln
 
-from traversability.indicators import INDICATORS
+from traversability.contacts.indicators import INDICATORS
 
 
 def _valid(y: np.ndarray, c: np.ndarray | None) -> np.ndarray:
@@ -56,7 +56,7 @@ def coverage(y: np.ndarray, loc: np.ndarray, scale: np.ndarray, dof: np.ndarray,
 
 def nig_nll_np(y: np.ndarray, gamma: np.ndarray, nu: np.ndarray, alpha: np.ndarray,
                beta: np.ndarray) -> np.ndarray:
-    """NumPy twin of :func:`traversability.regressor.nig_nll` (Amini et al. 2020, Eq. 8)."""
+    """NumPy twin of :func:`traversability.learning.regressor.nig_nll` (Amini et al. 2020, Eq. 8)."""
     omega = 2.0 * beta * (1.0 + nu)
     return (0.5 * np.log(np.pi / nu) + 0.5 * np.log(omega)
             + (alpha + 0.5) * np.log1p(nu * (y - gamma) ** 2 / omega) + gammaln(alpha) - gammaln(alpha + 0.5))

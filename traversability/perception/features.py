@@ -3,7 +3,7 @@
 Paper, Sec. III-A: a frozen DINOv3 ViT-S/16 turns the image, resized to 576 x 576, into a
 36 x 36 grid of 384-d patch tokens. Every backbone here keeps that contract (the
 :class:`Backbone` protocol) and returns a :class:`FeatureGrid`: the descriptors plus the
-:class:`~traversability.footprints.PatchGrid` that says which pixels of the *original*
+:class:`~traversability.perception.footprints.PatchGrid` that says which pixels of the *original*
 image each descriptor covers, so ``footprints.deproject_patch_corners`` can use the camera
 frame's depth and intrinsics unchanged.
 
@@ -14,12 +14,12 @@ Two backbones:
   pattern histograms and colour histograms, each pooled over the patch and over
   neighbourhoods of 3 x 3, 5 x 5 and 7 x 7 patches (an 8 x 8 px patch alone carries little
   texture). 384 dims from a 288 x 288 image; a few milliseconds per frame on one core.
-- :class:`traversability.dino.DINOv3Backbone`: the paper's backbone through ``transformers``
+- :class:`traversability.perception.dino.DINOv3Backbone`: the paper's backbone through ``transformers``
   (install the ``dino`` extra and provide weights; see that module).
 
 Example::
 
-    backbone = make_backbone("texture")   # traversability.backbones
+    backbone = make_backbone("texture")   # traversability.perception.backbones
     out = backbone(frame.rgb)            # out.features: (36, 36, 384) float32
     corners, valid = deproject_patch_corners(frame.depth_m, frame.K, frame.T_odom_cam,
                                              out.patch_grid)
@@ -33,7 +33,7 @@ from typing import Protocol, runtime_checkable
 import cv2
 import numpy as np
 
-from traversability.footprints import PatchGrid
+from traversability.perception.footprints import PatchGrid
 
 
 @dataclass(frozen=True)

@@ -28,8 +28,8 @@ from torch import nn
 
 from common.atomic import write_atomic
 from common.config import ConfigMixin
-from traversability.indicators import INDICATORS, N_INDICATORS
-from traversability.scoring import ScoreNormalizer
+from traversability.contacts.indicators import INDICATORS, N_INDICATORS
+from traversability.learning.scoring import ScoreNormalizer
 
 CHECKPOINT_FORMAT = "go2trav-evidential-regressor"
 CHECKPOINT_VERSION = 1

@@ -38,7 +38,7 @@ GRAVITY_M_S2 = 9.81
 
 def go2_urdf_path() -> str:
     """Absolute path of the project's Go2 URDF (``envs/assets/go2.urdf``)."""
-    return str(Path(__file__).resolve().parent / "assets" / "go2.urdf")
+    return str(Path(__file__).resolve().parents[1] / "assets" / "go2.urdf")
 
 
 def nominal_q() -> np.ndarray:

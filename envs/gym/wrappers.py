@@ -1,7 +1,7 @@
 """Wrappers that put the traversability map into an agent's observation.
 
 :class:`TraversabilityObservation` feeds the camera frames of a
-:class:`envs.go2_env.Go2TerrainEnv` through a
+:class:`envs.gym.go2_env.Go2TerrainEnv` through a
 :class:`traversability.pipeline.TraversabilityPipeline` and adds ``trav_map``, an
 egocentric crop of the pipeline's robot-centred map, to the observation.
 :func:`make_map_env` builds the whole stack and is the entry point of ``Go2TerrainMap-v0``.
@@ -19,10 +19,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from envs.go2_env import Go2TerrainEnv
-from traversability.association import AssociationHistory
-from traversability.gridmap import TraversabilityGridMap, as_weights
-from traversability.indicators import INDICATORS
+from envs.gym.go2_env import Go2TerrainEnv
+from traversability.contacts.indicators import INDICATORS
+from traversability.mapping.gridmap import TraversabilityGridMap, as_weights
+from traversability.perception.association import AssociationHistory
 from traversability.pipeline import TraversabilityPipeline
 
 #: channels of ``trav_map``, in order
@@ -121,8 +121,8 @@ def make_map_env(model_path: str | Path, backbone: str = "texture", map_size: in
     """``Go2TerrainMap-v0``: a :class:`Go2TerrainEnv` (camera on) wrapped with
     :class:`TraversabilityObservation` around a pipeline of ``make_backbone(backbone)`` and
     the model checkpoint at ``model_path``; other keyword arguments go to the env."""
-    from traversability.backbones import make_backbone
-    from traversability.regressor import TraversabilityModel
+    from traversability.learning.regressor import TraversabilityModel
+    from traversability.perception.backbones import make_backbone
 
     path = Path(model_path)
     if not path.is_file():

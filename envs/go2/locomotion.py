@@ -6,12 +6,12 @@ controller through acceleration-limited ramps. Rates (defaults, 2 ms physics):
 * every physics step (500 Hz), the joint law tau = tau_ff + Kq (q_des - q) - Dq dq per
   leg (3 x 3 gains), clamped to the effort limits by :class:`Go2Robot`;
 * every ``control_every`` steps (250 Hz), a control tick: state read, gait clock with
-  early/late touchdown (:mod:`envs.gait`, touchdown estimated from the commanded torques,
+  early/late touchdown (:mod:`envs.go2.gait`, touchdown estimated from the commanded torques,
   never from the simulator's contacts), Raibert landing points and swing curves
-  (:mod:`envs.swing`); swing legs get a Cartesian PD through J^T plus gravity
+  (:mod:`envs.go2.swing`); swing legs get a Cartesian PD through J^T plus gravity
   compensation, held until the next tick as the joint impedance Kq = J^T Kp J;
 * every ``qp_every`` ticks (125 Hz) and whenever the stance set changes, the stance
-  force QP (:mod:`envs.stance_qp`) on height, attitude, velocity and integrated
+  force QP (:mod:`envs.go2.stance_qp`) on height, attitude, velocity and integrated
   position/yaw; stance legs get tau_ff = -J^T R^T f.
 
 Base state is read from the simulator (no estimator). The QP assumes a fixed friction
@@ -28,17 +28,17 @@ import numpy as np
 import pinocchio as pin
 
 from common.angles import wrap_angle
-from envs.gait import LATE, STANCE, GaitClock, GaitConfig
-from envs.kinematics import (
+from envs.go2.gait import LATE, STANCE, GaitClock, GaitConfig
+from envs.go2.kinematics import (
     FOOT_RADIUS_M,
     HIP_OFFSET_X_M,
     LEG_SIGNS,
     go2_urdf_path,
     nominal_q,
 )
-from envs.robot import Go2Robot, RobotState
-from envs.stance_qp import StanceQPConfig, solve_stance_forces
-from envs.swing import raibert_landing_xy, swing_point
+from envs.go2.robot import Go2Robot, RobotState
+from envs.go2.stance_qp import StanceQPConfig, solve_stance_forces
+from envs.go2.swing import raibert_landing_xy, swing_point
 
 log = logging.getLogger(__name__)
 G = 9.81

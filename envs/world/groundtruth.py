@@ -3,7 +3,7 @@
 The world is discretised once on a square grid of ``cell_m`` (0.1 m by default). A cell's
 surface is the one painted at its centre (later patches cover earlier ones); heights live
 on the cell corners, and each cell is split into two triangles along its (i, j)-(i+1, j+1)
-diagonal. The PyBullet terrain (:mod:`envs.terrain`) is built from exactly these cells and
+diagonal. The PyBullet terrain (:mod:`envs.world.terrain`) is built from exactly these cells and
 triangles, so ``surface_at`` and ``height_at`` agree with what the simulator's bodies are,
 not only with the scenario's idealised shapes.
 
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from envs.scenario import Elevation, Scenario
+from envs.world.scenario import Elevation, Scenario
 
 
 def _smoothstep(t: np.ndarray) -> np.ndarray:

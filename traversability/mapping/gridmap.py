@@ -1,7 +1,7 @@
 """Robot-centred traversability grid map (paper Sec. III-E, "Spatial Traversability Mapping").
 
 Per camera frame, every predicted patch footprint (four odom corners) is rasterised into
-the 0.1 m grid with :func:`traversability.footprints.rasterize_quads`. Overlapping patches
+the 0.1 m grid with :func:`traversability.perception.footprints.rasterize_quads`. Overlapping patches
 in one frame are combined by their first and second moments (Eq. paper_spatial_moments)::
 
     mu_bar_c = 1/M_c sum_j mu_j,    v_bar_c = 1/M_c sum_j (v_j + mu_j^2) - mu_bar_c^2
@@ -38,8 +38,8 @@ import numpy as np
 
 from common.atomic import write_bytes_atomic
 from common.config import ConfigMixin
-from traversability.footprints import rasterize_quads
-from traversability.indicators import INDICATORS, W_REAL, W_SIM
+from traversability.contacts.indicators import INDICATORS, W_REAL, W_SIM
+from traversability.perception.footprints import rasterize_quads
 
 N_PROPS = len(INDICATORS)
 

@@ -1,7 +1,7 @@
 """``Go2Terrain-v0``: a Gymnasium environment where the simulated Go2 walks to a goal over
 terrain whose friction it cannot see directly.
 
-The agent commands base velocities; the trot controller of :mod:`envs.locomotion` turns
+The agent commands base velocities; the trot controller of :mod:`envs.go2.locomotion` turns
 them into joint torques inside the step (50 physics steps of 2 ms per env step).
 """
 
@@ -17,11 +17,11 @@ import pybullet as p
 from gymnasium import spaces
 
 from common.exposure import Exposure
-from envs.camera import CameraConfig, CameraFrame, look_at, render
-from envs.kinematics import nominal_q
-from envs.robot import RobotState
-from envs.scenario import Scenario, load_scenario
+from envs.go2.camera import CameraConfig, CameraFrame, look_at, render
+from envs.go2.kinematics import nominal_q
+from envs.go2.robot import RobotState
 from envs.session import Go2Session, SessionConfig, yaw_of
+from envs.world.scenario import Scenario, load_scenario
 
 #: paper's success tolerances (DESIGN.md, trials)
 SUCCESS_POS_M = 0.2
@@ -70,7 +70,7 @@ class Go2TerrainEnv(gym.Env):
 
     The camera renders at ``camera.rate_hz`` (2 Hz); in between, ``rgb``/``depth`` hold the
     latest frame. The frames captured during the last step (and at reset) are in
-    :attr:`last_frames` for wrappers (e.g. :class:`envs.wrappers.TraversabilityObservation`).
+    :attr:`last_frames` for wrappers (e.g. :class:`envs.gym.wrappers.TraversabilityObservation`).
 
     ## Rewards
     ``reward = progress - bad_touchdown + success - fall`` (all terms are in ``info``):
@@ -95,11 +95,11 @@ class Go2TerrainEnv(gym.Env):
 
     ## Arguments
     ``scenario``: a built-in name (``quick``, ``paper_sim``, ``stream``), a YAML path or a
-    :class:`~envs.scenario.Scenario`. ``start_xy_noise_m`` / ``start_yaw_noise_rad``: half
+    :class:`~envs.world.scenario.Scenario`. ``start_xy_noise_m`` / ``start_yaw_noise_rad``: half
     widths of a uniform random start around the scenario's start, drawn from
     ``np_random`` (0: the fixed start). ``capture_frames``: run the body camera without
     putting images into the observation (the map wrapper sets it). ``camera``: the
-    body camera's :class:`~envs.camera.CameraConfig`. ``render_mode="rgb_array"``: a
+    body camera's :class:`~envs.go2.camera.CameraConfig`. ``render_mode="rgb_array"``: a
     third-person chase view, uint8 (240, 320, 3).
     """
 

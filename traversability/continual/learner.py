@@ -3,7 +3,7 @@
 Mechanism (DESIGN.md, "continual", "candidate", "gate"):
 
 1. Each accepted sample goes to recent validation or recent training by a stable hash
-   of (session id, touchdown stamp) (:func:`traversability.replay.is_validation`, 20 %
+   of (session id, touchdown stamp) (:func:`traversability.continual.replay.is_validation`, 20 %
    validation); a descriptor with cosine similarity > 0.995 to one already held (recent
    buffers, the block being trained, the online memory) is rejected as a near-duplicate.
 2. With >= 50 recent-train and >= 10 recent-validation samples an update opportunity
@@ -11,7 +11,7 @@ Mechanism (DESIGN.md, "continual", "candidate", "gate"):
    (Eq. paper_replay_set) from the online memory (<= 1000, slip-stratified), plus
    offline samples when given; a candidate copied from the deployed parameters is
    trained for <= 50 optimiser steps.
-3. The candidate is judged by Eq. (paper_promotion_gate) (:mod:`traversability.gate`)
+3. The candidate is judged by Eq. (paper_promotion_gate) (:mod:`traversability.continual.gate`)
    on J_rec (recent validation block) and J_anc (the anchor, never used for gradients).
    An accepted candidate is written to a staging checkpoint, reloaded, run on a probe
    batch (finite outputs required), renamed over the live checkpoint and swapped in
@@ -40,10 +40,10 @@ from typing import Any, Callable
 import numpy as np
 
 from common.config import ConfigMixin
-from traversability import gate as _gate
-from traversability.regressor import Prediction, TraversabilityModel
-from traversability.replay import DescriptorIndex, SlipMemory, is_validation
-from traversability.training import train_steps
+from traversability.continual import gate as _gate
+from traversability.continual.replay import DescriptorIndex, SlipMemory, is_validation
+from traversability.learning.regressor import Prediction, TraversabilityModel
+from traversability.learning.training import train_steps
 
 VARIANTS: tuple[str, ...] = ("clp", "replay", "naive")
 
@@ -165,7 +165,7 @@ class ContinualLearner:
     ``checkpoint_path``: the live checkpoint; written now (atomically) with the deployed
     model, afterwards replaced only by validated candidates. ``event_log``: JSONL path (appended) or None. ``offline``:
     optional (X, Y, C) replayed beside the online memory. ``trainer`` replaces the default
-    candidate optimiser (:func:`traversability.training.train_steps`), e.g. in tests.
+    candidate optimiser (:func:`traversability.learning.training.train_steps`), e.g. in tests.
     """
 
     def __init__(self, model: TraversabilityModel, anchor, config: ContinualConfig | None = None,

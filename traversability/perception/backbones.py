@@ -1,6 +1,6 @@
 """Backbones by name: the weight-free texture backbone or DINOv3 (the paper's), one factory.
 
-Kept apart from :mod:`traversability.features` and :mod:`traversability.dino` so neither of
+Kept apart from :mod:`traversability.perception.features` and :mod:`traversability.perception.dino` so neither of
 those imports the other (DINOv3 builds on the feature-grid types of ``features``).
 """
 
@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from traversability.dino import DINOv3Backbone, DINOv3Config
-from traversability.features import Backbone, TextureBackbone, TextureBackboneConfig
+from traversability.perception.dino import DINOv3Backbone, DINOv3Config
+from traversability.perception.features import Backbone, TextureBackbone, TextureBackboneConfig
 
 
 def make_backbone(name: str = "texture", **config: Any) -> Backbone:

@@ -25,8 +25,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from traversability.features import FeatureGrid, check_rgb
-from traversability.footprints import PatchGrid
+from traversability.perception.features import FeatureGrid, check_rgb
+from traversability.perception.footprints import PatchGrid
 
 #: environment variable naming the weights folder when the config gives none
 ENV_DIR = "GO2TRAV_DINOV3_DIR"

@@ -19,7 +19,7 @@ import cv2
 import numpy as np
 
 from common.angles import wrap_angle
-from envs.groundtruth import GroundTruth
+from envs.world.groundtruth import GroundTruth
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ import numpy as np
 
 from common.checks import check_positive  # noqa: F401  (re-exported for contacts.py)
 from common.config import ConfigMixin
-from traversability.proprio import ProprioSample, quat_xyzw_to_matrix
+from traversability.contacts.proprio import ProprioSample, quat_xyzw_to_matrix
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from envs.scenario import TEXTURE_KINDS, TextureSpec
+from envs.world.scenario import TEXTURE_KINDS, TextureSpec
 
 #: default base colours (RGB) per kind
 PALETTE: dict[str, tuple[int, int, int]] = {

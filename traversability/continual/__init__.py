@@ -1,0 +1,4 @@
+"""Continual learning with a validation gate (CL-P, Sec. III-E): learner, gate, replay memory.
+
+May import: numpy, torch, common, traversability.contacts and traversability.learning.
+"""
