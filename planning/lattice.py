@@ -26,6 +26,13 @@ and ``analytic_expansion_max_cost``) is tried on the first expansion and then ev
 ``goal_heading_tolerance_bins`` of the goal's; start and goal are snapped to their cells
 and nearest headings, and the returned poses begin with the exact start pose.
 
+The planner is split along SMAC's files: this module is the search (``a_star.cpp``);
+:mod:`planning.node_lattice` the nodes, primitives' sample tables and traversal costs
+(``node_lattice.cpp``); :mod:`planning.analytic_expansion` the analytic expansion
+(``analytic_expansion.cpp``); :mod:`planning.costmap` the footprint collision check
+(``collision_checker.cpp``); :mod:`planning.heuristics` the heuristics; :mod:`planning.primitives`
+the motion primitives.
+
 Building a :class:`LatticePlanner` precomputes the footprint stack for its costmap
 (~40 ms for 300 x 200 cells); build a new one when the map changes.
 
@@ -47,10 +54,12 @@ from typing import Any
 import numpy as np
 
 from common.config import ConfigMixin
+from planning.analytic_expansion import analytic_expansion
 from planning.costmap import Costmap
 from planning.errors import FailureKind, PlanningError
 from planning.heuristics import DistanceHeuristic, obstacle_heuristic
-from planning.primitives import MotionPrimitives, Primitive
+from planning.node_lattice import LatticeGraph, densify
+from planning.primitives import MotionPrimitives
 
 __all__ = ["FailureKind", "LatticeConfig", "LatticePlanner", "PlanResult", "PlanningError", "densify", "path_length"]
 
@@ -120,21 +129,6 @@ class PlanResult:
         return self.status == "found"
 
 
-def densify(prim: Primitive, start_yaw: float, resolution_m: float, spacing_cells: float) -> np.ndarray:
-    """The primitive's relative poses, linearly refined so consecutive poses are <= spacing apart."""
-    pts = np.vstack([[0.0, 0.0, start_yaw], prim.poses])
-    out = []
-    for a, b in zip(pts[:-1], pts[1:]):
-        d = math.hypot(b[0] - a[0], b[1] - a[1]) / resolution_m
-        k = max(1, int(math.ceil(d / spacing_cells - 1e-9)))
-        dyaw = math.atan2(math.sin(b[2] - a[2]), math.cos(b[2] - a[2]))
-        for i in range(1, k + 1):
-            t = i / k
-            out.append((a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * dyaw))
-    out[-1] = tuple(prim.poses[-1])
-    return np.asarray(out)
-
-
 def path_length(poses: np.ndarray) -> float:
     """Planar length of a pose sequence."""
     p = np.asarray(poses)
@@ -148,48 +142,10 @@ class LatticePlanner:
         primitives.check_resolution(costmap.resolution_m)
         self.costmap, self.primitives = costmap, primitives
         self.config = cfg = config or LatticeConfig()
+        self.graph = LatticeGraph(costmap, primitives, cfg)
         self.H = primitives.num_headings
-        res = costmap.resolution_m
-        self._dense = [[densify(p, primitives.heading_angles[h], res, cfg.sample_spacing_cells)
-                        for p in primitives.for_heading(h)]
-                       for h in range(self.H)]
-        self._prims = [primitives.for_heading(h) for h in range(self.H)]
-        reach = max(int(np.max(np.abs(np.floor(d[:, :2] / res + 0.5)))) for ds in self._dense for d in ds)
-        self.pad = pad = reach + 1
-        stack = costmap.footprint_lethal_stack(pad)
-        cpad = np.pad(costmap.cost, pad, constant_values=np.inf)
-        cpad = np.where(np.pad(costmap.lethal, pad, constant_values=True), np.inf, cpad)
-        self._cf = np.where(stack, np.inf, cpad[None]).reshape(-1)
-        nb, nxp, nyp = stack.shape
-        self._nyp, plane = nyp, nxp * nyp
-        self._blocked = stack.all(axis=0)[pad:pad + costmap.shape[0], pad:pad + costmap.shape[1]]
-        self._tables = []
-        a, cp = 1.0 - cfg.retrospective_penalty, cfg.cost_penalty
-        for h in range(self.H):
-            offs, starts = [], []
-            for d in self._dense[h]:
-                o = np.floor(d[:, :2] / res + 0.5).astype(np.int64)
-                b = costmap.footprint_bin(d[:, 2])
-                flat = np.unique(b * plane + o[:, 0] * nyp + o[:, 1])
-                starts.append(sum(len(x) for x in offs))
-                offs.append(flat)
-            prims = self._prims[h]
-            lc = np.array([p.length_m / res for p in prims])
-            rot = np.array([p.kind == "rotate" for p in prims])
-            turn = np.array([p.turn if p.kind in ("turn", "rotate") else 0 for p in prims])
-            fac = {}
-            for parent in (-1, 0, 1):
-                f = np.ones(len(prims))
-                f[turn != 0] = cfg.non_straight_penalty
-                f[(turn != 0) & (parent != 0) & (turn != parent)] += cfg.change_penalty
-                f[np.array([p.kind == "lateral" for p in prims])] = cfg.non_straight_penalty
-                f[rot] = 1.0
-                fac[parent] = f
-            self._tables.append(dict(
-                offs=np.concatenate(offs), starts=np.array(starts, np.int64), lc=lc, rot=rot, fac=fac,
-                a_lc=a * lc, cp_lc=cp * np.where(rot, 1.0, lc), turn=turn.tolist(),  # no 0 * inf
-                dx=[p.end_cell[0] for p in prims], dy=[p.end_cell[1] for p in prims],
-                hj=[p.end_heading for p in prims]))
+        self._blocked = self.graph._blocked
+        self._prims = self.graph._prims
         model = cfg.distance_heuristic
         if model == "auto":
             model = "se2" if primitives.motion_model == "omni" else "dubins"
@@ -212,43 +168,21 @@ class LatticePlanner:
 
     def state_pose(self, ix: int, iy: int, h: int) -> tuple[float, float, float]:
         """Pose of lattice state (ix, iy, heading index)."""
-        x, y = self.costmap.cell_center(ix, iy)
-        return float(x), float(y), float(self.primitives.heading_angles[h])
+        return self.graph.state_pose(ix, iy, h)
 
     def successors(self, ix: int, iy: int, h: int, parent_turn: int = 0) -> list[tuple[int, int, int, float, int, int]]:
         """Valid moves from a state: ``(ix', iy', h', cost_cells, turn, primitive index)``."""
-        t = self._tables[h]
-        base = (ix + self.pad) * self._nyp + (iy + self.pad)
-        m = np.maximum.reduceat(self._cf[t["offs"] + base], t["starts"])
-        c = np.where(t["rot"], self.config.rotation_penalty * (1.0 + self.config.cost_penalty * m),
-                     t["a_lc"] + t["cp_lc"] * m) * t["fac"][parent_turn]
-        out = []
-        for k, ck in enumerate(c.tolist()):
-            if ck != math.inf:
-                out.append((ix + t["dx"][k], iy + t["dy"][k], t["hj"][k], ck, t["turn"][k], k))
-        return out
+        return self.graph.successors(ix, iy, h, parent_turn)
 
     def _analytic(self, pose: tuple[float, float, float], goal: np.ndarray) -> tuple[np.ndarray, float] | None:
-        cfg, cm = self.config, self.costmap
-        length = self._curve.distance(pose, goal)
-        if length > cfg.analytic_expansion_max_length_m:
-            return None
-        pts = self._curve.interpolate(pose, goal, cfg.sample_spacing_cells * cm.resolution_m)
-        if np.any(cm.pose_lethal(pts[:, 0], pts[:, 1], pts[:, 2])):
-            return None
-        n = cm.cost_at(pts[:, 0], pts[:, 1])
-        if np.any(n > cfg.analytic_expansion_max_cost):
-            return None
-        seg = np.hypot(np.diff(np.r_[pose[0], pts[:, 0]]), np.diff(np.r_[pose[1], pts[:, 1]])) / cm.resolution_m
-        cost = float(np.sum(seg * ((1 - cfg.retrospective_penalty) + cfg.cost_penalty * n)))
-        curved = abs(math.atan2(math.sin(goal[2] - pose[2]), math.cos(goal[2] - pose[2]))) > 1e-6
-        return pts, cost * (cfg.non_straight_penalty if curved else 1.0)
+        return analytic_expansion(self._curve, self.costmap, self.config, pose, goal)
 
     # ------------------------------------------------------------------ search
     def plan(self, start_xyyaw: Any, goal_xyyaw: Any) -> PlanResult:
         """Plan from ``start`` to ``goal`` (x, y, yaw in odom); raises :class:`PlanningError` for bad poses."""
         t0 = time.perf_counter()
         cfg, cm, H, res = self.config, self.costmap, self.H, self.costmap.resolution_m
+        successors = self.graph.successors
         start = np.asarray(start_xyyaw, dtype=np.float64).reshape(-1)
         goal = np.asarray(goal_xyyaw, dtype=np.float64).reshape(-1)
         self._check_pose("start", start)
@@ -326,7 +260,7 @@ class LatticePlanner:
                         if shot is not None:
                             return self._finish(t0, start, s, shot[0], gs + shot[1], parent, iterations,
                                                 "analytic expansion to the goal")
-            for jx, jy, jh, c, turn, k in self.successors(ix, iy, h, turn_of[s]):
+            for jx, jy, jh, c, turn, k in successors(ix, iy, h, turn_of[s]):
                 j = (jx * ny + jy) * H + jh
                 if j in closed:
                     continue

@@ -1,0 +1,100 @@
+"""The lattice graph of the state-lattice planner (SMAC's ``node_lattice.cpp``): nodes and their moves.
+
+A node is (cell, heading index); its pose is the cell centre and the heading's angle. The
+primitives of a heading are densified once, and their sample cells precomputed as flat
+offsets into a padded ``(footprint bins, nx, ny)`` cost stack whose lethal entries are
+``inf`` (the footprint check of :meth:`planning.costmap.Costmap.footprint_lethal_stack`,
+SMAC's collision checker), so one numpy gather and one ``maximum.reduceat`` cost all of a
+node's moves. Traversal costs follow SMAC (see :mod:`planning.lattice`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from planning.costmap import Costmap
+from planning.primitives import MotionPrimitives, Primitive
+
+
+def densify(prim: Primitive, start_yaw: float, resolution_m: float, spacing_cells: float) -> np.ndarray:
+    """The primitive's relative poses, linearly refined so consecutive poses are <= spacing apart."""
+    pts = np.vstack([[0.0, 0.0, start_yaw], prim.poses])
+    out = []
+    for a, b in zip(pts[:-1], pts[1:]):
+        d = math.hypot(b[0] - a[0], b[1] - a[1]) / resolution_m
+        k = max(1, int(math.ceil(d / spacing_cells - 1e-9)))
+        dyaw = math.atan2(math.sin(b[2] - a[2]), math.cos(b[2] - a[2]))
+        for i in range(1, k + 1):
+            t = i / k
+            out.append((a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * dyaw))
+    out[-1] = tuple(prim.poses[-1])
+    return np.asarray(out)
+
+
+class LatticeGraph:
+    """Nodes, their poses and their valid moves with SMAC's traversal costs, for one costmap."""
+
+    def __init__(self, costmap: Costmap, primitives: MotionPrimitives, cfg) -> None:
+        self.costmap, self.primitives, self.config = costmap, primitives, cfg
+        self.H = primitives.num_headings
+        res = costmap.resolution_m
+        self._dense = [[densify(p, primitives.heading_angles[h], res, cfg.sample_spacing_cells)
+                        for p in primitives.for_heading(h)]
+                       for h in range(self.H)]
+        self._prims = [primitives.for_heading(h) for h in range(self.H)]
+        reach = max(int(np.max(np.abs(np.floor(d[:, :2] / res + 0.5)))) for ds in self._dense for d in ds)
+        self.pad = pad = reach + 1
+        stack = costmap.footprint_lethal_stack(pad)
+        cpad = np.pad(costmap.cost, pad, constant_values=np.inf)
+        cpad = np.where(np.pad(costmap.lethal, pad, constant_values=True), np.inf, cpad)
+        self._cf = np.where(stack, np.inf, cpad[None]).reshape(-1)
+        nb, nxp, nyp = stack.shape
+        self._nyp, plane = nyp, nxp * nyp
+        self._blocked = stack.all(axis=0)[pad:pad + costmap.shape[0], pad:pad + costmap.shape[1]]
+        self._tables = []
+        a, cp = 1.0 - cfg.retrospective_penalty, cfg.cost_penalty
+        for h in range(self.H):
+            offs, starts = [], []
+            for d in self._dense[h]:
+                o = np.floor(d[:, :2] / res + 0.5).astype(np.int64)
+                b = costmap.footprint_bin(d[:, 2])
+                flat = np.unique(b * plane + o[:, 0] * nyp + o[:, 1])
+                starts.append(sum(len(x) for x in offs))
+                offs.append(flat)
+            prims = self._prims[h]
+            lc = np.array([p.length_m / res for p in prims])
+            rot = np.array([p.kind == "rotate" for p in prims])
+            turn = np.array([p.turn if p.kind in ("turn", "rotate") else 0 for p in prims])
+            fac = {}
+            for parent in (-1, 0, 1):
+                f = np.ones(len(prims))
+                f[turn != 0] = cfg.non_straight_penalty
+                f[(turn != 0) & (parent != 0) & (turn != parent)] += cfg.change_penalty
+                f[np.array([p.kind == "lateral" for p in prims])] = cfg.non_straight_penalty
+                f[rot] = 1.0
+                fac[parent] = f
+            self._tables.append(dict(
+                offs=np.concatenate(offs), starts=np.array(starts, np.int64), lc=lc, rot=rot, fac=fac,
+                a_lc=a * lc, cp_lc=cp * np.where(rot, 1.0, lc), turn=turn.tolist(),  # no 0 * inf
+                dx=[p.end_cell[0] for p in prims], dy=[p.end_cell[1] for p in prims],
+                hj=[p.end_heading for p in prims]))
+
+    def state_pose(self, ix: int, iy: int, h: int) -> tuple[float, float, float]:
+        """Pose of lattice state (ix, iy, heading index)."""
+        x, y = self.costmap.cell_center(ix, iy)
+        return float(x), float(y), float(self.primitives.heading_angles[h])
+
+    def successors(self, ix: int, iy: int, h: int, parent_turn: int = 0) -> list[tuple[int, int, int, float, int, int]]:
+        """Valid moves from a state: ``(ix', iy', h', cost_cells, turn, primitive index)``."""
+        t = self._tables[h]
+        base = (ix + self.pad) * self._nyp + (iy + self.pad)
+        m = np.maximum.reduceat(self._cf[t["offs"] + base], t["starts"])
+        c = np.where(t["rot"], self.config.rotation_penalty * (1.0 + self.config.cost_penalty * m),
+                     t["a_lc"] + t["cp_lc"] * m) * t["fac"][parent_turn]
+        out = []
+        for k, ck in enumerate(c.tolist()):
+            if ck != math.inf:
+                out.append((ix + t["dx"][k], iy + t["dy"][k], t["hj"][k], ck, t["turn"][k], k))
+        return out
