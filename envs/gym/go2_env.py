@@ -16,6 +16,7 @@ import numpy as np
 import pybullet as p
 from gymnasium import spaces
 
+from common.angles import wrap_angle
 from common.exposure import Exposure
 from envs.go2.camera import CameraConfig, CameraFrame, look_at, render
 from envs.go2.kinematics import nominal_q
@@ -31,10 +32,6 @@ MAX_EPISODE_STEPS = 1800
 
 _CHASE = CameraConfig(width_px=320, height_px=240, fov_deg=60.0, near_m=0.05, far_m=30.0)
 _PROPRIO_DIM = 3 + 3 + 3 + 12 + 12
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class Go2TerrainEnv(gym.Env):
@@ -192,7 +189,7 @@ class Go2TerrainEnv(gym.Env):
         gx, gy, gyaw = self.scenario.goal
         c, s = math.cos(yaw), math.sin(yaw)
         dxw, dyw = gx - x, gy - y
-        return c * dxw + s * dyw, -s * dxw + c * dyw, _wrap(gyaw - yaw)
+        return c * dxw + s * dyw, -s * dxw + c * dyw, wrap_angle(gyaw - yaw)
 
     def _capture(self) -> None:
         s = self.session.state
@@ -244,7 +241,7 @@ class Go2TerrainEnv(gym.Env):
         else:
             cx, cy = float(x), float(y)
         dyaw = float(self.np_random.uniform(-self.start_yaw_noise_rad, self.start_yaw_noise_rad))
-        return cx, cy, _wrap(float(yaw) + dyaw)
+        return cx, cy, wrap_angle(float(yaw) + dyaw)
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
