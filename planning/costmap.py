@@ -25,6 +25,7 @@ import numpy as np
 
 from common.checks import check_positive
 from common.config import ConfigMixin
+from common.defaults import LETHAL_TAU
 
 
 @dataclass(frozen=True)
@@ -32,7 +33,7 @@ class CostmapConfig(ConfigMixin):
     """How tau becomes cost, and the footprint checked against lethal cells."""
 
     unknown_cost: float = 0.5          #: normalised cost of unknown (NaN) cells
-    lethal_tau: float = 0.05           #: tau strictly below this is lethal
+    lethal_tau: float = LETHAL_TAU           #: tau strictly below this is lethal
     use_footprint: bool = True         #: False: check the centre cell only (a point robot)
     footprint_length_m: float = 0.70   #: along the base's x axis
     footprint_width_m: float = 0.31    #: along the base's y axis

@@ -23,6 +23,8 @@ import json
 import math
 from pathlib import Path
 
+from common.defaults import LETHAL_TAU
+
 PAPER_NAV = {"offline": {"success": "5/5", "e_bad_pct": 3.13, "path_length_m": 23.75},
              "clp": {"success": "5/5", "e_bad_pct": 2.76, "path_length_m": 24.53}}
 
@@ -44,7 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "numbers. Default slip: in this simulation the traction index is higher on "
                              "slippery ground, so the paper's w_sim (slip + traction) cancels the slip "
                              "contrast and the robot crosses the ice; 'sim' gives the paper's setting")
-    parser.add_argument("--lethal-tau", type=float, default=0.05,
+    parser.add_argument("--lethal-tau", type=float, default=LETHAL_TAU,
                         help="planning: tau below this is lethal (0 disables learned lethal cells)")
     parser.add_argument("--out", required=True, help="output folder")
 

@@ -38,6 +38,7 @@ import numpy as np
 
 from common.atomic import write_bytes_atomic
 from common.config import ConfigMixin
+from common.defaults import MAP_RESOLUTION_M
 from traversability.contacts.indicators import INDICATORS, W_REAL, W_SIM
 from traversability.perception.footprints import rasterize_quads
 
@@ -109,7 +110,7 @@ class GridMapConfig(ConfigMixin):
     """Map geometry, temporal update and fusion defaults (DESIGN.md, Sec. III-E)."""
 
     size_m: float = 15.0
-    resolution_m: float = 0.1
+    resolution_m: float = MAP_RESOLUTION_M
     ema_alpha: float = 0.05
     fusion_lambda: float = 0.15
     weights: tuple[float, ...] = W_SIM
