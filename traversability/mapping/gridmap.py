@@ -38,7 +38,7 @@ import numpy as np
 
 from common.atomic import write_bytes_atomic
 from common.config import ConfigMixin
-from common.defaults import MAP_RESOLUTION_M
+from common.defaults import LETHAL_TAU, MAP_RESOLUTION_M
 from traversability.contacts.indicators import INDICATORS, W_REAL, W_SIM
 from traversability.perception.footprints import rasterize_quads
 
@@ -115,7 +115,7 @@ class GridMapConfig(ConfigMixin):
     fusion_lambda: float = 0.15
     weights: tuple[float, ...] = W_SIM
     #: cells with tau below this are exported as lethal
-    lethal_tau: float = 0.1
+    lethal_tau: float = LETHAL_TAU
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.size_m) and self.size_m > 0):
