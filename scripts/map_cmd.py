@@ -57,12 +57,16 @@ def measure_delta_tau(global_map, ground_truth, weights=None, fusion_lambda=None
 
 
 def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: float = 0.5,
-              progress: bool = True, max_range_m: float | None = None):
-    """Walk with the pipeline live; returns (global_map, session ground truth, pipeline stats, rollout stats)."""
+              progress: bool = True, max_range_m: float | None = None, map_config=None):
+    """Walk with the pipeline live; returns (global_map, session ground truth, pipeline stats, rollout stats).
+
+    ``map_config`` (a :class:`GridMapConfig`, e.g. the experiment tree's ``map``) sets the map's
+    resolution, EMA and fusion defaults; None: the defaults."""
     from envs.session import Go2Session
     from scripts.rollout import explore
     from traversability.learning.regressor import TraversabilityModel
     from traversability.mapping.global_map import GlobalTraversabilityMap
+    from traversability.mapping.gridmap import GridMapConfig
     from traversability.perception.backbones import make_backbone
     from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
@@ -70,7 +74,8 @@ def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: floa
     session = Go2Session(scenario)
     gt = session.ground_truth
     pipeline = TraversabilityPipeline(make_backbone("texture"), model=model, robot_mass_kg=session.robot.total_mass,
-                                      config=PipelineConfig(map_max_range_m=max_range_m))
+                                      config=PipelineConfig(map=map_config or GridMapConfig(),
+                                                            map_max_range_m=max_range_m))
     global_map = GlobalTraversabilityMap((0.0, 0.0), scenario.size, pipeline.map.resolution_m, pipeline.map.config)
     pipeline.on_map_update.append(global_map.absorb)
     session.reset()
@@ -79,6 +84,16 @@ def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: floa
     finally:
         session.close()
     return global_map, gt, pipeline.stats, stats
+
+
+def _weights(text):
+    from scripts.errors import parse_weights_arg
+
+    return parse_weights_arg(text) if isinstance(text, str) else tuple(text)
+
+
+#: flag dest -> (experiment-tree key, converter); the tree's ``map`` (ema_alpha, ...) builds the map
+CONFIG_BINDINGS = {"scenario": ("scenario", None), "weights": ("map.weights", _weights)}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -91,15 +106,17 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--model {args.model!r} does not exist (write one with `go2trav train`)")
     from traversability.contacts.indicators import WEIGHT_PRESETS
 
-    weights = list(parse_weights_arg(args.weights))
-    scenario = load_scenario_arg(args.scenario)
+    exp = getattr(args, "experiment", None)
+    weights = list(exp.map.weights) if exp is not None else list(parse_weights_arg(args.weights))
+    scenario = load_scenario_arg(exp.scenario if exp is not None else args.scenario)
 
     from scripts.io import write_json_atomic, write_text_atomic
     from traversability.mapping.map_export import export_nav2, export_pngs
 
     out = Path(args.out)
     global_map, gt, pstats, rstats = build_map(scenario, model_path, args.minutes, args.seed, args.speed,
-                                               progress=not args.no_progress, max_range_m=args.max_range)
+                                               progress=not args.no_progress, max_range_m=args.max_range,
+                                               map_config=exp.map if exp is not None else None)
     m = measure_delta_tau(global_map, gt, weights, args.fusion_lambda)
     global_map.save_npz(out / "map.npz")
     export_pngs(global_map, out)
