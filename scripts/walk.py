@@ -29,7 +29,7 @@ import math
 import time
 
 from common.angles import wrap_angle
-from scripts.cli import UserError
+from scripts.errors import UserError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
