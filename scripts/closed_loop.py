@@ -26,13 +26,24 @@ import math
 import time
 import traceback
 from dataclasses import asdict, dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
 from common.angles import wrap_angle
+from envs.go2.camera import CameraConfig
+from envs.session import Go2Session, SessionConfig, yaw_of
+from envs.world.scenario import load_scenario
 from planning.costmap import Costmap, oracle_costmap
 from planning.navigator import Navigator
 from scripts.config import ExperimentConfig
+from scripts.rollout import ContinualCallback, TrajectoryCallback, drive
+from scripts.train import load_training_split
+from traversability.continual.learner import ContinualLearner
+from traversability.learning.regressor import TraversabilityModel
+from traversability.mapping.global_map import GlobalTraversabilityMap
+from traversability.perception.backbones import make_backbone
+from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
 METHODS = ("offline", "clp", "replay", "naive", "oracle")
 LEARNED = ("offline", "clp", "replay")
@@ -73,10 +84,6 @@ def _start_pose(spec: TrialSpec, scenario) -> tuple[float, float, float]:
 
 def _learner(spec: TrialSpec, model):
     """Continual learner for clp/replay: anchor = the train run's held-out test split."""
-    from pathlib import Path
-
-    from scripts.train import load_training_split
-    from traversability.continual.learner import ContinualLearner
 
     samples, tr, _va, te = load_training_split(Path(spec.model_path).parent)
     cfg = replace(spec.experiment.continual, variant=spec.method, mode="inline", seed=spec.seed * 1000 + spec.trial)
@@ -97,14 +104,6 @@ def run_trial(spec: TrialSpec) -> dict:
 
 
 def _run(spec: TrialSpec) -> dict:
-    from envs.go2.camera import CameraConfig
-    from envs.session import Go2Session, SessionConfig, yaw_of
-    from envs.world.scenario import load_scenario
-    from scripts.rollout import ContinualCallback, TrajectoryCallback, drive
-    from traversability.learning.regressor import TraversabilityModel
-    from traversability.mapping.global_map import GlobalTraversabilityMap
-    from traversability.perception.backbones import make_backbone
-    from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
     exp = spec.experiment
     scenario = load_scenario(exp.scenario)

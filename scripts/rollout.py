@@ -17,11 +17,14 @@ E_bad, path length and bad-ground time are counted by :class:`common.exposure.Ex
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Sequence
+
+from tqdm import tqdm
 
 from common.exposure import Exposure
 from envs.session import Go2Session, proprio_mapping, yaw_of
+from envs.world.exploration import ExplorationConfig, ExplorationRoute, WaypointFollower
 from traversability.contacts.proprio import ProprioSample
 from traversability.pipeline import CausalSample, TraversabilityPipeline
 
@@ -195,12 +198,6 @@ def explore(session: Go2Session, pipeline: TraversabilityPipeline, seed: int, mi
             desc: str = "explore", progress: bool = True) -> tuple[RolloutStats, int]:
     """Walk a seeded exploration route (every surface, or only ``surfaces``) for ``minutes``
     of sim time with a tqdm bar; returns the rollout stats and the waypoints reached."""
-    from dataclasses import replace
-
-    from tqdm import tqdm
-
-    from envs.world.exploration import ExplorationConfig, ExplorationRoute, WaypointFollower
-
     route = ExplorationRoute(session.ground_truth, seed, replace(ExplorationConfig(), max_speed_mps=speed_mps),
                              surfaces=surfaces)
     follower = WaypointFollower(route)
