@@ -79,3 +79,17 @@ def test_bad_config_file_exits_2_with_one_line(tmp_path, capsys):
     other = tmp_path / "other.yaml"
     other.write_text("command: walk\nargs: {}\n")
     assert main(["trials", "--config", str(other), "--out", str(tmp_path / "y")]) == 2
+
+
+def test_trials_flag_defaults_agree_with_the_tree():
+    """A flag bound to a tree key has the tree's default (the one exception: trials fuse slip by default)."""
+    from scripts.cli import build_parser
+    from scripts.config import resolve
+    from scripts.trials import CONFIG_BINDINGS
+
+    args = build_parser("trials").parse_args(["trials", "--out", "x"])
+    exp = resolve(args, CONFIG_BINDINGS, explicit=set(), file_tree={})
+    default = ExperimentConfig()
+    assert exp.trials == default.trials and exp.costmap == default.costmap
+    assert (exp.scenario, exp.seed) == (default.scenario, default.seed)
+    assert exp.map.weights == (1.0, 0.0, 0.0, 0.0, 0.0) != default.map.weights   # --weights slip
