@@ -127,6 +127,15 @@ class Scenario:
         return math.hypot(self.goal[0] - self.start[0], self.goal[1] - self.start[1])
 
 
+# --------------------------------------------------------------------------- limits
+
+#: largest world extent (either side), metres: checked before any raster is allocated
+MAX_WORLD_EXTENT_M = 100.0
+#: surface friction coefficients must lie in (0, MAX_FRICTION]
+MAX_FRICTION = 5.0
+#: the robot footprint (length, width) in metres that start and goal must fit, at their yaw
+FOOTPRINT_M = (0.70, 0.31)
+
 # --------------------------------------------------------------------------- parsing helpers
 
 _TOP_KEYS = {"name", "size", "default_surface", "surfaces", "patches", "elevation", "walls",
@@ -154,11 +163,22 @@ def _require(d: Mapping[str, Any], key: str, where: str) -> Any:
 
 
 def _number(v: Any, key: str) -> float:
+    if isinstance(v, str) and _is_float_text(v):
+        raise _fail(key, v, "is text, not a number: YAML 1.1 reads an exponent without a dot "
+                            "(1e9) as a string; write it as 1.0e+9")
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise _fail(key, v, "must be a number")
     if not math.isfinite(float(v)):
         raise _fail(key, v, "must be finite")
     return float(v)
+
+
+def _is_float_text(v: str) -> bool:
+    try:
+        float(v)
+    except ValueError:
+        return False
+    return True
 
 
 def _numbers(v: Any, n: int, key: str) -> tuple[float, ...]:
@@ -220,16 +240,16 @@ def _surface(name: str, v: Any, index: int) -> Surface:
     d = _mapping(v, key)
     _warn_unknown(d, {"friction", "favorable", "texture", "static_friction"}, f"{key}.")
     friction = _number(_require(d, "friction", f"{key}."), f"{key}.friction")
-    if friction <= 0:
-        raise _fail(f"{key}.friction", friction, "must be > 0")
+    if not 0 < friction <= MAX_FRICTION:
+        raise _fail(f"{key}.friction", friction, f"must lie in (0, {MAX_FRICTION:g}]")
     fav = _require(d, "favorable", f"{key}.")
     if not isinstance(fav, bool):
         raise _fail(f"{key}.favorable", fav, "must be true or false")
     static = d.get("static_friction")
     if static is not None:
         static = _number(static, f"{key}.static_friction")
-        if static <= 0:
-            raise _fail(f"{key}.static_friction", static, "must be > 0")
+        if not 0 < static <= MAX_FRICTION:
+            raise _fail(f"{key}.static_friction", static, f"must lie in (0, {MAX_FRICTION:g}]")
     return Surface(name=name, friction=friction, favorable=fav,
                    texture=_texture(d.get("texture"), f"{key}.texture", index + 1),
                    static_friction=static)
@@ -291,13 +311,50 @@ def _elevation(v: Any, i: int, size: tuple[float, float]) -> Elevation:
 
 def _pose(v: Any, key: str, size: tuple[float, float], walls: tuple[Wall, ...]) -> tuple[float, float, float]:
     p = _numbers(v, 3, key)
-    if not _inside(p[0], p[1], size):
-        raise _fail(key, v, f"lies outside the world [0, {size[0]}] x [0, {size[1]}]")
-    for j, w in enumerate(walls):
-        x0, y0, x1, y1 = w.rect
-        if x0 <= p[0] <= x1 and y0 <= p[1] <= y1:
-            raise _fail(key, v, f"lies inside walls[{j}]")
+    problem = footprint_problem(p, size, tuple(w.rect for w in walls))
+    if problem:
+        raise _fail(key, v, problem)
     return p  # type: ignore[return-value]
+
+
+def footprint_corners(pose: tuple[float, float, float]) -> list[tuple[float, float]]:
+    """Corners of the robot's :data:`FOOTPRINT_M` rectangle centred at ``pose`` = (x, y, yaw)."""
+    x, y, yaw = pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    hl, hw = FOOTPRINT_M[0] / 2, FOOTPRINT_M[1] / 2
+    return [(x + c * a - s * b, y + s * a + c * b) for a, b in ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))]
+
+
+def _overlaps(poly: list[tuple[float, float]], rect: tuple[float, float, float, float]) -> bool:
+    """Separating-axis test of a convex polygon against an axis-aligned rectangle."""
+    x0, y0, x1, y1 = rect
+    box = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+    axes = [(1.0, 0.0), (0.0, 1.0)]
+    for (ax, ay), (bx, by) in zip(poly, poly[1:] + poly[:1]):
+        axes.append((ay - by, bx - ax))
+    for nx, ny in axes:
+        pa = [nx * px + ny * py for px, py in poly]
+        pb = [nx * px + ny * py for px, py in box]
+        if max(pa) < min(pb) or max(pb) < min(pa):
+            return False
+    return True
+
+
+def footprint_problem(pose: tuple[float, float, float], size: tuple[float, float],
+                      walls: tuple[tuple[float, float, float, float], ...] = ()) -> str | None:
+    """Why the robot's footprint at ``pose`` does not fit the world, or ``None`` when it does.
+
+    The footprint is the :data:`FOOTPRINT_M` rectangle at the pose's yaw; all four corners
+    must lie inside the world and the rectangle must not touch a wall.
+    """
+    corners = footprint_corners(pose)
+    if not all(_inside(cx, cy, size) for cx, cy in corners):
+        return (f"the {FOOTPRINT_M[0]:g} x {FOOTPRINT_M[1]:g} m footprint at this yaw leaves the world "
+                f"[0, {size[0]:g}] x [0, {size[1]:g}]")
+    for j, rect in enumerate(walls):
+        if _overlaps(corners, rect):
+            return f"the {FOOTPRINT_M[0]:g} x {FOOTPRINT_M[1]:g} m footprint at this yaw touches walls[{j}]"
+    return None
 
 
 def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
@@ -308,6 +365,9 @@ def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
     size = _numbers(_require(d, "size", ""), 2, "size")
     if size[0] <= 0 or size[1] <= 0:
         raise _fail("size", list(size), "both extents must be > 0")
+    if max(size) > MAX_WORLD_EXTENT_M:
+        raise _fail("size", list(size), f"an extent exceeds MAX_WORLD_EXTENT_M = {MAX_WORLD_EXTENT_M:g} m "
+                                        "(the ground-truth rasters would not fit in memory)")
     raw_surfaces = _mapping(_require(d, "surfaces", ""), "surfaces")
     if not raw_surfaces:
         raise _fail("surfaces", dict(raw_surfaces), "needs at least one surface")
@@ -359,7 +419,11 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if path.suffix in (".yaml", ".yml") or path.exists():
         if not path.is_file():
             raise ScenarioError(f"scenario file '{s}' does not exist")
-        text = path.read_text()
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise ScenarioError(f"scenario file '{s}' is not UTF-8 text (byte {exc.object[exc.start]:#04x} "
+                                f"at offset {exc.start})") from None
         source = str(path)
     else:
         if s not in builtin_scenarios():

@@ -40,6 +40,7 @@ from typing import Any, Callable
 import numpy as np
 
 from traversability import gate as _gate
+from traversability.atomic import fsync_dir, remove_stale_temporaries
 from traversability.config import ConfigMixin
 from traversability.regressor import Prediction, TraversabilityModel
 from traversability.replay import DescriptorIndex, SlipMemory, is_validation
@@ -157,6 +158,12 @@ def _finite_outputs(model: TraversabilityModel, X: np.ndarray) -> bool:
     return all(bool(np.all(np.isfinite(p))) for p in model.predict_standardised(X))
 
 
+def remove_stale_candidates(checkpoint_path: Path) -> list[Path]:
+    """Delete ``live.pt.candidate`` and the temporaries of ``live.pt`` and of the candidate that a
+    kill between :meth:`ContinualLearner._install`'s two renames leaves behind."""
+    return remove_stale_temporaries(checkpoint_path, ("", ".candidate"))
+
+
 class ContinualLearner:
     """Online learner that serves a deployed model and promotes gated candidates.
 
@@ -183,6 +190,7 @@ class ContinualLearner:
         self._trainer = trainer or self._default_trainer
         self.checkpoint_path = Path(checkpoint_path) if checkpoint_path is not None else None
         if self.checkpoint_path is not None:  # the live checkpoint always holds the deployed model
+            remove_stale_candidates(self.checkpoint_path)
             self._deployed.save(self.checkpoint_path)
         self.event_log = Path(event_log) if event_log is not None else None
         self.memory = SlipMemory(self._dim, self.config.memory_capacity, self.config.slip_bins,
@@ -383,6 +391,7 @@ class ContinualLearner:
             if not _finite_outputs(loaded, probe):
                 raise ValueError("reloaded candidate gives non-finite outputs on the probe batch")
             os.replace(staging, self.checkpoint_path)
+            fsync_dir(self.checkpoint_path.parent)
         except (OSError, ValueError, RuntimeError):
             if staging.exists():
                 staging.unlink()

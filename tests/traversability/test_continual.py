@@ -247,6 +247,61 @@ def test_sigkill_during_checkpoint_write_leaves_previous_checkpoint(tmp_path):
     np.testing.assert_array_equal(resumed.predict(X).mean, prev.predict(X).mean)
 
 
+_CHILD_BETWEEN_RENAMES = textwrap.dedent("""
+    import os, sys, time, numpy as np, torch
+    torch.set_num_threads(1)
+    sys.path.insert(0, {tests!r})
+    from test_continual import _data, _model, _feed
+    from traversability.continual import ContinualConfig, ContinualLearner
+    out = {out!r}
+    learner = ContinualLearner(_model(), _data(50, 9), ContinualConfig(variant="naive"), checkpoint_path=out + "/live.pt")
+    learner.deployed.save(out + "/initial_copy.pt")
+    real_replace = os.replace
+    def paused_replace(src, dst):
+        if str(src).endswith(".candidate"):      # the second rename: staging -> live
+            open(out + "/between", "w").close()
+            time.sleep(120)
+        real_replace(src, dst)
+    os.replace = paused_replace
+    _feed(learner, *_data(120, seed=2))
+""")
+
+
+def test_sigkill_between_the_two_renames_then_resume_cleans_up(tmp_path):
+    """Killed after the candidate was staged (rename 1) and before it replaced live.pt (rename 2):
+    live.pt is still the previous model, and resume deletes the staged candidate."""
+    script = _CHILD_BETWEEN_RENAMES.format(tests=str(Path(__file__).parent), out=str(tmp_path))
+    proc = subprocess.Popen([sys.executable, "-c", script], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 90
+        while not (tmp_path / "between").exists():
+            assert proc.poll() is None, proc.stderr.read().decode()
+            assert time.monotonic() < deadline, "the child never reached the second rename"
+            time.sleep(0.05)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
+            proc.wait(10)
+    assert proc.returncode == -signal.SIGKILL
+    assert (tmp_path / "live.pt.candidate").is_file()             # staged, never swapped in
+    prev = TraversabilityModel.load(tmp_path / "initial_copy.pt")
+    resumed = ContinualLearner.resume(tmp_path / "live.pt", _data(50, 9), ContinualConfig(variant="naive"))
+    assert not list(tmp_path.glob("live.pt.candidate*")) and not list(tmp_path.glob(".live.pt*.tmp"))
+    X = _data(10, 3)[0]
+    np.testing.assert_array_equal(resumed.predict(X).mean, prev.predict(X).mean)
+
+
+def test_start_removes_stale_candidate_temporaries(tmp_path):
+    (tmp_path / "live.pt.candidate").write_bytes(b"half")
+    (tmp_path / ".live.pt.candidate.abc123.tmp").write_bytes(b"half")
+    (tmp_path / ".live.pt.xyz.tmp").write_bytes(b"half")
+    (tmp_path / "other.pt.candidate").write_bytes(b"kept")
+    ContinualLearner(_model(), _data(50, 9), ContinualConfig(variant="naive"), checkpoint_path=tmp_path / "live.pt")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["live.pt", "other.pt.candidate"]
+
+
 # ---- reproducibility and threads --------------------------------------------------------------
 def _logged_run(path, seed, mode="inline"):
     learner = ContinualLearner(_model(), _data(60, 9), ContinualConfig(variant="clp", seed=seed, mode=mode),
