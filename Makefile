@@ -25,7 +25,7 @@ $(VENV)/.test: pyproject.toml $(VENV)/.torch
 	touch $@ $(VENV)/.core
 
 demo: $(VENV)/.core
-	$(VENV)/bin/go2trav reproduce --quick --out $(DEMO_OUT)
+	$(VENV)/bin/go2trav reproduce --quick --overwrite --out $(DEMO_OUT)
 
 test: $(VENV)/.test
 	$(PY) -m pytest -q

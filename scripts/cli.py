@@ -17,6 +17,7 @@ import importlib
 import sys
 from typing import Sequence
 
+from scripts import argcheck
 from scripts.errors import UserError  # re-exported for subcommands
 
 #: subcommand name -> module implementing it
@@ -38,7 +39,7 @@ __all__ = ["COMMANDS", "UserError", "build_parser", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = argcheck.CliParser(
         prog="go2trav",
         description="Experience-driven traversability for a simulated Unitree Go2.",
     )
@@ -47,16 +48,33 @@ def build_parser() -> argparse.ArgumentParser:
         module = importlib.import_module(module_name)
         doc = (module.__doc__ or name).strip().splitlines()[0]
         p = sub.add_parser(name, help=doc, description=(module.__doc__ or doc).strip(),
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
+                           formatter_class=argcheck.HelpFormatter)
         module.add_arguments(p)
-        p.set_defaults(_module=module)
+        argcheck.add_common_arguments(name, p)
+        p.set_defaults(_module=module, _parser=p)
     return parser
+
+
+def command_list(parser: argparse.ArgumentParser) -> str:
+    """``go2trav`` alone: usage and one line per command."""
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    width = max(len(n) for n in sub.choices)
+    lines = [f"usage: go2trav COMMAND [options]   (go2trav COMMAND --help for its flags and defaults)", "",
+             "commands:"]
+    lines += [f"  {a.dest:<{width}}  {a.help}" for a in sub._choices_actions]
+    return "\n".join(lines) + "\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv:
+        sys.stdout.write(command_list(parser))
+        return 0
     args = parser.parse_args(argv)
     try:
+        argcheck.check(args.command, args, args._parser)
+        argcheck.prepare_out(args.command, args)
         return int(args._module.run(args) or 0)
     except UserError as exc:
         print(f"go2trav {args.command}: error: {exc}", file=sys.stderr)

@@ -28,6 +28,8 @@ import time
 import traceback
 from dataclasses import asdict, dataclass
 
+from planning.costmap import NAVIGATION_COST_INFLATION_M, CostmapConfig
+
 import numpy as np
 
 METHODS = ("offline", "clp", "replay", "naive", "oracle")
@@ -48,14 +50,14 @@ class TrialSpec:
     replan_hz: float = 1.0
     command_hz: float = 10.0
     unknown_cost: float = 0.5
-    cost_inflation_m: float = 0.2
+    cost_inflation_m: float = NAVIGATION_COST_INFLATION_M
     goal_tol_m: float = 0.2
     goal_tol_rad: float = 0.25
     final_rotate_m: float = 0.15       # within this of the goal, only turn in place to its heading
     switch_margin: float = 0.1         # a replan replaces a valid path only if >= 10 % cheaper
     record_path_every_s: float = 0.5
     weights: tuple[float, ...] | None = None   # fusion weights w_p (None: the map's default, w_sim)
-    lethal_tau: float = 0.05                   # planning: tau below this is lethal
+    lethal_tau: float = CostmapConfig.lethal_tau   # planning: tau below this is lethal
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:

@@ -18,12 +18,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from scripts.argcheck import DEFAULT_SCENARIO
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", default="paper_sim", help="built-in name or scenario YAML path")
+    parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="built-in name or scenario YAML path")
     parser.add_argument("--minutes", type=float, required=True, help="simulated walking time, minutes")
     parser.add_argument("--seed", type=int, default=0, help="seed of the exploration route")
-    parser.add_argument("--backbone", default="texture", choices=("texture", "dinov3"))
+    parser.add_argument("--backbone", default="texture", choices=("texture", "dinov3"),
+                        help="frozen image backbone of the descriptors (dinov3 needs the dino extra)")
     parser.add_argument("--speed", type=float, default=0.5, help="walking speed on the route, m/s")
     parser.add_argument("--views", type=int, default=1,
                         help="pre-touchdown views per contact (1 = the paper's most recent frame)")
@@ -31,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="output folder (shards + summary.json)")
     parser.add_argument("--append", action="store_true",
                         help="add shards to a folder that already holds some (default: refuse)")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
 
 def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "texture", speed: float = 0.5,
@@ -91,9 +94,60 @@ def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "tex
         "seed": seed,
         "views": views,
     }
-    write_json_atomic(out / "summary.json", summary)
+    write_json_atomic(out / "summary.json", folder_summary(out, summary))
     session.close()
     return summary
+
+
+def _sessions_in(out: Path) -> dict:
+    """session id -> {"samples", "per_surface"} of the shards already in ``out`` (empty when none)."""
+    from collections import Counter
+
+    from traversability.dataset import load_samples, shard_paths
+
+    if not out.is_dir() or not shard_paths(out):
+        return {}
+    s = load_samples(out)
+    found: dict = {}
+    for sid in sorted(set(s.session_id.tolist())):
+        mine = s.session_id == sid
+        found[sid] = {"samples": int(mine.sum()), "per_surface": dict(Counter(s.surface[mine].tolist()))}
+    return found
+
+
+def append_session_id(base: str, taken) -> str:
+    """``base``, or ``base-2``, ``base-3``, ... : the first not in ``taken`` (a rerun after a kill
+    must not collide with its earlier samples on (session, stamp, foot))."""
+    sid, k = base, 2
+    while sid in taken:
+        sid, k = f"{base}-{k}", k + 1
+    return sid
+
+
+def folder_summary(out: Path, this_session: dict) -> dict:
+    """``this_session``'s summary with ``samples`` and ``per_surface`` counted over every shard of
+    the folder, and ``sessions``: one entry per session id (earlier runs' statistics are kept
+    from the previous summary.json when it has them)."""
+    import json
+
+    previous = {}
+    try:
+        for e in json.loads((out / "summary.json").read_text()).get("sessions", []):
+            previous[e["session_id"]] = e
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        pass
+    sessions = []
+    per_surface: dict = {}
+    total = 0
+    for sid, counts in _sessions_in(out).items():
+        base = {k: v for k, v in this_session.items() if k != "sessions"} if sid == this_session["session_id"] \
+            else previous.get(sid, {})
+        sessions.append({**base, "session_id": sid, **counts})
+        total += counts["samples"]
+        for n, v in counts["per_surface"].items():
+            per_surface[n] = per_surface.get(n, 0) + v
+    return {**this_session, "samples": total, "per_surface": {**this_session["per_surface"], **per_surface},
+            "samples_this_session": this_session["samples"], "sessions": sessions}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -111,7 +165,17 @@ def run(args: argparse.Namespace) -> int:
         if old:
             raise UserError(f"--out {out} already holds {old} shards of an earlier collect; training on the "
                             f"folder would mix both runs. Choose a new folder, or pass --append")
-    s = collect(scenario, args.minutes, args.seed, out, args.backbone, args.speed, args.session_id,
+    session_id = args.session_id
+    if args.append:
+        try:
+            taken = _sessions_in(out)
+        except (FileNotFoundError, ValueError) as exc:
+            raise UserError(f"--append {out}: {exc}") from None
+        if session_id is not None and session_id in taken:
+            raise UserError(f"--session-id {session_id!r} already names {taken[session_id]['samples']} samples in "
+                            f"--out {out}; --append needs a new session id")
+        session_id = append_session_id(session_id or f"{scenario.name}-collect-{args.seed}", taken)
+    s = collect(scenario, args.minutes, args.seed, out, args.backbone, args.speed, session_id,
                 progress=not args.no_progress, views=args.views)
     print(f"collected {s['samples']} samples ({s['rejected']} contacts rejected, {s['unassociated']} unassociated) "
           f"in {s['sim_s']:.0f} sim s / {s['wall_s']:.0f} wall s (x{s['rtf']:.2f}); wrote {out}")

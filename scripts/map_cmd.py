@@ -19,11 +19,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from scripts.argcheck import DEFAULT_SCENARIO
+
 PAPER_DELTA_TAU_SIM = 0.2991
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", default="paper_sim", help="built-in name or scenario YAML path")
+    parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="built-in name or scenario YAML path")
     parser.add_argument("--model", required=True, help="model.pt written by `go2trav train`")
     parser.add_argument("--minutes", type=float, required=True, help="simulated walking time, minutes")
     parser.add_argument("--seed", type=int, default=1, help="seed of the exploration route")
@@ -34,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-range", type=float, default=None,
                         help="map only patches within this distance of the camera, m (default: all)")
     parser.add_argument("--out", required=True, help="output folder")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
 
 def measure_delta_tau(global_map, ground_truth, weights=None, fusion_lambda=None) -> dict:

@@ -22,6 +22,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from scripts.argcheck import DEFAULT_SCENARIO
 from scripts.errors import UserError
 
 PLANNER_NAMES = ("lattice", "bitstar", "rrtstar", "aorrtc")
@@ -29,19 +30,30 @@ PLANNER_NAMES = ("lattice", "bitstar", "rrtstar", "aorrtc")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     src = parser.add_argument_group("costmap source")
-    src.add_argument("--scenario", help="built-in scenario name or YAML path")
+    src.add_argument("--scenario", help=f"built-in scenario name or YAML path (--oracle: {DEFAULT_SCENARIO} when not given)")
     src.add_argument("--oracle", action="store_true", help="costmap from the scenario's ground truth")
     src.add_argument("--costmap", help="npz file with tau, origin_xy, resolution_m (and optional lethal)")
     src.add_argument("--resolution", type=float, default=0.1, help="oracle costmap cell size (m)")
     src.add_argument("--unfavorable-tau", type=float, default=0.2, help="oracle tau of unfavourable ground")
     parser.add_argument("--start", help="x,y,yaw (default: the scenario's start)")
     parser.add_argument("--goal", help="x,y,yaw (default: the scenario's goal)")
-    parser.add_argument("--planner", choices=PLANNER_NAMES, default="lattice")
+    parser.add_argument("--planner", choices=PLANNER_NAMES, default="lattice",
+                        help="SMAC-style lattice planner, or an OMPL sampling baseline")
     prim = parser.add_argument_group("lattice primitives")
     prim.add_argument("--primitives", help="Nav2 lattice JSON file (default: generate for the map)")
-    prim.add_argument("--motion-model", choices=("diff", "omni", "ackermann"), default="diff")
+    prim.add_argument("--motion-model", choices=("diff", "omni", "ackermann"), default="diff",
+                      help="motion model of the generated primitives")
     prim.add_argument("--turning-radius", type=float, default=0.5, help="metres")
-    prim.add_argument("--headings", type=int, default=16, choices=(4, 8, 16))
+    prim.add_argument("--headings", type=int, default=16, choices=(4, 8, 16),
+                      help="heading bins of the generated primitives")
+    from planning.costmap import NAVIGATION_COST_INFLATION_M, CostmapConfig
+
+    cost = parser.add_argument_group("costmap (the same defaults as `go2trav trials`)")
+    cost.add_argument("--cost-inflation", type=float, default=NAVIGATION_COST_INFLATION_M,
+                      help="each cell takes the highest cost within this radius, m (a costmap: section of "
+                           "--config that sets cost_inflation_m wins)")
+    cost.add_argument("--lethal-tau", type=float, default=CostmapConfig.lethal_tau,
+                      help="tau below this is lethal (a costmap: section of --config that sets lethal_tau wins)")
     parser.add_argument("--time-limit", type=float, default=1.0, help="seconds for sampling planners")
     parser.add_argument("--config", help="YAML with optional sections costmap:, lattice:, sampling:")
     parser.add_argument("--out", required=True, help="output folder")
@@ -128,16 +140,20 @@ def run(args: argparse.Namespace) -> int:
     if bool(args.oracle) == bool(args.costmap):
         raise UserError("give exactly one of --oracle (with --scenario) or --costmap MAP.npz")
     if args.oracle and not args.scenario:
-        raise UserError("--oracle needs --scenario")
+        args.scenario = DEFAULT_SCENARIO
     sections: dict = {}
     if args.config:
         with open(args.config, "r", encoding="utf-8") as fh:
             sections = yaml.safe_load(fh) or {}
+        bad = sorted(k for k, v in sections.items() if v is not None and not isinstance(v, dict))
+        if bad:
+            raise UserError(f"--config {args.config}: section(s) {bad} must be mappings")
         unknown = sorted(set(sections) - {"costmap", "lattice", "sampling"})
         if unknown:
             raise UserError(f"{args.config}: unknown section(s) {unknown}; use costmap, lattice, sampling")
     try:
-        cm_cfg = CostmapConfig.from_dict(sections.get("costmap"))
+        cm_cfg = CostmapConfig.from_dict({"cost_inflation_m": args.cost_inflation, "lethal_tau": args.lethal_tau,
+                                          **(sections.get("costmap") or {})})
         scenario = gt = None
         if args.scenario:
             from envs.scenario import load_scenario

@@ -62,7 +62,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true", help="small settings that finish in ~10 minutes")
     parser.add_argument("--out", required=True, help="run folder")
     parser.add_argument("--workers", type=int, default=2, help="parallel trial processes")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="seed of every step (collect route, split, trials)")
 
 
 def _step(name: str, argv: list[str], log: list[dict]) -> bool:
@@ -100,12 +100,7 @@ def run(args: argparse.Namespace) -> int:
     from scripts.io import write_json_atomic, write_text_atomic
 
     q = 0 if args.quick else 1
-    out = Path(args.out)
-    if out.is_dir() and any(out.iterdir()):
-        # a rerun starts clean: collect would otherwise add to the old shards
-        previous = out.with_name(f"{out.name}.prev-{time.strftime('%Y%m%d-%H%M%S')}")
-        out.rename(previous)
-        print(f"[reproduce] {out} held an earlier run: moved to {previous}", flush=True)
+    out = Path(args.out)   # a rerun starts clean: `--overwrite` moved an earlier run aside (scripts.argcheck)
     out.mkdir(parents=True, exist_ok=True)
     log: list[dict] = []
     t0 = time.perf_counter()
@@ -121,11 +116,12 @@ def run(args: argparse.Namespace) -> int:
         _step("map", ["map", "--scenario", "paper_sim", "--model", str(model), "--minutes",
                       str(PLAN["map_minutes"][q]), "--seed", str(args.seed + 1), "--out", str(d["map"]),
                       "--no-progress"], log)
-    _step("stream", ["stream", "--scenario", "stream", "--seeds", PLAN["stream_seeds"][q], "--out", str(d["stream"])]
+    _step("stream", ["stream", "--scenario", "stream", "--seeds", PLAN["stream_seeds"][q], "--out", str(d["stream"]),
+                     "--no-progress"]
           + (["--quick"] if args.quick else []), log)
     if ok_train:
         trials = ["trials", "--scenario", PLAN["trial_scenario"][q], "--model", str(model), "--trials",
-                  str(PLAN["trials"][q]), "--seed", str(args.seed), "--workers", str(args.workers)]
+                  str(PLAN["trials"][q]), "--seed", str(args.seed), "--workers", str(args.workers), "--no-progress"]
         _step("trials", trials + ["--methods", "offline,clp,naive,oracle", "--out", str(d["trials"])], log)
         _step("trials_wsim", trials + ["--methods", "offline,clp", "--weights", "sim", "--out", str(d["trials_wsim"])],
               log)

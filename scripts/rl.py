@@ -16,6 +16,7 @@ import argparse
 import time
 from pathlib import Path
 
+from scripts.argcheck import DEFAULT_SCENARIO
 from scripts.errors import UserError
 
 ENVS = ("Go2Terrain-v0", "Go2TerrainMap-v0")
@@ -25,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", type=int, required=True, help="environment steps to train for")
     parser.add_argument("--env", default="Go2Terrain-v0", choices=ENVS, help="environment id")
     parser.add_argument("--out", required=True, help="run folder to write")
-    parser.add_argument("--scenario", default="quick", help="built-in scenario name or YAML path")
+    parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="built-in scenario name or YAML path")
     parser.add_argument("--model", default=None, help="traversability model checkpoint (Go2TerrainMap-v0)")
     parser.add_argument("--n-steps", type=int, default=None,
                         help="PPO rollout length (default: min(2048, steps))")

@@ -44,6 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--initial-surface", default="floor", help="surface of the initial model (--recording)")
     parser.add_argument("--order", default=None, help="comma list: stream order of the new surfaces (--recording)")
     parser.add_argument("--quick", action="store_true", help="short initial fit (smoke runs)")
+    parser.add_argument("--no-progress", action="store_true", help="hide the initial fit's progress bar")
     parser.add_argument("--stream-orders", type=int, default=1, help="repeat over this many surface orders")
     parser.add_argument("--methods", default="clp,replay,naive", help="comma list of clp, replay, naive")
     parser.add_argument("--indicators", default="all",
@@ -223,7 +224,7 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UserError(str(exc)) from None
     t0 = time.perf_counter()
-    model = train_initial_model(initial, cfg, progress=True)
+    model = train_initial_model(initial, cfg, progress=not args.no_progress)
     results, figures = [], []
     for k, order in enumerate(orders):
         s = reorder_stream(stream, order)

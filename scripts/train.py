@@ -18,6 +18,7 @@ Example::
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from scripts.errors import UserError
@@ -46,6 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-epochs", type=int, default=None, help="override train.max_epochs")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    parser.add_argument("--drop-nonfinite", action="store_true",
+                        help="skip rows with a non-finite descriptor or indicator (default: refuse, naming "
+                             "the shard and row)")
 
 
 def _configs(args):
@@ -146,12 +150,13 @@ def load_training_split(run_dir):
 
     import numpy as np
 
-    from traversability.dataset import load_samples
+    from traversability.dataset import load_samples_counted
 
     run_dir = Path(run_dir)
     report = json.loads((run_dir / "report.json").read_text())
     split = np.load(run_dir / "split.npz")
-    return load_samples(report["data"]), split["train"], split["val"], split["test"]
+    samples = load_samples_counted(report["data"], drop_nonfinite=report.get("drop_nonfinite", False))[0]
+    return samples, split["train"], split["val"], split["test"]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -159,16 +164,18 @@ def run(args: argparse.Namespace) -> int:
 
     from scripts.io import write_bytes_atomic, write_json_atomic, write_text_atomic
     from traversability import metrics
-    from traversability.dataset import grouped_split, load_samples
+    from traversability.dataset import grouped_split, load_samples_counted
     from traversability.regressor import TraversabilityModel
     from traversability.training import fit
 
     torch.set_num_threads(max(1, args.threads))
     reg_cfg, train_cfg = _configs(args)
     try:
-        samples = load_samples(args.data)
+        samples, dropped = load_samples_counted(args.data, drop_nonfinite=args.drop_nonfinite)
     except (FileNotFoundError, ValueError) as exc:
-        raise UserError(str(exc)) from exc
+        raise UserError(f"--data: {exc}") from exc
+    if dropped:
+        print(f"--drop-nonfinite: skipped {dropped} non-finite rows of {dropped + len(samples)}")
     if len(samples) < MIN_SAMPLES:
         raise UserError(f"--data holds {len(samples)} samples; training needs at least {MIN_SAMPLES}")
     if samples.X.shape[1] != reg_cfg.input_dim:
@@ -183,6 +190,9 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UserError(f"cannot fit the scalers on the training split: {exc}") from exc
     result = fit(model, train, val, train_cfg, seed=args.seed, progress=not args.no_progress)
+    if result.best_epoch < 0 or not math.isfinite(result.best_val_nll):
+        raise UserError(f"validation selected no epoch (best_val_nll {result.best_val_nll} after "
+                        f"{result.epochs_run} epochs); no model written to --out {args.out}")
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -194,6 +204,7 @@ def run(args: argparse.Namespace) -> int:
     per = metrics.evaluate(pred, test.Y, test.C, model.y_scaler.mean, model.y_scaler.std)
     report = {
         "data": [str(Path(d).resolve()) for d in args.data], "seed": args.seed, "domain": args.domain,
+        "drop_nonfinite": args.drop_nonfinite, "nonfinite_dropped": dropped,
         "split": {"train": len(tr), "val": len(va), "test": len(te)},
         "fit": {"best_epoch": result.best_epoch, "best_val_nll": result.best_val_nll,
                 "epochs_run": result.epochs_run, "stopped_early": result.stopped_early,

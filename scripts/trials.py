@@ -21,21 +21,25 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
+
+from scripts.argcheck import DEFAULT_SCENARIO
 
 PAPER_NAV = {"offline": {"success": "5/5", "e_bad_pct": 3.13, "path_length_m": 23.75},
              "clp": {"success": "5/5", "e_bad_pct": 2.76, "path_length_m": 24.53}}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", default="paper_sim", help="built-in name or scenario YAML path")
+    parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="built-in name or scenario YAML path")
     parser.add_argument("--methods", default="offline,clp,naive,oracle",
                         help="comma-separated subset of offline,clp,replay,naive,oracle")
     parser.add_argument("--model", default=None, help="model.pt of a `go2trav train` run (learned methods)")
     parser.add_argument("--trials", type=int, default=5, help="trials per method")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="seed of the start jitter and the learners")
     parser.add_argument("--workers", type=int, default=1, help="parallel trial processes")
-    parser.add_argument("--backend", choices=("process", "ray"), default="process")
+    parser.add_argument("--backend", choices=("process", "ray"), default="process",
+                        help="how trials run in parallel: a process pool, or Ray tasks (extra dist)")
     parser.add_argument("--max-time", type=float, default=180.0, help="time limit per trial, sim s")
     parser.add_argument("--start-jitter", type=float, nargs=2, default=(0.05, 0.05), metavar=("M", "RAD"),
                         help="uniform start perturbation per trial (m, rad); 0 0 for identical starts")
@@ -44,8 +48,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "numbers. Default slip: in this simulation the traction index is higher on "
                              "slippery ground, so the paper's w_sim (slip + traction) cancels the slip "
                              "contrast and the robot crosses the ice; 'sim' gives the paper's setting")
-    parser.add_argument("--lethal-tau", type=float, default=0.05,
+    from planning.costmap import CostmapConfig
+
+    parser.add_argument("--lethal-tau", type=float, default=CostmapConfig.lethal_tau,
                         help="planning: tau below this is lethal (0 disables learned lethal cells)")
+    parser.add_argument("--keep-going", action="store_true",
+                        help="exit 0 even when a trial crashed (default: every trial is still run and "
+                             "recorded, then the command exits 1 and prints the first error)")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     parser.add_argument("--out", required=True, help="output folder")
 
 
@@ -260,10 +270,15 @@ def run(args: argparse.Namespace) -> int:
     model = str(Path(args.model).resolve()) if args.model else None
     summary = run_trials(args.scenario, methods, args.trials, args.seed, model, Path(args.out), args.workers,
                          args.backend, args.max_time, tuple(args.start_jitter), weights=weights,
-                         lethal_tau=args.lethal_tau)
+                         lethal_tau=args.lethal_tau, progress=not args.no_progress)
     for m, s in summary["methods"].items():
         e = s["e_bad_pct"]["mean"]
         print(f"{m:>8s}: success {s['successes']}/{s['trials']}, E_bad "
               f"{'n/a' if e is None else f'{e:.2f} %'}, L {s['path_length_m']['mean']}")
     print(f"wrote {args.out}/trials.jsonl, summary.json, report.md, paths.png")
+    crashed = [(m, e) for m, s in summary["methods"].items() for e in s["errors"]]
+    if crashed and not args.keep_going:
+        print(f"go2trav trials: error: {len(crashed)} trial(s) crashed (recorded in trials.jsonl); first, "
+              f"{crashed[0][0]}: {crashed[0][1]} (--keep-going exits 0 anyway)", file=sys.stderr)
+        return 1
     return 0

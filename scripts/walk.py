@@ -28,12 +28,13 @@ import argparse
 import math
 import time
 
+from scripts.argcheck import DEFAULT_SCENARIO
 from scripts.cli import UserError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     world = parser.add_mutually_exclusive_group()
-    world.add_argument("--scenario", default=None, help="built-in scenario name or YAML path (default paper_sim)")
+    world.add_argument("--scenario", default=DEFAULT_SCENARIO, help="built-in scenario name or YAML path")
     world.add_argument("--friction", type=float, default=None, help="flat plane of this friction instead")
     cmd = parser.add_mutually_exclusive_group(required=True)
     cmd.add_argument("--cmd", default=None, help="fixed command vx,vy,wz (m/s, m/s, rad/s)")
@@ -43,6 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--start", default=None, help="x,y,yaw start pose (default: the scenario's start)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random commands")
     parser.add_argument("--dt", type=float, default=0.002, help="physics step, s (0.001 or 0.002)")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar (shown on a terminal "
+                        "for walks of 60 s or more)")
     parser.add_argument("--out", required=True, help="run folder")
 
 
@@ -126,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         from envs.terrain import build_world
         from scripts.errors import load_scenario_arg
-        scenario = load_scenario_arg(args.scenario or "paper_sim")
+        scenario = load_scenario_arg(args.scenario)
         world = build_world(scenario, cid)
         configure(cid, sim_cfg)
         gt = world.ground_truth
@@ -173,7 +176,7 @@ def run(args: argparse.Namespace) -> int:
     min_stance_ticks, max_gap_ticks = 20, 5   # >= 80 ms stances; bounces < 20 ms are merged
     from tqdm import tqdm
     progress = tqdm(total=round(args.settle + args.duration), unit="sim s", mininterval=2.0,
-                    disable=args.settle + args.duration < 60)
+                    disable=True if args.no_progress or args.settle + args.duration < 60 else None)
     t0 = time.perf_counter()
     cmd = (0.0, 0.0, 0.0)
     for k in range(n_settle + n_walk):

@@ -17,9 +17,11 @@ import argparse
 import math
 from pathlib import Path
 
+from scripts.argcheck import DEFAULT_SCENARIO
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", required=True, help="built-in name or path to a scenario YAML file")
+    parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="built-in name or path to a scenario YAML file")
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--view-size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"),
                         help="size of view.png in pixels")

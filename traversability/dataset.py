@@ -18,6 +18,8 @@ from __future__ import annotations
 import io
 import os
 import re
+import zipfile
+import zlib
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -179,18 +181,58 @@ def _load_shard(path: Path) -> SampleSet:
         with np.load(path, allow_pickle=False) as z:
             missing = [k for k in _FIELDS if k not in z.files]
             if missing:
-                raise ValueError(f"shard {path} lacks {missing}")
+                raise ValueError(f"lacks {missing}")
             return SampleSet(**{k: z[k] for k in _FIELDS})
-    except (OSError, EOFError, ValueError) as exc:
-        raise ValueError(f"shard {path} cannot be read: {exc}") from exc
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+        raise ValueError(f"shard {path} cannot be read: {type(exc).__name__}: {exc}") from exc
 
 
-def load_samples(dir_or_dirs: str | os.PathLike | Iterable[str | os.PathLike]) -> SampleSet:
-    """All samples of the complete shards under the folder(s), in shard order."""
+def nonfinite_rows(samples: SampleSet) -> np.ndarray:
+    """Indices of rows with a non-finite descriptor, a confidence outside [0, 1], or a
+    non-finite indicator where its confidence is > 0 (rows :class:`ShardWriter` refuses)."""
+    X = np.asarray(samples.X)
+    Y = np.asarray(samples.Y, dtype=np.float64)
+    C = np.asarray(samples.C, dtype=np.float64)
+    bad = ~np.all(np.isfinite(X), axis=1)
+    bad |= ~np.all((C >= 0) & (C <= 1), axis=1)
+    bad |= np.any((C > 0) & ~np.isfinite(Y), axis=1)
+    return np.flatnonzero(bad)
+
+
+def load_samples_counted(dir_or_dirs: str | os.PathLike | Iterable[str | os.PathLike],
+                         drop_nonfinite: bool = False) -> tuple[SampleSet, int]:
+    """All samples of the complete shards under the folder(s), in shard order, and how many
+    non-finite rows (:func:`nonfinite_rows`) were dropped.
+
+    Every unreadable shard is named in one ``ValueError``; a non-finite row is a ``ValueError``
+    naming its shard and row unless ``drop_nonfinite``.
+    """
     paths = shard_paths(dir_or_dirs)
     if not paths:
         raise FileNotFoundError(f"no shard_NNNNNN.npz files under {dir_or_dirs}")
-    return SampleSet.concatenate([_load_shard(p) for p in paths])
+    parts, errors, dropped = [], [], 0
+    for p in paths:
+        try:
+            part = _load_shard(p)
+        except ValueError as exc:
+            errors.append(str(exc))
+            continue
+        bad = nonfinite_rows(part)
+        if len(bad) and not drop_nonfinite:
+            raise ValueError(f"shard {p} row {int(bad[0])} holds a non-finite descriptor or indicator "
+                             f"({len(bad)} such rows in this shard); pass --drop-nonfinite to skip them")
+        if len(bad):
+            part, dropped = part[np.setdiff1d(np.arange(len(part)), bad)], dropped + len(bad)
+        parts.append(part)
+    if errors:
+        raise ValueError(f"{len(errors)} of {len(paths)} shards unreadable: " + "; ".join(errors))
+    return SampleSet.concatenate(parts), dropped
+
+
+def load_samples(dir_or_dirs: str | os.PathLike | Iterable[str | os.PathLike]) -> SampleSet:
+    """All samples of the complete shards under the folder(s), in shard order (see
+    :func:`load_samples_counted`; non-finite rows are refused)."""
+    return load_samples_counted(dir_or_dirs)[0]
 
 
 def group_ids(samples: SampleSet, stamp_decimals: int = 6) -> np.ndarray:

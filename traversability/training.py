@@ -149,7 +149,7 @@ def fit(model: TraversabilityModel, train_set, val_set, config: TrainConfig | No
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=config.max_epochs, desc="train", unit="epoch", leave=False)
+        bar = tqdm(total=config.max_epochs, desc="train", unit="epoch", leave=False, disable=None)  # terminal only
     stopped = False
     epoch = 0
     try:

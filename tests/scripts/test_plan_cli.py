@@ -44,10 +44,10 @@ def test_npz_costmap_with_nav2_file_and_sampling(tmp_path):
 
 
 @pytest.mark.parametrize("argv,message", [
-    (["--oracle"], "--oracle needs --scenario"),
+    (["--scenario", "quick", "--oracle", "--start", "0.2,3,0"], "footprint at this yaw leaves the world"),
     (["--scenario", "quick", "--oracle", "--costmap", "x.npz"], "exactly one of"),
-    (["--scenario", "quick", "--oracle", "--start", "1,2"], "--start must be x,y,yaw"),
-    (["--scenario", "quick", "--oracle", "--goal", "100,1,0"], "off the map"),
+    (["--scenario", "quick", "--oracle", "--start", "1,2"], "--start '1,2': must be x,y,yaw"),
+    (["--scenario", "quick", "--oracle", "--goal", "100,1,0"], "--goal '100,1,0': the 0.7 x 0.31 m footprint"),
     (["--costmap", "missing.npz", "--start", "1,1,0", "--goal", "2,2,0"], "no such file"),
 ])
 def test_bad_requests_fail_in_one_line(tmp_path, capsys, argv, message):

@@ -1,13 +1,13 @@
-"""A rerun of ``go2trav reproduce`` into an existing run folder starts clean and keeps the old run."""
+"""A rerun of ``go2trav reproduce`` into an existing run folder: refused, or with ``--overwrite``
+started clean with the old run kept beside it (the rule of every command, scripts.argcheck)."""
 
 from __future__ import annotations
 
-import argparse
-
 from scripts import reproduce
+from scripts.cli import main
 
 
-def test_a_rerun_moves_the_earlier_run_aside(tmp_path, monkeypatch):
+def test_a_rerun_moves_the_earlier_run_aside(tmp_path, monkeypatch, capsys):
     steps = []
 
     def failing_step(name, argv, log):
@@ -20,7 +20,9 @@ def test_a_rerun_moves_the_earlier_run_aside(tmp_path, monkeypatch):
     (out / "collect").mkdir(parents=True)
     (out / "collect" / "shard_000000.npz").write_bytes(b"earlier contacts")
 
-    assert reproduce.run(argparse.Namespace(quick=True, out=str(out), workers=1, seed=0)) == 1   # the steps failed
+    assert main(["reproduce", "--quick", "--workers", "1", "--out", str(out)]) == 2     # refused: not empty
+    assert "--overwrite" in capsys.readouterr().err and not steps
+    assert main(["reproduce", "--quick", "--workers", "1", "--overwrite", "--out", str(out)]) == 1   # steps failed
     previous = [p for p in tmp_path.iterdir() if p.name.startswith("run.prev-")]
     assert len(previous) == 1
     assert (previous[0] / "collect" / "shard_000000.npz").read_bytes() == b"earlier contacts"
