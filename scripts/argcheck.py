@@ -62,11 +62,14 @@ class Range:
         return not (self.hi is not None and (v >= self.hi if self.hi_open else v > self.hi))
 
     def __str__(self) -> str:
+        def fmt(v: float) -> str:
+            return str(v) if isinstance(v, int) else f"{v:g}"
+
         if self.hi is None:
-            return f"{'>' if self.lo_open else '>='} {self.lo:g}"
+            return f"{'>' if self.lo_open else '>='} {fmt(self.lo)}"
         if self.lo is None:
-            return f"{'<' if self.hi_open else '<='} {self.hi:g}"
-        return f"in {'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}{')' if self.hi_open else ']'}"
+            return f"{'<' if self.hi_open else '<='} {fmt(self.hi)}"
+        return f"in {'(' if self.lo_open else '['}{fmt(self.lo)}, {fmt(self.hi)}{')' if self.hi_open else ']'}"
 
 
 POSITIVE = Range(0.0, lo_open=True)
@@ -303,8 +306,8 @@ def _plan(args: argparse.Namespace) -> None:
 def _trials(args: argparse.Namespace) -> None:
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     if any(m in ("offline", "clp", "replay") for m in methods) and not args.model:
-        raise _fail("--model", None, f"methods {methods} include learned ones, which need a model.pt of "
-                                     "`go2trav train`")
+        raise UserError(f"--model is required: --methods {args.methods!r} includes learned methods, which need "
+                        "a model.pt of `go2trav train`")
 
 
 def _stream(args: argparse.Namespace) -> None:

@@ -71,7 +71,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not argv:
         sys.stdout.write(command_list(parser))
         return 0
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:   # --help (0) or a usage error, already printed in one line (2)
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
     try:
         argcheck.check(args.command, args, args._parser)
         argcheck.prepare_out(args.command, args)

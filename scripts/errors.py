@@ -28,4 +28,4 @@ def parse_weights_arg(text: str) -> tuple[float, ...]:
     try:
         return parse_weights(text)
     except ValueError as exc:
-        raise UserError(str(exc)) from None
+        raise UserError(f"--weights: {exc}") from None

@@ -74,7 +74,7 @@ def _configs(args):
             train["max_epochs"] = args.max_epochs
         return reg, TrainConfig.from_dict(train)
     except (TypeError, ValueError) as exc:
-        raise UserError(str(exc)) from exc
+        raise UserError(f"--config {args.config}: {exc}" if args.config else str(exc)) from exc
 
 
 def _markdown(report: dict, domain: str) -> str:
