@@ -26,7 +26,6 @@ import numpy as np
 from planning._config import check_positive
 from traversability.config import ConfigMixin
 
-
 #: cost inflation of the navigation commands (``plan`` and ``trials``): 0.2 m keeps a Go2's feet
 #: (about 0.19 m either side of its centre line) off costly ground
 NAVIGATION_COST_INFLATION_M = 0.2

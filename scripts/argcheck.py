@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import sys
 import tempfile
 import time
 from dataclasses import dataclass
@@ -169,9 +168,12 @@ def check_out(command: str, value: str, overwrite: bool, append: bool) -> None:
     _probe_writable("--out", value, anc)
     if command not in OUT_IS_FILE and p.is_dir() and not (overwrite or append):
         n = sum(1 for _ in p.iterdir())
+        shards = len(list(p.glob("shard_*.npz"))) if command == "collect" else 0
+        what = f"{shards} shards of an earlier collect" if shards else f"{n} entries of an earlier run"
+        also = ", --append to add to them" if shards else ""
         if n:
-            raise _fail("--out", value, f"already holds {n} entries of an earlier run; give a new folder, "
-                                        "or --overwrite to move the old run to OUT.prev-<date>-<time>")
+            raise _fail("--out", value, f"already holds {what}; give a new folder{also}, or --overwrite to move "
+                                        "the old run to OUT.prev-<date>-<time>")
 
 
 def _input_path(flag: str, value: Any, kind: str = "file") -> Path:

@@ -59,7 +59,7 @@ def command_list(parser: argparse.ArgumentParser) -> str:
     """``go2trav`` alone: usage and one line per command."""
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     width = max(len(n) for n in sub.choices)
-    lines = [f"usage: go2trav COMMAND [options]   (go2trav COMMAND --help for its flags and defaults)", "",
+    lines = ["usage: go2trav COMMAND [options]   (go2trav COMMAND --help for its flags and defaults)", "",
              "commands:"]
     lines += [f"  {a.dest:<{width}}  {a.help}" for a in sub._choices_actions]
     return "\n".join(lines) + "\n"

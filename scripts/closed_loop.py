@@ -28,9 +28,9 @@ import time
 import traceback
 from dataclasses import asdict, dataclass
 
-from planning.costmap import NAVIGATION_COST_INFLATION_M, CostmapConfig
-
 import numpy as np
+
+from planning.costmap import NAVIGATION_COST_INFLATION_M, CostmapConfig
 
 METHODS = ("offline", "clp", "replay", "naive", "oracle")
 LEARNED = ("offline", "clp", "replay")

@@ -159,12 +159,6 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if args.views < 1:
         raise UserError(f"--views must be >= 1, got {args.views}")
-    if not args.append and out.is_dir():
-        from traversability.dataset import shard_paths
-        old = len(shard_paths(out))
-        if old:
-            raise UserError(f"--out {out} already holds {old} shards of an earlier collect; training on the "
-                            f"folder would mix both runs. Choose a new folder, or pass --append")
     session_id = args.session_id
     if args.append:
         try:

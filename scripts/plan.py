@@ -60,14 +60,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def parse_pose(text: str, name: str) -> tuple[float, float, float]:
-    """``"x,y,yaw"`` -> three floats; a :class:`UserError` naming ``name`` otherwise."""
-    try:
-        parts = [float(v) for v in text.split(",")]
-    except ValueError:
-        parts = []
-    if len(parts) != 3 or not all(math.isfinite(v) for v in parts):
-        raise UserError(f"--{name} must be x,y,yaw (three numbers), got {text!r}")
-    return parts[0], parts[1], parts[2]
+    """``"x,y,yaw"`` -> three floats; a :class:`UserError` naming ``--name`` otherwise."""
+    from scripts.argcheck import check_pose
+
+    return check_pose(f"--{name}", text)
 
 
 def oracle_costmap(scenario: Any, resolution_m: float, unfavorable_tau: float = 0.2, config: Any = None):

@@ -6,7 +6,7 @@ environment steps), ``episodes.json`` (every finished episode) and ``summary.jso
 
 Example::
 
-    go2trav rl --steps 2048 --env Go2Terrain-v0 --out runs/rl_quick
+    go2trav rl --steps 2048 --env Go2Terrain-v0 --scenario quick --out runs/rl_quick
     go2trav rl --steps 20000 --env Go2TerrainMap-v0 --model runs/train/model.pt --out runs/rl_map
 """
 

@@ -9,6 +9,7 @@ from envs.scenario import TEXTURE_KINDS
 
 def random_scenario_dict(seed: int) -> dict:
     rng = np.random.default_rng(seed)
+    m = 0.4
     sx, sy = float(rng.uniform(4, 25)), float(rng.uniform(3, 15))
     n_surf = int(rng.integers(1, 6))
     names = [f"s{i}" for i in range(n_surf)]
@@ -39,5 +40,6 @@ def random_scenario_dict(seed: int) -> dict:
                           "radius": float(rng.uniform(0.3, 2.0)), "height": float(rng.uniform(0.01, 0.15))})
     return {"name": f"random_{seed}", "size": [sx, sy], "default_surface": names[0], "surfaces": surfaces,
             "patches": patches, "elevation": elevation,
-            "start": [float(rng.uniform(0, sx)), float(rng.uniform(0, sy)), float(rng.uniform(-3, 3))],
-            "goal": [float(rng.uniform(0, sx)), float(rng.uniform(0, sy)), 0.0]}
+            # poses at least the footprint's half diagonal (0.38 m) inside the world, as the contract asks
+            "start": [float(rng.uniform(m, sx - m)), float(rng.uniform(m, sy - m)), float(rng.uniform(-3, 3))],
+            "goal": [float(rng.uniform(m, sx - m)), float(rng.uniform(m, sy - m)), 0.0]}

@@ -36,7 +36,7 @@ def test_ppo_2048_steps_on_go2terrain(tmp_path):
     """The issue's 2048-step PPO run (~45 s on one core): 20 s episodes so the curve has points."""
     sb3 = pytest.importorskip("stable_baselines3")
     out = tmp_path / "run"
-    assert main(["rl", "--steps", "2048", "--env", "Go2Terrain-v0", "--out", str(out),
+    assert main(["rl", "--steps", "2048", "--env", "Go2Terrain-v0", "--scenario", "quick", "--out", str(out),
                  "--max-episode-s", "20", "--epochs", "2"]) == 0
     summary, episodes = _check_run(out, 2048)
     assert summary["n_steps"] == 2048 and len(episodes) >= 1
@@ -57,7 +57,8 @@ def test_ppo_short_run_on_map_env(tmp_path):
     m.set_score_reference(X)
     model = m.save(tmp_path / "model.pt")
     out = tmp_path / "map_run"
-    assert main(["rl", "--steps", "64", "--env", "Go2TerrainMap-v0", "--model", str(model), "--out", str(out),
+    assert main(["rl", "--steps", "64", "--env", "Go2TerrainMap-v0", "--model", str(model), "--scenario", "quick",
+                 "--out", str(out),
                  "--n-steps", "32", "--batch-size", "16", "--epochs", "1", "--max-episode-s", "2"]) == 0
     summary, episodes = _check_run(out, 64)
     assert summary["env"] == "Go2TerrainMap-v0" and len(episodes) >= 2

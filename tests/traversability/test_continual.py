@@ -222,14 +222,14 @@ _CHILD = textwrap.dedent("""
 """)
 
 
-def test_sigkill_during_checkpoint_write_leaves_previous_checkpoint(tmp_path):
-    script = _CHILD.format(tests=str(Path(__file__).parent), out=str(tmp_path))
+def _kill_child_at(script: str, marker: Path) -> None:
+    """Run ``script`` in a child process and kill it with SIGKILL once it creates ``marker``."""
     proc = subprocess.Popen([sys.executable, "-c", script], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         deadline = time.monotonic() + 90
-        while not (tmp_path / "writing").exists():
+        while not marker.exists():
             assert proc.poll() is None, proc.stderr.read().decode()
-            assert time.monotonic() < deadline, "the child never started writing a checkpoint"
+            assert time.monotonic() < deadline, f"the child never created {marker.name}"
             time.sleep(0.05)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(10)
@@ -238,6 +238,10 @@ def test_sigkill_during_checkpoint_write_leaves_previous_checkpoint(tmp_path):
             os.kill(proc.pid, signal.SIGKILL)
             proc.wait(10)
     assert proc.returncode == -signal.SIGKILL
+
+
+def test_sigkill_during_checkpoint_write_leaves_previous_checkpoint(tmp_path):
+    _kill_child_at(_CHILD.format(tests=str(Path(__file__).parent), out=str(tmp_path)), tmp_path / "writing")
     assert list(tmp_path.glob(".live.pt.candidate.*.tmp"))      # killed mid-write of the candidate
     prev = TraversabilityModel.load(tmp_path / "initial_copy.pt")
     resumed = ContinualLearner.resume(tmp_path / "live.pt", _data(50, 9), ContinualConfig(variant="naive"))
@@ -270,21 +274,8 @@ _CHILD_BETWEEN_RENAMES = textwrap.dedent("""
 def test_sigkill_between_the_two_renames_then_resume_cleans_up(tmp_path):
     """Killed after the candidate was staged (rename 1) and before it replaced live.pt (rename 2):
     live.pt is still the previous model, and resume deletes the staged candidate."""
-    script = _CHILD_BETWEEN_RENAMES.format(tests=str(Path(__file__).parent), out=str(tmp_path))
-    proc = subprocess.Popen([sys.executable, "-c", script], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    try:
-        deadline = time.monotonic() + 90
-        while not (tmp_path / "between").exists():
-            assert proc.poll() is None, proc.stderr.read().decode()
-            assert time.monotonic() < deadline, "the child never reached the second rename"
-            time.sleep(0.05)
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(10)
-    finally:
-        if proc.poll() is None:
-            os.kill(proc.pid, signal.SIGKILL)
-            proc.wait(10)
-    assert proc.returncode == -signal.SIGKILL
+    _kill_child_at(_CHILD_BETWEEN_RENAMES.format(tests=str(Path(__file__).parent), out=str(tmp_path)),
+                   tmp_path / "between")
     assert (tmp_path / "live.pt.candidate").is_file()             # staged, never swapped in
     prev = TraversabilityModel.load(tmp_path / "initial_copy.pt")
     resumed = ContinualLearner.resume(tmp_path / "live.pt", _data(50, 9), ContinualConfig(variant="naive"))
