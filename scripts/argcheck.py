@@ -393,7 +393,7 @@ def prepare_out(command: str, args: argparse.Namespace) -> Path | None:
     ``OUT.prev-<date>-<time>`` (except :data:`OUT_KEEP`); returns that folder, or ``None``."""
     if command in OUT_IS_FILE or not getattr(args, "overwrite", False) or getattr(args, "append", False):
         return None
-    out = Path(args.out)
+    out = Path(args.out).resolve()
     keep = set(OUT_KEEP.get(command, ()))
     entries = [p for p in out.iterdir() if p.name not in keep] if out.is_dir() else []
     if not entries:

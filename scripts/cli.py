@@ -80,7 +80,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         argcheck.prepare_out(args.command, args)
         return int(args._module.run(args) or 0)
     except UserError as exc:
-        print(f"go2trav {args.command}: error: {exc}", file=sys.stderr)
+        print(f"go2trav {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"go2trav {args.command}: interrupted", file=sys.stderr)
