@@ -25,7 +25,7 @@ $(VENV)/.test: pyproject.toml $(VENV)/.torch
 	touch $@ $(VENV)/.core
 
 demo: $(VENV)/.core
-	$(VENV)/bin/go2trav reproduce --quick --out $(DEMO_OUT)
+	$(VENV)/bin/go2trav reproduce --quick --overwrite --out $(DEMO_OUT)
 
 # layer rules (import-linter contracts in pyproject.toml), ruff lint and ruff format
 lint: $(VENV)/.test

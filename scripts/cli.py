@@ -18,6 +18,7 @@ import importlib
 import sys
 from typing import Sequence
 
+from scripts import argcheck
 from scripts.errors import UserError  # re-exported for subcommands
 
 #: subcommand name -> (module implementing it, one-line help = the module docstring's first line).
@@ -49,7 +50,7 @@ __all__ = ["COMMANDS", "UserError", "build_parser", "main"]
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The ``go2trav`` parser. Subcommands register lazily: only ``only``'s module is imported
     (and its arguments added); ``only=None`` imports and registers every subcommand."""
-    parser = argparse.ArgumentParser(
+    parser = argcheck.CliParser(
         prog="go2trav",
         description="Experience-driven traversability for a simulated Unitree Go2.",
     )
@@ -60,14 +61,25 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
             continue
         module = importlib.import_module(module_name)
         p = sub.add_parser(name, help=doc, description=(module.__doc__ or doc).strip(),
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
+                           formatter_class=argcheck.HelpFormatter)
         module.add_arguments(p)
         if not any(a.dest == "config" for a in p._actions):
             p.add_argument("--config", metavar="YAML", dest="_config_path", default=None,
                            help="experiment YAML (the tree of scripts.config, or a run's config.yaml); "
                                 "flags given here override it")
-        p.set_defaults(_module=module)
+        argcheck.add_common_arguments(name, p)
+        p.set_defaults(_module=module, _parser=p)
     return parser
+
+
+def command_list(parser: argparse.ArgumentParser) -> str:
+    """``go2trav`` alone: usage and one line per command."""
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    width = max(len(n) for n in sub.choices)
+    lines = ["usage: go2trav COMMAND [options]   (go2trav COMMAND --help for its flags and defaults)", "",
+             "commands:"]
+    lines += [f"  {a.dest:<{width}}  {a.help}" for a in sub._choices_actions]
+    return "\n".join(lines) + "\n"
 
 
 def _command_of(argv: Sequence[str]) -> str:
@@ -79,7 +91,8 @@ def _command_of(argv: Sequence[str]) -> str:
 
 
 def _run(parser: argparse.ArgumentParser, command: str, argv: list[str]) -> int:
-    """Parse with ``--config`` applied (see :mod:`scripts.config`), run, and write ``config.yaml``."""
+    """Parse with ``--config`` applied (see :mod:`scripts.config`), check the arguments
+    (:mod:`scripts.argcheck`) before any work, run, and write ``config.yaml``."""
     from pathlib import Path
 
     from scripts import config as xc
@@ -89,14 +102,17 @@ def _run(parser: argparse.ArgumentParser, command: str, argv: list[str]) -> int:
     file_tree: dict = {}
     rest, path = xc.split_config_argv(argv)
     if path is not None:
+        argcheck.check_yaml("--config", str(path))
         data = xc.load_yaml(path)
         if not own_config or xc.is_experiment_file(data):
             argv, file_tree = rest, data
             xc.apply_file_args(sub, command, data)
     args = parser.parse_args(argv)
     module = args._module
+    argcheck.check(command, args, args._parser)
     explicit = xc.explicit_dests(sub, argv[argv.index(command) + 1:])
     args.experiment = xc.resolve(args, getattr(module, "CONFIG_BINDINGS", {}), explicit, file_tree)
+    argcheck.prepare_out(command, args)
     rc = int(module.run(args) or 0)
     out = getattr(args, "out", None)
     if rc == 0 and out is not None and Path(out).is_dir():
@@ -108,13 +124,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     command = _command_of(argv)
     parser = build_parser(command)
-    if not command:
-        parser.parse_args(argv)   # --help, or an error naming the missing or unknown command
-        return 2
+    if not argv:
+        sys.stdout.write(command_list(parser))
+        return 0
     try:
+        if not command:
+            parser.parse_args(argv)   # --help, or an error naming the missing or unknown command
+            return 2
         return _run(parser, command, argv)
+    except SystemExit as exc:   # --help (0) or a usage error, already printed in one line (2)
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
     except UserError as exc:
-        print(f"go2trav {command}: error: {exc}", file=sys.stderr)
+        print(f"go2trav {command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"go2trav {command}: interrupted", file=sys.stderr)

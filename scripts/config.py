@@ -33,7 +33,8 @@ from scripts.errors import UserError
 from traversability.continual.learner import ContinualConfig
 from traversability.mapping.gridmap import GridMapConfig
 
-#: the trials' costmap: unknown cells at half cost, costs inflated by 0.2 m (a Go2's feet)
+#: the navigation costmap of `plan` and `trials`: unknown cells at half cost, costs inflated by 0.2 m
+#: (keeps a Go2's feet, about 0.19 m either side of its centre line, off costly ground)
 TRIAL_COSTMAP = CostmapConfig(unknown_cost=0.5, cost_inflation_m=0.2)
 CONFIG_FILE = "config.yaml"
 
@@ -77,12 +78,12 @@ def _check_keys(default: Any, data: Mapping[str, Any], prefix: str = "") -> None
     for key, value in data.items():
         name = f"{prefix}{key}"
         if key not in known:
-            raise UserError(f"config key {name!r} is unknown; known keys: {sorted(known)}")
+            raise UserError(f"--config key {name!r} is unknown; known keys: {sorted(known)}")
         sub = getattr(default, key)
         if dataclasses.is_dataclass(sub) and isinstance(value, Mapping):
             _check_keys(sub, value, f"{name}.")
         elif dataclasses.is_dataclass(sub):
-            raise UserError(f"config key {name!r} must be a mapping, got {value!r}")
+            raise UserError(f"--config key {name!r} must be a mapping, got {value!r}")
 
 
 def _merge(base: dict, data: Mapping[str, Any]) -> dict:
@@ -107,8 +108,8 @@ def build_experiment(data: Mapping[str, Any] | None = None, base: ExperimentConf
         key = ".".join(str(p) for p in err["loc"])
         value = err.get("input")
         if err.get("type") == "value_error":   # a dataclass's own check, which names its key
-            raise UserError(f"config key {key!r}: {err['msg'].removeprefix('Value error, ')}") from None
-        raise UserError(f"config key {key!r}: {err['msg']}, got {value!r}") from None
+            raise UserError(f"--config key {key!r}: {err['msg'].removeprefix('Value error, ')}") from None
+        raise UserError(f"--config key {key!r}: {err['msg']}, got {value!r}") from None
 
 
 def override(exp: ExperimentConfig, values: Mapping[str, Any]) -> ExperimentConfig:
@@ -169,7 +170,7 @@ def apply_file_args(parser: argparse.ArgumentParser, command: str, data: Mapping
         raise UserError(f"--config was written by `go2trav {data['command']}`, not `{command}`")
     file_args = data.get("args") or {}
     if not isinstance(file_args, Mapping):
-        raise UserError(f"config key 'args' must be a mapping of flags, got {file_args!r}")
+        raise UserError(f"--config key 'args' must be a mapping of flags, got {file_args!r}")
     actions = {a.dest: a for a in parser._actions}
     unknown = sorted(set(file_args) - set(actions))
     if unknown:

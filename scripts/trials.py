@@ -21,23 +21,26 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
 
 from common.defaults import LETHAL_TAU
+from scripts.argcheck import DEFAULT_SCENARIO
 
 PAPER_NAV = {"offline": {"success": "5/5", "e_bad_pct": 3.13, "path_length_m": 23.75},
              "clp": {"success": "5/5", "e_bad_pct": 2.76, "path_length_m": 24.53}}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", default="paper_sim", help="built-in name or scenario YAML path")
+    parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="built-in name or scenario YAML path")
     parser.add_argument("--methods", default="offline,clp,naive,oracle",
                         help="comma-separated subset of offline,clp,replay,naive,oracle")
     parser.add_argument("--model", default=None, help="model.pt of a `go2trav train` run (learned methods)")
     parser.add_argument("--trials", type=int, default=5, help="trials per method")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="seed of the start jitter and the learners")
     parser.add_argument("--workers", type=int, default=1, help="parallel trial processes")
-    parser.add_argument("--backend", choices=("process", "ray"), default="process")
+    parser.add_argument("--backend", choices=("process", "ray"), default="process",
+                        help="how trials run in parallel: a process pool, or Ray tasks (extra dist)")
     parser.add_argument("--max-time", type=float, default=180.0, help="time limit per trial, sim s")
     parser.add_argument("--start-jitter", type=float, nargs=2, default=(0.05, 0.05), metavar=("M", "RAD"),
                         help="uniform start perturbation per trial (m, rad); 0 0 for identical starts")
@@ -48,6 +51,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "contrast and the robot crosses the ice; 'sim' gives the paper's setting")
     parser.add_argument("--lethal-tau", type=float, default=LETHAL_TAU,
                         help="planning: tau below this is lethal (0 disables learned lethal cells)")
+    parser.add_argument("--keep-going", action="store_true",
+                        help="exit 0 even when a trial crashed (default: every trial is still run and "
+                             "recorded, then the command exits 1 and prints the first error)")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     parser.add_argument("--out", required=True, help="output folder")
 
 
@@ -303,4 +310,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"{m:>8s}: success {s['successes']}/{s['trials']}, E_bad "
               f"{'n/a' if e is None else f'{e:.2f} %'}, L {s['path_length_m']['mean']}")
     print(f"wrote {args.out}/trials.jsonl, summary.json, report.md, paths.png, config.yaml")
+    crashed = [(m, e) for m, s in summary["methods"].items() for e in s["errors"]]
+    if crashed and not args.keep_going:
+        print(f"go2trav trials: error: {len(crashed)} trial(s) crashed (recorded in trials.jsonl); first, "
+              f"{crashed[0][0]}: {crashed[0][1]} (--keep-going exits 0 anyway)", file=sys.stderr)
+        return 1
     return 0
