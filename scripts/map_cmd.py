@@ -7,7 +7,8 @@ Example::
 The deployed model scores every patch of every frame (2 Hz); the robot-centred 15 x 15 m map
 (0.1 m) is accumulated into a global map over the scenario. Writes ``OUT/map.npz`` (every
 layer and the geometry), ``OUT/tau.png`` and one PNG per property layer (unknown in grey),
-a Nav2 map_server pair ``OUT/traversability.pgm`` + ``.yaml`` of the cost 1 - tau,
+a Nav2 map_server pair ``OUT/traversability.pgm`` + ``.yaml`` of the cost 1 - tau (``--nav2-mode``
+raw, the default, which map_server reads as graded costs; or trinary),
 ``OUT/report.md`` (per-surface tau) and ``OUT/summary.json`` with ``{"delta_tau",
 "per_surface_tau", "frames", "ms_per_frame"}``. Delta tau follows the paper's protocol:
 mapped cells inside ground-truth surfaces, excluding 0.2 m at borders, averaged within each
@@ -33,6 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fusion-lambda", type=float, default=None, help="lambda of q = mu - lambda sqrt(v)")
     parser.add_argument("--max-range", type=float, default=None,
                         help="map only patches within this distance of the camera, m (default: all)")
+    parser.add_argument("--nav2-mode", choices=("raw", "trinary"), default="raw",
+                        help="map_server mode of traversability.yaml: raw keeps every cost (default), "
+                             "trinary reads mid costs as unknown")
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--no-progress", action="store_true")
 
@@ -82,6 +86,8 @@ def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: floa
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from scripts.errors import UserError, load_scenario_arg, parse_weights_arg
 
     if args.minutes <= 0:
@@ -95,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario_arg(args.scenario)
 
     from scripts.io import write_json_atomic, write_text_atomic
-    from traversability.map_export import export_nav2, export_pngs
+    from traversability.map_export import export_nav2, export_pngs, load_nav2
 
     out = Path(args.out)
     global_map, gt, pstats, rstats = build_map(scenario, model_path, args.minutes, args.seed, args.speed,
@@ -103,7 +109,11 @@ def run(args: argparse.Namespace) -> int:
     m = measure_delta_tau(global_map, gt, weights, args.fusion_lambda)
     global_map.save_npz(out / "map.npz")
     export_pngs(global_map, out)
-    export_nav2(global_map, out, "traversability")
+    _, nav2_yaml = export_nav2(global_map, out, "traversability", mode=args.nav2_mode)
+    nav = load_nav2(nav2_yaml)
+    mapped = np.isfinite(global_map.tau())
+    nav2 = {"mode": args.nav2_mode, "mapped_cells": int(mapped.sum()),
+            "read_as_cost": int((nav.occupancy[mapped] >= 0).sum())}
     # Delta tau under every preset too (weights act at query time: same layers, no re-mapping)
     by_preset = {name: measure_delta_tau(global_map, gt, list(w), args.fusion_lambda)["delta_tau"]
                  for name, w in WEIGHT_PRESETS.items()}
@@ -113,7 +123,8 @@ def run(args: argparse.Namespace) -> int:
                "tau_favorable": m["tau_favorable"], "tau_unfavorable": m["tau_unfavorable"],
                "cells_per_surface": m["cells_per_surface"], "sim_s": round(rstats.sim_s, 2),
                "wall_s": round(rstats.wall_s, 2), "falls": rstats.falls, "scenario": scenario.name,
-               "model": str(model_path), "weights": weights, "fusion_lambda": args.fusion_lambda}
+               "model": str(model_path), "weights": weights, "fusion_lambda": args.fusion_lambda,
+               "nav2": nav2}
     write_json_atomic(out / "summary.json", summary)
     rows = "\n".join(f"| {n} | {'favourable' if scenario.surfaces[n].favorable else 'unfavourable'} | "
                      f"{scenario.surfaces[n].friction:g} | {v:.3f} | {m['cells_per_surface'][n]} |"
@@ -125,6 +136,8 @@ def run(args: argparse.Namespace) -> int:
         f"{summary['ms_per_frame']:.1f} ms per frame (backbone + association + regressor + map).\n\n"
         "| surface | class | friction | mean tau | cells |\n| --- | --- | --- | --- | --- |\n" + rows + "\n\n"
         "Delta tau under each weight preset (same map layers, fusion at query time): "
-        + ", ".join(f"{k} {v:.4f}" for k, v in by_preset.items()) + ".\n"))
+        + ", ".join(f"{k} {v:.4f}" for k, v in by_preset.items()) + ".\n\n"
+        f"Nav2 map `traversability.yaml` (mode {nav2['mode']}): map_server reads {nav2['read_as_cost']} of "
+        f"{nav2['mapped_cells']} mapped cells as costs, the rest as unknown.\n"))
     print(f"Delta tau {m['delta_tau']:.4f} over {pstats.frames} frames; wrote {out}")
     return 0

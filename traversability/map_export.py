@@ -3,19 +3,29 @@
 * :func:`export_pngs`: tau and each property's mean layer, unknown cells in a distinct grey
   named in a legend, with a colour bar (odom metres on the axes).
 * :func:`export_nav2` / :func:`load_nav2`: the map_server map format of ROS / Nav2
-  (``nav2_map_server``; format described at wiki.ros.org/map_server, "Map format"): a YAML
-  file (``image``, ``resolution``, ``origin: [x, y, yaw]`` of the lower-left pixel,
-  ``negate``, ``occupied_thresh``, ``free_thresh``, ``mode``) beside a binary PGM (P5)
-  whose first row is the top (largest y) of the map. With ``negate: 0`` a pixel x reads as
-  occupancy ``p = (255 - x) / 255``; we write the cost ``1 - tau`` as p.
+  (``nav2_map_server``, ``map_io.cpp``; format described at wiki.ros.org/map_server, "Map
+  format"): a YAML file (``image``, ``mode``, ``resolution``, ``origin: [x, y, yaw]`` of the
+  lower-left pixel, ``negate``, ``occupied_thresh``, ``free_thresh``; Nav2 requires every key
+  in every mode) beside a binary PGM (P5) whose first row is the top (largest y) of the map.
+  We write the cost ``1 - tau`` (unknown = never observed).
 
-  ``mode: trinary`` (default): p > occupied_thresh -> occupied, p < free_thresh -> free,
-  otherwise unknown; unknown cells are written as 205 (p = 0.196, map_saver's value) and
-  no known cell uses 205. ``occupied_thresh = 1 - lethal_tau``, and pixels are nudged by at
-  most one grey level so that "occupied" is exactly the map's lethal mask. A trinary reader
-  sees known cells with free_thresh <= cost <= occupied_thresh as unknown; the grey levels
-  still carry the graded cost for readers that use them (``load_nav2().cost``).
-  ``mode: raw``: pixel = round(100 cost) (0..100), unknown = 255, as Nav2's raw mode reads.
+  ``mode: raw`` (default): pixel = round(100 cost) in 0..100, unknown = 255. map_server's raw
+  rule passes a pixel value v <= 100 through as the OccupancyGrid value and reads v > 100 as
+  unknown (-1), ignoring negate and both thresholds: every mapped cell arrives as a graded
+  cost and every unknown cell as unknown. The costmap static layer keeps the grades when
+  ``trinary_costmap: false`` (value / lethal_cost_threshold * 254, values >= the threshold
+  lethal); the YAML names ``lethal_cost_threshold`` = :func:`raw_lethal_value`, and lethal
+  cells are nudged by at most one level so that exactly the map's lethal mask reaches it.
+  Why not ``scale``: it marks unknown only by a transparent alpha channel, which a PGM lacks
+  (Nav2's map_saver switches to PNG for it), and rescales costs between the two thresholds.
+
+  ``mode: trinary`` (``--nav2-mode trinary``): p = (255 - x) / 255 > occupied_thresh ->
+  occupied, p < free_thresh -> free, otherwise unknown; unknown cells are written as 205
+  (p = 0.196, map_saver's value) and no known cell uses 205. ``occupied_thresh = 1 -
+  lethal_tau``, and pixels are nudged by at most one grey level so that "occupied" is exactly
+  the map's lethal mask. map_server reads known cells with free_thresh <= cost <=
+  occupied_thresh as unknown (most of a typical map); the grey levels still carry the graded
+  cost for readers that use them (``load_nav2().cost``).
 """
 
 from __future__ import annotations
@@ -80,12 +90,24 @@ def export_pngs(grid: LayeredGrid, out_dir: str | os.PathLike, prefix: str = "",
     return paths
 
 
+NAV2_MODES = ("raw", "trinary")
+
+
+def raw_lethal_value(lethal_tau: float) -> int:
+    """Smallest raw value of a lethal cell (cost > 1 - lethal_tau): the static layer's
+    ``lethal_cost_threshold`` that makes Nav2's lethal cells the map's lethal mask."""
+    return min(100, math.floor(100.0 * (1.0 - lethal_tau) + 1e-9) + 1)
+
+
 def _encode(cost: np.ndarray, lethal: np.ndarray, mode: str, lethal_tau: float) -> np.ndarray:
     """Pixels in map orientation [ix, iy] (uint8)."""
     known = np.isfinite(cost)
     c = np.clip(np.where(known, cost, 0.0), 0.0, 1.0)
     if mode == "raw":
-        return np.where(known, np.rint(100.0 * c), UNKNOWN_RAW).astype(np.uint8)
+        v = np.rint(100.0 * c)
+        first_lethal = raw_lethal_value(lethal_tau)
+        v = np.where(lethal, np.maximum(v, first_lethal), np.minimum(v, first_lethal - 1))
+        return np.where(known, v, UNKNOWN_RAW).astype(np.uint8)
     x = np.rint(255.0 * (1.0 - c))
     # occupied (p > 1 - lethal_tau) <=> x < 255 lethal_tau; keep every pixel off the
     # threshold itself so that readers using '>' or '>=' agree
@@ -98,11 +120,11 @@ def _encode(cost: np.ndarray, lethal: np.ndarray, mode: str, lethal_tau: float) 
 
 
 def export_nav2(grid: LayeredGrid, out_dir: str | os.PathLike, name: str = "traversability",
-                mode: str = "trinary", lethal_tau: float | None = None,
+                mode: str = "raw", lethal_tau: float | None = None,
                 free_thresh: float = 0.196) -> tuple[Path, Path]:
     """Write ``name.pgm`` (P5) and ``name.yaml`` for map_server; occupancy = 1 - tau."""
-    if mode not in ("trinary", "raw"):
-        raise ValueError(f"mode must be 'trinary' or 'raw', got {mode!r}")
+    if mode not in NAV2_MODES:
+        raise ValueError(f"mode must be one of {list(NAV2_MODES)}, got {mode!r}")
     if not name or "/" in name or os.sep in name:
         raise ValueError(f"name must be a plain file stem, got {name!r}")
     thr = grid.config.lethal_tau if lethal_tau is None else float(lethal_tau)
@@ -119,7 +141,9 @@ def export_nav2(grid: LayeredGrid, out_dir: str | os.PathLike, name: str = "trav
     out = Path(out_dir)
     pgm = write_bytes_atomic(out / f"{name}.pgm", header.encode("ascii") + img.tobytes())
     ox, oy = (float(v) for v in grid.origin_xy)
-    text = (f"image: {name}.pgm\nmode: {mode}\nresolution: {grid.resolution_m!r}\n"
+    note = (f"# raw: OccupancyGrid value = pixel = 100 (1 - tau), 255 = unknown; costmap static layer: "
+            f"trinary_costmap: false, lethal_cost_threshold: {raw_lethal_value(thr)}\n" if mode == "raw" else "")
+    text = (f"{note}image: {name}.pgm\nmode: {mode}\nresolution: {grid.resolution_m!r}\n"
             f"origin: [{ox!r}, {oy!r}, 0.0]\nnegate: 0\n"
             f"occupied_thresh: {occupied_thresh!r}\nfree_thresh: {float(free_thresh)!r}\n")
     yml = write_text_atomic(out / f"{name}.yaml", text)

@@ -51,6 +51,9 @@ def test_map_command_writes_exports(tmp_path, tiny_model_path):
         assert (out / f).stat().st_size > 0
     nav = load_nav2(out / "traversability.yaml")
     assert nav.resolution_m == 0.1 and tuple(nav.origin[:2]) == (0.0, 0.0)
+    # the default raw mode: map_server reads every mapped cell as a cost
+    assert s["nav2"]["mode"] == "raw" and nav.mode == "raw"
+    assert s["nav2"]["mapped_cells"] > 100 and s["nav2"]["read_as_cost"] >= 0.99 * s["nav2"]["mapped_cells"]
     z = np.load(out / "map.npz")
     assert z["tau"].shape == (80, 60)                    # the quick world at 0.1 m
     assert main(["map", "--scenario", "quick", "--model", str(tmp_path / "none.pt"), "--minutes", "1",

@@ -9,9 +9,11 @@ import yaml
 from traversability.gridmap import INDICATORS, GridMapConfig, TraversabilityGridMap
 from traversability.map_export import (
     UNKNOWN_TRINARY,
+    _read_pgm,
     export_nav2,
     export_pngs,
     load_nav2,
+    raw_lethal_value,
 )
 
 P = len(INDICATORS)
@@ -35,7 +37,7 @@ CELLS = {(4.05, 6.05): 0.9, (5.55, 7.95): 0.05, (4.35, 7.25): 0.5, (5.95, 6.15):
 
 def test_nav2_pair_parses_back_with_resolution_origin_and_values(tmp_path):
     m = _map_with_cells(CELLS)
-    pgm, yml = export_nav2(m, tmp_path, "trav")
+    pgm, yml = export_nav2(m, tmp_path, "trav", mode="trinary")
     assert pgm.read_bytes().startswith(b"P5")
     meta = yaml.safe_load(yml.read_text())
     assert meta["image"] == "trav.pgm" and meta["mode"] == "trinary" and meta["negate"] == 0
@@ -69,14 +71,83 @@ def test_nav2_raw_mode_and_argument_errors(tmp_path):
     nav = load_nav2(yml)
     tau = m.tau()
     known = np.isfinite(tau)
-    np.testing.assert_allclose(nav.cost[known], 1.0 - tau[known], atol=0.005 + 1e-9)
+    # rounding to 1/100, except lethal cells just above 1 - lethal_tau, lifted to the first lethal value
+    nudged = m.lethal_mask() & (np.rint(100 * (1.0 - tau)) < raw_lethal_value(0.1))
+    assert nudged.sum() == 1
+    np.testing.assert_allclose(nav.cost[known & ~nudged], 1.0 - tau[known & ~nudged], atol=0.005 + 1e-9)
+    assert np.all(nav.cost[nudged] == raw_lethal_value(0.1) / 100)
     assert np.all(nav.occupancy[~known] == -1) and nav.mode == "raw"
     with pytest.raises(ValueError, match="mode"):
         export_nav2(m, tmp_path, "x", mode="scale")
     with pytest.raises(ValueError, match="free_thresh"):
-        export_nav2(m, tmp_path, "x", free_thresh=0.3)
+        export_nav2(m, tmp_path, "x", mode="trinary", free_thresh=0.3)
     with pytest.raises(ValueError, match="name"):
         export_nav2(m, tmp_path, "a/b")
+
+
+def map_server_load(yaml_path):
+    """Nav2 map_server's loading rule (nav2_map_server map_io.cpp, loadMapFromFile), written
+    from its documentation independently of the exporter: OccupancyGrid values [ix, iy].
+
+    shade = grey / 255 (a PGM has no alpha: opaque); occ = shade if negate else 1 - shade.
+    trinary: occupied_thresh < occ -> 100, occ < free_thresh -> 0, else -1.
+    scale: transparent -> -1, occupied_thresh < occ -> 100, occ < free_thresh -> 0, else
+    rint((occ - free) / (occupied - free) * 100).  raw: v = round(255 shade); 0 <= v <= 100 -> v
+    else -1 (negate and thresholds ignored).  Row 0 of the image is the top of the map."""
+    meta = yaml.safe_load(yaml_path.read_text())
+    grey = _read_pgm(yaml_path.parent / meta["image"]).astype(np.float64)
+    shade = grey / 255.0
+    occ = shade if meta["negate"] else 1.0 - shade
+    hi, lo = meta["occupied_thresh"], meta["free_thresh"]
+    mode = meta.get("mode", "trinary")
+    if mode == "trinary":
+        cells = np.where(hi < occ, 100, np.where(occ < lo, 0, -1))
+    elif mode == "scale":
+        cells = np.where(hi < occ, 100, np.where(occ < lo, 0, np.rint((occ - lo) / (hi - lo) * 100.0)))
+    else:
+        v = np.round(shade * 255.0)
+        cells = np.where((v >= 0) & (v <= 100), v, -1)
+    return cells.astype(np.int16)[::-1, :].T, meta
+
+
+@pytest.mark.parametrize("lethal_tau", [0.1, 0.05])
+def test_default_export_reads_back_in_map_server_as_graded_costs(tmp_path, lethal_tau):
+    """Every mapped cell comes back as its cost (within one level of 1/100), every unknown cell
+    as unknown, and the static layer's lethal threshold named in the YAML marks exactly the
+    map's lethal cells."""
+    rng = np.random.default_rng(0)
+    cells = {(4.05 + 0.1 * i, 6.05 + 0.1 * j): float(rng.uniform())
+             for i in range(20) for j in range(20) if rng.uniform() < 0.6}
+    cells.update(CELLS)
+    m = _map_with_cells(cells)
+    _, yml = export_nav2(m, tmp_path, "trav", lethal_tau=lethal_tau)
+    occ, meta = map_server_load(yml)
+    assert meta["mode"] == "raw"
+    tau = m.tau()
+    known = np.isfinite(tau)
+    assert known.sum() > 200 and (~known).sum() > 100
+    assert np.all(occ[~known] == -1)
+    assert np.all(occ[known] >= 0)
+    np.testing.assert_allclose(occ[known] / 100.0, 1.0 - tau[known], atol=0.01 + 1e-9)
+    threshold = raw_lethal_value(lethal_tau)
+    assert f"lethal_cost_threshold: {threshold}" in yml.read_text()
+    assert np.array_equal(occ >= threshold, m.lethal_mask(lethal_tau))
+    # our reader agrees with map_server's rule
+    assert np.array_equal(load_nav2(yml).occupancy, occ)
+
+
+def test_trinary_export_in_map_server_loses_mid_costs(tmp_path):
+    """The kept trinary option: map_server reads only lethal and low-cost cells, mid costs unknown."""
+    m = _map_with_cells(CELLS)
+    _, yml = export_nav2(m, tmp_path, "trav", mode="trinary")
+    occ, _ = map_server_load(yml)
+    tau = m.tau()
+    known = np.isfinite(tau)
+    assert np.all(occ[~known] == -1)
+    assert np.array_equal(occ == 100, m.lethal_mask())
+    mid = known & (1.0 - tau > 0.2) & ~m.lethal_mask()
+    assert mid.any() and np.all(occ[mid] == -1)
+    assert np.array_equal(load_nav2(yml).occupancy, occ)
 
 
 def test_pngs_for_tau_and_every_property(tmp_path):
