@@ -143,3 +143,18 @@ def test_fuzzed_files_parse_or_fail_with_one_named_line(path, value):
     for pose in (scn.start, scn.goal):
         assert 0 <= pose[0] <= scn.size[0] and 0 <= pose[1] <= scn.size[1]
     assert all(pt.surface in scn.surfaces for pt in scn.patches)
+
+
+def test_the_example_in_docs_scenarios_md_parses():
+    """docs/scenarios.md is the contract users read: its example must be a valid scenario."""
+    import re
+    from pathlib import Path
+
+    import yaml
+
+    from envs.scenario import parse_scenario
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "scenarios.md").read_text()
+    example = re.search(r"```yaml\n(.*?)```", text, re.S).group(1)
+    scn = parse_scenario(yaml.safe_load(example))
+    assert scn.name == "paper_sim" and len(scn.walls) == 1 and len(scn.elevation) == 2
