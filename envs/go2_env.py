@@ -3,6 +3,10 @@ terrain whose friction it cannot see directly.
 
 The agent commands base velocities; the trot controller of :mod:`envs.locomotion` turns
 them into joint torques inside the step (50 physics steps of 2 ms per env step).
+
+The env pickles by its constructor arguments (``gymnasium.utils.EzPickle``): unpickling
+builds a fresh simulation, so a pickled env steps in another process (PyBullet state itself
+cannot be pickled; call ``reset`` after unpickling).
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import gymnasium as gym
 import numpy as np
 import pybullet as p
 from gymnasium import spaces
+from gymnasium.utils import EzPickle
 
 from envs.camera import CameraConfig, CameraFrame, look_at, render
 from envs.kinematics import nominal_q
@@ -28,7 +33,8 @@ SUCCESS_YAW_RAD = 0.25
 #: 180 s at 0.1 s per step
 MAX_EPISODE_STEPS = 1800
 
-_CHASE = CameraConfig(width_px=320, height_px=240, fov_deg=60.0, near_m=0.05, far_m=30.0)
+#: the base may come this close to the world's edge; beyond it the episode terminates
+WORLD_MARGIN_M = 0.3
 _PROPRIO_DIM = 3 + 3 + 3 + 12 + 12
 
 
@@ -36,7 +42,20 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-class Go2TerrainEnv(gym.Env):
+def chase_camera(width_px: int = 320, height_px: int = 240) -> CameraConfig:
+    """The third-person chase view's camera (``render`` and the trial videos)."""
+    return CameraConfig(width_px=int(width_px), height_px=int(height_px), fov_deg=60.0, near_m=0.05, far_m=30.0)
+
+
+def chase_view(client_id: int, base_pos: np.ndarray, yaw: float, camera: CameraConfig) -> np.ndarray:
+    """Render the chase view 2.2 m behind and 1.3 m above the base, looking at it (uint8 RGB)."""
+    x, y, z = (float(v) for v in base_pos[:3])
+    eye = np.array([x - 2.2 * math.cos(yaw), y - 2.2 * math.sin(yaw), z + 1.3])
+    rgb, _, _ = render(client_id, look_at(eye, np.array([x, y, z])), camera)
+    return rgb
+
+
+class Go2TerrainEnv(gym.Env, EzPickle):
     """Walk a simulated Unitree Go2 (PyBullet, trot controller inside) to a goal pose while
     keeping its feet off unfavourable (slippery) ground.
 
@@ -59,10 +78,11 @@ class Go2TerrainEnv(gym.Env):
     |-----------|-------------|---------|------------------------------------------------------------------|
     | `proprio` | (33,)       | float32 | [0:3] base linear velocity, base frame (m/s); [3:6] base angular  |
     |           |             |         | velocity, base frame (rad/s); [6:9] gravity direction in the base |
-    |           |             |         | frame (unit vector); [9:21] joint angles minus the nominal stand  |
-    |           |             |         | (rad, legs FL FR RL RR x hip thigh calf); [21:33] joint velocities|
-    |           |             |         | (rad/s)                                                           |
+    |           |             |         | frame (unit vector, in [-1, 1]); [9:21] joint angles minus the    |
+    |           |             |         | nominal stand (rad, legs FL FR RL RR x hip thigh calf); [21:33]   |
+    |           |             |         | joint velocities (rad/s). Bounds: +-inf except the gravity part   |
     | `goal`    | (3,)        | float32 | goal in the base's yaw frame: dx, dy (m), dyaw in [-pi, pi) (rad)|
+    |           |             |         | dx, dy within the world's diagonal                               |
     | `rgb`     | (H, W, 3)   | uint8   | body camera image, only with ``observe_rgb=True``                |
     | `depth`   | (H, W, 1)   | float32 | body camera z-depth (m), clipped to [0, far_m] (no return = far_m), |
     |           |             |         | only with ``observe_depth=True``                                  |
@@ -79,18 +99,23 @@ class Go2TerrainEnv(gym.Env):
     * ``reward_bad_touchdown``: ``bad_touchdown_penalty`` per foot touchdown (swing ->
       stance of the gait controller) whose point lies on an unfavourable surface;
     * ``reward_fall``: ``fall_penalty`` once, at a fall;
+    * ``reward_out_of_world``: ``fall_penalty`` once, when the base leaves the world;
     * ``reward_success``: ``success_bonus`` once, at success.
 
     ## Episode end
-    Terminated on a fall (base below 0.15 m above the ground or |roll|, |pitch| > 1 rad) or
-    on success (position error <= 0.2 m and yaw error <= 0.25 rad). Truncated after 180 s
+    Terminated on a fall (base below 0.15 m above the ground or |roll|, |pitch| > 1 rad), when
+    the base leaves the world (comes within ``WORLD_MARGIN_M`` = 0.3 m of its edge; charged
+    ``fall_penalty`` as ``reward_out_of_world``) or on success (position error <= 0.2 m and
+    yaw error <= 0.25 rad); ``info["reason"]`` is then ``"fall"``, ``"out_of_world"`` or
+    ``"success"`` (``None`` while the episode runs). Truncated after 180 s
     (``max_episode_steps=1800`` at registration).
 
     ## Info
     ``distance_m``, ``yaw_error_rad``, ``is_success``, ``fallen``, ``touchdowns``,
     ``bad_touchdowns``, ``e_bad_pct`` (% of touchdowns on unfavourable ground so far; 0
     before the first), ``path_length_m`` (planar base path so far), ``foot_surfaces`` (the
-    surface name under each foot, FL FR RL RR), ``base_pose`` (x, y, yaw), the reward terms.
+    surface name under each foot, FL FR RL RR), ``base_pose`` (x, y, yaw), ``reason`` (why
+    the episode terminated, else ``None``), the reward terms.
 
     ## Arguments
     ``scenario``: a built-in name (``quick``, ``paper_sim``, ``stream``), a YAML path or a
@@ -99,7 +124,14 @@ class Go2TerrainEnv(gym.Env):
     ``np_random`` (0: the fixed start). ``capture_frames``: run the body camera without
     putting images into the observation (the map wrapper sets it). ``camera``: the
     body camera's :class:`~envs.camera.CameraConfig`. ``render_mode="rgb_array"``: a
-    third-person chase view, uint8 (240, 320, 3).
+    third-person chase view, uint8 (``height``, ``width``, 3), 240 x 320 by default (works
+    with ``gymnasium.wrappers.RecordVideo``, which needs ``moviepy``: the ``rl`` extra).
+
+    ## Version history
+    * v0: initial version; pickles by constructor arguments (EzPickle); terminates with
+      ``info["reason"]`` when the robot falls, leaves the world or succeeds; finite
+      observation bounds where known (gravity direction, goal); ``width`` / ``height`` of
+      the chase view.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -111,7 +143,15 @@ class Go2TerrainEnv(gym.Env):
                  success_bonus: float = 10.0, start_xy_noise_m: float = 0.0,
                  start_yaw_noise_rad: float = 0.0, observe_rgb: bool = False,
                  observe_depth: bool = False, capture_frames: bool = False,
-                 camera: CameraConfig | None = None, render_mode: str | None = None) -> None:
+                 camera: CameraConfig | None = None, render_mode: str | None = None,
+                 width: int = 320, height: int = 240) -> None:
+        EzPickle.__init__(self, scenario, frame_skip=frame_skip, command_limits=command_limits,
+                          progress_weight=progress_weight, yaw_progress_weight=yaw_progress_weight,
+                          bad_touchdown_penalty=bad_touchdown_penalty, fall_penalty=fall_penalty,
+                          success_bonus=success_bonus, start_xy_noise_m=start_xy_noise_m,
+                          start_yaw_noise_rad=start_yaw_noise_rad, observe_rgb=observe_rgb,
+                          observe_depth=observe_depth, capture_frames=capture_frames, camera=camera,
+                          render_mode=render_mode, width=width, height=height)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, "
                              f"got {render_mode!r}")
@@ -134,6 +174,9 @@ class Go2TerrainEnv(gym.Env):
         self.start_yaw_noise_rad = float(start_yaw_noise_rad)
         self.observe_rgb, self.observe_depth = bool(observe_rgb), bool(observe_depth)
         self.render_mode = render_mode
+        if int(width) < 1 or int(height) < 1:
+            raise ValueError(f"width and height must be >= 1, got {width}, {height}")
+        self._chase = chase_camera(width, height)
         use_camera = self.observe_rgb or self.observe_depth or bool(capture_frames)
         self.camera_config = camera or CameraConfig()
         self.session = Go2Session(self.scenario, SessionConfig(camera=self.camera_config if use_camera else None))
@@ -147,9 +190,13 @@ class Go2TerrainEnv(gym.Env):
         self._nominal_q = nominal_q()
 
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        lo = np.full(_PROPRIO_DIM, -np.inf, np.float32)
+        lo[6:9] = -1.0                                   # gravity direction: a unit vector
+        diag = float(math.hypot(*self.scenario.size))    # robot and goal both lie in the world
         obs: dict[str, spaces.Space] = {
-            "proprio": spaces.Box(-np.inf, np.inf, (_PROPRIO_DIM,), np.float32),
-            "goal": spaces.Box(-np.inf, np.inf, (3,), np.float32),
+            "proprio": spaces.Box(lo, -lo, (_PROPRIO_DIM,), np.float32),
+            "goal": spaces.Box(np.array([-diag, -diag, -math.pi], np.float32),
+                               np.array([diag, diag, math.pi], np.float32), (3,), np.float32),
         }
         h, w = self.camera_config.height_px, self.camera_config.width_px
         if self.observe_rgb:
@@ -220,13 +267,21 @@ class Go2TerrainEnv(gym.Env):
         f = self.session.state.foot_pos
         return [str(n) for n in self.session.ground_truth.surface_at(f[:, 0], f[:, 1])]
 
-    def _info(self, terms: dict[str, float], success: bool, fallen: bool) -> dict[str, Any]:
+    def _in_world(self) -> bool:
+        x, y = (float(v) for v in self.session.state.base_pos[:2])
+        sx, sy = self.scenario.size
+        m = WORLD_MARGIN_M
+        return m <= x <= sx - m and m <= y <= sy - m
+
+    def _info(self, terms: dict[str, float], success: bool, fallen: bool,
+              reason: str | None = None) -> dict[str, Any]:
         dx, dy, dyaw = self._goal_error()
         e_bad = 100.0 * self._bad_touchdowns / self._touchdowns if self._touchdowns else 0.0
         info = {"distance_m": math.hypot(dx, dy), "yaw_error_rad": abs(dyaw), "is_success": bool(success),
                 "fallen": bool(fallen), "touchdowns": self._touchdowns, "bad_touchdowns": self._bad_touchdowns,
                 "e_bad_pct": e_bad, "path_length_m": self._path_length_m,
-                "foot_surfaces": self._foot_surfaces(), "base_pose": np.asarray(self.base_pose)}
+                "foot_surfaces": self._foot_surfaces(), "base_pose": np.asarray(self.base_pose),
+                "reason": reason}
         info.update(terms)
         return info
 
@@ -272,7 +327,8 @@ class Go2TerrainEnv(gym.Env):
         self._frame = None
         if self.session.camera is not None:
             self._capture()
-        terms = {"reward_progress": 0.0, "reward_bad_touchdown": 0.0, "reward_fall": 0.0, "reward_success": 0.0}
+        terms = {"reward_progress": 0.0, "reward_bad_touchdown": 0.0, "reward_fall": 0.0,
+                 "reward_out_of_world": 0.0, "reward_success": 0.0}
         return self._get_obs(), self._info(terms, False, False)
 
     def step(self, action):
@@ -308,25 +364,25 @@ class Go2TerrainEnv(gym.Env):
         self._bad_touchdowns += bad
         dx, dy, dyaw = self._goal_error()
         dist, yaw_err = math.hypot(dx, dy), abs(dyaw)
-        success = (not fallen) and dist <= SUCCESS_POS_M and yaw_err <= SUCCESS_YAW_RAD
+        left = not fallen and not self._in_world()
+        success = (not fallen) and (not left) and dist <= SUCCESS_POS_M and yaw_err <= SUCCESS_YAW_RAD
         terms = {"reward_progress": self.progress_weight * (self._prev_dist - dist)
                  + self.yaw_progress_weight * (self._prev_yaw_err - yaw_err),
                  "reward_bad_touchdown": -self.bad_touchdown_penalty * bad,
                  "reward_fall": -self.fall_penalty if fallen else 0.0,
+                 "reward_out_of_world": -self.fall_penalty if left else 0.0,
                  "reward_success": self.success_bonus if success else 0.0}
         self._prev_dist, self._prev_yaw_err = dist, yaw_err
         reward = float(sum(terms.values()))
-        return self._get_obs(), reward, bool(fallen or success), False, self._info(terms, success, fallen)
+        reason = "fall" if fallen else "out_of_world" if left else "success" if success else None
+        return (self._get_obs(), reward, reason is not None, False,
+                self._info(terms, success, fallen, reason))
 
     def render(self) -> np.ndarray | None:
-        """Third-person chase view (uint8 (240, 320, 3)) with ``render_mode="rgb_array"``."""
+        """Third-person chase view (uint8 (height, width, 3)) with ``render_mode="rgb_array"``."""
         if self.render_mode != "rgb_array":
             return None
-        x, y, yaw = self.base_pose
-        z = float(self.session.state.base_pos[2])
-        eye = np.array([x - 2.2 * math.cos(yaw), y - 2.2 * math.sin(yaw), z + 1.3])
-        rgb, _, _ = render(self.session.client_id, look_at(eye, np.array([x, y, z])), _CHASE)
-        return rgb
+        return chase_view(self.session.client_id, self.session.state.base_pos, self.base_pose[2], self._chase)
 
     def close(self) -> None:
         if getattr(self, "session", None) is not None:

@@ -70,9 +70,7 @@ class Go2Session:
         self.world = world if world is not None else build_world(scenario, config=config.terrain)
         self.client_id = self.world.client_id
         configure(self.client_id, config.sim)
-        gt = self.world.ground_truth
-        self.robot = Go2Robot(self.client_id, config.sim.time_step_s,
-                              ground_height=lambda x, y: float(gt.height_at(x, y)))
+        self.robot = Go2Robot(self.client_id, config.sim.time_step_s, ground_height=self._ground_height)
         self.controller = TrotController(self.robot, config=config.controller)
         self.walker = Walker(self.robot, self.controller)
         self.camera = BodyCamera(self.client_id, config.camera) if config.camera is not None else None
@@ -81,6 +79,10 @@ class Go2Session:
         self.interventions = 0
         self._state: RobotState | None = None
         self._saved_state: int | None = None
+
+    def _ground_height(self, x: float, y: float) -> float:
+        """Terrain height under (x, y), m (a method, not a local lambda, so nothing here blocks pickling)."""
+        return float(self.world.ground_truth.height_at(x, y))
 
     @property
     def ground_truth(self):

@@ -27,12 +27,15 @@ from traversability.pipeline import TraversabilityPipeline
 
 #: channels of ``trav_map``, in order
 MAP_CHANNELS: tuple[str, ...] = ("tau", "epistemic_std", "known")
+#: upper bound of each channel (tau and the known mask lie in [0, 1]; the std is unbounded)
+MAP_CHANNEL_HIGH = np.array([1.0, np.inf, 1.0], dtype=np.float32)
 
 
 class TraversabilityObservation(gym.ObservationWrapper):
     """Add ``trav_map`` to a Dict observation: an egocentric crop of the traversability map.
 
-    ``trav_map`` is ``Box(0, inf, (3, size, size), float32)`` at ``resolution_m`` per cell
+    ``trav_map`` is a ``Box((3, size, size), float32)`` at ``resolution_m`` per cell, low 0,
+    high 1 on channels 0 and 2 and inf on channel 1,
     (64 x 64 at 0.1 m by default, 6.4 m x 6.4 m around the robot). Axis 1 runs along the
     robot's heading (x forward: index ``size - 1`` is ahead), axis 2 along its left
     (y: index ``size - 1`` is to the left); the robot sits at the centre. Channels:
@@ -48,6 +51,11 @@ class TraversabilityObservation(gym.ObservationWrapper):
     unknown. Every frame the inner env captured during a step (``env.unwrapped.last_frames``)
     goes to ``pipeline.on_frame`` with the robot's position; on reset the pipeline's map,
     association history and contact tracker start empty, so episodes are independent.
+
+    ## Version history
+    * v0 (``Go2TerrainMap-v0``): initial version; finite bounds on the tau and known channels;
+      an env built by :func:`make_map_env` pickles by its arguments (a fresh pipeline and map
+      on unpickling).
     """
 
     def __init__(self, env: gym.Env, pipeline: TraversabilityPipeline, size: int = 64,
@@ -74,8 +82,17 @@ class TraversabilityObservation(gym.ObservationWrapper):
         self._u, self._v = np.meshgrid(offs, offs, indexing="ij")   # base-frame x (axis 0), y (axis 1)
         self.observation_space = spaces.Dict({
             **env.observation_space.spaces,
-            "trav_map": spaces.Box(0.0, np.inf, (len(MAP_CHANNELS), self.size, self.size), np.float32),
+            "trav_map": spaces.Box(0.0, np.broadcast_to(MAP_CHANNEL_HIGH[:, None, None],
+                                                        (len(MAP_CHANNELS), self.size, self.size)),
+                                   (len(MAP_CHANNELS), self.size, self.size), np.float32),
         })
+
+    def __reduce__(self):
+        """Pickle by the arguments of :func:`make_map_env` (the pipeline holds a torch model,
+        a map and callbacks that are rebuilt rather than copied)."""
+        if getattr(self, "_make_kwargs", None) is None:
+            raise TypeError("only a TraversabilityObservation built by make_map_env pickles")
+        return _rebuild_map_env, (self._make_kwargs,)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         pl = self.pipeline
@@ -134,7 +151,15 @@ def make_map_env(model_path: str | Path, backbone: str = "texture", map_size: in
     if model.config.input_dim != bb.descriptor_dim:
         raise ValueError(f"Go2TerrainMap-v0: model '{path}' takes {model.config.input_dim}-d descriptors, "
                          f"backbone {backbone!r} gives {bb.descriptor_dim}")
+    make_kwargs = dict(model_path=str(model_path), backbone=backbone, map_size=map_size,
+                       map_resolution_m=map_resolution_m, **env_kwargs)
     env_kwargs["capture_frames"] = True
     env = Go2TerrainEnv(**env_kwargs)
     pipeline = TraversabilityPipeline(bb, model)
-    return TraversabilityObservation(env, pipeline, size=map_size, resolution_m=map_resolution_m)
+    wrapped = TraversabilityObservation(env, pipeline, size=map_size, resolution_m=map_resolution_m)
+    wrapped._make_kwargs = make_kwargs
+    return wrapped
+
+
+def _rebuild_map_env(kwargs: dict[str, Any]) -> TraversabilityObservation:
+    return make_map_env(**kwargs)

@@ -129,3 +129,21 @@ def test_errors(tmp_path, model_path):
     with pytest.raises(ValueError, match="no model"):
         TraversabilityObservation(cam_env, TraversabilityPipeline(make_backbone("texture"), None))
     cam_env.close()
+
+
+def test_map_env_pickles_and_bounds_the_known_channels(model_path):
+    import pickle
+
+    env = gym.make("Go2TerrainMap-v0", model_path=str(model_path), scenario="quick", frame_skip=10)
+    space = env.observation_space["trav_map"]
+    assert np.all(space.high[0] == 1) and np.all(space.high[2] == 1) and np.all(np.isinf(space.high[1]))
+    clone = pickle.loads(pickle.dumps(env))
+    env.close()
+    obs, _ = clone.reset(seed=0)
+    for _ in range(3):
+        obs, *_ = clone.step(np.array([0.5, 0.0, 0.0], np.float32))
+    assert obs in clone.observation_space and clone.unwrapped.session is not None
+    clone.close()
+    with pytest.raises(TypeError, match="make_map_env"):
+        pickle.dumps(TraversabilityObservation(Go2TerrainEnv("quick", capture_frames=True),
+                                               TraversabilityPipeline(make_backbone("texture"), tiny_model())))
