@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 PIP := $(PY) -m pip
-TEST_EXTRAS := test,dino,rl,dist
+TEST_EXTRAS := test,dino,rl,dist,record
 DEMO_OUT ?= runs/demo
 
 .PHONY: demo test test-slow clean-venv

@@ -56,6 +56,8 @@ class TrialSpec:
     record_path_every_s: float = 0.5
     weights: tuple[float, ...] | None = None   # fusion weights w_p (None: the map's default, w_sim)
     lethal_tau: float = 0.05                   # planning: tau below this is lethal
+    record: tuple[str, ...] = ()               # "mcap" and/or "video" (scripts/recording.py)
+    record_dir: str | None = None              # the recordings' folder (the trials' --out)
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -151,11 +153,18 @@ def _run(spec: TrialSpec) -> dict:
         fav = gt.favorable_raster(res)
         tau_fixed = np.where(fav, 1.0, ORACLE_UNFAVORABLE_TAU) if spec.method == "oracle" else np.ones(fav.shape)
 
+    def tau_now() -> np.ndarray:
+        return global_map.tau(weights=spec.weights) if learned else tau_fixed
+
     def costmap_now() -> Costmap:
-        tau = global_map.tau(weights=spec.weights) if learned else tau_fixed
-        return Costmap.from_tau(tau, (0.0, 0.0), res, cm_cfg, lethal=walls)
+        return Costmap.from_tau(tau_now(), (0.0, 0.0), res, cm_cfg, lethal=walls)
 
     session.reset(_start_pose(spec, scenario))
+    from scripts.recording import trial_observer
+    observer = trial_observer(spec.record_dir, spec.record, f"{spec.method}_trial{spec.trial}", pipeline,
+                              tau_now, res)
+    if observer is not None:
+        observer.start(session)
     path: np.ndarray | None = None
     plan_ms: list[float] = []
     replans = failed_plans = 0
@@ -190,6 +199,8 @@ def _run(spec: TrialSpec) -> dict:
                         new_path = np.vstack([new_path, goal[None, :]])
                     if path is None or invalid or _better(planner.costmap, new_path, path, pose, spec.switch_margin):
                         path = new_path
+                        if observer is not None:
+                            observer.on_plan(t, path)
                 else:
                     failed_plans += 1
                     plan_failures[result.status] = plan_failures.get(result.status, 0) + 1
@@ -212,6 +223,8 @@ def _run(spec: TrialSpec) -> dict:
         x, y = float(state.base_pos[0]), float(state.base_pos[1])
         rec["ticks"] += 1
         rec["bad_ticks"] += not gt.favorable_at(x, y)
+        if observer is not None:
+            observer.on_tick(state)
         if state.stamp_s >= rec["next_s"]:
             rec["trajectory"].append((round(x, 3), round(y, 3)))
             rec["next_s"] += spec.record_path_every_s
@@ -238,6 +251,8 @@ def _run(spec: TrialSpec) -> dict:
         "final_yaw_err_rad": round(abs(_wrap(goal[2] - pose[2])), 4),
         "trajectory": trajectory,
     }
+    if observer is not None:
+        out["recordings"] = observer.close()
     if learner is not None:
         out["continual"] = {k: int(v) for k, v in learner.counts.items()}
     if global_map is not None:

@@ -14,6 +14,10 @@ beside ours), ``OUT/paths.png`` (every path on the ground-truth map) and
 ``OUT/tau_<method>.png`` (the final tau map of the first trial of each learned method).
 ``--workers`` runs trials in a process pool; ``--backend ray`` (extra ``dist``) runs the
 same trial function as Ray tasks. A trial that crashes is recorded as failed with its error.
+``--record mcap`` also writes ``OUT/recordings/<method>_trial<k>.mcap`` per trial (ROS 2
+topics /tf, /traversability, /plan, /camera/image/compressed, /touchdowns; open it in
+Foxglove) and ``--video`` ``OUT/videos/<method>_trial<k>.mp4`` (chase view with the tau
+map inset); both need the extra ``record`` (see :mod:`scripts.recording`).
 """
 
 from __future__ import annotations
@@ -46,7 +50,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "contrast and the robot crosses the ice; 'sim' gives the paper's setting")
     parser.add_argument("--lethal-tau", type=float, default=0.05,
                         help="planning: tau below this is lethal (0 disables learned lethal cells)")
+    parser.add_argument("--record", choices=("mcap",), default=None,
+                        help="write a ROS 2 MCAP recording per trial into OUT/recordings (extra `record`)")
+    parser.add_argument("--video", action="store_true",
+                        help="write a chase-view mp4 per trial into OUT/videos (extra `record`)")
     parser.add_argument("--out", required=True, help="output folder")
+
+
+def _check_record_extra(record: tuple[str, ...]) -> None:
+    """Refuse --record / --video up front, with the extra to install, when its packages are missing."""
+    import importlib.util
+
+    from scripts.errors import UserError
+
+    need = {"mcap": ("mcap", "mcap_ros2"), "video": ("imageio", "imageio_ffmpeg")}
+    missing = [m for r in record for m in need[r] if importlib.util.find_spec(m) is None]
+    if missing:
+        flag = "--record mcap" if "mcap" in record else "--video"
+        raise UserError(f"{flag} needs {', '.join(missing)}: pip install 'go2-traversability[record]'")
 
 
 def wilson_ci95(k: int, n: int) -> tuple[float, float]:
@@ -174,7 +195,8 @@ def _run_all(specs, workers: int, backend: str, on_result):
 def run_trials(scenario_arg: str, methods: list[str], n_trials: int, seed: int, model: str | None,
                out: Path, workers: int = 1, backend: str = "process", max_time_s: float = 180.0,
                start_jitter: tuple[float, float] = (0.05, 0.05), progress: bool = True,
-               weights: tuple[float, ...] | None = None, lethal_tau: float = 0.05) -> dict:
+               weights: tuple[float, ...] | None = None, lethal_tau: float = 0.05,
+               record: tuple[str, ...] = ()) -> dict:
     """Run the sweep and write every output; returns the summary."""
     from tqdm import tqdm
 
@@ -186,7 +208,8 @@ def run_trials(scenario_arg: str, methods: list[str], n_trials: int, seed: int, 
     scenario = load_scenario(scenario_arg)
     specs = [TrialSpec(scenario_arg, m, k, seed, model if m in ("offline", "clp", "replay") else None,
                        max_time_s=max_time_s, start_jitter_m=start_jitter[0], start_jitter_rad=start_jitter[1],
-                       weights=weights, lethal_tau=lethal_tau)
+                       weights=weights, lethal_tau=lethal_tau, record=tuple(record),
+                       record_dir=str(out.resolve()) if record else None)
              for m in methods for k in range(n_trials)]
     out.mkdir(parents=True, exist_ok=True)
     jsonl = out / "trials.jsonl"
@@ -256,14 +279,17 @@ def run(args: argparse.Namespace) -> int:
     if args.trials < 1 or args.workers < 1:
         raise UserError(f"--trials and --workers must be >= 1, got {args.trials} and {args.workers}")
     load_scenario_arg(args.scenario)
+    record = (("mcap",) if args.record == "mcap" else ()) + (("video",) if args.video else ())
+    _check_record_extra(record)
     weights = parse_weights_arg(args.weights)
     model = str(Path(args.model).resolve()) if args.model else None
     summary = run_trials(args.scenario, methods, args.trials, args.seed, model, Path(args.out), args.workers,
                          args.backend, args.max_time, tuple(args.start_jitter), weights=weights,
-                         lethal_tau=args.lethal_tau)
+                         lethal_tau=args.lethal_tau, record=record)
     for m, s in summary["methods"].items():
         e = s["e_bad_pct"]["mean"]
         print(f"{m:>8s}: success {s['successes']}/{s['trials']}, E_bad "
               f"{'n/a' if e is None else f'{e:.2f} %'}, L {s['path_length_m']['mean']}")
-    print(f"wrote {args.out}/trials.jsonl, summary.json, report.md, paths.png")
+    extra = (", recordings/*.mcap" if "mcap" in record else "") + (", videos/*.mp4" if "video" in record else "")
+    print(f"wrote {args.out}/trials.jsonl, summary.json, report.md, paths.png{extra}")
     return 0

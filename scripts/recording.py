@@ -1,0 +1,307 @@
+"""Recordings of a closed-loop trial: a ROS 2 MCAP file for Foxglove / RViz and a chase-view mp4.
+
+The closed loop (:mod:`scripts.closed_loop`) holds one :class:`TrialObserver` and calls it
+at four points: :meth:`~TrialObserver.start` after the robot is placed, :meth:`~TrialObserver.on_tick`
+with every control tick's robot state, :meth:`~TrialObserver.on_plan` when it adopts a new
+path, and :meth:`~TrialObserver.close` at the end (returns the files written). Everything
+else lives here, so the loop does not change with what is recorded.
+
+:class:`McapRecorder` (``trials --record mcap``; extra ``record``: ``mcap``,
+``mcap-ros2-support``) writes one ``.mcap`` with ROS 2 schemas (:mod:`scripts.ros2_schemas`)
+and sim time as the log time and header stamp:
+
+| topic | type | rate |
+| --- | --- | --- |
+| ``/tf`` | ``tf2_msgs/TFMessage``: ``odom`` -> ``base`` | 50 Hz |
+| ``/traversability`` | ``nav_msgs/OccupancyGrid`` in ``odom``: 100 (1 - tau), -1 unknown | 1 Hz |
+| ``/plan`` | ``nav_msgs/Path`` in ``odom`` | each adopted path |
+| ``/camera/image/compressed`` | ``sensor_msgs/CompressedImage`` (JPEG, body camera) | 2 Hz |
+| ``/touchdowns`` | ``visualization_msgs/MarkerArray``: one sphere per new foot touchdown, | as they |
+|  | green (planar slip 0) to red (>= ``SLIP_RED_M``); grey when the slip is unknown | complete |
+
+:class:`VideoRecorder` (``trials --video``; ``imageio`` + ``imageio-ffmpeg``) writes an H.264
+mp4 of the chase view at 10 frames per sim second, with the current tau map as an inset
+(top right; unknown grey, the robot a black dot).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Callable, Protocol
+
+import numpy as np
+
+from scripts.ros2_schemas import MARKER_ADD, MARKER_SPHERE
+
+#: planar slip (m) drawn fully red on the touchdown markers (about twice the ice's median slip)
+SLIP_RED_M = 0.05
+TF_HZ = 50.0
+MAP_HZ = 1.0
+IMAGE_HZ = 2.0
+VIDEO_FPS = 10.0
+VIDEO_SIZE = (320, 240)
+
+
+class TrialObserver(Protocol):
+    def start(self, session) -> None: ...
+    def on_tick(self, state) -> None: ...
+    def on_plan(self, t_s: float, path: np.ndarray) -> None: ...
+    def close(self) -> dict[str, str]: ...
+
+
+class _Every:
+    """True once per period of sim time (the first call included)."""
+
+    def __init__(self, hz: float) -> None:
+        self.period_s = 1.0 / hz
+        self.next_s = -math.inf
+
+    def due(self, t_s: float) -> bool:
+        if t_s + 1e-9 < self.next_s:
+            return False
+        # keep the cadence; after a gap (or at the start) restart it from now
+        self.next_s = t_s + self.period_s if self.next_s + self.period_s <= t_s else self.next_s + self.period_s
+        return True
+
+
+def _stamp(t_s: float) -> dict:
+    ns = int(round(t_s * 1e9))
+    return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
+
+
+def _yaw_quat(yaw: float) -> dict:
+    return {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)}
+
+
+def slip_colour(planar_slip_m: float) -> dict:
+    """RGBA of a touchdown marker: green at 0 slip to red at ``SLIP_RED_M``; grey when unknown."""
+    if not math.isfinite(planar_slip_m):
+        return {"r": 0.6, "g": 0.6, "b": 0.6, "a": 1.0}
+    t = min(max(planar_slip_m / SLIP_RED_M, 0.0), 1.0)
+    return {"r": t, "g": 1.0 - t, "b": 0.0, "a": 1.0}
+
+
+def occupancy_data(tau: np.ndarray) -> np.ndarray:
+    """OccupancyGrid data (row-major, row = y) of a tau grid [ix, iy]: 100 (1 - tau), -1 unknown."""
+    t = np.asarray(tau, dtype=np.float64)
+    cost = np.where(np.isfinite(t), np.rint(100.0 * (1.0 - np.clip(np.nan_to_num(t), 0.0, 1.0))), -1)
+    return cost.astype(np.int8).T.reshape(-1)
+
+
+class McapRecorder:
+    """ROS 2 MCAP recording of one trial (topics in the module docstring)."""
+
+    def __init__(self, path: str | os.PathLike, pipeline, tau_now: Callable[[], np.ndarray],
+                 resolution_m: float, camera_config=None) -> None:
+        import io
+
+        from mcap_ros2.writer import Writer
+
+        from scripts.ros2_schemas import msgdef
+
+        self.path = Path(path)
+        self.pipeline = pipeline
+        self.tau_now = tau_now
+        self.resolution_m = float(resolution_m)
+        self.camera_config = camera_config
+        self._buf = io.BytesIO()
+        self._writer = Writer(self._buf)
+        self._schemas = {name: self._writer.register_msgdef(name, msgdef(name))
+                         for name in ("tf2_msgs/TFMessage", "nav_msgs/OccupancyGrid", "nav_msgs/Path",
+                                      "sensor_msgs/CompressedImage", "visualization_msgs/MarkerArray")}
+        self._tf, self._map, self._image = _Every(TF_HZ), _Every(MAP_HZ), _Every(IMAGE_HZ)
+        self._seen_outcomes = 0
+        self._marker_id = 0
+        self._camera = None
+        self.counts: dict[str, int] = {}
+
+    def _write(self, topic: str, schema: str, t_s: float, msg: dict) -> None:
+        ns = int(round(t_s * 1e9))
+        self._writer.write_message(topic, self._schemas[schema], msg, log_time=ns, publish_time=ns,
+                                   sequence=self.counts.get(topic, 0))
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+
+    def start(self, session) -> None:
+        from envs.camera import BodyCamera, CameraConfig
+
+        self._seen_outcomes = len(self.pipeline.outcomes)
+        # the trial's own camera when it has one, else the same body camera for the recording only
+        self._camera = session.camera or BodyCamera(session.client_id, self.camera_config or CameraConfig())
+        self.on_tick(session.state)
+
+    def on_tick(self, state) -> None:
+        t = float(state.stamp_s)
+        if self._tf.due(t):
+            q = state.base_quat
+            self._write("/tf", "tf2_msgs/TFMessage", t, {"transforms": [{
+                "header": {"stamp": _stamp(t), "frame_id": "odom"}, "child_frame_id": "base",
+                "transform": {"translation": dict(zip("xyz", map(float, state.base_pos))),
+                              "rotation": dict(zip("xyzw", map(float, q)))}}]})
+        if self._map.due(t):
+            self._write_map(t)
+        if self._image.due(t):
+            self._write_image(t, state)
+        outcomes = self.pipeline.outcomes
+        if len(outcomes) > self._seen_outcomes:
+            self._write_touchdowns(t, outcomes[self._seen_outcomes:])
+            self._seen_outcomes = len(outcomes)
+
+    def _write_map(self, t: float) -> None:
+        tau = np.asarray(self.tau_now())
+        nx, ny = tau.shape
+        self._write("/traversability", "nav_msgs/OccupancyGrid", t, {
+            "header": {"stamp": _stamp(t), "frame_id": "odom"},
+            "info": {"map_load_time": _stamp(t), "resolution": self.resolution_m, "width": nx, "height": ny,
+                     "origin": {"position": {"x": 0.0, "y": 0.0, "z": 0.0}, "orientation": _yaw_quat(0.0)}},
+            "data": occupancy_data(tau).tolist()})
+
+    def _write_image(self, t: float, state) -> None:
+        import cv2
+
+        frame = self._camera.capture(t, state.base_pos, state.base_quat)
+        ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, 85])
+        if ok:
+            self._write("/camera/image/compressed", "sensor_msgs/CompressedImage", t,
+                        {"header": {"stamp": _stamp(t), "frame_id": "camera"}, "format": "jpeg",
+                         "data": jpg.tobytes()})
+
+    def _write_touchdowns(self, t: float, outcomes) -> None:
+        markers = []
+        for oc in outcomes:
+            x, y = (float(v) for v in oc.touchdown_pos_odom[:2])
+            z = float(oc.touchdown_pos_odom[2]) if len(oc.touchdown_pos_odom) > 2 else 0.0
+            markers.append({"header": {"stamp": _stamp(float(oc.touchdown_s)), "frame_id": "odom"},
+                            "ns": "touchdowns", "id": self._marker_id, "type": MARKER_SPHERE,
+                            "action": MARKER_ADD,
+                            "pose": {"position": {"x": x, "y": y, "z": z}, "orientation": _yaw_quat(0.0)},
+                            "scale": {"x": 0.05, "y": 0.05, "z": 0.05},
+                            "color": slip_colour(float(oc.planar_slip_m)),
+                            "lifetime": {"sec": 0, "nanosec": 0}, "frame_locked": False})
+            self._marker_id += 1
+        self._write("/touchdowns", "visualization_msgs/MarkerArray", t, {"markers": markers})
+
+    def on_plan(self, t_s: float, path: np.ndarray) -> None:
+        header = {"stamp": _stamp(t_s), "frame_id": "odom"}
+        poses = [{"header": header, "pose": {"position": {"x": float(x), "y": float(y), "z": 0.0},
+                                             "orientation": _yaw_quat(float(yaw))}}
+                 for x, y, yaw in np.asarray(path)[:, :3]]
+        self._write("/plan", "nav_msgs/Path", t_s, {"header": header, "poses": poses})
+
+    def close(self) -> dict[str, str]:
+        from traversability.atomic import write_bytes_atomic
+
+        self._writer.finish()
+        write_bytes_atomic(self.path, self._buf.getvalue())
+        return {"mcap": str(self.path)}
+
+
+class VideoRecorder:
+    """Chase-view mp4 of one trial with the tau map inset (module docstring)."""
+
+    def __init__(self, path: str | os.PathLike, tau_now: Callable[[], np.ndarray], resolution_m: float,
+                 size: tuple[int, int] = VIDEO_SIZE, fps: float = VIDEO_FPS) -> None:
+        import imageio.v2 as imageio
+
+        from envs.go2_env import chase_camera
+
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._tmp = self.path.with_name(f".{self.path.stem}.tmp.mp4")
+        self._out = imageio.get_writer(str(self._tmp), fps=fps, codec="libx264", pixelformat="yuv420p",
+                                       macro_block_size=16, ffmpeg_log_level="error")
+        self.tau_now = tau_now
+        self.resolution_m = float(resolution_m)
+        self.camera = chase_camera(*size)
+        self._every = _Every(fps)
+        self._inset_every = _Every(MAP_HZ)
+        self._inset: np.ndarray | None = None
+        self._client_id: int | None = None
+        self.frames = 0
+
+    def start(self, session) -> None:
+        self._client_id = session.client_id
+        self.on_tick(session.state)
+
+    def _tau_rgb(self) -> np.ndarray:
+        import matplotlib
+
+        tau = np.asarray(self.tau_now(), dtype=np.float64)
+        lut = matplotlib.colormaps["RdYlGn"](np.linspace(0, 1, 256))[:, :3]
+        idx = np.rint(np.clip(np.nan_to_num(tau), 0, 1) * 255).astype(np.int64)
+        rgb = np.where(np.isfinite(tau)[..., None], lut[idx], 0.6)
+        return (255 * rgb).astype(np.uint8).transpose(1, 0, 2)[::-1]      # rows: y from the top
+
+    def on_tick(self, state) -> None:
+        import cv2
+
+        from envs.session import yaw_of
+
+        t = float(state.stamp_s)
+        if self._inset_every.due(t):
+            self._inset = self._tau_rgb()
+        if not self._every.due(t):
+            return
+        from envs.go2_env import chase_view
+
+        img = chase_view(self._client_id, state.base_pos, yaw_of(state), self.camera).copy()
+        if self._inset is not None:
+            h, w = img.shape[:2]
+            ny, nx = self._inset.shape[:2]
+            iw = max(8, w // 3)
+            ih = max(4, int(round(iw * ny / nx)))
+            inset = cv2.resize(self._inset, (iw, ih), interpolation=cv2.INTER_NEAREST)
+            px = int(state.base_pos[0] / (nx * self.resolution_m) * iw)
+            py = int((1.0 - state.base_pos[1] / (ny * self.resolution_m)) * ih)
+            cv2.circle(inset, (px, py), 2, (0, 0, 0), -1)
+            img[2:2 + min(ih, h - 2), w - iw - 2:w - 2] = inset[:h - 2]
+        self._out.append_data(img)
+        self.frames += 1
+
+    def on_plan(self, t_s: float, path: np.ndarray) -> None:
+        pass
+
+    def close(self) -> dict[str, str]:
+        self._out.close()
+        os.replace(self._tmp, self.path)
+        return {"video": str(self.path)}
+
+
+class Observers:
+    """Several observers behind one: each hook goes to all of them."""
+
+    def __init__(self, observers: list[TrialObserver]) -> None:
+        self.observers = observers
+
+    def start(self, session) -> None:
+        for o in self.observers:
+            o.start(session)
+
+    def on_tick(self, state) -> None:
+        for o in self.observers:
+            o.on_tick(state)
+
+    def on_plan(self, t_s: float, path: np.ndarray) -> None:
+        for o in self.observers:
+            o.on_plan(t_s, path)
+
+    def close(self) -> dict[str, str]:
+        files: dict[str, str] = {}
+        for o in self.observers:
+            files.update(o.close())
+        return files
+
+
+def trial_observer(record_dir: str | None, record: tuple[str, ...], name: str, pipeline,
+                   tau_now: Callable[[], np.ndarray], resolution_m: float) -> Observers | None:
+    """The observers a trial asked for (``record`` holds ``"mcap"`` and/or ``"video"``), or None."""
+    if not record_dir or not record:
+        return None
+    out = Path(record_dir)
+    obs: list[TrialObserver] = []
+    if "mcap" in record:
+        obs.append(McapRecorder(out / "recordings" / f"{name}.mcap", pipeline, tau_now, resolution_m))
+    if "video" in record:
+        obs.append(VideoRecorder(out / "videos" / f"{name}.mp4", tau_now, resolution_m))
+    return Observers(obs)
