@@ -28,8 +28,9 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable, Protocol
+from typing import Protocol
 
 import numpy as np
 
@@ -67,7 +68,7 @@ class _Every:
 
 
 def _stamp(t_s: float) -> dict:
-    ns = int(round(t_s * 1e9))
+    ns = round(t_s * 1e9)
     return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
 
 
@@ -118,7 +119,7 @@ class McapRecorder:
         self.counts: dict[str, int] = {}
 
     def _write(self, topic: str, schema: str, t_s: float, msg: dict) -> None:
-        ns = int(round(t_s * 1e9))
+        ns = round(t_s * 1e9)
         self._writer.write_message(topic, self._schemas[schema], msg, log_time=ns, publish_time=ns,
                                    sequence=self.counts.get(topic, 0))
         self.counts[topic] = self.counts.get(topic, 0) + 1
@@ -250,7 +251,7 @@ class VideoRecorder:
             h, w = img.shape[:2]
             ny, nx = self._inset.shape[:2]
             iw = max(8, w // 3)
-            ih = max(4, int(round(iw * ny / nx)))
+            ih = max(4, round(iw * ny / nx))
             inset = cv2.resize(self._inset, (iw, ih), interpolation=cv2.INTER_NEAREST)
             px = int(state.base_pos[0] / (nx * self.resolution_m) * iw)
             py = int((1.0 - state.base_pos[1] / (ny * self.resolution_m)) * ih)

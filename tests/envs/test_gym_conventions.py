@@ -42,7 +42,7 @@ def test_episode_that_walks_off_the_world_terminates_with_reason():
     _, info = env.reset(seed=0, options={"start": (0.9, 3.0, math.pi)})   # facing the x = 0 edge
     assert info["reason"] is None
     for k in range(60):
-        _, r, term, trunc, info = env.step(np.array([1.0, 0.0, 0.0], np.float32))
+        _, _, term, trunc, info = env.step(np.array([1.0, 0.0, 0.0], np.float32))
         if term:
             break
     env.close()
