@@ -99,3 +99,13 @@ def test_occupancy_and_colour_conventions():
     np.testing.assert_array_equal(data, [0, 75, 50, -1, 100, 0])   # row-major, row = y
     assert slip_colour(0.0) == {"r": 0.0, "g": 1.0, "b": 0.0, "a": 1.0}
     assert slip_colour(2 * SLIP_RED_M)["r"] == 1.0 and slip_colour(float("nan"))["r"] == 0.6
+
+
+def test_recording_does_not_change_the_trial(tmp_path):
+    """The recorder only reads state and renders: the same trial with and without it is identical."""
+    argv = ["trials", "--scenario", "quick", "--methods", "naive", "--trials", "1", "--max-time", "2"]
+    assert main(argv + ["--out", str(tmp_path / "plain")]) == 0
+    assert main(argv + ["--record", "mcap", "--video", "--out", str(tmp_path / "rec")]) == 0
+    plain, rec = (json.loads((tmp_path / d / "trials.jsonl").read_text().splitlines()[0]) for d in ("plain", "rec"))
+    for key in ("trajectory", "touchdowns", "e_bad_pct", "path_length_m", "time_s"):
+        assert plain[key] == rec[key], key

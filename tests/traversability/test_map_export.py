@@ -161,3 +161,15 @@ def test_pngs_for_tau_and_every_property(tmp_path):
         assert img is not None and img.shape[0] > 100
         # the unknown grey (0.8 -> 204) fills most of this mostly unobserved map
         assert np.mean(np.all(img == 204, axis=2)) > 0.2
+
+
+def test_scale_mode_cannot_mark_unknown_in_a_pgm(tmp_path):
+    """Why the default is raw, not scale: map_server's scale mode reads unknown only from a
+    transparent alpha channel, which a PGM lacks, so the unknown grey comes back as a cost."""
+    m = _map_with_cells(CELLS)
+    _, yml = export_nav2(m, tmp_path, "trav", mode="trinary")
+    yml.write_text(yml.read_text().replace("mode: trinary", "mode: scale"))
+    occ, meta = map_server_load(yml)
+    assert meta["mode"] == "scale"
+    unknown = ~np.isfinite(m.tau())
+    assert np.all(occ[unknown] >= 0)          # every never-observed cell reads as a cost
