@@ -37,6 +37,7 @@ from envs.world.scenario import load_scenario
 from planning.costmap import Costmap, oracle_costmap
 from planning.navigator import Navigator
 from scripts.config import ExperimentConfig
+from scripts.recording import RecordingCallback, trial_observer
 from scripts.rollout import ContinualCallback, TrajectoryCallback, drive
 from scripts.train import load_training_split
 from traversability.continual.learner import ContinualLearner
@@ -62,6 +63,8 @@ class TrialSpec:
     trial: int = 0
     model_path: str | None = None      # model.pt of a `go2trav train` run (learned methods)
     experiment: ExperimentConfig = ExperimentConfig()
+    record: tuple[str, ...] = ()       # "mcap" and/or "video" (scripts/recording.py)
+    record_dir: str | None = None      # the recordings' folder (the trials' --out)
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -88,6 +91,24 @@ def _learner(spec: TrialSpec, model):
     samples, tr, _va, te = load_training_split(Path(spec.model_path).parent)
     cfg = replace(spec.experiment.continual, variant=spec.method, mode="inline", seed=spec.seed * 1000 + spec.trial)
     return ContinualLearner(model, samples[te].arrays, cfg, offline=samples[tr].arrays)
+
+
+def _observer(spec: TrialSpec, pipeline, global_map, gt, shape):
+    """The trial's recorders (``--record mcap``, ``--video``), or None; they see the tau the planner uses."""
+    if not spec.record or not spec.record_dir:
+        return None
+    exp = spec.experiment
+    res = exp.map.resolution_m
+    if global_map is not None:
+        def tau_now() -> np.ndarray:
+            return global_map.tau(weights=exp.map.weights)
+    else:
+        fixed = (np.where(gt.favorable_raster(res), 1.0, ORACLE_UNFAVORABLE_TAU) if spec.method == "oracle"
+                 else np.ones(shape))
+
+        def tau_now() -> np.ndarray:
+            return fixed
+    return trial_observer(spec.record_dir, spec.record, f"{spec.method}_trial{spec.trial}", pipeline, tau_now, res)
 
 
 def run_trial(spec: TrialSpec) -> dict:
@@ -137,6 +158,9 @@ def _run(spec: TrialSpec) -> dict:
     goal = navigator.goal
     trajectory = TrajectoryCallback(exp.trials.record_path_every_s)
     callbacks = [trajectory] + ([ContinualCallback(learner, pipeline, f"trial-{spec.trial}")] if learner else [])
+    observer = _observer(spec, pipeline, global_map, gt, walls.shape)
+    if observer is not None:
+        callbacks.append(RecordingCallback(observer, navigator))
     stats = drive(session, pipeline, lambda t, x, y, yaw: navigator.command(t, (x, y, yaw)), exp.trials.max_time_s,
                   stop=lambda _s: navigator.succeeded, command_hz=exp.trials.command_hz, recover_falls=False,
                   callbacks=callbacks, favorable_at=gt.favorable_at)
@@ -159,6 +183,8 @@ def _run(spec: TrialSpec) -> dict:
         "final_yaw_err_rad": round(abs(wrap_angle(goal[2] - pose[2])), 4),
         "trajectory": path,
     }
+    if observer is not None:
+        out["recordings"] = observer.close()
     if learner is not None:
         out["continual"] = {k: int(v) for k, v in learner.counts.items()}
     if global_map is not None:

@@ -14,6 +14,10 @@ beside ours), ``OUT/paths.png`` (every path on the ground-truth map) and
 ``OUT/tau_<method>.png`` (the final tau map of the first trial of each learned method).
 ``--workers`` runs trials in a process pool; ``--backend ray`` (extra ``dist``) runs the
 same trial function as Ray tasks. A trial that crashes is recorded as failed with its error.
+``--record mcap`` also writes ``OUT/recordings/<method>_trial<k>.mcap`` per trial (ROS 2
+topics /tf, /traversability, /plan, /camera/image/compressed, /touchdowns; open it in
+Foxglove) and ``--video`` ``OUT/videos/<method>_trial<k>.mp4`` (chase view with the tau
+map inset); both need the extra ``record`` (see :mod:`scripts.recording`).
 """
 
 from __future__ import annotations
@@ -54,8 +58,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--keep-going", action="store_true",
                         help="exit 0 even when a trial crashed (default: every trial is still run and "
                              "recorded, then the command exits 1 and prints the first error)")
+    parser.add_argument("--record", choices=("mcap",), default=None,
+                        help="write a ROS 2 MCAP recording per trial into OUT/recordings (extra `record`)")
+    parser.add_argument("--video", action="store_true",
+                        help="write a chase-view mp4 per trial into OUT/videos (extra `record`)")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     parser.add_argument("--out", required=True, help="output folder")
+
+
+def _check_record_extra(record: tuple[str, ...]) -> None:
+    """Refuse --record / --video up front, with the extra to install, when its packages are missing."""
+    import importlib.util
+
+    from scripts.errors import UserError
+
+    need = {"mcap": ("mcap", "mcap_ros2"), "video": ("imageio", "imageio_ffmpeg")}
+    missing = [m for r in record for m in need[r] if importlib.util.find_spec(m) is None]
+    if missing:
+        flag = "--record mcap" if "mcap" in record else "--video"
+        raise UserError(f"{flag} needs {', '.join(missing)}: pip install 'go2-traversability[record]'")
 
 
 def wilson_ci95(k: int, n: int) -> tuple[float, float]:
@@ -185,11 +206,12 @@ def run_trials(scenario_arg: str | None = None, methods: list[str] | None = None
                backend: str | None = None, max_time_s: float | None = None,
                start_jitter: tuple[float, float] | None = None, progress: bool = True,
                weights: tuple[float, ...] | None = None, lethal_tau: float | None = None,
-               experiment=None) -> dict:
+               experiment=None, record: tuple[str, ...] = ()) -> dict:
     """Run the sweep and write every output; returns the summary.
 
     ``experiment`` (a :class:`scripts.config.ExperimentConfig`, default: all defaults) holds every
-    setting; the other arguments, where given, override its keys."""
+    setting; the other arguments, where given, override its keys. ``record`` holds ``"mcap"``
+    and/or ``"video"`` (one recording per trial under ``out``, see :mod:`scripts.recording`)."""
     from tqdm import tqdm
 
     from envs.world.scenario import load_scenario
@@ -208,8 +230,10 @@ def run_trials(scenario_arg: str | None = None, methods: list[str] | None = None
     tc = exp.trials
     methods, n_trials, seed, weights = list(tc.methods), tc.trials, exp.seed, exp.map.weights
     scenario = load_scenario(exp.scenario)
-    specs = [TrialSpec(m, k, tc.model if m in LEARNED else None, exp) for m in methods for k in range(n_trials)]
     out = Path(out)
+    specs = [TrialSpec(m, k, tc.model if m in LEARNED else None, exp, record=tuple(record),
+                       record_dir=str(out.resolve()) if record else None)
+             for m in methods for k in range(n_trials)]
     out.mkdir(parents=True, exist_ok=True)
     jsonl = out / "trials.jsonl"
     jsonl.write_text("")
@@ -303,13 +327,16 @@ def run(args: argparse.Namespace) -> int:
     load_scenario_arg(exp.scenario)
     if tc.model:
         exp = override(exp, {"trials.model": str(Path(tc.model).resolve())})
+    record = (("mcap",) if args.record == "mcap" else ()) + (("video",) if args.video else ())
+    _check_record_extra(record)
     args.experiment = exp   # what config.yaml records
-    summary = run_trials(out=Path(args.out), experiment=exp)
+    summary = run_trials(out=Path(args.out), experiment=exp, record=record)
     for m, s in summary["methods"].items():
         e = s["e_bad_pct"]["mean"]
         print(f"{m:>8s}: success {s['successes']}/{s['trials']}, E_bad "
               f"{'n/a' if e is None else f'{e:.2f} %'}, L {s['path_length_m']['mean']}")
-    print(f"wrote {args.out}/trials.jsonl, summary.json, report.md, paths.png, config.yaml")
+    extra = (", recordings/*.mcap" if "mcap" in record else "") + (", videos/*.mp4" if "video" in record else "")
+    print(f"wrote {args.out}/trials.jsonl, summary.json, report.md, paths.png, config.yaml{extra}")
     crashed = [(m, e) for m, s in summary["methods"].items() for e in s["errors"]]
     if crashed and not args.keep_going:
         print(f"go2trav trials: error: {len(crashed)} trial(s) crashed (recorded in trials.jsonl); first, "
