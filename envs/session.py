@@ -7,7 +7,9 @@ tick of the gait controller (``SimConfig.time_step_s * ControllerConfig.control_
 one is due (``CameraConfig.rate_hz``, 2 Hz by default; the frame is rendered at the tick's
 state, so its stamp is exact). :func:`proprio_mapping` turns a state into the plain mapping
 that ``traversability.proprio.ProprioSample.from_mapping`` takes, so ``envs`` never
-imports ``traversability``.
+imports ``traversability``. With a foot-force sensor (``SessionConfig.foot_sensor``, see
+:mod:`envs.foot_sensor`) every tick also carries the sensor's report, sampled at
+the instant of the tick's state and delivered with the sensor's latency.
 
 Falls are detected by the :class:`~envs.locomotion.Walker` (base height below 0.15 m or
 |roll|, |pitch| above 1 rad), counted, and reported in every tick; :meth:`recover` puts
@@ -19,9 +21,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
 
 from envs.camera import BodyCamera, CameraConfig, CameraFrame
+from envs.foot_sensor import FootForceReading, FootForceSensorConfig, make_foot_sensor
 from envs.locomotion import ControllerConfig, TrotController, Walker
 from envs.robot import Go2Robot, RobotState
 from envs.scenario import Scenario
@@ -31,12 +33,13 @@ from envs.terrain import TerrainConfig, World, build_world
 
 @dataclass(frozen=True)
 class SessionConfig:
-    """Physics, controller and camera settings; ``camera=None`` runs without a camera."""
+    """Physics, controller, camera and foot-sensor settings; ``None`` runs without that device."""
 
     sim: SimConfig = SimConfig()
     controller: ControllerConfig = ControllerConfig()
     camera: CameraConfig | None = CameraConfig()
     terrain: TerrainConfig = TerrainConfig()
+    foot_sensor: FootForceSensorConfig | None = None
 
 
 @dataclass(frozen=True)
@@ -44,15 +47,20 @@ class Tick:
     state: RobotState
     frame: CameraFrame | None
     fallen: bool
+    foot_force: FootForceReading | None = None
 
 
-def proprio_mapping(state: RobotState, contact_flags: np.ndarray | None = None) -> dict:
-    """The fields of ``ProprioSample`` from a robot state (odom = the simulator's world frame)."""
-    return {"stamp_s": state.stamp_s, "q": state.q, "dq": state.dq, "tau": state.tau,
-            "base_pos_odom": state.base_pos, "base_quat_odom": state.base_quat,
-            "base_lin_vel_odom": state.base_lin_vel, "base_ang_vel_odom": state.base_ang_vel,
-            "foot_pos_odom": state.foot_pos, "foot_jacobians_base": state.foot_jacobians_base,
-            "contact_flags": contact_flags}
+def proprio_mapping(state: RobotState, foot_force: FootForceReading | None = None) -> dict:
+    """The fields of ``ProprioSample`` from a robot state (odom = the simulator's world frame)
+    and, when given, the foot-force sensor's report (force, contact flags, measurement time)."""
+    out = {"stamp_s": state.stamp_s, "q": state.q, "dq": state.dq, "tau": state.tau,
+           "base_pos_odom": state.base_pos, "base_quat_odom": state.base_quat,
+           "base_lin_vel_odom": state.base_lin_vel, "base_ang_vel_odom": state.base_ang_vel,
+           "foot_pos_odom": state.foot_pos, "foot_jacobians_base": state.foot_jacobians_base}
+    if foot_force is not None:
+        out.update(contact_flags=foot_force.contact, foot_force=foot_force.force_n,
+                   foot_force_stamp_s=foot_force.stamp_s)
+    return out
 
 
 def yaw_of(state: RobotState) -> float:
@@ -76,6 +84,7 @@ class Go2Session:
         self.controller = TrotController(self.robot, config=config.controller)
         self.walker = Walker(self.robot, self.controller)
         self.camera = BodyCamera(self.client_id, config.camera) if config.camera is not None else None
+        self.foot_sensor = make_foot_sensor(self.robot, config.foot_sensor)
         self.control_dt_s = config.sim.time_step_s * config.controller.control_every
         self._next_frame_s = 0.0
         self.interventions = 0
@@ -107,6 +116,8 @@ class Go2Session:
         self.walker.falls = 0
         self.interventions = 0
         self._next_frame_s = 0.0
+        if self.foot_sensor is not None:
+            self.foot_sensor.reset()
         return self._state
 
     def set_command(self, vx: float, vy: float, wz: float) -> None:
@@ -116,6 +127,8 @@ class Go2Session:
     def tick(self, want_frame: bool = True) -> Tick:
         """Advance to the next control tick; a camera frame comes with it when one is due."""
         every = self.config.controller.control_every
+        # the sensor samples the contacts of the physics state that this tick's state is read from
+        reading = self.foot_sensor.sample() if self.foot_sensor is not None else None
         self.walker.step(every)
         self._state = self.walker.state
         frame = None
@@ -124,7 +137,7 @@ class Go2Session:
             self._next_frame_s += 1.0 / self.config.camera.rate_hz
             while self._next_frame_s <= self._state.stamp_s:
                 self._next_frame_s += 1.0 / self.config.camera.rate_hz
-        return Tick(self._state, frame, self.walker.fallen)
+        return Tick(self._state, frame, self.walker.fallen, reading)
 
     def recover(self) -> RobotState:
         """Put a fallen robot back on its feet where it is (counts an intervention).
@@ -135,6 +148,8 @@ class Go2Session:
         self.robot.reset(float(s.base_pos[0]), float(s.base_pos[1]), yaw_of(s), keep_clock=True)
         self.controller.reset()
         self.walker.fallen = False
+        if self.foot_sensor is not None:
+            self.foot_sensor.reset()
         self._state = self.controller.state
         return self._state
 

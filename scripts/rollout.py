@@ -76,7 +76,7 @@ def drive(session: Go2Session, pipeline: TraversabilityPipeline,
             pipeline.on_frame(tick.frame, robot_xy=(float(tick.state.base_pos[0]), float(tick.state.base_pos[1])))
             stats.frames += 1
         n_before = len(pipeline.outcomes)
-        samples = pipeline.on_proprio(ProprioSample.from_mapping(proprio_mapping(tick.state)))
+        samples = pipeline.on_proprio(ProprioSample.from_mapping(proprio_mapping(tick.state, tick.foot_force)))
         for oc in pipeline.outcomes[n_before:]:
             stats.touchdowns.append((float(oc.touchdown_pos_odom[0]), float(oc.touchdown_pos_odom[1])))
         if samples and on_samples is not None:

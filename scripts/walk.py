@@ -4,17 +4,21 @@ Writes ``DIR/summary.json`` and ``DIR/velocity.png`` (commanded vs measured velo
 The world is a scenario (``--scenario``, built-in name or YAML path) or a flat plane of
 one friction (``--friction``). Commands are fixed (``--cmd vx,vy,wz``, base frame, m/s and
 rad/s) or random (``--random-commands``: piecewise constant, redrawn every 2-5 s, and
-steered back towards the middle of the world near its edges). Planar slip per stance is
-``||p(liftoff) - p(touchdown)||_xy`` of the foot centre (DESIGN.md), grouped by the ground
-truth surface under the touchdown point, with touchdown and liftoff taken from the
-simulator's contact events (first and last contact of a stance of >= 80 ms, contact gaps
-under 20 ms merged): the physical stance. ``gait_events`` gives the same between the controller's touchdown and liftoff,
-which come later than the physical touchdown, after the touchdown slide on slippery ground. The
-summary also holds, per surface, the five contact indicators of the proprioceptive
-``ContactTracker`` (median, p90, IQR) and its acceptance rate under ``indicators``.
-Because the 22 mm foot sphere rolls as the leg sweeps (r * dtheta, ~1 cm per stance at
-0.5 m/s), ``gait_events.rolling_corrected_slip_m`` also reports the displacement minus the rolling
-r (phi x n), phi the foot link's rotation over the stance and n = z: the sliding alone.
+steered back towards the middle of the world near its edges).
+
+One stance definition: every stance is the proprioceptive ``ContactTracker``'s, fed by
+the simulated Go2 foot-force sensor (``envs/foot_sensor.py``; ``--no-foot-sensor`` turns
+it off and the tracker falls back to its torque rule, which ``contact_detection`` in the
+summary says). Per surface (the ground truth under the touchdown point): the number of
+tracker contacts, planar slip ``||p(t_lo) - p(t_td)||_xy`` of the foot centre (median,
+p90), the five indicators (median, p90, IQR, acceptance rate), and a traction table:
+the traction index mean ||F_t|| / (|mean F_n| + 1 N) over each tracker stance from the
+tracker (the paper's torque-based GRF), the realised-force option (torques minus the leg's
+dynamics, ``traversability/grf_realised.py``), the stance QP's command and PyBullet's true
+contact forces (split along world z), medians over stances. ``ground_truth`` holds, for
+validation only, the simulator's figures over the same stances: the lag of the tracker's
+touchdown after the first physical contact and of its liftoff after the last (one control
+tick resolution) and the true mean normal force.
 A fall is counted, logged, and the robot is set back on its feet where it fell.
 
 Example::
@@ -25,6 +29,7 @@ Example::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 
@@ -44,6 +49,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the random commands")
     parser.add_argument("--dt", type=float, default=0.002, help="physics step, s (0.001 or 0.002)")
     parser.add_argument("--out", required=True, help="run folder")
+    parser.add_argument("--no-foot-sensor", action="store_true", help="no foot-force sensor: torque-rule contacts")
 
 
 def _parse_floats(text: str, n: int, what: str) -> tuple[float, ...]:
@@ -97,7 +103,8 @@ class RandomCommands:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from envs.kinematics import FOOT_RADIUS_M
+    from envs.foot_sensor import FootForceSensorConfig, make_foot_sensor
+    from envs.kinematics import go2_urdf_path
     from envs.locomotion import ControllerConfig, TrotController, Walker
     from envs.robot import Go2Robot
     from envs.sim import SimConfig, add_flat_ground, configure, connect
@@ -143,11 +150,16 @@ def run(args: argparse.Namespace) -> int:
     ctrl = TrotController(robot, config=ControllerConfig(control_every=ce))
     walker = Walker(robot, ctrl)
     walker.reset(*start)
+    sensor_cfg = None if getattr(args, "no_foot_sensor", False) else FootForceSensorConfig(seed=args.seed)
+    sensor = make_foot_sensor(robot, sensor_cfg)
     from envs.session import proprio_mapping
-    from traversability.contacts import ContactTracker, summarize_outcomes
+    from traversability.contacts import ContactTracker
+    from traversability.grf_realised import LegDynamicsGrf
     from traversability.proprio import ProprioSample
 
-    tracker = ContactTracker(robot_mass_kg=robot.total_mass)   # the five indicators (issue 4)
+    # the one stance definition: the tracker (sensor flags, torque rule without a sensor);
+    # the realised-force option rides along for the traction table
+    tracker = ContactTracker(robot_mass_kg=robot.total_mass, realised_grf=LegDynamicsGrf(go2_urdf_path()))
     outcomes = []
     commands = RandomCommands(np.random.default_rng(args.seed), bounds) if fixed is None else None
 
@@ -157,20 +169,7 @@ def run(args: argparse.Namespace) -> int:
     log_every = max(1, int(round(0.02 / tick_s)))
     rows = []          # t, cmd(3), measured(3)
     walk_start = walker.state.base_pos.copy()
-    td_pos = [None] * 4
-    td_rot = [None] * 4
-    td_surface = [None] * 4
-    slips: dict[str, list[float]] = {}
-    rolled: dict[str, list[float]] = {}
-    # planar slip between the simulator's own contact events (first contact to last), for
-    # evaluation: the controller only declares touchdown once the foot loads, after a
-    # slippery surface's touchdown slide is over
-    phys_td: list = [None] * 4        # foot position at the stance's first contact
-    phys_last: list = [None] * 4      # foot position at its latest contact
-    phys_n = np.zeros(4, dtype=int)   # ticks since the first contact
-    phys_gap = np.zeros(4, dtype=int)  # ticks since the latest contact
-    phys_slips: dict[str, list[float]] = {}
-    min_stance_ticks, max_gap_ticks = 20, 5   # >= 80 ms stances; bounces < 20 ms are merged
+    truth = _TruthLog()   # simulator contacts and QP forces per tick, for validation
     from tqdm import tqdm
     progress = tqdm(total=round(args.settle + args.duration), unit="sim s", mininterval=2.0,
                     disable=args.settle + args.duration < 60)
@@ -187,42 +186,16 @@ def run(args: argparse.Namespace) -> int:
             yaw = math.atan2(s.rot[1, 0], s.rot[0, 0])
             cmd = fixed if fixed is not None else commands(t - args.settle, s.base_pos[0], s.base_pos[1], yaw)
             walker.set_command(*cmd)
+        # the sensor and the truth see the physics state that this tick's robot state is read from
+        reading = sensor.sample() if sensor is not None else None
+        gt_force, gt_contact, _ = robot.contact_forces_ground_truth()
         ok = walker.step(ce)
         s = walker.state
         if ok:
-            done = tracker.update(ProprioSample.from_mapping(proprio_mapping(s)))
+            truth.add(s.stamp_s, gt_force, gt_contact, ctrl.forces)
+            done = tracker.update(ProprioSample.from_mapping(proprio_mapping(s, reading)))
             if k >= n_settle:
                 outcomes.extend(done)
-            in_contact = robot.contact_forces_ground_truth()[1]
-            for i in range(4):
-                if in_contact[i]:
-                    if phys_td[i] is None:
-                        phys_td[i], phys_n[i] = s.foot_pos[i].copy(), 0
-                    phys_last[i], phys_gap[i] = s.foot_pos[i].copy(), 0
-                elif phys_td[i] is not None:
-                    phys_gap[i] += 1
-                    if phys_gap[i] > max_gap_ticks:      # lifted off at the latest contact
-                        if k >= n_settle and phys_n[i] - phys_gap[i] >= min_stance_ticks:
-                            d = phys_last[i] - phys_td[i]
-                            phys_slips.setdefault(str(surface_at(phys_td[i][0], phys_td[i][1])), []).append(
-                                float(np.hypot(d[0], d[1])))
-                        phys_td[i] = None
-                if phys_td[i] is not None:
-                    phys_n[i] += 1
-        g = ctrl.gait
-        if g.touchdown_event.any() or g.liftoff_event.any():
-            foot_rot = s.rot @ robot.kin.foot_rotations_base(s.q)  # (4, 3, 3) foot-to-world
-        for i in np.flatnonzero(g.touchdown_event):
-            td_pos[i] = s.foot_pos[i].copy()
-            td_rot[i] = foot_rot[i]
-            td_surface[i] = str(surface_at(td_pos[i][0], td_pos[i][1]))
-        for i in np.flatnonzero(g.liftoff_event):
-            if td_pos[i] is not None and k >= n_settle:
-                d = s.foot_pos[i] - td_pos[i]
-                slips.setdefault(td_surface[i], []).append(float(np.hypot(d[0], d[1])))
-                d_roll = d - FOOT_RADIUS_M * np.cross(_rotvec(foot_rot[i] @ td_rot[i].T), (0.0, 0.0, 1.0))
-                rolled.setdefault(td_surface[i], []).append(float(np.hypot(d_roll[0], d_roll[1])))
-            td_pos[i] = None
         if k >= n_settle and k % log_every == 0:
             c, sn = math.cos(yaw), math.sin(yaw)
             v = s.base_lin_vel
@@ -230,15 +203,25 @@ def run(args: argparse.Namespace) -> int:
         if not ok:
             yaw = math.atan2(s.rot[1, 0], s.rot[0, 0])
             walker.reset(float(s.base_pos[0]), float(s.base_pos[1]), yaw)
-            td_pos = [None] * 4
-            phys_td = [None] * 4
             tracker.reset()
+            truth.gap()
+            if sensor is not None:
+                sensor.reset()
     wall_s = time.perf_counter() - t0
     progress.close()
     sim_s = (n_settle + n_walk) * tick_s
 
     arr = np.asarray(rows)
     err = np.abs(arr[:, 4:7] - arr[:, 1:4])
+    by_surface: dict[str, list] = {}
+    for o in outcomes:
+        by_surface.setdefault(str(surface_at(*o.touchdown_pos_odom[:2])), []).append(o)
+    if tracker.fallback_samples == 0:
+        source = "foot_force_sensor"
+    elif tracker.sensor_samples == 0:
+        source = "torque (fallback: no foot-force sensor)"
+    else:
+        source = "mixed (sensor, torque fallback where a sample had no flags)"
     summary = {
         "world": world_desc, "seed": args.seed, "dt_s": args.dt, "control_hz": 1.0 / tick_s,
         "command": list(fixed) if fixed else "random",
@@ -246,14 +229,10 @@ def run(args: argparse.Namespace) -> int:
         "falls": walker.falls,
         "tracking": {"vx_mae": float(err[:, 0].mean()), "vy_mae": float(err[:, 1].mean()),
                      "wz_mae": float(err[:, 2].mean())},
-        "per_surface": {name: {"touchdowns": len(phys_slips.get(name, [])),
-                               "planar_slip_m": _stats(phys_slips.get(name, [])),
-                               "gait_events": {"touchdowns": len(v), "planar_slip_m": _stats(v),
-                                               "rolling_corrected_slip_m": _stats(rolled[name])}}
-                        for name, v in sorted(slips.items())},
-        "indicators": {name: summarize_outcomes([o for o in outcomes
-                                                 if str(surface_at(*o.touchdown_pos_odom[:2])) == name])
-                       for name in sorted({str(surface_at(*o.touchdown_pos_odom[:2])) for o in outcomes})},
+        "contact_detection": {"source": source, "sensor_samples": tracker.sensor_samples,
+                              "fallback_samples": tracker.fallback_samples,
+                              "foot_sensor": None if sensor_cfg is None else dataclasses.asdict(sensor_cfg)},
+        "per_surface": {name: _surface_summary(v, truth) for name, v in sorted(by_surface.items())},
         "final_pose": [float(x) for x in walker.state.base_pos],
         "planar_displacement_m": float(np.hypot(*(walker.state.base_pos - walk_start)[:2])),
     }
@@ -265,8 +244,76 @@ def run(args: argparse.Namespace) -> int:
     p.disconnect(cid)
     print(f"sim {sim_s:.1f} s in {wall_s:.1f} s (rtf {sim_s / wall_s:.1f}), falls {walker.falls}, "
           f"mae vx {summary['tracking']['vx_mae']:.3f} vy {summary['tracking']['vy_mae']:.3f} "
-          f"wz {summary['tracking']['wz_mae']:.3f}; wrote {args.out}/summary.json")
+          f"wz {summary['tracking']['wz_mae']:.3f}; contacts from {source}; wrote {args.out}/summary.json")
     return 0
+
+
+class _TruthLog:
+    """Per control tick: the simulator's contact forces and flags and the stance QP's forces.
+
+    Validation only (nothing here reaches the tracker). ``gap`` marks a reset (a fall), so
+    no contact event is matched across it.
+    """
+
+    def __init__(self) -> None:
+        self.t: list[float] = []
+        self.force: list = []      # (4, 3) world force on each foot, N
+        self.contact: list = []    # (4,) bool
+        self.qp: list = []         # (4, 3) QP force on each foot (world), N
+
+    def add(self, t: float, force, contact, qp) -> None:
+        self.t.append(t)
+        self.force.append(force)
+        self.contact.append(contact)
+        self.qp.append(qp.copy())
+
+    def gap(self) -> None:
+        if self.contact:
+            self.contact[-1] = self.contact[-1] & False
+
+    def arrays(self):
+        import numpy as np
+        return np.asarray(self.t), np.asarray(self.force), np.asarray(self.contact), np.asarray(self.qp)
+
+
+def traction_index(fn, ft, eps_f_n: float = 1.0) -> float:
+    """mean ||F_t|| / (|mean F_n| + eps_F), Eq. (paper_traction_index), of per-sample forces."""
+    import numpy as np
+    return float(np.mean(ft) / (abs(np.mean(fn)) + eps_f_n))
+
+
+def _surface_summary(outcomes: list, truth: "_TruthLog") -> dict:
+    """Slip, indicators, traction table and simulator figures over the tracker's stances."""
+    import numpy as np
+
+    from traversability.contacts import summarize_outcomes
+
+    t, force, contact, qp = truth.arrays()
+    c = contact.astype(int)
+    rises = [t[1:][np.diff(c[:, i]) == 1] for i in range(4)]   # first tick in contact
+    falls = [t[1:][np.diff(c[:, i]) == -1] for i in range(4)]  # first tick out of contact
+    tr = {"tracker": [], "realised_force": [], "qp_command": [], "pybullet_truth": []}
+    td_lag, lo_lag, gt_fn = [], [], []
+    for o in outcomes:
+        m = (t >= o.touchdown_s - 1e-9) & (t <= o.liftoff_s + 1e-9)
+        if not m.any():
+            continue
+        f, q = force[m, o.foot], qp[m, o.foot]
+        tr["tracker"].append(o.traction_index)
+        tr["realised_force"].append(o.realised_traction_index)
+        tr["qp_command"].append(traction_index(q[:, 2], np.hypot(q[:, 0], q[:, 1])))
+        tr["pybullet_truth"].append(traction_index(f[:, 2], np.hypot(f[:, 0], f[:, 1])))
+        gt_fn.append(float(f[:, 2].mean()))
+        if rises[o.foot].size:
+            td_lag.append(float(o.touchdown_s - rises[o.foot][np.argmin(np.abs(rises[o.foot] - o.touchdown_s))]))
+        if falls[o.foot].size:
+            lo_lag.append(float(o.liftoff_s - falls[o.foot][np.argmin(np.abs(falls[o.foot] - o.liftoff_s))]))
+    slips = [o.planar_slip_m for o in outcomes if not o.rejected]
+    return {"touchdowns": len(outcomes), "planar_slip_m": _stats(slips),
+            "indicators": summarize_outcomes(outcomes),
+            "traction_index": {k: _stats([x for x in v if np.isfinite(x)]) for k, v in tr.items()},
+            "ground_truth": {"touchdown_lag_s": _stats(td_lag), "liftoff_lag_s": _stats(lo_lag),
+                             "mean_normal_grf_n": _stats(gt_fn)}}
 
 
 def _stats(values: list[float]) -> dict[str, float]:
@@ -274,15 +321,6 @@ def _stats(values: list[float]) -> dict[str, float]:
     if not values:
         return {"median": float("nan"), "p90": float("nan")}
     return {"median": float(np.median(values)), "p90": float(np.percentile(values, 90))}
-
-
-def _rotvec(R):
-    """Rotation vector (axis * angle, rad) of a rotation matrix."""
-    import numpy as np
-    angle = float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
-    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    n = np.linalg.norm(axis)
-    return axis * (angle / n) if n > 1e-12 else np.zeros(3)
 
 
 def _plot(arr, path: str) -> None:

@@ -10,8 +10,24 @@ from Eqs. (paper_planar_foot_slip), (paper_mean_normal_grf), (paper_traction_ind
 after them. Missing measurements give NaN in ``y`` and zero confidence; a contact whose
 smallest confidence is below ``reject_below`` (0.25) is rejected.
 
-Contact detection: from ``ProprioSample.contact_flags`` when a sample has them, otherwise
-from the estimated normal GRF with hysteresis: touchdown when ``F_n`` rises above
+Contact detection, chosen by ``ContactTrackerConfig.contact_source``:
+
+* ``"sensor"`` (default): from the foot-force sensor. A sample's ``contact_flags`` are the
+  sensor's hysteresis on the measured foot force (touchdown at the first reading above its
+  touchdown threshold, liftoff at the first reading below its liftoff threshold; the Go2
+  side computes them, ``envs/foot_sensor.py`` in simulation). A sensor reports late: the
+  flags describe ``ProprioSample.contact_stamp_s`` (the measurement time), so the tracker
+  holds the newest samples until flags for their instant arrive and assigns each flag to
+  the sample it describes. A foot the flags unload for at most ``sensor_bounce_s`` (20 ms,
+  the gap the simulator's ground truth in ``walk`` merged before this tracker replaced it)
+  before loading again bounced at impact and stays in stance (flags that come without a
+  ``foot_force`` are taken as final stance states, with no look-ahead). t_td and t_lo are therefore the stamps of the first and last
+  sample the sensor saw loaded, not the stamps at which the report came in. A sample
+  without flags (no sensor) falls back to the torque rule below; :attr:`ContactTracker.
+  fallback_samples` counts those samples, :attr:`ContactTracker.sensor_samples` the others.
+* ``"torque"``: the torque rule below, whatever the samples carry (today's rule).
+
+The torque rule uses the estimated normal GRF with hysteresis: touchdown when ``F_n`` rises above
 ``touchdown_force_n`` (default 20 N), liftoff when it falls below ``liftoff_force_n``
 (default 10 N). A Go2 (15 kg) in a trot carries 60-80 N per stance foot; the estimate of an
 unloaded swinging leg reads up to ~+-12 N (leg weight and inertia are not compensated), so
@@ -25,12 +41,20 @@ and a moving foot (or a missing speed). Setting both gate parameters to 0 leaves
 force hysteresis. (A swing foot that halts in mid-air while its torques read a few newtons
 of push would count as touching down; at walking speeds swing feet move at > 0.6 m/s.)
 A contact's samples are those from the touchdown sample to the liftoff sample, both
-included. A foot already in stance at the first sample after construction or
+included. The indicator definitions are the paper's whichever detection is used: only
+t_td and t_lo move.
+
+GRF estimator (``grf_estimator``): ``"torque"`` (default, the paper's Eq.
+paper_damped_grf on the measured torques) or ``"realised"`` (the torques minus the leg's
+dynamics, :mod:`traversability.grf_realised`; needs a ``LegDynamicsGrf`` passed to the
+tracker). When a ``LegDynamicsGrf`` is given, every outcome also carries the realised
+mean F_n and traction index beside the chosen estimator's (``realised_*``). A foot already in stance at the first sample after construction or
 :meth:`ContactTracker.reset` has no observed touchdown; that contact is dropped.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Any, Optional, Sequence
 
@@ -41,6 +65,7 @@ from traversability.config import ConfigMixin
 #: Go2 mass (kg): the sum of the URDF link masses
 from traversability.grf import (
     GrfConfig,
+    GrfEstimate,
     check_positive,
     estimate_grf,
 )
@@ -48,6 +73,9 @@ from traversability.indicators import INDICATORS
 from traversability.proprio import FOOT_NAMES, ProprioSample
 
 GO2_MASS_KG = 15.017
+#: values of ``ContactTrackerConfig.contact_source`` and ``.grf_estimator``
+CONTACT_SOURCES: tuple[str, ...] = ("sensor", "torque")
+GRF_ESTIMATORS: tuple[str, ...] = ("torque", "realised")
 #: tolerance when testing whether a stamp lies in the touchdown window (s)
 _WINDOW_TOL_S = 1e-9
 
@@ -66,6 +94,12 @@ class ContactTrackerConfig(ConfigMixin):
     * ``light_touch_force_n``, ``still_foot_speed_m_per_s``, ``contact_height_band_m``: the
       light-contact gate (module docstring); 0 turns the speed or the height cue off.
     * ``grf``: :class:`GrfConfig` (damping mu, support-plane checks).
+    * ``contact_source``: ``"sensor"`` (contact flags of the foot-force sensor, torque rule
+      where a sample has none) or ``"torque"`` (the torque rule only); module docstring.
+    * ``grf_estimator``: ``"torque"`` (the paper's) or ``"realised"`` (module docstring).
+    * ``max_sensor_delay_samples``: most samples held while waiting for late flags.
+    * ``sensor_bounce_s``: an unload of the sensor flags at most this long between two
+      loaded samples is a bounce, not a liftoff (s; 0 = off).
     """
 
     n_min_samples: int = 25
@@ -80,14 +114,24 @@ class ContactTrackerConfig(ConfigMixin):
     light_touch_force_n: float = 2.0
     contact_height_band_m: float = 0.03
     grf: GrfConfig = field(default_factory=GrfConfig)
+    contact_source: str = "sensor"
+    grf_estimator: str = "torque"
+    max_sensor_delay_samples: int = 8
+    sensor_bounce_s: float = 0.02
 
     def __post_init__(self) -> None:
         name = "ContactTrackerConfig"
+        for key, allowed in (("contact_source", CONTACT_SOURCES), ("grf_estimator", GRF_ESTIMATORS)):
+            if getattr(self, key) not in allowed:
+                raise ValueError(f"{name}.{key} must be one of {list(allowed)}, got {getattr(self, key)!r}")
+        m = self.max_sensor_delay_samples
+        if not isinstance(m, (int, np.integer)) or isinstance(m, bool) or m < 1:
+            raise ValueError(f"{name}.max_sensor_delay_samples must be an integer >= 1, got {m!r}")
         if not isinstance(self.n_min_samples, (int, np.integer)) or self.n_min_samples < 1:
             raise ValueError(f"{name}.n_min_samples must be an integer >= 1, got {self.n_min_samples!r}")
         for key in ("kappa_min", "v_min_m_per_s", "eps_f_n", "loading_window_s", "touchdown_force_n"):
             check_positive(name, key, getattr(self, key))
-        for key in ("liftoff_force_n", "still_foot_speed_m_per_s", "light_touch_force_n", "contact_height_band_m"):
+        for key in ("liftoff_force_n", "sensor_bounce_s", "still_foot_speed_m_per_s", "light_touch_force_n", "contact_height_band_m"):
             check_positive(name, key, getattr(self, key), allow_zero=True)
         if not (0.0 <= self.reject_below <= 1.0):
             raise ValueError(f"{name}.reject_below must be in [0, 1], got {self.reject_below!r}")
@@ -124,6 +168,9 @@ class ContactOutcome:
     n_force_samples: int
     n_touchdown_samples: int
     rejected: bool
+    #: mean F_n (N) and traction index of the realised-force option (NaN without it)
+    realised_mean_normal_grf_n: float = float("nan")
+    realised_traction_index: float = float("nan")
 
     @property
     def planar_slip_m(self) -> float:
@@ -190,6 +237,8 @@ class StanceRecord:
     kappa: np.ndarray             # (N,)
     power_abs_w: np.ndarray       # (N,)
     speed_xy_m_per_s: np.ndarray  # (N,)
+    realised_normal_n: Optional[np.ndarray] = None           # (N,) realised-force option
+    realised_tangential_norm_n: Optional[np.ndarray] = None  # (N,)
 
     def __post_init__(self) -> None:
         n = len(self.stamps_s)
@@ -199,6 +248,9 @@ class StanceRecord:
             raise ValueError(f"StanceRecord.foot must be in 0..3, got {self.foot}")
         expected = {"stamps_s": (n,), "foot_pos_odom": (n, 3), "normal_n": (n,), "tangential_norm_n": (n,),
                     "kappa": (n,), "power_abs_w": (n,), "speed_xy_m_per_s": (n,)}
+        for key in ("realised_normal_n", "realised_tangential_norm_n"):
+            if getattr(self, key) is not None:
+                expected[key] = (n,)
         for key, shape in expected.items():
             arr = _readonly(getattr(self, key))
             if arr.shape != shape:
@@ -241,13 +293,17 @@ def outcome_from_stance(record: StanceRecord, config: ContactTrackerConfig = Con
     valid = np.isfinite(record.normal_n) & np.isfinite(record.tangential_norm_n) & np.isfinite(record.kappa)
     n_force = int(valid.sum())
     if n_force:
-        fn_mean = float(record.normal_n[valid].mean())
-        ft_mean = float(record.tangential_norm_n[valid].mean())
+        fn_mean, y[2] = _mean_normal_and_traction(record.normal_n[valid], record.tangential_norm_n[valid], cfg)
         kappa_mean = float(record.kappa[valid].mean())
         y[1] = fn_mean
         c[1] = min(1.0, kappa_mean / cfg.kappa_min)
-        y[2] = ft_mean / (abs(fn_mean) + cfg.eps_f_n)
         c[2] = c[1] * min(1.0, abs(fn_mean) / (10.0 * cfg.eps_f_n))
+    realised = (float("nan"), float("nan"))
+    if record.realised_normal_n is not None and record.realised_tangential_norm_n is not None:
+        ok = np.isfinite(record.realised_normal_n) & np.isfinite(record.realised_tangential_norm_n)
+        if ok.any():
+            realised = _mean_normal_and_traction(record.realised_normal_n[ok],
+                                                 record.realised_tangential_norm_n[ok], cfg)
 
     power = _nanmean_or_nan(record.power_abs_w)
     speed = _nanmean_or_nan(record.speed_xy_m_per_s)
@@ -268,33 +324,47 @@ def outcome_from_stance(record: StanceRecord, config: ContactTrackerConfig = Con
     return ContactOutcome(foot=record.foot, foot_name=FOOT_NAMES[record.foot], touchdown_s=float(t[0]),
                           liftoff_s=float(t[-1]), touchdown_pos_odom=_readonly(p_td), y=_readonly(y),
                           c=_readonly(c), n_samples=n, n_force_samples=n_force, n_touchdown_samples=n_td,
-                          rejected=bool(c.min() < cfg.reject_below))
+                          rejected=bool(c.min() < cfg.reject_below), realised_mean_normal_grf_n=realised[0],
+                          realised_traction_index=realised[1])
 
 
-def _record_from_rows(foot: int, rows: list[tuple[float, ...]]) -> StanceRecord:
-    """Rows of (stamp, x, y, z, F_n, |F_t|, kappa, P_abs, v_xy) -> :class:`StanceRecord`."""
+def _mean_normal_and_traction(fn: np.ndarray, ft: np.ndarray, cfg: ContactTrackerConfig) -> tuple[float, float]:
+    """Mean F_n (Eq. paper_mean_normal_grf) and r_tr (Eq. paper_traction_index) of valid samples."""
+    fn_mean = float(fn.mean())
+    return fn_mean, float(ft.mean()) / (abs(fn_mean) + cfg.eps_f_n)
+
+
+def _record_from_rows(foot: int, rows: list[tuple[float, ...]], realised: bool) -> StanceRecord:
+    """Rows of (stamp, x, y, z, F_n, |F_t|, kappa, P_abs, v_xy, realised F_n, realised |F_t|)."""
     a = np.array(rows, dtype=np.float64)
     return StanceRecord(foot=foot, stamps_s=a[:, 0], foot_pos_odom=a[:, 1:4], normal_n=a[:, 4],
-                        tangential_norm_n=a[:, 5], kappa=a[:, 6], power_abs_w=a[:, 7], speed_xy_m_per_s=a[:, 8])
+                        tangential_norm_n=a[:, 5], kappa=a[:, 6], power_abs_w=a[:, 7], speed_xy_m_per_s=a[:, 8],
+                        realised_normal_n=a[:, 9] if realised else None,
+                        realised_tangential_norm_n=a[:, 10] if realised else None)
 
 
 class ContactTracker:
     """Detects touchdown and liftoff per foot and emits a :class:`ContactOutcome` at liftoff.
 
     Feed samples in time order with :meth:`update`. The support plane of each sample is
-    fitted to the feet in stance: the sample's contact flags when present, otherwise the
-    tracker's hysteresis state before this sample.
+    fitted to the feet in stance: the contact flags that describe the sample when present,
+    otherwise the tracker's hysteresis state before this sample. ``realised_grf`` (a
+    :class:`traversability.grf_realised.LegDynamicsGrf`) adds the realised-force option.
     """
 
     def __init__(self, config: ContactTrackerConfig = ContactTrackerConfig(),
-                 robot_mass_kg: float = GO2_MASS_KG, g: float = 9.81) -> None:
+                 robot_mass_kg: float = GO2_MASS_KG, g: float = 9.81, realised_grf: Any = None) -> None:
         if not isinstance(config, ContactTrackerConfig):
             raise TypeError(f"ContactTracker needs a ContactTrackerConfig, got {type(config).__name__}")
         check_positive("ContactTracker", "robot_mass_kg", robot_mass_kg)
         check_positive("ContactTracker", "g", g)
+        if config.grf_estimator == "realised" and realised_grf is None:
+            raise ValueError("ContactTrackerConfig.grf_estimator = 'realised' needs a LegDynamicsGrf "
+                             "(ContactTracker(realised_grf=...))")
         self.config = config
         self.robot_mass_kg = float(robot_mass_kg)
         self.g = float(g)
+        self.realised_grf = realised_grf
         self.reset()
 
     def reset(self) -> None:
@@ -305,15 +375,23 @@ class ContactTracker:
         self._rows: list[Optional[list[tuple[float, ...]]]] = [None] * 4
         self._observed = np.zeros(4, dtype=bool)
         self._last_stamp: Optional[float] = None
+        self._started = False         # a sample has been given a stance state
+        self._pending: deque[ProprioSample] = deque()  # samples waiting for the flags of their instant
+        # samples with their raw flags and bounce window, awaiting the look-ahead
+        self._flagged: deque[tuple[ProprioSample, np.ndarray, float]] = deque()
+        self._resolved_stamp = -np.inf
+        #: samples whose contact state came from the foot-force sensor's flags / the torque rule
+        self.sensor_samples = 0
+        self.fallback_samples = 0
+        if self.realised_grf is not None:
+            self.realised_grf.reset()
 
     @property
     def in_stance(self) -> np.ndarray:
         """Current stance state per foot (a copy), (4,) bool."""
         return self._in_stance.copy()
 
-    def _next_state(self, sample: ProprioSample, fn: np.ndarray) -> np.ndarray:
-        if sample.contact_flags is not None:
-            return sample.contact_flags.copy()
+    def _torque_rule(self, sample: ProprioSample, fn: np.ndarray) -> np.ndarray:
         cfg = self.config
         if cfg.still_foot_speed_m_per_s > 0:
             still = np.linalg.norm(sample.foot_vel_odom(), axis=1) < cfg.still_foot_speed_m_per_s
@@ -332,18 +410,76 @@ class ContactTracker:
         return state
 
     def update(self, sample: ProprioSample) -> list[ContactOutcome]:
-        """Process one sample; return the outcomes of the contacts that lifted off at it."""
+        """Process one sample; return the outcomes of the contacts that lifted off.
+
+        With late sensor flags the liftoff is that of an earlier sample (the one the flags
+        describe); the outcomes come out as soon as the flags for it arrive.
+        """
         if not isinstance(sample, ProprioSample):
             raise TypeError(f"ContactTracker.update needs a ProprioSample, got {type(sample).__name__}")
-        first = self._last_stamp is None
-        if not first and sample.stamp_s <= self._last_stamp:
+        if self._last_stamp is not None and sample.stamp_s <= self._last_stamp:
             raise ValueError(f"ContactTracker.update: stamps must increase; got {sample.stamp_s} "
                              f"after {self._last_stamp}")
         self._last_stamp = sample.stamp_s
-        plane_stance = sample.contact_flags if sample.contact_flags is not None else self._in_stance
-        est = estimate_grf(sample, plane_stance, self.config.grf)
-        state = self._next_state(sample, est.normal_n)
+        outcomes: list[ContactOutcome] = []
+        if self.config.contact_source == "sensor" and sample.contact_flags is not None:
+            self.sensor_samples += 1
+            self._pending.append(sample)
+            t_c = sample.contact_stamp_s
+            if t_c <= self._resolved_stamp + _WINDOW_TOL_S:
+                return outcomes   # a repeated report (sensor warming up): nothing new
+            self._resolved_stamp = t_c
+            while self._pending and (self._pending[0].stamp_s <= t_c + _WINDOW_TOL_S
+                                     or len(self._pending) > self.config.max_sensor_delay_samples):
+                s = self._pending.popleft()
+                # a sample older than the instant the flags describe had no report: keep the last flags
+                if s.stamp_s >= t_c - _WINDOW_TOL_S:
+                    raw = sample.contact_flags
+                else:
+                    raw = self._flagged[-1][1] if self._flagged else self._in_stance.copy()
+                # raw sensor flags (they come with the force) are debounced; other flags are final
+                bounce = self.config.sensor_bounce_s if sample.foot_force is not None else 0.0
+                self._flagged.append((s, raw, bounce))
+            return self._resolve_flagged(final=False)
+        self.fallback_samples += 1
+        # the sensor stopped reporting: what waited keeps the last flags, then the torque rule
+        while self._pending:
+            raw = self._flagged[-1][1] if self._flagged else self._in_stance.copy()
+            self._flagged.append((self._pending.popleft(), raw, 0.0))
+        outcomes = self._resolve_flagged(final=True)
+        est = estimate_grf(sample, self._in_stance, self.config.grf)
+        return outcomes + self._advance(sample, self._torque_rule(sample, est.normal_n), est)
 
+    def _resolve_flagged(self, final: bool) -> list[ContactOutcome]:
+        """Give the flagged samples their stance state once ``sensor_bounce_s`` of flags lies ahead.
+
+        A foot that the flags unload for at most ``sensor_bounce_s`` and then load again
+        (a bounce at impact) stays in stance; otherwise liftoff is its first unloaded sample.
+        """
+        outcomes: list[ContactOutcome] = []
+        while self._flagged and (final or self._flagged[-1][0].stamp_s >= self._flagged[0][0].stamp_s
+                                 + self._flagged[0][2] - _WINDOW_TOL_S):
+            s, raw, bounce = self._flagged.popleft()
+            state = raw.copy()
+            drop = self._in_stance & ~raw
+            if drop.any() and bounce > 0:
+                ahead = [r for x, r, _ in self._flagged if x.stamp_s <= s.stamp_s + bounce + _WINDOW_TOL_S]
+                if ahead:
+                    state |= drop & np.any(ahead, axis=0)
+            outcomes += self._advance(s, state, estimate_grf(s, state, self.config.grf))
+        return outcomes
+
+    def _advance(self, sample: ProprioSample, state: np.ndarray, est: GrfEstimate) -> list[ContactOutcome]:
+        """Give ``sample`` its stance ``state``: extend, open and close the contacts."""
+        first = not self._started
+        self._started = True
+        realised_fn = realised_ft = np.full(4, np.nan)
+        if self.realised_grf is not None:
+            f_real = self.realised_grf.force_base(sample)
+            real = estimate_grf(sample, state, self.config.grf, force_base=f_real)
+            realised_fn, realised_ft = real.normal_n, real.tangential_norm_n
+            if self.config.grf_estimator == "realised":
+                est = real
         joint_power = np.abs(sample.tau * sample.dq)
         power = float(joint_power.sum()) if np.all(np.isfinite(joint_power)) else float("nan")
         speed = float(np.linalg.norm(sample.base_lin_vel_odom[:2]))
@@ -358,12 +494,14 @@ class ContactTracker:
             rows = self._rows[leg]
             assert rows is not None  # a stance always has its rows
             p = sample.foot_pos_odom[leg]
-            rows.append((sample.stamp_s, p[0], p[1], p[2], est.normal_n[leg], ft[leg], est.kappa[leg], power, speed))
+            rows.append((sample.stamp_s, p[0], p[1], p[2], est.normal_n[leg], ft[leg], est.kappa[leg], power, speed,
+                         realised_fn[leg], realised_ft[leg]))
             if was and not now:
                 self._rows[leg] = None
                 if self._observed[leg]:
-                    outcomes.append(outcome_from_stance(_record_from_rows(leg, rows), self.config,
-                                                        self.robot_mass_kg, self.g))
+                    outcomes.append(outcome_from_stance(
+                        _record_from_rows(leg, rows, self.realised_grf is not None), self.config,
+                        self.robot_mass_kg, self.g))
         z = sample.foot_pos_odom[:, 2]
         self._stand_z = np.where(state & np.isfinite(z), z, self._stand_z)
         self._in_stance = state

@@ -149,18 +149,24 @@ def support_plane_normal(foot_pos_odom: np.ndarray, stance: Optional[np.ndarray]
 
 
 def estimate_grf(sample: ProprioSample, stance: Optional[np.ndarray] = None,
-                 config: GrfConfig = GrfConfig()) -> GrfEstimate:
+                 config: GrfConfig = GrfConfig(), force_base: Optional[np.ndarray] = None) -> GrfEstimate:
     """Per-leg GRF of ``sample`` in odom, split along the support-plane normal.
 
     ``stance`` (4,) bool chooses the feet that define the support plane; by default the
     sample's ``contact_flags`` (horizontal plane when neither is available). Eq.
-    (paper_damped_grf), then ``F_n = F . n`` and ``F_t = F - F_n n`` (N).
+    (paper_damped_grf), then ``F_n = F . n`` and ``F_t = F - F_n n`` (N). ``force_base``
+    (4, 3), N, replaces the torque-based force (e.g. the realised-force option,
+    :mod:`traversability.grf_realised`); the split is the same.
     """
     if not isinstance(sample, ProprioSample):
         raise TypeError(f"estimate_grf needs a ProprioSample, got {type(sample).__name__}")
     J = sample.foot_jacobians_base
-    tau = sample.tau.reshape(4, 3)
-    force_base = damped_grf_base(J, tau, config.damping_mu)
+    if force_base is None:
+        force_base = damped_grf_base(J, sample.tau.reshape(4, 3), config.damping_mu)
+    else:
+        force_base = np.asarray(force_base, dtype=np.float64)
+        if force_base.shape != (4, 3):
+            raise ValueError(f"estimate_grf: force_base must be (4, 3), got {force_base.shape}")
     kappa = jacobian_conditioning(J)
     if np.all(np.isfinite(sample.base_quat_odom)):
         R = quat_xyzw_to_matrix(sample.base_quat_odom)

@@ -19,6 +19,10 @@ Conventions
   angles), in m/rad.
 * NaN entries mean "not measured"; the tracker then gives the affected indicators zero
   confidence. Shapes are always checked.
+* ``foot_force`` (optional, (4,), N) is the foot-force sensor's normal force per foot (the
+  Go2 reports one per leg) and ``contact_flags`` (optional, (4,) bool) its contact state.
+  A sensor reports late: ``foot_force_stamp_s`` (<= ``stamp_s``) is the instant that
+  ``foot_force`` and ``contact_flags`` describe; omitted, they describe ``stamp_s``.
 """
 
 from __future__ import annotations
@@ -94,6 +98,8 @@ class ProprioSample:
     foot_pos_odom: np.ndarray
     foot_jacobians_base: np.ndarray
     contact_flags: Optional[np.ndarray] = None
+    foot_force: Optional[np.ndarray] = None
+    foot_force_stamp_s: Optional[float] = None
 
     def __post_init__(self) -> None:
         try:
@@ -119,6 +125,18 @@ class ProprioSample:
             flags = flags.astype(bool).copy()
             flags.setflags(write=False)
             object.__setattr__(self, "contact_flags", flags)
+        if self.foot_force is not None:
+            object.__setattr__(self, "foot_force", _as_float_array("foot_force", self.foot_force, (4,)))
+        if self.foot_force_stamp_s is not None:
+            try:
+                t_f = float(self.foot_force_stamp_s)
+            except (TypeError, ValueError):
+                raise TypeError("ProprioSample.foot_force_stamp_s must be a number, "
+                                f"got {self.foot_force_stamp_s!r}") from None
+            if not (np.isfinite(t_f) and t_f <= stamp + 1e-9):
+                raise ValueError(f"ProprioSample.foot_force_stamp_s must be finite and <= stamp_s ({stamp}), "
+                                 f"got {t_f}")
+            object.__setattr__(self, "foot_force_stamp_s", t_f)
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -129,7 +147,8 @@ class ProprioSample:
     def from_mapping(cls, data: Mapping[str, Any]) -> "ProprioSample":
         """Build a sample from a mapping with the field names as keys.
 
-        ``contact_flags`` may be omitted or ``None``; every other field is required.
+        ``contact_flags``, ``foot_force`` and ``foot_force_stamp_s`` may be omitted or
+        ``None``; every other field is required.
         Unknown keys are refused by name.
         """
         if not isinstance(data, Mapping):
@@ -138,7 +157,8 @@ class ProprioSample:
         unknown = sorted(str(k) for k in data if k not in known)
         if unknown:
             raise ValueError(f"ProprioSample: unknown key(s) {unknown}; known keys are {list(known)}")
-        missing = [k for k in known if k != "contact_flags" and k not in data]
+        optional = ("contact_flags", "foot_force", "foot_force_stamp_s")
+        missing = [k for k in known if k not in optional and k not in data]
         if missing:
             raise ValueError(f"ProprioSample: missing key(s) {missing}")
         return cls(**{k: data[k] for k in known if k in data})
@@ -159,6 +179,11 @@ class ProprioSample:
         rel = self.foot_pos_odom - self.base_pos_odom
         v_leg_base = np.einsum("lij,lj->li", self.foot_jacobians_base, self.dq.reshape(4, 3))
         return self.base_lin_vel_odom + np.cross(self.base_ang_vel_odom, rel) + v_leg_base @ R.T
+
+    @property
+    def contact_stamp_s(self) -> float:
+        """The instant that ``contact_flags`` and ``foot_force`` describe (s)."""
+        return self.stamp_s if self.foot_force_stamp_s is None else self.foot_force_stamp_s
 
     def leg_tau(self, leg: int) -> np.ndarray:
         """The 3 joint torques (N m) of ``leg`` (0..3 = FL, FR, RL, RR)."""

@@ -1,0 +1,82 @@
+"""Realised-force GRF option: the leg's joint torques minus its own dynamics (pinocchio RNEA).
+
+The paper's estimator (:mod:`traversability.grf`, Eq. paper_damped_grf) maps the measured
+joint torques through the leg Jacobian. In our stance controller the torque is pure
+feed-forward (``tau = -J^T R^T f_QP``), so that estimate returns the stance QP's command,
+not the force the ground really delivered: whatever part of the command the ground cannot
+take (a foot sliding on low friction) goes into accelerating the leg and the body. This
+option removes the leg's dynamics first. The floating-base equations of motion
+
+    M(q) a + h(q, v) = S^T tau + sum_i J_c,i^T F_i
+
+restricted to the three rows of leg ``i`` (only foot ``i`` depends on that leg's joints,
+and d(foot in world)/d(leg joints) = R J_leg) give ``J_leg^T F_i,base = (M a + h)_leg - tau_leg``,
+so with the contact torque
+
+    tau_c = tau_leg - (M(q) a + h(q, v))_leg        (rows of leg i; RNEA gives M a + h)
+
+the paper's own damped inverse applies unchanged: ``F_base = -J (J^T J + mu^2 I)^-1 tau_c``
+(:func:`traversability.grf.damped_grf_base`). The sign is the one the derivation fixes,
+not a choice. The accelerations ``a`` (base twist in the base frame and joint rates) are
+backward differences of consecutive samples; the first sample after :meth:`reset` gives
+NaN. ``h`` holds gravity, Coriolis and centrifugal terms. This is an option beside the
+paper's estimator (``ContactTrackerConfig.grf_estimator``), never the default.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from traversability.grf import GrfConfig, damped_grf_base
+from traversability.proprio import JOINT_NAMES, ProprioSample, quat_xyzw_to_matrix
+
+
+class LegDynamicsGrf:
+    """Per-leg realised ground force from torques minus the leg's dynamics (module docstring).
+
+    ``urdf_path`` is the robot's URDF (floating base added here); its 12 joints must be
+    named ``<FL|FR|RL|RR>_<hip|thigh|calf>_joint`` in the order of ``JOINT_NAMES``.
+    """
+
+    def __init__(self, urdf_path: str, config: GrfConfig = GrfConfig()) -> None:
+        import pinocchio as pin
+
+        self._pin = pin
+        self.model = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
+        self.data = self.model.createData()
+        names = tuple(self.model.names[2:])
+        expected = tuple(f"{n}_joint" for n in JOINT_NAMES)
+        if names != expected:
+            raise ValueError(f"LegDynamicsGrf: URDF joint order {names} differs from {expected}")
+        self.config = config
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous sample (the next one has no acceleration: NaN forces)."""
+        self._prev: Optional[tuple[float, np.ndarray]] = None
+
+    def _velocity(self, sample: ProprioSample, R: np.ndarray) -> np.ndarray:
+        """Pinocchio's free-flyer velocity: base twist in the base frame, then the joint rates."""
+        return np.concatenate([R.T @ sample.base_lin_vel_odom, R.T @ sample.base_ang_vel_odom, sample.dq])
+
+    def force_base(self, sample: ProprioSample) -> np.ndarray:
+        """(4, 3) realised ground-on-foot force per leg in the base frame (N); NaN rows if unknown."""
+        nan = np.full((4, 3), np.nan)
+        quat = sample.base_quat_odom
+        if not (np.all(np.isfinite(quat)) and np.all(np.isfinite(sample.q)) and np.all(np.isfinite(sample.dq))):
+            self._prev = None
+            return nan
+        R = quat_xyzw_to_matrix(quat)
+        v = self._velocity(sample, R)
+        prev, self._prev = self._prev, (sample.stamp_s, v)
+        if prev is None or not np.all(np.isfinite(v)) or sample.stamp_s <= prev[0]:
+            return nan
+        a = (v - prev[1]) / (sample.stamp_s - prev[0])
+        q = np.concatenate([sample.base_pos_odom, quat / np.linalg.norm(quat), sample.q])
+        if not np.all(np.isfinite(q)):
+            return nan
+        dyn = np.asarray(self._pin.rnea(self.model, self.data, q, v, a))[6:]
+        tau_c = (sample.tau - dyn).reshape(4, 3)
+        return damped_grf_base(sample.foot_jacobians_base, tau_c, self.config.damping_mu)
