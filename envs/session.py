@@ -39,7 +39,7 @@ class SessionConfig:
     controller: ControllerConfig = ControllerConfig()
     camera: CameraConfig | None = CameraConfig()
     terrain: TerrainConfig = TerrainConfig()
-    foot_sensor: FootForceSensorConfig | None = None
+    foot_sensor: FootForceSensorConfig | None = FootForceSensorConfig()
 
 
 @dataclass(frozen=True)
