@@ -19,7 +19,7 @@ Contact detection, chosen by ``ContactTrackerConfig.contact_source``:
   flags describe ``ProprioSample.contact_stamp_s`` (the measurement time), so the tracker
   holds the newest samples until flags for their instant arrive and assigns each flag to
   the sample it describes. A foot the flags unload for at most ``sensor_bounce_s`` (20 ms,
-  the gap the simulator's ground truth in ``walk`` merged before this tracker replaced it)
+  calibrated by ``scripts/calibrate_foot_sensor.py`` on walks no reported figure uses)
   before loading again bounced at impact and stays in stance (flags that come without a
   ``foot_force`` are taken as final stance states, with no look-ahead). t_td and t_lo are therefore the stamps of the first and last
   sample the sensor saw loaded, not the stamps at which the report came in. A sample

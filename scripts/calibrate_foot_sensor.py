@@ -1,0 +1,114 @@
+"""Calibrate the tracker's sensor bounce window on walks that no reported figure uses.
+
+Rule: walk 12 s at 0.5 m/s on flat friction 0.8 and 0.25 (not among the reported 1.1 /
+0.6 / 0.45 / 0.3), seed 1 (the reported walks use seed 0), with the default foot-force
+sensor. A physical stance is a run of PyBullet foot contact at physics-step resolution
+(gaps under 20 ms merged, as walk's ground truth used to merge them) that starts after the
+command ramp. A stance is *found* when exactly one accepted tracker contact overlaps it
+and that contact's t_td lies within 4 ms of the stance's first contact.
+``ContactTrackerConfig.sensor_bounce_s`` is the smallest window of 10, 20, ..., 80 ms
+that finds >= 95 % of the physical stances on both walks (the best one if none does).
+Every window is tried on the same walks (one tracker per window). Result (2 cores, this
+commit): worst share found 0.78 / 0.967 / 0.989 / 1.0 for 10 / 20 / 30 / 40+ ms, so 20 ms.
+(A first round at 0.3 m/s on 0.6 and 0.25 found every stance with every window and could
+not choose.) Not a ``go2trav`` command; run it as
+
+    PYTHONPATH=. python -m scripts.calibrate_foot_sensor
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+WINDOWS_S = (0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08)
+
+
+def _physical_stances(t, contact, merge_s=0.02):
+    """[(first contact, last contact)] per leg from per-step flags, gaps under merge_s merged."""
+    out = []
+    for leg in range(4):
+        runs, start, last = [], None, None
+        for ti, ci in zip(t, contact[:, leg]):
+            if ci:
+                if start is None or ti - last > merge_s:
+                    if start is not None:
+                        runs.append((start, last))
+                    start = ti
+                last = ti
+        if start is not None:
+            runs.append((start, last))
+        out.append(runs[:-1])   # the last one may still be running
+    return out
+
+
+def calibrate_walk(friction: float, seconds: float = 12.0, speed: float = 0.5, seed: int = 1) -> dict:
+    import pybullet as p
+
+    from envs.foot_sensor import FootForceSensorConfig, make_foot_sensor
+    from envs.locomotion import TrotController, Walker
+    from envs.robot import Go2Robot
+    from envs.session import proprio_mapping
+    from envs.sim import SimConfig, add_flat_ground, connect
+    from traversability.contacts import ContactTracker, ContactTrackerConfig
+    from traversability.proprio import ProprioSample
+
+    cid = connect(SimConfig())
+    try:
+        add_flat_ground(cid, friction)
+        robot = Go2Robot(cid)
+        walker = Walker(robot, TrotController(robot))
+        walker.reset(0.0, 0.0, 0.0)
+        steps = []
+        step = robot.step_simulation
+
+        def logged_step():
+            step()
+            steps.append((robot.time_s, robot.contact_forces_ground_truth()[1]))
+
+        robot.step_simulation = logged_step
+        sensor = make_foot_sensor(robot, FootForceSensorConfig(seed=seed))
+        trackers = {w: ContactTracker(ContactTrackerConfig(sensor_bounce_s=w), robot_mass_kg=robot.total_mass)
+                    for w in WINDOWS_S}
+        outcomes = {w: [] for w in WINDOWS_S}
+        settle = 125
+        for k in range(settle + int(seconds / 0.004)):
+            if k == settle:
+                walker.set_command(speed, 0.0, 0.0)
+            reading = sensor.sample()
+            if not walker.step(2):
+                raise RuntimeError(f"the Go2 fell on friction {friction}")
+            sample = ProprioSample.from_mapping(proprio_mapping(walker.state, reading))
+            for w, tr in trackers.items():
+                outcomes[w] += tr.update(sample)
+    finally:
+        p.disconnect(cid)
+    t = np.array([s[0] for s in steps])
+    c = np.array([s[1] for s in steps])
+    t_walk = settle * 0.004 + speed / 0.5 + 0.5   # after the command ramp (0.5 m/s^2)
+    stances = [[r for r in runs if r[0] > t_walk] for runs in _physical_stances(t, c)]
+    n = sum(len(s) for s in stances)
+    found = {}
+    for w in WINDOWS_S:
+        ok = 0
+        for leg in range(4):
+            mine = [o for o in outcomes[w] if o.foot == leg and not o.rejected]
+            for a, b in stances[leg]:
+                over = [o for o in mine if o.touchdown_s <= b + 1e-9 and o.liftoff_s >= a - 1e-9]
+                ok += len(over) == 1 and abs(over[0].touchdown_s - a) <= 0.004 + 1e-9
+        found[w] = ok / n if n else float("nan")
+    return {"friction": friction, "physical_stances": n, "found": found}
+
+
+def main() -> int:
+    walks = [calibrate_walk(mu) for mu in (0.8, 0.25)]
+    worst = {w: min(r["found"][w] for r in walks) for w in WINDOWS_S}
+    good = [w for w in WINDOWS_S if worst[w] >= 0.95]
+    chosen = good[0] if good else max(WINDOWS_S, key=lambda w: worst[w])
+    print(json.dumps({"walks": walks, "worst_found": worst, "sensor_bounce_s": chosen}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
