@@ -175,7 +175,7 @@ def _loop(session, pipeline, command, duration_s, stop, command_hz, progress, re
         if tick.frame is not None:
             pipeline.on_frame(tick.frame, robot_xy=(float(tick.state.base_pos[0]), float(tick.state.base_pos[1])))
             stats.frames += 1
-        samples = pipeline.on_proprio(ProprioSample.from_mapping(proprio_mapping(tick.state)))
+        samples = pipeline.on_proprio(ProprioSample.from_mapping(proprio_mapping(tick.state, tick.foot_force)))
         if samples:
             for cb in callbacks:
                 cb.on_samples(samples)
