@@ -236,7 +236,11 @@ class Costmap:
 
     def pose_lethal(self, x: Any, y: Any, yaw: Any) -> np.ndarray:
         """True where the footprint at an odom pose touches a lethal cell or leaves the map."""
-        stack = self.footprint_lethal_stack(0)
+        if 0 not in self._stacks and self._stacks:  # a padded stack holds the same map cells
+            pad, padded = next(iter(self._stacks.items()))
+            stack = padded[:, pad:pad + self.shape[0], pad:pad + self.shape[1]]
+        else:
+            stack = self.footprint_lethal_stack(0)
         ix, iy = self.world_to_cell(x, y)
         ok = (ix >= 0) & (iy >= 0) & (ix < self.shape[0]) & (iy < self.shape[1])
         b = self.footprint_bin(yaw)

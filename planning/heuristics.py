@@ -24,8 +24,12 @@ DISTANCE_MODELS = ("dubins", "reeds_shepp", "se2")
 
 def obstacle_heuristic(cost: np.ndarray, blocked: np.ndarray, goal_cell: tuple[int, int],
                        cost_penalty: float, retrospective_penalty: float,
-                       downsample: bool = True) -> np.ndarray:
-    """Cost-to-goal per fine cell, ``(nx, ny)``, ``inf`` where the goal cannot be reached."""
+                       downsample: bool = True, compiled: bool = False) -> np.ndarray:
+    """Cost-to-goal per fine cell, ``(nx, ny)``, ``inf`` where the goal cannot be reached.
+
+    ``compiled`` runs the same Dijkstra in :func:`planning.lattice_core.grid_dijkstra`
+    (equal distances, no sparse graph to build); False uses scipy, the reference.
+    """
     nx, ny = cost.shape
     f = 2 if downsample else 1
     cx, cy = -(-nx // f), -(-ny // f)
@@ -34,6 +38,11 @@ def obstacle_heuristic(cost: np.ndarray, blocked: np.ndarray, goal_cell: tuple[i
     coarse = c.reshape(cx, f, cy, f).min(axis=(1, 3))  # inf only where every fine cell is blocked
     ok = np.isfinite(coarse)
     a = 1.0 - retrospective_penalty
+    if compiled:
+        from planning.lattice_core import grid_dijkstra
+
+        dist = grid_dijkstra(coarse, goal_cell[0] // f, goal_cell[1] // f, a, cost_penalty, f)
+        return np.repeat(np.repeat(dist, f, axis=0), f, axis=1)[:nx, :ny]
     ids = np.arange(cx * cy).reshape(cx, cy)
     rows, cols, w = [], [], []
     for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):

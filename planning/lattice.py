@@ -81,6 +81,9 @@ class LatticeConfig(ConfigMixin):
     distance_heuristic: str = "auto"   #: auto (Dubins; SE2 for omni), dubins, reeds_shepp, se2, none
     distance_heuristic_radius_m: float = 10.0  #: beyond it the Euclidean lower bound is used
     sample_spacing_cells: float = 0.5  #: primitives are densified to this spacing for checks
+    #: run the search in the compiled core (:mod:`planning.lattice_core`, same costs and order);
+    #: False runs the pure-Python loop below, the reference (Reeds-Shepp always uses it)
+    compiled_search: bool = True
 
     def __post_init__(self) -> None:
         for name in ("goal_tolerance_m", "change_penalty", "cost_penalty", "retrospective_penalty",
@@ -197,6 +200,12 @@ class LatticePlanner:
         self._dist = None if model == "none" else DistanceHeuristic(model, primitives.turning_radius_m)
         curve = model if model != "none" else ("se2" if primitives.motion_model == "omni" else "dubins")
         self._curve = self._dist if self._dist is not None else DistanceHeuristic(curve, primitives.turning_radius_m)
+        self._core = None
+        if cfg.compiled_search and model != "reeds_shepp":
+            from planning import lattice_core as core
+            kind = {"none": core.MODEL_NONE, "dubins": core.MODEL_DUBINS, "se2": core.MODEL_SE2}[model]
+            self._core = core.CompiledSearch(self._tables, self._cf, costmap.shape, pad, nyp, costmap.origin_xy, res,
+                                             primitives.heading_angles, kind, primitives.turning_radius_m)
 
     # ------------------------------------------------------------------ helpers
     def _check_pose(self, name: str, pose: np.ndarray) -> None:
@@ -262,7 +271,8 @@ class LatticePlanner:
         a = 1.0 - cfg.retrospective_penalty
         if cfg.use_obstacle_heuristic:
             hobs = obstacle_heuristic(cm.cost, self._blocked, (gx, gy), cfg.cost_penalty,
-                                      cfg.retrospective_penalty, cfg.downsample_obstacle_heuristic).reshape(-1)
+                                      cfg.retrospective_penalty, cfg.downsample_obstacle_heuristic,
+                                      compiled=self._core is not None).reshape(-1)
         else:
             hobs = np.zeros(cm.shape[0] * ny)
         angles = self.primitives.heading_angles
@@ -295,6 +305,8 @@ class LatticePlanner:
         if not math.isfinite(h0):
             return self._result(t0, "not_found",
                                 "no path: the 2-D obstacle heuristic finds the goal unreachable from the start", 0)
+        if self._core is not None:
+            return self._plan_compiled(t0, start, goal, hobs, (sx, sy, sh), h0, (gx, gy, gh), goal_lat, tol_cells2)
         g = {s0: 0.0}
         parent: dict[int, tuple[int, int, int]] = {}
         turn_of = {s0: 0}
@@ -340,6 +352,27 @@ class LatticePlanner:
                     parent[j] = (s, h, k)
                     turn_of[j] = turn
                     heapq.heappush(heap, (gj + hj, j, jx, jy, jh))
+        return self._result(t0, "not_found", "search space exhausted: no path to the goal", iterations)
+
+    def _plan_compiled(self, t0: float, start: np.ndarray, goal: np.ndarray, hobs: np.ndarray,
+                       s0: tuple[int, int, int], h0: float, g0: tuple[int, int, int],
+                       goal_lat: tuple[float, float, float], tol_cells2: float) -> PlanResult:
+        """The search of :meth:`plan` in :class:`planning.lattice_core.CompiledSearch`."""
+        from planning.lattice_core import GOAL, ITERATION_LIMIT
+
+        cfg = self.config
+        code, s, cost, tail, iterations, chain = self._core.run(  # type: ignore[union-attr]
+            hobs, s0, h0, g0, goal_lat, (float(goal[0]), float(goal[1])), tol_cells2, cfg,
+            lambda: time.perf_counter() - t0 > cfg.max_planning_time_s,
+            lambda ix, iy, h: self._analytic(self.state_pose(ix, iy, h), goal))
+        if code == GOAL:
+            reason = "reached the goal lattice state" if tail is None else "analytic expansion to the goal"
+            return self._finish(t0, start, s, tail, cost, chain, iterations, reason)
+        if code == ITERATION_LIMIT:
+            return self._result(t0, "not_found", f"iteration limit {cfg.max_iterations} reached", iterations)
+        if code == "time":
+            return self._result(t0, "timed_out", f"planning time limit {cfg.max_planning_time_s:g} s reached",
+                                iterations)
         return self._result(t0, "not_found", "search space exhausted: no path to the goal", iterations)
 
     def _result(self, t0: float, status: str, reason: str, iterations: int) -> PlanResult:

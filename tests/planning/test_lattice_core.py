@@ -1,0 +1,76 @@
+"""The compiled lattice search equals the pure-Python reference: same costs, expansions and paths."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from planning.costmap import Costmap, CostmapConfig
+from planning.heuristics import DistanceHeuristic, obstacle_heuristic
+from planning.lattice import LatticeConfig, LatticePlanner
+from planning.lattice_core import dubins_distance
+from planning.primitives import generate_primitives
+
+
+def random_map(seed: int, shape=(70, 50)) -> Costmap:
+    """0.1 m cells: smooth random cost, unknown cells, and lethal blobs (seeded)."""
+    rng = np.random.default_rng(seed)
+    coarse = rng.uniform(0.1, 1.0, (shape[0] // 5 + 1, shape[1] // 5 + 1))
+    tau = np.kron(coarse, np.ones((5, 5)))[:shape[0], :shape[1]]
+    tau[rng.uniform(size=shape) < 0.03] = np.nan
+    lethal = np.kron(rng.uniform(size=coarse.shape) < 0.12, np.ones((5, 5), bool))[:shape[0], :shape[1]]
+    return Costmap.from_tau(tau, (-1.0, 2.0), 0.1, CostmapConfig(footprint_length_m=0.5, footprint_width_m=0.3),
+                            lethal=lethal)
+
+
+def free_pose(cm: Costmap, rng) -> tuple[float, float, float]:
+    x0, x1, y0, y1 = cm.extent
+    while True:
+        p = (rng.uniform(x0, x1), rng.uniform(y0, y1), rng.uniform(-math.pi, math.pi))
+        if not cm.pose_lethal(*p):
+            return p
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+@pytest.mark.parametrize("model,distance", [("diff", "auto"), ("omni", "auto"), ("diff", "none")])
+def test_compiled_search_equals_python_reference(seed, model, distance):
+    cm = random_map(seed)
+    prims = generate_primitives(0.1, 0.5, model, 16)
+    kw = dict(distance_heuristic=distance, change_penalty=0.05 * (seed % 2))
+    ref = LatticePlanner(cm, prims, LatticeConfig(compiled_search=False, **kw))
+    fast = LatticePlanner(cm, prims, LatticeConfig(**kw))
+    assert fast._core is not None and ref._core is None
+    rng = np.random.default_rng(1000 + seed)
+    found = 0
+    for _ in range(3):
+        s, g = free_pose(cm, rng), free_pose(cm, rng)
+        a, b = ref.plan(s, g), fast.plan(s, g)
+        assert (a.status, a.reason, a.expansions) == (b.status, b.reason, b.expansions)
+        assert a.cost == b.cost or (math.isinf(a.cost) and math.isinf(b.cost))
+        np.testing.assert_array_equal(a.poses, b.poses)
+        found += a.found
+    assert found >= 1
+
+
+def test_dubins_transcription_matches_ompl():
+    ompl = DistanceHeuristic("dubins", 0.5)
+    rng = np.random.default_rng(7)
+    for _ in range(2000):
+        a = rng.uniform(-3, 3, 3)
+        b = rng.uniform(-3, 3, 3)
+        if rng.uniform() < 0.2:  # lattice-like: same heading, on a grid
+            b[2] = a[2]
+            b[:2] = np.round(b[:2], 1)
+        assert dubins_distance(*a, *b, 0.5) == pytest.approx(ompl.distance(a, b), rel=1e-12, abs=1e-12)
+
+
+@pytest.mark.parametrize("downsample", [False, True])
+def test_compiled_obstacle_heuristic_equals_scipy(downsample):
+    cm = random_map(5)
+    blocked = cm.footprint_lethal_stack(0).all(axis=0)
+    for goal in ((3, 4), (60, 40), (35, 20)):
+        ref = obstacle_heuristic(cm.cost, blocked, goal, 2.0, 0.015, downsample)
+        fast = obstacle_heuristic(cm.cost, blocked, goal, 2.0, 0.015, downsample, compiled=True)
+        np.testing.assert_array_equal(ref, fast)
