@@ -59,6 +59,19 @@ def _constraints(n: int, mu: float, f_min: float, f_max: float) -> tuple[np.ndar
     return _CONSTRAINTS[key]
 
 
+_FORCE_ROWS: dict[int, tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]] = {}
+
+
+def _force_rows(n: int) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """A fresh (6, 3n) matrix holding the force rows [I I ...] (moment rows zero), and G's diagonal index."""
+    if n not in _FORCE_ROWS:
+        A = np.zeros((6, 3 * n))
+        A[0:3] = np.tile(np.eye(3), n)
+        _FORCE_ROWS[n] = (A, np.diag_indices(3 * n))
+    A, diag = _FORCE_ROWS[n]
+    return A.copy(), diag
+
+
 def solve_stance_forces(config: StanceQPConfig, stance: np.ndarray, r_feet: np.ndarray,
                         wrench_des: np.ndarray) -> np.ndarray:
     """(4, 3) ground forces on the feet (world, N); zero rows for swing legs.
@@ -73,15 +86,14 @@ def solve_stance_forces(config: StanceQPConfig, stance: np.ndarray, r_feet: np.n
     if n == 0:
         return out
     r = r_feet[legs]
-    A = np.zeros((6, 3 * n))
-    A[0:3] = np.tile(np.eye(3), n)
+    A, diag = _force_rows(n)
     # rows of the moment r x f: skew(r) blocks
     A[3, 1::3], A[3, 2::3] = -r[:, 2], r[:, 1]
     A[4, 0::3], A[4, 2::3] = r[:, 2], -r[:, 0]
     A[5, 0::3], A[5, 1::3] = -r[:, 1], r[:, 0]
     AS = A.T * np.asarray(config.weights)
     G = AS @ A
-    G[np.diag_indices(3 * n)] += config.regularisation
+    G[diag] += config.regularisation
     a = AS @ wrench_des
     C, b = _constraints(n, config.friction, config.f_min_n, config.f_max_n)
     try:
