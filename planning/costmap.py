@@ -27,6 +27,15 @@ from planning._config import check_positive
 from traversability.config import ConfigMixin
 
 
+#: (config, resolution, bin) -> footprint cell offsets (see :meth:`Costmap.footprint_offsets`)
+_FOOTPRINT_OFFSETS: dict[tuple[Any, float, int], tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
 @dataclass(frozen=True)
 class CostmapConfig(ConfigMixin):
     """How tau becomes cost, and the footprint checked against lethal cells."""
@@ -170,11 +179,19 @@ class Costmap:
         """Cell offsets a footprint centred in a cell can touch over heading bin ``bin_index``.
 
         The rectangle is grown by half a cell on every side (the pose may lie anywhere in its
-        cell) and swept over the bin's yaw span, so the check errs on the safe side.
+        cell) and swept over the bin's yaw span, so the check errs on the safe side. The
+        offsets depend on the configuration and resolution only: they are computed once per
+        process (read-only arrays), not once per costmap.
         """
+        key = (self.config, self.resolution_m, int(bin_index))
+        if key not in _FOOTPRINT_OFFSETS:
+            _FOOTPRINT_OFFSETS[key] = self._footprint_offsets(int(bin_index))
+        return _FOOTPRINT_OFFSETS[key]
+
+    def _footprint_offsets(self, bin_index: int) -> tuple[np.ndarray, np.ndarray]:
         cfg, r = self.config, self.resolution_m
         if not cfg.use_footprint:
-            return np.zeros(1, np.int64), np.zeros(1, np.int64)
+            return _readonly(np.zeros(1, np.int64)), _readonly(np.zeros(1, np.int64))
         half_l = cfg.footprint_length_m / 2 + cfg.footprint_padding_m + r / 2
         half_w = cfg.footprint_width_m / 2 + cfg.footprint_padding_m + r / 2
         step = r / 3.0
@@ -192,7 +209,7 @@ class Costmap:
             dy = np.floor(py / r + 0.5).astype(np.int64)
             cells.update(zip(dx.tolist(), dy.tolist()))
         arr = np.array(sorted(cells), dtype=np.int64)
-        return arr[:, 0], arr[:, 1]
+        return _readonly(arr[:, 0].copy()), _readonly(arr[:, 1].copy())
 
     def footprint_lethal_stack(self, pad: int = 0) -> np.ndarray:
         """``(bins, nx + 2 pad, ny + 2 pad)`` bool: the footprint at a cell and bin hits lethal or leaves the map.

@@ -145,6 +145,24 @@ def path_length(poses: np.ndarray) -> float:
     return float(np.sum(np.hypot(np.diff(p[:, 0]), np.diff(p[:, 1])))) if len(p) > 1 else 0.0
 
 
+_DENSE: dict[tuple[int, float, float], tuple[MotionPrimitives, list[list[np.ndarray]], int]] = {}
+
+
+def _dense_poses(primitives: MotionPrimitives, res: float, spacing: float) -> tuple[list[list[np.ndarray]], int]:
+    """Densified primitives per heading and their reach in cells; computed once per primitive set
+    (replanning builds a planner per costmap with the same primitives)."""
+    key = (id(primitives), res, spacing)
+    hit = _DENSE.get(key)
+    if hit is None or hit[0] is not primitives:
+        dense = [[densify(p, primitives.heading_angles[h], res, spacing) for p in primitives.for_heading(h)]
+                 for h in range(primitives.num_headings)]
+        reach = max(int(np.max(np.abs(np.floor(d[:, :2] / res + 0.5)))) for ds in dense for d in ds)
+        if len(_DENSE) >= 16:
+            _DENSE.clear()
+        hit = _DENSE[key] = (primitives, dense, reach)
+    return hit[1], hit[2]
+
+
 class LatticePlanner:
     """State-lattice A* over a :class:`Costmap` with a :class:`MotionPrimitives` set."""
 
@@ -154,11 +172,8 @@ class LatticePlanner:
         self.config = cfg = config or LatticeConfig()
         self.H = primitives.num_headings
         res = costmap.resolution_m
-        self._dense = [[densify(p, primitives.heading_angles[h], res, cfg.sample_spacing_cells)
-                        for p in primitives.for_heading(h)]
-                       for h in range(self.H)]
+        self._dense, reach = _dense_poses(primitives, res, cfg.sample_spacing_cells)
         self._prims = [primitives.for_heading(h) for h in range(self.H)]
-        reach = max(int(np.max(np.abs(np.floor(d[:, :2] / res + 0.5)))) for ds in self._dense for d in ds)
         self.pad = pad = reach + 1
         stack = costmap.footprint_lethal_stack(pad)
         cpad = np.pad(costmap.cost, pad, constant_values=np.inf)

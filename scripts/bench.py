@@ -29,6 +29,7 @@ COMPONENTS: dict[str, str] = {
     "backbones": "scripts.bench_backbones:bench",
     "planning": "scripts.bench_planning:bench",
     "env": "scripts.bench_env:bench",
+    "closed_loop": "scripts.bench_closed_loop:bench",
 }
 
 

@@ -3,7 +3,7 @@
 For each world (a flat plane, and ``paper_sim`` unless ``--quick``) the Go2 trots at
 0.5 m/s; then, from the same saved state, the same number of bare ``stepSimulation``
 calls run with the robot in the world (the ceiling). Real-time factors are sim s / wall s
-on one core.
+on one core, and sim s / CPU s of this process (``*_cpu_*``, steadier on a shared machine).
 """
 
 from __future__ import annotations
@@ -37,25 +37,30 @@ def _measure(world_name: str, steps: int, repeats: int) -> dict:
         start = world.scenario.start
     robot = Go2Robot(cid, time_step_s=cfg.time_step_s, ground_height=height)
     walker = Walker(robot, TrotController(robot))
-    walk_rtf, bare_rtf = [], []
+    walk_rtf, bare_rtf, walk_cpu, bare_cpu = [], [], [], []
     for _ in range(repeats):
         walker.reset(*start)
         walker.step(250)
         walker.set_command(0.5, 0.0, 0.0)
         walker.step(250)
         state = p.saveState(physicsClientId=cid)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         walker.step(steps)
         walk_rtf.append(steps * cfg.time_step_s / (time.perf_counter() - t0))
+        walk_cpu.append(steps * cfg.time_step_s / (time.process_time() - c0))
         p.restoreState(state, physicsClientId=cid)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(steps):
             p.stepSimulation(physicsClientId=cid)
         bare_rtf.append(steps * cfg.time_step_s / (time.perf_counter() - t0))
+        bare_cpu.append(steps * cfg.time_step_s / (time.process_time() - c0))
         p.removeState(state, physicsClientId=cid)
     out = {"physics_dt_s": cfg.time_step_s, "steps": steps, "falls": walker.falls,
            "walk_rtf_median": float(np.median(walk_rtf)), "walk_rtf_max": float(np.max(walk_rtf)),
-           "bare_step_rtf_median": float(np.median(bare_rtf)), "bare_step_rtf_max": float(np.max(bare_rtf))}
+           "bare_step_rtf_median": float(np.median(bare_rtf)), "bare_step_rtf_max": float(np.max(bare_rtf)),
+           # per CPU second of this process: the figures to compare on a shared machine
+           "walk_rtf_cpu_median": float(np.median(walk_cpu)), "bare_step_rtf_cpu_median": float(np.median(bare_cpu)),
+           "walk_vs_bare_cpu": float(np.median(walk_cpu) / np.median(bare_cpu))}
     if world is not None:
         world.close()
     p.disconnect(cid)

@@ -127,6 +127,12 @@ def _run(spec: TrialSpec) -> dict:
 
     scenario = load_scenario(spec.scenario)
     learned = spec.method in LEARNED
+    if learned:
+        import torch
+
+        # a trial is one core's work (workers run side by side): torch's intra-op threads
+        # only contend with the simulation and the other workers (profile: docs/performance.md)
+        torch.set_num_threads(1)
     session = Go2Session(scenario, SessionConfig(camera=CameraConfig() if learned else None))
     gt = session.ground_truth
     res = 0.1

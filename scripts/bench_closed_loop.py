@@ -1,0 +1,78 @@
+"""Benchmark: the closed loop (camera 2 Hz, pipeline, map, replanning 1 Hz) beside its ceilings.
+
+One ``offline`` trial of :mod:`scripts.closed_loop` on ``paper_sim``: the Go2 trots along
+the lattice path, the body camera renders at 2 Hz, the traversability pipeline (texture
+backbone, association, regression, local and global map) runs on every frame, and the
+planner replans at 1 Hz on the global costmap (a new :class:`LatticePlanner` per replan,
+as the trial does). The model is a fresh, untrained regressor with seeded weights and
+scalers fitted on seeded random descriptors: the loop's cost does not depend on what the
+model predicts, and the benchmark needs no training run. Beside it, in the same process
+and world, controller-only walking and bare ``stepSimulation`` (``bench locomotion``'s
+measurement). Real-time factors are sim s / wall s and sim s / CPU s of this process
+(the CPU figure is the one to read on a shared machine); ``*_vs_bare`` are the ratios to
+bare stepping measured in the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+
+def _untrained_model(path: Path) -> str:
+    import numpy as np
+
+    from traversability.regressor import RegressorConfig, TraversabilityModel
+
+    cfg = RegressorConfig()
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(256, cfg.input_dim))
+    model = TraversabilityModel.from_training_data(X, rng.uniform(size=(256, cfg.n_outputs)),
+                                                   np.ones((256, cfg.n_outputs)), cfg, seed=0)
+    model.set_score_reference(X)
+    model.save(path)
+    return str(path)
+
+
+def bench(args: argparse.Namespace) -> dict:
+    """Closed-loop, walking-only and bare-stepping real-time factors (a dict for ``go2trav bench``)."""
+    from scripts.bench_locomotion import _measure
+    from scripts.closed_loop import TrialSpec, run_trial
+
+    quick = bool(getattr(args, "quick", False))
+    repeats = 1 if quick else max(1, int(getattr(args, "repeats", 3)))
+    sim_s = 10.0 if quick else 30.0
+    loops = []
+    with tempfile.TemporaryDirectory() as tmp:
+        model_path = _untrained_model(Path(tmp) / "model.pt")
+        for k in range(repeats):
+            # lethal_tau 0: an untrained model marks no cell lethal, so the robot walks and replans
+            spec = TrialSpec("paper_sim", "offline", trial=k, seed=0, model_path=model_path, max_time_s=sim_s,
+                             lethal_tau=0.0)
+            t0, c0 = time.perf_counter(), time.process_time()
+            out = run_trial(spec)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            if out.get("reason") == "error":
+                raise RuntimeError(f"closed-loop trial failed: {out.get('error')}")
+            sim = float(out["time_s"])
+            plan_med = out["plan_ms"]["median"] or 0.0
+            loops.append({"sim_s": sim, "wall_s": round(wall, 3), "cpu_s": round(cpu, 3),
+                          "rtf_wall": sim / wall, "rtf_cpu": sim / cpu, "replans": out["replans"],
+                          "plan_ms_median": plan_med,
+                          # replans x median plan time: the planning share of the loop's wall time
+                          "planning_share_est": out["replans"] * plan_med * 1e-3 / wall})
+    steps = 1000 if quick else 5000
+    base = _measure("paper_sim", steps, repeats)
+    rtf = statistics.median(r["rtf_wall"] for r in loops)
+    rtf_cpu = statistics.median(r["rtf_cpu"] for r in loops)
+    bare, bare_cpu = base["bare_step_rtf_median"], base["bare_step_rtf_cpu_median"]
+    return {"scenario": "paper_sim", "camera_hz": 2.0, "replan_hz": 1.0, "repeats": repeats, "loops": loops,
+            "closed_loop_rtf_median": round(rtf, 3), "closed_loop_rtf_cpu_median": round(rtf_cpu, 3),
+            "walk_rtf_median": round(base["walk_rtf_median"], 3), "bare_step_rtf_median": round(bare, 3),
+            "walk_rtf_cpu_median": round(base["walk_rtf_cpu_median"], 3), "bare_step_rtf_cpu_median": round(bare_cpu, 3),
+            "closed_loop_vs_bare": round(rtf / bare, 4), "walk_vs_bare": round(base["walk_rtf_median"] / bare, 4),
+            "closed_loop_vs_bare_cpu": round(rtf_cpu / bare_cpu, 4), "walk_vs_bare_cpu": round(base["walk_vs_bare_cpu"], 4),
+            "target_closed_loop_rtf": 6.0}
