@@ -4,8 +4,8 @@ One ``offline`` trial of :mod:`scripts.closed_loop` on ``paper_sim``: the Go2 tr
 the lattice path, the body camera renders at 2 Hz, the traversability pipeline (texture
 backbone, association, regression, local and global map) runs on every frame, and the
 planner replans at 1 Hz on the global costmap (a new :class:`LatticePlanner` per replan,
-as the trial does). The model is a fresh, untrained regressor with seeded weights and
-scalers fitted on seeded random descriptors: the loop's cost does not depend on what the
+as the trial does). The model is ``bench env``'s fresh, untrained regressor (seeded weights,
+scalers fitted on seeded random descriptors): the loop's cost does not depend on what the
 model predicts, and the benchmark needs no training run. Beside it, in the same process
 and world, controller-only walking and bare ``stepSimulation`` (``bench locomotion``'s
 measurement). Real-time factors are sim s / wall s and sim s / CPU s of this process
@@ -22,23 +22,9 @@ import time
 from pathlib import Path
 
 
-def _untrained_model(path: Path) -> str:
-    import numpy as np
-
-    from traversability.regressor import RegressorConfig, TraversabilityModel
-
-    cfg = RegressorConfig()
-    rng = np.random.default_rng(0)
-    X = rng.normal(size=(256, cfg.input_dim))
-    model = TraversabilityModel.from_training_data(X, rng.uniform(size=(256, cfg.n_outputs)),
-                                                   np.ones((256, cfg.n_outputs)), cfg, seed=0)
-    model.set_score_reference(X)
-    model.save(path)
-    return str(path)
-
-
 def bench(args: argparse.Namespace) -> dict:
     """Closed-loop, walking-only and bare-stepping real-time factors (a dict for ``go2trav bench``)."""
+    from scripts.bench_env import _random_model
     from scripts.bench_locomotion import _measure
     from scripts.closed_loop import TrialSpec, run_trial
 
@@ -47,7 +33,7 @@ def bench(args: argparse.Namespace) -> dict:
     sim_s = 10.0 if quick else 30.0
     loops = []
     with tempfile.TemporaryDirectory() as tmp:
-        model_path = _untrained_model(Path(tmp) / "model.pt")
+        model_path = str(_random_model(Path(tmp) / "model.pt"))
         for k in range(repeats):
             # lethal_tau 0: an untrained model marks no cell lethal, so the robot walks and replans
             spec = TrialSpec("paper_sim", "offline", trial=k, seed=0, model_path=model_path, max_time_s=sim_s,
