@@ -14,6 +14,8 @@ spans ``[ix, ix + 1) * res`` along x and likewise along y from the world origin 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from envs.scenario import Elevation, Scenario
@@ -135,6 +137,8 @@ class GroundTruth:
 
     def height_at(self, x, y):
         """Terrain height (m), interpolated on the same triangles as the collision mesh."""
+        if isinstance(x, float) and isinstance(y, float) and math.isfinite(x) and math.isfinite(y):
+            return self._height_at_point(x, y)
         x = np.asarray(x, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
         ix, iy = self._cell(x, y)
@@ -147,6 +151,20 @@ class GroundTruth:
         upper = h00 + u * (h11 - h01) + v * (h01 - h00)
         out = np.where(u >= v, lower, upper)
         return float(out) if out.ndim == 0 else out
+
+    def _height_at_point(self, x: float, y: float) -> float:
+        """:meth:`height_at` for one point in plain floats (the same operations, no arrays): the
+        fall check asks it at 50 Hz, where numpy's per-call overhead was most of its cost."""
+        cx, cy = self.cell_x, self.cell_y
+        ix = min(max(math.floor(x / cx), 0), self.nx - 1)
+        iy = min(max(math.floor(y / cy), 0), self.ny - 1)
+        u = min(max(x / cx - ix, 0.0), 1.0)
+        v = min(max(y / cy - iy, 0.0), 1.0)
+        H = self.vertex_heights
+        h00, h10, h01, h11 = float(H[ix, iy]), float(H[ix + 1, iy]), float(H[ix, iy + 1]), float(H[ix + 1, iy + 1])
+        if u >= v:
+            return h00 + u * (h10 - h00) + v * (h11 - h10)
+        return h00 + u * (h11 - h01) + v * (h01 - h00)
 
     # ------------------------------------------------------------------ rasters
     def _centres(self, resolution_m: float) -> tuple[np.ndarray, np.ndarray]:

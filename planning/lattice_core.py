@@ -26,6 +26,7 @@ process, which :class:`LatticePlanner` does at construction, outside ``plan_ms``
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -70,31 +71,27 @@ def _dubins_length(d: float, alpha: float, beta: float) -> float:
     if tmp >= _DUBINS_ZERO:
         theta = math.atan2(cb - ca, d + sa - sb)
         ln = _mod2pi(-alpha + theta) + math.sqrt(max(tmp, 0.0)) + _mod2pi(beta - theta)
-        if ln < best:
-            best = ln
+        best = min(best, ln)
     # RSR
     tmp = 2.0 + d * d - 2.0 * (ca * cb + sa * sb - d * (sb - sa))
     if tmp >= _DUBINS_ZERO:
         theta = math.atan2(ca - cb, d - sa + sb)
         ln = _mod2pi(alpha - theta) + math.sqrt(max(tmp, 0.0)) + _mod2pi(-beta + theta)
-        if ln < best:
-            best = ln
+        best = min(best, ln)
     # RSL
     tmp = d * d - 2.0 + 2.0 * (ca * cb + sa * sb - d * (sa + sb))
     if tmp >= _DUBINS_ZERO:
         p = math.sqrt(max(tmp, 0.0))
         theta = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
         ln = _mod2pi(alpha - theta) + p + _mod2pi(beta - theta)
-        if ln < best:
-            best = ln
+        best = min(best, ln)
     # LSR
     tmp = -2.0 + d * d + 2.0 * (ca * cb + sa * sb + d * (sa + sb))
     if tmp >= _DUBINS_ZERO:
         p = math.sqrt(max(tmp, 0.0))
         theta = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
         ln = _mod2pi(-alpha + theta) + p + _mod2pi(-beta + theta)
-        if ln < best:
-            best = ln
+        best = min(best, ln)
     # RLR
     tmp = 0.125 * (6.0 - d * d + 2.0 * (ca * cb + sa * sb + d * (sa - sb)))
     if abs(tmp) < 1.0:
@@ -103,8 +100,7 @@ def _dubins_length(d: float, alpha: float, beta: float) -> float:
         t = _mod2pi(alpha - theta + 0.5 * p)
         q = _mod2pi(alpha - beta - t + p)
         ln = t + p + q
-        if ln < best:
-            best = ln
+        best = min(best, ln)
     # LRL
     tmp = 0.125 * (6.0 - d * d + 2.0 * (ca * cb + sa * sb - d * (sa - sb)))
     if abs(tmp) < 1.0:
@@ -113,8 +109,7 @@ def _dubins_length(d: float, alpha: float, beta: float) -> float:
         t = _mod2pi(-alpha + theta + 0.5 * p)
         q = _mod2pi(beta - alpha - t + p)
         ln = t + p + q
-        if ln < best:
-            best = ln
+        best = min(best, ln)
     return best
 
 
@@ -185,7 +180,7 @@ def heuristic(ix: int, iy: int, h: int, hobs: np.ndarray, ny: int, geo: np.ndarr
     else:
         hd = math.sqrt(d2)
     v = geo[7] * hd / res
-    return v if v > ho else ho
+    return max(ho, v)
 
 
 @njit(cache=True)
@@ -277,7 +272,7 @@ def search(state: np.ndarray, fstate: np.ndarray, hf: np.ndarray, hs: np.ndarray
             m = -np.inf
             for o in range(off_ptr[k], off_ptr[k + 1]):
                 v = cf[offs[o] + base]
-                if v > m or v != v:
+                if v > m or math.isnan(v):
                     m = v
             if rot[k]:
                 c = rot_pen * (1.0 + cost_pen * m) * fac[pt, k]
@@ -370,7 +365,7 @@ class CompiledSearch:
         offs, off_ptr, prim_ptr = [], [0], [0]
         for t in tables:
             starts = t["starts"].tolist() + [len(t["offs"])]
-            for a, b in zip(starts[:-1], starts[1:]):
+            for a, b in itertools.pairwise(starts):
                 offs.append(t["offs"][a:b])
                 off_ptr.append(off_ptr[-1] + b - a)
             prim_ptr.append(prim_ptr[-1] + len(t["lc"]))
@@ -406,7 +401,7 @@ class CompiledSearch:
 
     def run(self, hobs: np.ndarray, start: tuple[int, int, int], h0: float, goal: tuple[int, int, int],
             goal_lat: tuple[float, float, float], goal_exact: tuple[float, float], tol_cells2: float,
-            cfg: "object", time_up, analytic):  # type: ignore[no-untyped-def]
+            cfg: object, time_up, analytic):  # type: ignore[no-untyped-def]
         """Search from lattice state ``start`` (ix, iy, h) to ``goal``; see :meth:`LatticePlanner.plan`.
 
         ``time_up()`` -> bool is asked every 128 expansions; ``analytic(ix, iy, h)`` -> (poses,

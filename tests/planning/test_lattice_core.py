@@ -38,7 +38,7 @@ def free_pose(cm: Costmap, rng) -> tuple[float, float, float]:
 def test_compiled_search_equals_python_reference(seed, model, distance):
     cm = random_map(seed)
     prims = generate_primitives(0.1, 0.5, model, 16)
-    kw = dict(distance_heuristic=distance, change_penalty=0.05 * (seed % 2))
+    kw = {"distance_heuristic": distance, "change_penalty": 0.05 * (seed % 2)}
     ref = LatticePlanner(cm, prims, LatticeConfig(compiled_search=False, **kw))
     fast = LatticePlanner(cm, prims, LatticeConfig(**kw))
     assert fast._core is not None and ref._core is None
