@@ -107,3 +107,16 @@ def test_label_raster_at_any_resolution_agrees_with_point_queries():
     assert gt.surface_names[r[20, 20]] == gt.surface_at(10.25, 10.25) == "ice"
     fav = gt.favorable_raster(0.5)
     assert fav.dtype == bool and fav[2, 20] and not fav[20, 20]
+
+
+def test_point_height_equals_the_array_path():
+    """The scalar fast path of ``height_at`` does the array path's arithmetic exactly."""
+    gt = GroundTruth(load_scenario("paper_sim"))
+    rng = np.random.default_rng(3)
+    sx, sy = gt.scenario.size
+    pts = rng.uniform([-1.0, -1.0], [sx + 1.0, sy + 1.0], (3000, 2))
+    pts[:100] = np.round(pts[:100], 1)   # on cell borders and diagonals
+    fast = [gt.height_at(float(x), float(y)) for x, y in pts]
+    ref = gt.height_at(pts[:, 0], pts[:, 1])
+    assert any(h != 0.0 for h in fast)
+    np.testing.assert_array_equal(np.array(fast), ref)
