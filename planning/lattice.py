@@ -215,6 +215,7 @@ class LatticePlanner:
         self._dist = None if model == "none" else DistanceHeuristic(model, primitives.turning_radius_m)
         curve = model if model != "none" else ("se2" if primitives.motion_model == "omni" else "dubins")
         self._curve = self._dist if self._dist is not None else DistanceHeuristic(curve, primitives.turning_radius_m)
+        self._hobs: tuple[tuple[int, int], np.ndarray] | None = None
         self._core = None
         if cfg.compiled_search and model != "reeds_shepp":
             from planning import lattice_core as core
@@ -285,9 +286,13 @@ class LatticePlanner:
         ny = cm.shape[1]
         a = 1.0 - cfg.retrospective_penalty
         if cfg.use_obstacle_heuristic:
-            hobs = obstacle_heuristic(cm.cost, self._blocked, (gx, gy), cfg.cost_penalty,
-                                      cfg.retrospective_penalty, cfg.downsample_obstacle_heuristic,
-                                      compiled=self._core is not None).reshape(-1)
+            # a planner's costmap is fixed: replans towards the same goal cell reuse the Dijkstra
+            if self._hobs is None or self._hobs[0] != (gx, gy):
+                h = obstacle_heuristic(cm.cost, self._blocked, (gx, gy), cfg.cost_penalty,
+                                       cfg.retrospective_penalty, cfg.downsample_obstacle_heuristic,
+                                       compiled=self._core is not None).reshape(-1)
+                self._hobs = ((gx, gy), h)
+            hobs = self._hobs[1]
         else:
             hobs = np.zeros(cm.shape[0] * ny)
         angles = self.primitives.heading_angles
