@@ -349,6 +349,37 @@ def grid_dijkstra(coarse: np.ndarray, gx: int, gy: int, a: float, cost_penalty: 
     return dist.reshape(cx, cy)
 
 
+class _WorkArrays:
+    """Per-state search arrays (g, stamps, parents, turn), shared by the planners of a process.
+
+    Zero-filled once (calloc: pages are touched only where searches go); every plan takes a
+    new ``gen`` and counts only entries stamped with it, so nothing is cleared between plans
+    and a planner built per replan finds the pages already mapped.
+    """
+
+    def __init__(self, n: int) -> None:
+        self.g = np.zeros(n)
+        self.stamp = np.zeros(n, np.int32)
+        self.closed = np.zeros(n, np.int32)
+        self.par_s = np.zeros(n, np.int64)
+        self.par_k = np.zeros(n, np.int32)
+        self.turn_of = np.zeros(n, np.int8)
+        self.gen = 0
+        self.hf = np.empty(4096)
+        self.hs = np.empty(4096, np.int64)
+
+
+_WORK: dict[int, _WorkArrays] = {}
+
+
+def _work_arrays(n: int) -> _WorkArrays:
+    if n not in _WORK:
+        if len(_WORK) >= 4:   # a process plans on few map sizes; keep memory bounded
+            _WORK.clear()
+        _WORK[n] = _WorkArrays(n)
+    return _WORK[n]
+
+
 class CompiledSearch:
     """The planner's tables as flat arrays, plus per-planner work arrays reused by every plan.
 
@@ -387,17 +418,7 @@ class CompiledSearch:
         self.origin_xy, self.res = (float(origin_xy[0]), float(origin_xy[1])), float(resolution_m)
         self.angles = np.asarray(angles, np.float64)
         self.model, self.rho = int(model), float(turning_radius_m)
-        n = shape[0] * shape[1] * H
-        # calloc'd: pages are touched only where the search goes; ``gen`` stamps each plan's entries
-        self.g = np.zeros(n)
-        self.stamp = np.zeros(n, np.int32)
-        self.closed = np.zeros(n, np.int32)
-        self.par_s = np.zeros(n, np.int64)
-        self.par_k = np.zeros(n, np.int32)
-        self.turn_of = np.zeros(n, np.int8)
-        self.gen = 0
-        self.hf = np.empty(4096)
-        self.hs = np.empty(4096, np.int64)
+        self._work = _work_arrays(shape[0] * shape[1] * H)
 
     def run(self, hobs: np.ndarray, start: tuple[int, int, int], h0: float, goal: tuple[int, int, int],
             goal_lat: tuple[float, float, float], goal_exact: tuple[float, float], tol_cells2: float,
@@ -410,8 +431,12 @@ class CompiledSearch:
         primitive)}`` ending at ``s`` (``timed_out`` is returned as the string code "time").
         """
         H, ny = self.H, self.shape[1]
-        self.gen += 1
-        gen = self.gen
+        w = self._work
+        w.gen += 1
+        gen = w.gen
+        self.g, self.stamp, self.closed, self.par_s, self.par_k, self.turn_of = (
+            w.g, w.stamp, w.closed, w.par_s, w.par_k, w.turn_of)
+        self.hf, self.hs = w.hf, w.hs
         sx, sy, sh = start
         s0 = (sx * ny + sy) * H + sh
         self.g[s0], self.stamp[s0], self.par_s[s0], self.turn_of[s0] = 0.0, gen, -1, 0
@@ -433,8 +458,8 @@ class CompiledSearch:
                           self.model, dims, params)
             s = int(state[S_PENDING])
             if code == YIELD_GROW:
-                self.hf = np.concatenate([self.hf, np.empty_like(self.hf)])
-                self.hs = np.concatenate([self.hs, np.empty_like(self.hs)])
+                self.hf = w.hf = np.concatenate([self.hf, np.empty_like(self.hf)])
+                self.hs = w.hs = np.concatenate([self.hs, np.empty_like(self.hs)])
                 continue
             if code == YIELD_TIME:
                 if time_up():
