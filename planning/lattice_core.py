@@ -352,9 +352,10 @@ def grid_dijkstra(coarse: np.ndarray, gx: int, gy: int, a: float, cost_penalty: 
 class _WorkArrays:
     """Per-state search arrays (g, stamps, parents, turn), shared by the planners of a process.
 
-    Zero-filled once (calloc: pages are touched only where searches go); every plan takes a
-    new ``gen`` and counts only entries stamped with it, so nothing is cleared between plans
-    and a planner built per replan finds the pages already mapped.
+    Zero-filled once, at the first planner for a map size (and written through, so the
+    first plan does not pay the page faults: ~10 ms once per process and size); every plan
+    takes a new ``gen`` and counts only entries stamped with it, so nothing is cleared
+    between plans and a planner built per replan finds the pages already mapped.
     """
 
     def __init__(self, n: int) -> None:
@@ -364,6 +365,8 @@ class _WorkArrays:
         self.par_s = np.zeros(n, np.int64)
         self.par_k = np.zeros(n, np.int32)
         self.turn_of = np.zeros(n, np.int8)
+        for a in (self.g, self.stamp, self.closed, self.par_s, self.par_k, self.turn_of):
+            a.fill(0)
         self.gen = 0
         self.hf = np.empty(4096)
         self.hs = np.empty(4096, np.int64)
