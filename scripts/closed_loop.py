@@ -22,6 +22,7 @@ process pool or Ray can run it unchanged.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 import time
@@ -87,15 +88,34 @@ def _start_pose(spec: TrialSpec, scenario) -> tuple[float, float, float]:
 
 
 def _learner(spec: TrialSpec, model):
-    """Continual learner for clp/replay: anchor = the train run's held-out test split."""
+    """Continual learner for clp/replay: anchor = the train run's held-out test split; the
+    candidate lr calibrated on its train / validation split (``traversability.lr_calibration``),
+    as in ``go2trav stream``: the same ContinualConfig defaults and rule."""
+    from dataclasses import replace
     from pathlib import Path
 
     from scripts.train import load_training_split
-    from traversability.continual import ContinualConfig, ContinualLearner
+    from traversability.continual import ContinualLearner
 
     samples, tr, _va, te = load_training_split(Path(spec.model_path).parent)
-    cfg = ContinualConfig(variant=spec.method, mode="inline", seed=spec.seed * 1000 + spec.trial)
+    cfg = replace(_calibrated_continual(spec.model_path), variant=spec.method, mode="inline",
+                  seed=spec.seed * 1000 + spec.trial)
     return ContinualLearner(model, samples[te].arrays, cfg, offline=samples[tr].arrays)
+
+
+@functools.lru_cache(maxsize=4)
+def _calibrated_continual(model_path: str):
+    """ContinualConfig with the lr calibrated once per model (per process) on its train run's split."""
+    from pathlib import Path
+
+    from scripts.train import load_training_split
+    from traversability.continual import ContinualConfig
+    from traversability.lr_calibration import calibrated_config
+    from traversability.regressor import TraversabilityModel
+
+    samples, tr, va, _te = load_training_split(Path(model_path).parent)
+    return calibrated_config(TraversabilityModel.load(model_path), samples[tr].arrays, samples[va].arrays,
+                             ContinualConfig())[0]
 
 
 def run_trial(spec: TrialSpec) -> dict:

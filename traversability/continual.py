@@ -77,6 +77,9 @@ class ContinualConfig(ConfigMixin):
     rho_max: float = 0.0015
     probe_size: int = 64
     seed: int = 0
+    #: learning rates tried by :func:`traversability.lr_calibration.calibrate_lr`, and its null candidates per lr
+    lr_grid: tuple[float, ...] = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)
+    calibration_k: int = 5
 
     def __post_init__(self) -> None:
         for f in fields(self):  # YAML may hand over numbers as text ("1e-5"): coerce, naming the key
@@ -91,6 +94,12 @@ class ContinualConfig(ConfigMixin):
                     raise ValueError(f"ContinualConfig.{f.name} must be a{'n integer' if kind is int else ' number'},"
                                      f" got {value!r}") from None
                 object.__setattr__(self, f.name, coerced)
+        try:
+            object.__setattr__(self, "lr_grid", tuple(float(v) for v in self.lr_grid))
+        except (TypeError, ValueError):
+            raise ValueError(f"ContinualConfig.lr_grid must be a list of numbers, got {self.lr_grid!r}") from None
+        if not self.lr_grid or min(self.lr_grid) <= 0:
+            raise ValueError(f"ContinualConfig.lr_grid must be a non-empty list of numbers > 0, got {list(self.lr_grid)}")
         if self.variant not in VARIANTS:
             raise ValueError(f"ContinualConfig.variant must be one of {list(VARIANTS)}, got {self.variant!r}")
         if self.mode not in MODES:
@@ -101,7 +110,7 @@ class ContinualConfig(ConfigMixin):
         if not -1.0 <= self.duplicate_cosine <= 1.0:
             raise ValueError(f"ContinualConfig.duplicate_cosine must lie in [-1, 1], got {self.duplicate_cosine}")
         for name in ("min_recent_train", "min_recent_val", "memory_capacity", "slip_bins", "max_steps",
-                     "batch_size", "probe_size"):
+                     "batch_size", "probe_size", "calibration_k"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"ContinualConfig.{name} must be >= 1, got {getattr(self, name)}")
         if self.replay_max < 0:
@@ -327,14 +336,22 @@ class ContinualLearner:
             parts.append(tuple(a[j] for a in self._offline))
         return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
 
-    def _update(self, k: int, rec_train, rec_val) -> None:
+    def train_candidate(self, k: int, rec_train) -> tuple[TraversabilityModel, tuple]:
+        """Candidate of update ``k``: a copy of the deployed model trained <= max_steps on the
+        recent-train block plus its replay draw (Eq. paper_replay_set), with a fresh optimiser.
+        Returns (candidate, replay set). The calibration's null candidates use exactly this."""
         cfg = self.config
         rng = np.random.default_rng([cfg.seed, k])
         rep = self._replay(rng)
         X, Y, C = (np.concatenate([a, b]) for a, b in zip(rec_train, rep))
-        current = self.deployed
-        cand = current.copy()
+        cand = self.deployed.copy()
         self._trainer(cand, X, Y, C, cfg.max_steps, int(rng.integers(2 ** 31)))
+        return cand, rep
+
+    def _update(self, k: int, rec_train, rec_val) -> None:
+        cfg = self.config
+        current = self.deployed
+        cand, rep = self.train_candidate(k, rec_train)
         Xa, Ya, Ca = self._anchor
         probe = np.concatenate([rec_val[0], Xa[:cfg.probe_size]])
         finite = _finite_outputs(cand, probe)
