@@ -3,7 +3,9 @@
 The layout is the one ``go2trav stream --data`` reads (paper, Sec. IV-C):
 
 * ``initial/``: a walk on the initial surface only (``floor``): the initial model is fitted
-  and selected on it; the stream study holds a grouped share of it out as the anchor;
+  and selected on it, and the learning rate calibrated (``traversability.lr_calibration``);
+* ``anchor/``: a separate walk on the initial surface, another route and seed: the gate's
+  anchor, never used in fitting, selection, replay or calibration;
 * ``stream/``: one continuous walk through the new surfaces in a fixed order, each visited
   for ``minutes_per_phase`` (waypoints only inside that surface), recorded once;
 * ``test/``: independent acquisitions, one walk per surface with its own seed and session,
@@ -84,8 +86,8 @@ def recording_key(scenario, initial_surface: str, order: list[str] | None, minut
 
 def record_stream(scenario, out: Path, initial_surface: str = "floor", order: list[str] | None = None,
                   initial_minutes: float = 4.0, minutes_per_phase: float = 3.0, test_minutes: float = 1.5,
-                  seed: int = 0, speed: float = 0.5, progress: bool = True) -> dict:
-    """Record the three parts under ``out``; returns counts per part and surface."""
+                  anchor_minutes: float = 3.0, seed: int = 0, speed: float = 0.5, progress: bool = True) -> dict:
+    """Record the four parts under ``out``; returns counts per part and surface."""
     from collections import Counter
 
     from envs.session import Go2Session
@@ -112,19 +114,20 @@ def record_stream(scenario, out: Path, initial_surface: str = "floor", order: li
         log.append({"part": part_name, "surface": surface, "session_id": sid, **r})
 
     phase("initial", initial_surface, initial_minutes, seed)
+    phase("anchor", initial_surface, anchor_minutes, seed + 50)
     for k, surface in enumerate(order):
         phase("stream", surface, minutes_per_phase, seed + 1 + k)
     for j, surface in enumerate([initial_surface] + order):
         phase("test", surface, test_minutes, seed + 100 + j)
     session.close()
     counts = {}
-    for p in ("initial", "stream", "test"):
+    for p in ("initial", "anchor", "stream", "test"):
         counts[p] = dict(Counter(load_samples(out / p).surface.tolist()))
-    key = recording_key(scenario, initial_surface, order, (initial_minutes, minutes_per_phase, test_minutes),
-                        seed, speed)
+    key = recording_key(scenario, initial_surface, order, (initial_minutes, minutes_per_phase, test_minutes,
+                                                           anchor_minutes), seed, speed)
     write_json_atomic(out / "recording.json", {"key": key, "scenario": scenario.name, "initial_surface": initial_surface,
                                                 "order": order, "counts": counts, "seed": seed,
                                                 "minutes": {"initial": initial_minutes, "phase": minutes_per_phase,
-                                                            "test": test_minutes},
+                                                            "test": test_minutes, "anchor": anchor_minutes},
                                                 "phases": log})
     return counts
