@@ -6,7 +6,8 @@ Example::
     go2trav reproduce --out runs/reproduce                   # the full study
 
 Each step runs the same subcommand a user would run, into its own folder under OUT
-(``collect/``, ``train/``, ``map/``, ``stream/``, ``trials/`` with slip weights,
+(``collect/``, ``train/``, ``map/``, ``stream/`` and ``stream_gentle/`` (the harsh and the
+paper-like continual-learning stream), ``trials/`` with slip weights,
 ``trials_wsim/`` with the paper's w_sim), then ``OUT/report.md``
 gathers every table (Table I, Delta tau, Table II, the navigation table) and figure, the
 paper's numbers beside ours, and notes on where the simulation differs from the paper's.
@@ -26,6 +27,7 @@ PLAN = {
     "views": (8, 8),
     "map_minutes": (1.0, 3.0),
     "stream_seeds": ("42-43", "42-46"),
+    "stream_orders": ("1", "3"),
     "trials": (1, 5),
     "trial_scenario": ("quick", "paper_sim"),
 }
@@ -49,8 +51,10 @@ DIFFERENCES = """\
   (`collect --views 8`; the paper uses the most recent view only). With one view, the
   regressor only ever sees terrain from < 1 m and the map's distant patches are out of
   distribution.
-- Continual-learning stream: recorded in the `stream` scenario in simulation, not on
-  hardware; surfaces differ in friction (0.8, 0.3, 0.3) from the paper's foams.
+- Continual-learning streams: recorded in simulation, not on hardware: `stream` (friction
+  0.8, 0.3, 0.3, harsher than the paper's foams) and `stream_gentle` (0.8, 0.6, 0.45). The
+  candidate lr, which the paper does not give, is calibrated on the floor data before the
+  stream (null candidates; see the stream report).
 - Navigation trials: start poses are perturbed by up to 5 cm / 0.05 rad per trial (seeded)
   so that trials of a deterministic simulator are not identical copies. The learned methods
   fuse planar slip only (`--weights slip`): with the paper's w_sim the inverted traction
@@ -109,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     log: list[dict] = []
     t0 = time.perf_counter()
-    d = {k: out / k for k in ("collect", "train", "map", "stream", "trials", "trials_wsim")}
+    d = {k: out / k for k in ("collect", "train", "map", "stream", "stream_gentle", "trials", "trials_wsim")}
     ok_collect = _step("collect", ["collect", "--scenario", "paper_sim", "--minutes", str(PLAN["collect_minutes"][q]),
                                    "--views", str(PLAN["views"][q]), "--seed", str(args.seed), "--out", str(d["collect"]),
                                    "--no-progress"], log)
@@ -121,8 +125,9 @@ def run(args: argparse.Namespace) -> int:
         _step("map", ["map", "--scenario", "paper_sim", "--model", str(model), "--minutes",
                       str(PLAN["map_minutes"][q]), "--seed", str(args.seed + 1), "--out", str(d["map"]),
                       "--no-progress"], log)
-    _step("stream", ["stream", "--scenario", "stream", "--seeds", PLAN["stream_seeds"][q], "--out", str(d["stream"])]
-          + (["--quick"] if args.quick else []), log)
+    for world in ("stream", "stream_gentle"):   # the harsh stream and the paper-like one
+        _step(world, ["stream", "--scenario", world, "--seeds", PLAN["stream_seeds"][q], "--stream-orders",
+                      PLAN["stream_orders"][q], "--out", str(d[world])] + (["--quick"] if args.quick else []), log)
     if ok_train:
         trials = ["trials", "--scenario", PLAN["trial_scenario"][q], "--model", str(model), "--trials",
                   str(PLAN["trials"][q]), "--seed", str(args.seed), "--workers", str(args.workers)]
@@ -146,7 +151,10 @@ def run(args: argparse.Namespace) -> int:
                                              if (d["collect"] / "summary.json").is_file() else "{}") + "\n```\n",
         _section("Offline prediction (Table I)", d["train"] / "report.md", ["reliability.png", "scatter.png"], out),
         _section("Traversability map (Delta tau)", d["map"] / "report.md", ["tau.png", "mean_planar_slip_m.png"], out),
-        _section("Continual learning (Table II, Fig. 2)", d["stream"] / "report.md", ["fig2_anchor_nll.png"], out),
+        _section("Continual learning (Table II, Fig. 2), harsh stream", d["stream"] / "report.md",
+                 ["fig2_anchor_nll.png"], out),
+        _section("Continual learning (Table II, Fig. 2), gentle stream", d["stream_gentle"] / "report.md",
+                 ["fig2_anchor_nll.png"], out),
         _section("Navigation trials", d["trials"] / "report.md", ["paths.png", "tau_offline.png", "tau_clp.png"], out),
         _section("Navigation trials with the paper's w_sim", d["trials_wsim"] / "report.md", ["paths.png"], out),
         DIFFERENCES,

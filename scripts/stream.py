@@ -43,8 +43,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "layout above (time blocks; see traversability.stream_study.split_recording)")
     parser.add_argument("--initial-surface", default="floor", help="surface of the initial model (--recording)")
     parser.add_argument("--order", default=None, help="comma list: stream order of the new surfaces (--recording)")
-    parser.add_argument("--quick", action="store_true", help="short initial fit (smoke runs)")
-    parser.add_argument("--stream-orders", type=int, default=1, help="repeat over this many surface orders")
+    parser.add_argument("--quick", action="store_true", help="short recording (smoke runs); the full initial fit")
+    parser.add_argument("--stream-orders", type=int, default=1, help="repeat over this many surface orders (>= 1)")
+    parser.add_argument("--lr", type=float, default=None, help="candidate lr instead of the calibrated one")
     parser.add_argument("--methods", default="clp,replay,naive", help="comma list of clp, replay, naive")
     parser.add_argument("--indicators", default="all",
                         help="indicators in the standardised MAE: 'all', 'sim' (slip, traction) or a comma list")
@@ -124,7 +125,7 @@ def _record(args, out: Path) -> Path:
         order = stream_order(scenario, args.initial_surface, order)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    minutes = (1.0, 1.0, 0.5) if args.quick else (4.0, 3.0, 1.5)
+    minutes = (1.0, 1.0, 0.5, 1.0) if args.quick else (4.0, 3.0, 1.5, 3.0)   # initial, phase, test, anchor
     data = out / "data"
     key = recording_key(scenario, args.initial_surface, order, minutes, seed=0)
     if (data / "recording.json").is_file():
@@ -149,7 +150,6 @@ def _record(args, out: Path) -> Path:
 def _study_config(args, seeds):
     from traversability.indicators import INDICATORS, INFORMATIVE_SIM
     from traversability.stream_study import StreamStudyConfig
-    from traversability.training import TrainConfig
 
     base: dict = {}
     if args.config is not None:
@@ -165,43 +165,16 @@ def _study_config(args, seeds):
                 eval_indicators=ind)
     try:
         cfg = StreamStudyConfig.from_dict(base)
-        if args.quick:
-            from dataclasses import replace
-
-            cfg = replace(cfg, init_train=TrainConfig.from_dict({**cfg.init_train.to_dict(), "max_epochs": 60,
-                                                                 "patience": 10}))
     except (TypeError, ValueError) as exc:
         raise UserError(str(exc)) from None
     return cfg
 
 
-def run(args: argparse.Namespace) -> int:
-    seeds = parse_seeds(args.seeds)
-    out: Path = args.out
+def _load_parts(args, out: Path):
+    """(initial, anchor, stream, tests, data source) from --recording, --data, --synthetic or a new recording."""
     data = args.data
-    if sum(x is not None and x is not False for x in (data, args.recording, args.synthetic or None)) > 1:
-        raise UserError("give only one of --data, --recording and --synthetic")
-    import torch
-
-    torch.set_num_threads(1)
-    from dataclasses import asdict
-
-    from scripts.io import save_figure_atomic, write_json_atomic, write_text_atomic
-    from traversability.stream_report import (
-        anchor_figure,
-        report_markdown,
-        target_check,
-    )
-    from traversability.stream_study import (
-        reorder_stream,
-        run_stream_study,
-        stream_orders,
-        train_initial_model,
-    )
-
-    cfg = _study_config(args, seeds)
-    out.mkdir(parents=True, exist_ok=True)
     if data is None and not args.synthetic and args.recording is None:
+        out.mkdir(parents=True, exist_ok=True)
         data = _record(args, out)
     if args.recording is not None:
         from traversability.dataset import load_samples
@@ -209,21 +182,71 @@ def run(args: argparse.Namespace) -> int:
 
         try:
             order = None if args.order is None else [s.strip() for s in args.order.split(",") if s.strip()]
-            initial, anchor, stream, tests = split_recording(load_samples(args.recording), args.initial_surface,
-                                                             order)
+            parts = split_recording(load_samples(args.recording), args.initial_surface, order)
         except (FileNotFoundError, ValueError) as exc:
             raise UserError(f"--recording {args.recording}: {exc}") from None
-        data = args.recording
-    else:
-        if data is None:
-            data = _write_synthetic(out)
-        initial, anchor, stream, tests = load_stream_data(Path(data), args.anchor_fraction)
+        return (*parts, args.recording)
+    if data is None:
+        data = _write_synthetic(out)
+    return (*load_stream_data(Path(data), args.anchor_fraction), data)
+
+
+def run(args: argparse.Namespace) -> int:
+    seeds = parse_seeds(args.seeds)
+    out: Path = args.out
+    if sum(x is not None and x is not False for x in (args.data, args.recording, args.synthetic or None)) > 1:
+        raise UserError("give only one of --data, --recording and --synthetic")
+    if args.stream_orders < 1:
+        raise UserError(f"--stream-orders must be >= 1, got {args.stream_orders}")
+    if args.lr is not None and not args.lr > 0:
+        raise UserError(f"--lr must be > 0, got {args.lr}")
+    import numpy as np
+    import torch
+
+    torch.set_num_threads(1)
+    from dataclasses import asdict, replace
+
+    from scripts.io import save_figure_atomic, write_json_atomic, write_text_atomic
+    from traversability.lr_calibration import CalibrationError, calibrated_config
+    from traversability.stream_report import (
+        anchor_figure,
+        candidate_figure,
+        report_markdown,
+        study_sections,
+        target_check,
+    )
+    from traversability.stream_stats import bootstrap_table, target_shift
+    from traversability.stream_study import (
+        check_anchor,
+        initial_split,
+        reorder_stream,
+        run_sensitivity,
+        run_stream_study,
+        stream_orders,
+        stream_phases,
+        summarise,
+        train_initial_model,
+    )
+
+    cfg = _study_config(args, seeds)
+    initial, anchor, stream, tests, data = _load_parts(args, out)
     try:
+        check_anchor(anchor, cfg)
         orders = stream_orders(stream, args.stream_orders)
     except ValueError as exc:
-        raise UserError(str(exc)) from None
+        raise UserError(f"{data}: {exc}") from None
     t0 = time.perf_counter()
     model = train_initial_model(initial, cfg, progress=True)
+    fit_idx, sel_idx = initial_split(initial, cfg)
+    try:   # the floor fit / model-selection split only: never the anchor, the tests or the stream
+        continual, calibration = calibrated_config(model, initial[fit_idx], initial[sel_idx], cfg.continual,
+                                                   lr=args.lr)
+    except CalibrationError as exc:
+        raise UserError(str(exc)) from None
+    cfg = replace(cfg, continual=continual)
+    print(f"[stream] candidate lr {continual.lr:g} ({'--lr' if args.lr is not None else 'calibrated'}; "
+          f"median null change per lr {calibration.per_lr_median_change})", flush=True)
+    out.mkdir(parents=True, exist_ok=True)
     results, figures = [], []
     for k, order in enumerate(orders):
         s = reorder_stream(stream, order)
@@ -237,22 +260,37 @@ def run(args: argparse.Namespace) -> int:
         save_figure_atomic(anchor_figure(res, title=" -> ".join(order)), out / name)
         results.append(res)
         figures.append(name)
+    all_runs = [r for res in results for r in res["runs"]]
+    pooled_ci = bootstrap_table(all_runs, cfg.methods, n_boot=cfg.n_boot)
+    save_figure_atomic(candidate_figure(all_runs, cfg.continual.rho_max), out / "candidate_delta_anchor.png")
+    sensitivity = run_sensitivity(model, initial, anchor, stream, tests, cfg,
+                                  progress=lambda msg: print(f"[stream] sensitivity {msg}", flush=True)) \
+        if cfg.sensitivity_lrs else []
     wall = time.perf_counter() - t0
+    shift = target_shift(initial, {p.surface: stream[np.arange(p.start, p.end)] for p in stream_phases(stream)})
     keep = ("promoted", "gate_rejected", "recent_rejected")
     fmt = lambda summ: {m: {**{kk: v for kk, v in row.items()}, **{kk: int(row[kk]) for kk in keep}}
                         for m, row in summ.items()}
+    pooled = summarise(all_runs, cfg.methods)
     summary = {"methods": fmt(results[0]["summary"]), "seeds": seeds, "order": results[0]["order"],
-               "target": target_check(results[0]["summary"]), "scenario": args.scenario, "data": str(data),
-               "n_stream": len(stream), "wall_s": round(wall, 1),
-               "orders": [{"order": r["order"], "methods": fmt(r["summary"]), "target": target_check(r["summary"])}
-                          for r in results],
-               "config": asdict(cfg)}
+               "target": target_check(results[0]["summary"], results[0]["ci"]), "scenario": args.scenario,
+               "data": str(data), "n_stream": len(stream), "n_anchor": len(anchor), "wall_s": round(wall, 1),
+               "calibration": calibration.to_dict(), "target_shift_floor_std": shift,
+               "all_orders": {"methods": pooled, "ci": pooled_ci, "target": target_check(pooled, pooled_ci)},
+               "orders": [{"order": r["order"], "methods": fmt(r["summary"]), "ci": r["ci"],
+                           "target": target_check(r["summary"], r["ci"])} for r in results],
+               "sensitivity": sensitivity, "config": asdict(cfg)}
     write_json_atomic(out / "summary.json", summary)
-    write_json_atomic(out / "runs.json", [{k: v for k, v in r.items() if k != "initial_model"} for r in results])
+    write_json_atomic(out / "runs.json", [{**{k: v for k, v in res.items() if k != "initial_model"},
+                                           "runs": [{k: v for k, v in r.items() if k != "contacts"}
+                                                    for r in res["runs"]]} for res in results])
     header = {"scenario": args.scenario, "data": str(data), "seeds": seeds, "initial set": len(initial),
               "anchor set": len(anchor), "stream": len(stream),
               "tests": {str(s): len(t) for s, t in tests.items()}, "indicators": list(cfg.eval_indicators),
+              "candidate lr": f"{continual.lr:g} (" + (f"--lr override; calibration not run"
+                                                       if args.lr is not None else "calibrated") + ")",
               "wall time (s)": round(wall, 1)}
-    write_text_atomic(out / "report.md", report_markdown(results, header, figures))
-    print(f"[stream] wrote {out / 'summary.json'}, {out / 'report.md'} and {len(figures)} figure(s) in {wall:.0f} s")
+    extra = study_sections(summary, "candidate_delta_anchor.png")
+    write_text_atomic(out / "report.md", report_markdown(results, header, figures, extra))
+    print(f"[stream] wrote {out / 'summary.json'}, {out / 'report.md'} and {len(figures) + 1} figure(s) in {wall:.0f} s")
     return 0

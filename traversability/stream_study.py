@@ -61,8 +61,18 @@ class StreamStudyConfig(ConfigMixin):
     init_train: TrainConfig = field(default_factory=TrainConfig)
     eval_indicators: tuple[str, ...] = INDICATORS
     continual: ContinualConfig = field(default_factory=ContinualConfig)
+    #: fewest anchor contacts accepted (its bootstrap error must be small against rho_max)
+    min_anchor: int = 300
+    #: bootstrap resamples of the confidence intervals (over contacts, paired)
+    n_boot: int = 1000
+    #: learning rates of the sensitivity table (clp and replay, first order); () skips it
+    sensitivity_lrs: tuple[float, ...] = (1e-3, 1e-4, 3e-5, 1e-5)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "sensitivity_lrs", tuple(float(v) for v in self.sensitivity_lrs))
+        if int(self.min_anchor) < 1 or int(self.n_boot) < 1:
+            raise ValueError(f"StreamStudyConfig.min_anchor and n_boot must be >= 1, got {self.min_anchor}, "
+                             f"{self.n_boot}")
         object.__setattr__(self, "methods", tuple(self.methods))
         object.__setattr__(self, "seeds", tuple(int(s) for s in self.seeds))
         object.__setattr__(self, "eval_indicators", tuple(self.eval_indicators))
@@ -180,12 +190,24 @@ def split_recording(samples: SampleSet, initial_surface: str = "floor", order: S
     return initial, anchor, SampleSet.concatenate([streams[n] for n in order]), tests
 
 
+def initial_split(initial: SampleSet, config: StreamStudyConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(fit, model-selection) row indices of ``initial``: a grouped split, the same for fit and calibration."""
+    v = config.init_val_fraction
+    tr, va, _ = grouped_split(initial, (1.0 - v, v, 0.0), seed=config.init_seed)
+    return tr, va
+
+
+def check_anchor(anchor: SampleSet, config: StreamStudyConfig) -> None:
+    """ValueError naming the size when the anchor has fewer than ``min_anchor`` contacts."""
+    if len(anchor) < config.min_anchor:
+        raise ValueError(f"the anchor holds {len(anchor)} contacts, fewer than min_anchor {config.min_anchor}")
+
+
 def train_initial_model(initial: SampleSet, config: StreamStudyConfig,
                         regressor: RegressorConfig | None = None, progress: bool = False) -> TraversabilityModel:
     """Floor-only model: grouped split of ``initial`` into fit / model selection (anchor not involved)."""
     regressor = regressor or RegressorConfig(input_dim=initial.X.shape[1])
-    v = config.init_val_fraction
-    tr, va, _ = grouped_split(initial, (1.0 - v, v, 0.0), seed=config.init_seed)
+    tr, va = initial_split(initial, config)
     model = TraversabilityModel.from_training_data(*initial[tr].arrays, config=regressor, seed=config.init_seed)
     fit(model, initial[tr], initial[va], config.init_train, seed=config.init_seed, progress=progress)
     return model
@@ -213,13 +235,20 @@ def run_one(model: TraversabilityModel, anchor: SampleSet, stream: SampleSet, te
                                      "seed": int(seed)})
     learner = ContinualLearner(model, anchor, cfg, checkpoint_path=workdir / f"{method}_{seed}.pt",
                                event_log=event_log)
+    from traversability.stream_stats import anchor_terms, contact_errors
+
     ind = config.eval_indicators
     smae = [{s: surface_smae(learner.deployed, t, ind) for s, t in tests.items()}]
+    errs = [{s: contact_errors(learner.deployed, t, ind) for s, t in tests.items()}]
     for ph in phases:
         learner.observe_set(stream[np.arange(ph.start, ph.end)])
         smae.append({s: surface_smae(learner.deployed, t, ind) for s, t in tests.items()})
+        errs.append({s: contact_errors(learner.deployed, t, ind) for s, t in tests.items()})
     j0 = float(model.nll(*anchor.arrays))
     j_final = float(learner.deployed.nll(*anchor.arrays))
+    contacts = {"adapt": {ph.surface: (errs[i][ph.surface], errs[i + 1][ph.surface]) for i, ph in enumerate(phases)},
+                "lab": {f: (errs[0][f], errs[-1][f]) for f in floor},
+                "anchor": (anchor_terms(model, *anchor.arrays), anchor_terms(learner.deployed, *anchor.arrays))}
     adapt = {ph.surface: -_pct(smae[i][ph.surface], smae[i + 1][ph.surface]) for i, ph in enumerate(phases)}
     st = learner.stats()
     return {
@@ -233,6 +262,7 @@ def run_one(model: TraversabilityModel, anchor: SampleSet, stream: SampleSet, te
         "duplicates": st["duplicates"], "max_memory": st["memory"], "max_replay_drawn": st["max_replay_drawn"],
         "events": [{k: e[k] for k in ("n_observed", "J_anc_cur", "J_anc_cand", "J_anc_deployed", "reason")}
                    for e in learner.events],
+        "contacts": contacts,   # per-contact errors for the bootstrap (not written to runs.json)
     }
 
 
@@ -280,6 +310,32 @@ def run_stream_study(initial_floor_set: SampleSet, anchor_set: SampleSet, stream
                     log.unlink()
                 runs.append(run_one(model, anchor_set, stream_set, test_sets, method, seed, config, Path(tmp),
                                     event_log=log))
-    return {"summary": summarise(runs, config.methods), "runs": runs, "order": [p.surface for p in phases],
+    from traversability.stream_stats import bootstrap_table
+
+    return {"summary": summarise(runs, config.methods), "runs": runs,
+            "ci": bootstrap_table(runs, config.methods, n_boot=config.n_boot), "order": [p.surface for p in phases],
             "phases": [asdict(p) for p in phases], "n_stream": len(stream_set), "seeds": list(config.seeds),
             "initial_model": model}
+
+
+def run_sensitivity(model: TraversabilityModel, initial: SampleSet, anchor: SampleSet, stream: SampleSet,
+                    tests: Mapping[str, SampleSet], config: StreamStudyConfig,
+                    progress: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
+    """The sensitivity table: ``clp`` and ``replay`` at each of ``config.sensitivity_lrs`` on ``stream``.
+
+    Reported beside the calibrated headline and never used to choose it.
+    """
+    from dataclasses import replace
+
+    methods = tuple(m for m in ("clp", "replay") if m in config.methods) or ("clp", "replay")
+    rows = []
+    for lr in config.sensitivity_lrs:
+        cfg = replace(config, methods=methods, continual=replace(config.continual, lr=float(lr)))
+        res = run_stream_study(initial, anchor, stream, tests, cfg, initial_model=model,
+                               progress=None if progress is None else (lambda m, lr=lr: progress(f"lr {lr:g}: {m}")))
+        for m in methods:
+            s = res["summary"][m]
+            rows.append({"lr": float(lr), "method": m, **{k: s[k] for k in ("promoted", "gate_rejected",
+                                                                            "opportunities", "adapt_pct", "lab_pct",
+                                                                            "anchor_nll_pct")}})
+    return rows

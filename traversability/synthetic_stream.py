@@ -80,7 +80,7 @@ class SyntheticWorld:
                          surface=np.full(n, surface))
 
 
-def make_study_sets(seed: int = 0, dim: int = 384, n_initial: int = 600, n_anchor: int = 200,
+def make_study_sets(seed: int = 0, dim: int = 384, n_initial: int = 600, n_anchor: int = 400,
                     n_stream: Sequence[int] = (300, 290, 370), n_test: int = 200,
                     surfaces: Sequence[SyntheticSurface] = DEFAULT_SURFACES,
                     duplicate_rate: float = 0.03, **world: float) -> dict[str, object]:

@@ -29,7 +29,7 @@ torch.set_num_threads(1)
 
 @pytest.fixture(scope="module")
 def sets():
-    return make_study_sets(seed=1, n_initial=240, n_anchor=80, n_stream=(130, 130, 130), n_test=60)
+    return make_study_sets(seed=1, n_initial=240, n_anchor=300, n_stream=(130, 130, 130), n_test=60)
 
 
 def _write(folder: Path, parts):
@@ -40,6 +40,11 @@ def _write(folder: Path, parts):
                          s.surface[i])
 
 
+#: the synthetic world's model is far more confident (J ~ 0.1) than the recorded one, so its
+#: null candidates need smaller rates than the default grid holds
+SYNTHETIC_GRID = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9]
+
+
 @pytest.fixture(scope="module")
 def data_dir(sets, tmp_path_factory):
     root = tmp_path_factory.mktemp("stream_data")
@@ -47,6 +52,8 @@ def data_dir(sets, tmp_path_factory):
     _write(root / "anchor", [sets["anchor"]])
     _write(root / "stream", [sets["stream"]])
     _write(root / "test", list(sets["tests"].values()))
+    (root / "config.yaml").write_text(f"continual: {{lr_grid: {SYNTHETIC_GRID}}}\nsensitivity_lrs: []\n")
+    (root / "config_sens.yaml").write_text(f"continual: {{lr_grid: {SYNTHETIC_GRID}}}\n")
     return root
 
 
@@ -100,7 +107,7 @@ def test_study_metrics_are_consistent(sets):
 def test_stream_command_end_to_end(data_dir, tmp_path):
     out = tmp_path / "run"
     rc = main(["stream", "--scenario", "stream", "--data", str(data_dir), "--out", str(out), "--seeds", "42-43",
-               "--quick"])
+               "--quick", "--config", str(data_dir / "config.yaml")])
     assert rc == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["seeds"] == [42, 43]
@@ -113,19 +120,86 @@ def test_stream_command_end_to_end(data_dir, tmp_path):
     assert "CL-P (paper, hardware) | 1.658" in report and "| CL-P (ours) |" in report
     assert (out / "fig2_anchor_nll.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(list((out / "events" / "order0").glob("events_*.jsonl"))) == 6
+    cal = summary["calibration"]
+    assert cal["grid"] == sorted(SYNTHETIC_GRID, reverse=True) and cal["overridden_by_lr_flag"] is None
+    ok = [float(k) for k, v in cal["per_lr_median_change"].items() if v <= 0.0015]
+    assert cal["chosen_lr"] == max(ok) == summary["config"]["continual"]["lr"]
+    assert summary["methods"]["clp"]["promoted"] >= 1           # CL-P adapts at the calibrated lr
+    ci = summary["all_orders"]["ci"]
+    for m in ("clp", "replay", "naive"):
+        for k in ("adapt_pct", "lab_pct", "anchor_nll_pct"):
+            d = ci[m][k]
+            assert d["lo"] <= d["mean"] <= d["hi"] and d["mean"] == pytest.approx(summary["methods"][m][k])
+    assert ci["clp_minus_replay"]["mean"] == pytest.approx(summary["methods"]["clp"]["anchor_nll_pct"]
+                                                           - summary["methods"]["replay"]["anchor_nll_pct"])
+    assert ci["n_boot"] >= 1000
+    assert set(summary["target_shift_floor_std"]) == {"grass", "textured_foam", "foam"}
+    assert "95 % CI" in report
+    assert (out / "candidate_delta_anchor.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     first = (out / "events" / "order0" / "events_clp_42.jsonl").read_text()
     # rerun: the recorded stream is replayed identically, so the event logs are identical
     rc = main(["stream", "--data", str(data_dir), "--out", str(tmp_path / "again"), "--seeds", "42", "--quick",
-               "--methods", "clp"])
+               "--methods", "clp", "--config", str(data_dir / "config.yaml")])
     assert rc == 0
     assert (tmp_path / "again" / "events" / "order0" / "events_clp_42.jsonl").read_text() == first
+    # --lr overrides the calibration, and the report says so
+    assert main(["stream", "--data", str(data_dir), "--out", str(tmp_path / "lr"), "--seeds", "42", "--quick",
+                 "--methods", "clp", "--lr", "1e-5", "--config", str(data_dir / "config.yaml")]) == 0
+    s2 = json.loads((tmp_path / "lr" / "summary.json").read_text())
+    assert s2["calibration"]["overridden_by_lr_flag"] == 1e-5 and s2["config"]["continual"]["lr"] == 1e-5
+    assert "`--lr 1e-05` given" in (tmp_path / "lr" / "report.md").read_text()
+
+
+def test_calibration_sees_only_the_floor_fit_and_selection_split(data_dir, sets, tmp_path, monkeypatch):
+    import traversability.lr_calibration as cal
+
+    seen = []
+    real = cal.calibrated_config
+
+    def spy(model, fit_set, selection_set, config, lr=None):
+        seen.append((fit_set, selection_set))
+        return real(model, fit_set, selection_set, config, lr)
+
+    monkeypatch.setattr(cal, "calibrated_config", spy)
+    assert main(["stream", "--data", str(data_dir), "--out", str(tmp_path / "c"), "--seeds", "42", "--quick",
+                 "--methods", "clp", "--config", str(data_dir / "config.yaml")]) == 0
+    (fit, sel), = seen
+    rows = lambda s: {x.tobytes() for x in np.asarray(s.X)}
+    assert len(fit) + len(sel) == len(sets["initial"]) and rows(fit) | rows(sel) == rows(sets["initial"])
+    assert not rows(fit) & rows(sel)
+    for other in [sets["anchor"], sets["stream"], *sets["tests"].values()]:
+        assert not (rows(fit) | rows(sel)) & rows(other)
+
+
+def test_null_candidate_at_the_calibrated_lr_keeps_the_anchor(sets):
+    from dataclasses import replace
+
+    from traversability.continual import ContinualConfig
+    from traversability.lr_calibration import calibrate_lr, null_candidate_changes
+    from traversability.stream_study import initial_split, train_initial_model
+
+    cfg = StreamStudyConfig(seeds=(42,))
+    model = train_initial_model(sets["initial"], cfg)
+    tr, va = initial_split(sets["initial"], cfg)
+    cc = ContinualConfig(lr_grid=tuple(SYNTHETIC_GRID))
+    calib = calibrate_lr(model, sets["initial"][tr], sets["initial"][va], cc)
+    assert calib.chosen_lr is not None
+    changes = null_candidate_changes(model, sets["initial"][tr], sets["anchor"], replace(cc, calibration_k=5),
+                                     calib.chosen_lr)
+    assert len(changes) == 5 and np.median(changes) <= cc.rho_max
+    # a larger lr moves the anchor by more than rho_max: the calibration is not vacuous
+    assert np.median(null_candidate_changes(model, sets["initial"][tr], sets["anchor"], cc, 1e-3)) > cc.rho_max
 
 
 def test_stream_command_three_orders(data_dir, tmp_path):
     out = tmp_path / "orders"
     assert main(["stream", "--data", str(data_dir), "--out", str(out), "--seeds", "42", "--quick",
-                 "--methods", "clp,replay", "--stream-orders", "3"]) == 0
+                 "--methods", "clp,replay", "--stream-orders", "3", "--config", str(data_dir / "config_sens.yaml")]) == 0
     summary = json.loads((out / "summary.json").read_text())
+    sens = summary["sensitivity"]
+    assert [(r["lr"], r["method"]) for r in sens] == [(lr, m) for lr in (1e-3, 1e-4, 3e-5, 1e-5)
+                                                      for m in ("clp", "replay")]
+    assert "Sensitivity to the candidate lr" in (out / "report.md").read_text()
     assert len(summary["orders"]) == 3 and len({tuple(o["order"]) for o in summary["orders"]}) == 3
     assert all((out / f).exists() for f in ("fig2_anchor_nll.png", "fig2_anchor_nll_order1.png",
                                              "fig2_anchor_nll_order2.png"))
@@ -180,3 +254,22 @@ def test_stream_command_errors(tmp_path, capsys):
     assert "missing folder(s)" in capsys.readouterr().err
     assert main(["stream", "--out", str(tmp_path / "x"), "--data", str(tmp_path / "d"), "--seeds", "a-b"]) == 2
     assert "--seeds" in capsys.readouterr().err
+
+
+def test_stream_bad_inputs_write_nothing(data_dir, tmp_path, capsys):
+    out = tmp_path / "never"
+    base = ["stream", "--data", str(data_dir), "--out", str(out), "--seeds", "42", "--quick"]
+    assert main(base + ["--stream-orders", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--stream-orders" in err[0] and "0" in err[0]
+    # an anchor smaller than min_anchor
+    (tmp_path / "small.yaml").write_text("min_anchor: 301\n")
+    assert main(base + ["--config", str(tmp_path / "small.yaml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "300 contacts" in err and "min_anchor 301" in err
+    # no lr of the grid meets rho_max: the closest is named
+    (tmp_path / "grid.yaml").write_text("continual: {lr_grid: [0.1, 0.01]}\nsensitivity_lrs: []\n")
+    assert main(base + ["--config", str(tmp_path / "grid.yaml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "lr_grid" in err and "closest lr" in err and "rho_max" in err
+    assert not out.exists()
