@@ -273,3 +273,15 @@ def test_stream_bad_inputs_write_nothing(data_dir, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert "lr_grid" in err and "closest lr" in err and "rho_max" in err
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_quick_recorded_stream_promotes_clp_candidates(tmp_path):
+    """`make demo`'s stream step (reproduce --quick): recorded in the `stream` world, seeds 42-43."""
+    out = tmp_path / "quick"
+    assert main(["stream", "--scenario", "stream", "--seeds", "42-43", "--stream-orders", "1", "--quick",
+                 "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["n_anchor"] >= 300
+    assert summary["calibration"]["chosen_lr"] is not None
+    assert summary["methods"]["clp"]["promoted"] >= 1
