@@ -263,7 +263,8 @@ def run(args: argparse.Namespace) -> int:
     all_runs = [r for res in results for r in res["runs"]]
     pooled_ci = bootstrap_table(all_runs, cfg.methods, n_boot=cfg.n_boot)
     save_figure_atomic(candidate_figure(all_runs, cfg.continual.rho_max), out / "candidate_delta_anchor.png")
-    sensitivity = run_sensitivity(model, initial, anchor, stream, tests, cfg,
+    sens_seeds = seeds[:1] if args.quick else seeds        # --quick: the sensitivity table on one seed
+    sensitivity = run_sensitivity(model, initial, anchor, stream, tests, replace(cfg, seeds=tuple(sens_seeds)),
                                   progress=lambda msg: print(f"[stream] sensitivity {msg}", flush=True)) \
         if cfg.sensitivity_lrs else []
     wall = time.perf_counter() - t0
@@ -279,7 +280,7 @@ def run(args: argparse.Namespace) -> int:
                "all_orders": {"methods": pooled, "ci": pooled_ci, "target": target_check(pooled, pooled_ci)},
                "orders": [{"order": r["order"], "methods": fmt(r["summary"]), "ci": r["ci"],
                            "target": target_check(r["summary"], r["ci"])} for r in results],
-               "sensitivity": sensitivity, "config": asdict(cfg)}
+               "sensitivity": sensitivity, "sensitivity_seeds": sens_seeds, "config": asdict(cfg)}
     write_json_atomic(out / "summary.json", summary)
     write_json_atomic(out / "runs.json", [{**{k: v for k, v in res.items() if k != "initial_model"},
                                            "runs": [{k: v for k, v in r.items() if k != "contacts"}

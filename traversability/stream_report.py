@@ -185,7 +185,8 @@ def study_sections(summary: Mapping[str, Any], candidate_png: str) -> list[str]:
                 f"{t.get('difference_ci_excludes_0')}); adaptation ratio {_f(t['adapt_ratio'], 3)} (target >= 0.90)."]
     out += ["", f"![per-candidate anchor change]({candidate_png})", ""]
     if summary.get("sensitivity"):
-        out += ["## Sensitivity to the candidate lr (first order; not used to choose the headline)", "",
+        out += [f"## Sensitivity to the candidate lr (first order, seeds {summary.get('sensitivity_seeds')}; "
+                "not used to choose the headline)", "",
                 "| lr | method | promoted | gate-rejected | opportunities | Adapt. % | Lab % | Anchor NLL % |",
                 "| --- | --- | --- | --- | --- | --- | --- | --- |"]
         out += [f"| {r['lr']:g} | {_LABELS.get(r['method'], r['method'])} | {r['promoted']} | {r['gate_rejected']} | "
