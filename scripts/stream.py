@@ -3,8 +3,9 @@
 Reads one recorded contact stream (ShardWriter shards) laid out as
 
     DATA/initial/   floor contacts the initial model is fitted on (fit + model selection)
-    DATA/anchor/    floor contacts held out from fitting and selection: the gate's anchor
-                    (optional: without it, a grouped --anchor-fraction of DATA/initial)
+    DATA/anchor/    floor contacts held out from fitting, selection, replay and the lr
+                    calibration: the gate's anchor, a walk of its own (optional: without it,
+                    a grouped --anchor-fraction of DATA/initial; >= min_anchor contacts)
     DATA/stream/    the ordered stream through the new surfaces (phases = surface runs)
     DATA/test/      independent test contacts of every surface, reporting only
 
@@ -14,8 +15,10 @@ OUT/report.md, OUT/fig2_anchor_nll*.png, OUT/runs.json and per-run event logs un
 OUT/events/. ``--synthetic`` first writes a synthetic stream (Gaussian surface clusters)
 to OUT/data and uses it. With none of ``--data``, ``--recording`` and ``--synthetic``, the
 stream is recorded in ``--scenario`` (default ``stream``) into OUT/data first, once: a
-floor walk, one walk per new surface in order, and one test walk per surface
-(``scripts.stream_record``), and reused when OUT/data already holds it.
+floor walk, an anchor floor walk, one walk per new surface in order, and one test walk per
+surface (``scripts.stream_record``), and reused when OUT/data already holds it. The
+candidate lr is calibrated on DATA/initial's fit / model-selection split before the
+stream (``traversability.lr_calibration``) unless ``--lr`` is given.
 """
 
 from __future__ import annotations
@@ -288,7 +291,7 @@ def run(args: argparse.Namespace) -> int:
     header = {"scenario": args.scenario, "data": str(data), "seeds": seeds, "initial set": len(initial),
               "anchor set": len(anchor), "stream": len(stream),
               "tests": {str(s): len(t) for s, t in tests.items()}, "indicators": list(cfg.eval_indicators),
-              "candidate lr": f"{continual.lr:g} (" + (f"--lr override; calibration not run"
+              "candidate lr": f"{continual.lr:g} (" + ("--lr override; calibration not run"
                                                        if args.lr is not None else "calibrated") + ")",
               "wall time (s)": round(wall, 1)}
     extra = study_sections(summary, "candidate_delta_anchor.png")
