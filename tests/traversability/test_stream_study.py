@@ -285,3 +285,15 @@ def test_quick_recorded_stream_promotes_clp_candidates(tmp_path):
     assert summary["n_anchor"] >= 300
     assert summary["calibration"]["chosen_lr"] is not None
     assert summary["methods"]["clp"]["promoted"] >= 1
+    # at the calibrated lr a null candidate moves the recorded anchor by <= rho_max (median of 5 seeds)
+    from traversability.continual import ContinualConfig
+    from traversability.lr_calibration import null_candidate_changes
+    from traversability.stream_study import initial_split, train_initial_model
+
+    initial, anchor, _stream, _tests = load_stream_data(out / "data")
+    cfg = StreamStudyConfig()
+    model = train_initial_model(initial, cfg)
+    fit, _sel = initial_split(initial, cfg)
+    changes = null_candidate_changes(model, initial[fit], anchor, ContinualConfig(),
+                                     summary["calibration"]["chosen_lr"])
+    assert len(changes) == 5 and np.median(changes) <= 0.0015
