@@ -2,7 +2,7 @@
 
 Example::
 
-    go2trav reproduce --quick --out runs/reproduce_quick     # ~10 min on 2 cores
+    go2trav reproduce --quick --out runs/reproduce_quick     # ~10-20 min on 2 cores
     go2trav reproduce --out runs/reproduce                   # the full study
 
 Each step runs the same subcommand a user would run, into its own folder under OUT
