@@ -22,6 +22,7 @@ process pool or Ray can run it unchanged.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 import traceback
@@ -40,7 +41,8 @@ from scripts.config import ExperimentConfig
 from scripts.recording import RecordingCallback, trial_observer
 from scripts.rollout import ContinualCallback, TrajectoryCallback, drive
 from scripts.train import load_training_split
-from traversability.continual.learner import ContinualLearner
+from traversability.continual.learner import ContinualConfig, ContinualLearner
+from traversability.continual.lr_calibration import calibrated_config
 from traversability.learning.regressor import TraversabilityModel
 from traversability.mapping.global_map import GlobalTraversabilityMap
 from traversability.perception.backbones import make_backbone
@@ -86,11 +88,21 @@ def _start_pose(spec: TrialSpec, scenario) -> tuple[float, float, float]:
 
 
 def _learner(spec: TrialSpec, model):
-    """Continual learner for clp/replay: anchor = the train run's held-out test split."""
+    """Continual learner for clp/replay: anchor = the train run's held-out test split; the
+    candidate lr calibrated on its train / validation split (``traversability.continual.lr_calibration``),
+    as in ``go2trav stream``: the experiment tree's ContinualConfig and the same rule."""
 
     samples, tr, _va, te = load_training_split(Path(spec.model_path).parent)
-    cfg = replace(spec.experiment.continual, variant=spec.method, mode="inline", seed=spec.seed * 1000 + spec.trial)
+    cfg = replace(_calibrated_continual(spec.model_path, spec.experiment.continual), variant=spec.method,
+                  mode="inline", seed=spec.seed * 1000 + spec.trial)
     return ContinualLearner(model, samples[te].arrays, cfg, offline=samples[tr].arrays)
+
+
+@functools.lru_cache(maxsize=4)
+def _calibrated_continual(model_path: str, base: ContinualConfig) -> ContinualConfig:
+    """``base`` with the lr calibrated once per model (per process) on its train run's split."""
+    samples, tr, va, _te = load_training_split(Path(model_path).parent)
+    return calibrated_config(TraversabilityModel.load(model_path), samples[tr].arrays, samples[va].arrays, base)[0]
 
 
 def _observer(spec: TrialSpec, pipeline, global_map, gt, shape):
