@@ -54,6 +54,7 @@ def config_from_yaml(cls: type[T], path: str | os.PathLike) -> T:
 
 def config_to_dict(obj: Any) -> dict[str, Any]:
     """Plain (YAML/JSON-ready) dict of a config dataclass: tuples become lists, nested configs dicts."""
+
     def plain(v: Any) -> Any:
         if dataclasses.is_dataclass(v):
             return {f.name: plain(getattr(v, f.name)) for f in dataclasses.fields(v)}
@@ -62,6 +63,7 @@ def config_to_dict(obj: Any) -> dict[str, Any]:
         if isinstance(v, Mapping):
             return {k: plain(x) for k, x in v.items()}
         return v
+
     return plain(obj)
 
 

@@ -52,13 +52,22 @@ class Tick:
 def proprio_mapping(state: RobotState, foot_force: FootForceReading | None = None) -> dict:
     """The fields of ``ProprioSample`` from a robot state (odom = the simulator's world frame)
     and, when given, the foot-force sensor's report (force, contact flags, measurement time)."""
-    out = {"stamp_s": state.stamp_s, "q": state.q, "dq": state.dq, "tau": state.tau,
-           "base_pos_odom": state.base_pos, "base_quat_odom": state.base_quat,
-           "base_lin_vel_odom": state.base_lin_vel, "base_ang_vel_odom": state.base_ang_vel,
-           "foot_pos_odom": state.foot_pos, "foot_jacobians_base": state.foot_jacobians_base}
+    out = {
+        "stamp_s": state.stamp_s,
+        "q": state.q,
+        "dq": state.dq,
+        "tau": state.tau,
+        "base_pos_odom": state.base_pos,
+        "base_quat_odom": state.base_quat,
+        "base_lin_vel_odom": state.base_lin_vel,
+        "base_ang_vel_odom": state.base_ang_vel,
+        "foot_pos_odom": state.foot_pos,
+        "foot_jacobians_base": state.foot_jacobians_base,
+    }
     if foot_force is not None:
-        out.update(contact_flags=foot_force.contact, foot_force=foot_force.force_n,
-                   foot_force_stamp_s=foot_force.stamp_s)
+        out.update(
+            contact_flags=foot_force.contact, foot_force=foot_force.force_n, foot_force_stamp_s=foot_force.stamp_s
+        )
     return out
 
 
@@ -70,8 +79,7 @@ def yaw_of(state: RobotState) -> float:
 class Go2Session:
     """World + Go2 + trot controller + body camera for one scenario."""
 
-    def __init__(self, scenario: Scenario, config: SessionConfig = SessionConfig(),
-                 world: World | None = None) -> None:
+    def __init__(self, scenario: Scenario, config: SessionConfig = SessionConfig(), world: World | None = None) -> None:
         self.scenario = scenario
         self.config = config
         self.world = world if world is not None else build_world(scenario, config=config.terrain)

@@ -16,8 +16,9 @@ import numpy as np
 from planning.costmap import Costmap
 
 
-def analytic_expansion(curve, costmap: Costmap, cfg, pose: tuple[float, float, float],
-                       goal: np.ndarray) -> tuple[np.ndarray, float] | None:
+def analytic_expansion(
+    curve, costmap: Costmap, cfg, pose: tuple[float, float, float], goal: np.ndarray
+) -> tuple[np.ndarray, float] | None:
     """A curve from ``pose`` to the exact goal pose, or None when it is too long, touches a lethal
     cell or crosses a cell costlier than ``analytic_expansion_max_cost``; returns (poses, cost in cells)."""
     cm = costmap

@@ -40,13 +40,13 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 class CostmapConfig(ConfigMixin):
     """How tau becomes cost, and the footprint checked against lethal cells."""
 
-    unknown_cost: float = 0.5          #: normalised cost of unknown (NaN) cells
-    lethal_tau: float = LETHAL_TAU           #: tau strictly below this is lethal
-    use_footprint: bool = True         #: False: check the centre cell only (a point robot)
-    footprint_length_m: float = 0.70   #: along the base's x axis
-    footprint_width_m: float = 0.31    #: along the base's y axis
-    footprint_padding_m: float = 0.0   #: added on every side
-    footprint_bins: int = 32           #: heading bins for the oriented-rectangle check
+    unknown_cost: float = 0.5  #: normalised cost of unknown (NaN) cells
+    lethal_tau: float = LETHAL_TAU  #: tau strictly below this is lethal
+    use_footprint: bool = True  #: False: check the centre cell only (a point robot)
+    footprint_length_m: float = 0.70  #: along the base's x axis
+    footprint_width_m: float = 0.31  #: along the base's y axis
+    footprint_padding_m: float = 0.0  #: added on every side
+    footprint_bins: int = 32  #: heading bins for the oriented-rectangle check
     #: each cell takes the highest cost within this radius (0: SMAC's centre-cell cost); e.g. 0.2 m
     #: keeps a Go2's feet (about 0.19 m either side of the centre line) off costly ground
     cost_inflation_m: float = 0.0
@@ -69,8 +69,14 @@ class CostmapConfig(ConfigMixin):
 class Costmap:
     """Normalised cell costs in [0, 1] and a lethal mask, both ``(nx, ny)`` indexed ``[ix, iy]``."""
 
-    def __init__(self, cost: np.ndarray, lethal: np.ndarray, origin_xy: Any, resolution_m: float,
-                 config: CostmapConfig | None = None) -> None:
+    def __init__(
+        self,
+        cost: np.ndarray,
+        lethal: np.ndarray,
+        origin_xy: Any,
+        resolution_m: float,
+        config: CostmapConfig | None = None,
+    ) -> None:
         cost = np.asarray(cost, dtype=np.float64)
         lethal = np.asarray(lethal, dtype=bool)
         if cost.ndim != 2 or cost.shape[0] < 1 or cost.shape[1] < 1:
@@ -95,8 +101,14 @@ class Costmap:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_tau(cls, tau: np.ndarray, origin_xy: Any, resolution_m: float,
-                 config: CostmapConfig | None = None, lethal: np.ndarray | None = None) -> "Costmap":
+    def from_tau(
+        cls,
+        tau: np.ndarray,
+        origin_xy: Any,
+        resolution_m: float,
+        config: CostmapConfig | None = None,
+        lethal: np.ndarray | None = None,
+    ) -> "Costmap":
         """Costmap from a tau layer ``(nx, ny)`` (NaN = unknown) and an optional lethal mask."""
         config = config or CostmapConfig()
         tau = np.asarray(tau, dtype=np.float64)
@@ -246,7 +258,7 @@ class Costmap:
                 structure[reach - dx, reach - dy] = True  # reflected kernel
                 big = np.pad(self.lethal, pad + reach + 1)
                 m = reach + 1
-                out[b] |= ndimage.binary_dilation(big, structure=structure)[m: m + nx + 2 * pad, m: m + ny + 2 * pad]
+                out[b] |= ndimage.binary_dilation(big, structure=structure)[m : m + nx + 2 * pad, m : m + ny + 2 * pad]
         out.setflags(write=False)
         self._stacks[pad] = out
         return out
@@ -255,7 +267,7 @@ class Costmap:
         """True where the footprint at an odom pose touches a lethal cell or leaves the map."""
         if 0 not in self._stacks and self._stacks:  # a padded stack holds the same map cells
             pad, padded = next(iter(self._stacks.items()))
-            stack = padded[:, pad:pad + self.shape[0], pad:pad + self.shape[1]]
+            stack = padded[:, pad : pad + self.shape[0], pad : pad + self.shape[1]]
         else:
             stack = self.footprint_lethal_stack(0)
         ix, iy = self.world_to_cell(x, y)
@@ -265,8 +277,14 @@ class Costmap:
         return np.where(ok, stack[b, ix, iy], True)
 
 
-def oracle_costmap(favorable: np.ndarray, walls: np.ndarray, resolution_m: float, unfavorable_tau: float = 0.2,
-                   config: CostmapConfig | None = None, origin_xy=(0.0, 0.0)) -> Costmap:
+def oracle_costmap(
+    favorable: np.ndarray,
+    walls: np.ndarray,
+    resolution_m: float,
+    unfavorable_tau: float = 0.2,
+    config: CostmapConfig | None = None,
+    origin_xy=(0.0, 0.0),
+) -> Costmap:
     """The oracle's costmap from ground-truth rasters: tau 1 on favourable cells, ``unfavorable_tau``
     elsewhere, walls lethal (the one oracle of ``plan --oracle`` and the ``oracle`` trials)."""
     tau = np.where(favorable, 1.0, float(unfavorable_tau))

@@ -8,11 +8,11 @@ from enum import Enum
 class FailureKind(str, Enum):
     """The kinds of planning failure a navigator counts (``.value`` is the JSON key)."""
 
-    BAD_POSE = "bad_pose"            #: start or goal is not three finite numbers
-    OFF_MAP = "off_map"              #: start or goal lies outside the costmap
-    IN_COLLISION = "in_collision"    #: the footprint at start or goal touches a lethal cell
-    NOT_FOUND = "not_found"          #: the search ended without reaching the goal
-    TIMED_OUT = "timed_out"          #: the search ran out of time or iterations
+    BAD_POSE = "bad_pose"  #: start or goal is not three finite numbers
+    OFF_MAP = "off_map"  #: start or goal lies outside the costmap
+    IN_COLLISION = "in_collision"  #: the footprint at start or goal touches a lethal cell
+    NOT_FOUND = "not_found"  #: the search ended without reaching the goal
+    TIMED_OUT = "timed_out"  #: the search ran out of time or iterations
 
     @classmethod
     def from_status(cls, status: str) -> "FailureKind":

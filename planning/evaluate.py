@@ -26,8 +26,9 @@ def resample_path(poses: np.ndarray, spacing_m: float) -> np.ndarray:
     return np.column_stack([np.interp(t, s, p[:, 0]), np.interp(t, s, p[:, 1])])
 
 
-def path_cost_integral(costmap: Costmap, poses: np.ndarray, cost_penalty: float = 2.0,
-                       retrospective_penalty: float = 0.015) -> float:
+def path_cost_integral(
+    costmap: Costmap, poses: np.ndarray, cost_penalty: float = 2.0, retrospective_penalty: float = 0.015
+) -> float:
     """``∫ (1 - retro + cost_penalty n) ds`` along the path in metres; ``inf`` if it crosses lethal cells."""
     pts = resample_path(poses, costmap.resolution_m / 2)
     if len(pts) < 2:
@@ -38,8 +39,9 @@ def path_cost_integral(costmap: Costmap, poses: np.ndarray, cost_penalty: float 
     return float(np.sum(ds * ((1.0 - retrospective_penalty) + cost_penalty * n)))
 
 
-def bad_fraction(poses: np.ndarray, favorable_at: Callable[[np.ndarray, np.ndarray], np.ndarray],
-                 spacing_m: float = 0.05) -> float:
+def bad_fraction(
+    poses: np.ndarray, favorable_at: Callable[[np.ndarray, np.ndarray], np.ndarray], spacing_m: float = 0.05
+) -> float:
     """Share of the path's length over unfavourable ground (``favorable_at(x, y)`` is vectorised)."""
     pts = resample_path(poses, spacing_m)
     if len(pts) < 2:

@@ -54,8 +54,17 @@ class FollowerConfig(ConfigMixin):
     yaw_tolerance_rad: float = 0.12
 
     def __post_init__(self) -> None:
-        for key in ("max_vx_m_s", "max_vy_m_s", "max_wz_rad_s", "lookahead_m", "regulated_min_radius_m",
-                    "approach_dist_m", "rotate_gain", "goal_tolerance_m", "yaw_tolerance_rad"):
+        for key in (
+            "max_vx_m_s",
+            "max_vy_m_s",
+            "max_wz_rad_s",
+            "lookahead_m",
+            "regulated_min_radius_m",
+            "approach_dist_m",
+            "rotate_gain",
+            "goal_tolerance_m",
+            "yaw_tolerance_rad",
+        ):
             check_positive("FollowerConfig", key, getattr(self, key))
         if not 0 <= self.min_vx_m_s <= self.max_vx_m_s:
             raise ValueError("FollowerConfig.min_vx_m_s must lie in [0, max_vx_m_s]")
@@ -72,8 +81,10 @@ class RegulatedPurePursuit:
     def goal_reached(self, pose_xyyaw: Any, goal_xyyaw: Any) -> bool:
         """True when the pose is within the goal's position and yaw tolerances."""
         p, g = np.asarray(pose_xyyaw, float), np.asarray(goal_xyyaw, float)
-        return (math.hypot(g[0] - p[0], g[1] - p[1]) <= self.config.goal_tolerance_m
-                and abs(_wrap(g[2] - p[2])) <= self.config.yaw_tolerance_rad)
+        return (
+            math.hypot(g[0] - p[0], g[1] - p[1]) <= self.config.goal_tolerance_m
+            and abs(_wrap(g[2] - p[2])) <= self.config.yaw_tolerance_rad
+        )
 
     def _rotate(self, error: float) -> tuple[float, float, float]:
         cfg = self.config

@@ -22,9 +22,15 @@ from scipy.sparse.csgraph import dijkstra
 DISTANCE_MODELS = ("dubins", "reeds_shepp", "se2")
 
 
-def obstacle_heuristic(cost: np.ndarray, blocked: np.ndarray, goal_cell: tuple[int, int],
-                       cost_penalty: float, retrospective_penalty: float,
-                       downsample: bool = True, compiled: bool = False) -> np.ndarray:
+def obstacle_heuristic(
+    cost: np.ndarray,
+    blocked: np.ndarray,
+    goal_cell: tuple[int, int],
+    cost_penalty: float,
+    retrospective_penalty: float,
+    downsample: bool = True,
+    compiled: bool = False,
+) -> np.ndarray:
     """Cost-to-goal per fine cell, ``(nx, ny)``, ``inf`` where the goal cannot be reached.
 
     ``compiled`` runs the same Dijkstra in :func:`planning.lattice_core.grid_dijkstra`

@@ -80,13 +80,13 @@ class LatticeConfig(ConfigMixin):
     use_analytic_expansion: bool = True
     analytic_expansion_ratio: float = 3.5
     analytic_expansion_max_length_m: float = 3.0
-    analytic_expansion_max_cost: float = 200.0 / 252.0   #: normalised (SMAC: 200 of 252)
+    analytic_expansion_max_cost: float = 200.0 / 252.0  #: normalised (SMAC: 200 of 252)
     use_obstacle_heuristic: bool = True
     #: SMAC downsamples by 2 by default; here the full-resolution grid is the default because
     #: its tighter estimate saves more Python expansions than the Dijkstra costs (paper_sim,
     #: 15 m: 533 vs 3913 expansions, 27 vs 73 ms)
     downsample_obstacle_heuristic: bool = False
-    distance_heuristic: str = "auto"   #: auto (Dubins; SE2 for omni), dubins, reeds_shepp, se2, none
+    distance_heuristic: str = "auto"  #: auto (Dubins; SE2 for omni), dubins, reeds_shepp, se2, none
     distance_heuristic_radius_m: float = 10.0  #: beyond it the Euclidean lower bound is used
     sample_spacing_cells: float = 0.5  #: primitives are densified to this spacing for checks
     #: run the search in the compiled core (:mod:`planning.lattice_core`, same costs and order);
@@ -94,8 +94,15 @@ class LatticeConfig(ConfigMixin):
     compiled_search: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("goal_tolerance_m", "change_penalty", "cost_penalty", "retrospective_penalty",
-                     "rotation_penalty", "analytic_expansion_max_length_m", "distance_heuristic_radius_m"):
+        for name in (
+            "goal_tolerance_m",
+            "change_penalty",
+            "cost_penalty",
+            "retrospective_penalty",
+            "rotation_penalty",
+            "analytic_expansion_max_length_m",
+            "distance_heuristic_radius_m",
+        ):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"LatticeConfig.{name} must be >= 0, got {getattr(self, name)}")
         if self.non_straight_penalty < 1.0:
@@ -108,8 +115,10 @@ class LatticeConfig(ConfigMixin):
         if self.max_iterations < 1 or not self.max_planning_time_s > 0:
             raise ValueError("LatticeConfig.max_iterations and max_planning_time_s must be positive")
         if self.distance_heuristic not in ("auto", "dubins", "reeds_shepp", "se2", "none"):
-            raise ValueError(f"LatticeConfig.distance_heuristic {self.distance_heuristic!r} is not one of "
-                             "auto, dubins, reeds_shepp, se2, none")
+            raise ValueError(
+                f"LatticeConfig.distance_heuristic {self.distance_heuristic!r} is not one of "
+                "auto, dubins, reeds_shepp, se2, none"
+            )
         if not 0 < self.sample_spacing_cells <= 1:
             raise ValueError("LatticeConfig.sample_spacing_cells must lie in (0, 1]")
 
@@ -118,10 +127,10 @@ class LatticeConfig(ConfigMixin):
 class PlanResult:
     """Outcome of one planning request."""
 
-    status: str                 #: "found", "not_found" or "timed_out"
+    status: str  #: "found", "not_found" or "timed_out"
     reason: str
     poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  #: (N, 3) x, y, yaw
-    cost: float = math.inf      #: search cost in metres (cells x resolution)
+    cost: float = math.inf  #: search cost in metres (cells x resolution)
     length_m: float = 0.0
     expansions: int = 0
     plan_ms: float = 0.0
@@ -159,11 +168,21 @@ class LatticePlanner:
         self._core = None
         if cfg.compiled_search and model != "reeds_shepp":
             from planning import lattice_core as core
+
             kind = {"none": core.MODEL_NONE, "dubins": core.MODEL_DUBINS, "se2": core.MODEL_SE2}[model]
             gr = self.graph
-            self._core = core.CompiledSearch(gr._tables, gr._cf, costmap.shape, gr.pad, gr._nyp, costmap.origin_xy,
-                                             costmap.resolution_m, primitives.heading_angles, kind,
-                                             primitives.turning_radius_m)
+            self._core = core.CompiledSearch(
+                gr._tables,
+                gr._cf,
+                costmap.shape,
+                gr.pad,
+                gr._nyp,
+                costmap.origin_xy,
+                costmap.resolution_m,
+                primitives.heading_angles,
+                kind,
+                primitives.turning_radius_m,
+            )
 
     # ------------------------------------------------------------------ helpers
     def _check_pose(self, name: str, pose: np.ndarray) -> None:
@@ -172,11 +191,16 @@ class LatticePlanner:
             raise PlanningError(f"{name} must be three finite numbers x, y, yaw; got {pose.tolist()}")
         if not bool(cm.in_bounds(pose[0], pose[1])):
             x0, x1, y0, y1 = cm.extent
-            raise PlanningError(f"{name} ({pose[0]:.2f}, {pose[1]:.2f}) is off the map "
-                                f"[{x0:.2f}, {x1:.2f}] x [{y0:.2f}, {y1:.2f}]", FailureKind.OFF_MAP)
+            raise PlanningError(
+                f"{name} ({pose[0]:.2f}, {pose[1]:.2f}) is off the map [{x0:.2f}, {x1:.2f}] x [{y0:.2f}, {y1:.2f}]",
+                FailureKind.OFF_MAP,
+            )
         if bool(cm.pose_lethal(pose[0], pose[1], pose[2])):
-            raise PlanningError(f"{name} ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}) is in collision: the "
-                                "footprint touches a lethal cell or the map's edge", FailureKind.IN_COLLISION)
+            raise PlanningError(
+                f"{name} ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}) is in collision: the "
+                "footprint touches a lethal cell or the map's edge",
+                FailureKind.IN_COLLISION,
+            )
 
     def state_pose(self, ix: int, iy: int, h: int) -> tuple[float, float, float]:
         """Pose of lattice state (ix, iy, heading index)."""
@@ -208,16 +232,22 @@ class LatticePlanner:
         if cfg.use_obstacle_heuristic:
             # a planner's costmap is fixed: replans towards the same goal cell reuse the Dijkstra
             if self._hobs is None or self._hobs[0] != (gx, gy):
-                h = obstacle_heuristic(cm.cost, self._blocked, (gx, gy), cfg.cost_penalty,
-                                       cfg.retrospective_penalty, cfg.downsample_obstacle_heuristic,
-                                       compiled=self._core is not None).reshape(-1)
+                h = obstacle_heuristic(
+                    cm.cost,
+                    self._blocked,
+                    (gx, gy),
+                    cfg.cost_penalty,
+                    cfg.retrospective_penalty,
+                    cfg.downsample_obstacle_heuristic,
+                    compiled=self._core is not None,
+                ).reshape(-1)
                 self._hobs = ((gx, gy), h)
             hobs = self._hobs[1]
         else:
             hobs = np.zeros(cm.shape[0] * ny)
         angles = self.primitives.heading_angles
         gxw, gyw = goal_lat[0], goal_lat[1]
-        rad2 = cfg.distance_heuristic_radius_m ** 2
+        rad2 = cfg.distance_heuristic_radius_m**2
         dist = self._dist
 
         def heuristic(ix: int, iy: int, h: int) -> float:
@@ -243,8 +273,9 @@ class LatticePlanner:
         s0 = sid(sx, sy, sh)
         h0 = heuristic(sx, sy, sh)
         if not math.isfinite(h0):
-            return self._result(t0, "not_found",
-                                "no path: the 2-D obstacle heuristic finds the goal unreachable from the start", 0)
+            return self._result(
+                t0, "not_found", "no path: the 2-D obstacle heuristic finds the goal unreachable from the start", 0
+            )
         if self._core is not None:
             return self._plan_compiled(t0, start, goal, hobs, (sx, sy, sh), h0, (gx, gy, gh), goal_lat, tol_cells2)
         g = {s0: 0.0}
@@ -266,8 +297,9 @@ class LatticePlanner:
             if iterations >= cfg.max_iterations:
                 return self._result(t0, "not_found", f"iteration limit {cfg.max_iterations} reached", iterations)
             if (iterations & 127) == 0 and time.perf_counter() - t0 > cfg.max_planning_time_s:
-                return self._result(t0, "timed_out", f"planning time limit {cfg.max_planning_time_s:g} s reached",
-                                    iterations)
+                return self._result(
+                    t0, "timed_out", f"planning time limit {cfg.max_planning_time_s:g} s reached", iterations
+                )
             if cfg.use_analytic_expansion:
                 countdown -= 1
                 if countdown <= 0:
@@ -277,8 +309,16 @@ class LatticePlanner:
                     if math.hypot(pose[0] - goal[0], pose[1] - goal[1]) <= cfg.analytic_expansion_max_length_m:
                         shot = self._analytic(pose, goal)
                         if shot is not None:
-                            return self._finish(t0, start, s, shot[0], gs + shot[1], parent, iterations,
-                                                "analytic expansion to the goal")
+                            return self._finish(
+                                t0,
+                                start,
+                                s,
+                                shot[0],
+                                gs + shot[1],
+                                parent,
+                                iterations,
+                                "analytic expansion to the goal",
+                            )
             for jx, jy, jh, c, turn, k in successors(ix, iy, h, turn_of[s]):
                 j = (jx * ny + jy) * H + jh
                 if j in closed:
@@ -294,32 +334,59 @@ class LatticePlanner:
                     heapq.heappush(heap, (gj + hj, j, jx, jy, jh))
         return self._result(t0, "not_found", "search space exhausted: no path to the goal", iterations)
 
-    def _plan_compiled(self, t0: float, start: np.ndarray, goal: np.ndarray, hobs: np.ndarray,
-                       s0: tuple[int, int, int], h0: float, g0: tuple[int, int, int],
-                       goal_lat: tuple[float, float, float], tol_cells2: float) -> PlanResult:
+    def _plan_compiled(
+        self,
+        t0: float,
+        start: np.ndarray,
+        goal: np.ndarray,
+        hobs: np.ndarray,
+        s0: tuple[int, int, int],
+        h0: float,
+        g0: tuple[int, int, int],
+        goal_lat: tuple[float, float, float],
+        tol_cells2: float,
+    ) -> PlanResult:
         """The search of :meth:`plan` in :class:`planning.lattice_core.CompiledSearch`."""
         from planning.lattice_core import GOAL, ITERATION_LIMIT
 
         cfg = self.config
         code, s, cost, tail, iterations, chain = self._core.run(  # type: ignore[union-attr]
-            hobs, s0, h0, g0, goal_lat, (float(goal[0]), float(goal[1])), tol_cells2, cfg,
+            hobs,
+            s0,
+            h0,
+            g0,
+            goal_lat,
+            (float(goal[0]), float(goal[1])),
+            tol_cells2,
+            cfg,
             lambda: time.perf_counter() - t0 > cfg.max_planning_time_s,
-            lambda ix, iy, h: self._analytic(self.state_pose(ix, iy, h), goal))
+            lambda ix, iy, h: self._analytic(self.state_pose(ix, iy, h), goal),
+        )
         if code == GOAL:
             reason = "reached the goal lattice state" if tail is None else "analytic expansion to the goal"
             return self._finish(t0, start, s, tail, cost, chain, iterations, reason)
         if code == ITERATION_LIMIT:
             return self._result(t0, "not_found", f"iteration limit {cfg.max_iterations} reached", iterations)
         if code == "time":
-            return self._result(t0, "timed_out", f"planning time limit {cfg.max_planning_time_s:g} s reached",
-                                iterations)
+            return self._result(
+                t0, "timed_out", f"planning time limit {cfg.max_planning_time_s:g} s reached", iterations
+            )
         return self._result(t0, "not_found", "search space exhausted: no path to the goal", iterations)
 
     def _result(self, t0: float, status: str, reason: str, iterations: int) -> PlanResult:
         return PlanResult(status, reason, expansions=iterations, plan_ms=(time.perf_counter() - t0) * 1e3)
 
-    def _finish(self, t0: float, start: np.ndarray, s: int, tail: np.ndarray | None, cost: float,
-                parent: dict[int, tuple[int, int, int]], iterations: int, reason: str) -> PlanResult:
+    def _finish(
+        self,
+        t0: float,
+        start: np.ndarray,
+        s: int,
+        tail: np.ndarray | None,
+        cost: float,
+        parent: dict[int, tuple[int, int, int]],
+        iterations: int,
+        reason: str,
+    ) -> PlanResult:
         H, ny = self.H, self.costmap.shape[1]
         chain = []
         while s in parent:
@@ -341,5 +408,12 @@ class LatticePlanner:
         if np.hypot(*(path[0, :2] - start[:2])) > 1e-9 or abs(path[0, 2] - start[2]) > 1e-9:
             path = np.vstack([start, path])
         path[:, 2] = np.arctan2(np.sin(path[:, 2]), np.cos(path[:, 2]))
-        return PlanResult("found", reason, path, cost * self.costmap.resolution_m, path_length(path),
-                          iterations, (time.perf_counter() - t0) * 1e3)
+        return PlanResult(
+            "found",
+            reason,
+            path,
+            cost * self.costmap.resolution_m,
+            path_length(path),
+            iterations,
+            (time.perf_counter() - t0) * 1e3,
+        )

@@ -165,8 +165,9 @@ def _pop(hf: np.ndarray, hs: np.ndarray, n: int) -> int:
 
 
 @njit(cache=True)
-def heuristic(ix: int, iy: int, h: int, hobs: np.ndarray, ny: int, geo: np.ndarray,
-              angles: np.ndarray, model: int) -> float:
+def heuristic(
+    ix: int, iy: int, h: int, hobs: np.ndarray, ny: int, geo: np.ndarray, angles: np.ndarray, model: int
+) -> float:
     """A state's heuristic (cells); ``geo`` = origin x, y, resolution, goal x, y, yaw, radius^2, 1 - retro, rho."""
     ho = hobs[ix * ny + iy]
     res = geo[2]
@@ -184,12 +185,36 @@ def heuristic(ix: int, iy: int, h: int, hobs: np.ndarray, ny: int, geo: np.ndarr
 
 
 @njit(cache=True)
-def search(state: np.ndarray, fstate: np.ndarray, hf: np.ndarray, hs: np.ndarray,
-           g: np.ndarray, stamp: np.ndarray, closed: np.ndarray, par_s: np.ndarray, par_k: np.ndarray,
-           turn_of: np.ndarray, cf: np.ndarray, offs: np.ndarray, off_ptr: np.ndarray, prim_ptr: np.ndarray,
-           rot: np.ndarray, a_lc: np.ndarray, cp_lc: np.ndarray, fac: np.ndarray, turn: np.ndarray,
-           pdx: np.ndarray, pdy: np.ndarray, phj: np.ndarray, hobs: np.ndarray, geo: np.ndarray,
-           angles: np.ndarray, model: int, dims: np.ndarray, params: np.ndarray) -> int:
+def search(
+    state: np.ndarray,
+    fstate: np.ndarray,
+    hf: np.ndarray,
+    hs: np.ndarray,
+    g: np.ndarray,
+    stamp: np.ndarray,
+    closed: np.ndarray,
+    par_s: np.ndarray,
+    par_k: np.ndarray,
+    turn_of: np.ndarray,
+    cf: np.ndarray,
+    offs: np.ndarray,
+    off_ptr: np.ndarray,
+    prim_ptr: np.ndarray,
+    rot: np.ndarray,
+    a_lc: np.ndarray,
+    cp_lc: np.ndarray,
+    fac: np.ndarray,
+    turn: np.ndarray,
+    pdx: np.ndarray,
+    pdy: np.ndarray,
+    phj: np.ndarray,
+    hobs: np.ndarray,
+    geo: np.ndarray,
+    angles: np.ndarray,
+    model: int,
+    dims: np.ndarray,
+    params: np.ndarray,
+) -> int:
     """Run (or resume) the A*; returns a code (module constants). See the module docstring.
 
     ``dims``: nx, ny, H, pad, nyp, goal ix, iy, heading, heading tolerance, max iterations,
@@ -377,7 +402,7 @@ _WORK: dict[int, _WorkArrays] = {}
 
 def _work_arrays(n: int) -> _WorkArrays:
     if n not in _WORK:
-        if len(_WORK) >= 4:   # a process plans on few map sizes; keep memory bounded
+        if len(_WORK) >= 4:  # a process plans on few map sizes; keep memory bounded
             _WORK.clear()
         _WORK[n] = _WorkArrays(n)
     return _WORK[n]
@@ -391,9 +416,19 @@ class CompiledSearch:
     ``cf``: the padded flat cost stack; ``shape``: (nx, ny) of the costmap.
     """
 
-    def __init__(self, tables: list, cf: np.ndarray, shape: tuple[int, int], pad: int, nyp: int,
-                 origin_xy: tuple[float, float], resolution_m: float, angles: tuple[float, ...],
-                 model: int, turning_radius_m: float) -> None:
+    def __init__(
+        self,
+        tables: list,
+        cf: np.ndarray,
+        shape: tuple[int, int],
+        pad: int,
+        nyp: int,
+        origin_xy: tuple[float, float],
+        resolution_m: float,
+        angles: tuple[float, ...],
+        model: int,
+        turning_radius_m: float,
+    ) -> None:
         warm_up()
         H = len(tables)
         offs, off_ptr, prim_ptr = [], [0], [0]
@@ -410,8 +445,9 @@ class CompiledSearch:
         self.rot = cat([t["rot"] for t in tables]).astype(np.bool_)
         self.a_lc = cat([t["a_lc"] for t in tables]).astype(np.float64)
         self.cp_lc = cat([t["cp_lc"] for t in tables]).astype(np.float64)
-        self.fac = np.ascontiguousarray(np.stack([cat([t["fac"][p] for t in tables]) for p in (-1, 0, 1)]),
-                                        dtype=np.float64)
+        self.fac = np.ascontiguousarray(
+            np.stack([cat([t["fac"][p] for t in tables]) for p in (-1, 0, 1)]), dtype=np.float64
+        )
         self.turn = np.asarray([v for t in tables for v in t["turn"]], np.int8)
         self.pdx = np.asarray([v for t in tables for v in t["dx"]], np.int64)
         self.pdy = np.asarray([v for t in tables for v in t["dy"]], np.int64)
@@ -423,9 +459,19 @@ class CompiledSearch:
         self.model, self.rho = int(model), float(turning_radius_m)
         self._work = _work_arrays(shape[0] * shape[1] * H)
 
-    def run(self, hobs: np.ndarray, start: tuple[int, int, int], h0: float, goal: tuple[int, int, int],
-            goal_lat: tuple[float, float, float], goal_exact: tuple[float, float], tol_cells2: float,
-            cfg: object, time_up, analytic):  # type: ignore[no-untyped-def]
+    def run(
+        self,
+        hobs: np.ndarray,
+        start: tuple[int, int, int],
+        h0: float,
+        goal: tuple[int, int, int],
+        goal_lat: tuple[float, float, float],
+        goal_exact: tuple[float, float],
+        tol_cells2: float,
+        cfg: object,
+        time_up,
+        analytic,
+    ):  # type: ignore[no-untyped-def]
         """Search from lattice state ``start`` (ix, iy, h) to ``goal``; see :meth:`LatticePlanner.plan`.
 
         ``time_up()`` -> bool is asked every 128 expansions; ``analytic(ix, iy, h)`` -> (poses,
@@ -438,7 +484,13 @@ class CompiledSearch:
         w.gen += 1
         gen = w.gen
         self.g, self.stamp, self.closed, self.par_s, self.par_k, self.turn_of = (
-            w.g, w.stamp, w.closed, w.par_s, w.par_k, w.turn_of)
+            w.g,
+            w.stamp,
+            w.closed,
+            w.par_s,
+            w.par_k,
+            w.turn_of,
+        )
         self.hf, self.hs = w.hf, w.hs
         sx, sy, sh = start
         s0 = (sx * ny + sy) * H + sh
@@ -446,19 +498,78 @@ class CompiledSearch:
         self.hf[0], self.hs[0] = h0, s0
         state = np.array([1, 0, 0, -1, STAGE_NONE, gen], np.int64)
         fstate = np.zeros(2)
-        geo = np.array([self.origin_xy[0], self.origin_xy[1], self.res, goal_lat[0], goal_lat[1], goal_lat[2],
-                        cfg.distance_heuristic_radius_m ** 2, 1.0 - cfg.retrospective_penalty, self.rho])
-        dims = np.array([self.shape[0], ny, H, self.pad, self.nyp, goal[0], goal[1], goal[2],
-                         cfg.goal_heading_tolerance_bins, cfg.max_iterations, int(cfg.use_analytic_expansion)],
-                        np.int64)
-        params = np.array([cfg.rotation_penalty, cfg.cost_penalty, tol_cells2 + 1e-9, cfg.analytic_expansion_ratio,
-                           cfg.analytic_expansion_max_length_m, goal_exact[0], goal_exact[1]])
+        geo = np.array(
+            [
+                self.origin_xy[0],
+                self.origin_xy[1],
+                self.res,
+                goal_lat[0],
+                goal_lat[1],
+                goal_lat[2],
+                cfg.distance_heuristic_radius_m**2,
+                1.0 - cfg.retrospective_penalty,
+                self.rho,
+            ]
+        )
+        dims = np.array(
+            [
+                self.shape[0],
+                ny,
+                H,
+                self.pad,
+                self.nyp,
+                goal[0],
+                goal[1],
+                goal[2],
+                cfg.goal_heading_tolerance_bins,
+                cfg.max_iterations,
+                int(cfg.use_analytic_expansion),
+            ],
+            np.int64,
+        )
+        params = np.array(
+            [
+                cfg.rotation_penalty,
+                cfg.cost_penalty,
+                tol_cells2 + 1e-9,
+                cfg.analytic_expansion_ratio,
+                cfg.analytic_expansion_max_length_m,
+                goal_exact[0],
+                goal_exact[1],
+            ]
+        )
         hobs = np.ascontiguousarray(hobs, dtype=np.float64)
         while True:
-            code = search(state, fstate, self.hf, self.hs, self.g, self.stamp, self.closed, self.par_s, self.par_k,
-                          self.turn_of, self.cf, self.offs, self.off_ptr, self.prim_ptr, self.rot, self.a_lc,
-                          self.cp_lc, self.fac, self.turn, self.pdx, self.pdy, self.phj, hobs, geo, self.angles,
-                          self.model, dims, params)
+            code = search(
+                state,
+                fstate,
+                self.hf,
+                self.hs,
+                self.g,
+                self.stamp,
+                self.closed,
+                self.par_s,
+                self.par_k,
+                self.turn_of,
+                self.cf,
+                self.offs,
+                self.off_ptr,
+                self.prim_ptr,
+                self.rot,
+                self.a_lc,
+                self.cp_lc,
+                self.fac,
+                self.turn,
+                self.pdx,
+                self.pdy,
+                self.phj,
+                hobs,
+                geo,
+                self.angles,
+                self.model,
+                dims,
+                params,
+            )
             s = int(state[S_PENDING])
             if code == YIELD_GROW:
                 self.hf = w.hf = np.concatenate([self.hf, np.empty_like(self.hf)])
@@ -496,11 +607,35 @@ def warm_up() -> None:
     state = np.zeros(6, i64)
     state[S_GEN] = 1
     one = np.zeros(1, f64)
-    search(state, np.zeros(2), np.zeros(4), np.zeros(4, i64), one.copy(), np.zeros(1, np.int32),
-           np.zeros(1, np.int32), np.zeros(1, i64), np.zeros(1, np.int32), np.zeros(1, np.int8), one.copy(),
-           np.zeros(1, i64), np.zeros(2, i64), np.zeros(H + 1, i64), np.zeros(0, np.bool_), np.zeros(0),
-           np.zeros(0), np.zeros((3, 0)), np.zeros(0, np.int8), np.zeros(0, i64), np.zeros(0, i64),
-           np.zeros(0, i64), one.copy(), np.zeros(9), np.zeros(H), MODEL_DUBINS,
-           np.array([1, ny, H, 0, 1, 0, 0, 0, 0, 10, 0], i64), np.zeros(7))
+    search(
+        state,
+        np.zeros(2),
+        np.zeros(4),
+        np.zeros(4, i64),
+        one.copy(),
+        np.zeros(1, np.int32),
+        np.zeros(1, np.int32),
+        np.zeros(1, i64),
+        np.zeros(1, np.int32),
+        np.zeros(1, np.int8),
+        one.copy(),
+        np.zeros(1, i64),
+        np.zeros(2, i64),
+        np.zeros(H + 1, i64),
+        np.zeros(0, np.bool_),
+        np.zeros(0),
+        np.zeros(0),
+        np.zeros((3, 0)),
+        np.zeros(0, np.int8),
+        np.zeros(0, i64),
+        np.zeros(0, i64),
+        np.zeros(0, i64),
+        one.copy(),
+        np.zeros(9),
+        np.zeros(H),
+        MODEL_DUBINS,
+        np.array([1, ny, H, 0, 1, 0, 0, 0, 0, 10, 0], i64),
+        np.zeros(7),
+    )
     grid_dijkstra(np.zeros((1, 1)), 0, 0, 1.0, 1.0, 1)
     warm_up.done = True  # type: ignore[attr-defined]

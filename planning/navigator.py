@@ -46,10 +46,10 @@ class NavigatorConfig(ConfigMixin):
     replan_hz: float = 1.0
     goal_tol_m: float = 0.2
     goal_tol_rad: float = 0.25
-    final_rotate_m: float = 0.15       # within this of the goal, only turn in place to its heading
-    rotate_max_wz_rad_s: float = 0.8   # turn-rate limit of that final rotation
-    switch_margin: float = 0.1         # a replan replaces a valid path only if >= 10 % cheaper
-    turning_radius_m: float = 0.5      # lattice motion primitives
+    final_rotate_m: float = 0.15  # within this of the goal, only turn in place to its heading
+    rotate_max_wz_rad_s: float = 0.8  # turn-rate limit of that final rotation
+    switch_margin: float = 0.1  # a replan replaces a valid path only if >= 10 % cheaper
+    turning_radius_m: float = 0.5  # lattice motion primitives
     motion_model: str = "diff"
     num_headings: int = 16
     planner: LatticeConfig = LatticeConfig(max_planning_time_s=2.0)
@@ -72,7 +72,7 @@ class NavigatorStats:
 
     replans: int = 0
     failed_plans: int = 0
-    failures: dict = field(default_factory=dict)   # FailureKind -> count
+    failures: dict = field(default_factory=dict)  # FailureKind -> count
     plan_ms: list = field(default_factory=list)
 
     def failure_counts(self) -> dict[str, int]:
@@ -84,8 +84,7 @@ class NavigatorStats:
         self.failures[kind] = self.failures.get(kind, 0) + 1
 
 
-def is_cheaper(costmap: Costmap, new_path: np.ndarray, old_path: np.ndarray, pose: np.ndarray,
-               margin: float) -> bool:
+def is_cheaper(costmap: Costmap, new_path: np.ndarray, old_path: np.ndarray, pose: np.ndarray, margin: float) -> bool:
     """Whether ``new_path`` is cheaper than what is left of ``old_path`` by ``margin``, both charged
     on ``costmap``; an old path that crosses lethal cells is always replaced."""
     nearest = int(np.argmin(np.hypot(old_path[:, 0] - pose[0], old_path[:, 1] - pose[1])))
@@ -97,21 +96,31 @@ def is_cheaper(costmap: Costmap, new_path: np.ndarray, old_path: np.ndarray, pos
 class Navigator:
     """Global plan + replan policy + path follower + goal checker + rotate-to-heading."""
 
-    def __init__(self, config: NavigatorConfig, goal_xyyaw, costmap: Costmap | Callable[[], Costmap],
-                 resolution_m: float | None = None, primitives: MotionPrimitives | None = None) -> None:
+    def __init__(
+        self,
+        config: NavigatorConfig,
+        goal_xyyaw,
+        costmap: Costmap | Callable[[], Costmap],
+        resolution_m: float | None = None,
+        primitives: MotionPrimitives | None = None,
+    ) -> None:
         self.config = config
         self.goal = np.asarray(goal_xyyaw, dtype=float).reshape(3)
         self._costmap_fn = costmap if callable(costmap) and not isinstance(costmap, Costmap) else None
         if primitives is None:
-            res = resolution_m if resolution_m is not None else (
-                costmap.resolution_m if isinstance(costmap, Costmap) else None)
+            res = (
+                resolution_m
+                if resolution_m is not None
+                else (costmap.resolution_m if isinstance(costmap, Costmap) else None)
+            )
             if res is None:
                 raise ValueError("Navigator needs resolution_m (or primitives) when the costmap is a callable")
             primitives = generate_primitives(res, config.turning_radius_m, config.motion_model, config.num_headings)
         self.primitives = primitives
         self.follower = RegulatedPurePursuit(config.follower)
         self.planner: LatticePlanner | None = (
-            None if self._costmap_fn is not None else LatticePlanner(costmap, primitives, config.planner))
+            None if self._costmap_fn is not None else LatticePlanner(costmap, primitives, config.planner)
+        )
         self.path: np.ndarray | None = None
         self.succeeded = False
         self.stats = NavigatorStats()
@@ -124,8 +133,11 @@ class Navigator:
 
     def _path_invalid(self) -> bool:
         p = self.path
-        return p is not None and self.planner is not None and bool(
-            self.planner.costmap.pose_lethal(p[:, 0], p[:, 1], p[:, 2]).any())
+        return (
+            p is not None
+            and self.planner is not None
+            and bool(self.planner.costmap.pose_lethal(p[:, 0], p[:, 1], p[:, 2]).any())
+        )
 
     def _replan(self, pose: np.ndarray, invalid: bool) -> None:
         cfg, goal = self.config, self.goal
@@ -145,8 +157,11 @@ class Navigator:
         if np.hypot(*(new_path[-1, :2] - goal[:2])) > 1e-3:
             # the search stops within its goal tolerance: finish at the goal itself
             new_path = np.vstack([new_path, goal[None, :]])
-        if self.path is None or invalid or is_cheaper(self.planner.costmap, new_path, self.path, pose,
-                                                      cfg.switch_margin):
+        if (
+            self.path is None
+            or invalid
+            or is_cheaper(self.planner.costmap, new_path, self.path, pose, cfg.switch_margin)
+        ):
             self.path = new_path
 
     def command(self, t: float, pose_xyyaw) -> tuple[float, float, float]:

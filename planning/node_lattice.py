@@ -42,8 +42,10 @@ def _dense_poses(primitives: MotionPrimitives, res: float, spacing: float) -> tu
     key = (id(primitives), res, spacing)
     hit = _DENSE.get(key)
     if hit is None or hit[0] is not primitives:
-        dense = [[densify(p, primitives.heading_angles[h], res, spacing) for p in primitives.for_heading(h)]
-                 for h in range(primitives.num_headings)]
+        dense = [
+            [densify(p, primitives.heading_angles[h], res, spacing) for p in primitives.for_heading(h)]
+            for h in range(primitives.num_headings)
+        ]
         reach = max(int(np.max(np.abs(np.floor(d[:, :2] / res + 0.5)))) for ds in dense for d in ds)
         if len(_DENSE) >= 16:
             _DENSE.clear()
@@ -67,7 +69,7 @@ class LatticeGraph:
         self._cf = np.where(stack, np.inf, cpad[None]).reshape(-1)
         nb, nxp, nyp = stack.shape
         self._nyp, plane = nyp, nxp * nyp
-        self._blocked = stack.all(axis=0)[pad:pad + costmap.shape[0], pad:pad + costmap.shape[1]]
+        self._blocked = stack.all(axis=0)[pad : pad + costmap.shape[0], pad : pad + costmap.shape[1]]
         self._tables = []
         a, cp = 1.0 - cfg.retrospective_penalty, cfg.cost_penalty
         for h in range(self.H):
@@ -90,11 +92,21 @@ class LatticeGraph:
                 f[np.array([p.kind == "lateral" for p in prims])] = cfg.non_straight_penalty
                 f[rot] = 1.0
                 fac[parent] = f
-            self._tables.append(dict(
-                offs=np.concatenate(offs), starts=np.array(starts, np.int64), lc=lc, rot=rot, fac=fac,
-                a_lc=a * lc, cp_lc=cp * np.where(rot, 1.0, lc), turn=turn.tolist(),  # no 0 * inf
-                dx=[p.end_cell[0] for p in prims], dy=[p.end_cell[1] for p in prims],
-                hj=[p.end_heading for p in prims]))
+            self._tables.append(
+                dict(
+                    offs=np.concatenate(offs),
+                    starts=np.array(starts, np.int64),
+                    lc=lc,
+                    rot=rot,
+                    fac=fac,
+                    a_lc=a * lc,
+                    cp_lc=cp * np.where(rot, 1.0, lc),
+                    turn=turn.tolist(),  # no 0 * inf
+                    dx=[p.end_cell[0] for p in prims],
+                    dy=[p.end_cell[1] for p in prims],
+                    hj=[p.end_heading for p in prims],
+                )
+            )
 
     def state_pose(self, ix: int, iy: int, h: int) -> tuple[float, float, float]:
         """Pose of lattice state (ix, iy, heading index)."""
@@ -106,8 +118,14 @@ class LatticeGraph:
         t = self._tables[h]
         base = (ix + self.pad) * self._nyp + (iy + self.pad)
         m = np.maximum.reduceat(self._cf[t["offs"] + base], t["starts"])
-        c = np.where(t["rot"], self.config.rotation_penalty * (1.0 + self.config.cost_penalty * m),
-                     t["a_lc"] + t["cp_lc"] * m) * t["fac"][parent_turn]
+        c = (
+            np.where(
+                t["rot"],
+                self.config.rotation_penalty * (1.0 + self.config.cost_penalty * m),
+                t["a_lc"] + t["cp_lc"] * m,
+            )
+            * t["fac"][parent_turn]
+        )
         out = []
         for k, ck in enumerate(c.tolist()):
             if ck != math.inf:

@@ -40,10 +40,10 @@ class Primitive:
 
     start_heading: int
     end_heading: int
-    poses: np.ndarray   #: (K, 3) [dx, dy, yaw] after the start, the last one the end pose
-    length_m: float     #: planar path length (0 for a rotation in place)
-    kind: str           #: "straight", "turn", "rotate" or "lateral"
-    turn: int           #: +1 left, -1 right, 0 none
+    poses: np.ndarray  #: (K, 3) [dx, dy, yaw] after the start, the last one the end pose
+    length_m: float  #: planar path length (0 for a rotation in place)
+    kind: str  #: "straight", "turn", "rotate" or "lateral"
+    turn: int  #: +1 left, -1 right, 0 none
     end_cell: tuple[int, int]  #: end offset in cells
 
 
@@ -78,12 +78,14 @@ class MotionPrimitives:
             raise ValueError(
                 f"motion primitives from {self.source} are for a {self.resolution_m:g} m grid, but the "
                 f"costmap's resolution is {resolution_m:g} m; use a primitive file generated for "
-                f"{resolution_m:g} m or generate_primitives(resolution_m={resolution_m:g}, ...)")
+                f"{resolution_m:g} m or generate_primitives(resolution_m={resolution_m:g}, ...)"
+            )
 
 
 # ---------------------------------------------------------------------------- loading
-def _classify(poses: np.ndarray, start: int, end: int, heading_angles: tuple[float, ...],
-              left_turn: bool | None) -> tuple[str, int]:
+def _classify(
+    poses: np.ndarray, start: int, end: int, heading_angles: tuple[float, ...], left_turn: bool | None
+) -> tuple[str, int]:
     xy = float(np.hypot(poses[-1, 0], poses[-1, 1]))
     if start != end:
         if left_turn is None:
@@ -96,16 +98,22 @@ def _classify(poses: np.ndarray, start: int, end: int, heading_angles: tuple[flo
     return "straight", 0
 
 
-def _make_primitive(poses: np.ndarray, start: int, end: int, heading_angles: tuple[float, ...],
-                    resolution_m: float, left_turn: bool | None, where: str) -> Primitive:
+def _make_primitive(
+    poses: np.ndarray,
+    start: int,
+    end: int,
+    heading_angles: tuple[float, ...],
+    resolution_m: float,
+    left_turn: bool | None,
+    where: str,
+) -> Primitive:
     poses = np.asarray(poses, dtype=np.float64)
     if poses.ndim != 2 or poses.shape[1] != 3 or len(poses) == 0:
         raise ValueError(f"{where}: poses must be a list of [x, y, yaw], got shape {poses.shape}")
     cells = poses[-1, :2] / resolution_m
     end_cell = np.round(cells)
     if np.max(np.abs(cells - end_cell)) > 0.05:
-        raise ValueError(f"{where}: end pose {poses[-1, :2].tolist()} does not lie on the "
-                         f"{resolution_m:g} m grid")
+        raise ValueError(f"{where}: end pose {poses[-1, :2].tolist()} does not lie on the {resolution_m:g} m grid")
     xy = np.vstack([[0.0, 0.0], poses[:, :2]])
     length = float(np.sum(np.hypot(np.diff(xy[:, 0]), np.diff(xy[:, 1]))))
     kind, turn = _classify(poses, start, end, heading_angles, left_turn)
@@ -137,16 +145,18 @@ def load_nav2_primitives(path: str | os.PathLike) -> MotionPrimitives:
             poses = np.asarray(p["poses"], dtype=np.float64)
             left = bool(p["left_turn"]) if "left_turn" in p else None
         elif "start_angle" in p:
+
             def index(a: float) -> int:
                 d = [abs(_wrap(a - b)) for b in angles]
                 i = int(np.argmin(d))
                 if d[i] > 1e-3:
                     raise ValueError(f"{loc}: angle {a} is not one of the file's heading_angles")
                 return i
+
             start, end = index(float(p["start_angle"])), index(float(p["end_angle"]))
             poses = np.asarray(p["poses"], dtype=np.float64)
             if len(poses) > 1 and np.hypot(poses[0, 0], poses[0, 1]) < 1e-3 * resolution:
-                poses = poses[1:]   # format 1.0 lists the start pose first
+                poses = poses[1:]  # format 1.0 lists the start pose first
             left = None
         else:
             raise ValueError(f"{loc}: neither start_angle_index nor start_angle is given")
@@ -167,7 +177,7 @@ def lattice_vectors(num_headings: int) -> list[tuple[int, int]]:
         raise ValueError(f"num_headings must be 4, 8 or 16 (grid-aligned headings), got {num_headings}")
     out = []
     for quarter in range(4):
-        for (x, y) in base[num_headings]:
+        for x, y in base[num_headings]:
             for _ in range(quarter):
                 x, y = -y, x
             out.append((x, y))
@@ -199,9 +209,14 @@ def _turn_poses(t1: float, t2: float, r: float, a0: float, delta: float, spacing
     return out
 
 
-def generate_primitives(resolution_m: float, turning_radius_m: float = 0.5, motion_model: str = "diff",
-                        num_headings: int = 16, straight_cells: int = 2,
-                        max_heading_change: int | None = None) -> MotionPrimitives:
+def generate_primitives(
+    resolution_m: float,
+    turning_radius_m: float = 0.5,
+    motion_model: str = "diff",
+    num_headings: int = 16,
+    straight_cells: int = 2,
+    max_heading_change: int | None = None,
+) -> MotionPrimitives:
     """Generate a primitive set for a grid resolution, turning radius and motion model.
 
     ``straight_cells``: a straight move repeats the heading's lattice vector until it spans
@@ -211,8 +226,9 @@ def generate_primitives(resolution_m: float, turning_radius_m: float = 0.5, moti
     if motion_model not in MOTION_MODELS:
         raise ValueError(f"motion_model must be one of {MOTION_MODELS}, got {motion_model!r}")
     if not resolution_m > 0 or not turning_radius_m > 0:
-        raise ValueError(f"resolution_m and turning_radius_m must be positive, got "
-                         f"{resolution_m} and {turning_radius_m}")
+        raise ValueError(
+            f"resolution_m and turning_radius_m must be positive, got {resolution_m} and {turning_radius_m}"
+        )
     vecs = lattice_vectors(num_headings)
     angles = tuple(math.atan2(y, x) % _TWO_PI for x, y in vecs)
     dmax = max_heading_change if max_heading_change is not None else (2 if num_headings == 16 else 1)

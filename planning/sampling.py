@@ -53,9 +53,9 @@ class SamplingConfig(ConfigMixin):
     goal_tolerance_m: float = 0.25
     simplify: bool = True
     seed: int | None = 0
-    check_resolution_m: float = 0.05   #: spacing of validity checks along motions
-    check_margin_m: float = 0.05       #: footprint padding for OMPL's checks, so poses between checks stay clear
-    ompl_log_level: str = "none"       #: OMPL's console messages: none, error, warn, info, debug
+    check_resolution_m: float = 0.05  #: spacing of validity checks along motions
+    check_margin_m: float = 0.05  #: footprint padding for OMPL's checks, so poses between checks stay clear
+    ompl_log_level: str = "none"  #: OMPL's console messages: none, error, warn, info, debug
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
@@ -63,11 +63,14 @@ class SamplingConfig(ConfigMixin):
         if self.state_space not in SPACES:
             raise ValueError(f"SamplingConfig.state_space must be one of {SPACES}, got {self.state_space!r}")
         if self.planner == "aorrtc" and self.state_space == "dubins":
-            raise ValueError("SamplingConfig: AORRTC grows trees from both ends and needs a symmetric space; with "
-                             "OMPL 2.0.1's asymmetric Dubins space it crashes. Use state_space 'reeds_shepp' or 'se2'")
+            raise ValueError(
+                "SamplingConfig: AORRTC grows trees from both ends and needs a symmetric space; with "
+                "OMPL 2.0.1's asymmetric Dubins space it crashes. Use state_space 'reeds_shepp' or 'se2'"
+            )
         if self.ompl_log_level.lower() not in ("none", "error", "warn", "info", "debug"):
-            raise ValueError(f"SamplingConfig.ompl_log_level {self.ompl_log_level!r} is not one of "
-                             "none, error, warn, info, debug")
+            raise ValueError(
+                f"SamplingConfig.ompl_log_level {self.ompl_log_level!r} is not one of none, error, warn, info, debug"
+            )
         if not self.check_margin_m >= 0:
             raise ValueError(f"SamplingConfig.check_margin_m must be >= 0, got {self.check_margin_m}")
         for name in ("time_limit_s", "turning_radius_m", "goal_tolerance_m", "check_resolution_m"):
@@ -83,8 +86,9 @@ class SamplingPlanner:
         self.config = config or SamplingConfig()
         margin = costmap.config.footprint_padding_m + self.config.check_margin_m
         padded = dataclasses.replace(costmap.config, footprint_padding_m=margin)
-        stack = Costmap(costmap.cost, costmap.lethal, costmap.origin_xy, costmap.resolution_m,
-                        padded).footprint_lethal_stack(0)
+        stack = Costmap(
+            costmap.cost, costmap.lethal, costmap.origin_xy, costmap.resolution_m, padded
+        ).footprint_lethal_stack(0)
         self._lethal_bytes = np.ascontiguousarray(stack).reshape(-1).view(np.uint8).tobytes()
         self._cost_list = costmap.cost.reshape(-1).tolist()
 
@@ -109,8 +113,9 @@ class SamplingPlanner:
             if not bool(cm.in_bounds(pose[0], pose[1])):
                 raise PlanningError(f"{name} ({pose[0]:.2f}, {pose[1]:.2f}) is off the map", FailureKind.OFF_MAP)
             if bool(cm.pose_lethal(*pose)):
-                raise PlanningError(f"{name} ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}) is in collision",
-                                    FailureKind.IN_COLLISION)
+                raise PlanningError(
+                    f"{name} ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}) is in collision", FailureKind.IN_COLLISION
+                )
         if cfg.state_space == "dubins":
             space = ob.DubinsStateSpace(cfg.turning_radius_m, False)
         elif cfg.state_space == "reeds_shepp":
@@ -200,8 +205,11 @@ class SamplingPlanner:
         if status != "Exact solution" or not ss.haveExactSolutionPath():
             ms = (time.perf_counter() - t0) * 1e3
             if status in ("Approximate solution", "Timeout"):
-                return PlanResult("timed_out", f"{cfg.planner}: no exact solution within {cfg.time_limit_s:g} s "
-                                  f"(OMPL: {status})", plan_ms=ms)
+                return PlanResult(
+                    "timed_out",
+                    f"{cfg.planner}: no exact solution within {cfg.time_limit_s:g} s (OMPL: {status})",
+                    plan_ms=ms,
+                )
             return PlanResult("not_found", f"{cfg.planner}: OMPL reports {status!r}", plan_ms=ms)
         path = ss.getSolutionPath()
         cost = float(path.cost(objective).value())
@@ -213,15 +221,31 @@ class SamplingPlanner:
             if trial_cost < cost:
                 path, cost = trial, trial_cost
         path.interpolate(max(2, int(math.ceil(path.length() / (res / 2)))))
-        poses = np.array([[s.getX(), s.getY(), s.getYaw()] for s in
-                          (path.getState(i) for i in range(path.getStateCount()))])
+        poses = np.array(
+            [[s.getX(), s.getY(), s.getYaw()] for s in (path.getState(i) for i in range(path.getStateCount()))]
+        )
         poses[:, 2] = np.arctan2(np.sin(poses[:, 2]), np.cos(poses[:, 2]))
-        if (np.hypot(*(poses[0, :2] - start[:2])) > 1e-6
-                or np.hypot(*(poses[-1, :2] - goal[:2])) > cfg.goal_tolerance_m + 1e-6):
-            return PlanResult("not_found", f"{cfg.planner} returned a path that does not join start and goal",
-                              plan_ms=(time.perf_counter() - t0) * 1e3)
+        if (
+            np.hypot(*(poses[0, :2] - start[:2])) > 1e-6
+            or np.hypot(*(poses[-1, :2] - goal[:2])) > cfg.goal_tolerance_m + 1e-6
+        ):
+            return PlanResult(
+                "not_found",
+                f"{cfg.planner} returned a path that does not join start and goal",
+                plan_ms=(time.perf_counter() - t0) * 1e3,
+            )
         if np.any(cm.pose_lethal(poses[:, 0], poses[:, 1], poses[:, 2])):
-            return PlanResult("not_found", f"{cfg.planner}'s path touches a lethal cell between validity checks",
-                              plan_ms=(time.perf_counter() - t0) * 1e3)
-        return PlanResult("found", f"{cfg.planner} exact solution", poses, cost, path_length(poses), 0,
-                          (time.perf_counter() - t0) * 1e3)
+            return PlanResult(
+                "not_found",
+                f"{cfg.planner}'s path touches a lethal cell between validity checks",
+                plan_ms=(time.perf_counter() - t0) * 1e3,
+            )
+        return PlanResult(
+            "found",
+            f"{cfg.planner} exact solution",
+            poses,
+            cost,
+            path_length(poses),
+            0,
+            (time.perf_counter() - t0) * 1e3,
+        )

@@ -46,6 +46,7 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefau
 
 # ----------------------------------------------------------------------------- ranges
 
+
 @dataclass(frozen=True)
 class Range:
     """``lo <= v <= hi`` (``<`` where open); ``None`` leaves that side unbounded."""
@@ -82,19 +83,44 @@ RANGES: dict[str, dict[str, Range]] = {
     "world": {"view_size": Range(16, 4096)},
     "bench": {"repeats": Range(1, 1000)},
     "collect": {"minutes": POSITIVE, "speed": Range(0.0, 1.5, lo_open=True), "views": Range(1, 64)},
-    "map": {"minutes": POSITIVE, "speed": Range(0.0, 1.5, lo_open=True), "fusion_lambda": Range(0.0, 10.0),
-            "max_range": POSITIVE},
-    "trials": {"trials": Range(1, 10000), "workers": Range(1, 256), "max_time": POSITIVE,
-               "start_jitter": Range(0.0, 10.0), "lethal_tau": Range(0.0, 1.0, hi_open=True)},
+    "map": {
+        "minutes": POSITIVE,
+        "speed": Range(0.0, 1.5, lo_open=True),
+        "fusion_lambda": Range(0.0, 10.0),
+        "max_range": POSITIVE,
+    },
+    "trials": {
+        "trials": Range(1, 10000),
+        "workers": Range(1, 256),
+        "max_time": POSITIVE,
+        "start_jitter": Range(0.0, 10.0),
+        "lethal_tau": Range(0.0, 1.0, hi_open=True),
+    },
     "reproduce": {"workers": Range(1, 256)},
     "stream": {"anchor_fraction": Range(0.0, 1.0, lo_open=True, hi_open=True), "stream_orders": Range(1, 100)},
     "train": {"max_epochs": Range(1, 100000), "threads": Range(1, 1024)},
-    "walk": {"duration": POSITIVE, "settle": Range(0.0, 600.0), "friction": Range(0.0, 5.0, lo_open=True),
-             "dt": POSITIVE},
-    "plan": {"resolution": Range(0.01, 2.0), "unfavorable_tau": FRACTION, "turning_radius": POSITIVE,
-             "time_limit": POSITIVE, "cost_inflation": Range(0.0, 5.0), "lethal_tau": Range(0.0, 1.0, hi_open=True)},
-    "rl": {"steps": AT_LEAST_1, "n_steps": Range(2), "batch_size": Range(2), "epochs": AT_LEAST_1,
-           "start_noise": Range(0.0, 100.0), "max_episode_s": POSITIVE},
+    "walk": {
+        "duration": POSITIVE,
+        "settle": Range(0.0, 600.0),
+        "friction": Range(0.0, 5.0, lo_open=True),
+        "dt": POSITIVE,
+    },
+    "plan": {
+        "resolution": Range(0.01, 2.0),
+        "unfavorable_tau": FRACTION,
+        "turning_radius": POSITIVE,
+        "time_limit": POSITIVE,
+        "cost_inflation": Range(0.0, 5.0),
+        "lethal_tau": Range(0.0, 1.0, hi_open=True),
+    },
+    "rl": {
+        "steps": AT_LEAST_1,
+        "n_steps": Range(2),
+        "batch_size": Range(2),
+        "epochs": AT_LEAST_1,
+        "start_noise": Range(0.0, 100.0),
+        "max_episode_s": POSITIVE,
+    },
 }
 
 #: commands whose ``--out`` is one file, not a folder
@@ -135,6 +161,7 @@ def check_numbers(command: str, args: argparse.Namespace, flags: dict[str, argpa
 
 # ----------------------------------------------------------------------------- files
 
+
 def _existing_ancestor(p: Path) -> Path:
     p = p.absolute()
     while not p.exists() and p != p.parent:
@@ -172,16 +199,21 @@ def check_out(command: str, value: str, overwrite: bool, append: bool) -> None:
         what = f"{shards} shards of an earlier collect" if shards else f"{n} entries of an earlier run"
         also = ", --append to add to them" if shards else ""
         if n:
-            raise _fail("--out", value, f"already holds {what}; give a new folder{also}, or --overwrite to move "
-                                        "the old run to OUT.prev-<date>-<time>")
+            raise _fail(
+                "--out",
+                value,
+                f"already holds {what}; give a new folder{also}, or --overwrite to move "
+                "the old run to OUT.prev-<date>-<time>",
+            )
 
 
 def _input_path(flag: str, value: Any, kind: str = "file") -> Path:
     p = Path(value)
     ok = p.is_file() if kind == "file" else p.is_dir()
     if not ok:
-        raise _fail(flag, str(value), f"no such {kind}" + (" (it is a folder)" if kind == "file" and p.is_dir()
-                                                           else ""))
+        raise _fail(
+            flag, str(value), f"no such {kind}" + (" (it is a folder)" if kind == "file" and p.is_dir() else "")
+        )
     if not os.access(p, os.R_OK):
         raise _fail(flag, str(value), "is not readable")
     return p
@@ -272,6 +304,7 @@ def check_costmap(flag: str, value: str) -> None:
 
 # ----------------------------------------------------------------------------- per command
 
+
 def _walk(args: argparse.Namespace) -> None:
     if args.cmd:
         try:
@@ -308,8 +341,10 @@ def _plan(args: argparse.Namespace) -> None:
 def _trials(args: argparse.Namespace) -> None:
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     if any(m in ("offline", "clp", "replay") for m in methods) and not args.model:
-        raise UserError(f"--model is required: --methods {args.methods!r} includes learned methods, which need "
-                        "a model.pt of `go2trav train`")
+        raise UserError(
+            f"--model is required: --methods {args.methods!r} includes learned methods, which need "
+            "a model.pt of `go2trav train`"
+        )
 
 
 def _stream(args: argparse.Namespace) -> None:
@@ -331,7 +366,12 @@ def _map(args: argparse.Namespace) -> None:
 
 #: command -> cross-flag checks run after the generic ones
 EXTRA: dict[str, Callable[[argparse.Namespace], None]] = {
-    "walk": _walk, "plan": _plan, "trials": _trials, "stream": _stream, "train": _train, "map": _map,
+    "walk": _walk,
+    "plan": _plan,
+    "trials": _trials,
+    "stream": _stream,
+    "train": _train,
+    "map": _map,
 }
 
 #: the scenario every command uses when none is given
@@ -372,20 +412,28 @@ def _inputs_outside_out(command: str, args: argparse.Namespace, flags: dict[str,
                 continue
             p = Path(v).absolute()
             if (p == out or out in p.parents) and not any(p == k or k in p.parents for k in keep):
-                raise _fail(_flag(flags, dest), str(v), f"lies inside --out {args.out}, which --overwrite "
-                                                        "would move aside; choose another --out")
+                raise _fail(
+                    _flag(flags, dest),
+                    str(v),
+                    f"lies inside --out {args.out}, which --overwrite would move aside; choose another --out",
+                )
 
 
 def add_common_arguments(command: str, parser: argparse.ArgumentParser) -> None:
     """Flags every command shares: ``--no-progress`` and, for a folder ``--out``, ``--overwrite``."""
     dests = {a.dest for a in parser._actions}
     if "no_progress" not in dests:
-        parser.add_argument("--no-progress", action="store_true",
-                            help="hide progress bars (this command has none; accepted by every command)")
+        parser.add_argument(
+            "--no-progress",
+            action="store_true",
+            help="hide progress bars (this command has none; accepted by every command)",
+        )
     if "out" in dests and command not in OUT_IS_FILE:
-        parser.add_argument("--overwrite", action="store_true",
-                            help="rerun into a folder that holds files: move them to OUT.prev-<date>-<time> "
-                                 "first (default: refuse)")
+        parser.add_argument(
+            "--overwrite",
+            action="store_true",
+            help="rerun into a folder that holds files: move them to OUT.prev-<date>-<time> first (default: refuse)",
+        )
 
 
 def prepare_out(command: str, args: argparse.Namespace) -> Path | None:

@@ -34,8 +34,7 @@ COMPONENTS: dict[str, str] = {
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("component", nargs="?", default=None,
-                        help=f"one of {sorted(COMPONENTS)}; all when omitted")
+    parser.add_argument("component", nargs="?", default=None, help=f"one of {sorted(COMPONENTS)}; all when omitted")
     parser.add_argument("--out", required=True, help="JSON file to write")
     parser.add_argument("--repeats", type=int, default=5, help="timed repetitions per measurement")
     parser.add_argument("--quick", action="store_true", help="fewer repetitions, smaller problems")
@@ -46,8 +45,11 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"component {args.component!r} is unknown; choose from {sorted(COMPONENTS)}")
     names = [args.component] if args.component else sorted(COMPONENTS)
     results: dict[str, object] = {
-        "machine": {"python": platform.python_version(), "processor": platform.processor(),
-                    "platform": platform.platform()},
+        "machine": {
+            "python": platform.python_version(),
+            "processor": platform.processor(),
+            "platform": platform.platform(),
+        },
         "components": {},
     }
     for name in names:

@@ -63,13 +63,21 @@ def _texture(rgb: np.ndarray, frames: int, repeats: int) -> dict:
         if cpus:
             os.sched_setaffinity(0, cpus)
     ms, cpu_ms = float(np.median(per)), float(np.median(cpu))
-    return {"input": list(b.input_size), "grid": list(b.grid), "dim": b.descriptor_dim, "one_core": bool(cpus),
-            "frames_per_repeat": frames, "repeats": repeats, "ms_per_frame": round(ms, 3),
-            "ms_per_frame_min": round(float(np.min(per)), 3),
-            "cpu_ms_per_frame": round(cpu_ms, 3),  # this thread's CPU time: less sensitive to a busy machine
-            # judged on CPU time: wall time on a shared core also counts other processes' slices
-            "target_ms": TEXTURE_TARGET_MS, "meets_target": bool(cpu_ms <= TEXTURE_TARGET_MS),
-            "meets_target_wall": bool(ms <= TEXTURE_TARGET_MS)}
+    return {
+        "input": list(b.input_size),
+        "grid": list(b.grid),
+        "dim": b.descriptor_dim,
+        "one_core": bool(cpus),
+        "frames_per_repeat": frames,
+        "repeats": repeats,
+        "ms_per_frame": round(ms, 3),
+        "ms_per_frame_min": round(float(np.min(per)), 3),
+        "cpu_ms_per_frame": round(cpu_ms, 3),  # this thread's CPU time: less sensitive to a busy machine
+        # judged on CPU time: wall time on a shared core also counts other processes' slices
+        "target_ms": TEXTURE_TARGET_MS,
+        "meets_target": bool(cpu_ms <= TEXTURE_TARGET_MS),
+        "meets_target_wall": bool(ms <= TEXTURE_TARGET_MS),
+    }
 
 
 def _dinov3(rgb: np.ndarray, repeats: int, threads: int = 2) -> dict:
@@ -94,13 +102,20 @@ def _dinov3(rgb: np.ndarray, repeats: int, threads: int = 2) -> dict:
             cpu.append(time.process_time() - c0)
     finally:
         torch.set_num_threads(old)
-    return {"architecture": "DINOv3 ViT-S/16 (random weights)", "input": [576, 576], "grid": list(b.grid),
-            "dim": b.descriptor_dim, "parameters_m": round(sum(p.numel() for p in model.parameters()) / 1e6, 2),
-            "torch_threads": threads, "repeats": repeats, "s_per_frame": round(float(np.median(per)), 3),
-            "s_per_frame_min": round(float(np.min(per)), 3),
-            # CPU time of the process over the call, both threads together: on an idle machine
-            # the wall time is between this / threads and this
-            "cpu_s_per_frame": round(float(np.median(cpu)), 3)}
+    return {
+        "architecture": "DINOv3 ViT-S/16 (random weights)",
+        "input": [576, 576],
+        "grid": list(b.grid),
+        "dim": b.descriptor_dim,
+        "parameters_m": round(sum(p.numel() for p in model.parameters()) / 1e6, 2),
+        "torch_threads": threads,
+        "repeats": repeats,
+        "s_per_frame": round(float(np.median(per)), 3),
+        "s_per_frame_min": round(float(np.min(per)), 3),
+        # CPU time of the process over the call, both threads together: on an idle machine
+        # the wall time is between this / threads and this
+        "cpu_s_per_frame": round(float(np.median(cpu)), 3),
+    }
 
 
 def bench(args) -> dict:
@@ -108,5 +123,7 @@ def bench(args) -> dict:
     quick = bool(getattr(args, "quick", False))
     repeats = max(1, int(getattr(args, "repeats", 5)))
     rgb = _frame()
-    return {"texture_288": _texture(rgb, frames=5 if quick else 20, repeats=repeats),
-            "dinov3_vits16_576": _dinov3(rgb, repeats=2 if quick else min(repeats, 5))}
+    return {
+        "texture_288": _texture(rgb, frames=5 if quick else 20, repeats=repeats),
+        "dinov3_vits16_576": _dinov3(rgb, repeats=2 if quick else min(repeats, 5)),
+    }

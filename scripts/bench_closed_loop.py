@@ -36,8 +36,9 @@ def bench(args: argparse.Namespace) -> dict:
         model_path = str(_random_model(Path(tmp) / "model.pt"))
         for k in range(repeats):
             # lethal_tau 0: an untrained model marks no cell lethal, so the robot walks and replans
-            spec = TrialSpec("paper_sim", "offline", trial=k, seed=0, model_path=model_path, max_time_s=sim_s,
-                             lethal_tau=0.0)
+            spec = TrialSpec(
+                "paper_sim", "offline", trial=k, seed=0, model_path=model_path, max_time_s=sim_s, lethal_tau=0.0
+            )
             t0, c0 = time.perf_counter(), time.process_time()
             out = run_trial(spec)
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
@@ -45,20 +46,39 @@ def bench(args: argparse.Namespace) -> dict:
                 raise RuntimeError(f"closed-loop trial failed: {out.get('error')}")
             sim = float(out["time_s"])
             plan_med = out["plan_ms"]["median"] or 0.0
-            loops.append({"sim_s": sim, "wall_s": round(wall, 3), "cpu_s": round(cpu, 3),
-                          "rtf_wall": sim / wall, "rtf_cpu": sim / cpu, "replans": out["replans"],
-                          "plan_ms_median": plan_med,
-                          # replans x median plan time: the planning share of the loop's wall time
-                          "planning_share_est": out["replans"] * plan_med * 1e-3 / wall})
+            loops.append(
+                {
+                    "sim_s": sim,
+                    "wall_s": round(wall, 3),
+                    "cpu_s": round(cpu, 3),
+                    "rtf_wall": sim / wall,
+                    "rtf_cpu": sim / cpu,
+                    "replans": out["replans"],
+                    "plan_ms_median": plan_med,
+                    # replans x median plan time: the planning share of the loop's wall time
+                    "planning_share_est": out["replans"] * plan_med * 1e-3 / wall,
+                }
+            )
     steps = 1000 if quick else 5000
     base = _measure("paper_sim", steps, repeats)
     rtf = statistics.median(r["rtf_wall"] for r in loops)
     rtf_cpu = statistics.median(r["rtf_cpu"] for r in loops)
     bare, bare_cpu = base["bare_step_rtf_median"], base["bare_step_rtf_cpu_median"]
-    return {"scenario": "paper_sim", "camera_hz": 2.0, "replan_hz": 1.0, "repeats": repeats, "loops": loops,
-            "closed_loop_rtf_median": round(rtf, 3), "closed_loop_rtf_cpu_median": round(rtf_cpu, 3),
-            "walk_rtf_median": round(base["walk_rtf_median"], 3), "bare_step_rtf_median": round(bare, 3),
-            "walk_rtf_cpu_median": round(base["walk_rtf_cpu_median"], 3), "bare_step_rtf_cpu_median": round(bare_cpu, 3),
-            "closed_loop_vs_bare": round(rtf / bare, 4), "walk_vs_bare": round(base["walk_rtf_median"] / bare, 4),
-            "closed_loop_vs_bare_cpu": round(rtf_cpu / bare_cpu, 4), "walk_vs_bare_cpu": round(base["walk_vs_bare_cpu"], 4),
-            "target_closed_loop_rtf": 6.0}
+    return {
+        "scenario": "paper_sim",
+        "camera_hz": 2.0,
+        "replan_hz": 1.0,
+        "repeats": repeats,
+        "loops": loops,
+        "closed_loop_rtf_median": round(rtf, 3),
+        "closed_loop_rtf_cpu_median": round(rtf_cpu, 3),
+        "walk_rtf_median": round(base["walk_rtf_median"], 3),
+        "bare_step_rtf_median": round(bare, 3),
+        "walk_rtf_cpu_median": round(base["walk_rtf_cpu_median"], 3),
+        "bare_step_rtf_cpu_median": round(bare_cpu, 3),
+        "closed_loop_vs_bare": round(rtf / bare, 4),
+        "walk_vs_bare": round(base["walk_rtf_median"] / bare, 4),
+        "closed_loop_vs_bare_cpu": round(rtf_cpu / bare_cpu, 4),
+        "walk_vs_bare_cpu": round(base["walk_vs_bare_cpu"], 4),
+        "target_closed_loop_rtf": 6.0,
+    }

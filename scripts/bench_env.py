@@ -61,8 +61,10 @@ def bench(args: argparse.Namespace) -> dict:
     scenario = getattr(args, "scenario", None) or "quick"
     n_plain, n_map = (50, 20) if quick else (200, 50)
     out: dict = {"scenario": scenario, "sim_s_per_step": 0.1, "repeats": repeats}
-    configs = [("no_camera", "Go2Terrain-v0", {}, n_plain),
-               ("camera", "Go2Terrain-v0", {"observe_rgb": True, "observe_depth": True}, n_map)]
+    configs = [
+        ("no_camera", "Go2Terrain-v0", {}, n_plain),
+        ("camera", "Go2Terrain-v0", {"observe_rgb": True, "observe_depth": True}, n_map),
+    ]
     with tempfile.TemporaryDirectory() as tmp:
         model = getattr(args, "model", None) or _random_model(Path(tmp) / "model.pt")
         configs.append(("camera_map", "Go2TerrainMap-v0", {"model_path": str(model)}, n_map))
@@ -70,7 +72,12 @@ def bench(args: argparse.Namespace) -> dict:
             env = gym.make(env_id, scenario=scenario, **kwargs)
             med, best = _steps_per_s(env, steps, repeats)
             env.close()
-            out[name] = {"env": env_id, "steps": steps, "steps_per_s_median": round(med, 2),
-                         "steps_per_s_max": round(best, 2), "real_time_factor": round(0.1 * med, 2)}
+            out[name] = {
+                "env": env_id,
+                "steps": steps,
+                "steps_per_s_median": round(med, 2),
+                "steps_per_s_max": round(best, 2),
+                "real_time_factor": round(0.1 * med, 2),
+            }
     out["meets_50_steps_per_s"] = out["no_camera"]["steps_per_s_median"] >= 50.0
     return out

@@ -30,6 +30,7 @@ def _measure(world_name: str, steps: int, repeats: int) -> dict:
     else:
         from envs.world.scenario import load_scenario
         from envs.world.terrain import build_world
+
         world = build_world(load_scenario(world_name), cid)
         configure(cid, cfg)
         gt = world.ground_truth
@@ -55,12 +56,19 @@ def _measure(world_name: str, steps: int, repeats: int) -> dict:
         bare_rtf.append(steps * cfg.time_step_s / (time.perf_counter() - t0))
         bare_cpu.append(steps * cfg.time_step_s / (time.process_time() - c0))
         p.removeState(state, physicsClientId=cid)
-    out = {"physics_dt_s": cfg.time_step_s, "steps": steps, "falls": walker.falls,
-           "walk_rtf_median": float(np.median(walk_rtf)), "walk_rtf_max": float(np.max(walk_rtf)),
-           "bare_step_rtf_median": float(np.median(bare_rtf)), "bare_step_rtf_max": float(np.max(bare_rtf)),
-           # per CPU second of this process: the figures to compare on a shared machine
-           "walk_rtf_cpu_median": float(np.median(walk_cpu)), "bare_step_rtf_cpu_median": float(np.median(bare_cpu)),
-           "walk_vs_bare_cpu": float(np.median(walk_cpu) / np.median(bare_cpu))}
+    out = {
+        "physics_dt_s": cfg.time_step_s,
+        "steps": steps,
+        "falls": walker.falls,
+        "walk_rtf_median": float(np.median(walk_rtf)),
+        "walk_rtf_max": float(np.max(walk_rtf)),
+        "bare_step_rtf_median": float(np.median(bare_rtf)),
+        "bare_step_rtf_max": float(np.max(bare_rtf)),
+        # per CPU second of this process: the figures to compare on a shared machine
+        "walk_rtf_cpu_median": float(np.median(walk_cpu)),
+        "bare_step_rtf_cpu_median": float(np.median(bare_cpu)),
+        "walk_vs_bare_cpu": float(np.median(walk_cpu) / np.median(bare_cpu)),
+    }
     if world is not None:
         world.close()
     p.disconnect(cid)

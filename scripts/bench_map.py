@@ -28,8 +28,9 @@ from traversability.perception.footprints import (
 TARGET_MS = 5.0
 
 
-def _camera(pitch_deg: float, height_m: float = 0.35, size_px: int = 576, fov_deg: float = 80.0,
-            true_ground: bool = False):
+def _camera(
+    pitch_deg: float, height_m: float = 0.35, size_px: int = 576, fov_deg: float = 80.0, true_ground: bool = False
+):
     f = 0.5 * size_px / np.tan(np.radians(fov_deg) / 2)
     K = np.array([[f, 0, size_px / 2], [0, f, size_px / 2], [0, 0, 1.0]])
     p = np.radians(pitch_deg)
@@ -98,11 +99,17 @@ def _case(corners: np.ndarray, valid: np.ndarray, frames: int, repeats: int) -> 
     ms = _median_ms(update, frames, repeats)
     ms_raster = _median_ms(raster, frames, repeats)
     ms_add_at = _median_ms(add_at, frames, repeats)
-    return {"patches": int(n), "valid_patches": int(valid.sum()), "patch_cell_pairs": int(q.size),
-            "cells_per_frame": int(np.unique(ix * shape[1] + iy).size),
-            "integrate_frame_ms": round(ms, 3), "rasterize_only_ms": round(ms_raster, 3),
-            "np_add_at_sums_only_ms": round(ms_add_at, 3),
-            "target_ms": TARGET_MS, "meets_target": bool(ms <= TARGET_MS)}
+    return {
+        "patches": int(n),
+        "valid_patches": int(valid.sum()),
+        "patch_cell_pairs": int(q.size),
+        "cells_per_frame": int(np.unique(ix * shape[1] + iy).size),
+        "integrate_frame_ms": round(ms, 3),
+        "rasterize_only_ms": round(ms_raster, 3),
+        "np_add_at_sums_only_ms": round(ms_add_at, 3),
+        "target_ms": TARGET_MS,
+        "meets_target": bool(ms <= TARGET_MS),
+    }
 
 
 def bench(args) -> dict:
@@ -115,8 +122,11 @@ def bench(args) -> dict:
         os.sched_setaffinity(0, {min(cpus)})
     try:
         out = {"frames_per_repeat": frames, "repeats": repeats, "one_core": bool(cpus)}
-        cases = (("design_camera_pitch30", 30.0, False), ("all_valid_pitch45", 45.0, False),
-                 ("true_ground_footprints_pitch30", 30.0, True))
+        cases = (
+            ("design_camera_pitch30", 30.0, False),
+            ("all_valid_pitch45", 45.0, False),
+            ("true_ground_footprints_pitch30", 30.0, True),
+        )
         for name, pitch, ground in cases:
             out[name] = _case(*_camera(pitch, true_ground=ground), frames, repeats)
     finally:

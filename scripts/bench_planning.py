@@ -37,10 +37,10 @@ def maze_costmap():
     tau = np.ones((nx, ny))
     for _ in range(25):
         cx, cy, r = rng.integers(0, nx), rng.integers(0, ny), rng.integers(5, 15)
-        tau[max(0, cx - r):cx + r, max(0, cy - r):cy + r] = 0.2
+        tau[max(0, cx - r) : cx + r, max(0, cy - r) : cy + r] = 0.2
     tau[67:73, 0:65] = 0.0
     tau[127:133, 35:100] = 0.0
-    tau[0:20, 40:60] = 1.0     # keep start and goal on favourable ground
+    tau[0:20, 40:60] = 1.0  # keep start and goal on favourable ground
     tau[180:200, 40:60] = 1.0
     return Costmap.from_tau(tau, (0.0, 0.0), res), (1.0, 5.0, 0.0), (19.0, 5.0, 0.0)
 
@@ -61,12 +61,20 @@ def _lattice_case(costmap, prims, start, goal, repeats: int) -> tuple[dict, obje
         result = planner.plan(start, goal)
         cpu.append((time.process_time() - c0) * 1e3)
         times.append(result.plan_ms)
-    return {"status": result.status, "reason": result.reason, "plan_ms_cold": round(cold.plan_ms, 2),
-            "plan_ms_median": round(statistics.median(times), 2), "plan_ms_all": [round(t, 2) for t in times],
-            # CPU ms of this process (steadier than wall ms on a shared machine)
-            "plan_cpu_ms_cold": round(cold_cpu, 2), "plan_cpu_ms_median": round(statistics.median(cpu), 2),
-            "prepare_ms": round(prepare_ms, 2), "expansions": result.expansions,
-            "search_cost_m": round(result.cost, 4), "length_m": round(result.length_m, 3)}, result
+    return {
+        "status": result.status,
+        "reason": result.reason,
+        "plan_ms_cold": round(cold.plan_ms, 2),
+        "plan_ms_median": round(statistics.median(times), 2),
+        "plan_ms_all": [round(t, 2) for t in times],
+        # CPU ms of this process (steadier than wall ms on a shared machine)
+        "plan_cpu_ms_cold": round(cold_cpu, 2),
+        "plan_cpu_ms_median": round(statistics.median(cpu), 2),
+        "prepare_ms": round(prepare_ms, 2),
+        "expansions": result.expansions,
+        "search_cost_m": round(result.cost, 4),
+        "length_m": round(result.length_m, 3),
+    }, result
 
 
 def bench(args: argparse.Namespace) -> dict:
@@ -81,9 +89,15 @@ def bench(args: argparse.Namespace) -> dict:
     scenario = load_scenario("paper_sim")
     costmap, gt = oracle_costmap(scenario, 0.1)
     start, goal = scenario.start, scenario.goal
-    out: dict = {"problem": {"scenario": "paper_sim", "resolution_m": 0.1, "headings": 16,
-                             "goal_distance_m": round(scenario.goal_distance_m(), 3),
-                             "map_cells": list(costmap.shape)}}
+    out: dict = {
+        "problem": {
+            "scenario": "paper_sim",
+            "resolution_m": 0.1,
+            "headings": 16,
+            "goal_distance_m": round(scenario.goal_distance_m(), 3),
+            "map_cells": list(costmap.shape),
+        }
+    }
 
     prims = generate_primitives(0.1, 0.5, "diff", 16)
     from planning import lattice_core
@@ -95,9 +109,12 @@ def bench(args: argparse.Namespace) -> dict:
     lattice, result = _lattice_case(costmap, prims, start, goal, n)
     lattice_eval = path_cost_integral(costmap, result.poses)
     out["lattice"] = {
-        "primitives": prims.source, **lattice, "path_cost_m": round(lattice_eval, 4),
+        "primitives": prims.source,
+        **lattice,
+        "path_cost_m": round(lattice_eval, 4),
         "bad_fraction": round(bad_fraction(result.poses, gt.favorable_at), 4),
-        "target_cold_ms": 30, "target_warm_ms": 15,
+        "target_cold_ms": 30,
+        "target_warm_ms": 15,
     }
     maze_map, maze_start, maze_goal = maze_costmap()
     out["maze"] = {**_lattice_case(maze_map, prims, maze_start, maze_goal, n)[0], "target_ms": 50}
@@ -114,8 +131,13 @@ def bench(args: argparse.Namespace) -> dict:
         entry: dict = {"time_limit_s": 1.0, "runs": runs, "statuses": statuses}
         if costs:
             med = statistics.median(costs)
-            entry.update({"path_cost_m_median": round(med, 4), "length_m_median": round(statistics.median(lengths), 3),
-                          "path_costs_m": [round(c, 4) for c in costs]})
+            entry.update(
+                {
+                    "path_cost_m_median": round(med, 4),
+                    "length_m_median": round(statistics.median(lengths), 3),
+                    "path_costs_m": [round(c, 4) for c in costs],
+                }
+            )
             out[f"cost_ratio_{name}"] = round(med / lattice_eval, 4)
         else:
             out[f"cost_ratio_{name}"] = None

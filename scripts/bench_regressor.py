@@ -24,8 +24,7 @@ def bench(args) -> dict:
     try:
         rng = np.random.default_rng(0)
         X = rng.normal(size=(n, 384)).astype(np.float32)
-        model = TraversabilityModel.from_training_data(X[:2000], rng.normal(size=(2000, 5)), np.ones((2000, 5)),
-                                                       seed=0)
+        model = TraversabilityModel.from_training_data(X[:2000], rng.normal(size=(2000, 5)), np.ones((2000, 5)), seed=0)
         model.set_score_reference(X[:2000])
         xs = model.standardise(X)
 
@@ -41,7 +40,7 @@ def bench(args) -> dict:
         def net_only() -> None:
             with torch.no_grad():
                 for i in range(0, n, 8192):
-                    model.net(xs[i:i + 8192])
+                    model.net(xs[i : i + 8192])
 
         t_net = timed(net_only)
         t_predict = timed(lambda: model.predict(X))
@@ -49,7 +48,10 @@ def bench(args) -> dict:
     finally:
         torch.set_num_threads(threads)
     return {
-        "patches": n, "threads": 1, "repeats": repeats, "timing": "best of repeats",
+        "patches": n,
+        "threads": 1,
+        "repeats": repeats,
+        "timing": "best of repeats",
         "predict_patches_per_s": round(n / t_predict),
         "predict_scores_patches_per_s": round(n / t_scores),
         "reference_net_forward_patches_per_s": round(n / t_net),

@@ -28,5 +28,8 @@ def bench(args) -> dict:
         for _ in range(n):
             p.stepSimulation(physicsClientId=cid)
         step_rate = n / (time.perf_counter() - t0)
-    return {"scenario": scenario.name, "build_s_median": round(statistics.median(builds), 4),
-            "empty_world_steps_per_s_1ms": round(step_rate, 1)}
+    return {
+        "scenario": scenario.name,
+        "build_s_median": round(statistics.median(builds), 4),
+        "empty_world_steps_per_s_1ms": round(step_rate, 1),
+    }

@@ -39,7 +39,7 @@ def _physical_stances(t, contact, merge_s=0.02):
                 last = ti
         if start is not None:
             runs.append((start, last))
-        out.append(runs[:-1])   # the last one may still be running
+        out.append(runs[:-1])  # the last one may still be running
     return out
 
 
@@ -69,8 +69,10 @@ def calibrate_walk(friction: float, seconds: float = 12.0, speed: float = 0.5, s
 
         robot.step_simulation = logged_step
         sensor = make_foot_sensor(robot, FootForceSensorConfig(seed=seed))
-        trackers = {w: ContactTracker(ContactTrackerConfig(sensor_bounce_s=w), robot_mass_kg=robot.total_mass)
-                    for w in WINDOWS_S}
+        trackers = {
+            w: ContactTracker(ContactTrackerConfig(sensor_bounce_s=w), robot_mass_kg=robot.total_mass)
+            for w in WINDOWS_S
+        }
         outcomes = {w: [] for w in WINDOWS_S}
         settle = 125
         for k in range(settle + int(seconds / 0.004)):
@@ -86,7 +88,7 @@ def calibrate_walk(friction: float, seconds: float = 12.0, speed: float = 0.5, s
         p.disconnect(cid)
     t = np.array([s[0] for s in steps])
     c = np.array([s[1] for s in steps])
-    t_walk = settle * 0.004 + speed / 0.5 + 0.5   # after the command ramp (0.5 m/s^2)
+    t_walk = settle * 0.004 + speed / 0.5 + 0.5  # after the command ramp (0.5 m/s^2)
     stances = [[r for r in runs if r[0] > t_walk] for runs in _physical_stances(t, c)]
     n = sum(len(s) for s in stances)
     found = {}

@@ -27,20 +27,32 @@ from scripts.errors import UserError  # re-exported for subcommands
 COMMANDS: dict[str, tuple[str, str]] = {
     "world": ("scripts.world", "Build a scenario's world and write its pictures and a summary."),
     "bench": ("scripts.bench", "Benchmark a component beside its ceiling or baseline, in one run."),
-    "collect": ("scripts.collect", "Collect causal visual-contact samples by walking an exploration route "
-                                   "through every surface."),
+    "collect": (
+        "scripts.collect",
+        "Collect causal visual-contact samples by walking an exploration route through every surface.",
+    ),
     "map": ("scripts.map_cmd", "Walk the exploration route with the pipeline live and measure the map (Delta tau)."),
-    "trials": ("scripts.trials", "Closed-loop navigation trials: Offline vs CL-P, with oracle and naive baselines "
-                                 "(paper, Sec. IV-D)."),
-    "reproduce": ("scripts.reproduce", "Reproduce the paper's experiments in one command: collect -> train -> map "
-                                       "-> stream -> trials."),
-    "stream": ("scripts.stream", "Continual-learning stream benchmark: CL-P vs Replay vs naive "
-                                 "(paper Table II, Fig. 2)."),
-    "train": ("scripts.train", "Train the evidential regressor offline and report Table I "
-                               "(paper, Sec. III-C and IV-A)."),
+    "trials": (
+        "scripts.trials",
+        "Closed-loop navigation trials: Offline vs CL-P, with oracle and naive baselines (paper, Sec. IV-D).",
+    ),
+    "reproduce": (
+        "scripts.reproduce",
+        "Reproduce the paper's experiments in one command: collect -> train -> map -> stream -> trials.",
+    ),
+    "stream": (
+        "scripts.stream",
+        "Continual-learning stream benchmark: CL-P vs Replay vs naive (paper Table II, Fig. 2).",
+    ),
+    "train": (
+        "scripts.train",
+        "Train the evidential regressor offline and report Table I (paper, Sec. III-C and IV-A).",
+    ),
     "walk": ("scripts.walk", "Walk the Go2 with the trot controller and report tracking, falls, slip and speed."),
-    "plan": ("scripts.plan", "Plan a path on a traversability costmap (lattice, BIT*, RRT* or AORRTC) and write "
-                             "path, figure and summary."),
+    "plan": (
+        "scripts.plan",
+        "Plan a path on a traversability costmap (lattice, BIT*, RRT* or AORRTC) and write path, figure and summary.",
+    ),
     "rl": ("scripts.rl", "Train a PPO agent (stable-baselines3, MultiInputPolicy) on a Go2 terrain env."),
 }
 
@@ -60,13 +72,19 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
             sub.add_parser(name, help=doc, add_help=False)
             continue
         module = importlib.import_module(module_name)
-        p = sub.add_parser(name, help=doc, description=(module.__doc__ or doc).strip(),
-                           formatter_class=argcheck.HelpFormatter)
+        p = sub.add_parser(
+            name, help=doc, description=(module.__doc__ or doc).strip(), formatter_class=argcheck.HelpFormatter
+        )
         module.add_arguments(p)
         if not any(a.dest == "config" for a in p._actions):
-            p.add_argument("--config", metavar="YAML", dest="_config_path", default=None,
-                           help="experiment YAML (the tree of scripts.config, or a run's config.yaml); "
-                                "flags given here override it")
+            p.add_argument(
+                "--config",
+                metavar="YAML",
+                dest="_config_path",
+                default=None,
+                help="experiment YAML (the tree of scripts.config, or a run's config.yaml); "
+                "flags given here override it",
+            )
         argcheck.add_common_arguments(name, p)
         p.set_defaults(_module=module, _parser=p)
     return parser
@@ -76,8 +94,7 @@ def command_list(parser: argparse.ArgumentParser) -> str:
     """``go2trav`` alone: usage and one line per command."""
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     width = max(len(n) for n in sub.choices)
-    lines = ["usage: go2trav COMMAND [options]   (go2trav COMMAND --help for its flags and defaults)", "",
-             "commands:"]
+    lines = ["usage: go2trav COMMAND [options]   (go2trav COMMAND --help for its flags and defaults)", "", "commands:"]
     lines += [f"  {a.dest:<{width}}  {a.help}" for a in sub._choices_actions]
     return "\n".join(lines) + "\n"
 
@@ -98,7 +115,7 @@ def _run(parser: argparse.ArgumentParser, command: str, argv: list[str]) -> int:
     from scripts import config as xc
 
     sub = parser._subparsers._group_actions[0].choices[command]
-    own_config = any(a.dest == "config" for a in sub._actions)   # plan, stream, train: their own YAML
+    own_config = any(a.dest == "config" for a in sub._actions)  # plan, stream, train: their own YAML
     file_tree: dict = {}
     rest, path = xc.split_config_argv(argv)
     if path is not None:
@@ -110,7 +127,7 @@ def _run(parser: argparse.ArgumentParser, command: str, argv: list[str]) -> int:
     args = parser.parse_args(argv)
     module = args._module
     argcheck.check(command, args, args._parser)
-    explicit = xc.explicit_dests(sub, argv[argv.index(command) + 1:])
+    explicit = xc.explicit_dests(sub, argv[argv.index(command) + 1 :])
     args.experiment = xc.resolve(args, getattr(module, "CONFIG_BINDINGS", {}), explicit, file_tree)
     argcheck.prepare_out(command, args)
     rc = int(module.run(args) or 0)
@@ -129,10 +146,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     try:
         if not command:
-            parser.parse_args(argv)   # --help, or an error naming the missing or unknown command
+            parser.parse_args(argv)  # --help, or an error naming the missing or unknown command
             return 2
         return _run(parser, command, argv)
-    except SystemExit as exc:   # --help (0) or a usage error, already printed in one line (2)
+    except SystemExit as exc:  # --help (0) or a usage error, already printed in one line (2)
         return int(exc.code or 0) if not isinstance(exc.code, str) else 2
     except UserError as exc:
         print(f"go2trav {command}: error: {' '.join(str(exc).split())}", file=sys.stderr)

@@ -63,10 +63,10 @@ class TrialSpec:
 
     method: str
     trial: int = 0
-    model_path: str | None = None      # model.pt of a `go2trav train` run (learned methods)
+    model_path: str | None = None  # model.pt of a `go2trav train` run (learned methods)
     experiment: ExperimentConfig = ExperimentConfig()
-    record: tuple[str, ...] = ()       # "mcap" and/or "video" (scripts/recording.py)
-    record_dir: str | None = None      # the recordings' folder (the trials' --out)
+    record: tuple[str, ...] = ()  # "mcap" and/or "video" (scripts/recording.py)
+    record_dir: str | None = None  # the recordings' folder (the trials' --out)
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -93,8 +93,12 @@ def _learner(spec: TrialSpec, model):
     as in ``go2trav stream``: the experiment tree's ContinualConfig and the same rule."""
 
     samples, tr, _va, te = load_training_split(Path(spec.model_path).parent)
-    cfg = replace(_calibrated_continual(spec.model_path, spec.experiment.continual), variant=spec.method,
-                  mode="inline", seed=spec.seed * 1000 + spec.trial)
+    cfg = replace(
+        _calibrated_continual(spec.model_path, spec.experiment.continual),
+        variant=spec.method,
+        mode="inline",
+        seed=spec.seed * 1000 + spec.trial,
+    )
     return ContinualLearner(model, samples[te].arrays, cfg, offline=samples[tr].arrays)
 
 
@@ -112,14 +116,19 @@ def _observer(spec: TrialSpec, pipeline, global_map, gt, shape):
     exp = spec.experiment
     res = exp.map.resolution_m
     if global_map is not None:
+
         def tau_now() -> np.ndarray:
             return global_map.tau(weights=exp.map.weights)
     else:
-        fixed = (np.where(gt.favorable_raster(res), 1.0, ORACLE_UNFAVORABLE_TAU) if spec.method == "oracle"
-                 else np.ones(shape))
+        fixed = (
+            np.where(gt.favorable_raster(res), 1.0, ORACLE_UNFAVORABLE_TAU)
+            if spec.method == "oracle"
+            else np.ones(shape)
+        )
 
         def tau_now() -> np.ndarray:
             return fixed
+
     return trial_observer(spec.record_dir, spec.record, f"{spec.method}_trial{spec.trial}", pipeline, tau_now, res)
 
 
@@ -129,10 +138,21 @@ def run_trial(spec: TrialSpec) -> dict:
     try:
         out = _run(spec)
     except Exception as exc:  # the sweep goes on; the error is recorded
-        out = {"success": False, "reason": "error", "error": f"{type(exc).__name__}: {exc}",
-               "traceback": traceback.format_exc(limit=8)}
-    out.update({"method": spec.method, "trial": spec.trial, "seed": spec.seed,
-                "wall_s": round(time.perf_counter() - t_wall, 2), "spec": asdict(spec)})
+        out = {
+            "success": False,
+            "reason": "error",
+            "error": f"{type(exc).__name__}: {exc}",
+            "traceback": traceback.format_exc(limit=8),
+        }
+    out.update(
+        {
+            "method": spec.method,
+            "trial": spec.trial,
+            "seed": spec.seed,
+            "wall_s": round(time.perf_counter() - t_wall, 2),
+            "spec": asdict(spec),
+        }
+    )
     return out
 
 
@@ -156,8 +176,9 @@ def _run(spec: TrialSpec) -> dict:
     learner = global_map = None
     model = TraversabilityModel.load(spec.model_path) if learned else None
     # without a model the pipeline only tracks contacts (no camera: no frames, no map)
-    pipeline = TraversabilityPipeline(make_backbone("texture"), model, PipelineConfig(map=exp.map),
-                                      robot_mass_kg=session.robot.total_mass)
+    pipeline = TraversabilityPipeline(
+        make_backbone("texture"), model, PipelineConfig(map=exp.map), robot_mass_kg=session.robot.total_mass
+    )
     if learned:
         global_map = GlobalTraversabilityMap((0.0, 0.0), scenario.size, res, pipeline.map.config)
         pipeline.on_map_update.append(global_map.absorb)
@@ -168,7 +189,7 @@ def _run(spec: TrialSpec) -> dict:
             return Costmap.from_tau(global_map.tau(weights=weights), (0.0, 0.0), res, exp.costmap, lethal=walls)
     elif spec.method == "oracle":
         costmap = oracle_costmap(gt.favorable_raster(res), walls, res, ORACLE_UNFAVORABLE_TAU, exp.costmap)
-    else:   # naive: the planner sees no terrain
+    else:  # naive: the planner sees no terrain
         costmap = Costmap.from_tau(np.ones(walls.shape), (0.0, 0.0), res, exp.costmap, lethal=walls)
 
     session.reset(_start_pose(spec, scenario))
@@ -179,9 +200,17 @@ def _run(spec: TrialSpec) -> dict:
     observer = _observer(spec, pipeline, global_map, gt, walls.shape)
     if observer is not None:
         callbacks.append(RecordingCallback(observer, navigator))
-    stats = drive(session, pipeline, lambda t, x, y, yaw: navigator.command(t, (x, y, yaw)), exp.trials.max_time_s,
-                  stop=lambda _s: navigator.succeeded, command_hz=exp.trials.command_hz, recover_falls=False,
-                  callbacks=callbacks, favorable_at=gt.favorable_at)
+    stats = drive(
+        session,
+        pipeline,
+        lambda t, x, y, yaw: navigator.command(t, (x, y, yaw)),
+        exp.trials.max_time_s,
+        stop=lambda _s: navigator.succeeded,
+        command_hz=exp.trials.command_hz,
+        recover_falls=False,
+        callbacks=callbacks,
+        favorable_at=gt.favorable_at,
+    )
     reason = "success" if navigator.succeeded else "fall" if stats.falls else "timeout"
     s = session.state
     pose = np.array([s.base_pos[0], s.base_pos[1], yaw_of(s)])
@@ -189,14 +218,21 @@ def _run(spec: TrialSpec) -> dict:
     exposure = stats.exposure
     nav = navigator.stats
     out = {
-        "success": reason == "success", "reason": reason, "time_s": round(session.time_s, 3),
+        "success": reason == "success",
+        "reason": reason,
+        "time_s": round(session.time_s, 3),
         "path_length_m": round(exposure.path_length_m, 3),
         "e_bad_pct": exposure.e_bad_pct,
         "bad_time_pct": exposure.bad_time_pct,
-        "touchdowns": exposure.touchdowns, "falls": session.falls, "replans": nav.replans,
-        "failed_plans": nav.failed_plans, "plan_failures": nav.failure_counts(),
-        "plan_ms": {"median": float(np.median(nav.plan_ms)) if nav.plan_ms else None,
-                    "max": float(np.max(nav.plan_ms)) if nav.plan_ms else None},
+        "touchdowns": exposure.touchdowns,
+        "falls": session.falls,
+        "replans": nav.replans,
+        "failed_plans": nav.failed_plans,
+        "plan_failures": nav.failure_counts(),
+        "plan_ms": {
+            "median": float(np.median(nav.plan_ms)) if nav.plan_ms else None,
+            "max": float(np.max(nav.plan_ms)) if nav.plan_ms else None,
+        },
         "final_pos_err_m": round(float(math.hypot(*(goal[:2] - pose[:2]))), 4),
         "final_yaw_err_rad": round(abs(wrap_angle(goal[2] - pose[2])), 4),
         "trajectory": path,

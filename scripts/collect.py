@@ -25,20 +25,35 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="built-in name or scenario YAML path")
     parser.add_argument("--minutes", type=float, required=True, help="simulated walking time, minutes")
     parser.add_argument("--seed", type=int, default=0, help="seed of the exploration route")
-    parser.add_argument("--backbone", default="texture", choices=("texture", "dinov3"),
-                        help="frozen image backbone of the descriptors (dinov3 needs the dino extra)")
+    parser.add_argument(
+        "--backbone",
+        default="texture",
+        choices=("texture", "dinov3"),
+        help="frozen image backbone of the descriptors (dinov3 needs the dino extra)",
+    )
     parser.add_argument("--speed", type=float, default=0.5, help="walking speed on the route, m/s")
-    parser.add_argument("--views", type=int, default=1,
-                        help="pre-touchdown views per contact (1 = the paper's most recent frame)")
+    parser.add_argument(
+        "--views", type=int, default=1, help="pre-touchdown views per contact (1 = the paper's most recent frame)"
+    )
     parser.add_argument("--session-id", default=None, help="session id stored with each sample")
     parser.add_argument("--out", required=True, help="output folder (shards + summary.json)")
-    parser.add_argument("--append", action="store_true",
-                        help="add shards to a folder that already holds some (default: refuse)")
+    parser.add_argument(
+        "--append", action="store_true", help="add shards to a folder that already holds some (default: refuse)"
+    )
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
 
-def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "texture", speed: float = 0.5,
-            session_id: str | None = None, progress: bool = True, views: int = 1) -> dict:
+def collect(
+    scenario,
+    minutes: float,
+    seed: int,
+    out: Path,
+    backbone: str = "texture",
+    speed: float = 0.5,
+    session_id: str | None = None,
+    progress: bool = True,
+    views: int = 1,
+) -> dict:
     """Walk and record; returns the summary dict (also written to ``out/summary.json``)."""
     from collections import Counter
 
@@ -56,22 +71,31 @@ def collect(scenario, minutes: float, seed: int, out: Path, backbone: str = "tex
     cam = CameraConfig() if backbone == "texture" else CameraConfig(width_px=576, height_px=576)
     session = Go2Session(scenario, SessionConfig(camera=cam))
     gt = session.ground_truth
-    pipeline = TraversabilityPipeline(bb, model=None, robot_mass_kg=session.robot.total_mass,
-                                      config=PipelineConfig(association_views=views))
+    pipeline = TraversabilityPipeline(
+        bb, model=None, robot_mass_kg=session.robot.total_mass, config=PipelineConfig(association_views=views)
+    )
     sid = session_id or f"{scenario.name}-collect-{seed}"
     per_surface: Counter = Counter()
     session.reset()
 
     with ShardWriter(out) as writer:
+
         def on_samples(samples):
             for smp in samples:
                 surface = gt.surface_at(smp.x, smp.y_pos)
-                writer.append(smp.descriptor, smp.y, smp.c, sid, smp.touchdown_s, smp.foot, smp.x, smp.y_pos,
-                              surface)
+                writer.append(smp.descriptor, smp.y, smp.c, sid, smp.touchdown_s, smp.foot, smp.x, smp.y_pos, surface)
                 per_surface[surface] += 1
 
-        stats, reached = explore(session, pipeline, seed, minutes, speed, on_samples=on_samples,
-                                 desc=f"collect {scenario.name}", progress=progress)
+        stats, reached = explore(
+            session,
+            pipeline,
+            seed,
+            minutes,
+            speed,
+            on_samples=on_samples,
+            desc=f"collect {scenario.name}",
+            progress=progress,
+        )
     touchdowns = np.asarray(stats.touchdowns).reshape(-1, 2)
     contact_surfaces = Counter(gt.surface_at(touchdowns[:, 0], touchdowns[:, 1]).tolist()) if len(touchdowns) else {}
     summary = {
@@ -140,14 +164,22 @@ def folder_summary(out: Path, this_session: dict) -> dict:
     per_surface: dict = {}
     total = 0
     for sid, counts in _sessions_in(out).items():
-        base = {k: v for k, v in this_session.items() if k != "sessions"} if sid == this_session["session_id"] \
+        base = (
+            {k: v for k, v in this_session.items() if k != "sessions"}
+            if sid == this_session["session_id"]
             else previous.get(sid, {})
+        )
         sessions.append({**base, "session_id": sid, **counts})
         total += counts["samples"]
         for n, v in counts["per_surface"].items():
             per_surface[n] = per_surface.get(n, 0) + v
-    return {**this_session, "samples": total, "per_surface": {**this_session["per_surface"], **per_surface},
-            "samples_this_session": this_session["samples"], "sessions": sessions}
+    return {
+        **this_session,
+        "samples": total,
+        "per_surface": {**this_session["per_surface"], **per_surface},
+        "samples_this_session": this_session["samples"],
+        "sessions": sessions,
+    }
 
 
 def run(args: argparse.Namespace) -> int:
@@ -166,11 +198,24 @@ def run(args: argparse.Namespace) -> int:
         except (FileNotFoundError, ValueError) as exc:
             raise UserError(f"--append {out}: {exc}") from None
         if session_id is not None and session_id in taken:
-            raise UserError(f"--session-id {session_id!r} already names {taken[session_id]['samples']} samples in "
-                            f"--out {out}; --append needs a new session id")
+            raise UserError(
+                f"--session-id {session_id!r} already names {taken[session_id]['samples']} samples in "
+                f"--out {out}; --append needs a new session id"
+            )
         session_id = append_session_id(session_id or f"{scenario.name}-collect-{args.seed}", taken)
-    s = collect(scenario, args.minutes, args.seed, out, args.backbone, args.speed, session_id,
-                progress=not args.no_progress, views=args.views)
-    print(f"collected {s['samples']} samples ({s['rejected']} contacts rejected, {s['unassociated']} unassociated) "
-          f"in {s['sim_s']:.0f} sim s / {s['wall_s']:.0f} wall s (x{s['rtf']:.2f}); wrote {out}")
+    s = collect(
+        scenario,
+        args.minutes,
+        args.seed,
+        out,
+        args.backbone,
+        args.speed,
+        session_id,
+        progress=not args.no_progress,
+        views=args.views,
+    )
+    print(
+        f"collected {s['samples']} samples ({s['rejected']} contacts rejected, {s['unassociated']} unassociated) "
+        f"in {s['sim_s']:.0f} sim s / {s['wall_s']:.0f} wall s (x{s['rtf']:.2f}); wrote {out}"
+    )
     return 0

@@ -49,7 +49,7 @@ class TrialsConfig(ConfigMixin):
     workers: int = 1
     backend: str = "process"
     max_time_s: float = 180.0
-    start_jitter_m: float = 0.05       # per-trial start perturbation (seeded); 0 = identical starts
+    start_jitter_m: float = 0.05  # per-trial start perturbation (seeded); 0 = identical starts
     start_jitter_rad: float = 0.05
     command_hz: float = 10.0
     record_path_every_s: float = 0.5
@@ -66,7 +66,7 @@ class ExperimentConfig(ConfigMixin):
     navigator: NavigatorConfig = NavigatorConfig()
     continual: ContinualConfig = ContinualConfig()
     trials: TrialsConfig = TrialsConfig()
-    args: dict = field(default_factory=dict)   # the command's flags (argparse dest -> value)
+    args: dict = field(default_factory=dict)  # the command's flags (argparse dest -> value)
 
 
 _TREE_KEYS = tuple(f.name for f in dataclasses.fields(ExperimentConfig) if f.name != "args")
@@ -107,7 +107,7 @@ def build_experiment(data: Mapping[str, Any] | None = None, base: ExperimentConf
         err = exc.errors()[0]
         key = ".".join(str(p) for p in err["loc"])
         value = err.get("input")
-        if err.get("type") == "value_error":   # a dataclass's own check, which names its key
+        if err.get("type") == "value_error":  # a dataclass's own check, which names its key
             raise UserError(f"--config key {key!r}: {err['msg'].removeprefix('Value error, ')}") from None
         raise UserError(f"--config key {key!r}: {err['msg']}, got {value!r}") from None
 
@@ -203,8 +203,9 @@ def explicit_dests(parser: argparse.ArgumentParser, argv: Sequence[str]) -> set[
     return set(vars(ns))
 
 
-def resolve(args: argparse.Namespace, bindings: Mapping[str, Any], explicit: set[str],
-            file_tree: Mapping[str, Any]) -> ExperimentConfig:
+def resolve(
+    args: argparse.Namespace, bindings: Mapping[str, Any], explicit: set[str], file_tree: Mapping[str, Any]
+) -> ExperimentConfig:
     """The tree for one command: file tree keys, then each bound flag (``bindings``: dest ->
     (dotted key(s), converter)) unless the file sets that key and the flag was not given."""
     exp = build_experiment({k: v for k, v in file_tree.items() if k not in ("command", "args")})
@@ -244,8 +245,11 @@ def write_run_config(out: str | Path, command: str, args: argparse.Namespace, ex
 
     from common.atomic import write_text_atomic
 
-    flags = {k: _plain(v) for k, v in sorted(vars(args).items())
-             if not k.startswith("_") and k not in ("out", "command", "experiment")}
+    flags = {
+        k: _plain(v)
+        for k, v in sorted(vars(args).items())
+        if not k.startswith("_") and k not in ("out", "command", "experiment")
+    }
     tree = {k: v for k, v in config_to_dict(exp).items() if k != "args"}
     doc = {"command": command, **tree, "args": flags}
     return write_text_atomic(Path(out) / CONFIG_FILE, yaml.safe_dump(doc, sort_keys=False))

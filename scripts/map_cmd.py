@@ -31,14 +31,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--minutes", type=float, required=True, help="simulated walking time, minutes")
     parser.add_argument("--seed", type=int, default=1, help="seed of the exploration route")
     parser.add_argument("--speed", type=float, default=0.5, help="walking speed on the route, m/s")
-    parser.add_argument("--weights", default="sim",
-                        help="fusion weights: a preset (sim, real, slip) or five numbers (default sim = w_sim)")
+    parser.add_argument(
+        "--weights",
+        default="sim",
+        help="fusion weights: a preset (sim, real, slip) or five numbers (default sim = w_sim)",
+    )
     parser.add_argument("--fusion-lambda", type=float, default=None, help="lambda of q = mu - lambda sqrt(v)")
-    parser.add_argument("--max-range", type=float, default=None,
-                        help="map only patches within this distance of the camera, m (default: all)")
-    parser.add_argument("--nav2-mode", choices=("raw", "trinary"), default="raw",
-                        help="map_server mode of traversability.yaml: raw keeps every cost (default), "
-                             "trinary reads mid costs as unknown")
+    parser.add_argument(
+        "--max-range",
+        type=float,
+        default=None,
+        help="map only patches within this distance of the camera, m (default: all)",
+    )
+    parser.add_argument(
+        "--nav2-mode",
+        choices=("raw", "trinary"),
+        default="raw",
+        help="map_server mode of traversability.yaml: raw keeps every cost (default), "
+        "trinary reads mid costs as unknown",
+    )
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
@@ -56,14 +67,25 @@ def measure_delta_tau(global_map, ground_truth, weights=None, fusion_lambda=None
     fav = {i: bool(v) for i, v in enumerate(ground_truth.favorable_by_label)}
     res = delta_tau(tau, labels.astype(np.int64), fav, border_m=0.2, resolution_m=global_map.resolution_m)
     names = dict(enumerate(ground_truth.surface_names))
-    return {"delta_tau": res.delta_tau, "tau_favorable": res.tau_favorable,
-            "tau_unfavorable": res.tau_unfavorable,
-            "per_surface_tau": {names[k]: v for k, v in res.per_surface.items()},
-            "cells_per_surface": {names[k]: v for k, v in res.cells_per_surface.items()}}
+    return {
+        "delta_tau": res.delta_tau,
+        "tau_favorable": res.tau_favorable,
+        "tau_unfavorable": res.tau_unfavorable,
+        "per_surface_tau": {names[k]: v for k, v in res.per_surface.items()},
+        "cells_per_surface": {names[k]: v for k, v in res.cells_per_surface.items()},
+    }
 
 
-def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: float = 0.5,
-              progress: bool = True, max_range_m: float | None = None, map_config=None):
+def build_map(
+    scenario,
+    model_path: Path,
+    minutes: float,
+    seed: int,
+    speed: float = 0.5,
+    progress: bool = True,
+    max_range_m: float | None = None,
+    map_config=None,
+):
     """Walk with the pipeline live; returns (global_map, session ground truth, pipeline stats, rollout stats).
 
     ``map_config`` (a :class:`GridMapConfig`, e.g. the experiment tree's ``map``) sets the map's
@@ -79,9 +101,12 @@ def build_map(scenario, model_path: Path, minutes: float, seed: int, speed: floa
     model = TraversabilityModel.load(model_path)
     session = Go2Session(scenario)
     gt = session.ground_truth
-    pipeline = TraversabilityPipeline(make_backbone("texture"), model=model, robot_mass_kg=session.robot.total_mass,
-                                      config=PipelineConfig(map=map_config or GridMapConfig(),
-                                                            map_max_range_m=max_range_m))
+    pipeline = TraversabilityPipeline(
+        make_backbone("texture"),
+        model=model,
+        robot_mass_kg=session.robot.total_mass,
+        config=PipelineConfig(map=map_config or GridMapConfig(), map_max_range_m=max_range_m),
+    )
     global_map = GlobalTraversabilityMap((0.0, 0.0), scenario.size, pipeline.map.resolution_m, pipeline.map.config)
     pipeline.on_map_update.append(global_map.absorb)
     session.reset()
@@ -122,41 +147,70 @@ def run(args: argparse.Namespace) -> int:
     from traversability.mapping.map_export import export_nav2, export_pngs, load_nav2
 
     out = Path(args.out)
-    global_map, gt, pstats, rstats = build_map(scenario, model_path, args.minutes, args.seed, args.speed,
-                                               progress=not args.no_progress, max_range_m=args.max_range,
-                                               map_config=exp.map if exp is not None else None)
+    global_map, gt, pstats, rstats = build_map(
+        scenario,
+        model_path,
+        args.minutes,
+        args.seed,
+        args.speed,
+        progress=not args.no_progress,
+        max_range_m=args.max_range,
+        map_config=exp.map if exp is not None else None,
+    )
     m = measure_delta_tau(global_map, gt, weights, args.fusion_lambda)
     global_map.save_npz(out / "map.npz")
     export_pngs(global_map, out)
     _, nav2_yaml = export_nav2(global_map, out, "traversability", mode=args.nav2_mode)
     nav = load_nav2(nav2_yaml)
     mapped = np.isfinite(global_map.tau())
-    nav2 = {"mode": args.nav2_mode, "mapped_cells": int(mapped.sum()),
-            "read_as_cost": int((nav.occupancy[mapped] >= 0).sum())}
+    nav2 = {
+        "mode": args.nav2_mode,
+        "mapped_cells": int(mapped.sum()),
+        "read_as_cost": int((nav.occupancy[mapped] >= 0).sum()),
+    }
     # Delta tau under every preset too (weights act at query time: same layers, no re-mapping)
-    by_preset = {name: measure_delta_tau(global_map, gt, list(w), args.fusion_lambda)["delta_tau"]
-                 for name, w in WEIGHT_PRESETS.items()}
-    summary = {"delta_tau": m["delta_tau"], "per_surface_tau": m["per_surface_tau"],
-               "delta_tau_by_weights": by_preset,
-               "frames": pstats.frames, "ms_per_frame": round(pstats.as_dict()["ms_per_frame"], 2),
-               "tau_favorable": m["tau_favorable"], "tau_unfavorable": m["tau_unfavorable"],
-               "cells_per_surface": m["cells_per_surface"], "sim_s": round(rstats.sim_s, 2),
-               "wall_s": round(rstats.wall_s, 2), "falls": rstats.falls, "scenario": scenario.name,
-               "model": str(model_path), "weights": weights, "fusion_lambda": args.fusion_lambda,
-               "nav2": nav2}
+    by_preset = {
+        name: measure_delta_tau(global_map, gt, list(w), args.fusion_lambda)["delta_tau"]
+        for name, w in WEIGHT_PRESETS.items()
+    }
+    summary = {
+        "delta_tau": m["delta_tau"],
+        "per_surface_tau": m["per_surface_tau"],
+        "delta_tau_by_weights": by_preset,
+        "frames": pstats.frames,
+        "ms_per_frame": round(pstats.as_dict()["ms_per_frame"], 2),
+        "tau_favorable": m["tau_favorable"],
+        "tau_unfavorable": m["tau_unfavorable"],
+        "cells_per_surface": m["cells_per_surface"],
+        "sim_s": round(rstats.sim_s, 2),
+        "wall_s": round(rstats.wall_s, 2),
+        "falls": rstats.falls,
+        "scenario": scenario.name,
+        "model": str(model_path),
+        "weights": weights,
+        "fusion_lambda": args.fusion_lambda,
+        "nav2": nav2,
+    }
     write_json_atomic(out / "summary.json", summary)
-    rows = "\n".join(f"| {n} | {'favourable' if scenario.surfaces[n].favorable else 'unfavourable'} | "
-                     f"{scenario.surfaces[n].friction:g} | {v:.3f} | {m['cells_per_surface'][n]} |"
-                     for n, v in m["per_surface_tau"].items())
-    write_text_atomic(out / "report.md", (
-        f"# Traversability map on `{scenario.name}`\n\n"
-        f"Delta tau = E[tau | favourable] - E[tau | unfavourable] = **{m['delta_tau']:.4f}** "
-        f"(paper, sim: {PAPER_DELTA_TAU_SIM}); {pstats.frames} frames, "
-        f"{summary['ms_per_frame']:.1f} ms per frame (backbone + association + regressor + map).\n\n"
-        "| surface | class | friction | mean tau | cells |\n| --- | --- | --- | --- | --- |\n" + rows + "\n\n"
-        "Delta tau under each weight preset (same map layers, fusion at query time): "
-        + ", ".join(f"{k} {v:.4f}" for k, v in by_preset.items()) + ".\n\n"
-        f"Nav2 map `traversability.yaml` (mode {nav2['mode']}): map_server reads {nav2['read_as_cost']} of "
-        f"{nav2['mapped_cells']} mapped cells as costs, the rest as unknown.\n"))
+    rows = "\n".join(
+        f"| {n} | {'favourable' if scenario.surfaces[n].favorable else 'unfavourable'} | "
+        f"{scenario.surfaces[n].friction:g} | {v:.3f} | {m['cells_per_surface'][n]} |"
+        for n, v in m["per_surface_tau"].items()
+    )
+    write_text_atomic(
+        out / "report.md",
+        (
+            f"# Traversability map on `{scenario.name}`\n\n"
+            f"Delta tau = E[tau | favourable] - E[tau | unfavourable] = **{m['delta_tau']:.4f}** "
+            f"(paper, sim: {PAPER_DELTA_TAU_SIM}); {pstats.frames} frames, "
+            f"{summary['ms_per_frame']:.1f} ms per frame (backbone + association + regressor + map).\n\n"
+            "| surface | class | friction | mean tau | cells |\n| --- | --- | --- | --- | --- |\n" + rows + "\n\n"
+            "Delta tau under each weight preset (same map layers, fusion at query time): "
+            + ", ".join(f"{k} {v:.4f}" for k, v in by_preset.items())
+            + ".\n\n"
+            f"Nav2 map `traversability.yaml` (mode {nav2['mode']}): map_server reads {nav2['read_as_cost']} of "
+            f"{nav2['mapped_cells']} mapped cells as costs, the rest as unknown.\n"
+        ),
+    )
     print(f"Delta tau {m['delta_tau']:.4f} over {pstats.frames} frames; wrote {out}")
     return 0

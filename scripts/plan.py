@@ -30,30 +30,49 @@ PLANNER_NAMES = ("lattice", "bitstar", "rrtstar", "aorrtc")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     src = parser.add_argument_group("costmap source")
-    src.add_argument("--scenario", help=f"built-in scenario name or YAML path (--oracle: {DEFAULT_SCENARIO} when not given)")
+    src.add_argument(
+        "--scenario", help=f"built-in scenario name or YAML path (--oracle: {DEFAULT_SCENARIO} when not given)"
+    )
     src.add_argument("--oracle", action="store_true", help="costmap from the scenario's ground truth")
     src.add_argument("--costmap", help="npz file with tau, origin_xy, resolution_m (and optional lethal)")
     src.add_argument("--resolution", type=float, default=0.1, help="oracle costmap cell size (m)")
     src.add_argument("--unfavorable-tau", type=float, default=0.2, help="oracle tau of unfavourable ground")
     parser.add_argument("--start", help="x,y,yaw (default: the scenario's start)")
     parser.add_argument("--goal", help="x,y,yaw (default: the scenario's goal)")
-    parser.add_argument("--planner", choices=PLANNER_NAMES, default="lattice",
-                        help="SMAC-style lattice planner, or an OMPL sampling baseline")
+    parser.add_argument(
+        "--planner",
+        choices=PLANNER_NAMES,
+        default="lattice",
+        help="SMAC-style lattice planner, or an OMPL sampling baseline",
+    )
     prim = parser.add_argument_group("lattice primitives")
     prim.add_argument("--primitives", help="Nav2 lattice JSON file (default: generate for the map)")
-    prim.add_argument("--motion-model", choices=("diff", "omni", "ackermann"), default="diff",
-                      help="motion model of the generated primitives")
+    prim.add_argument(
+        "--motion-model",
+        choices=("diff", "omni", "ackermann"),
+        default="diff",
+        help="motion model of the generated primitives",
+    )
     prim.add_argument("--turning-radius", type=float, default=0.5, help="metres")
-    prim.add_argument("--headings", type=int, default=16, choices=(4, 8, 16),
-                      help="heading bins of the generated primitives")
+    prim.add_argument(
+        "--headings", type=int, default=16, choices=(4, 8, 16), help="heading bins of the generated primitives"
+    )
     from scripts.config import TRIAL_COSTMAP
 
     cost = parser.add_argument_group("costmap (the same defaults as `go2trav trials`)")
-    cost.add_argument("--cost-inflation", type=float, default=TRIAL_COSTMAP.cost_inflation_m,
-                      help="each cell takes the highest cost within this radius, m (a costmap: section of "
-                           "--config that sets cost_inflation_m wins)")
-    cost.add_argument("--lethal-tau", type=float, default=TRIAL_COSTMAP.lethal_tau,
-                      help="tau below this is lethal (a costmap: section of --config that sets lethal_tau wins)")
+    cost.add_argument(
+        "--cost-inflation",
+        type=float,
+        default=TRIAL_COSTMAP.cost_inflation_m,
+        help="each cell takes the highest cost within this radius, m (a costmap: section of "
+        "--config that sets cost_inflation_m wins)",
+    )
+    cost.add_argument(
+        "--lethal-tau",
+        type=float,
+        default=TRIAL_COSTMAP.lethal_tau,
+        help="tau below this is lethal (a costmap: section of --config that sets lethal_tau wins)",
+    )
     parser.add_argument("--time-limit", type=float, default=1.0, help="seconds for sampling planners")
     parser.add_argument("--config", help="YAML with optional sections costmap:, lattice:, sampling:")
     parser.add_argument("--out", required=True, help="output folder")
@@ -72,8 +91,9 @@ def oracle_costmap(scenario: Any, resolution_m: float, unfavorable_tau: float = 
     from planning.costmap import oracle_costmap as from_rasters
 
     gt = GroundTruth(scenario)
-    return from_rasters(gt.favorable_raster(resolution_m), gt.wall_raster(resolution_m), resolution_m,
-                        unfavorable_tau, config), gt
+    return from_rasters(
+        gt.favorable_raster(resolution_m), gt.wall_raster(resolution_m), resolution_m, unfavorable_tau, config
+    ), gt
 
 
 def make_planner(name: str, costmap: Any, sections: dict, args: argparse.Namespace):
@@ -92,14 +112,16 @@ def make_planner(name: str, costmap: Any, sections: dict, args: argparse.Namespa
     data.setdefault("planner", name)
     data.setdefault("time_limit_s", args.time_limit)
     data.setdefault("turning_radius_m", args.turning_radius)
-    data.setdefault("state_space", "se2" if args.motion_model == "omni" else
-                    ("reeds_shepp" if name == "aorrtc" else "dubins"))  # AORRTC needs a symmetric space
+    data.setdefault(
+        "state_space", "se2" if args.motion_model == "omni" else ("reeds_shepp" if name == "aorrtc" else "dubins")
+    )  # AORRTC needs a symmetric space
     return SamplingPlanner(costmap, SamplingConfig.from_dict(data))
 
 
 def plot_plan(costmap: Any, poses: Any, start: Any, goal: Any, title: str):
     """Figure of the costmap (cost grey, lethal black) with the path."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
@@ -145,11 +167,13 @@ def run(args: argparse.Namespace) -> int:
         if unknown:
             raise UserError(f"{args.config}: unknown section(s) {unknown}; use costmap, lattice, sampling")
     try:
-        cm_cfg = CostmapConfig.from_dict({"cost_inflation_m": args.cost_inflation, "lethal_tau": args.lethal_tau,
-                                          **(sections.get("costmap") or {})})
+        cm_cfg = CostmapConfig.from_dict(
+            {"cost_inflation_m": args.cost_inflation, "lethal_tau": args.lethal_tau, **(sections.get("costmap") or {})}
+        )
         scenario = gt = None
         if args.scenario:
             from envs.world.scenario import load_scenario
+
             scenario = load_scenario(args.scenario)
         if args.oracle:
             costmap, gt = oracle_costmap(scenario, args.resolution, args.unfavorable_tau, cm_cfg)
@@ -159,6 +183,7 @@ def run(args: argparse.Namespace) -> int:
             costmap = Costmap.load_npz(args.costmap, cm_cfg)
             if scenario is not None:
                 from envs.world.groundtruth import GroundTruth
+
                 gt = GroundTruth(scenario)
         if args.start:
             start = parse_pose(args.start, "start")
@@ -179,18 +204,35 @@ def run(args: argparse.Namespace) -> int:
     bad = None
     if gt is not None and result.found:
         from planning.evaluate import bad_fraction
+
         bad = bad_fraction(result.poses, gt.favorable_at)
     out = Path(args.out)
-    write_json_atomic(out / "path.json", {
-        "planner": args.planner, "status": result.status, "reason": result.reason,
-        "start": list(start), "goal": list(goal), "cost": result.cost if result.found else None,
-        "length_m": result.length_m, "poses": np.round(result.poses, 5)})
-    summary = {"status": result.status, "cost": result.cost if result.found else None,
-               "length_m": result.length_m, "plan_ms": round(result.plan_ms, 3),
-               "expansions": result.expansions, "bad_fraction": bad}
+    write_json_atomic(
+        out / "path.json",
+        {
+            "planner": args.planner,
+            "status": result.status,
+            "reason": result.reason,
+            "start": list(start),
+            "goal": list(goal),
+            "cost": result.cost if result.found else None,
+            "length_m": result.length_m,
+            "poses": np.round(result.poses, 5),
+        },
+    )
+    summary = {
+        "status": result.status,
+        "cost": result.cost if result.found else None,
+        "length_m": result.length_m,
+        "plan_ms": round(result.plan_ms, 3),
+        "expansions": result.expansions,
+        "bad_fraction": bad,
+    }
     write_json_atomic(out / "summary.json", summary)
     title = f"{args.planner}: {result.status}, L = {result.length_m:.2f} m, {result.plan_ms:.0f} ms"
     save_figure_atomic(plot_plan(costmap, result.poses, start, goal, title), out / "plan.png")
-    print(f"{args.planner}: {result.status} ({result.reason}); cost {summary['cost']}, "
-          f"length {result.length_m:.2f} m, {result.plan_ms:.1f} ms, bad_fraction {bad}; wrote {out}")
+    print(
+        f"{args.planner}: {result.status} ({result.reason}); cost {summary['cost']}, "
+        f"length {result.length_m:.2f} m, {result.plan_ms:.1f} ms, bad_fraction {bad}; wrote {out}"
+    )
     return 0 if result.found else 1

@@ -95,8 +95,14 @@ def occupancy_data(tau: np.ndarray) -> np.ndarray:
 class McapRecorder:
     """ROS 2 MCAP recording of one trial (topics in the module docstring)."""
 
-    def __init__(self, path: str | os.PathLike, pipeline, tau_now: Callable[[], np.ndarray],
-                 resolution_m: float, camera_config=None) -> None:
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        pipeline,
+        tau_now: Callable[[], np.ndarray],
+        resolution_m: float,
+        camera_config=None,
+    ) -> None:
         import io
 
         from mcap_ros2.writer import Writer
@@ -110,19 +116,27 @@ class McapRecorder:
         self.camera_config = camera_config
         self._buf = io.BytesIO()
         self._writer = Writer(self._buf)
-        self._schemas = {name: self._writer.register_msgdef(name, msgdef(name))
-                         for name in ("tf2_msgs/TFMessage", "nav_msgs/OccupancyGrid", "nav_msgs/Path",
-                                      "sensor_msgs/CompressedImage", "visualization_msgs/MarkerArray")}
+        self._schemas = {
+            name: self._writer.register_msgdef(name, msgdef(name))
+            for name in (
+                "tf2_msgs/TFMessage",
+                "nav_msgs/OccupancyGrid",
+                "nav_msgs/Path",
+                "sensor_msgs/CompressedImage",
+                "visualization_msgs/MarkerArray",
+            )
+        }
         self._tf, self._map, self._image = _Every(TF_HZ), _Every(MAP_HZ), _Every(IMAGE_HZ)
-        self._pending: list = []   # contact outcomes since the last tick (pipeline.on_outcome)
+        self._pending: list = []  # contact outcomes since the last tick (pipeline.on_outcome)
         self._marker_id = 0
         self._camera = None
         self.counts: dict[str, int] = {}
 
     def _write(self, topic: str, schema: str, t_s: float, msg: dict) -> None:
         ns = round(t_s * 1e9)
-        self._writer.write_message(topic, self._schemas[schema], msg, log_time=ns, publish_time=ns,
-                                   sequence=self.counts.get(topic, 0))
+        self._writer.write_message(
+            topic, self._schemas[schema], msg, log_time=ns, publish_time=ns, sequence=self.counts.get(topic, 0)
+        )
         self.counts[topic] = self.counts.get(topic, 0) + 1
 
     def start(self, session) -> None:
@@ -137,10 +151,23 @@ class McapRecorder:
         t = float(state.stamp_s)
         if self._tf.due(t):
             q = state.base_quat
-            self._write("/tf", "tf2_msgs/TFMessage", t, {"transforms": [{
-                "header": {"stamp": _stamp(t), "frame_id": "odom"}, "child_frame_id": "base",
-                "transform": {"translation": dict(zip("xyz", map(float, state.base_pos))),
-                              "rotation": dict(zip("xyzw", map(float, q)))}}]})
+            self._write(
+                "/tf",
+                "tf2_msgs/TFMessage",
+                t,
+                {
+                    "transforms": [
+                        {
+                            "header": {"stamp": _stamp(t), "frame_id": "odom"},
+                            "child_frame_id": "base",
+                            "transform": {
+                                "translation": dict(zip("xyz", map(float, state.base_pos))),
+                                "rotation": dict(zip("xyzw", map(float, q))),
+                            },
+                        }
+                    ]
+                },
+            )
         if self._map.due(t):
             self._write_map(t)
         if self._image.due(t):
@@ -152,11 +179,22 @@ class McapRecorder:
     def _write_map(self, t: float) -> None:
         tau = np.asarray(self.tau_now())
         nx, ny = tau.shape
-        self._write("/traversability", "nav_msgs/OccupancyGrid", t, {
-            "header": {"stamp": _stamp(t), "frame_id": "odom"},
-            "info": {"map_load_time": _stamp(t), "resolution": self.resolution_m, "width": nx, "height": ny,
-                     "origin": {"position": {"x": 0.0, "y": 0.0, "z": 0.0}, "orientation": _yaw_quat(0.0)}},
-            "data": occupancy_data(tau).tolist()})
+        self._write(
+            "/traversability",
+            "nav_msgs/OccupancyGrid",
+            t,
+            {
+                "header": {"stamp": _stamp(t), "frame_id": "odom"},
+                "info": {
+                    "map_load_time": _stamp(t),
+                    "resolution": self.resolution_m,
+                    "width": nx,
+                    "height": ny,
+                    "origin": {"position": {"x": 0.0, "y": 0.0, "z": 0.0}, "orientation": _yaw_quat(0.0)},
+                },
+                "data": occupancy_data(tau).tolist(),
+            },
+        )
 
     def _write_image(self, t: float, state) -> None:
         import cv2
@@ -164,30 +202,44 @@ class McapRecorder:
         frame = self._camera.capture(t, state.base_pos, state.base_quat)
         ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, 85])
         if ok:
-            self._write("/camera/image/compressed", "sensor_msgs/CompressedImage", t,
-                        {"header": {"stamp": _stamp(t), "frame_id": "camera"}, "format": "jpeg",
-                         "data": jpg.tobytes()})
+            self._write(
+                "/camera/image/compressed",
+                "sensor_msgs/CompressedImage",
+                t,
+                {"header": {"stamp": _stamp(t), "frame_id": "camera"}, "format": "jpeg", "data": jpg.tobytes()},
+            )
 
     def _write_touchdowns(self, t: float, outcomes) -> None:
         markers = []
         for oc in outcomes:
             x, y = (float(v) for v in oc.touchdown_pos_odom[:2])
             z = float(oc.touchdown_pos_odom[2]) if len(oc.touchdown_pos_odom) > 2 else 0.0
-            markers.append({"header": {"stamp": _stamp(float(oc.touchdown_s)), "frame_id": "odom"},
-                            "ns": "touchdowns", "id": self._marker_id, "type": MARKER_SPHERE,
-                            "action": MARKER_ADD,
-                            "pose": {"position": {"x": x, "y": y, "z": z}, "orientation": _yaw_quat(0.0)},
-                            "scale": {"x": 0.05, "y": 0.05, "z": 0.05},
-                            "color": slip_colour(float(oc.planar_slip_m)),
-                            "lifetime": {"sec": 0, "nanosec": 0}, "frame_locked": False})
+            markers.append(
+                {
+                    "header": {"stamp": _stamp(float(oc.touchdown_s)), "frame_id": "odom"},
+                    "ns": "touchdowns",
+                    "id": self._marker_id,
+                    "type": MARKER_SPHERE,
+                    "action": MARKER_ADD,
+                    "pose": {"position": {"x": x, "y": y, "z": z}, "orientation": _yaw_quat(0.0)},
+                    "scale": {"x": 0.05, "y": 0.05, "z": 0.05},
+                    "color": slip_colour(float(oc.planar_slip_m)),
+                    "lifetime": {"sec": 0, "nanosec": 0},
+                    "frame_locked": False,
+                }
+            )
             self._marker_id += 1
         self._write("/touchdowns", "visualization_msgs/MarkerArray", t, {"markers": markers})
 
     def on_plan(self, t_s: float, path: np.ndarray) -> None:
         header = {"stamp": _stamp(t_s), "frame_id": "odom"}
-        poses = [{"header": header, "pose": {"position": {"x": float(x), "y": float(y), "z": 0.0},
-                                             "orientation": _yaw_quat(float(yaw))}}
-                 for x, y, yaw in np.asarray(path)[:, :3]]
+        poses = [
+            {
+                "header": header,
+                "pose": {"position": {"x": float(x), "y": float(y), "z": 0.0}, "orientation": _yaw_quat(float(yaw))},
+            }
+            for x, y, yaw in np.asarray(path)[:, :3]
+        ]
         self._write("/plan", "nav_msgs/Path", t_s, {"header": header, "poses": poses})
 
     def close(self) -> dict[str, str]:
@@ -203,8 +255,14 @@ class McapRecorder:
 class VideoRecorder:
     """Chase-view mp4 of one trial with the tau map inset (module docstring)."""
 
-    def __init__(self, path: str | os.PathLike, tau_now: Callable[[], np.ndarray], resolution_m: float,
-                 size: tuple[int, int] = VIDEO_SIZE, fps: float = VIDEO_FPS) -> None:
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        tau_now: Callable[[], np.ndarray],
+        resolution_m: float,
+        size: tuple[int, int] = VIDEO_SIZE,
+        fps: float = VIDEO_FPS,
+    ) -> None:
         import imageio.v2 as imageio
 
         from envs.gym.go2_env import chase_camera
@@ -212,8 +270,14 @@ class VideoRecorder:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._tmp = self.path.with_name(f".{self.path.stem}.tmp.mp4")
-        self._out = imageio.get_writer(str(self._tmp), fps=fps, codec="libx264", pixelformat="yuv420p",
-                                       macro_block_size=16, ffmpeg_log_level="error")
+        self._out = imageio.get_writer(
+            str(self._tmp),
+            fps=fps,
+            codec="libx264",
+            pixelformat="yuv420p",
+            macro_block_size=16,
+            ffmpeg_log_level="error",
+        )
         self.tau_now = tau_now
         self.resolution_m = float(resolution_m)
         self.camera = chase_camera(*size)
@@ -234,7 +298,7 @@ class VideoRecorder:
         lut = matplotlib.colormaps["RdYlGn"](np.linspace(0, 1, 256))[:, :3]
         idx = np.rint(np.clip(np.nan_to_num(tau), 0, 1) * 255).astype(np.int64)
         rgb = np.where(np.isfinite(tau)[..., None], lut[idx], 0.6)
-        return (255 * rgb).astype(np.uint8).transpose(1, 0, 2)[::-1]      # rows: y from the top
+        return (255 * rgb).astype(np.uint8).transpose(1, 0, 2)[::-1]  # rows: y from the top
 
     def on_tick(self, state) -> None:
         import cv2
@@ -258,7 +322,7 @@ class VideoRecorder:
             px = int(state.base_pos[0] / (nx * self.resolution_m) * iw)
             py = int((1.0 - state.base_pos[1] / (ny * self.resolution_m)) * ih)
             cv2.circle(inset, (px, py), 2, (0, 0, 0), -1)
-            img[2:2 + min(ih, h - 2), w - iw - 2:w - 2] = inset[:h - 2]
+            img[2 : 2 + min(ih, h - 2), w - iw - 2 : w - 2] = inset[: h - 2]
         self._out.append_data(img)
         self.frames += 1
 
@@ -296,8 +360,14 @@ class Observers:
         return files
 
 
-def trial_observer(record_dir: str | None, record: tuple[str, ...], name: str, pipeline,
-                   tau_now: Callable[[], np.ndarray], resolution_m: float) -> Observers | None:
+def trial_observer(
+    record_dir: str | None,
+    record: tuple[str, ...],
+    name: str,
+    pipeline,
+    tau_now: Callable[[], np.ndarray],
+    resolution_m: float,
+) -> Observers | None:
     """The observers a trial asked for (``record`` holds ``"mcap"`` and/or ``"video"``), or None."""
     if not record_dir or not record:
         return None

@@ -79,8 +79,15 @@ def _step(name: str, argv: list[str], log: list[dict]) -> bool:
         error = None
     except Exception as exc:  # a failed step is reported; later steps that need it are skipped
         rc, error = 1, f"{type(exc).__name__}: {exc}"
-    log.append({"step": name, "argv": argv, "rc": rc, "wall_s": round(time.perf_counter() - t0, 1),
-                **({"error": error} if error else {})})
+    log.append(
+        {
+            "step": name,
+            "argv": argv,
+            "rc": rc,
+            "wall_s": round(time.perf_counter() - t0, 1),
+            **({"error": error} if error else {}),
+        }
+    )
     return rc == 0
 
 
@@ -93,8 +100,8 @@ def _section(title: str, path: Path, figures: list[str], base: Path) -> str:
     sub = path.parent.relative_to(base).as_posix()
     lines = path.read_text().strip().splitlines()
     if lines and lines[0].startswith("# "):
-        lines = lines[1:]                                  # the section heading replaces the title
-    body = "\n".join("#" + ln if ln.startswith("#") else ln for ln in lines)   # demote sub-headings
+        lines = lines[1:]  # the section heading replaces the title
+    body = "\n".join("#" + ln if ln.startswith("#") else ln for ln in lines)  # demote sub-headings
     body = re.sub(r"!\[([^\]]*)\]\((?![a-z]+:|/)([^)]+)\)", lambda m: f"![{m.group(1)}]({sub}/{m.group(2)})", body)
     figs = [f"![{f}]({sub}/{f})" for f in figures if (path.parent / f).is_file() and f"{sub}/{f}" not in body]
     return f"## {title}\n\n{body.strip()}" + ("\n\n" + "\n".join(figs) if figs else "") + "\n"
@@ -104,33 +111,97 @@ def run(args: argparse.Namespace) -> int:
     from scripts.io import write_json_atomic, write_text_atomic
 
     q = 0 if args.quick else 1
-    out = Path(args.out)   # a rerun starts clean: `--overwrite` moved an earlier run aside (scripts.argcheck)
+    out = Path(args.out)  # a rerun starts clean: `--overwrite` moved an earlier run aside (scripts.argcheck)
     out.mkdir(parents=True, exist_ok=True)
     log: list[dict] = []
     t0 = time.perf_counter()
     d = {k: out / k for k in ("collect", "train", "map", "stream", "stream_gentle", "trials", "trials_wsim")}
-    ok_collect = _step("collect", ["collect", "--scenario", "paper_sim", "--minutes", str(PLAN["collect_minutes"][q]),
-                                   "--views", str(PLAN["views"][q]), "--seed", str(args.seed), "--out", str(d["collect"]),
-                                   "--no-progress"], log)
-    ok_train = ok_collect and _step("train", ["train", "--data", str(d["collect"]), "--out", str(d["train"]),
-                                              "--seed", str(args.seed), "--no-progress"]
-                                    + (["--max-epochs", "60"] if args.quick else []), log)
+    ok_collect = _step(
+        "collect",
+        [
+            "collect",
+            "--scenario",
+            "paper_sim",
+            "--minutes",
+            str(PLAN["collect_minutes"][q]),
+            "--views",
+            str(PLAN["views"][q]),
+            "--seed",
+            str(args.seed),
+            "--out",
+            str(d["collect"]),
+            "--no-progress",
+        ],
+        log,
+    )
+    ok_train = ok_collect and _step(
+        "train",
+        ["train", "--data", str(d["collect"]), "--out", str(d["train"]), "--seed", str(args.seed), "--no-progress"]
+        + (["--max-epochs", "60"] if args.quick else []),
+        log,
+    )
     model = d["train"] / "model.pt"
     if ok_train:
-        _step("map", ["map", "--scenario", "paper_sim", "--model", str(model), "--minutes",
-                      str(PLAN["map_minutes"][q]), "--seed", str(args.seed + 1), "--out", str(d["map"]),
-                      "--no-progress"], log)
-    for world in ("stream", "stream_gentle"):   # the harsh stream and the paper-like one
-        _step(world, ["stream", "--scenario", world, "--seeds", PLAN["stream_seeds"][q], "--stream-orders",
-                      PLAN["stream_orders"][q], "--out", str(d[world]), "--no-progress"] + (["--quick"] if args.quick else []), log)
+        _step(
+            "map",
+            [
+                "map",
+                "--scenario",
+                "paper_sim",
+                "--model",
+                str(model),
+                "--minutes",
+                str(PLAN["map_minutes"][q]),
+                "--seed",
+                str(args.seed + 1),
+                "--out",
+                str(d["map"]),
+                "--no-progress",
+            ],
+            log,
+        )
+    for world in ("stream", "stream_gentle"):  # the harsh stream and the paper-like one
+        _step(
+            world,
+            [
+                "stream",
+                "--scenario",
+                world,
+                "--seeds",
+                PLAN["stream_seeds"][q],
+                "--stream-orders",
+                PLAN["stream_orders"][q],
+                "--out",
+                str(d[world]),
+                "--no-progress",
+            ]
+            + (["--quick"] if args.quick else []),
+            log,
+        )
     if ok_train:
-        trials = ["trials", "--scenario", PLAN["trial_scenario"][q], "--model", str(model), "--trials",
-                  str(PLAN["trials"][q]), "--seed", str(args.seed), "--workers", str(args.workers), "--no-progress"]
+        trials = [
+            "trials",
+            "--scenario",
+            PLAN["trial_scenario"][q],
+            "--model",
+            str(model),
+            "--trials",
+            str(PLAN["trials"][q]),
+            "--seed",
+            str(args.seed),
+            "--workers",
+            str(args.workers),
+            "--no-progress",
+        ]
         _step("trials", trials + ["--methods", "offline,clp,naive,oracle", "--out", str(d["trials"])], log)
-        _step("trials_wsim", trials + ["--methods", "offline,clp", "--weights", "sim", "--out", str(d["trials_wsim"])],
-              log)
+        _step(
+            "trials_wsim",
+            trials + ["--methods", "offline,clp", "--weights", "sim", "--out", str(d["trials_wsim"])],
+            log,
+        )
     wall = time.perf_counter() - t0
     write_json_atomic(out / "reproduce.json", {"quick": args.quick, "wall_s": round(wall, 1), "steps": log})
+
     def status(step: dict) -> str:
         return "ok" if step["rc"] == 0 else f"FAILED ({step.get('error') or 'exit status ' + str(step['rc'])})"
 
@@ -141,21 +212,35 @@ def run(args: argparse.Namespace) -> int:
         f"Total wall time {wall / 60:.1f} min on this machine. Each section is the report of the "
         "subcommand that produced it; the paper's numbers stand beside ours.",
         "",
-        "| step | status | wall (s) |", "| --- | --- | --- |", steps, "",
-        "## Data collection\n\n```json\n" + ((d["collect"] / "summary.json").read_text().strip()
-                                             if (d["collect"] / "summary.json").is_file() else "{}") + "\n```\n",
+        "| step | status | wall (s) |",
+        "| --- | --- | --- |",
+        steps,
+        "",
+        "## Data collection\n\n```json\n"
+        + ((d["collect"] / "summary.json").read_text().strip() if (d["collect"] / "summary.json").is_file() else "{}")
+        + "\n```\n",
         _section("Offline prediction (Table I)", d["train"] / "report.md", ["reliability.png", "scatter.png"], out),
         _section("Traversability map (Delta tau)", d["map"] / "report.md", ["tau.png", "mean_planar_slip_m.png"], out),
-        _section("Continual learning (Table II, Fig. 2), harsh stream", d["stream"] / "report.md",
-                 ["fig2_anchor_nll.png"], out),
-        _section("Continual learning (Table II, Fig. 2), gentle stream", d["stream_gentle"] / "report.md",
-                 ["fig2_anchor_nll.png"], out),
+        _section(
+            "Continual learning (Table II, Fig. 2), harsh stream",
+            d["stream"] / "report.md",
+            ["fig2_anchor_nll.png"],
+            out,
+        ),
+        _section(
+            "Continual learning (Table II, Fig. 2), gentle stream",
+            d["stream_gentle"] / "report.md",
+            ["fig2_anchor_nll.png"],
+            out,
+        ),
         _section("Navigation trials", d["trials"] / "report.md", ["paths.png", "tau_offline.png", "tau_clp.png"], out),
         _section("Navigation trials with the paper's w_sim", d["trials_wsim"] / "report.md", ["paths.png"], out),
         DIFFERENCES,
     ]
     write_text_atomic(out / "report.md", "\n".join(parts))
     failed = [s["step"] for s in log if s["rc"] != 0]
-    print(f"[reproduce] done in {wall / 60:.1f} min{'; failed: ' + ', '.join(failed) if failed else ''}; "
-          f"wrote {out / 'report.md'}")
+    print(
+        f"[reproduce] done in {wall / 60:.1f} min{'; failed: ' + ', '.join(failed) if failed else ''}; "
+        f"wrote {out / 'report.md'}"
+    )
     return 1 if failed else 0

@@ -28,15 +28,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="run folder to write")
     parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="built-in scenario name or YAML path")
     parser.add_argument("--model", default=None, help="traversability model checkpoint (Go2TerrainMap-v0)")
-    parser.add_argument("--n-steps", type=int, default=None,
-                        help="PPO rollout length (default: min(2048, steps))")
+    parser.add_argument("--n-steps", type=int, default=None, help="PPO rollout length (default: min(2048, steps))")
     parser.add_argument("--batch-size", type=int, default=64, help="PPO minibatch size")
     parser.add_argument("--epochs", type=int, default=10, help="PPO epochs per update")
     parser.add_argument("--seed", type=int, default=0, help="seed of the env and the policy")
-    parser.add_argument("--start-noise", type=float, default=0.0,
-                        help="half width (m) of the random start around the scenario's start")
-    parser.add_argument("--max-episode-s", type=float, default=None,
-                        help="episode time limit in sim seconds (default 180 s)")
+    parser.add_argument(
+        "--start-noise", type=float, default=0.0, help="half width (m) of the random start around the scenario's start"
+    )
+    parser.add_argument(
+        "--max-episode-s", type=float, default=None, help="episode time limit in sim seconds (default 180 s)"
+    )
 
 
 def _check(args: argparse.Namespace) -> None:
@@ -57,6 +58,7 @@ def _check(args: argparse.Namespace) -> None:
 
 def _plot(episodes: list[dict], path: Path, title: str) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -109,17 +111,31 @@ def run(args: argparse.Namespace) -> int:
             for info in self.locals.get("infos", []):
                 ep = info.get("episode")
                 if ep is not None:
-                    episodes.append({"end_step": int(self.num_timesteps), "return": float(ep["r"]),
-                                     "length": int(ep["l"]), "is_success": bool(info.get("is_success", False)),
-                                     "fallen": bool(info.get("fallen", False)),
-                                     "e_bad_pct": float(info.get("e_bad_pct", 0.0)),
-                                     "path_length_m": float(info.get("path_length_m", 0.0))})
+                    episodes.append(
+                        {
+                            "end_step": int(self.num_timesteps),
+                            "return": float(ep["r"]),
+                            "length": int(ep["l"]),
+                            "is_success": bool(info.get("is_success", False)),
+                            "fallen": bool(info.get("fallen", False)),
+                            "e_bad_pct": float(info.get("e_bad_pct", 0.0)),
+                            "path_length_m": float(info.get("path_length_m", 0.0)),
+                        }
+                    )
             return True
 
     n_steps = args.n_steps or min(2048, args.steps)
     batch = min(args.batch_size, n_steps)
-    model = PPO("MultiInputPolicy", env, n_steps=n_steps, batch_size=batch, n_epochs=args.epochs,
-                seed=args.seed, device="cpu", verbose=0)
+    model = PPO(
+        "MultiInputPolicy",
+        env,
+        n_steps=n_steps,
+        batch_size=batch,
+        n_epochs=args.epochs,
+        seed=args.seed,
+        device="cpu",
+        verbose=0,
+    )
     t0 = time.perf_counter()
     model.learn(total_timesteps=args.steps, callback=_Episodes(), progress_bar=False)
     wall = time.perf_counter() - t0
@@ -127,14 +143,23 @@ def run(args: argparse.Namespace) -> int:
     env.close()
     write_json_atomic(out / "episodes.json", episodes)
     _plot(episodes, out / "learning_curve.png", f"PPO on {args.env} ({args.scenario})")
-    summary = {"env": args.env, "scenario": args.scenario, "steps": int(model.num_timesteps),
-               "requested_steps": args.steps, "n_steps": n_steps, "batch_size": batch, "epochs": args.epochs,
-               "seed": args.seed, "episodes": len(episodes),
-               "successes": sum(e["is_success"] for e in episodes),
-               "falls": sum(e["fallen"] for e in episodes),
-               "mean_return": (sum(e["return"] for e in episodes) / len(episodes)) if episodes else None,
-               "wall_s": round(wall, 2), "env_steps_per_s": round(model.num_timesteps / wall, 2),
-               "files": ["policy.zip", "learning_curve.png", "episodes.json", "summary.json"]}
+    summary = {
+        "env": args.env,
+        "scenario": args.scenario,
+        "steps": int(model.num_timesteps),
+        "requested_steps": args.steps,
+        "n_steps": n_steps,
+        "batch_size": batch,
+        "epochs": args.epochs,
+        "seed": args.seed,
+        "episodes": len(episodes),
+        "successes": sum(e["is_success"] for e in episodes),
+        "falls": sum(e["fallen"] for e in episodes),
+        "mean_return": (sum(e["return"] for e in episodes) / len(episodes)) if episodes else None,
+        "wall_s": round(wall, 2),
+        "env_steps_per_s": round(model.num_timesteps / wall, 2),
+        "files": ["policy.zip", "learning_curve.png", "episodes.json", "summary.json"],
+    }
     write_json_atomic(out / "summary.json", summary)
     print(f"trained {summary['steps']} steps in {wall:.1f} s, {len(episodes)} episodes; wrote {out}")
     return 0

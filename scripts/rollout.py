@@ -36,7 +36,7 @@ class RolloutStats:
     falls: int = 0
     frames: int = 0
     stopped_early: bool = False
-    touchdowns: list = field(default_factory=list)   # (x, y) of every contact outcome
+    touchdowns: list = field(default_factory=list)  # (x, y) of every contact outcome
     exposure: Exposure = field(default_factory=Exposure)
 
     @property
@@ -98,7 +98,7 @@ class ContinualCallback(BaseCallback):
     def on_samples(self, samples: list[CausalSample]) -> None:
         for smp in samples:
             self.learner.observe(smp.descriptor, smp.y, smp.c, self.session_id, smp.touchdown_s)
-        self.pipeline.set_model(self.learner.deployed)   # a promoted candidate serves the next frames
+        self.pipeline.set_model(self.learner.deployed)  # a promoted candidate serves the next frames
 
 
 class _SamplesCallback(BaseCallback):
@@ -109,12 +109,19 @@ class _SamplesCallback(BaseCallback):
         self.fn(samples)
 
 
-def drive(session: Go2Session, pipeline: TraversabilityPipeline,
-          command: Callable[[float, float, float, float], tuple[float, float, float]],
-          duration_s: float, on_samples: Callable[[list[CausalSample]], None] | None = None,
-          stop: Callable[[Go2Session], bool] | None = None, command_hz: float = 10.0,
-          progress=None, recover_falls: bool = True, callbacks: Sequence[BaseCallback] = (),
-          favorable_at: Callable[[float, float], bool] | None = None) -> RolloutStats:
+def drive(
+    session: Go2Session,
+    pipeline: TraversabilityPipeline,
+    command: Callable[[float, float, float, float], tuple[float, float, float]],
+    duration_s: float,
+    on_samples: Callable[[list[CausalSample]], None] | None = None,
+    stop: Callable[[Go2Session], bool] | None = None,
+    command_hz: float = 10.0,
+    progress=None,
+    recover_falls: bool = True,
+    callbacks: Sequence[BaseCallback] = (),
+    favorable_at: Callable[[float, float], bool] | None = None,
+) -> RolloutStats:
     """Run the loop for ``duration_s`` of sim time (or until ``stop(session)`` is true).
 
     ``command(t, x, y, yaw)`` returns the base-frame velocity command; ``stop`` is asked
@@ -141,8 +148,20 @@ def drive(session: Go2Session, pipeline: TraversabilityPipeline,
     for cb in callbacks:
         cb.on_rollout_start(session, pipeline)
     try:
-        _loop(session, pipeline, command, duration_s, stop, command_hz, progress, recover_falls, callbacks,
-              favorable_at, stats, st)
+        _loop(
+            session,
+            pipeline,
+            command,
+            duration_s,
+            stop,
+            command_hz,
+            progress,
+            recover_falls,
+            callbacks,
+            favorable_at,
+            stats,
+            st,
+        )
     finally:
         pipeline.on_outcome.remove(on_outcome)
     stats.sim_s = session.time_s - st.t0
@@ -152,8 +171,20 @@ def drive(session: Go2Session, pipeline: TraversabilityPipeline,
     return stats
 
 
-def _loop(session, pipeline, command, duration_s, stop, command_hz, progress, recover_falls, callbacks,
-          favorable_at, stats: RolloutStats, st: RolloutState) -> None:
+def _loop(
+    session,
+    pipeline,
+    command,
+    duration_s,
+    stop,
+    command_hz,
+    progress,
+    recover_falls,
+    callbacks,
+    favorable_at,
+    stats: RolloutStats,
+    st: RolloutState,
+) -> None:
     exposure = stats.exposure
     while session.time_s - st.t0 < duration_s:
         t = session.time_s
@@ -192,19 +223,33 @@ def _loop(session, pipeline, command, duration_s, stop, command_hz, progress, re
             return
 
 
-def explore(session: Go2Session, pipeline: TraversabilityPipeline, seed: int, minutes: float,
-            speed_mps: float = 0.5, surfaces: tuple[str, ...] | None = None,
-            on_samples: Callable[[list[CausalSample]], None] | None = None,
-            desc: str = "explore", progress: bool = True) -> tuple[RolloutStats, int]:
+def explore(
+    session: Go2Session,
+    pipeline: TraversabilityPipeline,
+    seed: int,
+    minutes: float,
+    speed_mps: float = 0.5,
+    surfaces: tuple[str, ...] | None = None,
+    on_samples: Callable[[list[CausalSample]], None] | None = None,
+    desc: str = "explore",
+    progress: bool = True,
+) -> tuple[RolloutStats, int]:
     """Walk a seeded exploration route (every surface, or only ``surfaces``) for ``minutes``
     of sim time with a tqdm bar; returns the rollout stats and the waypoints reached."""
-    route = ExplorationRoute(session.ground_truth, seed, replace(ExplorationConfig(), max_speed_mps=speed_mps),
-                             surfaces=surfaces)
+    route = ExplorationRoute(
+        session.ground_truth, seed, replace(ExplorationConfig(), max_speed_mps=speed_mps), surfaces=surfaces
+    )
     follower = WaypointFollower(route)
     bar = tqdm(total=round(60 * minutes), unit="sim s", desc=desc, disable=None if progress else True)
     try:
-        stats = drive(session, pipeline, lambda t, x, y, yaw: follower.command(x, y, yaw), 60.0 * minutes,
-                      on_samples=on_samples, progress=bar)
+        stats = drive(
+            session,
+            pipeline,
+            lambda t, x, y, yaw: follower.command(x, y, yaw),
+            60.0 * minutes,
+            on_samples=on_samples,
+            progress=bar,
+        )
     finally:
         bar.close()
     return stats, follower.reached

@@ -21,11 +21,14 @@ _DEFS = {
     "geometry_msgs/Pose": "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation",
     "geometry_msgs/PoseStamped": "std_msgs/Header header\ngeometry_msgs/Pose pose",
     "geometry_msgs/Transform": "geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation",
-    "geometry_msgs/TransformStamped": ("std_msgs/Header header\nstring child_frame_id\n"
-                                       "geometry_msgs/Transform transform"),
+    "geometry_msgs/TransformStamped": (
+        "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform"
+    ),
     "tf2_msgs/TFMessage": "geometry_msgs/TransformStamped[] transforms",
-    "nav_msgs/MapMetaData": ("builtin_interfaces/Time map_load_time\nfloat32 resolution\nuint32 width\n"
-                             "uint32 height\ngeometry_msgs/Pose origin"),
+    "nav_msgs/MapMetaData": (
+        "builtin_interfaces/Time map_load_time\nfloat32 resolution\nuint32 width\n"
+        "uint32 height\ngeometry_msgs/Pose origin"
+    ),
     "nav_msgs/OccupancyGrid": "std_msgs/Header header\nnav_msgs/MapMetaData info\nint8[] data",
     "nav_msgs/Path": "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses",
     "sensor_msgs/CompressedImage": "std_msgs/Header header\nstring format\nuint8[] data",
@@ -37,7 +40,8 @@ _DEFS = {
         "builtin_interfaces/Duration lifetime\nbool frame_locked\ngeometry_msgs/Point[] points\n"
         "std_msgs/ColorRGBA[] colors\nstring texture_resource\nsensor_msgs/CompressedImage texture\n"
         "visualization_msgs/UVCoordinate[] uv_coordinates\nstring text\nstring mesh_resource\n"
-        "visualization_msgs/MeshFile mesh_file\nbool mesh_use_embedded_materials"),
+        "visualization_msgs/MeshFile mesh_file\nbool mesh_use_embedded_materials"
+    ),
     "visualization_msgs/MarkerArray": "visualization_msgs/Marker[] markers",
 }
 

@@ -38,12 +38,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", default="stream", help="scenario the stream was recorded in (for the report)")
     parser.add_argument("--seeds", default="42-46", help="optimisation seeds: '42-46' or '42,43' (default 42-46)")
     parser.add_argument("--out", required=True, type=Path, help="run folder for the results")
-    parser.add_argument("--data", type=Path, default=None,
-                        help="recorded shards: DATA/{initial,anchor,stream,test}/shard_*.npz")
+    parser.add_argument(
+        "--data", type=Path, default=None, help="recorded shards: DATA/{initial,anchor,stream,test}/shard_*.npz"
+    )
     parser.add_argument("--synthetic", action="store_true", help="write and use a synthetic stream in OUT/data")
-    parser.add_argument("--recording", type=Path, default=None,
-                        help="one mixed recording (e.g. a `collect` run's shards) split by surface into the "
-                             "layout above (time blocks; see scripts.experiments.stream_study.split_recording)")
+    parser.add_argument(
+        "--recording",
+        type=Path,
+        default=None,
+        help="one mixed recording (e.g. a `collect` run's shards) split by surface into the "
+        "layout above (time blocks; see scripts.experiments.stream_study.split_recording)",
+    )
     parser.add_argument("--initial-surface", default="floor", help="surface of the initial model (--recording)")
     parser.add_argument("--order", default=None, help="comma list: stream order of the new surfaces (--recording)")
     parser.add_argument("--quick", action="store_true", help="short recording (smoke runs); the full initial fit")
@@ -51,11 +56,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--stream-orders", type=int, default=1, help="repeat over this many surface orders (>= 1)")
     parser.add_argument("--lr", type=float, default=None, help="candidate lr instead of the calibrated one")
     parser.add_argument("--methods", default="clp,replay,naive", help="comma list of clp, replay, naive")
-    parser.add_argument("--indicators", default="all",
-                        help="indicators in the standardised MAE: 'all', 'sim' (slip, traction) or a comma list")
+    parser.add_argument(
+        "--indicators",
+        default="all",
+        help="indicators in the standardised MAE: 'all', 'sim' (slip, traction) or a comma list",
+    )
     parser.add_argument("--config", type=Path, default=None, help="YAML of StreamStudyConfig overrides")
-    parser.add_argument("--anchor-fraction", type=float, default=0.2,
-                        help="share of DATA/initial held out as anchor when DATA/anchor is absent (default 0.2)")
+    parser.add_argument(
+        "--anchor-fraction",
+        type=float,
+        default=0.2,
+        help="share of DATA/initial held out as anchor when DATA/anchor is absent (default 0.2)",
+    )
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -113,8 +125,9 @@ def _write_synthetic(out: Path, seed: int = 0) -> Path:
         with ShardWriter(folder) as w:
             for s in parts:
                 for i in range(len(s)):
-                    w.append(s.X[i], s.Y[i], s.C[i], s.session_id[i], s.stamp_s[i], s.foot[i], s.x[i], s.y[i],
-                             s.surface[i])
+                    w.append(
+                        s.X[i], s.Y[i], s.C[i], s.session_id[i], s.stamp_s[i], s.foot[i], s.x[i], s.y[i], s.surface[i]
+                    )
     return root
 
 
@@ -129,7 +142,7 @@ def _record(args, out: Path) -> Path:
         order = stream_order(scenario, args.initial_surface, order)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    minutes = (1.0, 1.0, 0.5, 1.0) if args.quick else (4.0, 3.0, 1.5, 3.0)   # initial, phase, test, anchor
+    minutes = (1.0, 1.0, 0.5, 1.0) if args.quick else (4.0, 3.0, 1.5, 3.0)  # initial, phase, test, anchor
     data = out / "data"
     key = recording_key(scenario, args.initial_surface, order, minutes, seed=0)
     if (data / "recording.json").is_file():
@@ -144,8 +157,10 @@ def _record(args, out: Path) -> Path:
         if stale.exists():
             shutil.rmtree(stale)
         data.rename(stale)
-        print(f"[stream] the recording in {data} was made with other code, scenario or settings "
-              f"(key {old_key}, now {key}): moved to {stale}, recording anew")
+        print(
+            f"[stream] the recording in {data} was made with other code, scenario or settings "
+            f"(key {old_key}, now {key}): moved to {stale}, recording anew"
+        )
     counts = record_stream(scenario, data, args.initial_surface, order, *minutes, seed=0)
     print(f"[stream] recorded {counts} into {data}")
     return data
@@ -163,19 +178,21 @@ def _study_config(args, seeds):
             base = yaml.safe_load(args.config.read_text()) or {}
         except (OSError, yaml.YAMLError) as exc:
             raise UserError(f"--config {args.config}: {exc}") from None
-    ind = {"all": INDICATORS, "sim": INFORMATIVE_SIM}.get(args.indicators,
-                                                          tuple(s.strip() for s in args.indicators.split(",")))
-    base.update(methods=tuple(m.strip() for m in args.methods.split(",") if m.strip()), seeds=tuple(seeds),
-                eval_indicators=ind)
+    ind = {"all": INDICATORS, "sim": INFORMATIVE_SIM}.get(
+        args.indicators, tuple(s.strip() for s in args.indicators.split(","))
+    )
+    base.update(
+        methods=tuple(m.strip() for m in args.methods.split(",") if m.strip()), seeds=tuple(seeds), eval_indicators=ind
+    )
     try:
         cfg = StreamStudyConfig.from_dict(base)
     except (TypeError, ValueError) as exc:
         raise UserError(str(exc)) from None
-    exp = getattr(args, "experiment", None)   # the experiment tree (--config with its `continual:` section)
+    exp = getattr(args, "experiment", None)  # the experiment tree (--config with its `continual:` section)
     if exp is not None and "continual" not in base:
         from dataclasses import replace
 
-        cfg = replace(cfg, continual=exp.continual)   # one ContinualConfig source, as in `trials`
+        cfg = replace(cfg, continual=exp.continual)  # one ContinualConfig source, as in `trials`
     return cfg
 
 
@@ -247,22 +264,31 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     model = train_initial_model(initial, cfg, progress=not args.no_progress)
     fit_idx, sel_idx = initial_split(initial, cfg)
-    try:   # the floor fit / model-selection split only: never the anchor, the tests or the stream
-        continual, calibration = calibrated_config(model, initial[fit_idx], initial[sel_idx], cfg.continual,
-                                                   lr=args.lr)
+    try:  # the floor fit / model-selection split only: never the anchor, the tests or the stream
+        continual, calibration = calibrated_config(model, initial[fit_idx], initial[sel_idx], cfg.continual, lr=args.lr)
     except CalibrationError as exc:
         raise UserError(str(exc)) from None
     cfg = replace(cfg, continual=continual)
-    print(f"[stream] candidate lr {continual.lr:g} ({'--lr' if args.lr is not None else 'calibrated'}; "
-          f"median null change per lr {calibration.per_lr_median_change})", flush=True)
+    print(
+        f"[stream] candidate lr {continual.lr:g} ({'--lr' if args.lr is not None else 'calibrated'}; "
+        f"median null change per lr {calibration.per_lr_median_change})",
+        flush=True,
+    )
     out.mkdir(parents=True, exist_ok=True)
     results, figures = [], []
     for k, order in enumerate(orders):
         s = reorder_stream(stream, order)
         try:
-            res = run_stream_study(initial, anchor, s, tests, cfg, initial_model=model,
-                                   event_dir=out / "events" / f"order{k}",
-                                   progress=lambda msg, k=k: print(f"[stream] order {k}: {msg}", flush=True))
+            res = run_stream_study(
+                initial,
+                anchor,
+                s,
+                tests,
+                cfg,
+                initial_model=model,
+                event_dir=out / "events" / f"order{k}",
+                progress=lambda msg, k=k: print(f"[stream] order {k}: {msg}", flush=True),
+            )
         except ValueError as exc:
             raise UserError(str(exc)) from None
         name = "fig2_anchor_nll.png" if k == 0 else f"fig2_anchor_nll_order{k}.png"
@@ -272,35 +298,81 @@ def run(args: argparse.Namespace) -> int:
     all_runs = [r for res in results for r in res["runs"]]
     pooled_ci = bootstrap_table(all_runs, cfg.methods, n_boot=cfg.n_boot)
     save_figure_atomic(candidate_figure(all_runs, cfg.continual.rho_max), out / "candidate_delta_anchor.png")
-    sens_seeds = seeds[:1] if args.quick else seeds        # --quick: the sensitivity table on one seed
-    sensitivity = run_sensitivity(model, initial, anchor, stream, tests, replace(cfg, seeds=tuple(sens_seeds)),
-                                  progress=lambda msg: print(f"[stream] sensitivity {msg}", flush=True)) \
-        if cfg.sensitivity_lrs else []
+    sens_seeds = seeds[:1] if args.quick else seeds  # --quick: the sensitivity table on one seed
+    sensitivity = (
+        run_sensitivity(
+            model,
+            initial,
+            anchor,
+            stream,
+            tests,
+            replace(cfg, seeds=tuple(sens_seeds)),
+            progress=lambda msg: print(f"[stream] sensitivity {msg}", flush=True),
+        )
+        if cfg.sensitivity_lrs
+        else []
+    )
     wall = time.perf_counter() - t0
     shift = target_shift(initial, {p.surface: stream[np.arange(p.start, p.end)] for p in stream_phases(stream)})
     keep = ("promoted", "gate_rejected", "recent_rejected")
-    fmt = lambda summ: {m: {**{kk: v for kk, v in row.items()}, **{kk: int(row[kk]) for kk in keep}}
-                        for m, row in summ.items()}
+    fmt = lambda summ: {
+        m: {**{kk: v for kk, v in row.items()}, **{kk: int(row[kk]) for kk in keep}} for m, row in summ.items()
+    }
     pooled = summarise(all_runs, cfg.methods)
-    summary = {"methods": fmt(results[0]["summary"]), "seeds": seeds, "order": results[0]["order"],
-               "target": target_check(results[0]["summary"], results[0]["ci"]), "scenario": args.scenario,
-               "data": str(data), "n_stream": len(stream), "n_anchor": len(anchor), "wall_s": round(wall, 1),
-               "calibration": calibration.to_dict(), "target_shift_floor_std": shift,
-               "all_orders": {"methods": pooled, "ci": pooled_ci, "target": target_check(pooled, pooled_ci)},
-               "orders": [{"order": r["order"], "methods": fmt(r["summary"]), "ci": r["ci"],
-                           "target": target_check(r["summary"], r["ci"])} for r in results],
-               "sensitivity": sensitivity, "sensitivity_seeds": sens_seeds, "config": asdict(cfg)}
+    summary = {
+        "methods": fmt(results[0]["summary"]),
+        "seeds": seeds,
+        "order": results[0]["order"],
+        "target": target_check(results[0]["summary"], results[0]["ci"]),
+        "scenario": args.scenario,
+        "data": str(data),
+        "n_stream": len(stream),
+        "n_anchor": len(anchor),
+        "wall_s": round(wall, 1),
+        "calibration": calibration.to_dict(),
+        "target_shift_floor_std": shift,
+        "all_orders": {"methods": pooled, "ci": pooled_ci, "target": target_check(pooled, pooled_ci)},
+        "orders": [
+            {
+                "order": r["order"],
+                "methods": fmt(r["summary"]),
+                "ci": r["ci"],
+                "target": target_check(r["summary"], r["ci"]),
+            }
+            for r in results
+        ],
+        "sensitivity": sensitivity,
+        "sensitivity_seeds": sens_seeds,
+        "config": asdict(cfg),
+    }
     write_json_atomic(out / "summary.json", summary)
-    write_json_atomic(out / "runs.json", [{**{k: v for k, v in res.items() if k != "initial_model"},
-                                           "runs": [{k: v for k, v in r.items() if k != "contacts"}
-                                                    for r in res["runs"]]} for res in results])
-    header = {"scenario": args.scenario, "data": str(data), "seeds": seeds, "initial set": len(initial),
-              "anchor set": len(anchor), "stream": len(stream),
-              "tests": {str(s): len(t) for s, t in tests.items()}, "indicators": list(cfg.eval_indicators),
-              "candidate lr": f"{continual.lr:g} (" + ("--lr override; calibration not run"
-                                                       if args.lr is not None else "calibrated") + ")",
-              "wall time (s)": round(wall, 1)}
+    write_json_atomic(
+        out / "runs.json",
+        [
+            {
+                **{k: v for k, v in res.items() if k != "initial_model"},
+                "runs": [{k: v for k, v in r.items() if k != "contacts"} for r in res["runs"]],
+            }
+            for res in results
+        ],
+    )
+    header = {
+        "scenario": args.scenario,
+        "data": str(data),
+        "seeds": seeds,
+        "initial set": len(initial),
+        "anchor set": len(anchor),
+        "stream": len(stream),
+        "tests": {str(s): len(t) for s, t in tests.items()},
+        "indicators": list(cfg.eval_indicators),
+        "candidate lr": f"{continual.lr:g} ("
+        + ("--lr override; calibration not run" if args.lr is not None else "calibrated")
+        + ")",
+        "wall time (s)": round(wall, 1),
+    }
     extra = study_sections(summary, "candidate_delta_anchor.png")
     write_text_atomic(out / "report.md", report_markdown(results, header, figures, extra))
-    print(f"[stream] wrote {out / 'summary.json'}, {out / 'report.md'} and {len(figures) + 1} figure(s) in {wall:.0f} s")
+    print(
+        f"[stream] wrote {out / 'summary.json'}, {out / 'report.md'} and {len(figures) + 1} figure(s) in {wall:.0f} s"
+    )
     return 0

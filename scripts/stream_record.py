@@ -27,14 +27,23 @@ def _walk(session, pipeline, writer, gt, surface, minutes, seed, sid, speed, pro
     def on_samples(samples):
         for smp in samples:
             here = gt.surface_at(smp.x, smp.y_pos)
-            if here != surface:          # a foot outside the phase's area: not part of this phase
+            if here != surface:  # a foot outside the phase's area: not part of this phase
                 kept["off_surface"] += 1
                 continue
             writer.append(smp.descriptor, smp.y, smp.c, sid, smp.touchdown_s, smp.foot, smp.x, smp.y_pos, here)
             kept["written"] += 1
 
-    stats, _ = explore(session, pipeline, seed, minutes, speed, surfaces=(surface,), on_samples=on_samples,
-                       desc=desc, progress=progress)
+    stats, _ = explore(
+        session,
+        pipeline,
+        seed,
+        minutes,
+        speed,
+        surfaces=(surface,),
+        on_samples=on_samples,
+        desc=desc,
+        progress=progress,
+    )
     return {**kept, "falls": stats.falls, "sim_s": round(stats.sim_s, 2), "wall_s": round(stats.wall_s, 2)}
 
 
@@ -60,8 +69,14 @@ def stream_order(scenario, initial_surface: str, order: list[str] | None) -> lis
     return order
 
 
-def recording_key(scenario, initial_surface: str, order: list[str] | None, minutes: tuple[float, float, float],
-                  seed: int, speed: float = 0.5) -> str:
+def recording_key(
+    scenario,
+    initial_surface: str,
+    order: list[str] | None,
+    minutes: tuple[float, float, float],
+    seed: int,
+    speed: float = 0.5,
+) -> str:
     """Fingerprint of what a recording depends on: the scenario's contents, the settings, and
     the source of the simulator and contact code (``envs/``, ``traversability/``).
 
@@ -73,9 +88,18 @@ def recording_key(scenario, initial_surface: str, order: list[str] | None, minut
 
     root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256()
-    h.update(json.dumps({"scenario": repr(scenario), "initial": initial_surface,
-                         "order": stream_order(scenario, initial_surface, order),
-                         "minutes": list(minutes), "seed": seed, "speed": speed}).encode())
+    h.update(
+        json.dumps(
+            {
+                "scenario": repr(scenario),
+                "initial": initial_surface,
+                "order": stream_order(scenario, initial_surface, order),
+                "minutes": list(minutes),
+                "seed": seed,
+                "speed": speed,
+            }
+        ).encode()
+    )
     for package in ("envs", "traversability"):
         for f in sorted((root / package).rglob("*")):
             if f.suffix in (".py", ".yaml") and f.is_file():
@@ -84,9 +108,19 @@ def recording_key(scenario, initial_surface: str, order: list[str] | None, minut
     return h.hexdigest()[:16]
 
 
-def record_stream(scenario, out: Path, initial_surface: str = "floor", order: list[str] | None = None,
-                  initial_minutes: float = 4.0, minutes_per_phase: float = 3.0, test_minutes: float = 1.5,
-                  anchor_minutes: float = 3.0, seed: int = 0, speed: float = 0.5, progress: bool = True) -> dict:
+def record_stream(
+    scenario,
+    out: Path,
+    initial_surface: str = "floor",
+    order: list[str] | None = None,
+    initial_minutes: float = 4.0,
+    minutes_per_phase: float = 3.0,
+    test_minutes: float = 1.5,
+    anchor_minutes: float = 3.0,
+    seed: int = 0,
+    speed: float = 0.5,
+    progress: bool = True,
+) -> dict:
     """Record the four parts under ``out``; returns counts per part and surface."""
     from collections import Counter
 
@@ -109,8 +143,19 @@ def record_stream(scenario, out: Path, initial_surface: str = "floor", order: li
         pipeline = TraversabilityPipeline(backbone, robot_mass_kg=session.robot.total_mass)
         sid = f"{scenario.name}-{part_name}-{surface}-{phase_seed}"
         with ShardWriter(out / part_name) as writer:
-            r = _walk(session, pipeline, writer, gt, surface, minutes, phase_seed, sid, speed, progress,
-                      f"{part_name}: {surface}")
+            r = _walk(
+                session,
+                pipeline,
+                writer,
+                gt,
+                surface,
+                minutes,
+                phase_seed,
+                sid,
+                speed,
+                progress,
+                f"{part_name}: {surface}",
+            )
         log.append({"part": part_name, "surface": surface, "session_id": sid, **r})
 
     phase("initial", initial_surface, initial_minutes, seed)
@@ -123,11 +168,30 @@ def record_stream(scenario, out: Path, initial_surface: str = "floor", order: li
     counts = {}
     for p in ("initial", "anchor", "stream", "test"):
         counts[p] = dict(Counter(load_samples(out / p).surface.tolist()))
-    key = recording_key(scenario, initial_surface, order, (initial_minutes, minutes_per_phase, test_minutes,
-                                                           anchor_minutes), seed, speed)
-    write_json_atomic(out / "recording.json", {"key": key, "scenario": scenario.name, "initial_surface": initial_surface,
-                                                "order": order, "counts": counts, "seed": seed,
-                                                "minutes": {"initial": initial_minutes, "phase": minutes_per_phase,
-                                                            "test": test_minutes, "anchor": anchor_minutes},
-                                                "phases": log})
+    key = recording_key(
+        scenario,
+        initial_surface,
+        order,
+        (initial_minutes, minutes_per_phase, test_minutes, anchor_minutes),
+        seed,
+        speed,
+    )
+    write_json_atomic(
+        out / "recording.json",
+        {
+            "key": key,
+            "scenario": scenario.name,
+            "initial_surface": initial_surface,
+            "order": order,
+            "counts": counts,
+            "seed": seed,
+            "minutes": {
+                "initial": initial_minutes,
+                "phase": minutes_per_phase,
+                "test": test_minutes,
+                "anchor": anchor_minutes,
+            },
+            "phases": log,
+        },
+    )
     return counts

@@ -26,9 +26,13 @@ from scripts.errors import UserError
 #: the paper's Table I: domain -> indicator -> (MAE, R^2, C80 %)
 PAPER_TABLE_I: dict[str, dict[str, tuple[float, float, float]]] = {
     "sim": {"planar_slip_m": (0.0050, 0.3958, 82.11), "traction_index": (0.0711, 0.6037, 74.80)},
-    "real": {"planar_slip_m": (0.0047, 0.4110, 80.21), "mean_normal_grf_n": (3.6191, 0.3470, 80.21),
-             "traction_index": (0.0296, 0.5269, 82.81), "cost_of_transport": (0.235608, 0.3128, 85.42),
-             "loading_rate_n_per_s": (321.605, 0.5908, 71.36)},
+    "real": {
+        "planar_slip_m": (0.0047, 0.4110, 80.21),
+        "mean_normal_grf_n": (3.6191, 0.3470, 80.21),
+        "traction_index": (0.0296, 0.5269, 82.81),
+        "cost_of_transport": (0.235608, 0.3128, 85.42),
+        "loading_rate_n_per_s": (321.605, 0.5908, 71.36),
+    },
 }
 #: targets of the regressor issue: indicator -> minimum R^2 (sim), and C80 within 80 +- 5
 R2_TARGETS = {"planar_slip_m": 0.40, "traction_index": 0.60}
@@ -39,17 +43,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", required=True, nargs="+", help="folder(s) holding shard_NNNNNN.npz files")
     parser.add_argument("--out", required=True, help="run folder to write")
     parser.add_argument("--seed", type=int, default=0, help="seed of the split, initialisation and batches")
-    parser.add_argument("--config", default=None,
-                        help="YAML with optional sections 'regressor' (RegressorConfig) and 'train' (TrainConfig)")
-    parser.add_argument("--domain", choices=("sim", "real"), default="sim",
-                        help="which of the paper's columns to compare with (sim: GRF, CoT, loading rate "
-                             "are marked not informative)")
+    parser.add_argument(
+        "--config",
+        default=None,
+        help="YAML with optional sections 'regressor' (RegressorConfig) and 'train' (TrainConfig)",
+    )
+    parser.add_argument(
+        "--domain",
+        choices=("sim", "real"),
+        default="sim",
+        help="which of the paper's columns to compare with (sim: GRF, CoT, loading rate are marked not informative)",
+    )
     parser.add_argument("--max-epochs", type=int, default=None, help="override train.max_epochs")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    parser.add_argument("--drop-nonfinite", action="store_true",
-                        help="skip rows with a non-finite descriptor or indicator (default: refuse, naming "
-                             "the shard and row)")
+    parser.add_argument(
+        "--drop-nonfinite",
+        action="store_true",
+        help="skip rows with a non-finite descriptor or indicator (default: refuse, naming the shard and row)",
+    )
 
 
 def _configs(args):
@@ -81,24 +93,38 @@ def _markdown(report: dict, domain: str) -> str:
     from traversability.contacts.indicators import INDICATORS, INFORMATIVE_SIM, LABELS
 
     paper = PAPER_TABLE_I[domain]
-    lines = [f"# Offline prediction on the held-out test split (Table I, {domain})", "",
-             f"Samples: train {report['split']['train']}, validation {report['split']['val']}, "
-             f"test {report['split']['test']}; best epoch {report['fit']['best_epoch']} of "
-             f"{report['fit']['epochs_run']}; seed {report['seed']}.", "",
-             "| Indicator (units) | MAE | R^2 | C80 | NLL | paper MAE | paper R^2 | paper C80 | note |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = [
+        f"# Offline prediction on the held-out test split (Table I, {domain})",
+        "",
+        f"Samples: train {report['split']['train']}, validation {report['split']['val']}, "
+        f"test {report['split']['test']}; best epoch {report['fit']['best_epoch']} of "
+        f"{report['fit']['epochs_run']}; seed {report['seed']}.",
+        "",
+        "| Indicator (units) | MAE | R^2 | C80 | NLL | paper MAE | paper R^2 | paper C80 | note |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
     for name, label in zip(INDICATORS, LABELS):
         r = report["indicators"][name]
         p = paper.get(name)
         ref = "| ".join(f"{v:.4g} " for v in p[:2]) + f"| {p[2]:.2f}% " if p else "- | - | - "
         note = "" if domain == "real" or name in INFORMATIVE_SIM else "not informative in a rigid simulator"
         lines.append(f"| {label} | {r['mae']:.4g} | {r['r2']:.4f} | {r['c80']:.2f}% | {r['nll']:.3f} | {ref}| {note} |")
-    lines += ["", "Targets (issue 6): " + "; ".join(
-        f"{n} R^2 >= {t}: {'met' if report['indicators'][n]['r2'] >= t else 'NOT met'}" for n, t in R2_TARGETS.items())
-        + "; C80 within 80 +- 5 for " + ", ".join(
-        f"{n}: {'met' if abs(report['indicators'][n]['c80'] - 80) <= 5 else 'NOT met'}" for n in R2_TARGETS), "",
+    lines += [
+        "",
+        "Targets (issue 6): "
+        + "; ".join(
+            f"{n} R^2 >= {t}: {'met' if report['indicators'][n]['r2'] >= t else 'NOT met'}"
+            for n, t in R2_TARGETS.items()
+        )
+        + "; C80 within 80 +- 5 for "
+        + ", ".join(
+            f"{n}: {'met' if abs(report['indicators'][n]['c80'] - 80) <= 5 else 'NOT met'}" for n in R2_TARGETS
+        ),
+        "",
         "NLL: confidence-weighted NIG negative log-likelihood in standardised target units. "
-        "MAE, R^2 and C80 count every test contact with c > 0 equally.", ""]
+        "MAE, R^2 and C80 count every test contact with c > 0 equally.",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -116,8 +142,13 @@ def _figures(out: Path, prediction, Y, C, curve) -> None:
     ax.plot([0, 100], [0, 100], "k--", lw=1, label="ideal")
     for name, label in zip(INDICATORS, LABELS):
         ax.plot(curve["nominal"], curve[name], marker="o", ms=3, label=label)
-    ax.set(xlabel="nominal coverage (%)", ylabel="empirical coverage (%)", title="Reliability (test split)",
-           xlim=(0, 100), ylim=(0, 100))
+    ax.set(
+        xlabel="nominal coverage (%)",
+        ylabel="empirical coverage (%)",
+        title="Reliability (test split)",
+        xlim=(0, 100),
+        ylim=(0, 100),
+    )
     ax.legend(fontsize=7)
     save_figure_atomic(fig, out / "reliability.png")
 
@@ -182,8 +213,10 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"descriptors have {samples.X.shape[1]} dims but regressor.input_dim is {reg_cfg.input_dim}")
     tr, va, te = grouped_split(samples, (0.7, 0.15, 0.15), seed=args.seed)
     if min(len(tr), len(va), len(te)) == 0:
-        raise UserError(f"the grouped split left an empty partition ({len(tr)}/{len(va)}/{len(te)}): "
-                        "too few distinct touchdown stamps")
+        raise UserError(
+            f"the grouped split left an empty partition ({len(tr)}/{len(va)}/{len(te)}): "
+            "too few distinct touchdown stamps"
+        )
     train, val, test = samples[tr], samples[va], samples[te]
     try:
         model = TraversabilityModel.from_training_data(*train.arrays, config=reg_cfg, seed=args.seed)
@@ -191,8 +224,10 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"cannot fit the scalers on the training split: {exc}") from exc
     result = fit(model, train, val, train_cfg, seed=args.seed, progress=not args.no_progress)
     if result.best_epoch < 0 or not math.isfinite(result.best_val_nll):
-        raise UserError(f"validation selected no epoch (best_val_nll {result.best_val_nll} after "
-                        f"{result.epochs_run} epochs); no model written to --out {args.out}")
+        raise UserError(
+            f"validation selected no epoch (best_val_nll {result.best_val_nll} after "
+            f"{result.epochs_run} epochs); no model written to --out {args.out}"
+        )
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -203,12 +238,19 @@ def run(args: argparse.Namespace) -> int:
     pred = model.predict(test.X)
     per = metrics.evaluate(pred, test.Y, test.C, model.y_scaler.mean, model.y_scaler.std)
     report = {
-        "data": [str(Path(d).resolve()) for d in args.data], "seed": args.seed, "domain": args.domain,
-        "drop_nonfinite": args.drop_nonfinite, "nonfinite_dropped": dropped,
+        "data": [str(Path(d).resolve()) for d in args.data],
+        "seed": args.seed,
+        "domain": args.domain,
+        "drop_nonfinite": args.drop_nonfinite,
+        "nonfinite_dropped": dropped,
         "split": {"train": len(tr), "val": len(va), "test": len(te)},
-        "fit": {"best_epoch": result.best_epoch, "best_val_nll": result.best_val_nll,
-                "epochs_run": result.epochs_run, "stopped_early": result.stopped_early,
-                "wall_s": round(result.wall_s, 2)},
+        "fit": {
+            "best_epoch": result.best_epoch,
+            "best_val_nll": result.best_val_nll,
+            "epochs_run": result.epochs_run,
+            "stopped_early": result.stopped_early,
+            "wall_s": round(result.wall_s, 2),
+        },
         "config": {"regressor": reg_cfg.to_dict(), "train": train_cfg.to_dict()},
         "indicators": per,
         "paper": {k: {"mae": v[0], "r2": v[1], "c80": v[2]} for k, v in PAPER_TABLE_I[args.domain].items()},

@@ -31,37 +31,67 @@ from pathlib import Path
 from common.defaults import LETHAL_TAU
 from scripts.argcheck import DEFAULT_SCENARIO
 
-PAPER_NAV = {"offline": {"success": "5/5", "e_bad_pct": 3.13, "path_length_m": 23.75},
-             "clp": {"success": "5/5", "e_bad_pct": 2.76, "path_length_m": 24.53}}
+PAPER_NAV = {
+    "offline": {"success": "5/5", "e_bad_pct": 3.13, "path_length_m": 23.75},
+    "clp": {"success": "5/5", "e_bad_pct": 2.76, "path_length_m": 24.53},
+}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="built-in name or scenario YAML path")
-    parser.add_argument("--methods", default="offline,clp,naive,oracle",
-                        help="comma-separated subset of offline,clp,replay,naive,oracle")
+    parser.add_argument(
+        "--methods",
+        default="offline,clp,naive,oracle",
+        help="comma-separated subset of offline,clp,replay,naive,oracle",
+    )
     parser.add_argument("--model", default=None, help="model.pt of a `go2trav train` run (learned methods)")
     parser.add_argument("--trials", type=int, default=5, help="trials per method")
     parser.add_argument("--seed", type=int, default=0, help="seed of the start jitter and the learners")
     parser.add_argument("--workers", type=int, default=1, help="parallel trial processes")
-    parser.add_argument("--backend", choices=("process", "ray"), default="process",
-                        help="how trials run in parallel: a process pool, or Ray tasks (extra dist)")
+    parser.add_argument(
+        "--backend",
+        choices=("process", "ray"),
+        default="process",
+        help="how trials run in parallel: a process pool, or Ray tasks (extra dist)",
+    )
     parser.add_argument("--max-time", type=float, default=180.0, help="time limit per trial, sim s")
-    parser.add_argument("--start-jitter", type=float, nargs=2, default=(0.05, 0.05), metavar=("M", "RAD"),
-                        help="uniform start perturbation per trial (m, rad); 0 0 for identical starts")
-    parser.add_argument("--weights", default="slip",
-                        help="fusion weights of the learned methods' tau: preset (sim, real, slip) or five "
-                             "numbers. Default slip: in this simulation the traction index is higher on "
-                             "slippery ground, so the paper's w_sim (slip + traction) cancels the slip "
-                             "contrast and the robot crosses the ice; 'sim' gives the paper's setting")
-    parser.add_argument("--lethal-tau", type=float, default=LETHAL_TAU,
-                        help="planning: tau below this is lethal (0 disables learned lethal cells)")
-    parser.add_argument("--keep-going", action="store_true",
-                        help="exit 0 even when a trial crashed (default: every trial is still run and "
-                             "recorded, then the command exits 1 and prints the first error)")
-    parser.add_argument("--record", choices=("mcap",), default=None,
-                        help="write a ROS 2 MCAP recording per trial into OUT/recordings (extra `record`)")
-    parser.add_argument("--video", action="store_true",
-                        help="write a chase-view mp4 per trial into OUT/videos (extra `record`)")
+    parser.add_argument(
+        "--start-jitter",
+        type=float,
+        nargs=2,
+        default=(0.05, 0.05),
+        metavar=("M", "RAD"),
+        help="uniform start perturbation per trial (m, rad); 0 0 for identical starts",
+    )
+    parser.add_argument(
+        "--weights",
+        default="slip",
+        help="fusion weights of the learned methods' tau: preset (sim, real, slip) or five "
+        "numbers. Default slip: in this simulation the traction index is higher on "
+        "slippery ground, so the paper's w_sim (slip + traction) cancels the slip "
+        "contrast and the robot crosses the ice; 'sim' gives the paper's setting",
+    )
+    parser.add_argument(
+        "--lethal-tau",
+        type=float,
+        default=LETHAL_TAU,
+        help="planning: tau below this is lethal (0 disables learned lethal cells)",
+    )
+    parser.add_argument(
+        "--keep-going",
+        action="store_true",
+        help="exit 0 even when a trial crashed (default: every trial is still run and "
+        "recorded, then the command exits 1 and prints the first error)",
+    )
+    parser.add_argument(
+        "--record",
+        choices=("mcap",),
+        default=None,
+        help="write a ROS 2 MCAP recording per trial into OUT/recordings (extra `record`)",
+    )
+    parser.add_argument(
+        "--video", action="store_true", help="write a chase-view mp4 per trial into OUT/videos (extra `record`)"
+    )
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     parser.add_argument("--out", required=True, help="output folder")
 
@@ -107,15 +137,19 @@ def summarise(results: list[dict], methods: list[str]) -> dict:
     for m in methods:
         rs = [r for r in results if r["method"] == m]
         k = sum(bool(r.get("success")) for r in rs)
-        out[m] = {"trials": len(rs), "successes": k, "success_rate": k / len(rs) if rs else 0.0,
-                  "success_ci95": list(wilson_ci95(k, len(rs))),
-                  "path_length_m": _stats([r.get("path_length_m") for r in rs]),
-                  "e_bad_pct": _stats([r.get("e_bad_pct") for r in rs]),
-                  "bad_time_pct": _stats([r.get("bad_time_pct") for r in rs]),
-                  "time_s": _stats([r.get("time_s") for r in rs]),
-                  "falls": sum(int(r.get("falls", 0) or 0) for r in rs),
-                  "errors": [r["error"] for r in rs if r.get("error")],
-                  "reasons": sorted({r.get("reason", "") for r in rs})}
+        out[m] = {
+            "trials": len(rs),
+            "successes": k,
+            "success_rate": k / len(rs) if rs else 0.0,
+            "success_ci95": list(wilson_ci95(k, len(rs))),
+            "path_length_m": _stats([r.get("path_length_m") for r in rs]),
+            "e_bad_pct": _stats([r.get("e_bad_pct") for r in rs]),
+            "bad_time_pct": _stats([r.get("bad_time_pct") for r in rs]),
+            "time_s": _stats([r.get("time_s") for r in rs]),
+            "falls": sum(int(r.get("falls", 0) or 0) for r in rs),
+            "errors": [r["error"] for r in rs if r.get("error")],
+            "reasons": sorted({r.get("reason", "") for r in rs}),
+        }
     return out
 
 
@@ -125,17 +159,26 @@ def _fmt(s: dict, key: str, digits: int = 2) -> str:
 
 
 def report_markdown(summary: dict, scenario_name: str, n_trials: int, weights=None) -> str:
-    lines = [f"# Navigation trials on `{scenario_name}` ({n_trials} per method)", "",
-             f"Fusion weights of the learned methods: {list(weights) if weights is not None else 'w_sim'}.", "",
-             "| method | success | E_bad (% touchdowns) | time over unfavourable (%) | L (m) | time (s) | paper |",
-             "| --- | --- | --- | --- | --- | --- | --- |"]
+    lines = [
+        f"# Navigation trials on `{scenario_name}` ({n_trials} per method)",
+        "",
+        f"Fusion weights of the learned methods: {list(weights) if weights is not None else 'w_sim'}.",
+        "",
+        "| method | success | E_bad (% touchdowns) | time over unfavourable (%) | L (m) | time (s) | paper |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
     for m, s in summary.items():
         paper = PAPER_NAV.get(m)
-        ref = (f"{paper['success']}, E_bad {paper['e_bad_pct']} %, L {paper['path_length_m']} m" if paper else "")
-        lines.append(f"| {m} | {s['successes']}/{s['trials']} | {_fmt(s, 'e_bad_pct')} | {_fmt(s, 'bad_time_pct')} | "
-                     f"{_fmt(s, 'path_length_m')} | {_fmt(s, 'time_s', 1)} | {ref} |")
-    lines += ["", "E_bad counts foot touchdowns whose contact point lies on unfavourable ground truth "
-              "(the paper's 'steps taken in unfavourable regions'). Mean ± sample std over trials."]
+        ref = f"{paper['success']}, E_bad {paper['e_bad_pct']} %, L {paper['path_length_m']} m" if paper else ""
+        lines.append(
+            f"| {m} | {s['successes']}/{s['trials']} | {_fmt(s, 'e_bad_pct')} | {_fmt(s, 'bad_time_pct')} | "
+            f"{_fmt(s, 'path_length_m')} | {_fmt(s, 'time_s', 1)} | {ref} |"
+        )
+    lines += [
+        "",
+        "E_bad counts foot touchdowns whose contact point lies on unfavourable ground truth "
+        "(the paper's 'steps taken in unfavourable regions'). Mean ± sample std over trials.",
+    ]
     errs = {m: s["errors"] for m, s in summary.items() if s["errors"]}
     if errs:
         lines += ["", "## Crashed trials", ""] + [f"- {m}: {e}" for m, es in errs.items() for e in es]
@@ -144,6 +187,7 @@ def report_markdown(summary: dict, scenario_name: str, n_trials: int, weights=No
 
 def paths_figure(results: list[dict], world_textures, ground_truth):
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
@@ -152,16 +196,24 @@ def paths_figure(results: list[dict], world_textures, ground_truth):
     scn = gt.scenario
     colours = np.array([world_textures[n].reshape(-1, 3).mean(0) / 255.0 for n in gt.surface_names])
     fig, ax = plt.subplots(figsize=(9, 9 * scn.size[1] / scn.size[0] + 0.5))
-    ax.imshow(np.transpose(colours[gt.labels], (1, 0, 2)), origin="lower",
-              extent=(0, scn.size[0], 0, scn.size[1]), alpha=0.8)
+    ax.imshow(
+        np.transpose(colours[gt.labels], (1, 0, 2)), origin="lower", extent=(0, scn.size[0], 0, scn.size[1]), alpha=0.8
+    )
     cmap = plt.get_cmap("tab10")
     styles = ("-", "--", ":", "-.")
     methods = sorted({r["method"] for r in results})
-    for i, m in enumerate(methods):       # distinct dashes: identical paths (e.g. clp = offline) stay visible
+    for i, m in enumerate(methods):  # distinct dashes: identical paths (e.g. clp = offline) stay visible
         for j, r in enumerate(x for x in results if x["method"] == m and x.get("trajectory")):
             tr = np.asarray(r["trajectory"])
-            ax.plot(tr[:, 0], tr[:, 1], color=cmap(i), ls=styles[i % len(styles)], lw=1.6 - 0.25 * (i % 3),
-                    alpha=0.85, label=m if j == 0 else None)
+            ax.plot(
+                tr[:, 0],
+                tr[:, 1],
+                color=cmap(i),
+                ls=styles[i % len(styles)],
+                lw=1.6 - 0.25 * (i % 3),
+                alpha=0.85,
+                label=m if j == 0 else None,
+            )
     ax.plot(*scn.start[:2], "o", color="green", ms=8, mec="k")
     ax.plot(*scn.goal[:2], "*", color="red", ms=14, mec="k")
     ax.legend(loc="upper right", fontsize=8)
@@ -177,6 +229,7 @@ def _run_all(specs, workers: int, backend: str, on_result):
             import ray
         except ImportError:
             from scripts.errors import UserError
+
             raise UserError("--backend ray needs the `dist` extra: pip install 'go2-traversability[dist]'") from None
         if not ray.is_initialized():
             ray.init(num_cpus=max(1, workers), include_dashboard=False, log_to_driver=False)
@@ -201,12 +254,23 @@ def _run_all(specs, workers: int, backend: str, on_result):
             on_result(f.result())
 
 
-def run_trials(scenario_arg: str | None = None, methods: list[str] | None = None, n_trials: int | None = None,
-               seed: int | None = None, model: str | None = None, out: Path | None = None, workers: int | None = None,
-               backend: str | None = None, max_time_s: float | None = None,
-               start_jitter: tuple[float, float] | None = None, progress: bool = True,
-               weights: tuple[float, ...] | None = None, lethal_tau: float | None = None,
-               experiment=None, record: tuple[str, ...] = ()) -> dict:
+def run_trials(
+    scenario_arg: str | None = None,
+    methods: list[str] | None = None,
+    n_trials: int | None = None,
+    seed: int | None = None,
+    model: str | None = None,
+    out: Path | None = None,
+    workers: int | None = None,
+    backend: str | None = None,
+    max_time_s: float | None = None,
+    start_jitter: tuple[float, float] | None = None,
+    progress: bool = True,
+    weights: tuple[float, ...] | None = None,
+    lethal_tau: float | None = None,
+    experiment=None,
+    record: tuple[str, ...] = (),
+) -> dict:
     """Run the sweep and write every output; returns the summary.
 
     ``experiment`` (a :class:`scripts.config.ExperimentConfig`, default: all defaults) holds every
@@ -220,20 +284,39 @@ def run_trials(scenario_arg: str | None = None, methods: list[str] | None = None
     from scripts.config import ExperimentConfig, override
     from scripts.io import save_figure_atomic, write_json_atomic, write_text_atomic
 
-    given = {"scenario": scenario_arg, "seed": seed, "trials.methods": methods, "trials.trials": n_trials,
-             "trials.model": model, "trials.workers": workers, "trials.backend": backend,
-             "trials.max_time_s": max_time_s, "map.weights": weights, "costmap.lethal_tau": lethal_tau}
+    given = {
+        "scenario": scenario_arg,
+        "seed": seed,
+        "trials.methods": methods,
+        "trials.trials": n_trials,
+        "trials.model": model,
+        "trials.workers": workers,
+        "trials.backend": backend,
+        "trials.max_time_s": max_time_s,
+        "map.weights": weights,
+        "costmap.lethal_tau": lethal_tau,
+    }
     if start_jitter is not None:
         given.update({"trials.start_jitter_m": start_jitter[0], "trials.start_jitter_rad": start_jitter[1]})
-    exp = override(experiment if experiment is not None else ExperimentConfig(),
-                   {k: v for k, v in given.items() if v is not None})
+    exp = override(
+        experiment if experiment is not None else ExperimentConfig(), {k: v for k, v in given.items() if v is not None}
+    )
     tc = exp.trials
     methods, n_trials, seed, weights = list(tc.methods), tc.trials, exp.seed, exp.map.weights
     scenario = load_scenario(exp.scenario)
     out = Path(out)
-    specs = [TrialSpec(m, k, tc.model if m in LEARNED else None, exp, record=tuple(record),
-                       record_dir=str(out.resolve()) if record else None)
-             for m in methods for k in range(n_trials)]
+    specs = [
+        TrialSpec(
+            m,
+            k,
+            tc.model if m in LEARNED else None,
+            exp,
+            record=tuple(record),
+            record_dir=str(out.resolve()) if record else None,
+        )
+        for m in methods
+        for k in range(n_trials)
+    ]
     out.mkdir(parents=True, exist_ok=True)
     jsonl = out / "trials.jsonl"
     jsonl.write_text("")
@@ -256,9 +339,14 @@ def run_trials(scenario_arg: str | None = None, methods: list[str] | None = None
     finally:
         bar.close()
     results.sort(key=lambda r: (methods.index(r["method"]), r["trial"]))
-    summary = {"scenario": scenario.name, "trials_per_method": n_trials, "seed": seed,
-               "weights": list(weights) if weights is not None else None, "lethal_tau": exp.costmap.lethal_tau,
-               "methods": summarise(results, methods)}
+    summary = {
+        "scenario": scenario.name,
+        "trials_per_method": n_trials,
+        "seed": seed,
+        "weights": list(weights) if weights is not None else None,
+        "lethal_tau": exp.costmap.lethal_tau,
+        "methods": summarise(results, methods),
+    }
     write_json_atomic(out / "summary.json", summary)
     write_text_atomic(out / "report.md", report_markdown(summary["methods"], scenario.name, n_trials, weights))
     with build_world(scenario) as world:
@@ -269,6 +357,7 @@ def run_trials(scenario_arg: str | None = None, methods: list[str] | None = None
 
 def _tau_figures(taus: dict, out: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
@@ -280,8 +369,14 @@ def _tau_figures(taus: dict, out: Path) -> None:
         fig, ax = plt.subplots(figsize=(8, 6))
         cmap = plt.get_cmap("RdYlGn").copy()
         cmap.set_bad((0.75, 0.75, 0.75))
-        im = ax.imshow(np.ma.masked_invalid(t.T), origin="lower", cmap=cmap, vmin=0, vmax=1,
-                       extent=(0, t.shape[0] * 0.1, 0, t.shape[1] * 0.1))
+        im = ax.imshow(
+            np.ma.masked_invalid(t.T),
+            origin="lower",
+            cmap=cmap,
+            vmin=0,
+            vmax=1,
+            extent=(0, t.shape[0] * 0.1, 0, t.shape[1] * 0.1),
+        )
         fig.colorbar(im, ax=ax, label="tau (grey: unknown)")
         ax.set(xlabel="x (m)", ylabel="y (m)", title=f"final tau map: {method}")
         save_figure_atomic(fig, out / f"tau_{method}.png")
@@ -299,11 +394,17 @@ def _weights(text):
 
 #: flag dest -> (experiment-tree key(s), converter): `--config` YAML and these flags set the same keys
 CONFIG_BINDINGS = {
-    "scenario": ("scenario", None), "seed": ("seed", None), "methods": ("trials.methods", _methods),
-    "trials": ("trials.trials", None), "model": ("trials.model", None), "workers": ("trials.workers", None),
-    "backend": ("trials.backend", None), "max_time": ("trials.max_time_s", None),
+    "scenario": ("scenario", None),
+    "seed": ("seed", None),
+    "methods": ("trials.methods", _methods),
+    "trials": ("trials.trials", None),
+    "model": ("trials.model", None),
+    "workers": ("trials.workers", None),
+    "backend": ("trials.backend", None),
+    "max_time": ("trials.max_time_s", None),
     "start_jitter": (("trials.start_jitter_m", "trials.start_jitter_rad"), None),
-    "weights": ("map.weights", _weights), "lethal_tau": ("costmap.lethal_tau", None),
+    "weights": ("map.weights", _weights),
+    "lethal_tau": ("costmap.lethal_tau", None),
 }
 
 
@@ -320,8 +421,10 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--methods {','.join(methods)!r}: unknown {bad}; choose from {list(METHODS)}")
     if any(m in LEARNED for m in methods):
         if not tc.model or not Path(tc.model).is_file():
-            raise UserError(f"--model {tc.model!r} does not exist; methods {sorted(set(methods) & set(LEARNED))} "
-                            "need a model.pt from `go2trav train`")
+            raise UserError(
+                f"--model {tc.model!r} does not exist; methods {sorted(set(methods) & set(LEARNED))} "
+                "need a model.pt from `go2trav train`"
+            )
     if tc.trials < 1 or tc.workers < 1:
         raise UserError(f"--trials and --workers must be >= 1, got {tc.trials} and {tc.workers}")
     load_scenario_arg(exp.scenario)
@@ -329,17 +432,22 @@ def run(args: argparse.Namespace) -> int:
         exp = override(exp, {"trials.model": str(Path(tc.model).resolve())})
     record = (("mcap",) if args.record == "mcap" else ()) + (("video",) if args.video else ())
     _check_record_extra(record)
-    args.experiment = exp   # what config.yaml records
+    args.experiment = exp  # what config.yaml records
     summary = run_trials(out=Path(args.out), experiment=exp, record=record)
     for m, s in summary["methods"].items():
         e = s["e_bad_pct"]["mean"]
-        print(f"{m:>8s}: success {s['successes']}/{s['trials']}, E_bad "
-              f"{'n/a' if e is None else f'{e:.2f} %'}, L {s['path_length_m']['mean']}")
+        print(
+            f"{m:>8s}: success {s['successes']}/{s['trials']}, E_bad "
+            f"{'n/a' if e is None else f'{e:.2f} %'}, L {s['path_length_m']['mean']}"
+        )
     extra = (", recordings/*.mcap" if "mcap" in record else "") + (", videos/*.mp4" if "video" in record else "")
     print(f"wrote {args.out}/trials.jsonl, summary.json, report.md, paths.png, config.yaml{extra}")
     crashed = [(m, e) for m, s in summary["methods"].items() for e in s["errors"]]
     if crashed and not args.keep_going:
-        print(f"go2trav trials: error: {len(crashed)} trial(s) crashed (recorded in trials.jsonl); first, "
-              f"{crashed[0][0]}: {crashed[0][1]} (--keep-going exits 0 anyway)", file=sys.stderr)
+        print(
+            f"go2trav trials: error: {len(crashed)} trial(s) crashed (recorded in trials.jsonl); first, "
+            f"{crashed[0][0]}: {crashed[0][1]} (--keep-going exits 0 anyway)",
+            file=sys.stderr,
+        )
         return 1
     return 0

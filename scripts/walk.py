@@ -50,8 +50,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--start", default=None, help="x,y,yaw start pose (default: the scenario's start)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random commands")
     parser.add_argument("--dt", type=float, default=0.002, help="physics step, s (0.001 or 0.002)")
-    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar (shown on a terminal "
-                        "for walks of 60 s or more)")
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="hide the progress bar (shown on a terminal for walks of 60 s or more)",
+    )
     parser.add_argument("--out", required=True, help="run folder")
     parser.add_argument("--no-foot-sensor", action="store_true", help="no foot-force sensor: torque-rule contacts")
 
@@ -137,6 +140,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         from envs.world.terrain import build_world
         from scripts.errors import load_scenario_arg
+
         scenario = load_scenario_arg(args.scenario)
         world = build_world(scenario, cid)
         configure(cid, sim_cfg)
@@ -171,12 +175,17 @@ def run(args: argparse.Namespace) -> int:
     n_settle = int(round(args.settle / tick_s))
     n_walk = int(round(args.duration / tick_s))
     log_every = max(1, int(round(0.02 / tick_s)))
-    rows = []          # t, cmd(3), measured(3)
+    rows = []  # t, cmd(3), measured(3)
     walk_start = walker.state.base_pos.copy()
-    truth = _TruthLog()   # simulator contacts and QP forces per tick, for validation
+    truth = _TruthLog()  # simulator contacts and QP forces per tick, for validation
     from tqdm import tqdm
-    progress = tqdm(total=round(args.settle + args.duration), unit="sim s", mininterval=2.0,
-                    disable=True if args.no_progress or args.settle + args.duration < 60 else None)
+
+    progress = tqdm(
+        total=round(args.settle + args.duration),
+        unit="sim s",
+        mininterval=2.0,
+        disable=True if args.no_progress or args.settle + args.duration < 60 else None,
+    )
     t0 = time.perf_counter()
     cmd = (0.0, 0.0, 0.0)
     for k in range(n_settle + n_walk):
@@ -227,15 +236,26 @@ def run(args: argparse.Namespace) -> int:
     else:
         source = "mixed (sensor, torque fallback where a sample had no flags)"
     summary = {
-        "world": world_desc, "seed": args.seed, "dt_s": args.dt, "control_hz": 1.0 / tick_s,
+        "world": world_desc,
+        "seed": args.seed,
+        "dt_s": args.dt,
+        "control_hz": 1.0 / tick_s,
         "command": list(fixed) if fixed else "random",
-        "sim_s": round(sim_s, 3), "wall_s": round(wall_s, 3), "rtf": round(sim_s / wall_s, 2),
+        "sim_s": round(sim_s, 3),
+        "wall_s": round(wall_s, 3),
+        "rtf": round(sim_s / wall_s, 2),
         "falls": walker.falls,
-        "tracking": {"vx_mae": float(err[:, 0].mean()), "vy_mae": float(err[:, 1].mean()),
-                     "wz_mae": float(err[:, 2].mean())},
-        "contact_detection": {"source": source, "sensor_samples": tracker.sensor_samples,
-                              "fallback_samples": tracker.fallback_samples,
-                              "foot_sensor": None if sensor_cfg is None else dataclasses.asdict(sensor_cfg)},
+        "tracking": {
+            "vx_mae": float(err[:, 0].mean()),
+            "vy_mae": float(err[:, 1].mean()),
+            "wz_mae": float(err[:, 2].mean()),
+        },
+        "contact_detection": {
+            "source": source,
+            "sensor_samples": tracker.sensor_samples,
+            "fallback_samples": tracker.fallback_samples,
+            "foot_sensor": None if sensor_cfg is None else dataclasses.asdict(sensor_cfg),
+        },
         "per_surface": {name: _surface_summary(v, truth) for name, v in sorted(by_surface.items())},
         "final_pose": [float(x) for x in walker.state.base_pos],
         "planar_displacement_m": float(np.hypot(*(walker.state.base_pos - walk_start)[:2])),
@@ -245,10 +265,13 @@ def run(args: argparse.Namespace) -> int:
     if world is not None:
         world.close()
     import pybullet as p
+
     p.disconnect(cid)
-    print(f"sim {sim_s:.1f} s in {wall_s:.1f} s (rtf {sim_s / wall_s:.1f}), falls {walker.falls}, "
-          f"mae vx {summary['tracking']['vx_mae']:.3f} vy {summary['tracking']['vy_mae']:.3f} "
-          f"wz {summary['tracking']['wz_mae']:.3f}; contacts from {source}; wrote {args.out}/summary.json")
+    print(
+        f"sim {sim_s:.1f} s in {wall_s:.1f} s (rtf {sim_s / wall_s:.1f}), falls {walker.falls}, "
+        f"mae vx {summary['tracking']['vx_mae']:.3f} vy {summary['tracking']['vy_mae']:.3f} "
+        f"wz {summary['tracking']['wz_mae']:.3f}; contacts from {source}; wrote {args.out}/summary.json"
+    )
     return 0
 
 
@@ -261,9 +284,9 @@ class _TruthLog:
 
     def __init__(self) -> None:
         self.t: list[float] = []
-        self.force: list = []      # (4, 3) world force on each foot, N
-        self.contact: list = []    # (4,) bool
-        self.qp: list = []         # (4, 3) QP force on each foot (world), N
+        self.force: list = []  # (4, 3) world force on each foot, N
+        self.contact: list = []  # (4,) bool
+        self.qp: list = []  # (4, 3) QP force on each foot (world), N
 
     def add(self, t: float, force, contact, qp) -> None:
         self.t.append(t)
@@ -277,12 +300,14 @@ class _TruthLog:
 
     def arrays(self):
         import numpy as np
+
         return np.asarray(self.t), np.asarray(self.force), np.asarray(self.contact), np.asarray(self.qp)
 
 
 def traction_index(fn, ft, eps_f_n: float = 1.0) -> float:
     """mean ||F_t|| / (|mean F_n| + eps_F), Eq. (paper_traction_index), of per-sample forces."""
     import numpy as np
+
     return float(np.mean(ft) / (abs(np.mean(fn)) + eps_f_n))
 
 
@@ -294,7 +319,7 @@ def _surface_summary(outcomes: list, truth: "_TruthLog") -> dict:
 
     t, force, contact, qp = truth.arrays()
     c = contact.astype(int)
-    rises = [t[1:][np.diff(c[:, i]) == 1] for i in range(4)]   # first tick in contact
+    rises = [t[1:][np.diff(c[:, i]) == 1] for i in range(4)]  # first tick in contact
     falls = [t[1:][np.diff(c[:, i]) == -1] for i in range(4)]  # first tick out of contact
     tr = {"tracker": [], "realised_force": [], "qp_command": [], "pybullet_truth": []}
     td_lag, lo_lag, gt_fn = [], [], []
@@ -313,15 +338,22 @@ def _surface_summary(outcomes: list, truth: "_TruthLog") -> dict:
         if falls[o.foot].size:
             lo_lag.append(float(o.liftoff_s - falls[o.foot][np.argmin(np.abs(falls[o.foot] - o.liftoff_s))]))
     slips = [o.planar_slip_m for o in outcomes if not o.rejected]
-    return {"touchdowns": len(outcomes), "planar_slip_m": _stats(slips),
-            "indicators": summarize_outcomes(outcomes),
-            "traction_index": {k: _stats([x for x in v if np.isfinite(x)]) for k, v in tr.items()},
-            "ground_truth": {"touchdown_lag_s": _stats(td_lag), "liftoff_lag_s": _stats(lo_lag),
-                             "mean_normal_grf_n": _stats(gt_fn)}}
+    return {
+        "touchdowns": len(outcomes),
+        "planar_slip_m": _stats(slips),
+        "indicators": summarize_outcomes(outcomes),
+        "traction_index": {k: _stats([x for x in v if np.isfinite(x)]) for k, v in tr.items()},
+        "ground_truth": {
+            "touchdown_lag_s": _stats(td_lag),
+            "liftoff_lag_s": _stats(lo_lag),
+            "mean_normal_grf_n": _stats(gt_fn),
+        },
+    }
 
 
 def _stats(values: list[float]) -> dict[str, float]:
     import numpy as np
+
     if not values:
         return {"median": float("nan"), "p90": float("nan")}
     return {"median": float(np.median(values)), "p90": float(np.percentile(values, 90))}
@@ -329,6 +361,7 @@ def _stats(values: list[float]) -> dict[str, float]:
 
 def _plot(arr, path: str) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

@@ -23,13 +23,15 @@ from scripts.argcheck import DEFAULT_SCENARIO
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="built-in name or path to a scenario YAML file")
     parser.add_argument("--out", required=True, help="output folder")
-    parser.add_argument("--view-size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"),
-                        help="size of view.png in pixels")
+    parser.add_argument(
+        "--view-size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"), help="size of view.png in pixels"
+    )
 
 
 def topdown_figure(world):
     """Matplotlib figure of the ground truth: surfaces, walls, elevation, start and goal."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
@@ -37,12 +39,13 @@ def topdown_figure(world):
 
     gt, scn = world.ground_truth, world.scenario
     colours = np.array([world.textures[n].reshape(-1, 3).mean(0) / 255.0 for n in gt.surface_names])
-    img = colours[gt.labels]                      # (nx, ny, 3)
+    img = colours[gt.labels]  # (nx, ny, 3)
     walls = gt.wall_raster(gt.cell_m)
     img[walls] = 0.1
     fig, ax = plt.subplots(figsize=(8, 8 * scn.size[1] / scn.size[0] + 1))
-    ax.imshow(np.transpose(img, (1, 0, 2)), origin="lower", extent=(0, scn.size[0], 0, scn.size[1]),
-              interpolation="nearest")
+    ax.imshow(
+        np.transpose(img, (1, 0, 2)), origin="lower", extent=(0, scn.size[0], 0, scn.size[1]), interpolation="nearest"
+    )
     if scn.elevation:
         H = gt.height_raster(gt.cell_m)
         xs = (np.arange(H.shape[0]) + 0.5) * gt.cell_x
@@ -52,12 +55,24 @@ def topdown_figure(world):
             ax.clabel(cs, fmt="%.2f m", fontsize=6)
     for pose, colour, label in ((scn.start, "tab:green", "start"), (scn.goal, "tab:red", "goal")):
         ax.plot(pose[0], pose[1], "o", color=colour, ms=9, mec="k")
-        ax.arrow(pose[0], pose[1], 0.8 * math.cos(pose[2]), 0.8 * math.sin(pose[2]), color=colour,
-                 width=0.05, length_includes_head=True)
+        ax.arrow(
+            pose[0],
+            pose[1],
+            0.8 * math.cos(pose[2]),
+            0.8 * math.sin(pose[2]),
+            color=colour,
+            width=0.05,
+            length_includes_head=True,
+        )
         ax.annotate(label, (pose[0], pose[1]), textcoords="offset points", xytext=(6, 6), fontsize=9)
-    handles = [LegendPatch(color=colours[i], label=f"{n}: mu={scn.surfaces[n].friction:g}, "
-                           f"{'favourable' if scn.surfaces[n].favorable else 'unfavourable'}")
-               for i, n in enumerate(gt.surface_names)]
+    handles = [
+        LegendPatch(
+            color=colours[i],
+            label=f"{n}: mu={scn.surfaces[n].friction:g}, "
+            f"{'favourable' if scn.surfaces[n].favorable else 'unfavourable'}",
+        )
+        for i, n in enumerate(gt.surface_names)
+    ]
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -86,12 +101,13 @@ def overview_view(world, width: int, height: int):
 def run(args: argparse.Namespace) -> int:
     from scripts.errors import load_scenario_arg
 
-    scenario = load_scenario_arg(args.scenario)   # before the simulator is imported: one clean line
+    scenario = load_scenario_arg(args.scenario)  # before the simulator is imported: one clean line
 
     import cv2
 
     from envs.world.terrain import build_world
     from scripts.io import save_figure_atomic, write_bytes_atomic, write_json_atomic
+
     out = Path(args.out)
     with build_world(scenario) as world:
         save_figure_atomic(topdown_figure(world), out / "topdown.png")
@@ -102,8 +118,10 @@ def run(args: argparse.Namespace) -> int:
         summary = {
             "scenario": scenario.name,
             "size": list(scenario.size),
-            "surfaces": {n: {"friction": s.friction, "favorable": s.favorable, "area_m2": round(areas[n], 3)}
-                         for n, s in scenario.surfaces.items()},
+            "surfaces": {
+                n: {"friction": s.friction, "favorable": s.favorable, "area_m2": round(areas[n], 3)}
+                for n, s in scenario.surfaces.items()
+            },
             "build_s": round(world.build_s, 4),
         }
         write_json_atomic(out / "summary.json", summary)

@@ -69,7 +69,7 @@ class PipelineConfig:
     max_depth_m: float = 8.0
     map_max_range_m: float | None = None
     association_views: int = 1
-    outcome_history: int = 1000   #: how many recent contact outcomes ``pipeline.outcomes`` keeps
+    outcome_history: int = 1000  #: how many recent contact outcomes ``pipeline.outcomes`` keeps
 
 
 @dataclass(frozen=True)
@@ -98,16 +98,27 @@ class PipelineStats:
 
     def as_dict(self) -> dict[str, Any]:
         ms = np.asarray(self.frame_ms) if self.frame_ms else np.zeros(1)
-        return {"frames": self.frames, "contacts": self.contacts, "rejected": self.rejected,
-                "unassociated": self.unassociated, "samples": self.samples,
-                "ms_per_frame": float(np.median(ms)), "ms_per_frame_p90": float(np.percentile(ms, 90))}
+        return {
+            "frames": self.frames,
+            "contacts": self.contacts,
+            "rejected": self.rejected,
+            "unassociated": self.unassociated,
+            "samples": self.samples,
+            "ms_per_frame": float(np.median(ms)),
+            "ms_per_frame_p90": float(np.percentile(ms, 90)),
+        }
 
 
 class TraversabilityPipeline:
     """Backbone + association + deployed regressor + scoring + map + contact tracker."""
 
-    def __init__(self, backbone: Callable[[np.ndarray], Any], model: ScoreModel | None = None,
-                 config: PipelineConfig = PipelineConfig(), robot_mass_kg: float | None = None) -> None:
+    def __init__(
+        self,
+        backbone: Callable[[np.ndarray], Any],
+        model: ScoreModel | None = None,
+        config: PipelineConfig = PipelineConfig(),
+        robot_mass_kg: float | None = None,
+    ) -> None:
         self.backbone = backbone
         self.config = config
         self.model = model
@@ -140,8 +151,9 @@ class TraversabilityPipeline:
         t0 = time.perf_counter()
         grid = self.backbone(frame.rgb)
         feats = grid.features.reshape(-1, grid.features.shape[-1])
-        corners, valid = deproject_patch_corners(frame.depth_m, frame.K, frame.T_odom_cam, grid.patch_grid,
-                                                 self.config.min_depth_m, self.config.max_depth_m)
+        corners, valid = deproject_patch_corners(
+            frame.depth_m, frame.K, frame.T_odom_cam, grid.patch_grid, self.config.min_depth_m, self.config.max_depth_m
+        )
         self.association.add_frame(frame.stamp_s, corners, feats, valid)
         updated = 0
         model = self.model
@@ -150,7 +162,7 @@ class TraversabilityPipeline:
             self.map.recenter(float(centre[0]), float(centre[1]))
             use = valid
             if self.config.map_max_range_m is not None:
-                centre_xy = corners[:, :, :2].mean(axis=1)   # NaN for invalid patches, excluded below
+                centre_xy = corners[:, :, :2].mean(axis=1)  # NaN for invalid patches, excluded below
                 dist = np.hypot(*(centre_xy - frame.T_odom_cam[:2, 3]).T)
                 use = valid & (dist <= self.config.map_max_range_m)
             idx = np.nonzero(use)[0]
@@ -180,8 +192,18 @@ class TraversabilityPipeline:
                 self.stats.unassociated += 1
                 continue
             for match in matches:
-                out.append(CausalSample(descriptor=match.descriptor, y=np.asarray(oc.y), c=np.asarray(oc.c),
-                                        touchdown_s=oc.touchdown_s, frame_stamp_s=match.frame_stamp_s,
-                                        foot=oc.foot, x=x, y_pos=y, outcome=oc))
+                out.append(
+                    CausalSample(
+                        descriptor=match.descriptor,
+                        y=np.asarray(oc.y),
+                        c=np.asarray(oc.c),
+                        touchdown_s=oc.touchdown_s,
+                        frame_stamp_s=match.frame_stamp_s,
+                        foot=oc.foot,
+                        x=x,
+                        y_pos=y,
+                        outcome=oc,
+                    )
+                )
         self.stats.samples += len(out)
         return out

@@ -25,7 +25,7 @@ class CameraConfig:
 
     width_px: int = 288
     height_px: int = 288
-    fov_deg: float = 80.0          # vertical field of view
+    fov_deg: float = 80.0  # vertical field of view
     near_m: float = 0.1
     far_m: float = 8.0
     offset_base_m: tuple[float, float, float] = (0.30, 0.0, 0.05)
@@ -50,10 +50,10 @@ class CameraFrame:
     """One RGB-D image with its stamp, intrinsics and pose."""
 
     stamp_s: float
-    rgb: np.ndarray          # (H, W, 3) uint8
-    depth_m: np.ndarray      # (H, W) float32, z-depth, inf where nothing is within range
-    K: np.ndarray            # (3, 3)
-    T_odom_cam: np.ndarray   # (4, 4)
+    rgb: np.ndarray  # (H, W, 3) uint8
+    depth_m: np.ndarray  # (H, W) float32, z-depth, inf where nothing is within range
+    K: np.ndarray  # (3, 3)
+    T_odom_cam: np.ndarray  # (4, 4)
 
 
 _CV_TO_GL = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -78,12 +78,17 @@ def render(client_id: int, T_odom_cam: np.ndarray, config: CameraConfig) -> tupl
     """Render ``(rgb uint8 (H, W, 3), depth_m float32 (H, W), K)`` from a camera pose."""
     T_gl = np.asarray(T_odom_cam, dtype=np.float64) @ _CV_TO_GL
     view = np.linalg.inv(T_gl)
-    proj = p.computeProjectionMatrixFOV(config.fov_deg, config.width_px / config.height_px,
-                                        config.near_m, config.far_m)
+    proj = p.computeProjectionMatrixFOV(config.fov_deg, config.width_px / config.height_px, config.near_m, config.far_m)
     _, _, rgba, zbuf, _ = p.getCameraImage(
-        config.width_px, config.height_px, viewMatrix=view.T.reshape(-1).tolist(),
-        projectionMatrix=proj, renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK,
-        shadow=0, physicsClientId=client_id)
+        config.width_px,
+        config.height_px,
+        viewMatrix=view.T.reshape(-1).tolist(),
+        projectionMatrix=proj,
+        renderer=p.ER_TINY_RENDERER,
+        flags=p.ER_NO_SEGMENTATION_MASK,
+        shadow=0,
+        physicsClientId=client_id,
+    )
     rgb = np.asarray(rgba, dtype=np.uint8).reshape(config.height_px, config.width_px, 4)[:, :, :3]
     zb = np.asarray(zbuf, dtype=np.float64).reshape(config.height_px, config.width_px)
     n, f = config.near_m, config.far_m

@@ -38,8 +38,12 @@ import pybullet as p
 
 
 def _check_number(name: str, value: float, low: float, allow_equal: bool = True) -> None:
-    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool) \
-        and np.isfinite(value) and (value >= low if allow_equal else value > low)
+    ok = (
+        isinstance(value, (int, float, np.integer, np.floating))
+        and not isinstance(value, bool)
+        and np.isfinite(value)
+        and (value >= low if allow_equal else value > low)
+    )
     if not ok:
         bound = f">= {low:g}" if allow_equal else f"> {low:g}"
         raise ValueError(f"FootForceSensorConfig.{name} must be a finite number {bound}, got {value!r}")
@@ -78,12 +82,16 @@ class FootForceSensorConfig:
             if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 0:
                 raise ValueError(f"FootForceSensorConfig.{name} must be an integer >= 0, got {v!r}")
         if not (self.liftoff_force_n < self.touchdown_force_n < self.saturation_n):
-            raise ValueError("FootForceSensorConfig.touchdown_force_n must lie between liftoff_force_n "
-                             f"({self.liftoff_force_n!r}) and saturation_n ({self.saturation_n!r}), "
-                             f"got {self.touchdown_force_n!r}")
+            raise ValueError(
+                "FootForceSensorConfig.touchdown_force_n must lie between liftoff_force_n "
+                f"({self.liftoff_force_n!r}) and saturation_n ({self.saturation_n!r}), "
+                f"got {self.touchdown_force_n!r}"
+            )
         if self.quantum_n >= self.touchdown_force_n - self.liftoff_force_n and self.quantum_n > 0:
-            raise ValueError(f"FootForceSensorConfig.quantum_n must be finer than the hysteresis band "
-                             f"({self.touchdown_force_n - self.liftoff_force_n:g} N), got {self.quantum_n!r}")
+            raise ValueError(
+                f"FootForceSensorConfig.quantum_n must be finer than the hysteresis band "
+                f"({self.touchdown_force_n - self.liftoff_force_n:g} N), got {self.quantum_n!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -102,8 +110,14 @@ class FootForceSensor:
     simulation time (s) of the current physics state.
     """
 
-    def __init__(self, client_id: int, body_id: int, foot_link_ids: list[int], clock,
-                 config: FootForceSensorConfig = FootForceSensorConfig()) -> None:
+    def __init__(
+        self,
+        client_id: int,
+        body_id: int,
+        foot_link_ids: list[int],
+        clock,
+        config: FootForceSensorConfig = FootForceSensorConfig(),
+    ) -> None:
         if not isinstance(config, FootForceSensorConfig):
             raise TypeError(f"FootForceSensor needs a FootForceSensorConfig, got {type(config).__name__}")
         if not config.enabled:

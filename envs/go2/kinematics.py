@@ -97,7 +97,7 @@ class Go2Kinematics:
         out = np.empty((4, 3, 3))
         for i, f in enumerate(self._foot_frames):
             J = pin.getFrameJacobian(self.model, self.data, f, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-            out[i] = J[:3, 3 * i:3 * i + 3]
+            out[i] = J[:3, 3 * i : 3 * i + 3]
         return out
 
     def feet_and_jacobians_base(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -110,7 +110,7 @@ class Go2Kinematics:
         for i, f in enumerate(self._foot_frames):
             pos[i] = self.data.oMf[f].translation
             J = pin.getFrameJacobian(self.model, self.data, f, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-            jac[i] = J[:3, 3 * i:3 * i + 3]
+            jac[i] = J[:3, 3 * i : 3 * i + 3]
         return pos, jac
 
     def foot_rotations_base(self, q: np.ndarray) -> np.ndarray:
@@ -149,7 +149,7 @@ class Go2Kinematics:
         b = L2 * np.sin(q_calf)
         q_thigh = np.arctan2(-x, -pz_h) - np.arctan2(b, a)
         q = np.array([q_hip, q_thigh, q_calf])
-        return np.clip(q, self.lower_limits[3 * i:3 * i + 3], self.upper_limits[3 * i:3 * i + 3])
+        return np.clip(q, self.lower_limits[3 * i : 3 * i + 3], self.upper_limits[3 * i : 3 * i + 3])
 
     # --- statics ----------------------------------------------------------------
     def gravity_torques(self, q: np.ndarray, base_quat: np.ndarray) -> np.ndarray:

@@ -119,8 +119,9 @@ class TrotController:
     landing points (world, m). A zero command parks the gait in a four-foot stand.
     """
 
-    def __init__(self, robot: Go2Robot, gait: GaitConfig = GaitConfig(),
-                 config: ControllerConfig = ControllerConfig()) -> None:
+    def __init__(
+        self, robot: Go2Robot, gait: GaitConfig = GaitConfig(), config: ControllerConfig = ControllerConfig()
+    ) -> None:
         self.robot = robot
         self.kin = robot.kin
         self.config = config
@@ -141,8 +142,9 @@ class TrotController:
         if not all(math.isfinite(v) for v in (vx, vy, wz)):
             raise ValueError(f"command must be finite, got {(vx, vy, wz)}")
         lim = self.config.max_cmd
-        self.command = np.array([np.clip(vx, -lim[0], lim[0]), np.clip(vy, -lim[1], lim[1]),
-                                 np.clip(wz, -lim[2], lim[2])], dtype=float)
+        self.command = np.array(
+            [np.clip(vx, -lim[0], lim[0]), np.clip(vy, -lim[1], lim[1]), np.clip(wz, -lim[2], lim[2])], dtype=float
+        )
 
     def reset(self) -> None:
         """Forget targets and gait state; call after :meth:`Go2Robot.reset`."""
@@ -229,8 +231,9 @@ class TrotController:
         if gait.touchdown_event.any():
             td = gait.touchdown_event
             z = s.foot_pos[td, 2] - FOOT_RADIUS_M
-            self.ground_z[td] = np.clip(z, self.ground_z[td] - c.max_ground_step_m,
-                                        self.ground_z[td] + c.max_ground_step_m)
+            self.ground_z[td] = np.clip(
+                z, self.ground_z[td] - c.max_ground_step_m, self.ground_z[td] + c.max_ground_step_m
+            )
         if gait.liftoff_event.any():
             lo = gait.liftoff_event
             self.liftoff_pos[lo] = s.foot_pos[lo]
@@ -260,9 +263,13 @@ class TrotController:
                 com_w = s.base_pos + R @ self.com_b
                 z_des = float(self.ground_z.mean()) + c.body_height_m
                 v = s.base_lin_vel
-                a_des = np.array([c.kp_xy * err[0] + c.kd_xy * (v_des[0] - v[0]),
-                                  c.kp_xy * err[1] + c.kd_xy * (v_des[1] - v[1]),
-                                  c.kp_z * (z_des - s.base_pos[2]) - c.kd_z * v[2] + G])
+                a_des = np.array(
+                    [
+                        c.kp_xy * err[0] + c.kd_xy * (v_des[0] - v[0]),
+                        c.kp_xy * err[1] + c.kd_xy * (v_des[1] - v[1]),
+                        c.kp_z * (z_des - s.base_pos[2]) - c.kd_z * v[2] + G,
+                    ]
+                )
                 cd, sd = math.cos(yaw + e_yaw), math.sin(yaw + e_yaw)
                 R_des = np.array([[cd, -sd, 0.0], [sd, cd, 0.0], [0.0, 0.0, 1.0]])
                 alpha = self._kp_att * _rot_error(R_des, R) + self._kd_att * (w_des - s.base_ang_vel)
@@ -289,9 +296,9 @@ class TrotController:
         self._Kq = c.swing_kp * JTJ
         self._Dq = c.swing_kd * JTJ
 
-
-    def _swing_references(self, s: RobotState, mode: np.ndarray, swing: np.ndarray, cy: float,
-                          sy: float, v_des: np.ndarray, wz: float) -> tuple[np.ndarray, np.ndarray]:
+    def _swing_references(
+        self, s: RobotState, mode: np.ndarray, swing: np.ndarray, cy: float, sy: float, v_des: np.ndarray, wz: float
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(4, 3) swing foot position and velocity references, world (zero on stance legs).
 
         Landing points follow the Raibert rule until 85 % of the swing, then freeze; a LATE
@@ -325,8 +332,9 @@ class TrotController:
                 v_hip = (vbx + wy * rz - wzb * ry, vby + wzb * rx - wx * rz)
                 v_hip_des = (vdx - wz * ry, vdy + wz * rx)
                 hip_xy = (bx + cy * hx - sy * hy, by + sy * hx + cy * hy)
-                lx, ly = raibert_landing_xy(hip_xy, v_hip, v_hip_des, (1.0 - u) * t_sw, gcfg.stance_s,
-                                            c.raibert_gain_s, c.max_foot_offset_m)
+                lx, ly = raibert_landing_xy(
+                    hip_xy, v_hip, v_hip_des, (1.0 - u) * t_sw, gcfg.stance_s, c.raibert_gain_s, c.max_foot_offset_m
+                )
                 land[0], land[1] = lx, ly
                 land[2] = self.ground_z[i] + FOOT_RADIUS_M - 0.01
             p, v = swing_point(u, self.liftoff_pos[i].tolist(), land.tolist(), gcfg.swing_height_m, t_sw)

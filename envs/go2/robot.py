@@ -58,8 +58,9 @@ class RobotState:
     def rpy(self) -> np.ndarray:
         """(roll, pitch, yaw), rad, of the base in world (ZYX convention)."""
         R = self.rot
-        return np.array([np.arctan2(R[2, 1], R[2, 2]), -np.arcsin(np.clip(R[2, 0], -1, 1)),
-                         np.arctan2(R[1, 0], R[0, 0])])
+        return np.array(
+            [np.arctan2(R[2, 1], R[2, 2]), -np.arcsin(np.clip(R[2, 0], -1, 1)), np.arctan2(R[1, 0], R[0, 0])]
+        )
 
 
 class Go2Robot:
@@ -73,17 +74,26 @@ class Go2Robot:
     kinematics: shared :class:`Go2Kinematics`; a new one when omitted.
     """
 
-    def __init__(self, client_id: int, time_step_s: float = 0.002,
-                 ground_height: Callable[[float, float], float] | None = None,
-                 kinematics: Go2Kinematics | None = None) -> None:
+    def __init__(
+        self,
+        client_id: int,
+        time_step_s: float = 0.002,
+        ground_height: Callable[[float, float], float] | None = None,
+        kinematics: Go2Kinematics | None = None,
+    ) -> None:
         if time_step_s <= 0:
             raise ValueError(f"time_step_s must be > 0, got {time_step_s}")
         self.client_id = client_id
         self.time_step_s = float(time_step_s)
         self.kin = kinematics or Go2Kinematics()
         self.ground_height = ground_height or (lambda x, y: 0.0)
-        self.body_id = p.loadURDF(go2_urdf_path(), [0, 0, 0.4], useFixedBase=False,
-                                  flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client_id)
+        self.body_id = p.loadURDF(
+            go2_urdf_path(),
+            [0, 0, 0.4],
+            useFixedBase=False,
+            flags=p.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=client_id,
+        )
         name_to_index: dict[str, int] = {}
         link_to_index: dict[str, int] = {}
         for j in range(p.getNumJoints(self.body_id, physicsClientId=client_id)):
@@ -93,26 +103,39 @@ class Go2Robot:
         self.joint_ids = [name_to_index[n] for n in JOINT_NAMES]
         self.foot_link_ids = [link_to_index[n] for n in FOOT_LINK_NAMES]
         self._foot_link_to_leg = {lid: i for i, lid in enumerate(self.foot_link_ids)}
-        self.effort_limits = np.array([p.getJointInfo(self.body_id, j, physicsClientId=client_id)[10]
-                                       for j in self.joint_ids])
+        self.effort_limits = np.array(
+            [p.getJointInfo(self.body_id, j, physicsClientId=client_id)[10] for j in self.joint_ids]
+        )
         self._neg_effort = -self.effort_limits
         dyn = p.getDynamicsInfo(self.body_id, -1, physicsClientId=client_id)
         # PyBullet's base frame is the inertial frame: offset and rotated (principal axes)
         self.com_local = np.asarray(dyn[3])
         self._inertial_quat = tuple(dyn[4])
         self._inv_inertial = p.invertTransform(dyn[3], dyn[4])
-        self.total_mass = float(sum(p.getDynamicsInfo(self.body_id, j, physicsClientId=client_id)[0]
-                                    for j in range(-1, p.getNumJoints(self.body_id, physicsClientId=client_id))))
+        self.total_mass = float(
+            sum(
+                p.getDynamicsInfo(self.body_id, j, physicsClientId=client_id)[0]
+                for j in range(-1, p.getNumJoints(self.body_id, physicsClientId=client_id))
+            )
+        )
         # default velocity motors off: the joints are driven by torques only
-        p.setJointMotorControlArray(self.body_id, self.joint_ids, p.VELOCITY_CONTROL,
-                                    forces=[0.0] * 12, physicsClientId=client_id)
+        p.setJointMotorControlArray(
+            self.body_id, self.joint_ids, p.VELOCITY_CONTROL, forces=[0.0] * 12, physicsClientId=client_id
+        )
         self._tau = np.zeros(12)
         self._steps = 0
         self.stand_height_m = float(-self.kin.foot_positions_base(nominal_q())[:, 2].mean() + FOOT_RADIUS_M)
 
     # --- reset -----------------------------------------------------------------
-    def reset(self, x: float, y: float, yaw: float, z: float | None = None,
-              q: np.ndarray | None = None, keep_clock: bool = False) -> RobotState:
+    def reset(
+        self,
+        x: float,
+        y: float,
+        yaw: float,
+        z: float | None = None,
+        q: np.ndarray | None = None,
+        keep_clock: bool = False,
+    ) -> RobotState:
         """Place the base link origin at (x, y, z) with ``yaw`` (rad), legs at ``q``, at rest.
 
         ``z`` defaults to the nominal stand height above the ground at (x, y); ``q``
@@ -133,8 +156,9 @@ class Go2Robot:
         p.resetBaseVelocity(self.body_id, [0, 0, 0], [0, 0, 0], physicsClientId=cid)
         for j, qj in zip(self.joint_ids, q):
             p.resetJointState(self.body_id, j, float(qj), 0.0, physicsClientId=cid)
-        p.setJointMotorControlArray(self.body_id, self.joint_ids, p.VELOCITY_CONTROL,
-                                    forces=[0.0] * 12, physicsClientId=cid)
+        p.setJointMotorControlArray(
+            self.body_id, self.joint_ids, p.VELOCITY_CONTROL, forces=[0.0] * 12, physicsClientId=cid
+        )
         self._tau = np.zeros(12)
         if not keep_clock:
             self._steps = 0
@@ -154,13 +178,29 @@ class Go2Robot:
         w = np.asarray(w)
         base_pos = np.asarray(pos)
         offset = np.asarray(com) - base_pos
-        base_vel = np.array([v_com[0] - (w[1] * offset[2] - w[2] * offset[1]),
-                             v_com[1] - (w[2] * offset[0] - w[0] * offset[2]),
-                             v_com[2] - (w[0] * offset[1] - w[1] * offset[0])])
+        base_vel = np.array(
+            [
+                v_com[0] - (w[1] * offset[2] - w[2] * offset[1]),
+                v_com[1] - (w[2] * offset[0] - w[0] * offset[2]),
+                v_com[2] - (w[0] * offset[1] - w[1] * offset[0]),
+            ]
+        )
         feet_b, jac = self.kin.feet_and_jacobians_base(q)
         feet_w = base_pos + feet_b @ R.T
-        return RobotState(self._steps * self.time_step_s, q, dq, self._tau.copy(), base_pos,
-                          np.asarray(quat), base_vel, w, feet_w, jac, feet_b, R)
+        return RobotState(
+            self._steps * self.time_step_s,
+            q,
+            dq,
+            self._tau.copy(),
+            base_pos,
+            np.asarray(quat),
+            base_vel,
+            w,
+            feet_w,
+            jac,
+            feet_b,
+            R,
+        )
 
     def read_joints(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, dq): the 12 joint angles (rad) and velocities (rad/s), one batched call."""
@@ -178,8 +218,9 @@ class Go2Robot:
         if tau.shape != (12,):
             raise ValueError(f"tau must have shape (12,), got {tau.shape}")
         tau = np.minimum(np.maximum(tau, self._neg_effort), self.effort_limits)
-        p.setJointMotorControlArray(self.body_id, self.joint_ids, p.TORQUE_CONTROL,
-                                    forces=tau.tolist(), physicsClientId=self.client_id)
+        p.setJointMotorControlArray(
+            self.body_id, self.joint_ids, p.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=self.client_id
+        )
         self._tau = tau
         return tau
 

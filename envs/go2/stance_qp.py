@@ -49,10 +49,10 @@ def _constraints(n: int, mu: float, f_min: float, f_max: float) -> tuple[np.ndar
         b = np.zeros(6 * n)
         for k in range(n):
             x, y, z, col = 3 * k, 3 * k + 1, 3 * k + 2, 6 * k
-            C[z, col], b[col] = 1.0, f_min                 # f_z >= f_min
-            C[z, col + 1], b[col + 1] = -1.0, -f_max       # f_z <= f_max
-            C[x, col + 2], C[z, col + 2] = -1.0, mu        # mu f_z - f_x >= 0
-            C[x, col + 3], C[z, col + 3] = 1.0, mu         # mu f_z + f_x >= 0
+            C[z, col], b[col] = 1.0, f_min  # f_z >= f_min
+            C[z, col + 1], b[col + 1] = -1.0, -f_max  # f_z <= f_max
+            C[x, col + 2], C[z, col + 2] = -1.0, mu  # mu f_z - f_x >= 0
+            C[x, col + 3], C[z, col + 3] = 1.0, mu  # mu f_z + f_x >= 0
             C[y, col + 4], C[z, col + 4] = -1.0, mu
             C[y, col + 5], C[z, col + 5] = 1.0, mu
         _CONSTRAINTS[key] = (C, b)
@@ -72,8 +72,9 @@ def _force_rows(n: int) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
     return A.copy(), diag
 
 
-def solve_stance_forces(config: StanceQPConfig, stance: np.ndarray, r_feet: np.ndarray,
-                        wrench_des: np.ndarray) -> np.ndarray:
+def solve_stance_forces(
+    config: StanceQPConfig, stance: np.ndarray, r_feet: np.ndarray, wrench_des: np.ndarray
+) -> np.ndarray:
     """(4, 3) ground forces on the feet (world, N); zero rows for swing legs.
 
     stance: (4,) bool; r_feet: (4, 3) foot positions relative to the centre of mass,

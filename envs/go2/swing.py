@@ -12,9 +12,15 @@ from __future__ import annotations
 from typing import Sequence
 
 
-def raibert_landing_xy(hip_xy: Sequence[float], v_hip_xy: Sequence[float], v_hip_des_xy: Sequence[float],
-                       time_to_touchdown_s: float, stance_s: float, gain_s: float,
-                       max_offset_m: float) -> tuple[float, float]:
+def raibert_landing_xy(
+    hip_xy: Sequence[float],
+    v_hip_xy: Sequence[float],
+    v_hip_des_xy: Sequence[float],
+    time_to_touchdown_s: float,
+    stance_s: float,
+    gain_s: float,
+    max_offset_m: float,
+) -> tuple[float, float]:
     """Landing point (x, y), world: the hip where it will be at touchdown, plus
     v T_stance / 2 + k (v - v_des), that offset clipped to +-``max_offset_m`` per axis.
 
@@ -31,8 +37,9 @@ def raibert_landing_xy(hip_xy: Sequence[float], v_hip_xy: Sequence[float], v_hip
     return out[0], out[1]
 
 
-def swing_point(u: float, start: Sequence[float], end: Sequence[float], height_m: float,
-                duration_s: float) -> tuple[list[float], list[float]]:
+def swing_point(
+    u: float, start: Sequence[float], end: Sequence[float], height_m: float, duration_s: float
+) -> tuple[list[float], list[float]]:
     """Position and velocity (world, m and m/s) at swing progress ``u`` in [0, 1].
 
     start, end: (x, y, z) liftoff and landing points; height_m: apex above the higher end

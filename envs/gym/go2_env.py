@@ -134,25 +134,49 @@ class Go2TerrainEnv(gym.Env, EzPickle):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, scenario: str | Path | Scenario = "quick", *, frame_skip: int = 25,
-                 command_limits: tuple[float, float, float] = (1.0, 0.5, 1.2),
-                 progress_weight: float = 10.0, yaw_progress_weight: float = 1.0,
-                 bad_touchdown_penalty: float = 0.2, fall_penalty: float = 10.0,
-                 success_bonus: float = 10.0, start_xy_noise_m: float = 0.0,
-                 start_yaw_noise_rad: float = 0.0, observe_rgb: bool = False,
-                 observe_depth: bool = False, capture_frames: bool = False,
-                 camera: CameraConfig | None = None, render_mode: str | None = None,
-                 width: int = 320, height: int = 240) -> None:
-        EzPickle.__init__(self, scenario, frame_skip=frame_skip, command_limits=command_limits,
-                          progress_weight=progress_weight, yaw_progress_weight=yaw_progress_weight,
-                          bad_touchdown_penalty=bad_touchdown_penalty, fall_penalty=fall_penalty,
-                          success_bonus=success_bonus, start_xy_noise_m=start_xy_noise_m,
-                          start_yaw_noise_rad=start_yaw_noise_rad, observe_rgb=observe_rgb,
-                          observe_depth=observe_depth, capture_frames=capture_frames, camera=camera,
-                          render_mode=render_mode, width=width, height=height)
+    def __init__(
+        self,
+        scenario: str | Path | Scenario = "quick",
+        *,
+        frame_skip: int = 25,
+        command_limits: tuple[float, float, float] = (1.0, 0.5, 1.2),
+        progress_weight: float = 10.0,
+        yaw_progress_weight: float = 1.0,
+        bad_touchdown_penalty: float = 0.2,
+        fall_penalty: float = 10.0,
+        success_bonus: float = 10.0,
+        start_xy_noise_m: float = 0.0,
+        start_yaw_noise_rad: float = 0.0,
+        observe_rgb: bool = False,
+        observe_depth: bool = False,
+        capture_frames: bool = False,
+        camera: CameraConfig | None = None,
+        render_mode: str | None = None,
+        width: int = 320,
+        height: int = 240,
+    ) -> None:
+        EzPickle.__init__(
+            self,
+            scenario,
+            frame_skip=frame_skip,
+            command_limits=command_limits,
+            progress_weight=progress_weight,
+            yaw_progress_weight=yaw_progress_weight,
+            bad_touchdown_penalty=bad_touchdown_penalty,
+            fall_penalty=fall_penalty,
+            success_bonus=success_bonus,
+            start_xy_noise_m=start_xy_noise_m,
+            start_yaw_noise_rad=start_yaw_noise_rad,
+            observe_rgb=observe_rgb,
+            observe_depth=observe_depth,
+            capture_frames=capture_frames,
+            camera=camera,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+        )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                             f"got {render_mode!r}")
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         if int(frame_skip) < 1:
             raise ValueError(f"frame_skip must be >= 1, got {frame_skip}")
         limits = np.asarray(command_limits, dtype=np.float64)
@@ -184,17 +208,21 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         # order, and one snapshot of the freshly built world that every reset restores.
         p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=self.session.client_id)
         self._snapshot = p.saveState(physicsClientId=self.session.client_id)
-        self.session.reset(self.scenario.start)   # a valid state before the first reset()
+        self.session.reset(self.scenario.start)  # a valid state before the first reset()
         self._nominal_q = nominal_q()
 
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
         lo = np.full(_PROPRIO_DIM, -np.inf, np.float32)
-        lo[6:9] = -1.0                                   # gravity direction: a unit vector
-        diag = float(math.hypot(*self.scenario.size))    # robot and goal both lie in the world
+        lo[6:9] = -1.0  # gravity direction: a unit vector
+        diag = float(math.hypot(*self.scenario.size))  # robot and goal both lie in the world
         obs: dict[str, spaces.Space] = {
             "proprio": spaces.Box(lo, -lo, (_PROPRIO_DIM,), np.float32),
-            "goal": spaces.Box(np.array([-diag, -diag, -math.pi], np.float32),
-                               np.array([diag, diag, math.pi], np.float32), (3,), np.float32),
+            "goal": spaces.Box(
+                np.array([-diag, -diag, -math.pi], np.float32),
+                np.array([diag, diag, math.pi], np.float32),
+                (3,),
+                np.float32,
+            ),
         }
         h, w = self.camera_config.height_px, self.camera_config.width_px
         if self.observe_rgb:
@@ -211,7 +239,7 @@ class Go2TerrainEnv(gym.Env, EzPickle):
 
     # ------------------------------------------------------------------ state helpers
     def _reset_counters(self) -> None:
-        self._exposure = Exposure()   # E_bad and L, counted as everywhere else
+        self._exposure = Exposure()  # E_bad and L, counted as everywhere else
         self._exposure.start(0.0, 0.0)
         self._prev_dist = 0.0
         self._prev_yaw_err = 0.0
@@ -248,8 +276,9 @@ class Go2TerrainEnv(gym.Env, EzPickle):
     def _get_obs(self) -> dict[str, np.ndarray]:
         s = self.session.state
         R = s.rot
-        proprio = np.concatenate([R.T @ s.base_lin_vel, R.T @ s.base_ang_vel, R.T @ np.array([0.0, 0.0, -1.0]),
-                                  s.q - self._nominal_q, s.dq]).astype(np.float32)
+        proprio = np.concatenate(
+            [R.T @ s.base_lin_vel, R.T @ s.base_ang_vel, R.T @ np.array([0.0, 0.0, -1.0]), s.q - self._nominal_q, s.dq]
+        ).astype(np.float32)
         obs = {"proprio": proprio, "goal": np.asarray(self._goal_error(), dtype=np.float32)}
         if self.observe_rgb:
             obs["rgb"] = self._frame.rgb.copy()
@@ -269,15 +298,22 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         m = WORLD_MARGIN_M
         return m <= x <= sx - m and m <= y <= sy - m
 
-    def _info(self, terms: dict[str, float], success: bool, fallen: bool,
-              reason: str | None = None) -> dict[str, Any]:
+    def _info(self, terms: dict[str, float], success: bool, fallen: bool, reason: str | None = None) -> dict[str, Any]:
         dx, dy, dyaw = self._goal_error()
         ex = self._exposure
-        info = {"distance_m": math.hypot(dx, dy), "yaw_error_rad": abs(dyaw), "is_success": bool(success),
-                "fallen": bool(fallen), "touchdowns": ex.touchdowns, "bad_touchdowns": ex.bad_touchdowns,
-                "e_bad_pct": ex.e_bad_pct, "path_length_m": ex.path_length_m,
-                "foot_surfaces": self._foot_surfaces(), "base_pose": np.asarray(self.base_pose),
-                "reason": reason}
+        info = {
+            "distance_m": math.hypot(dx, dy),
+            "yaw_error_rad": abs(dyaw),
+            "is_success": bool(success),
+            "fallen": bool(fallen),
+            "touchdowns": ex.touchdowns,
+            "bad_touchdowns": ex.bad_touchdowns,
+            "e_bad_pct": ex.e_bad_pct,
+            "path_length_m": ex.path_length_m,
+            "foot_surfaces": self._foot_surfaces(),
+            "base_pose": np.asarray(self.base_pose),
+            "reason": reason,
+        }
         info.update(terms)
         return info
 
@@ -290,8 +326,10 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         for _ in range(50):
             nx, ny = self.np_random.uniform(-self.start_xy_noise_m, self.start_xy_noise_m, 2)
             cx, cy = float(np.clip(x + nx, margin, sx - margin)), float(np.clip(y + ny, margin, sy - margin))
-            if not any(w.rect[0] - margin <= cx <= w.rect[2] + margin and w.rect[1] - margin <= cy <= w.rect[3] + margin
-                       for w in self.scenario.walls):
+            if not any(
+                w.rect[0] - margin <= cx <= w.rect[2] + margin and w.rect[1] - margin <= cy <= w.rect[3] + margin
+                for w in self.scenario.walls
+            ):
                 break
         else:
             cx, cy = float(x), float(y)
@@ -312,7 +350,7 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         else:
             start = self._sample_start()
         self.session.reset(start)
-        self.session.restart_fall_check()   # the fall check's phase restarts with the episode
+        self.session.restart_fall_check()  # the fall check's phase restarts with the episode
         self._reset_counters()
         self._exposure.start(*self.session.state.base_pos[:2])
         dx, dy, dyaw = self._goal_error()
@@ -323,8 +361,13 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         self._frame = None
         if self.session.camera is not None:
             self._capture()
-        terms = {"reward_progress": 0.0, "reward_bad_touchdown": 0.0, "reward_fall": 0.0,
-                 "reward_out_of_world": 0.0, "reward_success": 0.0}
+        terms = {
+            "reward_progress": 0.0,
+            "reward_bad_touchdown": 0.0,
+            "reward_fall": 0.0,
+            "reward_out_of_world": 0.0,
+            "reward_success": 0.0,
+        }
         return self._get_obs(), self._info(terms, False, False)
 
     def step(self, action):
@@ -359,17 +402,18 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         dist, yaw_err = math.hypot(dx, dy), abs(dyaw)
         left = not fallen and not self._in_world()
         success = (not fallen) and (not left) and dist <= SUCCESS_POS_M and yaw_err <= SUCCESS_YAW_RAD
-        terms = {"reward_progress": self.progress_weight * (self._prev_dist - dist)
-                 + self.yaw_progress_weight * (self._prev_yaw_err - yaw_err),
-                 "reward_bad_touchdown": -self.bad_touchdown_penalty * bad,
-                 "reward_fall": -self.fall_penalty if fallen else 0.0,
-                 "reward_out_of_world": -self.fall_penalty if left else 0.0,
-                 "reward_success": self.success_bonus if success else 0.0}
+        terms = {
+            "reward_progress": self.progress_weight * (self._prev_dist - dist)
+            + self.yaw_progress_weight * (self._prev_yaw_err - yaw_err),
+            "reward_bad_touchdown": -self.bad_touchdown_penalty * bad,
+            "reward_fall": -self.fall_penalty if fallen else 0.0,
+            "reward_out_of_world": -self.fall_penalty if left else 0.0,
+            "reward_success": self.success_bonus if success else 0.0,
+        }
         self._prev_dist, self._prev_yaw_err = dist, yaw_err
         reward = float(sum(terms.values()))
         reason = "fall" if fallen else "out_of_world" if left else "success" if success else None
-        return (self._get_obs(), reward, reason is not None, False,
-                self._info(terms, success, fallen, reason))
+        return (self._get_obs(), reward, reason is not None, False, self._info(terms, success, fallen, reason))
 
     def render(self) -> np.ndarray | None:
         """Third-person chase view (uint8 (height, width, 3)) with ``render_mode="rgb_array"``."""

@@ -58,14 +58,16 @@ class TraversabilityObservation(gym.ObservationWrapper):
       on unpickling).
     """
 
-    def __init__(self, env: gym.Env, pipeline: TraversabilityPipeline, size: int = 64,
-                 resolution_m: float = 0.1) -> None:
+    def __init__(
+        self, env: gym.Env, pipeline: TraversabilityPipeline, size: int = 64, resolution_m: float = 0.1
+    ) -> None:
         super().__init__(env)
         if not isinstance(env.observation_space, spaces.Dict):
             raise TypeError(f"TraversabilityObservation needs a Dict observation space, got {env.observation_space}")
         if not hasattr(env.unwrapped, "last_frames") or not hasattr(type(env.unwrapped), "base_pose"):
-            raise TypeError("TraversabilityObservation needs an env that exposes last_frames and base_pose "
-                            "(e.g. Go2TerrainEnv)")
+            raise TypeError(
+                "TraversabilityObservation needs an env that exposes last_frames and base_pose (e.g. Go2TerrainEnv)"
+            )
         if getattr(env.unwrapped, "session", None) is not None and env.unwrapped.session.camera is None:
             raise ValueError("the inner env has no camera; build it with capture_frames=True")
         if pipeline.model is None:
@@ -79,13 +81,18 @@ class TraversabilityObservation(gym.ObservationWrapper):
         self._var_layers = [f"var_{p}" for p, wp in zip(INDICATORS, w) if wp > 0]
         self._var_weights = w[w > 0] / w[w > 0].sum()
         offs = (np.arange(self.size) - (self.size - 1) / 2.0) * self.resolution_m
-        self._u, self._v = np.meshgrid(offs, offs, indexing="ij")   # base-frame x (axis 0), y (axis 1)
-        self.observation_space = spaces.Dict({
-            **env.observation_space.spaces,
-            "trav_map": spaces.Box(0.0, np.broadcast_to(MAP_CHANNEL_HIGH[:, None, None],
-                                                        (len(MAP_CHANNELS), self.size, self.size)),
-                                   (len(MAP_CHANNELS), self.size, self.size), np.float32),
-        })
+        self._u, self._v = np.meshgrid(offs, offs, indexing="ij")  # base-frame x (axis 0), y (axis 1)
+        self.observation_space = spaces.Dict(
+            {
+                **env.observation_space.spaces,
+                "trav_map": spaces.Box(
+                    0.0,
+                    np.broadcast_to(MAP_CHANNEL_HIGH[:, None, None], (len(MAP_CHANNELS), self.size, self.size)),
+                    (len(MAP_CHANNELS), self.size, self.size),
+                    np.float32,
+                ),
+            }
+        )
 
     def __reduce__(self):
         """Pickle by the arguments of :func:`make_map_env` (the pipeline holds a torch model,
@@ -133,8 +140,13 @@ class TraversabilityObservation(gym.ObservationWrapper):
         return out
 
 
-def make_map_env(model_path: str | Path, backbone: str = "texture", map_size: int = 64,
-                 map_resolution_m: float = 0.1, **env_kwargs: Any) -> TraversabilityObservation:
+def make_map_env(
+    model_path: str | Path,
+    backbone: str = "texture",
+    map_size: int = 64,
+    map_resolution_m: float = 0.1,
+    **env_kwargs: Any,
+) -> TraversabilityObservation:
     """``Go2TerrainMap-v0``: a :class:`Go2TerrainEnv` (camera on) wrapped with
     :class:`TraversabilityObservation` around a pipeline of ``make_backbone(backbone)`` and
     the model checkpoint at ``model_path``; other keyword arguments go to the env."""
@@ -149,10 +161,17 @@ def make_map_env(model_path: str | Path, backbone: str = "texture", map_size: in
         raise ValueError(f"Go2TerrainMap-v0: model '{path}' has no score normaliser (set_score_reference)")
     bb = make_backbone(backbone)
     if model.config.input_dim != bb.descriptor_dim:
-        raise ValueError(f"Go2TerrainMap-v0: model '{path}' takes {model.config.input_dim}-d descriptors, "
-                         f"backbone {backbone!r} gives {bb.descriptor_dim}")
-    make_kwargs = dict(model_path=str(model_path), backbone=backbone, map_size=map_size,
-                       map_resolution_m=map_resolution_m, **env_kwargs)
+        raise ValueError(
+            f"Go2TerrainMap-v0: model '{path}' takes {model.config.input_dim}-d descriptors, "
+            f"backbone {backbone!r} gives {bb.descriptor_dim}"
+        )
+    make_kwargs = dict(
+        model_path=str(model_path),
+        backbone=backbone,
+        map_size=map_size,
+        map_resolution_m=map_resolution_m,
+        **env_kwargs,
+    )
     env_kwargs["capture_frames"] = True
     env = Go2TerrainEnv(**env_kwargs)
     pipeline = TraversabilityPipeline(bb, model)

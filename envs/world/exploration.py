@@ -26,8 +26,8 @@ from envs.world.groundtruth import GroundTruth
 class ExplorationConfig:
     resolution_m: float = 0.1
     edge_margin_m: float = 1.0
-    border_margin_m: float = 0.5     # how far inside a surface region a waypoint must lie
-    reach_m: float = 0.35            # waypoint counts as reached within this distance
+    border_margin_m: float = 0.5  # how far inside a surface region a waypoint must lie
+    reach_m: float = 0.35  # waypoint counts as reached within this distance
     max_speed_mps: float = 0.5
     max_yaw_rate: float = 0.8
     yaw_gain: float = 1.5
@@ -37,9 +37,13 @@ class ExplorationRoute:
     """An endless, seeded sequence of waypoints that visits every surface in turn
     (or only ``surfaces``, when given)."""
 
-    def __init__(self, ground_truth: GroundTruth, seed: int = 0,
-                 config: ExplorationConfig = ExplorationConfig(),
-                 surfaces: tuple[str, ...] | None = None) -> None:
+    def __init__(
+        self,
+        ground_truth: GroundTruth,
+        seed: int = 0,
+        config: ExplorationConfig = ExplorationConfig(),
+        surfaces: tuple[str, ...] | None = None,
+    ) -> None:
         self.gt = ground_truth
         self.config = config
         self.rng = np.random.default_rng(seed)
@@ -49,14 +53,16 @@ class ExplorationRoute:
         nx, ny = labels.shape
         edge = int(math.ceil(config.edge_margin_m / res))
         inner = np.zeros_like(free)
-        inner[edge:nx - edge, edge:ny - edge] = True
+        inner[edge : nx - edge, edge : ny - edge] = True
         free &= inner
         self._candidates: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         wanted = range(len(ground_truth.surface_names))
         if surfaces is not None:
             unknown = sorted(set(surfaces) - set(ground_truth.surface_names))
             if unknown:
-                raise ValueError(f"surfaces {unknown} are not in the scenario ({', '.join(ground_truth.surface_names)})")
+                raise ValueError(
+                    f"surfaces {unknown} are not in the scenario ({', '.join(ground_truth.surface_names)})"
+                )
             wanted = [ground_truth.surface_names.index(n) for n in surfaces]
         for lab in wanted:
             mask = ((labels == lab) & free).astype(np.uint8)

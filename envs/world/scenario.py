@@ -138,8 +138,18 @@ FOOTPRINT_M = (0.70, 0.31)
 
 # --------------------------------------------------------------------------- parsing helpers
 
-_TOP_KEYS = {"name", "size", "default_surface", "surfaces", "patches", "elevation", "walls",
-             "start", "goal", "description"}
+_TOP_KEYS = {
+    "name",
+    "size",
+    "default_surface",
+    "surfaces",
+    "patches",
+    "elevation",
+    "walls",
+    "start",
+    "goal",
+    "description",
+}
 
 
 def _fail(key: str, value: Any, why: str) -> ScenarioError:
@@ -152,8 +162,7 @@ def _fail(key: str, value: Any, why: str) -> ScenarioError:
 def _warn_unknown(d: Mapping[str, Any], known: set[str], where: str) -> None:
     for k in d:
         if k not in known:
-            warnings.warn(f"scenario key '{where}{k}' is not known to this version; ignored",
-                          stacklevel=3)
+            warnings.warn(f"scenario key '{where}{k}' is not known to this version; ignored", stacklevel=3)
 
 
 def _require(d: Mapping[str, Any], key: str, where: str) -> Any:
@@ -164,8 +173,11 @@ def _require(d: Mapping[str, Any], key: str, where: str) -> Any:
 
 def _number(v: Any, key: str) -> float:
     if isinstance(v, str) and _is_float_text(v):
-        raise _fail(key, v, "is text, not a number: YAML 1.1 reads an exponent without a dot "
-                            "(1e9) as a string; write it as 1.0e+9")
+        raise _fail(
+            key,
+            v,
+            "is text, not a number: YAML 1.1 reads an exponent without a dot (1e9) as a string; write it as 1.0e+9",
+        )
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise _fail(key, v, "must be a number")
     if not math.isfinite(float(v)):
@@ -250,9 +262,13 @@ def _surface(name: str, v: Any, index: int) -> Surface:
         static = _number(static, f"{key}.static_friction")
         if not 0 < static <= MAX_FRICTION:
             raise _fail(f"{key}.static_friction", static, f"must lie in (0, {MAX_FRICTION:g}]")
-    return Surface(name=name, friction=friction, favorable=fav,
-                   texture=_texture(d.get("texture"), f"{key}.texture", index + 1),
-                   static_friction=static)
+    return Surface(
+        name=name,
+        friction=friction,
+        favorable=fav,
+        texture=_texture(d.get("texture"), f"{key}.texture", index + 1),
+        static_friction=static,
+    )
 
 
 def _patch(v: Any, i: int, surfaces: Mapping[str, Surface], size: tuple[float, float]) -> Patch:
@@ -274,8 +290,9 @@ def _patch(v: Any, i: int, surfaces: Mapping[str, Surface], size: tuple[float, f
     for j, (x, y) in enumerate(pts):
         if not _inside(x, y, size):
             raise _fail(f"{key}.polygon[{j}]", [x, y], f"lies outside the world [0, {size[0]}] x [0, {size[1]}]")
-    area2 = sum(pts[j][0] * pts[(j + 1) % len(pts)][1] - pts[(j + 1) % len(pts)][0] * pts[j][1]
-                for j in range(len(pts)))
+    area2 = sum(
+        pts[j][0] * pts[(j + 1) % len(pts)][1] - pts[(j + 1) % len(pts)][0] * pts[j][1] for j in range(len(pts))
+    )
     if abs(area2) < 1e-9:
         raise _fail(f"{key}.polygon", poly, "has zero area")
     return Patch(surface=surface, polygon=pts)  # type: ignore[arg-type]
@@ -340,8 +357,11 @@ def _overlaps(poly: list[tuple[float, float]], rect: tuple[float, float, float, 
     return True
 
 
-def footprint_problem(pose: tuple[float, float, float], size: tuple[float, float],
-                      walls: tuple[tuple[float, float, float, float], ...] = ()) -> str | None:
+def footprint_problem(
+    pose: tuple[float, float, float],
+    size: tuple[float, float],
+    walls: tuple[tuple[float, float, float, float], ...] = (),
+) -> str | None:
     """Why the robot's footprint at ``pose`` does not fit the world, or ``None`` when it does.
 
     The footprint is the :data:`FOOTPRINT_M` rectangle at the pose's yaw; all four corners
@@ -349,8 +369,10 @@ def footprint_problem(pose: tuple[float, float, float], size: tuple[float, float
     """
     corners = footprint_corners(pose)
     if not all(_inside(cx, cy, size) for cx, cy in corners):
-        return (f"the {FOOTPRINT_M[0]:g} x {FOOTPRINT_M[1]:g} m footprint at this yaw leaves the world "
-                f"[0, {size[0]:g}] x [0, {size[1]:g}]")
+        return (
+            f"the {FOOTPRINT_M[0]:g} x {FOOTPRINT_M[1]:g} m footprint at this yaw leaves the world "
+            f"[0, {size[0]:g}] x [0, {size[1]:g}]"
+        )
     for j, rect in enumerate(walls):
         if _overlaps(corners, rect):
             return f"the {FOOTPRINT_M[0]:g} x {FOOTPRINT_M[1]:g} m footprint at this yaw touches walls[{j}]"
@@ -366,8 +388,12 @@ def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
     if size[0] <= 0 or size[1] <= 0:
         raise _fail("size", list(size), "both extents must be > 0")
     if max(size) > MAX_WORLD_EXTENT_M:
-        raise _fail("size", list(size), f"an extent exceeds MAX_WORLD_EXTENT_M = {MAX_WORLD_EXTENT_M:g} m "
-                                        "(the ground-truth rasters would not fit in memory)")
+        raise _fail(
+            "size",
+            list(size),
+            f"an extent exceeds MAX_WORLD_EXTENT_M = {MAX_WORLD_EXTENT_M:g} m "
+            "(the ground-truth rasters would not fit in memory)",
+        )
     raw_surfaces = _mapping(_require(d, "surfaces", ""), "surfaces")
     if not raw_surfaces:
         raise _fail("surfaces", dict(raw_surfaces), "needs at least one surface")
@@ -401,9 +427,19 @@ def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
     desc = d.get("description", "")
     if not isinstance(desc, str):
         raise _fail("description", desc, "must be a string")
-    return Scenario(name=name, size=size, default_surface=default, surfaces=surfaces,  # type: ignore[arg-type]
-                    patches=patches, start=start, goal=goal, elevation=elevation,
-                    walls=tuple(walls), description=desc.strip(), source=source)
+    return Scenario(
+        name=name,
+        size=size,
+        default_surface=default,
+        surfaces=surfaces,  # type: ignore[arg-type]
+        patches=patches,
+        start=start,
+        goal=goal,
+        elevation=elevation,
+        walls=tuple(walls),
+        description=desc.strip(),
+        source=source,
+    )
 
 
 def builtin_scenarios() -> tuple[str, ...]:
@@ -422,13 +458,15 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         try:
             text = path.read_text(encoding="utf-8")
         except UnicodeDecodeError as exc:
-            raise ScenarioError(f"scenario file '{s}' is not UTF-8 text (byte {exc.object[exc.start]:#04x} "
-                                f"at offset {exc.start})") from None
+            raise ScenarioError(
+                f"scenario file '{s}' is not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start})"
+            ) from None
         source = str(path)
     else:
         if s not in builtin_scenarios():
-            raise ScenarioError(f"scenario '{s}' is neither a file nor a built-in name "
-                                f"(built-in: {', '.join(builtin_scenarios())})")
+            raise ScenarioError(
+                f"scenario '{s}' is neither a file nor a built-in name (built-in: {', '.join(builtin_scenarios())})"
+            )
         text = (resources.files("envs") / BUILTIN_DIR / f"{s}.yaml").read_text()
         source = f"builtin:{s}"
     try:

@@ -48,9 +48,12 @@ def configure(client_id: int, config: SimConfig = SimConfig()) -> None:
     sqrt(2) times the surface's friction: slip on a patch would depend on the heading.
     """
     p.setGravity(0.0, 0.0, -config.gravity_m_s2, physicsClientId=client_id)
-    p.setPhysicsEngineParameter(fixedTimeStep=config.time_step_s,
-                                numSolverIterations=config.solver_iterations,
-                                enableConeFriction=1, physicsClientId=client_id)
+    p.setPhysicsEngineParameter(
+        fixedTimeStep=config.time_step_s,
+        numSolverIterations=config.solver_iterations,
+        enableConeFriction=1,
+        physicsClientId=client_id,
+    )
 
 
 def add_flat_ground(client_id: int, friction: float, half_extent_m: float = 50.0) -> int:
@@ -61,9 +64,9 @@ def add_flat_ground(client_id: int, friction: float, half_extent_m: float = 50.0
     """
     if friction <= 0:
         raise ValueError(f"friction must be > 0, got {friction}")
-    col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[half_extent_m, half_extent_m, 0.5],
-                                 physicsClientId=client_id)
-    body = p.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=col,
-                             basePosition=[0.0, 0.0, -0.5], physicsClientId=client_id)
+    col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[half_extent_m, half_extent_m, 0.5], physicsClientId=client_id)
+    body = p.createMultiBody(
+        baseMass=0.0, baseCollisionShapeIndex=col, basePosition=[0.0, 0.0, -0.5], physicsClientId=client_id
+    )
     p.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=client_id)
     return body

@@ -110,13 +110,13 @@ def _surface_quads(gt: GroundTruth, label: int, period_m: float) -> tuple[np.nda
     H = gt.vertex_heights
     cx, cy = gt.cell_x, gt.cell_y
     mine = gt.labels == label
-    flat = (np.ptp(np.stack([H[:-1, :-1], H[1:, :-1], H[:-1, 1:], H[1:, 1:]]), axis=0) < 1e-9)
+    flat = np.ptp(np.stack([H[:-1, :-1], H[1:, :-1], H[:-1, 1:], H[1:, 1:]]), axis=0) < 1e-9
     # Key for merging: same texture tile and same height (quantised to 0.1 mm).
     tx = np.floor((np.arange(gt.nx) + 0.5) * cx / period_m).astype(np.int64)
     ty = np.floor((np.arange(gt.ny) + 0.5) * cy / period_m).astype(np.int64)
     hq = np.round(H[:-1, :-1] * 1e4).astype(np.int64)
     _, hid = np.unique(hq, return_inverse=True)
-    key = ((tx[:, None] * (ty.max() + 1) + ty[None, :]) * (hid.max() + 1) + hid.reshape(hq.shape))
+    key = (tx[:, None] * (ty.max() + 1) + ty[None, :]) * (hid.max() + 1) + hid.reshape(hq.shape)
     key = np.where(mine & flat, key, -1)
     quads = []
     for ix0, iy0, ix1, iy1 in _greedy_rectangles(key):
@@ -149,8 +149,7 @@ def _mesh_arrays(xyz: np.ndarray, uv: np.ndarray):
     return verts.tolist(), tri.astype(int).tolist(), uvs.tolist(), normals.tolist()
 
 
-def build_world(scenario: Scenario, client_id: int | None = None,
-                config: TerrainConfig = TerrainConfig()) -> World:
+def build_world(scenario: Scenario, client_id: int | None = None, config: TerrainConfig = TerrainConfig()) -> World:
     """Create the terrain and walls of ``scenario`` in a PyBullet client (DIRECT if new)."""
     t0 = time.perf_counter()
     owns = client_id is None
@@ -170,15 +169,32 @@ def build_world(scenario: Scenario, client_id: int | None = None,
             tex_id = p.loadTexture(str(tex_path), physicsClientId=cid)
             xyz, uv = _surface_quads(gt, label, surf.texture.period_m)
             for k in range(0, len(xyz), _MAX_QUADS_PER_BODY):
-                verts, idx, uvs, normals = _mesh_arrays(xyz[k:k + _MAX_QUADS_PER_BODY], uv[k:k + _MAX_QUADS_PER_BODY])
-                col = p.createCollisionShape(p.GEOM_MESH, vertices=verts, indices=idx,
-                                             flags=p.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=cid)
-                vis = p.createVisualShape(p.GEOM_MESH, vertices=verts, indices=idx, uvs=uvs,
-                                          normals=normals, rgbaColor=[1, 1, 1, 1], physicsClientId=cid)
+                verts, idx, uvs, normals = _mesh_arrays(
+                    xyz[k : k + _MAX_QUADS_PER_BODY], uv[k : k + _MAX_QUADS_PER_BODY]
+                )
+                col = p.createCollisionShape(
+                    p.GEOM_MESH, vertices=verts, indices=idx, flags=p.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=cid
+                )
+                vis = p.createVisualShape(
+                    p.GEOM_MESH,
+                    vertices=verts,
+                    indices=idx,
+                    uvs=uvs,
+                    normals=normals,
+                    rgbaColor=[1, 1, 1, 1],
+                    physicsClientId=cid,
+                )
                 body = p.createMultiBody(0, col, vis, physicsClientId=cid)
                 p.changeVisualShape(body, -1, textureUniqueId=tex_id, physicsClientId=cid)
-                p.changeDynamics(body, -1, lateralFriction=surf.friction, spinningFriction=0.0,
-                                 rollingFriction=0.0, restitution=0.0, physicsClientId=cid)
+                p.changeDynamics(
+                    body,
+                    -1,
+                    lateralFriction=surf.friction,
+                    spinningFriction=0.0,
+                    rollingFriction=0.0,
+                    restitution=0.0,
+                    physicsClientId=cid,
+                )
                 body_surface[body] = name
         walls = []
         for w in scenario.walls:
@@ -186,16 +202,27 @@ def build_world(scenario: Scenario, client_id: int | None = None,
             half = [(x1 - x0) / 2, (y1 - y0) / 2, w.height / 2]
             base_z = float(np.max(gt.height_at(np.array([x0, x1, x0, x1]), np.array([y0, y0, y1, y1]))))
             col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)
-            vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=list(config.wall_color),
-                                      physicsClientId=cid)
-            walls.append(p.createMultiBody(0, col, vis, basePosition=[(x0 + x1) / 2, (y0 + y1) / 2,
-                                                                       base_z + w.height / 2],
-                                           physicsClientId=cid))
+            vis = p.createVisualShape(
+                p.GEOM_BOX, halfExtents=half, rgbaColor=list(config.wall_color), physicsClientId=cid
+            )
+            walls.append(
+                p.createMultiBody(
+                    0, col, vis, basePosition=[(x0 + x1) / 2, (y0 + y1) / 2, base_z + w.height / 2], physicsClientId=cid
+                )
+            )
     except BaseException:
         shutil.rmtree(tex_dir, ignore_errors=True)
         if owns:
             p.disconnect(cid)
         raise
-    return World(client_id=cid, scenario=scenario, ground_truth=gt, body_surface=body_surface,
-                 wall_bodies=tuple(walls), build_s=time.perf_counter() - t0, textures=textures,
-                 owns_client=owns, _texture_dir=tex_dir)
+    return World(
+        client_id=cid,
+        scenario=scenario,
+        ground_truth=gt,
+        body_surface=body_surface,
+        wall_bodies=tuple(walls),
+        build_s=time.perf_counter() - t0,
+        textures=textures,
+        owns_client=owns,
+        _texture_dir=tex_dir,
+    )

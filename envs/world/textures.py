@@ -68,8 +68,14 @@ def _wrapped_lines(img: np.ndarray, p0: np.ndarray, p1: np.ndarray, colours: np.
     for a, b, c in zip(p0, p1, colours):
         for dx in (-n, 0, n):
             for dy in (-n, 0, n):
-                cv2.line(img, (int(a[0] + dx), int(a[1] + dy)), (int(b[0] + dx), int(b[1] + dy)),
-                         tuple(int(v) for v in c), width, lineType=cv2.LINE_AA)
+                cv2.line(
+                    img,
+                    (int(a[0] + dx), int(a[1] + dy)),
+                    (int(b[0] + dx), int(b[1] + dy)),
+                    tuple(int(v) for v in c),
+                    width,
+                    lineType=cv2.LINE_AA,
+                )
 
 
 def make_texture(spec: TextureSpec, size_px: int = 256) -> np.ndarray:

@@ -39,16 +39,22 @@ class DeltaTauResult:
         """JSON-ready; surfaces keyed by ``names[label]`` where given."""
         key = (lambda lab: names.get(lab, str(lab))) if names else str
         nan2none = lambda v: None if not math.isfinite(v) else float(v)  # noqa: E731
-        return {"delta_tau": nan2none(self.delta_tau),
-                "tau_favorable": nan2none(self.tau_favorable),
-                "tau_unfavorable": nan2none(self.tau_unfavorable),
-                "per_surface_tau": {key(k): nan2none(v) for k, v in self.per_surface.items()},
-                "cells_per_surface": {key(k): int(v) for k, v in self.cells_per_surface.items()}}
+        return {
+            "delta_tau": nan2none(self.delta_tau),
+            "tau_favorable": nan2none(self.tau_favorable),
+            "tau_unfavorable": nan2none(self.tau_unfavorable),
+            "per_surface_tau": {key(k): nan2none(v) for k, v in self.per_surface.items()},
+            "cells_per_surface": {key(k): int(v) for k, v in self.cells_per_surface.items()},
+        }
 
 
-def label_raster(origin_xy: Sequence[float], shape: tuple[int, int], resolution_m: float,
-                 regions: Sequence[tuple[int, Sequence[float] | np.ndarray]],
-                 default_label: int = NO_LABEL) -> np.ndarray:
+def label_raster(
+    origin_xy: Sequence[float],
+    shape: tuple[int, int],
+    resolution_m: float,
+    regions: Sequence[tuple[int, Sequence[float] | np.ndarray]],
+    default_label: int = NO_LABEL,
+) -> np.ndarray:
     """Ground-truth surface label of every cell centre, int (nx, ny), on a map's grid.
 
     ``regions`` are ``(label, geometry)`` painted in order (later ones cover earlier ones,
@@ -107,20 +113,25 @@ def interior_mask(labels: np.ndarray, border_m: float, resolution_m: float) -> n
     return out
 
 
-def delta_tau(tau_maps: Sequence[np.ndarray] | np.ndarray,
-              label_rasters: Sequence[np.ndarray] | np.ndarray,
-              favorable_by_label: Mapping[int, bool], border_m: float = 0.2,
-              resolution_m: float = 0.1) -> DeltaTauResult:
+def delta_tau(
+    tau_maps: Sequence[np.ndarray] | np.ndarray,
+    label_rasters: Sequence[np.ndarray] | np.ndarray,
+    favorable_by_label: Mapping[int, bool],
+    border_m: float = 0.2,
+    resolution_m: float = 0.1,
+) -> DeltaTauResult:
     """Delta tau over one or several runs.
 
     ``tau_maps`` and ``label_rasters``: one (nx, ny) array each per run (or a single 2-D
     array each), on the same grid; labels are ints, ``NO_LABEL`` (-1) outside every surface.
     ``favorable_by_label`` maps every label that occurs to True/False.
     """
-    taus = [np.asarray(tau_maps, dtype=np.float64)] if np.ndim(tau_maps) == 2 else \
-        [np.asarray(t, dtype=np.float64) for t in tau_maps]
-    labs = [np.asarray(label_rasters)] if np.ndim(label_rasters) == 2 else \
-        [np.asarray(x) for x in label_rasters]
+    taus = (
+        [np.asarray(tau_maps, dtype=np.float64)]
+        if np.ndim(tau_maps) == 2
+        else [np.asarray(t, dtype=np.float64) for t in tau_maps]
+    )
+    labs = [np.asarray(label_rasters)] if np.ndim(label_rasters) == 2 else [np.asarray(x) for x in label_rasters]
     if len(taus) != len(labs) or not taus:
         raise ValueError(f"need one label raster per tau map, got {len(taus)} maps and {len(labs)} rasters")
     per_run: list[dict[int, float]] = []
@@ -140,13 +151,21 @@ def delta_tau(tau_maps: Sequence[np.ndarray] | np.ndarray,
             run[int(value)] = float(t[sel].mean())
             cells[int(value)] = cells.get(int(value), 0) + int(sel.sum())
         per_run.append(run)
-    per_surface = {lab_: float(np.mean([run[lab_] for run in per_run if lab_ in run]))
-                   for lab_ in sorted({k for run in per_run for k in run})}
+    per_surface = {
+        lab_: float(np.mean([run[lab_] for run in per_run if lab_ in run]))
+        for lab_ in sorted({k for run in per_run for k in run})
+    }
 
     def class_mean(fav: bool) -> float:
         vals = [v for k, v in per_surface.items() if bool(favorable_by_label[k]) is fav]
         return float(np.mean(vals)) if vals else float("nan")
 
     tf, tu = class_mean(True), class_mean(False)
-    return DeltaTauResult(delta_tau=tf - tu, tau_favorable=tf, tau_unfavorable=tu,
-                          per_surface=per_surface, cells_per_surface=cells, per_run=per_run)
+    return DeltaTauResult(
+        delta_tau=tf - tu,
+        tau_favorable=tf,
+        tau_unfavorable=tu,
+        per_surface=per_surface,
+        cells_per_surface=cells,
+        per_run=per_run,
+    )

@@ -23,7 +23,7 @@ def anchor_trajectory(run: Mapping[str, Any], n_stream: int) -> np.ndarray:
     j0 = float(run["anchor_nll_initial"])
     out = np.zeros(n_stream + 1)
     for e in run["events"]:
-        out[int(e["n_observed"]):] = 100.0 * (float(e["J_anc_deployed"]) - j0) / max(abs(j0), 1e-12)
+        out[int(e["n_observed"]) :] = 100.0 * (float(e["J_anc_deployed"]) - j0) / max(abs(j0), 1e-12)
     return out
 
 
@@ -56,8 +56,15 @@ def anchor_figure(result: Mapping[str, Any], title: str | None = None):
     for i, ph in enumerate(result["phases"]):
         if i:
             ax.axvline(ph["start"], color="k", linestyle="--", linewidth=0.8)
-        ax.text(0.5 * (ph["start"] + ph["end"]), 1.0, ph["surface"], transform=ax.get_xaxis_transform(),
-                ha="center", va="bottom", fontsize=8)
+        ax.text(
+            0.5 * (ph["start"] + ph["end"]),
+            1.0,
+            ph["surface"],
+            transform=ax.get_xaxis_transform(),
+            ha="center",
+            va="bottom",
+            fontsize=8,
+        )
     ax.axhline(0.0, color="k", linewidth=0.5)
     ax.set_xlabel("stream contacts received")
     ax.set_ylabel("relative anchor NLL of deployed model (%)")
@@ -76,19 +83,28 @@ def _f(v: Any, digits: int = 3) -> str:
 
 def table_ii(summary: Mapping[str, Mapping[str, Any]], methods: Sequence[str]) -> list[str]:
     """Markdown rows: ours (seed mean [min, max]) beside the paper's figures."""
-    lines = ["| Method | Adapt. % (up) | Lab % (down) | Anchor NLL % (down) | Final macro sMAE (down) | promoted | "
-             "gate-rejected | recent-rejected | opportunities |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = [
+        "| Method | Adapt. % (up) | Lab % (down) | Anchor NLL % (down) | Final macro sMAE (down) | promoted | "
+        "gate-rejected | recent-rejected | opportunities |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
     for m in methods:
         s = summary[m]
-        cells = [f"{_f(s[k], 5 if k == 'final_macro_mae' else 3)} [{_f(s[k + '_min'])}, {_f(s[k + '_max'])}]"
-                 for k in ("adapt_pct", "lab_pct", "anchor_nll_pct", "final_macro_mae")]
-        lines.append(f"| {_LABELS.get(m, m)} (ours) | " + " | ".join(cells) +
-                     f" | {s['promoted']} | {s['gate_rejected']} | {s['recent_rejected']} | {s['opportunities']} |")
+        cells = [
+            f"{_f(s[k], 5 if k == 'final_macro_mae' else 3)} [{_f(s[k + '_min'])}, {_f(s[k + '_max'])}]"
+            for k in ("adapt_pct", "lab_pct", "anchor_nll_pct", "final_macro_mae")
+        ]
+        lines.append(
+            f"| {_LABELS.get(m, m)} (ours) | "
+            + " | ".join(cells)
+            + f" | {s['promoted']} | {s['gate_rejected']} | {s['recent_rejected']} | {s['opportunities']} |"
+        )
     for m, p in PAPER_TABLE_II.items():
-        lines.append(f"| {_LABELS[m]} (paper, hardware) | {p['adapt_pct']:.3f} | {p['lab_pct']:.3f} | "
-                     f"{p['anchor_nll_pct']:.3f} | {p['final_macro_mae']:.5f} | {p['promoted']} | "
-                     f"{p['gate_rejected']} | {p['recent_rejected']} | 80 |")
+        lines.append(
+            f"| {_LABELS[m]} (paper, hardware) | {p['adapt_pct']:.3f} | {p['lab_pct']:.3f} | "
+            f"{p['anchor_nll_pct']:.3f} | {p['final_macro_mae']:.5f} | {p['promoted']} | "
+            f"{p['gate_rejected']} | {p['recent_rejected']} | 80 |"
+        )
     return lines
 
 
@@ -98,14 +114,21 @@ def target_check(summary: Mapping[str, Mapping[str, Any]], ci: Mapping[str, Any]
     if "clp" not in summary or "replay" not in summary:
         return {}
     c, r = summary["clp"], summary["replay"]
-    red = 100.0 * (r["anchor_nll_pct"] - c["anchor_nll_pct"]) / abs(r["anchor_nll_pct"]) \
-        if r["anchor_nll_pct"] != 0 else float("nan")
+    red = (
+        100.0 * (r["anchor_nll_pct"] - c["anchor_nll_pct"]) / abs(r["anchor_nll_pct"])
+        if r["anchor_nll_pct"] != 0
+        else float("nan")
+    )
     ratio = c["adapt_pct"] / r["adapt_pct"] if r["adapt_pct"] != 0 else float("nan")
     frac = c["promoted"] / c["opportunities"] if c.get("opportunities") else float("nan")
-    out = {"anchor_reduction_pct": red, "adapt_ratio": ratio, "clp_promoted_fraction": frac,
-           "meets_anchor_target": bool(np.isfinite(red) and red >= 23.1),
-           "meets_adapt_target": bool(np.isfinite(ratio) and ratio >= 0.90),
-           "meets_promotion_target": bool(np.isfinite(frac) and 0.25 <= frac <= 0.90)}
+    out = {
+        "anchor_reduction_pct": red,
+        "adapt_ratio": ratio,
+        "clp_promoted_fraction": frac,
+        "meets_anchor_target": bool(np.isfinite(red) and red >= 23.1),
+        "meets_adapt_target": bool(np.isfinite(ratio) and ratio >= 0.90),
+        "meets_promotion_target": bool(np.isfinite(frac) and 0.25 <= frac <= 0.90),
+    }
     if ci is not None and "clp_minus_replay" in ci:
         d = ci["clp_minus_replay"]
         out["difference_ci_excludes_0"] = bool(d["hi"] < 0 or d["lo"] > 0)
@@ -116,16 +139,24 @@ def ci_table(ci: Mapping[str, Any], methods: Sequence[str]) -> list[str]:
     """Markdown rows: seed-mean figure with its paired-bootstrap CI per method, then CL-P - Replay."""
     cell = lambda d: f"{_f(d['mean'])} [{_f(d['lo'])}, {_f(d['hi'])}]"
     level = int(round(100 * ci.get("level", 0.95)))
-    lines = [f"| Method | Adapt. % ({level} % CI) | Lab % ({level} % CI) | Anchor NLL % ({level} % CI) |",
-             "| --- | --- | --- | --- |"]
+    lines = [
+        f"| Method | Adapt. % ({level} % CI) | Lab % ({level} % CI) | Anchor NLL % ({level} % CI) |",
+        "| --- | --- | --- | --- |",
+    ]
     for m in methods:
         if m in ci:
-            lines.append(f"| {_LABELS.get(m, m)} | " + " | ".join(cell(ci[m][k]) for k in
-                                                              ("adapt_pct", "lab_pct", "anchor_nll_pct")) + " |")
+            lines.append(
+                f"| {_LABELS.get(m, m)} | "
+                + " | ".join(cell(ci[m][k]) for k in ("adapt_pct", "lab_pct", "anchor_nll_pct"))
+                + " |"
+            )
     if "clp_minus_replay" in ci:
-        lines += ["", f"CL-P - Replay anchor NLL degradation: {cell(ci['clp_minus_replay'])} percentage points; "
-                  f"relative reduction {cell(ci['anchor_reduction_pct'])} %; adaptation ratio CL-P / Replay "
-                  f"{cell(ci['adapt_ratio'])} (paired bootstrap over contacts, {ci['n_boot']} resamples)."]
+        lines += [
+            "",
+            f"CL-P - Replay anchor NLL degradation: {cell(ci['clp_minus_replay'])} percentage points; "
+            f"relative reduction {cell(ci['anchor_reduction_pct'])} %; adaptation ratio CL-P / Replay "
+            f"{cell(ci['adapt_ratio'])} (paired bootstrap over contacts, {ci['n_boot']} resamples).",
+        ]
     return lines
 
 
@@ -137,14 +168,25 @@ def candidate_figure(runs: Sequence[Mapping[str, Any]], rho_max: float, methods:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.4, 3.4))
-    vals = {m: np.array([100.0 * (e["J_anc_cand"] - e["J_anc_cur"]) / max(abs(e["J_anc_cur"]), 1e-6)
-                         for r in runs if r["method"] == m for e in r["events"] if np.isfinite(e["J_anc_cand"])])
-            for m in methods}
+    vals = {
+        m: np.array(
+            [
+                100.0 * (e["J_anc_cand"] - e["J_anc_cur"]) / max(abs(e["J_anc_cur"]), 1e-6)
+                for r in runs
+                if r["method"] == m
+                for e in r["events"]
+                if np.isfinite(e["J_anc_cand"])
+            ]
+        )
+        for m in methods
+    }
     vals = {m: v for m, v in vals.items() if len(v)}
     lim = max([float(np.max(np.abs(v))) for v in vals.values()] + [100.0 * rho_max * 2])
     bins = np.concatenate([-np.geomspace(lim, 1e-4, 30), np.geomspace(1e-4, lim, 30)])
     for m, v in vals.items():
-        ax.hist(v, bins=bins, histtype="step", color=_COLOURS.get(m), label=f"{_LABELS.get(m, m)} ({len(v)} candidates)")
+        ax.hist(
+            v, bins=bins, histtype="step", color=_COLOURS.get(m), label=f"{_LABELS.get(m, m)} ({len(v)} candidates)"
+        )
     ax.axvline(100.0 * rho_max, color="k", linestyle="--", linewidth=0.9, label=f"rho_max = {100 * rho_max:g} %")
     ax.set_xscale("symlog", linthresh=1e-2)
     ax.set_xlabel("candidate anchor NLL change vs deployed model (%)")
@@ -161,17 +203,27 @@ def study_sections(summary: Mapping[str, Any], candidate_png: str) -> list[str]:
     if cal["overridden_by_lr_flag"] is not None:
         out.append(f"`--lr {cal['overridden_by_lr_flag']:g}` given: the calibration was not run.")
     else:
-        out += [f"Calibrated before the stream on the floor fit / model-selection split only: {cal['k']} null "
-                f"candidates per lr (the real protocol on floor data the model was fitted on); chosen: the largest lr "
-                f"whose median relative change of J on the selection split is <= rho_max = {cal['rho_max']}. "
-                f"Chosen lr: **{cal['chosen_lr']:g}**.", "", "| lr | median null-candidate change of J |",
-                "| --- | --- |"]
+        out += [
+            f"Calibrated before the stream on the floor fit / model-selection split only: {cal['k']} null "
+            f"candidates per lr (the real protocol on floor data the model was fitted on); chosen: the largest lr "
+            f"whose median relative change of J on the selection split is <= rho_max = {cal['rho_max']}. "
+            f"Chosen lr: **{cal['chosen_lr']:g}**.",
+            "",
+            "| lr | median null-candidate change of J |",
+            "| --- | --- |",
+        ]
         out += [f"| {float(k):g} | {v:.5f} |" for k, v in cal["per_lr_median_change"].items()]
     shift = summary["target_shift_floor_std"]
     inds = list(next(iter(shift.values()))) if shift else []
-    out += ["", "## Target shift of each phase (floor-std units)", "",
-            "(mean target on the phase's stream contacts - floor mean) / floor std, floor = the initial walk.", "",
-            "| phase | " + " | ".join(inds) + " |", "|" + " --- |" * (len(inds) + 1)]
+    out += [
+        "",
+        "## Target shift of each phase (floor-std units)",
+        "",
+        "(mean target on the phase's stream contacts - floor mean) / floor std, floor = the initial walk.",
+        "",
+        "| phase | " + " | ".join(inds) + " |",
+        "|" + " --- |" * (len(inds) + 1),
+    ]
     out += [f"| {s} | " + " | ".join(_f(v[i], 2) for i in inds) + " |" for s, v in shift.items()]
     pooled = summary["all_orders"]
     n_orders = len(summary["orders"])
@@ -179,31 +231,44 @@ def study_sections(summary: Mapping[str, Any], candidate_png: str) -> list[str]:
     out += ci_table(pooled["ci"], list(pooled["methods"]))
     t = pooled["target"]
     if t:
-        out += ["", f"CL-P promoted {pooled['methods']['clp']['promoted']} of {pooled['methods']['clp']['opportunities']}"
-                f" opportunities ({_f(100 * t['clp_promoted_fraction'], 1)} %; target 25-90 %); anchor reduction "
-                f"{_f(t['anchor_reduction_pct'], 1)} % (target >= 23.1 %, CI of the difference excludes 0: "
-                f"{t.get('difference_ci_excludes_0')}); adaptation ratio {_f(t['adapt_ratio'], 3)} (target >= 0.90)."]
+        out += [
+            "",
+            f"CL-P promoted {pooled['methods']['clp']['promoted']} of {pooled['methods']['clp']['opportunities']}"
+            f" opportunities ({_f(100 * t['clp_promoted_fraction'], 1)} %; target 25-90 %); anchor reduction "
+            f"{_f(t['anchor_reduction_pct'], 1)} % (target >= 23.1 %, CI of the difference excludes 0: "
+            f"{t.get('difference_ci_excludes_0')}); adaptation ratio {_f(t['adapt_ratio'], 3)} (target >= 0.90).",
+        ]
     out += ["", f"![per-candidate anchor change]({candidate_png})", ""]
     if summary.get("sensitivity"):
-        out += [f"## Sensitivity to the candidate lr (first order, seeds {summary.get('sensitivity_seeds')}; "
-                "not used to choose the headline)", "",
-                "| lr | method | promoted | gate-rejected | opportunities | Adapt. % | Lab % | Anchor NLL % |",
-                "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-        out += [f"| {r['lr']:g} | {_LABELS.get(r['method'], r['method'])} | {r['promoted']} | {r['gate_rejected']} | "
-                f"{r['opportunities']} | {_f(r['adapt_pct'])} | {_f(r['lab_pct'])} | {_f(r['anchor_nll_pct'])} |"
-                for r in summary["sensitivity"]]
+        out += [
+            f"## Sensitivity to the candidate lr (first order, seeds {summary.get('sensitivity_seeds')}; "
+            "not used to choose the headline)",
+            "",
+            "| lr | method | promoted | gate-rejected | opportunities | Adapt. % | Lab % | Anchor NLL % |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        ]
+        out += [
+            f"| {r['lr']:g} | {_LABELS.get(r['method'], r['method'])} | {r['promoted']} | {r['gate_rejected']} | "
+            f"{r['opportunities']} | {_f(r['adapt_pct'])} | {_f(r['lab_pct'])} | {_f(r['anchor_nll_pct'])} |"
+            for r in summary["sensitivity"]
+        ]
     return out
 
 
-def report_markdown(results: Sequence[Mapping[str, Any]], header: Mapping[str, Any], figures: Sequence[str],
-                    extra: Sequence[str] = ()) -> str:
+def report_markdown(
+    results: Sequence[Mapping[str, Any]], header: Mapping[str, Any], figures: Sequence[str], extra: Sequence[str] = ()
+) -> str:
     """The whole report: one Table II per stream order, the target check and the figures."""
     out = ["# Continual acquisition and retention (paper Sec. IV-C, Table II)", ""]
     out += [f"- {k}: {v}" for k, v in header.items()]
-    out += ["", "Figures are seed means with [min, max] over seeds; candidate counts are totals over seeds. "
-            "Adaptation is the mean % reduction of a new surface's test sMAE over its phase; Lab and anchor "
-            "NLL are % changes from the initial to the final deployed model. The paper's numbers come from "
-            "its hardware stream (951 contacts), ours from the stream named above.", ""]
+    out += [
+        "",
+        "Figures are seed means with [min, max] over seeds; candidate counts are totals over seeds. "
+        "Adaptation is the mean % reduction of a new surface's test sMAE over its phase; Lab and anchor "
+        "NLL are % changes from the initial to the final deployed model. The paper's numbers come from "
+        "its hardware stream (951 contacts), ours from the stream named above.",
+        "",
+    ]
     for res, fig in zip(results, figures):
         methods = list(res["summary"])
         out += [f"## Stream order: {' -> '.join(res['order'])} ({res['n_stream']} contacts)", ""]
@@ -212,17 +277,23 @@ def report_markdown(results: Sequence[Mapping[str, Any]], header: Mapping[str, A
             out += [""] + ci_table(res["ci"], methods)
         chk = target_check(res["summary"])
         if chk:
-            out += ["", f"Target (CL-P anchor NLL degradation >= 23.1 % lower than Replay's, adaptation >= 90 % of "
-                    f"Replay's): reduction {_f(chk['anchor_reduction_pct'], 1)} % "
-                    f"({'met' if chk['meets_anchor_target'] else 'not met'}), adaptation ratio "
-                    f"{_f(chk['adapt_ratio'], 3)} ({'met' if chk['meets_adapt_target'] else 'not met'})."]
+            out += [
+                "",
+                f"Target (CL-P anchor NLL degradation >= 23.1 % lower than Replay's, adaptation >= 90 % of "
+                f"Replay's): reduction {_f(chk['anchor_reduction_pct'], 1)} % "
+                f"({'met' if chk['meets_anchor_target'] else 'not met'}), adaptation ratio "
+                f"{_f(chk['adapt_ratio'], 3)} ({'met' if chk['meets_adapt_target'] else 'not met'}).",
+            ]
         out += ["", "Per-surface adaptation % (seed means):", ""]
         surfaces = res["order"]
         out += ["| Method | " + " | ".join(surfaces) + " |", "|" + " --- |" * (len(surfaces) + 1)]
         for m in methods:
             rs = [r for r in res["runs"] if r["method"] == m]
-            out.append(f"| {_LABELS.get(m, m)} | " + " | ".join(
-                _f(np.mean([r["adapt_per_surface_pct"][s] for r in rs])) for s in surfaces) + " |")
+            out.append(
+                f"| {_LABELS.get(m, m)} | "
+                + " | ".join(_f(np.mean([r["adapt_per_surface_pct"][s] for r in rs])) for s in surfaces)
+                + " |"
+            )
         out += ["", f"![Fig. 2]({fig})", ""]
     out += list(extra)
     return "\n".join(out) + "\n"

@@ -65,8 +65,9 @@ def _ci(values: np.ndarray, level: float) -> dict[str, float]:
     return {"mean": float(values[0]), "lo": float(lo), "hi": float(hi)}
 
 
-def bootstrap_table(runs: Sequence[Mapping[str, Any]], methods: Sequence[str], n_boot: int = 1000,
-                    seed: int = 0, level: float = 0.95) -> dict[str, Any]:
+def bootstrap_table(
+    runs: Sequence[Mapping[str, Any]], methods: Sequence[str], n_boot: int = 1000, seed: int = 0, level: float = 0.95
+) -> dict[str, Any]:
     """Paired-bootstrap CIs of Adapt, Lab and Anchor per method, and of CL-P - Replay on the anchor.
 
     Each run needs ``contacts`` as written by :func:`scripts.experiments.stream_study.run_one`:
@@ -90,12 +91,28 @@ def bootstrap_table(runs: Sequence[Mapping[str, Any]], methods: Sequence[str], n
         rs = [r["contacts"] for r in runs if r["method"] == m]
         if not rs:
             continue
-        adapt = np.mean([np.mean([-_pct(_smae(b, W[s]), _smae(a, W[s])) for s, (b, a) in c["adapt"].items()], 0)
-                         for c in rs], 0)
-        lab = np.mean([np.mean([_pct(_smae(b, W[s]), _smae(a, W[s])) for s, (b, a) in c["lab"].items()], 0)
-                       if c["lab"] else np.full(n_boot + 1, np.nan) for c in rs], 0)
-        anc = np.mean([_pct((Wa @ c["anchor"][0][0]) / (Wa @ c["anchor"][0][1]),
-                            (Wa @ c["anchor"][1][0]) / (Wa @ c["anchor"][1][1])) for c in rs], 0)
+        adapt = np.mean(
+            [np.mean([-_pct(_smae(b, W[s]), _smae(a, W[s])) for s, (b, a) in c["adapt"].items()], 0) for c in rs], 0
+        )
+        lab = np.mean(
+            [
+                np.mean([_pct(_smae(b, W[s]), _smae(a, W[s])) for s, (b, a) in c["lab"].items()], 0)
+                if c["lab"]
+                else np.full(n_boot + 1, np.nan)
+                for c in rs
+            ],
+            0,
+        )
+        anc = np.mean(
+            [
+                _pct(
+                    (Wa @ c["anchor"][0][0]) / (Wa @ c["anchor"][0][1]),
+                    (Wa @ c["anchor"][1][0]) / (Wa @ c["anchor"][1][1]),
+                )
+                for c in rs
+            ],
+            0,
+        )
         per_method[m] = {"adapt_pct": adapt, "lab_pct": lab, "anchor_nll_pct": anc}
     out: dict[str, Any] = {m: {k: _ci(v, level) for k, v in d.items()} for m, d in per_method.items()}
     if "clp" in per_method and "replay" in per_method:
@@ -108,9 +125,11 @@ def bootstrap_table(runs: Sequence[Mapping[str, Any]], methods: Sequence[str], n
     return out
 
 
-def target_shift(floor_set, phase_sets: Mapping[str, Any],
-                 indicators: Sequence[str] = ("planar_slip_m", "traction_index")) -> dict[str, dict[str, float]]:
+def target_shift(
+    floor_set, phase_sets: Mapping[str, Any], indicators: Sequence[str] = ("planar_slip_m", "traction_index")
+) -> dict[str, dict[str, float]]:
     """Per phase surface: (mean target on the phase - floor mean) / floor std, per indicator (c > 0 only)."""
+
     def stats(s, p):
         y, c = np.asarray(s.Y, float)[:, p], np.asarray(s.C, float)[:, p]
         ok = (c > 0) & np.isfinite(y)

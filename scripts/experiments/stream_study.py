@@ -38,15 +38,36 @@ from traversability.learning.metrics import standardised_mae
 from traversability.learning.regressor import RegressorConfig, TraversabilityModel
 from traversability.learning.training import TrainConfig, fit
 
-SUMMARY_FIELDS: tuple[str, ...] = ("adapt_pct", "lab_pct", "anchor_nll_pct", "final_macro_mae", "promoted",
-                                   "gate_rejected", "recent_rejected")
+SUMMARY_FIELDS: tuple[str, ...] = (
+    "adapt_pct",
+    "lab_pct",
+    "anchor_nll_pct",
+    "final_macro_mae",
+    "promoted",
+    "gate_rejected",
+    "recent_rejected",
+)
 
 #: the paper's Table II (hardware stream), for the report
 PAPER_TABLE_II: dict[str, dict[str, float]] = {
-    "clp": {"adapt_pct": 1.658, "lab_pct": 0.801, "anchor_nll_pct": 0.608, "final_macro_mae": 1.03711,
-            "promoted": 53, "gate_rejected": 24, "recent_rejected": 3},
-    "replay": {"adapt_pct": 1.664, "lab_pct": 0.924, "anchor_nll_pct": 0.790, "final_macro_mae": 1.03633,
-               "promoted": 70, "gate_rejected": 0, "recent_rejected": 10},
+    "clp": {
+        "adapt_pct": 1.658,
+        "lab_pct": 0.801,
+        "anchor_nll_pct": 0.608,
+        "final_macro_mae": 1.03711,
+        "promoted": 53,
+        "gate_rejected": 24,
+        "recent_rejected": 3,
+    },
+    "replay": {
+        "adapt_pct": 1.664,
+        "lab_pct": 0.924,
+        "anchor_nll_pct": 0.790,
+        "final_macro_mae": 1.03633,
+        "promoted": 70,
+        "gate_rejected": 0,
+        "recent_rejected": 10,
+    },
 }
 
 
@@ -71,15 +92,17 @@ class StreamStudyConfig(ConfigMixin):
     def __post_init__(self) -> None:
         object.__setattr__(self, "sensitivity_lrs", tuple(float(v) for v in self.sensitivity_lrs))
         if int(self.min_anchor) < 1 or int(self.n_boot) < 1:
-            raise ValueError(f"StreamStudyConfig.min_anchor and n_boot must be >= 1, got {self.min_anchor}, "
-                             f"{self.n_boot}")
+            raise ValueError(
+                f"StreamStudyConfig.min_anchor and n_boot must be >= 1, got {self.min_anchor}, {self.n_boot}"
+            )
         object.__setattr__(self, "methods", tuple(self.methods))
         object.__setattr__(self, "seeds", tuple(int(s) for s in self.seeds))
         object.__setattr__(self, "eval_indicators", tuple(self.eval_indicators))
         bad = [m for m in self.methods if m not in VARIANTS]
         if bad or not self.methods:
-            raise ValueError(f"StreamStudyConfig.methods must be a non-empty subset of {list(VARIANTS)}, got "
-                             f"{list(self.methods)}")
+            raise ValueError(
+                f"StreamStudyConfig.methods must be a non-empty subset of {list(VARIANTS)}, got {list(self.methods)}"
+            )
         if not self.seeds:
             raise ValueError("StreamStudyConfig.seeds must not be empty")
         bad = [n for n in self.eval_indicators if n not in INDICATORS]
@@ -92,8 +115,8 @@ class StreamStudyConfig(ConfigMixin):
 @dataclass(frozen=True)
 class Phase:
     surface: str
-    start: int   # first stream index
-    end: int     # one past the last
+    start: int  # first stream index
+    end: int  # one past the last
 
 
 def stream_phases(stream: SampleSet) -> list[Phase]:
@@ -126,8 +149,9 @@ def stream_orders(stream: SampleSet, n_orders: int) -> list[list[str]]:
     return [names[k:] + names[:k] for k in range(n_orders)]
 
 
-def _block_partition(n: int, keys: np.ndarray, fractions: Sequence[float], block: int,
-                     rng: np.random.Generator) -> list[np.ndarray]:
+def _block_partition(
+    n: int, keys: np.ndarray, fractions: Sequence[float], block: int, rng: np.random.Generator
+) -> list[np.ndarray]:
     """Cut ``n`` time-ordered rows into blocks of ~``block`` (never inside one key) and deal
     the blocks to partitions, each block to the one furthest below its target share."""
     starts = [0]
@@ -148,9 +172,15 @@ def _block_partition(n: int, keys: np.ndarray, fractions: Sequence[float], block
     return [np.sort(np.asarray(p, dtype=np.int64)) for p in parts]
 
 
-def split_recording(samples: SampleSet, initial_surface: str = "floor", order: Sequence[str] | None = None,
-                    initial_fractions: Sequence[float] = (0.6, 0.2, 0.2), stream_fraction: float = 0.75,
-                    block: int = 40, seed: int = 0):
+def split_recording(
+    samples: SampleSet,
+    initial_surface: str = "floor",
+    order: Sequence[str] | None = None,
+    initial_fractions: Sequence[float] = (0.6, 0.2, 0.2),
+    stream_fraction: float = 0.75,
+    block: int = 40,
+    seed: int = 0,
+):
     """Benchmark parts from one mixed recording (e.g. a ``collect`` run), by surface meta.
 
     Contacts are put in touchdown order; each surface's sequence is cut into blocks of
@@ -163,7 +193,9 @@ def split_recording(samples: SampleSet, initial_surface: str = "floor", order: S
     unlike separate acquisitions, come from the same walk.
     """
     if not 0.0 < stream_fraction < 1.0 or block < 1:
-        raise ValueError(f"split_recording needs 0 < stream_fraction < 1 and block >= 1, got {stream_fraction}, {block}")
+        raise ValueError(
+            f"split_recording needs 0 < stream_fraction < 1 and block >= 1, got {stream_fraction}, {block}"
+        )
     srt = samples[np.argsort(np.asarray(samples.stamp_s, float), kind="stable")]
     surf = srt.surface.astype(str)
     names = list(dict.fromkeys(surf.tolist()))
@@ -203,8 +235,9 @@ def check_anchor(anchor: SampleSet, config: StreamStudyConfig) -> None:
         raise ValueError(f"the anchor holds {len(anchor)} contacts, fewer than min_anchor {config.min_anchor}")
 
 
-def train_initial_model(initial: SampleSet, config: StreamStudyConfig,
-                        regressor: RegressorConfig | None = None, progress: bool = False) -> TraversabilityModel:
+def train_initial_model(
+    initial: SampleSet, config: StreamStudyConfig, regressor: RegressorConfig | None = None, progress: bool = False
+) -> TraversabilityModel:
     """Floor-only model: grouped split of ``initial`` into fit / model selection (anchor not involved)."""
     regressor = regressor or RegressorConfig(input_dim=initial.X.shape[1])
     tr, va = initial_split(initial, config)
@@ -225,16 +258,24 @@ def _pct(before: float, after: float) -> float:
     return 100.0 * (after - before) / max(abs(before), 1e-12)
 
 
-def run_one(model: TraversabilityModel, anchor: SampleSet, stream: SampleSet, tests: Mapping[str, SampleSet],
-            method: str, seed: int, config: StreamStudyConfig, workdir: Path,
-            event_log: Path | None = None) -> dict[str, Any]:
+def run_one(
+    model: TraversabilityModel,
+    anchor: SampleSet,
+    stream: SampleSet,
+    tests: Mapping[str, SampleSet],
+    method: str,
+    seed: int,
+    config: StreamStudyConfig,
+    workdir: Path,
+    event_log: Path | None = None,
+) -> dict[str, Any]:
     """One (method, seed) pass over the stream; metrics, counts and the anchor trajectory."""
     phases = stream_phases(stream)
     floor = [s for s in tests if s not in {p.surface for p in phases}]
-    cfg = ContinualConfig.from_dict({**config.continual.to_dict(), "variant": method, "mode": "inline",
-                                     "seed": int(seed)})
-    learner = ContinualLearner(model, anchor, cfg, checkpoint_path=workdir / f"{method}_{seed}.pt",
-                               event_log=event_log)
+    cfg = ContinualConfig.from_dict(
+        {**config.continual.to_dict(), "variant": method, "mode": "inline", "seed": int(seed)}
+    )
+    learner = ContinualLearner(model, anchor, cfg, checkpoint_path=workdir / f"{method}_{seed}.pt", event_log=event_log)
     from scripts.experiments.stream_stats import anchor_terms, contact_errors
 
     ind = config.eval_indicators
@@ -246,23 +287,37 @@ def run_one(model: TraversabilityModel, anchor: SampleSet, stream: SampleSet, te
         errs.append({s: contact_errors(learner.deployed, t, ind) for s, t in tests.items()})
     j0 = float(model.nll(*anchor.arrays))
     j_final = float(learner.deployed.nll(*anchor.arrays))
-    contacts = {"adapt": {ph.surface: (errs[i][ph.surface], errs[i + 1][ph.surface]) for i, ph in enumerate(phases)},
-                "lab": {f: (errs[0][f], errs[-1][f]) for f in floor},
-                "anchor": (anchor_terms(model, *anchor.arrays), anchor_terms(learner.deployed, *anchor.arrays))}
+    contacts = {
+        "adapt": {ph.surface: (errs[i][ph.surface], errs[i + 1][ph.surface]) for i, ph in enumerate(phases)},
+        "lab": {f: (errs[0][f], errs[-1][f]) for f in floor},
+        "anchor": (anchor_terms(model, *anchor.arrays), anchor_terms(learner.deployed, *anchor.arrays)),
+    }
     adapt = {ph.surface: -_pct(smae[i][ph.surface], smae[i + 1][ph.surface]) for i, ph in enumerate(phases)}
     st = learner.stats()
     return {
-        "method": method, "seed": int(seed),
-        "adapt_pct": float(np.mean(list(adapt.values()))), "adapt_per_surface_pct": adapt,
+        "method": method,
+        "seed": int(seed),
+        "adapt_pct": float(np.mean(list(adapt.values()))),
+        "adapt_per_surface_pct": adapt,
         "lab_pct": float(np.mean([_pct(smae[0][f], smae[-1][f]) for f in floor])) if floor else float("nan"),
-        "anchor_nll_pct": _pct(j0, j_final), "anchor_nll_initial": j0, "anchor_nll_final": j_final,
-        "final_macro_mae": float(np.mean(list(smae[-1].values()))), "smae_by_phase": smae,
-        "opportunities": st["updates"], "promoted": st["promoted"], "gate_rejected": st["anchor_degraded"],
-        "recent_rejected": st["recent_not_improved"], "non_finite": st["non_finite_candidate"],
-        "duplicates": st["duplicates"], "max_memory": st["memory"], "max_replay_drawn": st["max_replay_drawn"],
-        "events": [{k: e[k] for k in ("n_observed", "J_anc_cur", "J_anc_cand", "J_anc_deployed", "reason")}
-                   for e in learner.events],
-        "contacts": contacts,   # per-contact errors for the bootstrap (not written to runs.json)
+        "anchor_nll_pct": _pct(j0, j_final),
+        "anchor_nll_initial": j0,
+        "anchor_nll_final": j_final,
+        "final_macro_mae": float(np.mean(list(smae[-1].values()))),
+        "smae_by_phase": smae,
+        "opportunities": st["updates"],
+        "promoted": st["promoted"],
+        "gate_rejected": st["anchor_degraded"],
+        "recent_rejected": st["recent_not_improved"],
+        "non_finite": st["non_finite_candidate"],
+        "duplicates": st["duplicates"],
+        "max_memory": st["memory"],
+        "max_replay_drawn": st["max_replay_drawn"],
+        "events": [
+            {k: e[k] for k in ("n_observed", "J_anc_cur", "J_anc_cand", "J_anc_deployed", "reason")}
+            for e in learner.events
+        ],
+        "contacts": contacts,  # per-contact errors for the bootstrap (not written to runs.json)
     }
 
 
@@ -280,10 +335,16 @@ def summarise(runs: Sequence[Mapping[str, Any]], methods: Sequence[str]) -> dict
     return out
 
 
-def run_stream_study(initial_floor_set: SampleSet, anchor_set: SampleSet, stream_set: SampleSet,
-                     test_sets: Mapping[str, SampleSet], config: StreamStudyConfig | None = None,
-                     initial_model: TraversabilityModel | None = None, event_dir: str | Path | None = None,
-                     progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+def run_stream_study(
+    initial_floor_set: SampleSet,
+    anchor_set: SampleSet,
+    stream_set: SampleSet,
+    test_sets: Mapping[str, SampleSet],
+    config: StreamStudyConfig | None = None,
+    initial_model: TraversabilityModel | None = None,
+    event_dir: str | Path | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
     """Table II and Fig. 2 data for one stream order: ``{"summary", "runs", "phases", ...}``.
 
     ``test_sets`` must hold every stream surface plus at least one other (the floor).
@@ -308,19 +369,32 @@ def run_stream_study(initial_floor_set: SampleSet, anchor_set: SampleSet, stream
                 log = None if event_dir is None else Path(event_dir) / f"events_{method}_{seed}.jsonl"
                 if log is not None and log.exists():
                     log.unlink()
-                runs.append(run_one(model, anchor_set, stream_set, test_sets, method, seed, config, Path(tmp),
-                                    event_log=log))
+                runs.append(
+                    run_one(model, anchor_set, stream_set, test_sets, method, seed, config, Path(tmp), event_log=log)
+                )
     from scripts.experiments.stream_stats import bootstrap_table
 
-    return {"summary": summarise(runs, config.methods), "runs": runs,
-            "ci": bootstrap_table(runs, config.methods, n_boot=config.n_boot), "order": [p.surface for p in phases],
-            "phases": [asdict(p) for p in phases], "n_stream": len(stream_set), "seeds": list(config.seeds),
-            "initial_model": model}
+    return {
+        "summary": summarise(runs, config.methods),
+        "runs": runs,
+        "ci": bootstrap_table(runs, config.methods, n_boot=config.n_boot),
+        "order": [p.surface for p in phases],
+        "phases": [asdict(p) for p in phases],
+        "n_stream": len(stream_set),
+        "seeds": list(config.seeds),
+        "initial_model": model,
+    }
 
 
-def run_sensitivity(model: TraversabilityModel, initial: SampleSet, anchor: SampleSet, stream: SampleSet,
-                    tests: Mapping[str, SampleSet], config: StreamStudyConfig,
-                    progress: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
+def run_sensitivity(
+    model: TraversabilityModel,
+    initial: SampleSet,
+    anchor: SampleSet,
+    stream: SampleSet,
+    tests: Mapping[str, SampleSet],
+    config: StreamStudyConfig,
+    progress: Callable[[str], None] | None = None,
+) -> list[dict[str, Any]]:
     """The sensitivity table: ``clp`` and ``replay`` at each of ``config.sensitivity_lrs`` on ``stream``.
 
     Reported beside the calibrated headline and never used to choose it.
@@ -331,11 +405,32 @@ def run_sensitivity(model: TraversabilityModel, initial: SampleSet, anchor: Samp
     rows = []
     for lr in config.sensitivity_lrs:
         cfg = replace(config, methods=methods, continual=replace(config.continual, lr=float(lr)))
-        res = run_stream_study(initial, anchor, stream, tests, cfg, initial_model=model,
-                               progress=None if progress is None else (lambda m, lr=lr: progress(f"lr {lr:g}: {m}")))
+        res = run_stream_study(
+            initial,
+            anchor,
+            stream,
+            tests,
+            cfg,
+            initial_model=model,
+            progress=None if progress is None else (lambda m, lr=lr: progress(f"lr {lr:g}: {m}")),
+        )
         for m in methods:
             s = res["summary"][m]
-            rows.append({"lr": float(lr), "method": m, **{k: s[k] for k in ("promoted", "gate_rejected",
-                                                                            "opportunities", "adapt_pct", "lab_pct",
-                                                                            "anchor_nll_pct")}})
+            rows.append(
+                {
+                    "lr": float(lr),
+                    "method": m,
+                    **{
+                        k: s[k]
+                        for k in (
+                            "promoted",
+                            "gate_rejected",
+                            "opportunities",
+                            "adapt_pct",
+                            "lab_pct",
+                            "anchor_nll_pct",
+                        )
+                    },
+                }
+            )
     return rows

@@ -29,20 +29,30 @@ _SCALE = (0.0035, 1.9, 0.064, 0.08, 135.0)
 @dataclass(frozen=True)
 class SyntheticSurface:
     name: str
-    friction: str = "low"   # "high" or "low"
+    friction: str = "low"  # "high" or "low"
 
 
 DEFAULT_SURFACES: tuple[SyntheticSurface, ...] = (
-    SyntheticSurface("floor", "high"), SyntheticSurface("grass", "low"),
-    SyntheticSurface("textured_foam", "low"), SyntheticSurface("foam", "low"))
+    SyntheticSurface("floor", "high"),
+    SyntheticSurface("grass", "low"),
+    SyntheticSurface("textured_foam", "low"),
+    SyntheticSurface("foam", "low"),
+)
 
 
 class SyntheticWorld:
     """Fixed cluster centres and indicator maps per surface, drawn from ``seed``."""
 
-    def __init__(self, surfaces: Sequence[SyntheticSurface] = DEFAULT_SURFACES, dim: int = 384,
-                 n_latent: int = 4, seed: int = 0, spread: float = 0.35, shift: float = 0.6,
-                 separation: float = 3.0) -> None:
+    def __init__(
+        self,
+        surfaces: Sequence[SyntheticSurface] = DEFAULT_SURFACES,
+        dim: int = 384,
+        n_latent: int = 4,
+        seed: int = 0,
+        spread: float = 0.35,
+        shift: float = 0.6,
+        separation: float = 3.0,
+    ) -> None:
         rng = np.random.default_rng(seed)
         self.dim, self.n_latent = int(dim), int(n_latent)
         self.surfaces = {s.name: s for s in surfaces}
@@ -57,14 +67,24 @@ class SyntheticWorld:
             self._base[s.name] = base
         self.spread = float(spread)
 
-    def sample(self, surface: str, n: int, session_id: str, rng: np.random.Generator, t0: float = 0.0,
-               duplicate_rate: float = 0.0) -> SampleSet:
+    def sample(
+        self,
+        surface: str,
+        n: int,
+        session_id: str,
+        rng: np.random.Generator,
+        t0: float = 0.0,
+        duplicate_rate: float = 0.0,
+    ) -> SampleSet:
         """``n`` contacts on ``surface``, two feet per stamp, stamps 0.25 s apart from ``t0``."""
         if surface not in self.surfaces:
             raise ValueError(f"unknown synthetic surface {surface!r}; known: {sorted(self.surfaces)}")
         z = rng.normal(size=(n, self.n_latent))
-        X = self._centre[surface] + z @ self._basis[surface] + rng.normal(size=(n, self.dim)) * (
-            self.spread / np.sqrt(self.dim))
+        X = (
+            self._centre[surface]
+            + z @ self._basis[surface]
+            + rng.normal(size=(n, self.dim)) * (self.spread / np.sqrt(self.dim))
+        )
         dup = np.flatnonzero(rng.random(n) < duplicate_rate)
         dup = dup[dup > 0]
         X[dup] = X[dup - 1]
@@ -75,15 +95,30 @@ class SyntheticWorld:
         C = rng.uniform(0.3, 1.0, size=(n, 5))
         stamps = t0 + 0.25 * (np.arange(n) // 2)
         feet = np.array([FEET[(i % 2) * 3 if (i // 2) % 2 == 0 else 1 + (i % 2)] for i in range(n)])
-        return SampleSet(X=X.astype(np.float32), Y=Y, C=C, session_id=np.full(n, session_id),
-                         stamp_s=stamps, foot=feet, x=rng.uniform(0, 30, n), y=rng.uniform(0, 20, n),
-                         surface=np.full(n, surface))
+        return SampleSet(
+            X=X.astype(np.float32),
+            Y=Y,
+            C=C,
+            session_id=np.full(n, session_id),
+            stamp_s=stamps,
+            foot=feet,
+            x=rng.uniform(0, 30, n),
+            y=rng.uniform(0, 20, n),
+            surface=np.full(n, surface),
+        )
 
 
-def make_study_sets(seed: int = 0, dim: int = 384, n_initial: int = 600, n_anchor: int = 400,
-                    n_stream: Sequence[int] = (300, 290, 370), n_test: int = 200,
-                    surfaces: Sequence[SyntheticSurface] = DEFAULT_SURFACES,
-                    duplicate_rate: float = 0.03, **world: float) -> dict[str, object]:
+def make_study_sets(
+    seed: int = 0,
+    dim: int = 384,
+    n_initial: int = 600,
+    n_anchor: int = 400,
+    n_stream: Sequence[int] = (300, 290, 370),
+    n_test: int = 200,
+    surfaces: Sequence[SyntheticSurface] = DEFAULT_SURFACES,
+    duplicate_rate: float = 0.03,
+    **world: float,
+) -> dict[str, object]:
     """Initial (first surface), anchor, ordered stream over the others, and per-surface tests.
 
     Returns ``{"initial", "anchor", "stream", "tests": {surface: SampleSet}}``; every part is

@@ -19,10 +19,11 @@ pytest.importorskip("pinocchio")
 
 from envs.go2.foot_sensor import FootForceSensor, FootForceSensorConfig  # noqa: E402
 
-SETTLE_TICKS, WALK_TICKS = 125, 750   # 0.5 s standing, 3 s walking (4 ms ticks)
+SETTLE_TICKS, WALK_TICKS = 125, 750  # 0.5 s standing, 3 s walking (4 ms ticks)
 
 
 # ---------------------------------------------------------------- sensor model (no physics)
+
 
 class _Fake(FootForceSensor):
     """The sensor model on scripted true forces."""
@@ -47,15 +48,15 @@ def test_model_bias_quantisation_saturation_latency_and_hysteresis():
     r = [sensor.sample() for _ in truth]
     # one tick late: the first report repeats until the latency is filled, its stamp says so
     assert [x.stamp_s for x in r] == pytest.approx([0.0, 0.0, 0.004, 0.008])
-    np.testing.assert_array_equal(r[0].force_n, [1, 10, 51, 100])              # bias, rounding, saturation
-    np.testing.assert_array_equal(r[0].contact, [False, False, True, True])    # > 10 N: touchdown
+    np.testing.assert_array_equal(r[0].force_n, [1, 10, 51, 100])  # bias, rounding, saturation
+    np.testing.assert_array_equal(r[0].contact, [False, False, True, True])  # > 10 N: touchdown
     np.testing.assert_array_equal(r[2].force_n, [1, 11, 51, 100])
     np.testing.assert_array_equal(r[2].contact, [False, True, True, True])
     np.testing.assert_array_equal(r[3].force_n, [5, 4, 1, 1])
     np.testing.assert_array_equal(r[3].contact, [False, False, False, False])  # < 5 N: liftoff; 5 N: no touchdown
     sensor.reset()
     sensor._forces = iter([[0, 0, 0, 0]])
-    assert sensor.sample().stamp_s == pytest.approx(0.016)   # after a reset: no report from before it
+    assert sensor.sample().stamp_s == pytest.approx(0.016)  # after a reset: no report from before it
 
 
 def test_noise_is_seeded():
@@ -66,10 +67,21 @@ def test_noise_is_seeded():
     assert not np.array_equal(a[0], b) and np.all(np.abs(a[0] - 50) < 10)
 
 
-@pytest.mark.parametrize("key, value", [("noise_std_n", -1.0), ("saturation_n", 0.0), ("latency_ticks", -1),
-                                        ("latency_ticks", 0.5), ("quantum_n", float("nan")),
-                                        ("liftoff_force_n", 12.0), ("touchdown_force_n", 500.0),
-                                        ("quantum_n", 6.0), ("bias_n", float("inf")), ("enabled", "yes")])
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("noise_std_n", -1.0),
+        ("saturation_n", 0.0),
+        ("latency_ticks", -1),
+        ("latency_ticks", 0.5),
+        ("quantum_n", float("nan")),
+        ("liftoff_force_n", 12.0),
+        ("touchdown_force_n", 500.0),
+        ("quantum_n", 6.0),
+        ("bias_n", float("inf")),
+        ("enabled", "yes"),
+    ],
+)
 def test_config_refuses_nonsense_by_name(key, value):
     name = "touchdown_force_n" if key == "liftoff_force_n" else key
     with pytest.raises(ValueError, match=name) as info:
@@ -78,6 +90,7 @@ def test_config_refuses_nonsense_by_name(key, value):
 
 
 # ---------------------------------------------------------------- against PyBullet
+
 
 def _walk(friction):
     import pybullet as p
@@ -98,7 +111,7 @@ def _walk(friction):
         robot = Go2Robot(cid)
         walker = Walker(robot, TrotController(robot))
         walker.reset(0.0, 0.0, 0.0)
-        steps = []   # (time after the step, contact flags) at every physics step
+        steps = []  # (time after the step, contact flags) at every physics step
         step = robot.step_simulation
 
         def logged_step():
@@ -106,11 +119,14 @@ def _walk(friction):
             steps.append((robot.time_s, robot.contact_forces_ground_truth()[1]))
 
         robot.step_simulation = logged_step
-        sensors = {"clean": make_foot_sensor(robot, FootForceSensorConfig(noise_std_n=0.0)),
-                   "default": make_foot_sensor(robot, FootForceSensorConfig())}
-        trackers = {"clean": ContactTracker(robot_mass_kg=robot.total_mass,
-                                            realised_grf=LegDynamicsGrf(go2_urdf_path())),
-                    "default": ContactTracker(robot_mass_kg=robot.total_mass)}
+        sensors = {
+            "clean": make_foot_sensor(robot, FootForceSensorConfig(noise_std_n=0.0)),
+            "default": make_foot_sensor(robot, FootForceSensorConfig()),
+        }
+        trackers = {
+            "clean": ContactTracker(robot_mass_kg=robot.total_mass, realised_grf=LegDynamicsGrf(go2_urdf_path())),
+            "default": ContactTracker(robot_mass_kg=robot.total_mass),
+        }
         outcomes = {k: [] for k in sensors}
         tick_t, tick_f = [], []
         for k in range(SETTLE_TICKS + WALK_TICKS):
@@ -139,10 +155,14 @@ def walk(request):
 
 
 def _errors(w, which):
-    td = [o.touchdown_s - w["rises"][o.foot][np.argmin(np.abs(w["rises"][o.foot] - o.touchdown_s))]
-          for o in w["outcomes"][which]]
-    lo = [o.liftoff_s - w["falls"][o.foot][np.argmin(np.abs(w["falls"][o.foot] - o.liftoff_s))]
-          for o in w["outcomes"][which]]
+    td = [
+        o.touchdown_s - w["rises"][o.foot][np.argmin(np.abs(w["rises"][o.foot] - o.touchdown_s))]
+        for o in w["outcomes"][which]
+    ]
+    lo = [
+        o.liftoff_s - w["falls"][o.foot][np.argmin(np.abs(w["falls"][o.foot] - o.liftoff_s))]
+        for o in w["outcomes"][which]
+    ]
     return np.abs(td), np.abs(lo)
 
 
@@ -173,33 +193,57 @@ def test_realised_force_traction_within_15_percent_of_pybullet(walk):
     assert abs(ratio - 1.0) <= 0.15, f"realised {np.nanmedian(est):.4f} vs true {np.median(true):.4f}"
 
 
-@pytest.mark.parametrize("flag, source", [([], "foot_force_sensor"),
-                                          (["--no-foot-sensor"], "torque (fallback: no foot-force sensor)")])
+@pytest.mark.parametrize(
+    "flag, source", [([], "foot_force_sensor"), (["--no-foot-sensor"], "torque (fallback: no foot-force sensor)")]
+)
 def test_walk_says_where_its_contacts_came_from(tmp_path, flag, source):
     import json
 
     from scripts.cli import main
+
     out = tmp_path / "walk"
-    assert main(["walk", "--friction", "1.1", "--duration", "1.5", "--settle", "0.5", "--cmd", "0.4,0,0",
-                 "--out", str(out), *flag]) == 0
+    assert (
+        main(
+            [
+                "walk",
+                "--friction",
+                "1.1",
+                "--duration",
+                "1.5",
+                "--settle",
+                "0.5",
+                "--cmd",
+                "0.4,0,0",
+                "--out",
+                str(out),
+                *flag,
+            ]
+        )
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     det = summary["contact_detection"]
     assert det["source"] == source
     assert (det["sensor_samples"] > 0) == (not flag) and (det["fallback_samples"] > 0) == bool(flag)
     surf = summary["per_surface"]["flat_mu1.1"]
     assert surf["touchdowns"] >= 4 and set(surf["traction_index"]) == {
-        "tracker", "realised_force", "qp_command", "pybullet_truth"}
+        "tracker",
+        "realised_force",
+        "qp_command",
+        "pybullet_truth",
+    }
 
 
 def test_session_ticks_carry_the_sensor_report():
     from envs.session import Go2Session, SessionConfig, proprio_mapping
     from envs.world.scenario import load_scenario
+
     with Go2Session(load_scenario("quick"), SessionConfig(camera=None, foot_sensor=FootForceSensorConfig())) as s:
         s.reset()
         ticks = [s.tick() for _ in range(40)]
     assert all(t.foot_force is not None for t in ticks)
     last = ticks[-1]
-    assert last.state.stamp_s - last.foot_force.stamp_s == pytest.approx(s.control_dt_s)   # one tick late
-    assert last.foot_force.contact.all() and 25 < last.foot_force.force_n.mean() < 50    # standing: ~mg/4
+    assert last.state.stamp_s - last.foot_force.stamp_s == pytest.approx(s.control_dt_s)  # one tick late
+    assert last.foot_force.contact.all() and 25 < last.foot_force.force_n.mean() < 50  # standing: ~mg/4
     m = proprio_mapping(last.state, last.foot_force)
     assert m["foot_force_stamp_s"] == last.foot_force.stamp_s and m["contact_flags"].all()

@@ -28,10 +28,12 @@ def env():
 
 
 def test_import_envs_is_light_and_registers():
-    code = ("import sys, envs, gymnasium as gym; "
-            "assert 'pybullet' not in sys.modules and 'traversability' not in sys.modules; "
-            "assert 'Go2Terrain-v0' in gym.registry and 'Go2TerrainMap-v0' in gym.registry; "
-            "assert gym.registry['Go2Terrain-v0'].max_episode_steps == 1800")
+    code = (
+        "import sys, envs, gymnasium as gym; "
+        "assert 'pybullet' not in sys.modules and 'traversability' not in sys.modules; "
+        "assert 'Go2Terrain-v0' in gym.registry and 'Go2TerrainMap-v0' in gym.registry; "
+        "assert gym.registry['Go2Terrain-v0'].max_episode_steps == 1800"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
@@ -41,7 +43,7 @@ def test_spaces_and_first_observation(env):
     obs, info = env.reset(seed=0)
     assert obs in env.observation_space
     assert obs["proprio"].shape == (33,)
-    np.testing.assert_allclose(obs["proprio"][6:9], [0, 0, -1], atol=1e-3)   # standing level
+    np.testing.assert_allclose(obs["proprio"][6:9], [0, 0, -1], atol=1e-3)  # standing level
     scn = env.scenario
     np.testing.assert_allclose(obs["goal"], [scn.goal[0] - scn.start[0], scn.goal[1] - scn.start[1], 0.0], atol=1e-3)
     assert info["touchdowns"] == 0 and info["e_bad_pct"] == 0.0 and info["path_length_m"] == 0.0
@@ -52,7 +54,7 @@ def test_spaces_and_first_observation(env):
 def test_gymnasium_check_env_passes():
     e = Go2TerrainEnv("quick")
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")   # unbounded Box warnings
+        warnings.simplefilter("ignore")  # unbounded Box warnings
         check_env(e)
     e.close()
 
@@ -70,7 +72,7 @@ def test_gymnasium_check_env_with_camera_and_render():
     for _ in range(10):
         e.step(np.zeros(3, np.float32))
         n_frames += len(e.last_frames)
-    assert n_frames == 2            # 2 Hz over 1 s
+    assert n_frames == 2  # 2 Hz over 1 s
     frame = e.render()
     assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8 and frame.std() > 1
     e.close()
@@ -121,8 +123,9 @@ def test_fall_terminates_with_penalty(env):
     env.reset(seed=0)
     s = env.session
     pos, _ = p.getBasePositionAndOrientation(s.robot.body_id, physicsClientId=s.client_id)
-    p.resetBasePositionAndOrientation(s.robot.body_id, [pos[0], pos[1], 0.3],
-                                      p.getQuaternionFromEuler([np.pi, 0, 0]), physicsClientId=s.client_id)
+    p.resetBasePositionAndOrientation(
+        s.robot.body_id, [pos[0], pos[1], 0.3], p.getQuaternionFromEuler([np.pi, 0, 0]), physicsClientId=s.client_id
+    )
     _, r, term, _, info = env.step(np.zeros(3, np.float32))
     assert term and info["fallen"] and not info["is_success"]
     assert info["reward_fall"] == -env.fall_penalty
@@ -142,6 +145,7 @@ def test_make_with_scenario_file_and_errors(tmp_path):
     src = load_scenario("quick").source
     assert src == "builtin:quick"
     from importlib import resources
+
     path = tmp_path / "mine.yaml"
     path.write_text((resources.files("envs") / "scenarios" / "quick.yaml").read_text())
     e = gym.make("Go2Terrain-v0", scenario=str(path), max_episode_steps=3)
@@ -172,7 +176,7 @@ def test_async_vector_env_steps_and_resets():
     try:
         obs, _ = venv.reset(seed=[0, 1])
         assert obs["proprio"].shape == (2, 33)
-        for _ in range(4):   # passes the time limit: the vector env resets the copies itself
+        for _ in range(4):  # passes the time limit: the vector env resets the copies itself
             obs, r, term, trunc, info = venv.step(np.zeros((2, 3), np.float32))
         assert r.shape == (2,) and obs["goal"].shape == (2, 3)
         venv.reset(seed=[2, 3])

@@ -34,12 +34,12 @@ def test_pickled_env_steps_in_a_new_process():
     env.close()
     out = subprocess.run([sys.executable, "-c", STEP_IN_CHILD], input=blob, capture_output=True, check=True)
     r_child, td_child = out.stdout.decode().split()[-2:]
-    assert float(r_child) == r and int(td_child) == info["touchdowns"]    # same episode start, same step
+    assert float(r_child) == r and int(td_child) == info["touchdowns"]  # same episode start, same step
 
 
 def test_episode_that_walks_off_the_world_terminates_with_reason():
     env = Go2TerrainEnv("quick")
-    _, info = env.reset(seed=0, options={"start": (0.9, 3.0, math.pi)})   # facing the x = 0 edge
+    _, info = env.reset(seed=0, options={"start": (0.9, 3.0, math.pi)})  # facing the x = 0 edge
     assert info["reason"] is None
     for k in range(60):
         _, _, term, trunc, info = env.step(np.array([1.0, 0.0, 0.0], np.float32))
@@ -58,8 +58,9 @@ def test_fall_reason():
     env = Go2TerrainEnv("quick")
     env.reset(seed=0)
     s = env.session
-    p.resetBasePositionAndOrientation(s.robot.body_id, [2.0, 3.0, 0.3], p.getQuaternionFromEuler([np.pi, 0, 0]),
-                                      physicsClientId=s.client_id)
+    p.resetBasePositionAndOrientation(
+        s.robot.body_id, [2.0, 3.0, 0.3], p.getQuaternionFromEuler([np.pi, 0, 0]), physicsClientId=s.client_id
+    )
     _, _, term, _, info = env.step(np.zeros(3, np.float32))
     env.close()
     assert term and info["reason"] == "fall"
@@ -70,9 +71,9 @@ def test_observation_bounds_are_finite_where_known():
     space = env.observation_space
     env.close()
     prop, goal = space["proprio"], space["goal"]
-    assert np.all(prop.low[6:9] == -1) and np.all(prop.high[6:9] == 1)        # gravity direction
+    assert np.all(prop.low[6:9] == -1) and np.all(prop.high[6:9] == 1)  # gravity direction
     assert np.all(np.isfinite(goal.low)) and np.all(np.isfinite(goal.high))
-    assert goal.high[2] == pytest.approx(math.pi) and goal.high[0] == pytest.approx(10.0)   # 8 x 6 m world
+    assert goal.high[2] == pytest.approx(math.pi) and goal.high[0] == pytest.approx(10.0)  # 8 x 6 m world
 
 
 def test_record_video_writes_a_playable_mp4(tmp_path):
@@ -87,8 +88,8 @@ def test_record_video_writes_a_playable_mp4(tmp_path):
     videos = sorted((tmp_path / "videos").glob("*.mp4"))
     assert len(videos) == 1
     frames = decoded_frames(videos[0])
-    assert len(frames) == 7 and frames[0].shape == (48, 64, 3)               # reset + 6 steps
-    assert np.ptp(np.asarray(frames[-1], dtype=int)) > 50                      # a picture, not a blank
+    assert len(frames) == 7 and frames[0].shape == (48, 64, 3)  # reset + 6 steps
+    assert np.ptp(np.asarray(frames[-1], dtype=int)) > 50  # a picture, not a blank
 
 
 def decoded_frames(path) -> list[np.ndarray]:

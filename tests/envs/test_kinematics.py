@@ -28,15 +28,14 @@ def test_nominal_feet_symmetric():
 
 
 @settings(max_examples=60, deadline=None)
-@given(leg=st.integers(0, 3), hip=st.floats(-0.6, 0.6), thigh=st.floats(0.0, 1.6),
-       calf=st.floats(-2.5, -0.9))
+@given(leg=st.integers(0, 3), hip=st.floats(-0.6, 0.6), thigh=st.floats(0.0, 1.6), calf=st.floats(-2.5, -0.9))
 def test_ik_inverts_fk(leg, hip, thigh, calf):
     q = nominal_q()
-    q[3 * leg:3 * leg + 3] = (hip, thigh, calf)
+    q[3 * leg : 3 * leg + 3] = (hip, thigh, calf)
     target = KIN.foot_positions_base(q)[leg]
     q_ik = KIN.leg_ik(leg, target)
     q2 = q.copy()
-    q2[3 * leg:3 * leg + 3] = q_ik
+    q2[3 * leg : 3 * leg + 3] = q_ik
     assert np.allclose(KIN.foot_positions_base(q2)[leg], target, atol=1e-6)
 
 
@@ -76,8 +75,9 @@ def test_gravity_torques_are_the_gradient_of_potential_energy():
         return v
 
     eps = 1e-6
-    fd = np.array([(potential(q + eps * np.eye(12)[i]) - potential(q - eps * np.eye(12)[i])) / (2 * eps)
-                   for i in range(12)])
+    fd = np.array(
+        [(potential(q + eps * np.eye(12)[i]) - potential(q - eps * np.eye(12)[i])) / (2 * eps) for i in range(12)]
+    )
     assert np.allclose(g, fd, atol=1e-5)
     # symmetric legs upright: left/right hip torques opposite, thigh/calf equal
     g0 = KIN.gravity_torques(nominal_q(), np.array([0, 0, 0, 1.0]))

@@ -61,6 +61,7 @@ def _walk(walker: Walker, cmd, seconds: float, settle_s: float = 1.0, skip_s: fl
 
 # --- robot ---------------------------------------------------------------------------
 
+
 def test_reset_reports_the_urdf_base_frame_not_the_com(flat):
     cid, robot, _ = flat()
     s = robot.reset(1.0, -2.0, 0.7, z=0.5)
@@ -68,8 +69,7 @@ def test_reset_reports_the_urdf_base_frame_not_the_com(flat):
     assert s.rpy == pytest.approx([0.0, 0.0, 0.7], abs=1e-6)
     com, _ = p.getBasePositionAndOrientation(robot.body_id, physicsClientId=cid)
     assert np.linalg.norm(np.asarray(com) - s.base_pos) > 0.01  # the COM is elsewhere
-    links = p.getLinkStates(robot.body_id, robot.foot_link_ids, computeForwardKinematics=1,
-                            physicsClientId=cid)
+    links = p.getLinkStates(robot.body_id, robot.foot_link_ids, computeForwardKinematics=1, physicsClientId=cid)
     assert np.allclose(s.foot_pos, [l[4] for l in links], atol=1e-6)
     assert np.allclose(s.q, nominal_q())
 
@@ -96,8 +96,7 @@ def test_ground_truth_friction_opposes_a_push(flat):
     walker.step(250)
     total = np.zeros(3)
     for k in range(100):
-        p.applyExternalForce(robot.body_id, -1, [30.0, 0.0, 0.0], [0.0, 0.0, 0.0], p.LINK_FRAME,
-                             physicsClientId=cid)
+        p.applyExternalForce(robot.body_id, -1, [30.0, 0.0, 0.0], [0.0, 0.0, 0.0], p.LINK_FRAME, physicsClientId=cid)
         walker.step(1)
         if k >= 50:
             total += robot.contact_forces_ground_truth()[0].sum(axis=0)
@@ -122,6 +121,7 @@ def test_fall_is_detected_and_reported(flat, caplog):
 
 
 # --- pieces --------------------------------------------------------------------------
+
 
 def test_stance_qp_respects_friction_and_tracks_the_wrench():
     cfg = StanceQPConfig(friction=0.4)
@@ -207,6 +207,7 @@ def test_config_checks():
 
 # --- controller (short walks) --------------------------------------------------------
 
+
 def test_command_ramp_limits_acceleration(flat):
     _, robot, walker = flat()
     ctrl = walker.controller
@@ -248,9 +249,12 @@ def test_turns_in_place(flat):
 
 def test_walk_cli_writes_summary(tmp_path):
     from scripts.cli import main
+
     out = tmp_path / "walk"
-    assert main(["walk", "--friction", "0.6", "--duration", "2", "--settle", "0.5",
-                 "--cmd", "0.4,0,0", "--out", str(out)]) == 0
+    assert (
+        main(["walk", "--friction", "0.6", "--duration", "2", "--settle", "0.5", "--cmd", "0.4,0,0", "--out", str(out)])
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     for key in ("sim_s", "wall_s", "rtf", "falls", "tracking", "per_surface"):
         assert key in summary
@@ -262,15 +266,18 @@ def test_walk_cli_writes_summary(tmp_path):
 
 def test_walk_cli_refuses_bad_input(tmp_path):
     from scripts.cli import main
+
     assert main(["walk", "--friction", "1", "--duration", "1", "--cmd", "0.4,0", "--out", str(tmp_path)]) == 2
     assert main(["walk", "--friction", "-1", "--duration", "1", "--cmd", "0,0,0", "--out", str(tmp_path)]) == 2
 
 
 # --- acceptance (slow) -----------------------------------------------------------------
 
+
 @pytest.mark.slow
-@pytest.mark.parametrize("cmd, axis, tol", [((0.5, 0.0, 0.0), 0, 0.05), ((0.0, 0.2, 0.0), 1, 0.05),
-                                            ((0.0, 0.0, 0.6), 2, 0.1)])
+@pytest.mark.parametrize(
+    "cmd, axis, tol", [((0.5, 0.0, 0.0), 0, 0.05), ((0.0, 0.2, 0.0), 1, 0.05), ((0.0, 0.0, 0.6), 2, 0.1)]
+)
 def test_flat_tracking_over_20_s(flat, cmd, axis, tol):
     _, _, walker = flat(1.1)
     err, _ = _walk(walker, cmd, 20.0, settle_s=2.0)
@@ -302,6 +309,7 @@ def test_paper_sim_ramp_and_bump_at_0_4(start, end_x):
     from envs.world.scenario import load_scenario
     from envs.world.sim import configure
     from envs.world.terrain import build_world
+
     cid = connect(SimConfig())
     try:
         world = build_world(load_scenario("paper_sim"), cid)
@@ -321,26 +329,48 @@ def test_paper_sim_ramp_and_bump_at_0_4(start, end_x):
 @pytest.mark.slow
 def test_slip_grows_on_low_friction(tmp_path):
     from scripts.cli import main
+
     med = {}
     for mu in (1.1, 0.45, 0.3):
         out = tmp_path / f"mu{mu}"
-        assert main(["walk", "--friction", str(mu), "--duration", "20", "--cmd", "0.5,0,0",
-                     "--out", str(out)]) == 0
+        assert main(["walk", "--friction", str(mu), "--duration", "20", "--cmd", "0.5,0,0", "--out", str(out)]) == 0
         surf = json.loads((out / "summary.json").read_text())["per_surface"][f"flat_mu{mu:g}"]
-        med[mu] = (surf["planar_slip_m"]["median"], surf["gait_events"]["rolling_corrected_slip_m"]["median"],
-                   surf["gait_events"]["planar_slip_m"]["median"])
-    assert med[0.45][0] > 1.5 * med[1.1][0]      # physical stance, foot centre (rolling included)
-    assert med[0.3][0] >= 2.0 * med[1.1][0]      # the friction quick and stream use doubles it
-    assert med[0.45][0] > med[0.45][2]           # the gait's late touchdown misses the touchdown slide
-    assert med[0.45][1] >= 2.0 * med[1.1][1]     # sliding alone
+        med[mu] = (
+            surf["planar_slip_m"]["median"],
+            surf["gait_events"]["rolling_corrected_slip_m"]["median"],
+            surf["gait_events"]["planar_slip_m"]["median"],
+        )
+    assert med[0.45][0] > 1.5 * med[1.1][0]  # physical stance, foot centre (rolling included)
+    assert med[0.3][0] >= 2.0 * med[1.1][0]  # the friction quick and stream use doubles it
+    assert med[0.45][0] > med[0.45][2]  # the gait's late touchdown misses the touchdown slide
+    assert med[0.45][1] >= 2.0 * med[1.1][1]  # sliding alone
     assert math.isfinite(med[0.45][0])
 
 
 def test_walk_cli_on_a_scenario_names_its_surfaces(tmp_path):
     from scripts.cli import main
+
     out = tmp_path / "quick"
-    assert main(["walk", "--scenario", "quick", "--duration", "3", "--settle", "0.5",
-                 "--start", "2.4,3.0,0", "--cmd", "0.5,0,0", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "walk",
+                "--scenario",
+                "quick",
+                "--duration",
+                "3",
+                "--settle",
+                "0.5",
+                "--start",
+                "2.4,3.0,0",
+                "--cmd",
+                "0.5,0,0",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert summary["world"] == {"scenario": "quick"} and summary["falls"] == 0
     # starts on the floor and walks onto the ice patch (x >= 3)

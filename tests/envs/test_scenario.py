@@ -24,10 +24,14 @@ VALID = {
         "floor": {"friction": 1.1, "favorable": True, "texture": {"kind": "tiles", "seed": 1}},
         "ice": {"friction": 0.45, "favorable": False, "texture": {"kind": "noise", "seed": 2}},
     },
-    "patches": [{"surface": "ice", "rect": [3.0, 2.0, 6.0, 6.0]},
-                {"surface": "floor", "polygon": [[4, 3], [5, 3], [4.5, 4]]}],
-    "elevation": [{"kind": "ramp", "rect": [7.0, 0.0, 9.0, 8.0], "rise": 0.1, "axis": "x"},
-                  {"kind": "bump", "center": [2.0, 6.0], "radius": 1.0, "height": 0.08}],
+    "patches": [
+        {"surface": "ice", "rect": [3.0, 2.0, 6.0, 6.0]},
+        {"surface": "floor", "polygon": [[4, 3], [5, 3], [4.5, 4]]},
+    ],
+    "elevation": [
+        {"kind": "ramp", "rect": [7.0, 0.0, 9.0, 8.0], "rise": 0.1, "axis": "x"},
+        {"kind": "bump", "center": [2.0, 6.0], "radius": 1.0, "height": 0.08},
+    ],
     "start": [1.0, 4.0, 0.0],
     "goal": [9.0, 4.0, 0.0],
 }
@@ -72,20 +76,23 @@ def _mutated(path: list, value):
     return d
 
 
-@pytest.mark.parametrize("path,value,key,shown", [
-    (["patches", 0, "surface"], "mud", "patches[0].surface", "'mud'"),
-    (["surfaces", "ice", "friction"], 0.0, "surfaces.ice.friction", "0.0"),
-    (["surfaces", "ice", "friction"], -1, "surfaces.ice.friction", "-1"),
-    (["patches", 0, "rect"], [3.0, 2.0, 16.0, 6.0], "patches[0].rect", "16.0"),
-    (["start"], [-1.0, 4.0, 0.0], "start", "-1.0"),
-    (["goal"], [9.0, 40.0, 0.0], "goal", "40.0"),
-    (["size"], KeyError, "size", "None"),
-    (["surfaces", "floor", "favorable"], "yes", "surfaces.floor.favorable", "'yes'"),
-    (["size"], "big", "size", "'big'"),
-    (["default_surface"], "lava", "default_surface", "'lava'"),
-    (["elevation", 0, "kind"], "cliff", "elevation[0].kind", "'cliff'"),
-    (["surfaces", "floor", "texture", "kind"], "plaid", "surfaces.floor.texture.kind", "'plaid'"),
-])
+@pytest.mark.parametrize(
+    "path,value,key,shown",
+    [
+        (["patches", 0, "surface"], "mud", "patches[0].surface", "'mud'"),
+        (["surfaces", "ice", "friction"], 0.0, "surfaces.ice.friction", "0.0"),
+        (["surfaces", "ice", "friction"], -1, "surfaces.ice.friction", "-1"),
+        (["patches", 0, "rect"], [3.0, 2.0, 16.0, 6.0], "patches[0].rect", "16.0"),
+        (["start"], [-1.0, 4.0, 0.0], "start", "-1.0"),
+        (["goal"], [9.0, 40.0, 0.0], "goal", "40.0"),
+        (["size"], KeyError, "size", "None"),
+        (["surfaces", "floor", "favorable"], "yes", "surfaces.floor.favorable", "'yes'"),
+        (["size"], "big", "size", "'big'"),
+        (["default_surface"], "lava", "default_surface", "'lava'"),
+        (["elevation", 0, "kind"], "cliff", "elevation[0].kind", "'cliff'"),
+        (["surfaces", "floor", "texture", "kind"], "plaid", "surfaces.floor.texture.kind", "'plaid'"),
+    ],
+)
 def test_malformed_names_key_and_value(path, value, key, shown):
     with pytest.raises(ScenarioError) as info:
         parse_scenario(_mutated(path, value))
@@ -109,16 +116,41 @@ def test_start_inside_wall_refused():
 
 
 # ----------------------------------------------------------------- fuzzing the validator
-_junk = st.one_of(st.none(), st.booleans(), st.integers(-5, 50), st.floats(allow_nan=True, allow_infinity=True),
-                  st.text(max_size=5), st.lists(st.floats(-5, 50), max_size=5),
-                  st.dictionaries(st.text(max_size=3), st.integers(), max_size=2))
-_paths = st.sampled_from([
-    ["name"], ["size"], ["size", 0], ["default_surface"], ["surfaces"], ["surfaces", "ice"],
-    ["surfaces", "ice", "friction"], ["surfaces", "ice", "favorable"], ["surfaces", "ice", "texture"],
-    ["surfaces", "ice", "texture", "seed"], ["patches"], ["patches", 0], ["patches", 0, "rect"],
-    ["patches", 1, "polygon"], ["patches", 0, "surface"], ["elevation", 0, "rise"], ["elevation", 1, "center"],
-    ["elevation", 1, "radius"], ["start"], ["goal"], ["start", 1], ["goal", 2],
-])
+_junk = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-5, 50),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=5),
+    st.lists(st.floats(-5, 50), max_size=5),
+    st.dictionaries(st.text(max_size=3), st.integers(), max_size=2),
+)
+_paths = st.sampled_from(
+    [
+        ["name"],
+        ["size"],
+        ["size", 0],
+        ["default_surface"],
+        ["surfaces"],
+        ["surfaces", "ice"],
+        ["surfaces", "ice", "friction"],
+        ["surfaces", "ice", "favorable"],
+        ["surfaces", "ice", "texture"],
+        ["surfaces", "ice", "texture", "seed"],
+        ["patches"],
+        ["patches", 0],
+        ["patches", 0, "rect"],
+        ["patches", 1, "polygon"],
+        ["patches", 0, "surface"],
+        ["elevation", 0, "rise"],
+        ["elevation", 1, "center"],
+        ["elevation", 1, "radius"],
+        ["start"],
+        ["goal"],
+        ["start", 1],
+        ["goal", 2],
+    ]
+)
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -129,6 +161,7 @@ def test_fuzzed_files_parse_or_fail_with_one_named_line(path, value):
     except (KeyError, IndexError, TypeError):
         return
     import warnings
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:

@@ -23,9 +23,9 @@ def test_ticks_frames_and_recovery():
         m = proprio_mapping(s.state)
         assert m["foot_jacobians_base"].shape == (4, 3, 3) and m["stamp_s"] == s.time_s
         x_before, t_before = s.state.base_pos[0], s.time_s
-        assert x_before > 1.3                                  # it walked forward
+        assert x_before > 1.3  # it walked forward
         state = s.recover()
-        assert s.interventions == 1 and 0 <= state.stamp_s - t_before <= s.control_dt_s + 1e-9   # time goes on
+        assert s.interventions == 1 and 0 <= state.stamp_s - t_before <= s.control_dt_s + 1e-9  # time goes on
         assert abs(state.base_pos[0] - x_before) < 1e-6 and abs(state.base_pos[2] - 0.30) < 0.05
         s.tick()
         assert s.time_s > t_before

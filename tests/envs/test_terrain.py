@@ -80,8 +80,11 @@ def test_heights_continuous_across_borders_and_match_contact():
         # a ray straight down hits the mesh where height_at says, on ramps, bumps and borders
         xs = np.array([15.6, 16.5, 17.4, 10.5, 11.2, 6.5, 14.5, 8.0])
         ys = np.array([10.0, 3.0, 17.0, 16.8, 16.0, 10.0, 5.5, 2.5])
-        hits = p.rayTestBatch([[x, y, 2.0] for x, y in zip(xs, ys)], [[x, y, -1.0] for x, y in zip(xs, ys)],
-                              physicsClientId=world.client_id)
+        hits = p.rayTestBatch(
+            [[x, y, 2.0] for x, y in zip(xs, ys)],
+            [[x, y, -1.0] for x, y in zip(xs, ys)],
+            physicsClientId=world.client_id,
+        )
         for (x, y), h in zip(zip(xs, ys), hits):
             assert h[0] >= 0
             assert h[3][2] == pytest.approx(gt.height_at(x, y), abs=1e-4)
@@ -115,7 +118,7 @@ def test_point_height_equals_the_array_path():
     rng = np.random.default_rng(3)
     sx, sy = gt.scenario.size
     pts = rng.uniform([-1.0, -1.0], [sx + 1.0, sy + 1.0], (3000, 2))
-    pts[:100] = np.round(pts[:100], 1)   # on cell borders and diagonals
+    pts[:100] = np.round(pts[:100], 1)  # on cell borders and diagonals
     fast = [gt.height_at(float(x), float(y)) for x, y in pts]
     ref = gt.height_at(pts[:, 0], pts[:, 1])
     assert any(h != 0.0 for h in fast)

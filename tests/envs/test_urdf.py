@@ -16,8 +16,7 @@ FACTS = "/work/shared/reference/go2_facts.yaml"
 @pytest.fixture(scope="module")
 def bullet():
     cid = p.connect(p.DIRECT)
-    body = p.loadURDF(go2_urdf_path(), [0, 0, 0.5], flags=p.URDF_USE_INERTIA_FROM_FILE,
-                      physicsClientId=cid)
+    body = p.loadURDF(go2_urdf_path(), [0, 0, 0.5], flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
     yield cid, body
     p.disconnect(cid)
 
@@ -40,8 +39,9 @@ def _joints(cid, body):
 
 def test_total_mass_bullet_and_pinocchio(bullet):
     cid, body = bullet
-    m_bullet = sum(p.getDynamicsInfo(body, j, physicsClientId=cid)[0]
-                   for j in range(-1, p.getNumJoints(body, physicsClientId=cid)))
+    m_bullet = sum(
+        p.getDynamicsInfo(body, j, physicsClientId=cid)[0] for j in range(-1, p.getNumJoints(body, physicsClientId=cid))
+    )
     model = pin.buildModelFromUrdf(go2_urdf_path(), pin.JointModelFreeFlyer())
     m_pin = pin.computeTotalMass(model)
     assert m_bullet == pytest.approx(15.017, abs=0.01)
@@ -56,11 +56,16 @@ def test_link_tree_and_joint_limits(bullet):
     for foot in FOOT_LINK_NAMES:
         assert joints[foot.replace("_foot", "_foot_joint")][2] == p.JOINT_FIXED
     facts = _facts()
-    lim = facts["limits"] if facts else {
-        "hip": {"lower": -1.0472, "upper": 1.0472, "effort": 23.7, "velocity": 30.1},
-        "thigh_front": {"lower": -1.5708, "upper": 3.4907, "effort": 23.7, "velocity": 30.1},
-        "thigh_rear": {"lower": -0.5236, "upper": 4.5379, "effort": 23.7, "velocity": 30.1},
-        "calf": {"lower": -2.7227, "upper": -0.83776, "effort": 35.55, "velocity": 20.07}}
+    lim = (
+        facts["limits"]
+        if facts
+        else {
+            "hip": {"lower": -1.0472, "upper": 1.0472, "effort": 23.7, "velocity": 30.1},
+            "thigh_front": {"lower": -1.5708, "upper": 3.4907, "effort": 23.7, "velocity": 30.1},
+            "thigh_rear": {"lower": -0.5236, "upper": 4.5379, "effort": 23.7, "velocity": 30.1},
+            "calf": {"lower": -2.7227, "upper": -0.83776, "effort": 35.55, "velocity": 20.07},
+        }
+    )
     kin = Go2Kinematics()
     for i, name in enumerate(JOINT_NAMES):
         kind = name.split("_")[1]

@@ -59,7 +59,7 @@ def test_reset_clears_the_map(map_env):
         map_env.step(np.zeros(3, np.float32))
     obs, _ = map_env.reset(seed=0)
     first = obs["trav_map"].copy()
-    assert int(map_env.pipeline.map.observed.sum()) > 0      # the frame at reset only
+    assert int(map_env.pipeline.map.observed.sum()) > 0  # the frame at reset only
     obs2, _ = map_env.reset(seed=0)
     np.testing.assert_array_equal(first, obs2["trav_map"])
 
@@ -102,7 +102,7 @@ def test_crop_is_egocentric(model_path, yaw):
 def test_registered_map_env_passes_check_env(model_path):
     env = gym.make("Go2TerrainMap-v0", model_path=str(model_path), scenario="quick", max_episode_steps=50)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")   # wrapped-env and unbounded-Box warnings
+        warnings.simplefilter("ignore")  # wrapped-env and unbounded-Box warnings
         check_env(env)
     env.close()
 
@@ -120,7 +120,7 @@ def test_errors(tmp_path, model_path):
     narrow = tiny_model(dim=16).save(tmp_path / "narrow.pt")
     with pytest.raises(ValueError, match="384"):
         make_map_env(narrow)
-    env = Go2TerrainEnv("quick")   # no camera
+    env = Go2TerrainEnv("quick")  # no camera
     pipeline = TraversabilityPipeline(make_backbone("texture"), TraversabilityModel.load(model_path))
     with pytest.raises(ValueError, match="capture_frames"):
         TraversabilityObservation(env, pipeline)
@@ -145,5 +145,9 @@ def test_map_env_pickles_and_bounds_the_known_channels(model_path):
     assert obs in clone.observation_space and clone.unwrapped.session is not None
     clone.close()
     with pytest.raises(TypeError, match="make_map_env"):
-        pickle.dumps(TraversabilityObservation(Go2TerrainEnv("quick", capture_frames=True),
-                                               TraversabilityPipeline(make_backbone("texture"), tiny_model())))
+        pickle.dumps(
+            TraversabilityObservation(
+                Go2TerrainEnv("quick", capture_frames=True),
+                TraversabilityPipeline(make_backbone("texture"), tiny_model()),
+            )
+        )

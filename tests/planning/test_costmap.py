@@ -16,10 +16,10 @@ def test_cost_is_one_minus_tau_unknown_and_lethal():
     lethal[1, 2] = True
     cm = Costmap.from_tau(tau, (0.0, 0.0), 1.0, CostmapConfig(unknown_cost=0.3, lethal_tau=0.05), lethal=lethal)
     assert cm.cost[0, 0] == 0.0 and cm.cost[0, 1] == pytest.approx(0.75) and cm.cost[1, 1] == pytest.approx(0.4)
-    assert cm.cost[0, 2] == pytest.approx(0.3)          # unknown: configured cost, not lethal
+    assert cm.cost[0, 2] == pytest.approx(0.3)  # unknown: configured cost, not lethal
     assert not cm.lethal[0, 2]
-    assert cm.lethal[1, 0]                                # tau below the threshold
-    assert cm.lethal[1, 2]                                # marked lethal
+    assert cm.lethal[1, 0]  # tau below the threshold
+    assert cm.lethal[1, 2]  # marked lethal
     assert cm.cost_at(1.5, 0.5) == math.inf and cm.cost_at(-0.1, 0.5) == math.inf  # lethal, off the map
     assert cm.cost_at(0.5, 1.5) == pytest.approx(0.75)  # [ix, iy] indexing: x picks the row
 
@@ -83,7 +83,7 @@ def test_oriented_footprint_is_conservative_and_oriented():
 
 def test_world_bounds_are_lethal_for_the_footprint():
     cm = Costmap.from_tau(np.ones((50, 50)), (0.0, 0.0), 0.1)
-    assert cm.pose_lethal(0.2, 2.5, 0.0)          # the body sticks out over x < 0
+    assert cm.pose_lethal(0.2, 2.5, 0.0)  # the body sticks out over x < 0
     assert not cm.pose_lethal(0.2, 2.5, math.pi / 2)  # turned, it fits (half width 0.155 + half cell)
     assert cm.pose_lethal(-0.5, 2.5, 0.0) and cm.pose_lethal(2.5, 5.01, 0.0)
     point = Costmap.from_tau(np.ones((50, 50)), (0.0, 0.0), 0.1, CostmapConfig(use_footprint=False))
@@ -96,6 +96,6 @@ def test_cost_inflation_spreads_the_highest_cost():
     tau[0, 0] = 0.0  # lethal: not spread as cost
     cm = Costmap.from_tau(tau, (0, 0), 0.1, CostmapConfig(cost_inflation_m=0.2))
     assert cm.cost[10, 12] == pytest.approx(0.8) and cm.cost[12, 10] == pytest.approx(0.8)
-    assert cm.cost[12, 12] == 0.0 and cm.cost[10, 13] == 0.0     # a disc of radius 2 cells
+    assert cm.cost[12, 12] == 0.0 and cm.cost[10, 13] == 0.0  # a disc of radius 2 cells
     assert cm.lethal[0, 0] and cm.cost[1, 1] == 0.0
     assert Costmap.from_tau(tau, (0, 0), 0.1).cost[10, 12] == 0.0  # default: centre cell only

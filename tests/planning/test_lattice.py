@@ -18,8 +18,10 @@ EXACT = dict(goal_tolerance_m=0.0, use_analytic_expansion=False, change_penalty=
 def brute_force_cost(cm: Costmap, prims, cfg: LatticeConfig, start, goal) -> float:
     """Dijkstra over the lattice graph, edges costed from world coordinates, pose by pose."""
     res, a, cp = cm.resolution_m, 1 - cfg.retrospective_penalty, cfg.cost_penalty
-    dense = {h: [(p, densify(p, prims.heading_angles[h], res, cfg.sample_spacing_cells))
-                 for p in prims.for_heading(h)] for h in range(prims.num_headings)}
+    dense = {
+        h: [(p, densify(p, prims.heading_angles[h], res, cfg.sample_spacing_cells)) for p in prims.for_heading(h)]
+        for h in range(prims.num_headings)
+    }
     dist, heap = {start: 0.0}, [(0.0, start)]
     done = set()
     while heap:
@@ -131,7 +133,7 @@ def test_path_never_enters_lethal_and_takes_the_gap(prims01):
 
 def test_cheap_detour_beats_expensive_straight_line(prims01):
     tau = np.ones((120, 60))
-    tau[50:70, 10:50] = 0.1          # costly, not lethal, straight across the direct line
+    tau[50:70, 10:50] = 0.1  # costly, not lethal, straight across the direct line
     cm = Costmap.from_tau(tau, (0.0, 0.0), 0.1)
     r = LatticePlanner(cm, prims01).plan((2.0, 3.0, 0.0), (10.0, 3.0, 0.0))
     assert r.found
@@ -148,7 +150,7 @@ def test_unknown_cells_are_crossed_at_their_cost(prims01):
     r = LatticePlanner(cm_unknown, prims01).plan((1.0, 3.0, 0.0), (9.0, 3.0, 0.0))
     assert r.found and r.length_m < 8.5
     tau = np.ones((100, 60))
-    tau[40:50, :] = 0.5               # known, with the same cost as unknown (0.5)
+    tau[40:50, :] = 0.5  # known, with the same cost as unknown (0.5)
     same = LatticePlanner(Costmap.from_tau(tau, (0, 0), 0.1), prims01).plan((1.0, 3.0, 0.0), (9.0, 3.0, 0.0))
     assert r.cost == pytest.approx(same.cost, rel=1e-9)
 
@@ -168,7 +170,7 @@ def test_nav2_primitives_plan_on_matching_map(nav2_file, model, res):
     prims = load_nav2_primitives(nav2_file(model))
     n = int(round(6.0 / res))
     tau = np.ones((n, n))
-    tau[int(2.5 / res):int(3.5 / res), : int(4.0 / res)] = 0.0  # a wall to go round
+    tau[int(2.5 / res) : int(3.5 / res), : int(4.0 / res)] = 0.0  # a wall to go round
     cm = Costmap.from_tau(tau, (0.0, 0.0), res)
     r = LatticePlanner(cm, prims, LatticeConfig(max_planning_time_s=20)).plan((1.0, 1.0, 0.0), (5.0, 1.0, 0.0))
     assert r.found, r.reason
@@ -196,7 +198,8 @@ def test_limits_report_their_reason(prims01):
     r = LatticePlanner(cm, prims01, LatticeConfig(max_iterations=5)).plan((1.0, 1.0, 0.0), (9.0, 1.0, 0.0))
     assert r.status == "not_found" and "iteration limit 5" in r.reason and r.expansions == 5
     r = LatticePlanner(cm, prims01, LatticeConfig(max_planning_time_s=1e-6, use_analytic_expansion=False)).plan(
-        (1.0, 1.0, 0.0), (9.0, 1.0, 0.0))
+        (1.0, 1.0, 0.0), (9.0, 1.0, 0.0)
+    )
     assert r.status == "timed_out" and "time limit" in r.reason
 
 

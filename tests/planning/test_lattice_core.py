@@ -18,11 +18,12 @@ def random_map(seed: int, shape=(70, 50)) -> Costmap:
     """0.1 m cells: smooth random cost, unknown cells, and lethal blobs (seeded)."""
     rng = np.random.default_rng(seed)
     coarse = rng.uniform(0.1, 1.0, (shape[0] // 5 + 1, shape[1] // 5 + 1))
-    tau = np.kron(coarse, np.ones((5, 5)))[:shape[0], :shape[1]]
+    tau = np.kron(coarse, np.ones((5, 5)))[: shape[0], : shape[1]]
     tau[rng.uniform(size=shape) < 0.03] = np.nan
-    lethal = np.kron(rng.uniform(size=coarse.shape) < 0.12, np.ones((5, 5), bool))[:shape[0], :shape[1]]
-    return Costmap.from_tau(tau, (-1.0, 2.0), 0.1, CostmapConfig(footprint_length_m=0.5, footprint_width_m=0.3),
-                            lethal=lethal)
+    lethal = np.kron(rng.uniform(size=coarse.shape) < 0.12, np.ones((5, 5), bool))[: shape[0], : shape[1]]
+    return Costmap.from_tau(
+        tau, (-1.0, 2.0), 0.1, CostmapConfig(footprint_length_m=0.5, footprint_width_m=0.3), lethal=lethal
+    )
 
 
 def free_pose(cm: Costmap, rng) -> tuple[float, float, float]:
@@ -84,4 +85,4 @@ def test_maze_case_of_bench_planning_is_equal_on_both_paths():
     a = LatticePlanner(cm, prims, LatticeConfig(compiled_search=False)).plan(start, goal)
     b = LatticePlanner(cm, prims).plan(start, goal)
     assert a.found and (a.cost, a.expansions) == (b.cost, b.expansions)
-    assert a.length_m > 19.0   # the walls force a detour longer than the 18 m straight line
+    assert a.length_m > 19.0  # the walls force a detour longer than the 18 m straight line

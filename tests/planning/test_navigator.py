@@ -38,15 +38,15 @@ def test_rotates_in_place_near_the_goal_within_the_turn_limit():
     cm = Costmap.from_tau(np.ones((60, 40)), (0.0, 0.0), 0.1)
     cfg = NavigatorConfig()
     nav = Navigator(cfg, (3.0, 2.0, 0.0), cm)
-    vx, vy, wz = nav.command(0.0, (3.05, 2.0, 2.0))      # 5 cm off, heading 2 rad off
+    vx, vy, wz = nav.command(0.0, (3.05, 2.0, 2.0))  # 5 cm off, heading 2 rad off
     assert (vx, vy) == (0.0, 0.0) and wz == pytest.approx(-cfg.rotate_max_wz_rad_s)
-    assert nav.stats.replans == 0                        # no replanning inside final_rotate_m
+    assert nav.stats.replans == 0  # no replanning inside final_rotate_m
 
 
 def test_planning_failures_carry_a_kind():
     tau = np.ones((60, 40))
     lethal = np.zeros_like(tau, dtype=bool)
-    lethal[40:, :] = True                                # the goal's half is a wall
+    lethal[40:, :] = True  # the goal's half is a wall
     cm = Costmap.from_tau(tau, (0.0, 0.0), 0.1, lethal=lethal)
     nav = Navigator(NavigatorConfig(), (5.0, 2.0, 0.0), cm)
     assert nav.command(0.0, (1.0, 2.0, 0.0)) == (0.0, 0.0, 0.0)
@@ -61,12 +61,13 @@ def test_a_new_path_replaces_a_valid_one_only_if_ten_percent_cheaper():
     pose = np.array([1.0, 2.0, 0.0])
     straight = np.array([[x, 2.0, 0.0] for x in np.linspace(1.0, 9.0, 81)])
     detour = np.array([[x, 2.0 + 0.3 * math.sin(math.pi * (x - 1) / 8), 0.0] for x in np.linspace(1.0, 9.0, 81)])
-    assert not is_cheaper(cm, detour, straight, pose, 0.1)     # longer: keep the old
-    assert is_cheaper(cm, straight, detour, pose, 0.0)         # shorter by a little: margin 0 switches
-    assert not is_cheaper(cm, straight, detour, pose, 0.1)     # ... but not by 10 %
-    blocked = Costmap.from_tau(np.ones((100, 40)), (0.0, 0.0), 0.1,
-                               lethal=np.pad(np.ones((1, 40), bool), ((50, 49), (0, 0))))
-    assert is_cheaper(blocked, detour, straight, pose, 0.1)    # the old one crosses a wall: replace
+    assert not is_cheaper(cm, detour, straight, pose, 0.1)  # longer: keep the old
+    assert is_cheaper(cm, straight, detour, pose, 0.0)  # shorter by a little: margin 0 switches
+    assert not is_cheaper(cm, straight, detour, pose, 0.1)  # ... but not by 10 %
+    blocked = Costmap.from_tau(
+        np.ones((100, 40)), (0.0, 0.0), 0.1, lethal=np.pad(np.ones((1, 40), bool), ((50, 49), (0, 0)))
+    )
+    assert is_cheaper(blocked, detour, straight, pose, 0.1)  # the old one crosses a wall: replace
 
 
 def test_a_callable_costmap_is_fetched_at_every_replan():
@@ -79,7 +80,7 @@ def test_a_callable_costmap_is_fetched_at_every_replan():
     nav = Navigator(NavigatorConfig(replan_hz=1.0), (4.5, 2.0, 0.0), costmap, resolution_m=0.1)
     for k in range(25):
         nav.command(0.1 * k, (1.0, 2.0, 0.0))
-    assert len(calls) == 3 == nav.stats.replans                # t = 0, 1, 2 s
+    assert len(calls) == 3 == nav.stats.replans  # t = 0, 1, 2 s
     with pytest.raises(ValueError, match="resolution_m"):
         Navigator(NavigatorConfig(), (1, 1, 0), costmap)
     with pytest.raises(ValueError, match="NavigatorConfig.switch_margin"):

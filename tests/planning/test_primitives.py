@@ -16,11 +16,14 @@ from planning.primitives import (
 )
 
 
-@pytest.mark.parametrize("model,count,kinds", [
-    ("ackermann", 72, {"turn": 56, "straight": 16}),                        # format 1.0 (angles)
-    ("diff", 104, {"turn": 56, "rotate": 32, "straight": 16}),              # newer format (indices)
-    ("omni", 136, {"turn": 56, "rotate": 32, "lateral": 32, "straight": 16}),
-])
+@pytest.mark.parametrize(
+    "model,count,kinds",
+    [
+        ("ackermann", 72, {"turn": 56, "straight": 16}),  # format 1.0 (angles)
+        ("diff", 104, {"turn": 56, "rotate": 32, "straight": 16}),  # newer format (indices)
+        ("omni", 136, {"turn": 56, "rotate": 32, "lateral": 32, "straight": 16}),
+    ],
+)
 def test_nav2_files_load(nav2_file, model, count, kinds):
     prims = load_nav2_primitives(nav2_file(model))
     assert prims.num_headings == 16 and prims.motion_model == model

@@ -13,7 +13,7 @@ from planning.sampling import SamplingConfig, SamplingPlanner
 @pytest.fixture(scope="module")
 def wall_map() -> Costmap:
     tau = np.ones((80, 50))
-    tau[35:45, :35] = 0.0   # a lethal wall with a way round at the top
+    tau[35:45, :35] = 0.0  # a lethal wall with a way round at the top
     return Costmap.from_tau(tau, (0.0, 0.0), 0.1)
 
 
@@ -25,8 +25,8 @@ def test_planners_find_collision_free_paths(wall_map, name):
     assert r.found, r.reason
     assert not np.any(wall_map.pose_lethal(r.poses[:, 0], r.poses[:, 1], r.poses[:, 2]))
     assert np.hypot(*(r.poses[-1, :2] - [7.0, 1.0])) <= 0.3
-    assert r.poses[:, 1].max() > 3.5          # went round the wall
-    assert r.cost >= r.length_m - 1e-6        # objective = length + cost integral
+    assert r.poses[:, 1].max() > 3.5  # went round the wall
+    assert r.cost >= r.length_m - 1e-6  # objective = length + cost integral
 
 
 def test_bad_config_and_request():

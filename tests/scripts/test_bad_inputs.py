@@ -34,7 +34,7 @@ def _shards(folder: Path, n: int = 40, poison: float | None = None) -> Path:
     with ShardWriter(folder, shard_size=20) as w:
         for i in range(n):
             w.append(rng.normal(size=384), [0.01, 100, 0.3, 1.0, 500], np.ones(5), "s", i * 0.01, i % 4, 0, 0, "floor")
-    if poison is not None:                                  # a non-finite row written behind the writer's back
+    if poison is not None:  # a non-finite row written behind the writer's back
         p = sorted(folder.glob("shard_*.npz"))[-1]
         z = dict(np.load(p))
         z["X"][3, 7] = poison
@@ -99,8 +99,11 @@ CASES = [
     ("missing-required", ["collect", "--out", OUT], "--minutes"),
     ("not-a-number", ["collect", "--minutes", "abc", "--out", OUT], "--minutes"),
     ("missing-value", ["train", "--out", OUT, "--data"], "--data"),
-    ("exclusive", ["walk", "--friction", "1", "--scenario", "quick", "--cmd", "0,0,0", "--duration", "1",
-                   "--out", OUT], "--scenario"),
+    (
+        "exclusive",
+        ["walk", "--friction", "1", "--scenario", "quick", "--cmd", "0,0,0", "--duration", "1", "--out", OUT],
+        "--scenario",
+    ),
     ("walk-no-cmd", ["walk", "--friction", "1", "--duration", "1", "--out", OUT], "--cmd"),
     ("bad-choice", ["collect", "--backbone", "vgg", "--minutes", "1", "--out", OUT], "--backbone"),
     # collect
@@ -115,10 +118,16 @@ CASES = [
     ("collect-views-1000", ["collect", *SC, "--minutes", "1", "--views", "1000", "--out", OUT], "--views"),
     ("collect-seed-neg", ["collect", *SC, "--minutes", "1", "--seed", "-1", "--out", OUT], "--seed"),
     ("collect-session-empty", ["collect", *SC, "--minutes", "1", "--session-id", " ", "--out", OUT], "--session-id"),
-    ("collect-append-unreadable", ["collect", *SC, "--minutes", "0.1", "--append", "--out", "{d}/append_bad"],
-     "shard_000000.npz"),
-    ("collect-append-taken-id", ["collect", *SC, "--minutes", "0.1", "--append", "--session-id", "s",
-                                 "--out", "{d}/append_taken"], "--session-id"),
+    (
+        "collect-append-unreadable",
+        ["collect", *SC, "--minutes", "0.1", "--append", "--out", "{d}/append_bad"],
+        "shard_000000.npz",
+    ),
+    (
+        "collect-append-taken-id",
+        ["collect", *SC, "--minutes", "0.1", "--append", "--session-id", "s", "--out", "{d}/append_taken"],
+        "--session-id",
+    ),
     # scenarios
     ("scenario-unknown", ["collect", "--scenario", "nowhere", "--minutes", "1", "--out", OUT], "scenario 'nowhere'"),
     ("scenario-missing", ["collect", "--scenario", "{d}/none.yaml", "--minutes", "1", "--out", OUT], "does not exist"),
@@ -126,15 +135,27 @@ CASES = [
     ("scenario-huge", ["world", "--scenario", "{d}/huge.yaml", "--out", OUT], "'size'"),
     ("scenario-yaml11-1e9", ["world", "--scenario", "{d}/fric1e9.yaml", "--out", OUT], "surfaces.ice.friction"),
     ("scenario-friction-1e9", ["world", "--scenario", "{d}/fricbig.yaml", "--out", OUT], "surfaces.ice.friction"),
-    ("scenario-friction-0", ["collect", "--scenario", "{d}/fric0.yaml", "--minutes", "1", "--out", OUT],
-     "surfaces.ice.friction"),
-    ("scenario-start-by-wall", ["walk", "--scenario", "{d}/wall.yaml", "--duration", "1", "--cmd", "0,0,0",
-                                "--out", OUT], "'start'"),
-    ("scenario-start-at-edge", ["trials", "--scenario", "{d}/edge.yaml", "--methods", "oracle", "--out", OUT],
-     "'start'"),
+    (
+        "scenario-friction-0",
+        ["collect", "--scenario", "{d}/fric0.yaml", "--minutes", "1", "--out", OUT],
+        "surfaces.ice.friction",
+    ),
+    (
+        "scenario-start-by-wall",
+        ["walk", "--scenario", "{d}/wall.yaml", "--duration", "1", "--cmd", "0,0,0", "--out", OUT],
+        "'start'",
+    ),
+    (
+        "scenario-start-at-edge",
+        ["trials", "--scenario", "{d}/edge.yaml", "--methods", "oracle", "--out", OUT],
+        "'start'",
+    ),
     ("scenario-goal-footprint", ["plan", "--scenario", "{d}/goalyaw.yaml", "--oracle", "--out", OUT], "'goal'"),
-    ("scenario-malformed", ["map", "--scenario", "{d}/malformed.yaml", "--model", "{model}", "--minutes", "1",
-                            "--out", OUT], "not valid YAML"),
+    (
+        "scenario-malformed",
+        ["map", "--scenario", "{d}/malformed.yaml", "--model", "{model}", "--minutes", "1", "--out", OUT],
+        "not valid YAML",
+    ),
     ("scenario-top-list", ["rl", "--scenario", "{d}/toplist.yaml", "--steps", "10", "--out", OUT], "<top level>"),
     ("scenario-nan-size", ["world", "--scenario", "{d}/nansize.yaml", "--out", OUT], "size"),
     ("scenario-unknown-surface", ["world", "--scenario", "{d}/unknownsurf.yaml", "--out", OUT], "patches[0].surface"),
@@ -147,8 +168,11 @@ CASES = [
     ("out-overwrite-input-inside", ["train", "--data", "{d}/good", "--overwrite", "--out", "{d}"], "--data"),
     ("out-is-file-map", ["map", *SC, "--model", "{model}", "--minutes", "1", "--out", "{d}/a_file"], "--out"),
     ("out-is-file-trials", ["trials", *SC, "--methods", "oracle", "--out", "{d}/a_file"], "--out"),
-    ("out-is-file-walk", ["walk", "--friction", "1", "--duration", "1", "--cmd", "0,0,0", "--out", "{d}/a_file"],
-     "--out"),
+    (
+        "out-is-file-walk",
+        ["walk", "--friction", "1", "--duration", "1", "--cmd", "0,0,0", "--out", "{d}/a_file"],
+        "--out",
+    ),
     ("out-is-file-plan", ["plan", *SC, "--oracle", "--out", "{d}/a_file"], "--out"),
     ("out-is-file-rl", ["rl", "--steps", "10", "--out", "{d}/a_file"], "--out"),
     ("out-is-file-stream", ["stream", "--synthetic", "--out", "{d}/a_file"], "--out"),
@@ -163,16 +187,27 @@ CASES = [
     ("map-model-text", ["map", *SC, "--model", "{d}/text.pt", "--minutes", "1", "--out", OUT], "--model"),
     ("map-model-folder", ["map", *SC, "--model", "{d}/folder.pt", "--minutes", "1", "--out", OUT], "--model"),
     ("map-minutes-nan", ["map", *SC, "--model", "{model}", "--minutes", "nan", "--out", OUT], "--minutes"),
-    ("map-speed-inf", ["map", *SC, "--model", "{model}", "--minutes", "1", "--speed", "inf", "--out", OUT],
-     "--speed"),
-    ("map-lambda-neg", ["map", *SC, "--model", "{model}", "--minutes", "1", "--fusion-lambda", "-1",
-                        "--out", OUT], "--fusion-lambda"),
-    ("map-lambda-nan", ["map", *SC, "--model", "{model}", "--minutes", "1", "--fusion-lambda", "nan",
-                        "--out", OUT], "--fusion-lambda"),
-    ("map-range-0", ["map", *SC, "--model", "{model}", "--minutes", "1", "--max-range", "0", "--out", OUT],
-     "--max-range"),
-    ("map-weights", ["map", *SC, "--model", "{model}", "--minutes", "1", "--weights", "heavy", "--out", OUT],
-     "--weights"),
+    ("map-speed-inf", ["map", *SC, "--model", "{model}", "--minutes", "1", "--speed", "inf", "--out", OUT], "--speed"),
+    (
+        "map-lambda-neg",
+        ["map", *SC, "--model", "{model}", "--minutes", "1", "--fusion-lambda", "-1", "--out", OUT],
+        "--fusion-lambda",
+    ),
+    (
+        "map-lambda-nan",
+        ["map", *SC, "--model", "{model}", "--minutes", "1", "--fusion-lambda", "nan", "--out", OUT],
+        "--fusion-lambda",
+    ),
+    (
+        "map-range-0",
+        ["map", *SC, "--model", "{model}", "--minutes", "1", "--max-range", "0", "--out", OUT],
+        "--max-range",
+    ),
+    (
+        "map-weights",
+        ["map", *SC, "--model", "{model}", "--minutes", "1", "--weights", "heavy", "--out", OUT],
+        "--weights",
+    ),
     # trials
     ("trials-methods", ["trials", *SC, "--methods", "teleport", "--out", OUT], "--methods"),
     ("trials-no-model", ["trials", *SC, "--methods", "offline", "--out", OUT], "--model"),
@@ -181,18 +216,20 @@ CASES = [
     ("trials-trials-0", ["trials", *SC, "--methods", "oracle", "--trials", "0", "--out", OUT], "--trials"),
     ("trials-trials-neg", ["trials", *SC, "--methods", "oracle", "--trials", "-3", "--out", OUT], "--trials"),
     ("trials-workers-0", ["trials", *SC, "--methods", "oracle", "--workers", "0", "--out", OUT], "--workers"),
-    ("trials-max-time-neg", ["trials", *SC, "--methods", "oracle", "--max-time", "-1", "--out", OUT],
-     "--max-time"),
-    ("trials-max-time-nan", ["trials", *SC, "--methods", "oracle", "--max-time", "nan", "--out", OUT],
-     "--max-time"),
-    ("trials-jitter-neg", ["trials", *SC, "--methods", "oracle", "--start-jitter", "-1", "0", "--out", OUT],
-     "--start-jitter"),
-    ("trials-jitter-nan", ["trials", *SC, "--methods", "oracle", "--start-jitter", "nan", "0", "--out", OUT],
-     "--start-jitter"),
-    ("trials-lethal-big", ["trials", *SC, "--methods", "oracle", "--lethal-tau", "1.5", "--out", OUT],
-     "--lethal-tau"),
-    ("trials-lethal-neg", ["trials", *SC, "--methods", "oracle", "--lethal-tau", "-0.1", "--out", OUT],
-     "--lethal-tau"),
+    ("trials-max-time-neg", ["trials", *SC, "--methods", "oracle", "--max-time", "-1", "--out", OUT], "--max-time"),
+    ("trials-max-time-nan", ["trials", *SC, "--methods", "oracle", "--max-time", "nan", "--out", OUT], "--max-time"),
+    (
+        "trials-jitter-neg",
+        ["trials", *SC, "--methods", "oracle", "--start-jitter", "-1", "0", "--out", OUT],
+        "--start-jitter",
+    ),
+    (
+        "trials-jitter-nan",
+        ["trials", *SC, "--methods", "oracle", "--start-jitter", "nan", "0", "--out", OUT],
+        "--start-jitter",
+    ),
+    ("trials-lethal-big", ["trials", *SC, "--methods", "oracle", "--lethal-tau", "1.5", "--out", OUT], "--lethal-tau"),
+    ("trials-lethal-neg", ["trials", *SC, "--methods", "oracle", "--lethal-tau", "-0.1", "--out", OUT], "--lethal-tau"),
     ("trials-weights", ["trials", *SC, "--methods", "oracle", "--weights", "1,2", "--out", OUT], "--weights"),
     ("trials-backend", ["trials", *SC, "--backend", "mpi", "--out", OUT], "--backend"),
     ("trials-seed-neg", ["trials", *SC, "--methods", "oracle", "--seed", "-5", "--out", OUT], "--seed"),
@@ -207,60 +244,112 @@ CASES = [
     ("train-epochs-neg", ["train", "--data", "{d}/good", "--max-epochs", "-5", "--out", OUT], "--max-epochs"),
     ("train-threads-neg", ["train", "--data", "{d}/good", "--threads", "-2", "--out", OUT], "--threads"),
     ("train-threads-0", ["train", "--data", "{d}/good", "--threads", "0", "--out", OUT], "--threads"),
-    ("train-config-missing", ["train", "--data", "{d}/good", "--config", "{d}/none.yaml", "--out", OUT],
-     "--config"),
-    ("train-config-malformed", ["train", "--data", "{d}/good", "--config", "{d}/cfg_malformed.yaml",
-                                "--out", OUT], "--config"),
-    ("train-config-list", ["train", "--data", "{d}/good", "--config", "{d}/cfg_list.yaml", "--out", OUT],
-     "--config"),
-    ("train-config-not-utf8", ["train", "--data", "{d}/good", "--config", "{d}/cfg_notutf8.yaml", "--out", OUT],
-     "--config"),
-    ("train-config-unknown", ["train", "--data", "{d}/good", "--config", "{d}/cfg_unknown.yaml", "--out", OUT],
-     "--config"),
-    ("train-config-bad-value", ["train", "--data", "{d}/good", "--config", "{d}/cfg_epochs.yaml", "--out", OUT],
-     "--config"),
+    ("train-config-missing", ["train", "--data", "{d}/good", "--config", "{d}/none.yaml", "--out", OUT], "--config"),
+    (
+        "train-config-malformed",
+        ["train", "--data", "{d}/good", "--config", "{d}/cfg_malformed.yaml", "--out", OUT],
+        "--config",
+    ),
+    ("train-config-list", ["train", "--data", "{d}/good", "--config", "{d}/cfg_list.yaml", "--out", OUT], "--config"),
+    (
+        "train-config-not-utf8",
+        ["train", "--data", "{d}/good", "--config", "{d}/cfg_notutf8.yaml", "--out", OUT],
+        "--config",
+    ),
+    (
+        "train-config-unknown",
+        ["train", "--data", "{d}/good", "--config", "{d}/cfg_unknown.yaml", "--out", OUT],
+        "--config",
+    ),
+    (
+        "train-config-bad-value",
+        ["train", "--data", "{d}/good", "--config", "{d}/cfg_epochs.yaml", "--out", OUT],
+        "--config",
+    ),
     # walk
-    ("walk-duration-nan", ["walk", "--friction", "1", "--duration", "nan", "--cmd", "0,0,0", "--out", OUT],
-     "--duration"),
-    ("walk-duration-inf", ["walk", "--friction", "1", "--duration", "inf", "--cmd", "0,0,0", "--out", OUT],
-     "--duration"),
-    ("walk-duration-neg", ["walk", "--friction", "1", "--duration", "-1", "--cmd", "0,0,0", "--out", OUT],
-     "--duration"),
-    ("walk-settle-neg", ["walk", "--friction", "1", "--duration", "1", "--settle", "-1", "--cmd", "0,0,0",
-                         "--out", OUT], "--settle"),
-    ("walk-friction-0", ["walk", "--friction", "0", "--duration", "1", "--cmd", "0,0,0", "--out", OUT],
-     "--friction"),
-    ("walk-friction-1e9", ["walk", "--friction", "1e9", "--duration", "1", "--cmd", "0,0,0", "--out", OUT],
-     "--friction"),
-    ("walk-friction-nan", ["walk", "--friction", "nan", "--duration", "1", "--cmd", "0,0,0", "--out", OUT],
-     "--friction"),
+    (
+        "walk-duration-nan",
+        ["walk", "--friction", "1", "--duration", "nan", "--cmd", "0,0,0", "--out", OUT],
+        "--duration",
+    ),
+    (
+        "walk-duration-inf",
+        ["walk", "--friction", "1", "--duration", "inf", "--cmd", "0,0,0", "--out", OUT],
+        "--duration",
+    ),
+    (
+        "walk-duration-neg",
+        ["walk", "--friction", "1", "--duration", "-1", "--cmd", "0,0,0", "--out", OUT],
+        "--duration",
+    ),
+    (
+        "walk-settle-neg",
+        ["walk", "--friction", "1", "--duration", "1", "--settle", "-1", "--cmd", "0,0,0", "--out", OUT],
+        "--settle",
+    ),
+    ("walk-friction-0", ["walk", "--friction", "0", "--duration", "1", "--cmd", "0,0,0", "--out", OUT], "--friction"),
+    (
+        "walk-friction-1e9",
+        ["walk", "--friction", "1e9", "--duration", "1", "--cmd", "0,0,0", "--out", OUT],
+        "--friction",
+    ),
+    (
+        "walk-friction-nan",
+        ["walk", "--friction", "nan", "--duration", "1", "--cmd", "0,0,0", "--out", OUT],
+        "--friction",
+    ),
     ("walk-cmd-two", ["walk", "--friction", "1", "--duration", "1", "--cmd", "0.4,0", "--out", OUT], "--cmd"),
     ("walk-cmd-nan", ["walk", "--friction", "1", "--duration", "1", "--cmd", "nan,0,0", "--out", OUT], "--cmd"),
-    ("walk-start-off-world", ["walk", *SC, "--duration", "1", "--cmd", "0,0,0", "--start", "99,99,0",
-                              "--out", OUT], "--start"),
-    ("walk-start-footprint", ["walk", *SC, "--duration", "1", "--cmd", "0,0,0", "--start", "0.2,3,0",
-                              "--out", OUT], "--start"),
-    ("walk-start-two", ["walk", *SC, "--duration", "1", "--cmd", "0,0,0", "--start", "1,2", "--out", OUT],
-     "--start"),
-    ("walk-start-off-plane", ["walk", "--friction", "1", "--duration", "1", "--cmd", "0,0,0", "--start", "99,0,0",
-                              "--out", OUT], "--start"),
-    ("walk-dt-neg", ["walk", "--friction", "1", "--duration", "1", "--cmd", "0,0,0", "--dt", "-1", "--out", OUT],
-     "--dt"),
-    ("walk-seed-neg", ["walk", "--friction", "1", "--duration", "1", "--random-commands", "--seed", "-1",
-                       "--out", OUT], "--seed"),
+    (
+        "walk-start-off-world",
+        ["walk", *SC, "--duration", "1", "--cmd", "0,0,0", "--start", "99,99,0", "--out", OUT],
+        "--start",
+    ),
+    (
+        "walk-start-footprint",
+        ["walk", *SC, "--duration", "1", "--cmd", "0,0,0", "--start", "0.2,3,0", "--out", OUT],
+        "--start",
+    ),
+    ("walk-start-two", ["walk", *SC, "--duration", "1", "--cmd", "0,0,0", "--start", "1,2", "--out", OUT], "--start"),
+    (
+        "walk-start-off-plane",
+        ["walk", "--friction", "1", "--duration", "1", "--cmd", "0,0,0", "--start", "99,0,0", "--out", OUT],
+        "--start",
+    ),
+    (
+        "walk-dt-neg",
+        ["walk", "--friction", "1", "--duration", "1", "--cmd", "0,0,0", "--dt", "-1", "--out", OUT],
+        "--dt",
+    ),
+    (
+        "walk-seed-neg",
+        ["walk", "--friction", "1", "--duration", "1", "--random-commands", "--seed", "-1", "--out", OUT],
+        "--seed",
+    ),
     # plan
     ("plan-both-sources", ["plan", *SC, "--oracle", "--costmap", "{d}/nokeys.npz", "--out", OUT], "--costmap"),
     ("plan-no-source", ["plan", *SC, "--out", OUT], "--oracle"),
-    ("plan-costmap-missing", ["plan", "--costmap", "{d}/none.npz", "--start", "1,1,0", "--goal", "2,2,0",
-                              "--out", OUT], "--costmap"),
-    ("plan-costmap-text", ["plan", "--costmap", "{d}/a_file", "--start", "1,1,0", "--goal", "2,2,0",
-                           "--out", OUT], "--costmap"),
-    ("plan-costmap-keys", ["plan", "--costmap", "{d}/nokeys.npz", "--start", "1,1,0", "--goal", "2,2,0",
-                           "--out", OUT], "--costmap"),
-    ("plan-primitives-missing", ["plan", *SC, "--oracle", "--primitives", "{d}/none.json", "--out", OUT],
-     "--primitives"),
-    ("plan-primitives-bad", ["plan", *SC, "--oracle", "--primitives", "{d}/prims.json", "--out", OUT],
-     "--primitives"),
+    (
+        "plan-costmap-missing",
+        ["plan", "--costmap", "{d}/none.npz", "--start", "1,1,0", "--goal", "2,2,0", "--out", OUT],
+        "--costmap",
+    ),
+    (
+        "plan-costmap-text",
+        ["plan", "--costmap", "{d}/a_file", "--start", "1,1,0", "--goal", "2,2,0", "--out", OUT],
+        "--costmap",
+    ),
+    (
+        "plan-costmap-keys",
+        ["plan", "--costmap", "{d}/nokeys.npz", "--start", "1,1,0", "--goal", "2,2,0", "--out", OUT],
+        "--costmap",
+    ),
+    (
+        "plan-primitives-missing",
+        ["plan", *SC, "--oracle", "--primitives", "{d}/none.json", "--out", OUT],
+        "--primitives",
+    ),
+    ("plan-primitives-bad", ["plan", *SC, "--oracle", "--primitives", "{d}/prims.json", "--out", OUT], "--primitives"),
     ("plan-resolution-0", ["plan", *SC, "--oracle", "--resolution", "0", "--out", OUT], "--resolution"),
     ("plan-resolution-nan", ["plan", *SC, "--oracle", "--resolution", "nan", "--out", OUT], "--resolution"),
     ("plan-radius-neg", ["plan", *SC, "--oracle", "--turning-radius", "-1", "--out", OUT], "--turning-radius"),
@@ -268,10 +357,16 @@ CASES = [
     ("plan-unfav-2", ["plan", *SC, "--oracle", "--unfavorable-tau", "2", "--out", OUT], "--unfavorable-tau"),
     ("plan-inflation-neg", ["plan", *SC, "--oracle", "--cost-inflation", "-1", "--out", OUT], "--cost-inflation"),
     ("plan-headings", ["plan", *SC, "--oracle", "--headings", "5", "--out", OUT], "--headings"),
-    ("plan-config-malformed", ["plan", *SC, "--oracle", "--config", "{d}/cfg_malformed.yaml", "--out", OUT],
-     "--config"),
-    ("plan-config-section-list", ["plan", *SC, "--oracle", "--config", "{d}/cfg_costmap_list.yaml", "--out", OUT],
-     "--config"),
+    (
+        "plan-config-malformed",
+        ["plan", *SC, "--oracle", "--config", "{d}/cfg_malformed.yaml", "--out", OUT],
+        "--config",
+    ),
+    (
+        "plan-config-section-list",
+        ["plan", *SC, "--oracle", "--config", "{d}/cfg_costmap_list.yaml", "--out", OUT],
+        "--config",
+    ),
     ("plan-start-two", ["plan", *SC, "--oracle", "--start", "1,2", "--out", OUT], "--start"),
     # rl
     ("rl-steps-0", ["rl", "--steps", "0", "--out", OUT], "--steps"),
@@ -283,8 +378,11 @@ CASES = [
     ("rl-episode-0", ["rl", "--steps", "10", "--max-episode-s", "0", "--out", OUT], "--max-episode-s"),
     ("rl-episode-nan", ["rl", "--steps", "10", "--max-episode-s", "nan", "--out", OUT], "--max-episode-s"),
     ("rl-map-no-model", ["rl", "--steps", "10", "--env", "Go2TerrainMap-v0", "--out", OUT], "--model"),
-    ("rl-model-truncated", ["rl", "--steps", "10", "--env", "Go2TerrainMap-v0", "--model", "{d}/truncated.pt",
-                            "--out", OUT], "--model"),
+    (
+        "rl-model-truncated",
+        ["rl", "--steps", "10", "--env", "Go2TerrainMap-v0", "--model", "{d}/truncated.pt", "--out", OUT],
+        "--model",
+    ),
     ("rl-env", ["rl", "--steps", "10", "--env", "CartPole-v1", "--out", OUT], "--env"),
     # world, bench
     ("world-view-0", ["world", *SC, "--view-size", "0", "10", "--out", OUT], "--view-size"),
@@ -300,8 +398,11 @@ CASES = [
     ("stream-data-missing", ["stream", "--data", "{d}/none", "--out", OUT], "--data"),
     ("stream-recording-missing", ["stream", "--recording", "{d}/none", "--out", OUT], "--recording"),
     ("stream-two-sources", ["stream", "--data", "{d}/good", "--synthetic", "--out", OUT], "--synthetic"),
-    ("stream-config-malformed", ["stream", "--synthetic", "--config", "{d}/cfg_malformed.yaml", "--out", OUT],
-     "--config"),
+    (
+        "stream-config-malformed",
+        ["stream", "--synthetic", "--config", "{d}/cfg_malformed.yaml", "--out", OUT],
+        "--config",
+    ),
     ("stream-scenario", ["stream", "--scenario", "nowhere", "--synthetic", "--out", OUT], "scenario 'nowhere'"),
     # reproduce
     ("reproduce-workers-0", ["reproduce", "--quick", "--workers", "0", "--out", OUT], "--workers"),
@@ -326,21 +427,30 @@ def test_bad_input_is_refused_in_one_line(case_id, argv, needle, files, tmp_path
     assert "Traceback" not in err
     assert len(lines) == 1, err
     assert needle in lines[0], lines[0]
-    assert not out.exists() and not Path(f"{out}.json").exists()      # nothing written
-    assert _listing(d) == before                                      # inputs and existing folders untouched
+    assert not out.exists() and not Path(f"{out}.json").exists()  # nothing written
+    assert _listing(d) == before  # inputs and existing folders untouched
 
 
 def test_the_table_is_big_enough():
     assert len(CASES) >= 90 and len({c[0] for c in CASES}) == len(CASES)
 
 
-@pytest.mark.parametrize("argv, needle", [
-    (["world", "--scenario", "quick", "--out"], "--out"),
-    (["trials", "--max-time", "nan", "--methods", "oracle", "--out", "x"], "--max-time"),
-])
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["world", "--scenario", "quick", "--out"], "--out"),
+        (["trials", "--max-time", "nan", "--methods", "oracle", "--out", "x"], "--max-time"),
+    ],
+)
 def test_a_real_process_prints_one_line_and_exits_2(tmp_path, argv, needle):
-    proc = subprocess.run([sys.executable, "-m", "scripts.cli", *argv], cwd=tmp_path, capture_output=True, text=True,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "scripts.cli", *argv],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        timeout=120,
+    )
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in proc.stderr

@@ -20,12 +20,14 @@ def test_help_line_is_the_module_docstring(name):
 
 
 def test_top_level_help_imports_no_subcommand():
-    code = ("import sys, contextlib, io\nfrom scripts.cli import main\n"
-            "with contextlib.redirect_stdout(io.StringIO()):\n"
-            "    try: main(['--help'])\n    except SystemExit: pass\n"
-            "print(sorted(m for m in sys.modules if m.startswith('scripts.') and m not in "
-            "('scripts.cli', 'scripts.errors', 'scripts.argcheck')))\n"
-            "print('torch' in sys.modules, 'pybullet' in sys.modules)")
+    code = (
+        "import sys, contextlib, io\nfrom scripts.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    try: main(['--help'])\n    except SystemExit: pass\n"
+        "print(sorted(m for m in sys.modules if m.startswith('scripts.') and m not in "
+        "('scripts.cli', 'scripts.errors', 'scripts.argcheck')))\n"
+        "print('torch' in sys.modules, 'pybullet' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split("\n")
     assert out[0] == "[]" and out[1] == "False False"
 

@@ -48,10 +48,13 @@ def test_ranges_name_real_flags():
 
 
 def test_one_default_scenario():
-    defaults = {c: next(a.default for a in sp._actions if a.dest == "scenario")
-                for c, sp in _subparsers().items() if any(a.dest == "scenario" for a in sp._actions)}
-    defaults.pop("plan")     # --scenario is optional there; --oracle without it uses the default
-    defaults.pop("stream")   # the continual-learning world (see README)
+    defaults = {
+        c: next(a.default for a in sp._actions if a.dest == "scenario")
+        for c, sp in _subparsers().items()
+        if any(a.dest == "scenario" for a in sp._actions)
+    }
+    defaults.pop("plan")  # --scenario is optional there; --oracle without it uses the default
+    defaults.pop("stream")  # the continual-learning world (see README)
     assert set(defaults.values()) == {argcheck.DEFAULT_SCENARIO}, defaults
 
 
@@ -62,6 +65,6 @@ def test_plan_and_trials_share_costmap_defaults():
     sp = _subparsers()
     plan = {a.dest: a.default for a in sp["plan"]._actions}
     trials = {a.dest: a.default for a in sp["trials"]._actions}
-    costmap = TrialSpec("oracle").experiment.costmap   # what a trial plans on
+    costmap = TrialSpec("oracle").experiment.costmap  # what a trial plans on
     assert plan["cost_inflation"] == costmap.cost_inflation_m > 0
     assert plan["lethal_tau"] == trials["lethal_tau"] == costmap.lethal_tau == CostmapConfig().lethal_tau

@@ -18,9 +18,25 @@ from traversability.mapping.map_export import load_nav2
 
 def test_killing_collect_leaves_every_shard_loadable(tmp_path):
     out = tmp_path / "c"
-    proc = subprocess.Popen([sys.executable, "-m", "scripts.cli", "collect", "--scenario", "quick", "--minutes", "5",
-                             "--views", "8", "--out", str(out), "--no-progress"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "scripts.cli",
+            "collect",
+            "--scenario",
+            "quick",
+            "--minutes",
+            "5",
+            "--views",
+            "8",
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         deadline = time.time() + 120
         while time.time() < deadline and len(shard_paths(out) if out.exists() else []) < 2:
@@ -31,18 +47,33 @@ def test_killing_collect_leaves_every_shard_loadable(tmp_path):
         proc.wait(timeout=30)
     shards = shard_paths(out)
     assert len(shards) >= 2
-    for p in shards:                                     # each shard on its own
+    for p in shards:  # each shard on its own
         assert len(load_samples([p.parent])) > 0
     s = load_samples(out)
-    assert len(s) % 256 == 0 and len(s) >= 512          # only whole shards are on disk
+    assert len(s) % 256 == 0 and len(s) >= 512  # only whole shards are on disk
     assert np.isfinite(s.X).all() and set(s.surface.tolist()) <= {"floor", "ice"}
-    assert not (out / "summary.json").exists()           # the run never finished
+    assert not (out / "summary.json").exists()  # the run never finished
 
 
 def test_map_command_writes_exports(tmp_path, tiny_model_path):
     out = tmp_path / "m"
-    assert main(["map", "--scenario", "quick", "--model", str(tiny_model_path), "--minutes", "0.15",
-                 "--out", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "map",
+                "--scenario",
+                "quick",
+                "--model",
+                str(tiny_model_path),
+                "--minutes",
+                "0.15",
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     s = json.loads((out / "summary.json").read_text())
     assert s["frames"] >= 15 and s["ms_per_frame"] > 0
     assert set(s["per_surface_tau"]) <= {"floor", "ice"} and "floor" in s["per_surface_tau"]
@@ -55,13 +86,16 @@ def test_map_command_writes_exports(tmp_path, tiny_model_path):
     assert s["nav2"]["mode"] == "raw" and nav.mode == "raw"
     assert s["nav2"]["mapped_cells"] > 100 and s["nav2"]["read_as_cost"] >= 0.99 * s["nav2"]["mapped_cells"]
     z = np.load(out / "map.npz")
-    assert z["tau"].shape == (80, 60)                    # the quick world at 0.1 m
-    assert main(["map", "--scenario", "quick", "--model", str(tmp_path / "none.pt"), "--minutes", "1",
-                 "--out", str(out)]) == 2
+    assert z["tau"].shape == (80, 60)  # the quick world at 0.1 m
+    assert (
+        main(["map", "--scenario", "quick", "--model", str(tmp_path / "none.pt"), "--minutes", "1", "--out", str(out)])
+        == 2
+    )
 
 
 def test_collect_refuses_a_folder_with_earlier_shards(tmp_path, capsys):
     from scripts.cli import main
+
     (tmp_path / "shard_000000.npz").write_bytes(b"an earlier run")
     assert main(["collect", "--scenario", "quick", "--minutes", "0.1", "--out", str(tmp_path)]) == 2
     assert "already holds 1 shards" in capsys.readouterr().err

@@ -11,8 +11,19 @@ from scripts.cli import main
 from scripts.config import ExperimentConfig, build_experiment
 from scripts.errors import UserError
 
-KEYS = ("success", "reason", "time_s", "path_length_m", "e_bad_pct", "bad_time_pct", "touchdowns", "replans",
-        "final_pos_err_m", "final_yaw_err_rad", "trajectory")
+KEYS = (
+    "success",
+    "reason",
+    "time_s",
+    "path_length_m",
+    "e_bad_pct",
+    "bad_time_pct",
+    "touchdowns",
+    "replans",
+    "final_pos_err_m",
+    "final_yaw_err_rad",
+    "trajectory",
+)
 
 
 def _rows(out):
@@ -20,25 +31,52 @@ def _rows(out):
 
 
 def _metrics(out):
-    return sorted(({k: r[k] for k in KEYS} | {"m": r["method"], "t": r["trial"]} for r in _rows(out)),
-                  key=lambda r: (r["m"], r["t"]))
+    return sorted(
+        ({k: r[k] for k in KEYS} | {"m": r["method"], "t": r["trial"]} for r in _rows(out)),
+        key=lambda r: (r["m"], r["t"]),
+    )
 
 
 def test_yaml_reaches_ema_alpha_rho_max_lethal_tau_and_weights(tmp_path):
     p = tmp_path / "exp.yaml"
-    p.write_text(yaml.safe_dump({"map": {"ema_alpha": "0.2", "weights": [1, 0, 1, 0, 0]},
-                                 "continual": {"rho_max": 0.01}, "costmap": {"lethal_tau": 0.07},
-                                 "navigator": {"planner": {"cost_penalty": 3.0}}}))
+    p.write_text(
+        yaml.safe_dump(
+            {
+                "map": {"ema_alpha": "0.2", "weights": [1, 0, 1, 0, 0]},
+                "continual": {"rho_max": 0.01},
+                "costmap": {"lethal_tau": 0.07},
+                "navigator": {"planner": {"cost_penalty": 3.0}},
+            }
+        )
+    )
     exp = build_experiment(yaml.safe_load(p.read_text()))
     assert exp.map.ema_alpha == 0.2 and exp.map.weights == (1.0, 0.0, 1.0, 0.0, 0.0)
     assert exp.continual.rho_max == 0.01 and exp.costmap.lethal_tau == 0.07
-    assert exp.costmap.cost_inflation_m == ExperimentConfig().costmap.cost_inflation_m   # untouched keys keep theirs
+    assert exp.costmap.cost_inflation_m == ExperimentConfig().costmap.cost_inflation_m  # untouched keys keep theirs
     assert exp.navigator.planner.cost_penalty == 3.0
     assert exp.navigator.planner.max_planning_time_s == ExperimentConfig().navigator.planner.max_planning_time_s
     # through the CLI: the trial specs carry them, the summary and config.yaml record them
     out = tmp_path / "run"
-    assert main(["trials", "--config", str(p), "--scenario", "quick", "--methods", "naive", "--trials", "1",
-                 "--max-time", "2", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "trials",
+                "--config",
+                str(p),
+                "--scenario",
+                "quick",
+                "--methods",
+                "naive",
+                "--trials",
+                "1",
+                "--max-time",
+                "2",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     spec = _rows(out)[0]["spec"]["experiment"]
     assert spec["map"]["ema_alpha"] == 0.2 and spec["continual"]["rho_max"] == 0.01
     summary = json.loads((out / "summary.json").read_text())
@@ -46,25 +84,70 @@ def test_yaml_reaches_ema_alpha_rho_max_lethal_tau_and_weights(tmp_path):
     written = yaml.safe_load((out / "config.yaml").read_text())
     assert written["command"] == "trials" and written["map"]["ema_alpha"] == 0.2
     # a flag given on the command line beats the file
-    assert main(["trials", "--config", str(p), "--scenario", "quick", "--methods", "naive", "--trials", "1",
-                 "--max-time", "2", "--lethal-tau", "0.03", "--out", str(tmp_path / "flag")]) == 0
+    assert (
+        main(
+            [
+                "trials",
+                "--config",
+                str(p),
+                "--scenario",
+                "quick",
+                "--methods",
+                "naive",
+                "--trials",
+                "1",
+                "--max-time",
+                "2",
+                "--lethal-tau",
+                "0.03",
+                "--out",
+                str(tmp_path / "flag"),
+            ]
+        )
+        == 0
+    )
     assert json.loads((tmp_path / "flag" / "summary.json").read_text())["lethal_tau"] == 0.03
 
 
 def test_trials_rerun_from_config_yaml_give_identical_metrics(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
-    assert main(["trials", "--scenario", "quick", "--methods", "oracle,naive", "--trials", "1", "--seed", "4",
-                 "--max-time", "12", "--lethal-tau", "0.04", "--out", str(a)]) == 0
+    assert (
+        main(
+            [
+                "trials",
+                "--scenario",
+                "quick",
+                "--methods",
+                "oracle,naive",
+                "--trials",
+                "1",
+                "--seed",
+                "4",
+                "--max-time",
+                "12",
+                "--lethal-tau",
+                "0.04",
+                "--out",
+                str(a),
+            ]
+        )
+        == 0
+    )
     assert main(["trials", "--config", str(a / "config.yaml"), "--out", str(b)]) == 0
     assert _metrics(a) == _metrics(b) and len(_metrics(a)) == 2
     assert (a / "config.yaml").read_text() == (b / "config.yaml").read_text()
     assert main(["trials", "--config", str(a / "config.yaml"), "--out", str(tmp_path / "c")]) == 0
 
 
-@pytest.mark.parametrize("tree, key", [({"map": {"ema_alpha": "fast"}}, "map.ema_alpha"),
-                                       ({"map": {"emaalpha": 0.1}}, "map.emaalpha"),
-                                       ({"costmap": 3}, "costmap"),
-                                       ({"continual": {"rho_max": -1}}, "rho_max")])
+@pytest.mark.parametrize(
+    "tree, key",
+    [
+        ({"map": {"ema_alpha": "fast"}}, "map.ema_alpha"),
+        ({"map": {"emaalpha": 0.1}}, "map.emaalpha"),
+        ({"costmap": 3}, "costmap"),
+        ({"continual": {"rho_max": -1}}, "rho_max"),
+    ],
+)
 def test_bad_keys_are_named(tree, key):
     with pytest.raises(UserError, match=key.replace(".", r"\.")):
         build_experiment(tree)
@@ -92,4 +175,4 @@ def test_trials_flag_defaults_agree_with_the_tree():
     default = ExperimentConfig()
     assert exp.trials == default.trials and exp.costmap == default.costmap
     assert (exp.scenario, exp.seed) == (default.scenario, default.seed)
-    assert exp.map.weights == (1.0, 0.0, 0.0, 0.0, 0.0) != default.map.weights   # --weights slip
+    assert exp.map.weights == (1.0, 0.0, 0.0, 0.0, 0.0) != default.map.weights  # --weights slip

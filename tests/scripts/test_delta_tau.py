@@ -10,7 +10,7 @@ from scripts.experiments.map_metrics import NO_LABEL, delta_tau, interior_mask, 
 
 def _two_surfaces(n=40):
     lab = np.zeros((n, n), dtype=int)
-    lab[n // 2:, :] = 1  # x >= half: surface 1
+    lab[n // 2 :, :] = 1  # x >= half: surface 1
     return lab
 
 
@@ -77,9 +77,13 @@ def test_delta_tau_argument_errors():
 
 
 def test_label_raster_rect_polygon_and_order():
-    lab = label_raster((0.0, 0.0), (30, 20), 0.1,
-                       [(1, (1.0, 0.5, 2.0, 1.5)), (2, [[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]])],
-                       default_label=0)
+    lab = label_raster(
+        (0.0, 0.0),
+        (30, 20),
+        0.1,
+        [(1, (1.0, 0.5, 2.0, 1.5)), (2, [[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]])],
+        default_label=0,
+    )
     assert lab.shape == (30, 20) and lab.dtype.kind == "i"
     assert lab[25, 10] == 0 and lab[9, 19] == 0
     assert lab[2, 2] == 2 and lab[18, 0] == 2 and lab[5, 17] == 0  # triangle: x + y < 2

@@ -36,8 +36,22 @@ def test_non_finite_descriptor_refused_by_shard_and_row_or_dropped_with_a_count(
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and f"shard {bad} row 5" in err and "--drop-nonfinite" in err
     assert not (tmp_path / "a").exists()
-    assert main(["train", "--data", str(data), "--out", str(tmp_path / "b"), "--max-epochs", "3", "--no-progress",
-                 "--drop-nonfinite"]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "--data",
+                str(data),
+                "--out",
+                str(tmp_path / "b"),
+                "--max-epochs",
+                "3",
+                "--no-progress",
+                "--drop-nonfinite",
+            ]
+        )
+        == 0
+    )
     assert "skipped 1 non-finite rows of 400" in capsys.readouterr().out
     report = json.loads((tmp_path / "b" / "report.json").read_text())
     assert report["nonfinite_dropped"] == 1 and sum(report["split"].values()) == 399
@@ -56,8 +70,9 @@ def test_no_model_is_written_when_validation_selects_no_epoch(tmp_path, capsys, 
         return type(res)(**{**res.__dict__, "best_epoch": -1, "best_val_nll": float("inf")})
 
     monkeypatch.setattr(training, "fit", never_selects)
-    assert main(["train", "--data", str(data), "--out", str(tmp_path / "run"), "--max-epochs", "2",
-                 "--no-progress"]) == 2
+    assert (
+        main(["train", "--data", str(data), "--out", str(tmp_path / "run"), "--max-epochs", "2", "--no-progress"]) == 2
+    )
     assert "validation selected no epoch" in capsys.readouterr().err
     assert not (tmp_path / "run" / "model.pt").exists()
 
@@ -77,8 +92,22 @@ def test_every_truncated_shard_is_named(tmp_path, capsys):
 def test_corrupt_model_is_refused_before_any_trial(tmp_path, tiny_model_path, capsys):
     bad = tmp_path / "model.pt"
     bad.write_bytes(Path(tiny_model_path).read_bytes()[:-200])
-    assert main(["trials", "--scenario", "quick", "--methods", "offline,oracle", "--model", str(bad),
-                 "--out", str(tmp_path / "run")]) == 2
+    assert (
+        main(
+            [
+                "trials",
+                "--scenario",
+                "quick",
+                "--methods",
+                "offline,oracle",
+                "--model",
+                str(bad),
+                "--out",
+                str(tmp_path / "run"),
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert "--model" in err and str(bad) in err and err.count("\n") == 1
     assert not (tmp_path / "run").exists()
@@ -104,8 +133,17 @@ def _fake_collect_shards(folder: Path, session: str, n: int) -> None:
     rng = np.random.default_rng(1)
     with ShardWriter(folder, shard_size=16) as w:
         for i in range(n):
-            w.append(rng.normal(size=384), [0.01, 100, 0.3, 1.0, 500], np.ones(5), session, 2.0 + 0.25 * (i // 4),
-                     i % 4, 1.0, 3.0, "floor")
+            w.append(
+                rng.normal(size=384),
+                [0.01, 100, 0.3, 1.0, 500],
+                np.ones(5),
+                session,
+                2.0 + 0.25 * (i // 4),
+                i % 4,
+                1.0,
+                3.0,
+                "floor",
+            )
 
 
 def test_append_after_a_kill_takes_a_new_session_id_and_summarises_the_folder(tmp_path, capsys):
@@ -113,17 +151,35 @@ def test_append_after_a_kill_takes_a_new_session_id_and_summarises_the_folder(tm
     same seeded route again, so with the old session id every new sample would collide."""
     out = tmp_path / "collect"
     _fake_collect_shards(out, "quick-collect-0", 48)
-    assert main(["collect", "--scenario", "quick", "--minutes", "0.25", "--seed", "0", "--append",
-                 "--no-progress", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "collect",
+                "--scenario",
+                "quick",
+                "--minutes",
+                "0.25",
+                "--seed",
+                "0",
+                "--append",
+                "--no-progress",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     s = load_samples(out)
     keys = list(zip(s.session_id.tolist(), np.round(s.stamp_s, 6).tolist(), s.foot.tolist()))
-    assert len(set(keys)) == len(keys)                                   # no (session, stamp, foot) collision
+    assert len(set(keys)) == len(keys)  # no (session, stamp, foot) collision
     summary = json.loads((out / "summary.json").read_text())
     assert summary["session_id"] == "quick-collect-0-2"
     assert summary["samples"] == len(s) == 48 + summary["samples_this_session"]
     assert summary["samples_this_session"] > 0
     assert {e["session_id"]: e["samples"] for e in summary["sessions"]} == {
-        "quick-collect-0": 48, "quick-collect-0-2": summary["samples_this_session"]}
+        "quick-collect-0": 48,
+        "quick-collect-0-2": summary["samples_this_session"],
+    }
     assert sum(summary["per_surface"].values()) == len(s)
 
 

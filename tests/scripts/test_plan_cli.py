@@ -43,13 +43,16 @@ def test_npz_costmap_with_nav2_file_and_sampling(tmp_path):
     assert s["status"] == "found" and np.array(p["poses"])[:, 1].max() > 3.0
 
 
-@pytest.mark.parametrize("argv,message", [
-    (["--scenario", "quick", "--oracle", "--start", "0.2,3,0"], "footprint at this yaw leaves the world"),
-    (["--scenario", "quick", "--oracle", "--costmap", "x.npz"], "exactly one of"),
-    (["--scenario", "quick", "--oracle", "--start", "1,2"], "--start '1,2': must be x,y,yaw"),
-    (["--scenario", "quick", "--oracle", "--goal", "100,1,0"], "--goal '100,1,0': the 0.7 x 0.31 m footprint"),
-    (["--costmap", "missing.npz", "--start", "1,1,0", "--goal", "2,2,0"], "no such file"),
-])
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["--scenario", "quick", "--oracle", "--start", "0.2,3,0"], "footprint at this yaw leaves the world"),
+        (["--scenario", "quick", "--oracle", "--costmap", "x.npz"], "exactly one of"),
+        (["--scenario", "quick", "--oracle", "--start", "1,2"], "--start '1,2': must be x,y,yaw"),
+        (["--scenario", "quick", "--oracle", "--goal", "100,1,0"], "--goal '100,1,0': the 0.7 x 0.31 m footprint"),
+        (["--costmap", "missing.npz", "--start", "1,1,0", "--goal", "2,2,0"], "no such file"),
+    ],
+)
 def test_bad_requests_fail_in_one_line(tmp_path, capsys, argv, message):
     assert main(["plan", *argv, "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip().splitlines()

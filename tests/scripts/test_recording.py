@@ -15,9 +15,13 @@ from scripts.recording import SLIP_RED_M, occupancy_data, slip_colour
 
 pytest.importorskip("mcap_ros2")
 
-TOPICS = {"/tf": "tf2_msgs/TFMessage", "/traversability": "nav_msgs/OccupancyGrid", "/plan": "nav_msgs/Path",
-          "/camera/image/compressed": "sensor_msgs/CompressedImage",
-          "/touchdowns": "visualization_msgs/MarkerArray"}
+TOPICS = {
+    "/tf": "tf2_msgs/TFMessage",
+    "/traversability": "nav_msgs/OccupancyGrid",
+    "/plan": "nav_msgs/Path",
+    "/camera/image/compressed": "sensor_msgs/CompressedImage",
+    "/touchdowns": "visualization_msgs/MarkerArray",
+}
 
 
 def read_recording(path):
@@ -42,12 +46,33 @@ def test_trials_record_mcap_and_video(tmp_path):
     import cv2
 
     out = tmp_path / "t"
-    assert main(["trials", "--scenario", "quick", "--methods", "naive", "--trials", "1", "--max-time", "3",
-                 "--record", "mcap", "--video", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "trials",
+                "--scenario",
+                "quick",
+                "--methods",
+                "naive",
+                "--trials",
+                "1",
+                "--max-time",
+                "3",
+                "--record",
+                "mcap",
+                "--video",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     trial = json.loads((out / "trials.jsonl").read_text().splitlines()[0])
     T = trial["time_s"]
-    assert trial["recordings"] == {"mcap": str((out / "recordings" / "naive_trial0.mcap").resolve()),
-                                   "video": str((out / "videos" / "naive_trial0.mp4").resolve())}
+    assert trial["recordings"] == {
+        "mcap": str((out / "recordings" / "naive_trial0.mcap").resolve()),
+        "video": str((out / "videos" / "naive_trial0.mp4").resolve()),
+    }
     schemas, msgs = read_recording(out / "recordings" / "naive_trial0.mcap")
     assert schemas == TOPICS
     end_ns = round(T * 1e9)
@@ -80,8 +105,9 @@ def test_trials_record_mcap_and_video(tmp_path):
     assert len(markers) == trial["touchdowns"] > 4
     assert len({m.id for m in markers}) == len(markers)
     assert all(m.header.frame_id == "odom" for m in markers)
-    assert all(abs(m.color.r + m.color.g - 1) < 1e-6 or (m.color.r, m.color.g) == pytest.approx((0.6, 0.6))
-               for m in markers)
+    assert all(
+        abs(m.color.r + m.color.g - 1) < 1e-6 or (m.color.r, m.color.g) == pytest.approx((0.6, 0.6)) for m in markers
+    )
     # video: 10 frames per sim second from t = 0, chase view 320 x 240
     cap = cv2.VideoCapture(str(out / "videos" / "naive_trial0.mp4"))
     frames = []
@@ -93,10 +119,10 @@ def test_trials_record_mcap_and_video(tmp_path):
 
 
 def test_occupancy_and_colour_conventions():
-    tau = np.array([[1.0, np.nan], [0.25, 0.0], [0.5, 1.0]])     # [ix, iy]: 3 x 2
+    tau = np.array([[1.0, np.nan], [0.25, 0.0], [0.5, 1.0]])  # [ix, iy]: 3 x 2
     data = occupancy_data(tau)
     assert data.dtype == np.int8
-    np.testing.assert_array_equal(data, [0, 75, 50, -1, 100, 0])   # row-major, row = y
+    np.testing.assert_array_equal(data, [0, 75, 50, -1, 100, 0])  # row-major, row = y
     assert slip_colour(0.0) == {"r": 0.0, "g": 1.0, "b": 0.0, "a": 1.0}
     assert slip_colour(2 * SLIP_RED_M)["r"] == 1.0 and slip_colour(float("nan"))["r"] == 0.6
 

@@ -20,9 +20,9 @@ def test_a_rerun_moves_the_earlier_run_aside(tmp_path, monkeypatch, capsys):
     (out / "collect").mkdir(parents=True)
     (out / "collect" / "shard_000000.npz").write_bytes(b"earlier contacts")
 
-    assert main(["reproduce", "--quick", "--workers", "1", "--out", str(out)]) == 2     # refused: not empty
+    assert main(["reproduce", "--quick", "--workers", "1", "--out", str(out)]) == 2  # refused: not empty
     assert "--overwrite" in capsys.readouterr().err and not steps
-    assert main(["reproduce", "--quick", "--workers", "1", "--overwrite", "--out", str(out)]) == 1   # steps failed
+    assert main(["reproduce", "--quick", "--workers", "1", "--overwrite", "--out", str(out)]) == 1  # steps failed
     previous = [p for p in tmp_path.iterdir() if p.name.startswith("run.prev-")]
     assert len(previous) == 1
     assert (previous[0] / "collect" / "shard_000000.npz").read_bytes() == b"earlier contacts"

@@ -15,8 +15,22 @@ def test_bad_arguments_exit_with_status_2(tmp_path, capsys):
     assert "--steps" in capsys.readouterr().err
     assert main(["rl", "--steps", "10", "--env", "Go2TerrainMap-v0", "--out", str(tmp_path / "b")]) == 2
     assert "--model" in capsys.readouterr().err
-    assert main(["rl", "--steps", "10", "--env", "Go2TerrainMap-v0", "--model", str(tmp_path / "none.pt"),
-                 "--out", str(tmp_path / "c")]) == 2
+    assert (
+        main(
+            [
+                "rl",
+                "--steps",
+                "10",
+                "--env",
+                "Go2TerrainMap-v0",
+                "--model",
+                str(tmp_path / "none.pt"),
+                "--out",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 2
+    )
     pytest.importorskip("stable_baselines3")
     assert main(["rl", "--steps", "10", "--scenario", "no_such_world", "--out", str(tmp_path / "d")]) == 2
     assert "no_such_world" in capsys.readouterr().err
@@ -36,8 +50,26 @@ def test_ppo_2048_steps_on_go2terrain(tmp_path):
     """The issue's 2048-step PPO run (~45 s on one core): 20 s episodes so the curve has points."""
     sb3 = pytest.importorskip("stable_baselines3")
     out = tmp_path / "run"
-    assert main(["rl", "--steps", "2048", "--env", "Go2Terrain-v0", "--scenario", "quick", "--out", str(out),
-                 "--max-episode-s", "20", "--epochs", "2"]) == 0
+    assert (
+        main(
+            [
+                "rl",
+                "--steps",
+                "2048",
+                "--env",
+                "Go2Terrain-v0",
+                "--scenario",
+                "quick",
+                "--out",
+                str(out),
+                "--max-episode-s",
+                "20",
+                "--epochs",
+                "2",
+            ]
+        )
+        == 0
+    )
     summary, episodes = _check_run(out, 2048)
     assert summary["n_steps"] == 2048 and len(episodes) >= 1
     policy = sb3.PPO.load(out / "policy.zip", device="cpu")
@@ -49,6 +81,7 @@ def test_ppo_short_run_on_map_env(tmp_path):
     import torch
 
     from traversability.learning.regressor import RegressorConfig, TraversabilityModel
+
     torch.set_num_threads(1)
     rng = np.random.default_rng(0)
     X = rng.normal(size=(200, 384)).astype(np.float32)
@@ -57,8 +90,31 @@ def test_ppo_short_run_on_map_env(tmp_path):
     m.set_score_reference(X)
     model = m.save(tmp_path / "model.pt")
     out = tmp_path / "map_run"
-    assert main(["rl", "--steps", "64", "--env", "Go2TerrainMap-v0", "--model", str(model), "--scenario", "quick",
-                 "--out", str(out),
-                 "--n-steps", "32", "--batch-size", "16", "--epochs", "1", "--max-episode-s", "2"]) == 0
+    assert (
+        main(
+            [
+                "rl",
+                "--steps",
+                "64",
+                "--env",
+                "Go2TerrainMap-v0",
+                "--model",
+                str(model),
+                "--scenario",
+                "quick",
+                "--out",
+                str(out),
+                "--n-steps",
+                "32",
+                "--batch-size",
+                "16",
+                "--epochs",
+                "1",
+                "--max-episode-s",
+                "2",
+            ]
+        )
+        == 0
+    )
     summary, episodes = _check_run(out, 64)
     assert summary["env"] == "Go2TerrainMap-v0" and len(episodes) >= 2

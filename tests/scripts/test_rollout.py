@@ -29,24 +29,24 @@ def _run(views: int, model=None, seconds: float = 6.0, max_range=None):
 
 def test_pipeline_produces_causal_samples_and_a_map():
     pipe, samples, stats = _run(views=1, model=tiny_model())
-    assert stats.falls == 0 and stats.frames == pipe.stats.frames >= 12   # 2 Hz for 6 s
+    assert stats.falls == 0 and stats.frames == pipe.stats.frames >= 12  # 2 Hz for 6 s
     assert len(samples) >= 20
     for s in samples:
-        assert s.frame_stamp_s <= s.touchdown_s <= s.outcome.liftoff_s      # Eq. paper_causal_sample
+        assert s.frame_stamp_s <= s.touchdown_s <= s.outcome.liftoff_s  # Eq. paper_causal_sample
         assert s.touchdown_s - s.frame_stamp_s <= 5.0
         assert s.descriptor.shape == (384,) and np.isfinite(s.descriptor).all()
         assert not s.outcome.rejected
     assert pipe.stats.samples == len(samples)
     assert pipe.stats.contacts == len(pipe.outcomes) >= len(samples)
     tau = pipe.map.tau()
-    assert np.isfinite(tau).sum() > 500 and np.isnan(tau).sum() > 0        # seen and unknown cells
+    assert np.isfinite(tau).sum() > 500 and np.isnan(tau).sum() > 0  # seen and unknown cells
     assert np.nanmin(tau) >= 0.0 and np.nanmax(tau) <= 1.0
 
 
 def test_more_views_pair_each_contact_with_earlier_frames_and_range_limits_the_map():
     pipe1, one, _ = _run(views=1, seconds=4.0)
     pipe3, three, _ = _run(views=3, model=tiny_model(), seconds=4.0, max_range=1.5)
-    assert pipe1.stats.contacts == pipe3.stats.contacts                     # same walk, same contacts
+    assert pipe1.stats.contacts == pipe3.stats.contacts  # same walk, same contacts
     assert len(one) < len(three) <= 3 * len(one)
     by_td = {}
     for s in three:

@@ -45,8 +45,8 @@ def test_a_stale_recording_is_moved_aside_and_recorded_anew(tmp_path, monkeypatc
     (data / "old_shard.npz").write_bytes(b"old contacts")
 
     assert stream._record(_args(), tmp_path) == data
-    assert calls == [(1.0, 1.0, 0.5, 1.0)]   # initial, phase, test and anchor minutes (--quick)
-    assert (tmp_path / "data.stale" / "old_shard.npz").read_bytes() == b"old contacts"   # kept, not lost
+    assert calls == [(1.0, 1.0, 0.5, 1.0)]  # initial, phase, test and anchor minutes (--quick)
+    assert (tmp_path / "data.stale" / "old_shard.npz").read_bytes() == b"old contacts"  # kept, not lost
     # the same code and settings: reused, not recorded again
     assert stream._record(_args(), tmp_path) == data
     assert len(calls) == 1

@@ -36,8 +36,7 @@ def _write(folder: Path, parts):
     with ShardWriter(folder, shard_size=100) as w:
         for s in parts:
             for i in range(len(s)):
-                w.append(s.X[i], s.Y[i], s.C[i], s.session_id[i], s.stamp_s[i], s.foot[i], s.x[i], s.y[i],
-                         s.surface[i])
+                w.append(s.X[i], s.Y[i], s.C[i], s.session_id[i], s.stamp_s[i], s.foot[i], s.x[i], s.y[i], s.surface[i])
 
 
 #: the synthetic world's model is far more confident (J ~ 0.1) than the recorded one, so its
@@ -66,7 +65,7 @@ def test_phases_and_orders(sets):
     assert len({tuple(o) for o in orders}) == 3 and orders[0] == ["grass", "textured_foam", "foam"]
     r = reorder_stream(s, orders[1])
     assert [p.surface for p in stream_phases(r)] == orders[1]
-    np.testing.assert_array_equal(r.X[:130], s.X[130:260])         # phases keep their recorded order
+    np.testing.assert_array_equal(r.X[:130], s.X[130:260])  # phases keep their recorded order
     with pytest.raises(ValueError, match="contiguous"):
         stream_phases(SampleSet.concatenate([s[np.arange(0, 10)], s[np.arange(200, 210)], s[np.arange(10, 20)]]))
     with pytest.raises(ValueError, match="stream-orders"):
@@ -79,13 +78,14 @@ def test_study_metrics_are_consistent(sets):
     runs = {r["method"]: r for r in res["runs"]}
     assert set(runs) == {"clp", "replay", "naive"}
     init = {m: r["smae_by_phase"][0] for m, r in runs.items()}
-    assert init["clp"] == init["replay"] == init["naive"]           # one shared initial model
+    assert init["clp"] == init["replay"] == init["naive"]  # one shared initial model
     for m, r in runs.items():
         smae = r["smae_by_phase"]
         assert len(smae) == 4
         for i, surf in enumerate(res["order"]):
             assert r["adapt_per_surface_pct"][surf] == pytest.approx(
-                100 * (smae[i][surf] - smae[i + 1][surf]) / smae[i][surf])
+                100 * (smae[i][surf] - smae[i + 1][surf]) / smae[i][surf]
+            )
         assert r["adapt_pct"] == pytest.approx(np.mean(list(r["adapt_per_surface_pct"].values())))
         assert r["lab_pct"] == pytest.approx(100 * (smae[-1]["floor"] - smae[0]["floor"]) / smae[0]["floor"])
         assert r["final_macro_mae"] == pytest.approx(np.mean(list(smae[-1].values())))
@@ -106,15 +106,36 @@ def test_study_metrics_are_consistent(sets):
 
 def test_stream_command_end_to_end(data_dir, tmp_path):
     out = tmp_path / "run"
-    rc = main(["stream", "--scenario", "stream", "--data", str(data_dir), "--out", str(out), "--seeds", "42-43",
-               "--quick", "--config", str(data_dir / "config.yaml")])
+    rc = main(
+        [
+            "stream",
+            "--scenario",
+            "stream",
+            "--data",
+            str(data_dir),
+            "--out",
+            str(out),
+            "--seeds",
+            "42-43",
+            "--quick",
+            "--config",
+            str(data_dir / "config.yaml"),
+        ]
+    )
     assert rc == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["seeds"] == [42, 43]
     assert set(summary["methods"]) == {"clp", "replay", "naive"}
     for row in summary["methods"].values():
-        for key in ("adapt_pct", "lab_pct", "anchor_nll_pct", "final_macro_mae", "promoted", "gate_rejected",
-                    "recent_rejected"):
+        for key in (
+            "adapt_pct",
+            "lab_pct",
+            "anchor_nll_pct",
+            "final_macro_mae",
+            "promoted",
+            "gate_rejected",
+            "recent_rejected",
+        ):
             assert key in row and np.isfinite(row[key])
     report = (out / "report.md").read_text()
     assert "CL-P (paper, hardware) | 1.658" in report and "| CL-P (ours) |" in report
@@ -124,27 +145,61 @@ def test_stream_command_end_to_end(data_dir, tmp_path):
     assert cal["grid"] == sorted(SYNTHETIC_GRID, reverse=True) and cal["overridden_by_lr_flag"] is None
     ok = [float(k) for k, v in cal["per_lr_median_change"].items() if v <= 0.0015]
     assert cal["chosen_lr"] == max(ok) == summary["config"]["continual"]["lr"]
-    assert summary["methods"]["clp"]["promoted"] >= 1           # CL-P adapts at the calibrated lr
+    assert summary["methods"]["clp"]["promoted"] >= 1  # CL-P adapts at the calibrated lr
     ci = summary["all_orders"]["ci"]
     for m in ("clp", "replay", "naive"):
         for k in ("adapt_pct", "lab_pct", "anchor_nll_pct"):
             d = ci[m][k]
             assert d["lo"] <= d["mean"] <= d["hi"] and d["mean"] == pytest.approx(summary["methods"][m][k])
-    assert ci["clp_minus_replay"]["mean"] == pytest.approx(summary["methods"]["clp"]["anchor_nll_pct"]
-                                                           - summary["methods"]["replay"]["anchor_nll_pct"])
+    assert ci["clp_minus_replay"]["mean"] == pytest.approx(
+        summary["methods"]["clp"]["anchor_nll_pct"] - summary["methods"]["replay"]["anchor_nll_pct"]
+    )
     assert ci["n_boot"] >= 1000
     assert set(summary["target_shift_floor_std"]) == {"grass", "textured_foam", "foam"}
     assert "95 % CI" in report
     assert (out / "candidate_delta_anchor.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     first = (out / "events" / "order0" / "events_clp_42.jsonl").read_text()
     # rerun: the recorded stream is replayed identically, so the event logs are identical
-    rc = main(["stream", "--data", str(data_dir), "--out", str(tmp_path / "again"), "--seeds", "42", "--quick",
-               "--methods", "clp", "--config", str(data_dir / "config.yaml")])
+    rc = main(
+        [
+            "stream",
+            "--data",
+            str(data_dir),
+            "--out",
+            str(tmp_path / "again"),
+            "--seeds",
+            "42",
+            "--quick",
+            "--methods",
+            "clp",
+            "--config",
+            str(data_dir / "config.yaml"),
+        ]
+    )
     assert rc == 0
     assert (tmp_path / "again" / "events" / "order0" / "events_clp_42.jsonl").read_text() == first
     # --lr overrides the calibration, and the report says so
-    assert main(["stream", "--data", str(data_dir), "--out", str(tmp_path / "lr"), "--seeds", "42", "--quick",
-                 "--methods", "clp", "--lr", "1e-5", "--config", str(data_dir / "config.yaml")]) == 0
+    assert (
+        main(
+            [
+                "stream",
+                "--data",
+                str(data_dir),
+                "--out",
+                str(tmp_path / "lr"),
+                "--seeds",
+                "42",
+                "--quick",
+                "--methods",
+                "clp",
+                "--lr",
+                "1e-5",
+                "--config",
+                str(data_dir / "config.yaml"),
+            ]
+        )
+        == 0
+    )
     s2 = json.loads((tmp_path / "lr" / "summary.json").read_text())
     assert s2["calibration"]["overridden_by_lr_flag"] == 1e-5 and s2["config"]["continual"]["lr"] == 1e-5
     assert "`--lr 1e-05` given" in (tmp_path / "lr" / "report.md").read_text()
@@ -161,9 +216,26 @@ def test_calibration_sees_only_the_floor_fit_and_selection_split(data_dir, sets,
         return real(model, fit_set, selection_set, config, lr)
 
     monkeypatch.setattr(cal, "calibrated_config", spy)
-    assert main(["stream", "--data", str(data_dir), "--out", str(tmp_path / "c"), "--seeds", "42", "--quick",
-                 "--methods", "clp", "--config", str(data_dir / "config.yaml")]) == 0
-    (fit, sel), = seen
+    assert (
+        main(
+            [
+                "stream",
+                "--data",
+                str(data_dir),
+                "--out",
+                str(tmp_path / "c"),
+                "--seeds",
+                "42",
+                "--quick",
+                "--methods",
+                "clp",
+                "--config",
+                str(data_dir / "config.yaml"),
+            ]
+        )
+        == 0
+    )
+    ((fit, sel),) = seen
     rows = lambda s: {x.tobytes() for x in np.asarray(s.X)}
     assert len(fit) + len(sel) == len(sets["initial"]) and rows(fit) | rows(sel) == rows(sets["initial"])
     assert not rows(fit) & rows(sel)
@@ -174,9 +246,9 @@ def test_calibration_sees_only_the_floor_fit_and_selection_split(data_dir, sets,
 def test_null_candidate_at_the_calibrated_lr_keeps_the_anchor(sets):
     from dataclasses import replace
 
+    from scripts.experiments.stream_study import initial_split, train_initial_model
     from traversability.continual.learner import ContinualConfig
     from traversability.continual.lr_calibration import calibrate_lr, null_candidate_changes
-    from scripts.experiments.stream_study import initial_split, train_initial_model
 
     cfg = StreamStudyConfig(seeds=(42,))
     model = train_initial_model(sets["initial"], cfg)
@@ -184,8 +256,9 @@ def test_null_candidate_at_the_calibrated_lr_keeps_the_anchor(sets):
     cc = ContinualConfig(lr_grid=tuple(SYNTHETIC_GRID))
     calib = calibrate_lr(model, sets["initial"][tr], sets["initial"][va], cc)
     assert calib.chosen_lr is not None
-    changes = null_candidate_changes(model, sets["initial"][tr], sets["anchor"], replace(cc, calibration_k=5),
-                                     calib.chosen_lr)
+    changes = null_candidate_changes(
+        model, sets["initial"][tr], sets["anchor"], replace(cc, calibration_k=5), calib.chosen_lr
+    )
     assert len(changes) == 5 and np.median(changes) <= cc.rho_max
     # a larger lr moves the anchor by more than rho_max: the calibration is not vacuous
     assert np.median(null_candidate_changes(model, sets["initial"][tr], sets["anchor"], cc, 1e-3)) > cc.rho_max
@@ -193,16 +266,37 @@ def test_null_candidate_at_the_calibrated_lr_keeps_the_anchor(sets):
 
 def test_stream_command_three_orders(data_dir, tmp_path):
     out = tmp_path / "orders"
-    assert main(["stream", "--data", str(data_dir), "--out", str(out), "--seeds", "42", "--quick",
-                 "--methods", "clp,replay", "--stream-orders", "3", "--config", str(data_dir / "config_sens.yaml")]) == 0
+    assert (
+        main(
+            [
+                "stream",
+                "--data",
+                str(data_dir),
+                "--out",
+                str(out),
+                "--seeds",
+                "42",
+                "--quick",
+                "--methods",
+                "clp,replay",
+                "--stream-orders",
+                "3",
+                "--config",
+                str(data_dir / "config_sens.yaml"),
+            ]
+        )
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     sens = summary["sensitivity"]
-    assert [(r["lr"], r["method"]) for r in sens] == [(lr, m) for lr in (1e-3, 1e-4, 3e-5, 1e-5)
-                                                      for m in ("clp", "replay")]
+    assert [(r["lr"], r["method"]) for r in sens] == [
+        (lr, m) for lr in (1e-3, 1e-4, 3e-5, 1e-5) for m in ("clp", "replay")
+    ]
     assert "Sensitivity to the candidate lr" in (out / "report.md").read_text()
     assert len(summary["orders"]) == 3 and len({tuple(o["order"]) for o in summary["orders"]}) == 3
-    assert all((out / f).exists() for f in ("fig2_anchor_nll.png", "fig2_anchor_nll_order1.png",
-                                             "fig2_anchor_nll_order2.png"))
+    assert all(
+        (out / f).exists() for f in ("fig2_anchor_nll.png", "fig2_anchor_nll_order1.png", "fig2_anchor_nll_order2.png")
+    )
 
 
 def test_anchor_split_from_initial_when_absent(data_dir, tmp_path):
@@ -212,7 +306,7 @@ def test_anchor_split_from_initial_when_absent(data_dir, tmp_path):
     initial, anchor, stream, tests = load_stream_data(root, 0.25)
     assert len(initial) + len(anchor) == 240 and 50 <= len(anchor) <= 70
     keys = lambda s: set(zip(s.session_id.tolist(), np.round(s.stamp_s, 6).tolist()))
-    assert not keys(initial) & keys(anchor)                         # grouped: no stamp on both sides
+    assert not keys(initial) & keys(anchor)  # grouped: no stamp on both sides
     assert sorted(tests) == ["floor", "foam", "grass", "textured_foam"] and len(stream) == 390
 
 
@@ -224,19 +318,24 @@ def test_split_recording_interleaved_walk(sets):
     for k in range(24):
         name = ("floor", "grass", "floor", "foam")[k % 4]
         part = pool[name][np.arange(30 * (k // 4) % 60, 30 * (k // 4) % 60 + 30)]
-        part = SampleSet(**{**{f: getattr(part, f) for f in part.__dataclass_fields__},
-                            "session_id": np.full(30, "walk"), "stamp_s": t + 0.25 * (np.arange(30) // 2)})
+        part = SampleSet(
+            **{
+                **{f: getattr(part, f) for f in part.__dataclass_fields__},
+                "session_id": np.full(30, "walk"),
+                "stamp_s": t + 0.25 * (np.arange(30) // 2),
+            }
+        )
         runs.append(part)
         t += 10.0
     rec = SampleSet.concatenate(runs)
-    rec = rec[rng.permutation(len(rec))]                               # shard order need not be time order
+    rec = rec[rng.permutation(len(rec))]  # shard order need not be time order
     initial, anchor, stream, tests = split_recording(rec, "floor", order=["foam", "grass"], block=10, seed=0)
     assert [p.surface for p in stream_phases(stream)] == ["foam", "grass"]
     assert len(initial) + len(anchor) + len(tests["floor"]) == 360
     assert len(stream) + len(tests["grass"]) + len(tests["foam"]) == 360
     assert abs(len(anchor) - 72) <= 10 and abs(len(tests["foam"]) - 45) <= 10
     for ph in stream_phases(stream):
-        assert np.all(np.diff(stream.stamp_s[ph.start:ph.end]) >= 0)   # each phase in time order
+        assert np.all(np.diff(stream.stamp_s[ph.start : ph.end]) >= 0)  # each phase in time order
     key = lambda s: set(np.round(s.stamp_s, 6).tolist())
     assert not key(initial) & key(anchor) and not key(anchor) & key(tests["floor"])
     with pytest.raises(ValueError, match="permutation"):
@@ -279,8 +378,12 @@ def test_stream_bad_inputs_write_nothing(data_dir, tmp_path, capsys):
 def test_quick_recorded_stream_promotes_clp_candidates(tmp_path):
     """`make demo`'s stream step (reproduce --quick): recorded in the `stream` world, seeds 42-43."""
     out = tmp_path / "quick"
-    assert main(["stream", "--scenario", "stream", "--seeds", "42-43", "--stream-orders", "1", "--quick",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            ["stream", "--scenario", "stream", "--seeds", "42-43", "--stream-orders", "1", "--quick", "--out", str(out)]
+        )
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert summary["n_anchor"] >= 300
     assert summary["calibration"]["chosen_lr"] is not None
@@ -288,25 +391,46 @@ def test_quick_recorded_stream_promotes_clp_candidates(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured: median 0.21 % > rho_max on the 421-contact quick anchor at the "
-                   "calibrated 3e-5 (0.108 % on the 1318-contact full anchor walk); the calibration reads the "
-                   "selection split only, so the anchor's own noise is not covered")
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: median 0.21 % > rho_max on the 421-contact quick anchor at the "
+    "calibrated 3e-5 (0.108 % on the 1318-contact full anchor walk); the calibration reads the "
+    "selection split only, so the anchor's own noise is not covered",
+)
 def test_null_candidate_keeps_the_recorded_quick_anchor(tmp_path):
     """At the calibrated lr a null candidate moves the recorded anchor by <= rho_max (median of 5 seeds)."""
     out = tmp_path / "quick"
-    assert main(["stream", "--scenario", "stream", "--seeds", "42", "--methods", "clp", "--quick", "--out", str(out),
-                 "--config", str(_nosens(tmp_path))]) == 0
+    assert (
+        main(
+            [
+                "stream",
+                "--scenario",
+                "stream",
+                "--seeds",
+                "42",
+                "--methods",
+                "clp",
+                "--quick",
+                "--out",
+                str(out),
+                "--config",
+                str(_nosens(tmp_path)),
+            ]
+        )
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
+    from scripts.experiments.stream_study import initial_split, train_initial_model
     from traversability.continual.learner import ContinualConfig
     from traversability.continual.lr_calibration import null_candidate_changes
-    from scripts.experiments.stream_study import initial_split, train_initial_model
 
     initial, anchor, _stream, _tests = load_stream_data(out / "data")
     cfg = StreamStudyConfig()
     model = train_initial_model(initial, cfg)
     fit, _sel = initial_split(initial, cfg)
-    changes = null_candidate_changes(model, initial[fit], anchor, ContinualConfig(),
-                                     summary["calibration"]["chosen_lr"])
+    changes = null_candidate_changes(
+        model, initial[fit], anchor, ContinualConfig(), summary["calibration"]["chosen_lr"]
+    )
     assert len(changes) == 5 and np.median(changes) <= 0.0015
 
 

@@ -29,8 +29,13 @@ def _write_shards(path, n=400, seed=0):
             friction = rng.choice([0.45, 1.1])
             d = friction * direction + 0.05 * rng.normal(size=384)
             slip = 0.02 * (1.2 - friction) + 0.002 * rng.normal()
-            y = [slip, 100 + rng.normal(), 0.3 + 0.2 * friction + 0.02 * rng.normal(), 1.0 + 0.1 * rng.normal(),
-                 500 + 50 * rng.normal()]
+            y = [
+                slip,
+                100 + rng.normal(),
+                0.3 + 0.2 * friction + 0.02 * rng.normal(),
+                1.0 + 0.1 * rng.normal(),
+                500 + 50 * rng.normal(),
+            ]
             c = np.ones(5)
             if i % 9 == 0:
                 c[4], y[4] = 0.0, np.nan
@@ -41,8 +46,9 @@ def _write_shards(path, n=400, seed=0):
 def test_train_writes_model_report_and_figures(tmp_path, capsys):
     data, out = tmp_path / "data", tmp_path / "run"
     _write_shards(data)
-    rc = train_cmd.run(_args(["--data", str(data), "--out", str(out), "--seed", "1", "--max-epochs", "15",
-                              "--no-progress"]))
+    rc = train_cmd.run(
+        _args(["--data", str(data), "--out", str(out), "--seed", "1", "--max-epochs", "15", "--no-progress"])
+    )
     assert rc == 0
     for name in ("model.pt", "report.json", "report.md", "reliability.png", "scatter.png"):
         assert (out / name).stat().st_size > 0, name
@@ -67,5 +73,8 @@ def test_train_refuses_bad_input(tmp_path):
         train_cmd.run(_args(["--data", str(tmp_path / "few"), "--out", str(tmp_path / "o")]))
     (tmp_path / "cfg.yaml").write_text("train:\n  learning_rate: 0.1\n")
     with pytest.raises(UserError, match="learning_rate"):
-        train_cmd.run(_args(["--data", str(tmp_path / "few"), "--out", str(tmp_path / "o"),
-                             "--config", str(tmp_path / "cfg.yaml")]))
+        train_cmd.run(
+            _args(
+                ["--data", str(tmp_path / "few"), "--out", str(tmp_path / "o"), "--config", str(tmp_path / "cfg.yaml")]
+            )
+        )

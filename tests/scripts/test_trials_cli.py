@@ -9,26 +9,51 @@ import pytest
 from scripts.cli import main
 from scripts.trials import run_trials, wilson_ci95
 
-KEYS = ("success", "reason", "time_s", "path_length_m", "e_bad_pct", "bad_time_pct", "touchdowns", "replans",
-        "final_pos_err_m", "final_yaw_err_rad", "trajectory")
+KEYS = (
+    "success",
+    "reason",
+    "time_s",
+    "path_length_m",
+    "e_bad_pct",
+    "bad_time_pct",
+    "touchdowns",
+    "replans",
+    "final_pos_err_m",
+    "final_yaw_err_rad",
+    "trajectory",
+)
 
 
 def _metrics(out):
     rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
-    return sorted(({k: r[k] for k in KEYS} | {"m": r["method"], "t": r["trial"]} for r in rows),
-                  key=lambda r: (r["m"], r["t"]))
+    return sorted(
+        ({k: r[k] for k in KEYS} | {"m": r["method"], "t": r["trial"]} for r in rows), key=lambda r: (r["m"], r["t"])
+    )
 
 
 def test_same_seed_same_trials(tmp_path):
-    args = ["trials", "--scenario", "quick", "--methods", "oracle,naive", "--trials", "2", "--seed", "3",
-            "--max-time", "40", "--workers", "2"]
+    args = [
+        "trials",
+        "--scenario",
+        "quick",
+        "--methods",
+        "oracle,naive",
+        "--trials",
+        "2",
+        "--seed",
+        "3",
+        "--max-time",
+        "40",
+        "--workers",
+        "2",
+    ]
     assert main(args + ["--out", str(tmp_path / "a")]) == 0
     assert main(args + ["--out", str(tmp_path / "b")]) == 0
     a, b = _metrics(tmp_path / "a"), _metrics(tmp_path / "b")
     assert a == b and len(a) == 4
-    assert a[0]["trajectory"] != a[1]["trajectory"]            # per-trial start jitter differs
+    assert a[0]["trajectory"] != a[1]["trajectory"]  # per-trial start jitter differs
     s = json.loads((tmp_path / "a" / "summary.json").read_text())
-    assert s["methods"]["oracle"]["success_rate"] == 1.0       # a 6 m goal with a detour to take
+    assert s["methods"]["oracle"]["success_rate"] == 1.0  # a 6 m goal with a detour to take
     assert s["methods"]["oracle"]["e_bad_pct"]["mean"] < s["methods"]["naive"]["e_bad_pct"]["mean"]
     for f in ("report.md", "paths.png"):
         assert (tmp_path / "a" / f).stat().st_size > 0
@@ -36,8 +61,9 @@ def test_same_seed_same_trials(tmp_path):
 
 def test_ray_backend_matches_the_process_pool(tmp_path):
     pytest.importorskip("ray")
-    common = dict(scenario_arg="quick", methods=["oracle"], n_trials=2, seed=5, model=None, max_time_s=30.0,
-                  progress=False)
+    common = dict(
+        scenario_arg="quick", methods=["oracle"], n_trials=2, seed=5, model=None, max_time_s=30.0, progress=False
+    )
     run_trials(out=tmp_path / "pool", workers=2, backend="process", **common)
     run_trials(out=tmp_path / "ray", workers=2, backend="ray", **common)
     assert _metrics(tmp_path / "pool") == _metrics(tmp_path / "ray")
@@ -47,7 +73,7 @@ def test_wilson_interval_and_bad_arguments(tmp_path):
     lo, hi = wilson_ci95(5, 5)
     assert 0.5 < lo < 0.6 and hi == 1.0
     assert wilson_ci95(0, 0) == (0.0, 1.0)
-    assert main(["trials", "--methods", "offline", "--out", str(tmp_path)]) == 2        # no model
+    assert main(["trials", "--methods", "offline", "--out", str(tmp_path)]) == 2  # no model
     assert main(["trials", "--methods", "teleport", "--out", str(tmp_path)]) == 2
 
 
@@ -61,8 +87,24 @@ def test_trials_run_on_an_unseen_scenario_file(tmp_path):
     f = tmp_path / "unseen.yaml"
     f.write_text(yaml.safe_dump(d))
     out = tmp_path / "t"
-    assert main(["trials", "--scenario", str(f), "--methods", "oracle,naive", "--trials", "1", "--max-time", "15",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "trials",
+                "--scenario",
+                str(f),
+                "--methods",
+                "oracle,naive",
+                "--trials",
+                "1",
+                "--max-time",
+                "15",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
     assert len(rows) == 2 and all("error" not in r for r in rows)
     assert json.loads((out / "summary.json").read_text())["scenario"] == "random_21"

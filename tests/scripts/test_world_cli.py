@@ -37,8 +37,11 @@ def test_malformed_file_exits_nonzero_with_one_line(tmp_path):
     d["surfaces"][d["default_surface"]]["friction"] = -0.2
     f = tmp_path / "bad.yaml"
     f.write_text(yaml.safe_dump(d))
-    proc = subprocess.run([sys.executable, "-m", "scripts.cli", "world", "--scenario", str(f), "--out",
-                           str(tmp_path / "o")], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "scripts.cli", "world", "--scenario", str(f), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode != 0
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1, proc.stderr

@@ -37,8 +37,8 @@ def test_unseen_cell_gives_nothing_and_old_frames_expire():
     h = AssociationHistory()
     c, f = _square_patches(0.0, 0.0)
     h.add_frame(1.0, c, f)
-    assert h.lookup(5.0, 5.0, 1.5) is None          # no frame saw this cell
-    assert h.lookup(0.1, 0.1, 6.01) is None          # older than 5 s at touchdown
+    assert h.lookup(5.0, 5.0, 1.5) is None  # no frame saw this cell
+    assert h.lookup(0.1, 0.1, 6.01) is None  # older than 5 s at touchdown
     assert h.lookup(0.1, 0.1, 5.99) is not None
 
 
@@ -46,15 +46,18 @@ def test_invalid_patches_cover_nothing():
     h = AssociationHistory()
     c, f = _square_patches(0.0, 0.0)
     valid = np.ones(len(c), bool)
-    valid[0] = False                                 # patch (0, 0) had no depth
+    valid[0] = False  # patch (0, 0) had no depth
     h.add_frame(1.0, c, f, valid=valid)
     assert h.lookup(0.1, 0.1, 2.0) is None
     assert h.lookup(0.3, 0.1, 2.0).descriptor[0] == 4
 
 
 @settings(max_examples=200, deadline=None)
-@given(frames=st.lists(st.tuples(st.floats(0, 20), st.integers(0, 3)), min_size=1, max_size=25),
-       t_td=st.floats(0, 20), where=st.tuples(st.floats(-0.5, 1.5), st.floats(-0.5, 1.5)))
+@given(
+    frames=st.lists(st.tuples(st.floats(0, 20), st.integers(0, 3)), min_size=1, max_size=25),
+    t_td=st.floats(0, 20),
+    where=st.tuples(st.floats(-0.5, 1.5), st.floats(-0.5, 1.5)),
+)
 def test_adversarial_timing_never_leaks_future_frames(frames, t_td, where):
     """Frames arrive in any order with any stamps; a lookup never returns one after touchdown,
     and returns the newest qualifying frame whenever one exists."""
@@ -65,8 +68,14 @@ def test_adversarial_timing_never_leaks_future_frames(frames, t_td, where):
     m = h.lookup(where[0], where[1], t_td)
     newest = max(s for s, _ in frames)
     kept = [(s, sh) for s, sh in frames if s >= newest - 7.0]
-    eligible = [s for s, sh in kept if s <= t_td and t_td - s <= 5.0
-                and sh * 0.25 <= where[0] < sh * 0.25 + 1.0 and sh * 0.25 <= where[1] < sh * 0.25 + 1.0]
+    eligible = [
+        s
+        for s, sh in kept
+        if s <= t_td
+        and t_td - s <= 5.0
+        and sh * 0.25 <= where[0] < sh * 0.25 + 1.0
+        and sh * 0.25 <= where[1] < sh * 0.25 + 1.0
+    ]
     if m is not None:
         assert m.frame_stamp_s <= t_td
         assert t_td - m.frame_stamp_s <= 5.0
@@ -80,7 +89,7 @@ def test_frame_arriving_after_touchdown_is_not_used():
     c, f = _square_patches(0.0, 0.0)
     h.add_frame(1.0, c, f)
     t_td = 1.4
-    h.add_frame(1.5, c, f + 50)   # arrives (and is stamped) after the touchdown
+    h.add_frame(1.5, c, f + 50)  # arrives (and is stamped) after the touchdown
     m = h.lookup(0.1, 0.1, t_td)
     assert m.frame_stamp_s == 1.0 and m.descriptor[0] == 0
 
@@ -91,11 +100,11 @@ def test_history_stays_bounded():
     c, f = _square_patches(0.0, 0.0)
     for k in range(1000):
         h.add_frame(k * 0.5, c, f)
-        assert len(h) <= 15                      # 7 s of frames at 2 Hz
+        assert len(h) <= 15  # 7 s of frames at 2 Hz
     assert min(h.stamps_s) >= 999 * 0.5 - 7.0
     fast = AssociationHistory(cfg)
     for k in range(500):
-        fast.add_frame(k * 0.01, c, f)           # 100 Hz: the frame cap binds
+        fast.add_frame(k * 0.01, c, f)  # 100 Hz: the frame cap binds
         assert len(fast) <= 32
 
 
@@ -103,7 +112,7 @@ def test_nearest_patch_owns_shared_cells():
     h = AssociationHistory()
     big = np.array([[[0, 0], [1.2, 0], [1.2, 1.2], [0, 1.2]], [[0.4, 0.4], [0.6, 0.4], [0.6, 0.6], [0.4, 0.6]]], float)
     h.add_frame(0.0, big, np.array([[1.0], [2.0]], np.float32))
-    assert h.lookup(0.52, 0.52, 0.1).descriptor[0] == 2.0   # small patch centred here wins
+    assert h.lookup(0.52, 0.52, 0.1).descriptor[0] == 2.0  # small patch centred here wins
     assert h.lookup(0.1, 0.9, 0.1).descriptor[0] == 1.0
 
 

@@ -31,9 +31,19 @@ def sample_at(t, force_odom, foot_pos=None, flags=None, dq=1.0, vel=(0.3, 0.0, 0
     tau = -np.einsum("lij,li->lj", J, np.asarray(force_odom, float)).reshape(12)
     if foot_pos is None:
         foot_pos = np.c_[FEET_XY, np.zeros(4)]
-    return ProprioSample(stamp_s=t, q=np.zeros(12), dq=np.full(12, dq), tau=tau, base_pos_odom=[0, 0, 0.3],
-                         base_quat_odom=[0, 0, 0, 1], base_lin_vel_odom=vel, base_ang_vel_odom=np.zeros(3),
-                         foot_pos_odom=foot_pos, foot_jacobians_base=J, contact_flags=flags)
+    return ProprioSample(
+        stamp_s=t,
+        q=np.zeros(12),
+        dq=np.full(12, dq),
+        tau=tau,
+        base_pos_odom=[0, 0, 0.3],
+        base_quat_odom=[0, 0, 0, 1],
+        base_lin_vel_odom=vel,
+        base_ang_vel_odom=np.zeros(3),
+        foot_pos_odom=foot_pos,
+        foot_jacobians_base=J,
+        contact_flags=flags,
+    )
 
 
 def trapezoid_n(t, t_up=0.1, t_down=0.301, rate=4000.0, low=2.0, high=80.0):
@@ -63,6 +73,7 @@ def one_foot_stream(fn_of_t, t_end=0.45, slide_m_per_s=0.05, traction=0.3, flags
 
 
 # ---------------------------------------------------------------- tracker on synthetic gaits
+
 
 def test_hysteresis_contact_gives_the_expected_outcome():
     samples = one_foot_stream(trapezoid_n)
@@ -111,19 +122,24 @@ def test_hysteresis_band_does_not_chatter_but_a_real_unload_splits_the_contact()
 def test_stillness_gate_accepts_a_light_touch_and_holds_it_until_the_foot_moves():
     # FL: swings (moving, 0 N), sets down lightly (still, 5 N), is loaded, unloads, stays
     # still for a while at 0 N, then moves away
-    phases = [(0.00, 0.10, 0.0, True), (0.10, 0.14, 5.0, False), (0.14, 0.30, 80.0, False),
-              (0.30, 0.34, 0.0, False), (0.34, 0.40, 0.0, True)]
+    phases = [
+        (0.00, 0.10, 0.0, True),
+        (0.10, 0.14, 5.0, False),
+        (0.14, 0.30, 80.0, False),
+        (0.30, 0.34, 0.0, False),
+        (0.34, 0.40, 0.0, True),
+    ]
     samples = []
     for t in np.arange(0.0, 0.40, DT):
         fn, moving = next((f, m) for a, b, f, m in phases if a - 1e-9 <= t < b - 1e-9)
         F = np.zeros((4, 3))
         F[0, 2] = fn
         samples.append(sample_at(t, F, dq=1.0 if moving else 0.0, vel=(0.0, 0.0, 0.0)))
-    (emitted, o), = run(ContactTracker(), samples)
+    ((emitted, o),) = run(ContactTracker(), samples)
     assert o.touchdown_s == pytest.approx(0.10) and o.liftoff_s == pytest.approx(0.34)
     assert o.n_samples == 121
     # without the gate: force hysteresis only, touchdown at the 20 N load, liftoff at unloading
-    (_, o), = run(ContactTracker(FORCE_ONLY), samples)
+    ((_, o),) = run(ContactTracker(FORCE_ONLY), samples)
     assert o.touchdown_s == pytest.approx(0.14) and o.liftoff_s == pytest.approx(0.30)
     # a still foot in the air (0 N) never touches down; a light load on a moving foot does not either
     idle = [sample_at(t, np.zeros((4, 3)), dq=0.0, vel=(0.0, 0.0, 0.0)) for t in DT * np.arange(50)]
@@ -138,8 +154,14 @@ def test_stillness_gate_accepts_a_light_touch_and_holds_it_until_the_foot_moves(
 def test_height_cue_accepts_a_sliding_light_landing_but_not_a_high_swing():
     # FL stands (dropped: no observed touchdown), swings high with +8 N of leg dynamics,
     # lands sliding with 5 N at its old stance height, is loaded, unloads still, moves away
-    phases = [(0.00, 0.10, 80.0, False, 0.0), (0.10, 0.20, 8.0, True, 0.08), (0.20, 0.24, 5.0, True, 0.005),
-              (0.24, 0.30, 80.0, False, 0.0), (0.30, 0.34, 0.0, False, 0.0), (0.34, 0.40, 0.0, True, 0.05)]
+    phases = [
+        (0.00, 0.10, 80.0, False, 0.0),
+        (0.10, 0.20, 8.0, True, 0.08),
+        (0.20, 0.24, 5.0, True, 0.005),
+        (0.24, 0.30, 80.0, False, 0.0),
+        (0.30, 0.34, 0.0, False, 0.0),
+        (0.34, 0.40, 0.0, True, 0.05),
+    ]
     samples = []
     for t in np.arange(0.0, 0.40, DT):
         fn, moving, z = next((f, m, zz) for a, b, f, m, zz in phases if a - 1e-9 <= t < b - 1e-9)
@@ -148,9 +170,9 @@ def test_height_cue_accepts_a_sliding_light_landing_but_not_a_high_swing():
         pos = np.c_[FEET_XY, np.zeros(4)]
         pos[0, 2] = z
         samples.append(sample_at(t, F, pos, dq=1.0 if moving else 0.0, vel=(0.0, 0.0, 0.0)))
-    (_, o), = run(ContactTracker(), samples)
+    ((_, o),) = run(ContactTracker(), samples)
     assert o.touchdown_s == pytest.approx(0.20) and o.liftoff_s == pytest.approx(0.34)
-    (_, o), = run(ContactTracker(ContactTrackerConfig(contact_height_band_m=0.0)), samples)
+    ((_, o),) = run(ContactTracker(ContactTrackerConfig(contact_height_band_m=0.0)), samples)
     assert o.touchdown_s == pytest.approx(0.24)  # the speed cue alone waits for the load
     # a band wider than the swing height holds the (unobserved) first stance through the swing
     assert run(ContactTracker(ContactTrackerConfig(contact_height_band_m=0.1)), samples) == []
@@ -219,14 +241,22 @@ def test_support_plane_uses_flags_or_the_trackers_stance_state():
 
 # ---------------------------------------------------------------- indicator and confidence formulas
 
+
 def record(n=40, dt=DT, fn=60.0, ft=12.0, kappa=0.2, power=40.0, speed=0.3, slide=(0.003, 0.004), foot=2):
     t = dt * np.arange(n)
     full = lambda v: np.broadcast_to(np.asarray(v, float), (n,)).copy()  # noqa: E731
     pos = np.zeros((n, 3))
     pos[:, :2] = np.outer(t / t[-1] if n > 1 else np.zeros(n), slide)
-    return StanceRecord(foot=foot, stamps_s=t + 1.0, foot_pos_odom=pos, normal_n=full(fn),
-                        tangential_norm_n=full(ft), kappa=full(kappa), power_abs_w=full(power),
-                        speed_xy_m_per_s=full(speed))
+    return StanceRecord(
+        foot=foot,
+        stamps_s=t + 1.0,
+        foot_pos_odom=pos,
+        normal_n=full(fn),
+        tangential_norm_n=full(ft),
+        kappa=full(kappa),
+        power_abs_w=full(power),
+        speed_xy_m_per_s=full(speed),
+    )
 
 
 def test_indicator_values_from_a_stance_record():
@@ -343,6 +373,7 @@ def test_stance_record_checks_its_inputs():
 
 
 # ---------------------------------------------------------------- configuration and summary
+
 
 def test_config_defaults_dict_and_yaml_loading(tmp_path):
     cfg = ContactTrackerConfig()

@@ -17,9 +17,16 @@ def delayed(samples, flags_of_t, delay_samples):
         j = max(0, k - delay_samples)
         t_f = samples[j].stamp_s
         flags = np.array([flags_of_t(t_f), False, False, False])
-        out.append(ProprioSample.from_mapping({**s.to_mapping(), "contact_flags": flags,
-                                               "foot_force": np.where(flags, 60.0, 0.0),
-                                               "foot_force_stamp_s": t_f}))
+        out.append(
+            ProprioSample.from_mapping(
+                {
+                    **s.to_mapping(),
+                    "contact_flags": flags,
+                    "foot_force": np.where(flags, 60.0, 0.0),
+                    "foot_force_stamp_s": t_f,
+                }
+            )
+        )
     return out
 
 
@@ -43,8 +50,9 @@ def test_a_short_unload_is_a_bounce_a_long_one_a_liftoff():
     split = lambda t: (0.12 <= t < 0.16) or (0.19 <= t < 0.26)  # noqa: E731  30 ms unload
     got = run(ContactTracker(), delayed(one_foot_stream(trapezoid_n), split, 1))
     assert [round(o.touchdown_s, 3) for _, o in got] == [0.12, 0.19]
-    got = run(ContactTracker(ContactTrackerConfig(sensor_bounce_s=0.0)),
-              delayed(one_foot_stream(trapezoid_n), bounce, 1))
+    got = run(
+        ContactTracker(ContactTrackerConfig(sensor_bounce_s=0.0)), delayed(one_foot_stream(trapezoid_n), bounce, 1)
+    )
     assert len(got) == 2
 
 
@@ -53,7 +61,7 @@ def test_torque_source_ignores_the_sensor_and_no_flags_fall_back():
     flagged = delayed(one_foot_stream(trapezoid_n), on, 1)
     torque = ContactTracker(ContactTrackerConfig(contact_source="torque"))
     by_torque = run(torque, flagged)
-    plain = run(ContactTracker(), one_foot_stream(trapezoid_n))   # no sensor: the torque rule
+    plain = run(ContactTracker(), one_foot_stream(trapezoid_n))  # no sensor: the torque rule
     assert len(by_torque) == len(plain) == 1
     assert by_torque[0][1].touchdown_s == pytest.approx(plain[0][1].touchdown_s)
     assert by_torque[0][1].touchdown_s != pytest.approx(0.12)

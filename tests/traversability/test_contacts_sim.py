@@ -24,10 +24,18 @@ DT = 0.002
 
 
 def to_sample(state) -> ProprioSample:
-    return ProprioSample(stamp_s=state.stamp_s, q=state.q, dq=state.dq, tau=state.tau,
-                         base_pos_odom=state.base_pos, base_quat_odom=state.base_quat,
-                         base_lin_vel_odom=state.base_lin_vel, base_ang_vel_odom=state.base_ang_vel,
-                         foot_pos_odom=state.foot_pos, foot_jacobians_base=state.foot_jacobians_base)
+    return ProprioSample(
+        stamp_s=state.stamp_s,
+        q=state.q,
+        dq=state.dq,
+        tau=state.tau,
+        base_pos_odom=state.base_pos,
+        base_quat_odom=state.base_quat,
+        base_lin_vel_odom=state.base_lin_vel,
+        base_ang_vel_odom=state.base_ang_vel,
+        foot_pos_odom=state.foot_pos,
+        foot_jacobians_base=state.foot_jacobians_base,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -54,8 +62,7 @@ def walk():
             # and the contacts that step produced
             state = robot.read_state()
             forces, in_contact, _ = robot.contact_forces_ground_truth()
-            links = p.getLinkStates(robot.body_id, robot.foot_link_ids, computeForwardKinematics=1,
-                                    physicsClientId=cid)
+            links = p.getLinkStates(robot.body_id, robot.foot_link_ids, computeForwardKinematics=1, physicsClientId=cid)
             stamps.append(state.stamp_s)
             gt_fn.append(forces[:, 2])  # flat ground: the normal is +z
             gt_contact.append(in_contact)
@@ -64,8 +71,14 @@ def walk():
         base_x = state.base_pos[0]
     finally:
         p.disconnect(cid)
-    return dict(t=np.array(stamps), gt_fn=np.array(gt_fn), gt_contact=np.array(gt_contact),
-                link_pos=np.array(link_pos), outcomes=outcomes, distance_m=base_x)
+    return dict(
+        t=np.array(stamps),
+        gt_fn=np.array(gt_fn),
+        gt_contact=np.array(gt_contact),
+        link_pos=np.array(link_pos),
+        outcomes=outcomes,
+        distance_m=base_x,
+    )
 
 
 def _gt_events(t, contact):

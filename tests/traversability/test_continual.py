@@ -34,8 +34,18 @@ DIM = 16
 def _data(n, seed=0, dim=DIM, shift=0.0):
     rng = np.random.default_rng(seed)
     X = rng.normal(size=(n, dim)) + shift
-    Y = np.column_stack([np.abs(X[:, 0]) * 0.01 + 0.01, 38 + X[:, 1], 0.3 + 0.05 * X[:, 2], 0.8 + 0.05 * X[:, 3],
-                         900 + 50 * X[:, 4]]) + rng.normal(size=(n, 5)) * 0.01
+    Y = (
+        np.column_stack(
+            [
+                np.abs(X[:, 0]) * 0.01 + 0.01,
+                38 + X[:, 1],
+                0.3 + 0.05 * X[:, 2],
+                0.8 + 0.05 * X[:, 3],
+                900 + 50 * X[:, 4],
+            ]
+        )
+        + rng.normal(size=(n, 5)) * 0.01
+    )
     C = rng.uniform(0.3, 1.0, (n, 5))
     return X.astype(np.float32), Y, C
 
@@ -62,17 +72,26 @@ def _no_train(cand, X, Y, C, steps, seed):
 def test_partition_is_stable_across_processes():
     keys = [("sess_a", 0.1 * i) for i in range(300)] + [("sess_b", 1234.5678901 + i) for i in range(300)]
     here = [is_validation(s, t) for s, t in keys]
-    code = ("import json,sys; from traversability.continual.replay import is_validation; "
-            "keys=json.loads(sys.stdin.read()); print(json.dumps([is_validation(s,t) for s,t in keys]))")
-    out = subprocess.run([sys.executable, "-c", code], input=json.dumps(keys), capture_output=True, text=True,
-                         env={**os.environ, "PYTHONHASHSEED": "987"}, cwd=ROOT, check=True)
+    code = (
+        "import json,sys; from traversability.continual.replay import is_validation; "
+        "keys=json.loads(sys.stdin.read()); print(json.dumps([is_validation(s,t) for s,t in keys]))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        input=json.dumps(keys),
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONHASHSEED": "987"},
+        cwd=ROOT,
+        check=True,
+    )
     assert json.loads(out.stdout) == here
     assert 0.14 < np.mean(here) < 0.26
     assert partition_key("s", 1.0000000001) == partition_key("s", 1.0)  # microsecond rounding
 
 
 def test_same_stamp_contacts_share_a_partition():
-    learner = ContinualLearner(_model(), _data(20, 9), ContinualConfig(min_recent_train=10 ** 6))
+    learner = ContinualLearner(_model(), _data(20, 9), ContinualConfig(min_recent_train=10**6))
     X, Y, C = _data(4 * 400, seed=1)
     status = np.array(_feed(learner, X, Y, C, feet_per_stamp=4)).reshape(400, 4)
     assert np.all(status == status[:, :1])
@@ -84,7 +103,7 @@ def test_near_duplicates_rejected_by_cosine():
     rng = np.random.default_rng(0)
     a = rng.normal(size=DIM)
     b = rng.normal(size=DIM)
-    b -= b @ a / (a @ a) * a                      # orthogonal to a
+    b -= b @ a / (a @ a) * a  # orthogonal to a
     a_u, b_u = a / np.linalg.norm(a), b / np.linalg.norm(b)
 
     def at_cos(c):
@@ -94,7 +113,7 @@ def test_near_duplicates_rejected_by_cosine():
     idx.add(a)
     assert idx.max_cosine(3.0 * a) == pytest.approx(1.0)
     assert idx.max_cosine(at_cos(0.996)) == pytest.approx(0.996)
-    learner = ContinualLearner(_model(), _data(20, 9), ContinualConfig(min_recent_train=10 ** 6))
+    learner = ContinualLearner(_model(), _data(20, 9), ContinualConfig(min_recent_train=10**6))
     y, c = np.full(5, 0.1), np.ones(5)
     assert learner.observe(a, y, c, "s", 0.0) != "duplicate"
     assert learner.observe(2.0 * a, y, c, "s", 1.0) == "duplicate"
@@ -114,23 +133,23 @@ def test_bounds_over_a_10k_stream():
     learner = ContinualLearner(_model(), _data(100, 9), cfg, trainer=recorder)
     rng = np.random.default_rng(4)
     X, Y, C = _data(10_000, seed=5)
-    Y[:, 0] = rng.lognormal(-4.5, 1.0, len(Y))          # heavy-tailed slip
+    Y[:, 0] = rng.lognormal(-4.5, 1.0, len(Y))  # heavy-tailed slip
     _feed(learner, X, Y, C)
     ev = learner.events
-    assert len(ev) >= 140                                 # ~10k * 0.8 / 50 opportunities
-    assert max(e["n_replay"] for e in ev) == 150          # the bound is reached and never exceeded
+    assert len(ev) >= 140  # ~10k * 0.8 / 50 opportunities
+    assert max(e["n_replay"] for e in ev) == 150  # the bound is reached and never exceeded
     assert all(e["n_replay"] <= 150 and e["n_memory"] <= 1000 for e in ev)
     assert all(e["n_recent_train"] >= 50 and e["n_recent_val"] >= 10 for e in ev)
     assert all(n - e["n_recent_train"] == e["n_replay"] and s == 50 for (n, s), e in zip(sizes, ev))
     assert len(learner.memory) == 1000
     counts = np.bincount(learner.memory.bins(), minlength=10)
-    assert counts.max() - counts.min() <= 1               # stratified: every slip decile keeps its share
+    assert counts.max() - counts.min() <= 1  # stratified: every slip decile keeps its share
 
 
 def test_memory_keeps_each_slip_band_share():
     mem = SlipMemory(dim=2, capacity=100, n_bins=10, seed=0)
     rng = np.random.default_rng(0)
-    for k in range(40):                                   # 2000 nominal, then 100 slippery contacts
+    for k in range(40):  # 2000 nominal, then 100 slippery contacts
         slip = rng.uniform(0, 0.01, 50) if k < 38 else rng.uniform(0.1, 0.2, 50)
         Y = np.zeros((50, 5))
         Y[:, 0] = slip
@@ -145,15 +164,21 @@ def test_memory_keeps_each_slip_band_share():
 
 def test_offline_samples_join_the_bounded_replay():
     sizes = []
-    learner = ContinualLearner(_model(), _data(50, 9), ContinualConfig(seed=1), offline=_data(500, seed=6),
-                               trainer=lambda cand, X, Y, C, steps, seed: sizes.append(len(X)))
+    learner = ContinualLearner(
+        _model(),
+        _data(50, 9),
+        ContinualConfig(seed=1),
+        offline=_data(500, seed=6),
+        trainer=lambda cand, X, Y, C, steps, seed: sizes.append(len(X)),
+    )
     _feed(learner, *_data(400, seed=2))
     ev = learner.events
-    assert ev[0]["n_memory"] > 0 and ev[0]["n_replay"] == 150      # empty memory: all 150 from offline
-    assert all(e["n_replay"] == 150 for e in ev)                   # later: 75 offline + 75 memory
+    assert ev[0]["n_memory"] > 0 and ev[0]["n_replay"] == 150  # empty memory: all 150 from offline
+    assert all(e["n_replay"] == 150 for e in ev)  # later: 75 offline + 75 memory
     assert [n - e["n_recent_train"] for n, e in zip(sizes, ev)] == [150] * len(ev)
-    naive = ContinualLearner(_model(), _data(50, 9), ContinualConfig(variant="naive"), offline=_data(500, seed=6),
-                             trainer=_no_train)
+    naive = ContinualLearner(
+        _model(), _data(50, 9), ContinualConfig(variant="naive"), offline=_data(500, seed=6), trainer=_no_train
+    )
     _feed(naive, *_data(200, seed=2))
     assert naive.events and all(e["n_replay"] == 0 for e in naive.events)
 
@@ -179,8 +204,9 @@ def test_non_finite_candidate_keeps_the_deployed_model(tmp_path):
                 p.fill_(float("nan"))
 
     ckpt = tmp_path / "live.pt"
-    learner = ContinualLearner(_model(), _data(50, 9), ContinualConfig(variant="naive"), checkpoint_path=ckpt,
-                               trainer=poison)
+    learner = ContinualLearner(
+        _model(), _data(50, 9), ContinualConfig(variant="naive"), checkpoint_path=ckpt, trainer=poison
+    )
     before = ckpt.read_bytes()
     first = learner.deployed
     _feed(learner, *_data(120, seed=2))
@@ -242,7 +268,7 @@ def _kill_child_at(script: str, marker: Path) -> None:
 
 def test_sigkill_during_checkpoint_write_leaves_previous_checkpoint(tmp_path):
     _kill_child_at(_CHILD.format(tests=str(Path(__file__).parent), out=str(tmp_path)), tmp_path / "writing")
-    assert list(tmp_path.glob(".live.pt.candidate.*.tmp"))      # killed mid-write of the candidate
+    assert list(tmp_path.glob(".live.pt.candidate.*.tmp"))  # killed mid-write of the candidate
     prev = TraversabilityModel.load(tmp_path / "initial_copy.pt")
     resumed = ContinualLearner.resume(tmp_path / "live.pt", _data(50, 9), ContinualConfig(variant="naive"))
     for k, v in prev.net.state_dict().items():
@@ -274,9 +300,10 @@ _CHILD_BETWEEN_RENAMES = textwrap.dedent("""
 def test_sigkill_between_the_two_renames_then_resume_cleans_up(tmp_path):
     """Killed after the candidate was staged (rename 1) and before it replaced live.pt (rename 2):
     live.pt is still the previous model, and resume deletes the staged candidate."""
-    _kill_child_at(_CHILD_BETWEEN_RENAMES.format(tests=str(Path(__file__).parent), out=str(tmp_path)),
-                   tmp_path / "between")
-    assert (tmp_path / "live.pt.candidate").is_file()             # staged, never swapped in
+    _kill_child_at(
+        _CHILD_BETWEEN_RENAMES.format(tests=str(Path(__file__).parent), out=str(tmp_path)), tmp_path / "between"
+    )
+    assert (tmp_path / "live.pt.candidate").is_file()  # staged, never swapped in
     prev = TraversabilityModel.load(tmp_path / "initial_copy.pt")
     resumed = ContinualLearner.resume(tmp_path / "live.pt", _data(50, 9), ContinualConfig(variant="naive"))
     assert not list(tmp_path.glob("live.pt.candidate*")) and not list(tmp_path.glob(".live.pt*.tmp"))
@@ -295,8 +322,13 @@ def test_start_removes_stale_candidate_temporaries(tmp_path):
 
 # ---- reproducibility and threads --------------------------------------------------------------
 def _logged_run(path, seed, mode="inline"):
-    learner = ContinualLearner(_model(), _data(60, 9), ContinualConfig(variant="clp", seed=seed, mode=mode),
-                               checkpoint_path=path.with_suffix(".pt"), event_log=path)
+    learner = ContinualLearner(
+        _model(),
+        _data(60, 9),
+        ContinualConfig(variant="clp", seed=seed, mode=mode),
+        checkpoint_path=path.with_suffix(".pt"),
+        event_log=path,
+    )
     X, Y, C = _data(400, seed=2, shift=0.5)
     _feed(learner, X, Y, C)
     learner.wait()
@@ -329,7 +361,7 @@ def test_thread_mode_prediction_does_not_wait_for_training():
     dim = 384
     state = {"started": False}
 
-    def slow(cand, X, Y, C, steps, seed):       # a deliberately slow candidate: real steps, long pauses
+    def slow(cand, X, Y, C, steps, seed):  # a deliberately slow candidate: real steps, long pauses
         state["started"] = True
         for k in range(12):
             train_steps(cand, X, Y, C, steps=2, seed=seed + k)
@@ -350,7 +382,7 @@ def test_thread_mode_prediction_does_not_wait_for_training():
     assert learner.training and state["started"]
     busy = _median_latency(lambda: learner.predict(Xq))
     assert learner.training, "the candidate finished before the measurement ended"
-    assert feed_s < 1.0                           # observe never ran the training inline
+    assert feed_s < 1.0  # observe never ran the training inline
     assert learner.wait(30)
     assert len(learner.events) == 1
     # idle latency before and after the candidate, the larger of the two (the machine's load drifts)
@@ -359,8 +391,9 @@ def test_thread_mode_prediction_does_not_wait_for_training():
 
 
 def test_thread_mode_swaps_a_promoted_candidate(tmp_path):
-    learner = ContinualLearner(_model(), _data(50, 9), ContinualConfig(mode="thread", variant="naive"),
-                               checkpoint_path=tmp_path / "live.pt")
+    learner = ContinualLearner(
+        _model(), _data(50, 9), ContinualConfig(mode="thread", variant="naive"), checkpoint_path=tmp_path / "live.pt"
+    )
     first = learner.deployed
     _feed(learner, *_data(400, seed=2, shift=1.0))
     assert learner.wait(60)
@@ -373,7 +406,7 @@ def test_config_refuses_unknown_keys_and_bad_values():
         ContinualConfig.from_dict({"replay_maxx": 3})
     with pytest.raises(ValueError, match="variant"):
         ContinualConfig(variant="gated")
-    assert ContinualConfig.from_dict({"lr": "1e-5"}).lr == 1e-5       # YAML 1.1 reads 1e-5 as text
+    assert ContinualConfig.from_dict({"lr": "1e-5"}).lr == 1e-5  # YAML 1.1 reads 1e-5 as text
     with pytest.raises(ValueError, match="max_steps"):
         ContinualConfig(max_steps=2.5)
     with pytest.raises(ValueError, match="mode"):

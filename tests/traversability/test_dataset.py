@@ -91,8 +91,9 @@ def test_killed_writer_leaves_every_shard_loadable(tmp_path):
             if i % 16 == 0:
                 print(i, flush=True)
     """)
-    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True,
-                            env={**os.environ, "OMP_NUM_THREADS": "1"})
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"}
+    )
     try:
         for _ in range(20):  # let it write at least 20 shards, then kill it mid-stream
             assert proc.stdout.readline(), "writer died early"
@@ -112,11 +113,20 @@ def _groups_fixture(n=600, seed=0):
     rng = np.random.default_rng(seed)
     X = rng.normal(size=(n, 6)).astype(np.float32)
     stamps = np.round(rng.integers(0, n // 2, n) * 0.01, 2)  # about two contacts per stamp
-    X[1::10] = X[0::10][: len(X[1::10])]                       # some identical descriptors across stamps
+    X[1::10] = X[0::10][: len(X[1::10])]  # some identical descriptors across stamps
     sessions = np.where(np.arange(n) < n // 2, "a", "b")
     z = np.zeros(n)
-    return SampleSet(X=X, Y=rng.normal(size=(n, 5)), C=np.ones((n, 5)), session_id=sessions, stamp_s=stamps,
-                     foot=np.array(["FL"] * n), x=z, y=z, surface=np.array(["f"] * n))
+    return SampleSet(
+        X=X,
+        Y=rng.normal(size=(n, 5)),
+        C=np.ones((n, 5)),
+        session_id=sessions,
+        stamp_s=stamps,
+        foot=np.array(["FL"] * n),
+        x=z,
+        y=z,
+        surface=np.array(["f"] * n),
+    )
 
 
 def test_grouped_split_keeps_groups_together_and_fractions():
@@ -141,10 +151,11 @@ def test_grouped_split_keeps_groups_together_and_fractions():
 def test_group_ids_link_transitively():
     s = _groups_fixture(n=6)
     X = s.X.copy()
-    X[2] = X[0]                                  # 0 ~ 2 by descriptor
+    X[2] = X[0]  # 0 ~ 2 by descriptor
     stamps = np.array([0.0, 1.0, 1.0, 2.0, 3.0, 4.0])  # 1 ~ 2 by stamp (same session "a")
-    s = SampleSet(X=X, Y=s.Y, C=s.C, session_id=np.array(["a"] * 6), stamp_s=stamps, foot=s.foot,
-                  x=s.x, y=s.y, surface=s.surface)
+    s = SampleSet(
+        X=X, Y=s.Y, C=s.C, session_id=np.array(["a"] * 6), stamp_s=stamps, foot=s.foot, x=s.x, y=s.y, surface=s.surface
+    )
     g = group_ids(s)
     assert g[0] == g[1] == g[2] and len(np.unique(g)) == 4
     with pytest.raises(ValueError, match="fractions"):

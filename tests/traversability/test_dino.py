@@ -45,14 +45,14 @@ def test_loads_and_returns_patch_grid(tiny_dir):
     img = _rgb()
     out = b(img)
     assert out.features.shape == (6, 8, 384) and out.features.dtype == np.float32
-    assert out.patch_grid == PatchGrid(240, 320, 6, 8)       # geometry in the original image
+    assert out.patch_grid == PatchGrid(240, 320, 6, 8)  # geometry in the original image
     assert np.all(np.isfinite(out.features))
     assert not b.model.training and not any(p.requires_grad for p in b.model.parameters())
     # same tokens as the model's own output with the class and 4 register tokens dropped
     with torch.no_grad():
         ref = b.model(pixel_values=b.preprocess(img)).last_hidden_state[0, 5:].numpy()
     assert np.allclose(out.flat(), ref, atol=1e-6)
-    assert np.array_equal(out.features, b(img).features)      # frozen and deterministic
+    assert np.array_equal(out.features, b(img).features)  # frozen and deterministic
 
 
 def test_default_input_is_576_and_grid_36(tiny_dir, monkeypatch):
@@ -81,7 +81,7 @@ def test_missing_weights_is_a_clear_error(tmp_path, monkeypatch):
     assert "save_pretrained" in str(info.value)
     with pytest.raises(BackboneUnavailable, match="does not exist"):
         DINOv3Backbone(DINOv3Config(model_dir=str(tmp_path / "nowhere")))
-    monkeypatch.setenv(ENV_DIR, str(tmp_path))              # exists but holds no model
+    monkeypatch.setenv(ENV_DIR, str(tmp_path))  # exists but holds no model
     with pytest.raises(BackboneUnavailable, match="config.json"):
         make_backbone("dinov3")
 

@@ -29,7 +29,7 @@ def _image(seed: int = 0, size: tuple[int, int] = (288, 288)) -> np.ndarray:
     yy, xx = np.mgrid[0:h, 0:w]
     stripes = np.array([214, 180, 110], np.float32) * (1 + 0.3 * np.sin(xx * 0.6 + yy * 0.2))[..., None]
     img[:, : w // 2] = np.clip(blue[:, : w // 2], 0, 255)
-    img[:, w // 2:] = np.clip(stripes[:, w // 2:], 0, 255)
+    img[:, w // 2 :] = np.clip(stripes[:, w // 2 :], 0, 255)
     return img
 
 
@@ -84,9 +84,11 @@ def test_neighbourhood_scales_see_context():
     # next to the border (col 17) the widest scale has moved towards the other side more than
     # the patch-only block, relative to the far interior
     far_l, near, far_r = f[18, 6], f[18, 17], f[18, 30]
+
     def frac(block):
         s = slice(block * d, (block + 1) * d)
         return np.linalg.norm(near[s] - far_l[s]) / (np.linalg.norm(far_r[s] - far_l[s]) + 1e-9)
+
     assert frac(3) > frac(0)
 
 

@@ -19,14 +19,17 @@ def test_defaults_are_the_papers():
     assert CLP.delta_min == 0.0 and CLP.rho_max == 0.0015
 
 
-@pytest.mark.parametrize("rec_cand, anc_cand, reason", [
-    (0.9, 2.0, gate.PROMOTED),                 # both better
-    (0.9, 2.003, gate.PROMOTED),               # anchor exactly at the limit 2 + 0.0015 * 2
-    (0.9, 2.0031, gate.ANCHOR_REJECTED),       # just over the limit
-    (1.0, 1.0, gate.RECENT_REJECTED),          # equal recent NLL is not a strict improvement
-    (1.1, 1.0, gate.RECENT_REJECTED),
-    (1.1, 3.0, gate.RECENT_REJECTED),          # both fail: counted as recent rejection
-])
+@pytest.mark.parametrize(
+    "rec_cand, anc_cand, reason",
+    [
+        (0.9, 2.0, gate.PROMOTED),  # both better
+        (0.9, 2.003, gate.PROMOTED),  # anchor exactly at the limit 2 + 0.0015 * 2
+        (0.9, 2.0031, gate.ANCHOR_REJECTED),  # just over the limit
+        (1.0, 1.0, gate.RECENT_REJECTED),  # equal recent NLL is not a strict improvement
+        (1.1, 1.0, gate.RECENT_REJECTED),
+        (1.1, 3.0, gate.RECENT_REJECTED),  # both fail: counted as recent rejection
+    ],
+)
 def test_truth_table_clp(rec_cand, anc_cand, reason):
     d = decide(1.0, rec_cand, 2.0, anc_cand, CLP)
     assert d.reason == reason
@@ -36,7 +39,7 @@ def test_truth_table_clp(rec_cand, anc_cand, reason):
 
 def test_strict_improvement_with_delta_min():
     cfg = GateConfig(delta_min=0.1)
-    assert not decide(1.0, 0.9, 2.0, 2.0, cfg).promote          # exactly delta_min better: not enough
+    assert not decide(1.0, 0.9, 2.0, 2.0, cfg).promote  # exactly delta_min better: not enough
     assert decide(1.0, 0.8999, 2.0, 2.0, cfg).promote
 
 

@@ -18,9 +18,7 @@ from traversability.contacts.grf import (
 from traversability.contacts.proprio import JOINT_NAMES, ProprioSample
 
 # a Go2-like leg Jacobian (m/rad): hip abduction, thigh and calf pitch, leg bent
-J_LEG = np.array([[0.0, -0.19, -0.10],
-                  [0.32, 0.0, 0.0],
-                  [0.03, 0.05, 0.17]])
+J_LEG = np.array([[0.0, -0.19, -0.10], [0.32, 0.0, 0.0], [0.03, 0.05, 0.17]])
 
 
 def quat_axis_angle(axis, angle) -> np.ndarray:
@@ -37,13 +35,23 @@ def make_sample(force_odom=None, quat=(0, 0, 0, 1), foot_pos=None, J=None, flags
     tau = -np.einsum("lij,li->lj", J, f_base).reshape(12)
     if foot_pos is None:
         foot_pos = np.array([[0.19, 0.14, 0.0], [0.19, -0.14, 0.0], [-0.19, 0.14, 0.0], [-0.19, -0.14, 0.0]])
-    return ProprioSample(stamp_s=stamp, q=np.zeros(12), dq=np.zeros(12), tau=tau,
-                         base_pos_odom=[0, 0, 0.3], base_quat_odom=quat, base_lin_vel_odom=[0.3, 0, 0],
-                         base_ang_vel_odom=np.zeros(3), foot_pos_odom=foot_pos, foot_jacobians_base=J,
-                         contact_flags=flags)
+    return ProprioSample(
+        stamp_s=stamp,
+        q=np.zeros(12),
+        dq=np.zeros(12),
+        tau=tau,
+        base_pos_odom=[0, 0, 0.3],
+        base_quat_odom=quat,
+        base_lin_vel_odom=[0.3, 0, 0],
+        base_ang_vel_odom=np.zeros(3),
+        foot_pos_odom=foot_pos,
+        foot_jacobians_base=J,
+        contact_flags=flags,
+    )
 
 
 # ---------------------------------------------------------------- damped inverse
+
 
 def test_known_jacobian_and_torque_give_back_the_force():
     F = np.array([5.0, -3.0, 70.0])
@@ -80,13 +88,12 @@ def test_damping_biases_the_force_as_mu_squared():
     J = 0.05 * np.eye(3)  # sigma = 0.05: relative bias mu^2 / sigma^2 = 4e-4 at mu = 1e-3
     F = np.array([0.0, 0.0, 100.0])
     est = damped_grf_base(J, -J.T @ F, 1e-3)
-    np.testing.assert_allclose(est[2], 100.0 / (1 + 1e-6 / 0.05 ** 2), rtol=1e-9)
+    np.testing.assert_allclose(est[2], 100.0 / (1 + 1e-6 / 0.05**2), rtol=1e-9)
     np.testing.assert_allclose(damped_grf_base(J, -J.T @ F, 0.0), F, rtol=1e-12)
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.lists(st.floats(-0.4, 0.4), min_size=9, max_size=9),
-       st.lists(st.floats(-200, 200), min_size=3, max_size=3))
+@given(st.lists(st.floats(-0.4, 0.4), min_size=9, max_size=9), st.lists(st.floats(-200, 200), min_size=3, max_size=3))
 def test_damped_inverse_recovers_force_for_well_conditioned_legs(jflat, force):
     J = np.array(jflat).reshape(3, 3) + 0.2 * np.eye(3)
     s = np.linalg.svd(J, compute_uv=False)
@@ -118,9 +125,11 @@ def test_jacobian_conditioning_ratio():
 
 # ---------------------------------------------------------------- rotation to odom
 
+
 def test_quaternion_matrix_matches_known_rotations():
-    np.testing.assert_allclose(quat_xyzw_to_matrix(quat_axis_angle([0, 0, 1], np.pi / 2)),
-                               [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-12)
+    np.testing.assert_allclose(
+        quat_xyzw_to_matrix(quat_axis_angle([0, 0, 1], np.pi / 2)), [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-12
+    )
     R = quat_xyzw_to_matrix(2.0 * quat_axis_angle([1, 1, 0], 0.7))  # not unit: normalised
     np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
     with pytest.raises(ValueError, match="non-zero"):
@@ -202,8 +211,9 @@ def test_normal_and_tangential_split_on_tilted_support_plane():
     np.testing.assert_allclose(est.normal_n, 100.0 * np.cos(TILT), rtol=1e-4)
     np.testing.assert_allclose(est.tangential_norm_n, 100.0 * np.sin(TILT), atol=0.02)
     np.testing.assert_allclose(est.tangential_odom @ est.plane_normal_odom, 0.0, atol=1e-9)
-    np.testing.assert_allclose(est.normal_n[:, None] * est.plane_normal_odom + est.tangential_odom,
-                               est.force_odom, atol=1e-9)
+    np.testing.assert_allclose(
+        est.normal_n[:, None] * est.plane_normal_odom + est.tangential_odom, est.force_odom, atol=1e-9
+    )
     # stance from the sample's contact flags when no stance is passed
     flagged = make_sample(force_odom=F, foot_pos=feet_on_plane(), flags=[True, True, True, False])
     assert estimate_grf(flagged).plane_fitted
@@ -211,6 +221,7 @@ def test_normal_and_tangential_split_on_tilted_support_plane():
 
 
 # ---------------------------------------------------------------- ProprioSample and config
+
 
 def test_proprio_sample_checks_shapes_by_field_name():
     m = make_sample().to_mapping()

@@ -26,8 +26,11 @@ def _square(cx, cy, half, angle=0.0):
 
 
 def _contains(quad, p):
-    cross = [(quad[(e + 1) % 4][0] - quad[e][0]) * (p[1] - quad[e][1])
-             - (quad[(e + 1) % 4][1] - quad[e][1]) * (p[0] - quad[e][0]) for e in range(4)]
+    cross = [
+        (quad[(e + 1) % 4][0] - quad[e][0]) * (p[1] - quad[e][1])
+        - (quad[(e + 1) % 4][1] - quad[e][1]) * (p[0] - quad[e][0])
+        for e in range(4)
+    ]
     return all(x > 0 for x in cross) or all(x < 0 for x in cross)
 
 
@@ -35,8 +38,9 @@ def test_moment_aggregation_equals_brute_force():
     rng = np.random.default_rng(0)
     m = TraversabilityGridMap(GridMapConfig(size_m=3.0), center_xy=(0.0, 0.0))
     n = 25
-    quads = np.stack([_square(*rng.uniform(-1.0, 1.0, 2), rng.uniform(0.15, 0.5), rng.uniform(0, np.pi))
-                      for _ in range(n)])
+    quads = np.stack(
+        [_square(*rng.uniform(-1.0, 1.0, 2), rng.uniform(0.15, 0.5), rng.uniform(0, np.pi)) for _ in range(n)]
+    )
     mu = rng.uniform(0, 1, (n, P))
     var = rng.uniform(0, 0.05, (n, P))
     m.integrate_frame(quads, mu, var, stamp_s=1.0)
@@ -51,7 +55,7 @@ def test_moment_aggregation_equals_brute_force():
             if js:
                 mb = mu[js].mean(axis=0)
                 exp_mean[:, ix, iy] = mb
-                exp_var[:, ix, iy] = (var[js] + mu[js] ** 2).mean(axis=0) - mb ** 2
+                exp_var[:, ix, iy] = (var[js] + mu[js] ** 2).mean(axis=0) - mb**2
     assert np.isfinite(exp_mean).any() and (~np.isfinite(exp_mean)).any()
     for k, p in enumerate(INDICATORS):
         np.testing.assert_allclose(m.layer(f"mean_{p}"), exp_mean[k], atol=1e-12, equal_nan=True)
@@ -64,18 +68,20 @@ def test_ema_follows_alpha_and_first_observation_initialises():
     m = TraversabilityGridMap(GridMapConfig(size_m=2.0, ema_alpha=a))
     quad = _square(0.05, 0.05, 0.04)[None]  # inside one cell
     other = _square(0.55, 0.55, 0.04)[None]
-    obs = [(np.full((1, P), 0.2), np.full((1, P), 0.01)),
-           (np.full((1, P), 0.9), np.full((1, P), 0.04)),
-           (np.full((1, P), 0.5), np.full((1, P), 0.0))]
+    obs = [
+        (np.full((1, P), 0.2), np.full((1, P), 0.01)),
+        (np.full((1, P), 0.9), np.full((1, P), 0.04)),
+        (np.full((1, P), 0.5), np.full((1, P), 0.0)),
+    ]
     mean = var = None
     for t, (mu, v) in enumerate(obs):
         m.integrate_frame(quad, mu, v, stamp_s=10.0 + t)
         if mean is None:
             mean, var = mu[0, 0], v[0, 0]
         else:
-            s = (1 - a) * (var + mean ** 2) + a * (v[0, 0] + mu[0, 0] ** 2)
+            s = (1 - a) * (var + mean**2) + a * (v[0, 0] + mu[0, 0] ** 2)
             mean = (1 - a) * mean + a * mu[0, 0]
-            var = s - mean ** 2
+            var = s - mean**2
         if t == 1:  # a cell first seen now starts at its observation, not at a blend
             m.integrate_frame(other, mu, v, stamp_s=11.0)
     ix, iy, _ = m.cell_of(np.array([0.05, 0.05]))
@@ -92,8 +98,7 @@ def _filled_map(rng, center=(0.0, 0.0)):
     m = TraversabilityGridMap(GridMapConfig(size_m=4.0), center_xy=center)
     ox, oy = m.origin_xy
     n = 60
-    quads = np.stack([_square(ox + rng.uniform(0, 4), oy + rng.uniform(0, 4), rng.uniform(0.1, 0.4))
-                      for _ in range(n)])
+    quads = np.stack([_square(ox + rng.uniform(0, 4), oy + rng.uniform(0, 4), rng.uniform(0.1, 0.4)) for _ in range(n)])
     m.integrate_frame(quads, rng.uniform(0, 1, (n, P)), rng.uniform(0, 0.02, (n, P)), 3.0)
     return m
 
@@ -178,8 +183,13 @@ def test_fuse_tau_formula_clip_and_inactive_properties():
 
 def test_config_defaults_dict_yaml_and_errors(tmp_path):
     c = GridMapConfig()
-    assert (c.size_m, c.resolution_m, c.ema_alpha, c.fusion_lambda, c.weights) == \
-        (15.0, 0.1, 0.05, 0.15, W_SIM) and c.cells == 150
+    assert (c.size_m, c.resolution_m, c.ema_alpha, c.fusion_lambda, c.weights) == (
+        15.0,
+        0.1,
+        0.05,
+        0.15,
+        W_SIM,
+    ) and c.cells == 150
     assert TraversabilityGridMap(c).shape == (150, 150)
     with pytest.raises(ValueError, match="alpah"):
         GridMapConfig.from_dict({"alpah": 0.1})
@@ -200,8 +210,12 @@ def test_integrate_frame_arguments_and_skipped_patches():
     quads = np.stack([_square(0.0, 0.0, 0.2), _square(0.5, 0.5, 0.2), _square(-0.5, -0.5, 0.2)])
     mu, var = np.full((3, P), 0.5), np.full((3, P), 0.01)
     mu[1, 2] = np.nan
-    assert m.integrate_frame(np.concatenate([quads, np.zeros((3, 4, 1))], axis=2), mu, var, 0.0,
-                             valid=np.array([True, True, False])) == 16
+    assert (
+        m.integrate_frame(
+            np.concatenate([quads, np.zeros((3, 4, 1))], axis=2), mu, var, 0.0, valid=np.array([True, True, False])
+        )
+        == 16
+    )
     ix, iy, _ = m.cell_of(np.array([[0.5, 0.5], [-0.5, -0.5], [0.05, 0.05]]))
     assert list(m.observed[ix, iy]) == [False, False, True]
     with pytest.raises(ValueError, match="corners_xy"):
@@ -220,12 +234,10 @@ def test_global_map_keeps_cells_that_left_the_window(tmp_path):
     local = TraversabilityGridMap(GridMapConfig(size_m=2.0), center_xy=(3.0, 3.0))
     g = GlobalTraversabilityMap((0.0, 0.0), (10.0, 6.0))
     assert g.shape == (100, 60)
-    local.integrate_frame(_square(3.05, 3.05, 0.04)[None], np.full((1, P), 0.7),
-                          np.full((1, P), 0.01), 1.0)
+    local.integrate_frame(_square(3.05, 3.05, 0.04)[None], np.full((1, P), 0.7), np.full((1, P), 0.01), 1.0)
     assert g.absorb(local) == 1
     local.recenter(8.0, 3.0)  # the observed cell leaves the window
-    local.integrate_frame(_square(8.05, 3.05, 0.04)[None], np.full((1, P), 0.2),
-                          np.zeros((1, P)), 2.0)
+    local.integrate_frame(_square(8.05, 3.05, 0.04)[None], np.full((1, P), 0.2), np.zeros((1, P)), 2.0)
     assert g.absorb(local) == 1
     t = g.tau()
     assert t[30, 30] == pytest.approx(fuse_tau(np.full(5, 0.7), np.full(5, 0.01)))

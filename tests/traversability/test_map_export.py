@@ -24,15 +24,13 @@ def _map_with_cells(values):
     m = TraversabilityGridMap(GridMapConfig(size_m=2.0, lethal_tau=0.1), center_xy=(5.0, 7.0))
     quads, mus = [], []
     for (x, y), s in values.items():
-        quads.append(np.array([[x - 0.02, y - 0.02], [x + 0.02, y - 0.02], [x + 0.02, y + 0.02],
-                               [x - 0.02, y + 0.02]]))
+        quads.append(np.array([[x - 0.02, y - 0.02], [x + 0.02, y - 0.02], [x + 0.02, y + 0.02], [x - 0.02, y + 0.02]]))
         mus.append(np.full(P, s))
     m.integrate_frame(np.stack(quads), np.stack(mus), np.zeros((len(mus), P)), 1.0)
     return m
 
 
-CELLS = {(4.05, 6.05): 0.9, (5.55, 7.95): 0.05, (4.35, 7.25): 0.5, (5.95, 6.15): 0.0995,
-         (4.15, 6.95): 1.0 - 50 / 255}
+CELLS = {(4.05, 6.05): 0.9, (5.55, 7.95): 0.05, (4.35, 7.25): 0.5, (5.95, 6.15): 0.0995, (4.15, 6.95): 1.0 - 50 / 255}
 
 
 def test_nav2_pair_parses_back_with_resolution_origin_and_values(tmp_path):
@@ -116,8 +114,12 @@ def test_default_export_reads_back_in_map_server_as_graded_costs(tmp_path, letha
     as unknown, and the static layer's lethal threshold named in the YAML marks exactly the
     map's lethal cells."""
     rng = np.random.default_rng(0)
-    cells = {(4.05 + 0.1 * i, 6.05 + 0.1 * j): float(rng.uniform())
-             for i in range(20) for j in range(20) if rng.uniform() < 0.6}
+    cells = {
+        (4.05 + 0.1 * i, 6.05 + 0.1 * j): float(rng.uniform())
+        for i in range(20)
+        for j in range(20)
+        if rng.uniform() < 0.6
+    }
     cells.update(CELLS)
     m = _map_with_cells(cells)
     _, yml = export_nav2(m, tmp_path, "trav", lethal_tau=lethal_tau)
@@ -172,4 +174,4 @@ def test_scale_mode_cannot_mark_unknown_in_a_pgm(tmp_path):
     occ, meta = map_server_load(yml)
     assert meta["mode"] == "scale"
     unknown = ~np.isfinite(m.tau())
-    assert np.all(occ[unknown] >= 0)          # every never-observed cell reads as a cost
+    assert np.all(occ[unknown] >= 0)  # every never-observed cell reads as a cost

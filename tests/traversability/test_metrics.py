@@ -15,8 +15,9 @@ def _prediction(n, rng, nu=1.0, alpha=3.0, beta=2.0, mean=0.0):
     shape = (n, 5)
     g = np.full(shape, mean)
     nu, a, b = np.full(shape, nu), np.full(shape, alpha), np.full(shape, beta)
-    return Prediction(mean=g, var_aleatoric=b / (a - 1), var_epistemic=b / (nu * (a - 1)),
-                      gamma=g, nu=nu, alpha=a, beta=b)
+    return Prediction(
+        mean=g, var_aleatoric=b / (a - 1), var_epistemic=b / (nu * (a - 1)), gamma=g, nu=nu, alpha=a, beta=b
+    )
 
 
 def test_mae_r2_and_confidence_mask():

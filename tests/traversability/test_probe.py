@@ -30,8 +30,8 @@ from envs.world.terrain import build_world
 from traversability.perception.features import TextureBackbone
 from traversability.perception.footprints import deproject_patch_corners
 
-BASE_HEIGHT_M = 0.30          # base origin above the ground; the camera sits 0.05 m higher
-NEAR_M, FAR_M = 1.0, 4.0      # kept patches: ground point this far ahead (horizontal)
+BASE_HEIGHT_M = 0.30  # base origin above the ground; the camera sits 0.05 m higher
+NEAR_M, FAR_M = 1.0, 4.0  # kept patches: ground point this far ahead (horizontal)
 
 
 def border_poses(gt, n: int, rng: np.random.Generator, margin_m: float = 1.0) -> np.ndarray:
@@ -77,16 +77,14 @@ def labelled_patches(world, backbone, poses: np.ndarray, camera: CameraConfig = 
     return np.concatenate(xs), np.concatenate(ys), np.concatenate(fs)
 
 
-def fit_logistic(X: np.ndarray, y: np.ndarray, n_classes: int, weight_decay: float = 1e-3,
-                 steps: int = 100):
+def fit_logistic(X: np.ndarray, y: np.ndarray, n_classes: int, weight_decay: float = 1e-3, steps: int = 100):
     """Multinomial logistic regression on standardised inputs; returns a predict function."""
     mu, sd = X.mean(axis=0), X.std(axis=0) + 1e-6
     Xt = torch.from_numpy(((X - mu) / sd).astype(np.float32))
     yt = torch.from_numpy(y)
     W = torch.zeros(X.shape[1], n_classes, requires_grad=True)
     b = torch.zeros(n_classes, requires_grad=True)
-    opt = torch.optim.LBFGS([W, b], lr=1.0, max_iter=steps, history_size=20,
-                            line_search_fn="strong_wolfe")
+    opt = torch.optim.LBFGS([W, b], lr=1.0, max_iter=steps, history_size=20, line_search_fn="strong_wolfe")
 
     def closure():
         opt.zero_grad()
@@ -113,15 +111,17 @@ def probe(n_train: int, n_test: int, seed_train: int = 1, seed_test: int = 2) ->
         predict = fit_logistic(Xa, ya, len(gt.surface_names))
         pa, pb = predict(Xa), predict(Xb)
         names = gt.surface_names
-        per_class = {n: float(np.mean(pb[yb == k] == k)) if np.any(yb == k) else None
-                     for k, n in enumerate(names)}
+        per_class = {n: float(np.mean(pb[yb == k] == k)) if np.any(yb == k) else None for k, n in enumerate(names)}
         return {
-            "train_frames": n_train, "test_frames": n_test, "seeds": [seed_train, seed_test],
-            "train_patches": int(len(ya)), "test_patches": int(len(yb)),
-            "test_frames_with_several_surfaces": int(sum(np.unique(yb[fb == f]).size > 1
-                                                         for f in np.unique(fb))),
+            "train_frames": n_train,
+            "test_frames": n_test,
+            "seeds": [seed_train, seed_test],
+            "train_patches": int(len(ya)),
+            "test_patches": int(len(yb)),
+            "test_frames_with_several_surfaces": int(sum(np.unique(yb[fb == f]).size > 1 for f in np.unique(fb))),
             "test_patches_per_surface": {n: int(np.sum(yb == k)) for k, n in enumerate(names)},
-            "train_accuracy": float(np.mean(pa == ya)), "test_accuracy": float(np.mean(pb == yb)),
+            "train_accuracy": float(np.mean(pa == ya)),
+            "test_accuracy": float(np.mean(pb == yb)),
             "test_accuracy_per_surface": per_class,
             "frames_and_features_s": round(t_data, 2),
         }

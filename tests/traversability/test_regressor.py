@@ -38,8 +38,12 @@ def test_nig_nll_equals_student_t_log_density():
 
 
 def test_nig_nll_gradients_finite_for_extreme_parameters():
-    vals = {"nu": [1e-6, 1e-3, 1.0, 1e4, 1e6], "alpha": [1 + 1e-6, 1.01, 10.0, 1e4, 1e6],
-            "beta": [1e-6, 1e-3, 1.0, 1e3, 1e6], "r": [0.0, 1e-3, 1.0, 1e2, 1e4]}
+    vals = {
+        "nu": [1e-6, 1e-3, 1.0, 1e4, 1e6],
+        "alpha": [1 + 1e-6, 1.01, 10.0, 1e4, 1e6],
+        "beta": [1e-6, 1e-3, 1.0, 1e3, 1e6],
+        "r": [0.0, 1e-3, 1.0, 1e2, 1e4],
+    }
     grid = np.array(np.meshgrid(*vals.values(), indexing="ij")).reshape(4, -1)
     for dtype in (torch.float32, torch.float64):
         nu, a, b, r = (torch.tensor(v, dtype=dtype, requires_grad=True) for v in grid)
@@ -141,9 +145,9 @@ def test_prediction_units_and_uncertainty_formulas():
     g, nu, a, b = m.predict_standardised(X[:20])
     s = m.y_scaler.std
     np.testing.assert_allclose(p.mean, g * s + m.y_scaler.mean)
-    np.testing.assert_allclose(p.var_aleatoric, b / (a - 1) * s ** 2)
-    np.testing.assert_allclose(p.var_epistemic, b / (nu * (a - 1)) * s ** 2)
-    np.testing.assert_allclose(p.scale ** 2, b * (1 + nu) / (nu * a) * s ** 2)
+    np.testing.assert_allclose(p.var_aleatoric, b / (a - 1) * s**2)
+    np.testing.assert_allclose(p.var_epistemic, b / (nu * (a - 1)) * s**2)
+    np.testing.assert_allclose(p.scale**2, b * (1 + nu) / (nu * a) * s**2)
     lo, hi = p.interval(0.8)
     assert np.all(lo < p.mean) and np.all(p.mean < hi)
     mean, var = m.predict_scores(X[:20])

@@ -13,12 +13,13 @@ from traversability.learning.training import TrainConfig, fit, train_steps
 torch.set_num_threads(1)
 
 
-def heteroscedastic(n: int, rng: np.random.Generator, basis: np.ndarray, lo: float = -1.0, hi: float = 1.0,
-                    input_noise: float = 0.005):
+def heteroscedastic(
+    n: int, rng: np.random.Generator, basis: np.ndarray, lo: float = -1.0, hi: float = 1.0, input_noise: float = 0.005
+):
     """A 1-D latent t embedded in 384 dims; five smooth targets with noise sd 0.1 + 0.4 |t|."""
     t = rng.uniform(lo, hi, n)
     sd = 0.1 + 0.4 * np.abs(t)
-    Y = np.stack([np.sin(1.5 * t), t ** 2, t, 0.5 * t + np.cos(t), -t], 1) + sd[:, None] * rng.standard_normal((n, 5))
+    Y = np.stack([np.sin(1.5 * t), t**2, t, 0.5 * t + np.cos(t), -t], 1) + sd[:, None] * rng.standard_normal((n, 5))
     Z = np.concatenate([t[:, None], input_noise * rng.standard_normal((n, 383))], axis=1)
     return (Z @ basis).astype(np.float32), Y, np.ones_like(Y)
 
@@ -50,7 +51,7 @@ def test_calibrated_coverage_on_heteroscedastic_problem(trained):
 
 def test_epistemic_higher_off_distribution(trained):
     model, _, _, te, ood, _ = trained
-    s2 = model.y_scaler.std ** 2
+    s2 = model.y_scaler.std**2
     epi_in = np.median(model.predict(te[0]).var_epistemic / s2, axis=0)
     epi_out = np.median(model.predict(ood[0]).var_epistemic / s2, axis=0)
     # geometric mean over the five heads of the out / in ratio (seeds 0-7 gave 1.7-4.0; a single

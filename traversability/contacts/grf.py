@@ -60,14 +60,14 @@ class GrfEstimate:
     or is the horizontal fallback (False).
     """
 
-    force_base: np.ndarray        # (4, 3)
-    force_odom: np.ndarray        # (4, 3)
-    normal_n: np.ndarray          # (4,)   F_n = F . n
-    tangential_odom: np.ndarray   # (4, 3) F_t = F - F_n n
-    kappa: np.ndarray             # (4,)   sigma_min(J) / sigma_max(J)
+    force_base: np.ndarray  # (4, 3)
+    force_odom: np.ndarray  # (4, 3)
+    normal_n: np.ndarray  # (4,)   F_n = F . n
+    tangential_odom: np.ndarray  # (4, 3) F_t = F - F_n n
+    kappa: np.ndarray  # (4,)   sigma_min(J) / sigma_max(J)
     plane_normal_odom: np.ndarray  # (3,)  unit, z > 0
     plane_fitted: bool
-    valid: np.ndarray             # (4,) bool
+    valid: np.ndarray  # (4,) bool
 
     @property
     def tangential_norm_n(self) -> np.ndarray:
@@ -89,7 +89,7 @@ def damped_grf_base(jacobians: np.ndarray, tau: np.ndarray, damping_mu: float = 
     ok = np.all(np.isfinite(J), axis=(-2, -1)) & np.all(np.isfinite(t), axis=-1)
     Js = np.where(ok[..., None, None], J, np.eye(3))
     ts = np.where(ok[..., None], t, 0.0)
-    A = np.swapaxes(Js, -1, -2) @ Js + (damping_mu ** 2) * np.eye(3)
+    A = np.swapaxes(Js, -1, -2) @ Js + (damping_mu**2) * np.eye(3)
     try:
         x = np.linalg.solve(A, ts[..., None])
     except np.linalg.LinAlgError:  # singular J with mu = 0: fall back to the pseudo-inverse
@@ -108,8 +108,9 @@ def jacobian_conditioning(jacobians: np.ndarray) -> np.ndarray:
     return np.where(ok, kappa, np.nan)
 
 
-def support_plane_normal(foot_pos_odom: np.ndarray, stance: Optional[np.ndarray],
-                         config: GrfConfig = GrfConfig()) -> tuple[np.ndarray, bool]:
+def support_plane_normal(
+    foot_pos_odom: np.ndarray, stance: Optional[np.ndarray], config: GrfConfig = GrfConfig()
+) -> tuple[np.ndarray, bool]:
     """Upward unit normal of the support plane and whether it was fitted (Sec. III-B).
 
     Least-squares plane through the odom positions of the stance feet (``stance`` (4,) bool;
@@ -141,8 +142,12 @@ def support_plane_normal(foot_pos_odom: np.ndarray, stance: Optional[np.ndarray]
     return normal, True
 
 
-def estimate_grf(sample: ProprioSample, stance: Optional[np.ndarray] = None,
-                 config: GrfConfig = GrfConfig(), force_base: Optional[np.ndarray] = None) -> GrfEstimate:
+def estimate_grf(
+    sample: ProprioSample,
+    stance: Optional[np.ndarray] = None,
+    config: GrfConfig = GrfConfig(),
+    force_base: Optional[np.ndarray] = None,
+) -> GrfEstimate:
     """Per-leg GRF of ``sample`` in odom, split along the support-plane normal.
 
     ``stance`` (4,) bool chooses the feet that define the support plane; by default the
@@ -172,5 +177,13 @@ def estimate_grf(sample: ProprioSample, stance: Optional[np.ndarray] = None,
     fn = force_odom @ normal
     ft = force_odom - fn[:, None] * normal[None, :]
     valid = np.all(np.isfinite(force_odom), axis=1)
-    return GrfEstimate(force_base=force_base, force_odom=force_odom, normal_n=fn, tangential_odom=ft,
-                       kappa=kappa, plane_normal_odom=normal, plane_fitted=fitted, valid=valid)
+    return GrfEstimate(
+        force_base=force_base,
+        force_odom=force_odom,
+        normal_n=fn,
+        tangential_odom=ft,
+        kappa=kappa,
+        plane_normal_odom=normal,
+        plane_fitted=fitted,
+        valid=valid,
+    )

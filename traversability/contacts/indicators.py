@@ -57,6 +57,8 @@ def parse_weights(text: str) -> tuple[float, ...]:
     except ValueError:
         w = ()
     if len(w) != N_INDICATORS or any(not v >= 0 for v in w) or sum(w) <= 0:
-        raise ValueError(f"weights {text!r}: give a preset ({', '.join(WEIGHT_PRESETS)}) or "
-                         f"{N_INDICATORS} comma-separated non-negative numbers with a positive sum")
+        raise ValueError(
+            f"weights {text!r}: give a preset ({', '.join(WEIGHT_PRESETS)}) or "
+            f"{N_INDICATORS} comma-separated non-negative numbers with a positive sum"
+        )
     return w

@@ -72,11 +72,13 @@ def quat_xyzw_to_matrix(quat_xyzw: np.ndarray) -> np.ndarray:
     if not np.isfinite(n) or n < 1e-9:
         raise ValueError(f"quaternion must be finite and non-zero, got {q.tolist()}")
     x, y, z, w = q / n
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,8 +122,7 @@ class ProprioSample:
                 raise ValueError(f"ProprioSample.contact_flags must have shape (4,), got {flags.shape}")
             if flags.dtype != np.bool_:
                 if not np.all(np.isin(flags, (0, 1))):
-                    raise ValueError("ProprioSample.contact_flags must be booleans (or 0/1), "
-                                     f"got {flags.tolist()}")
+                    raise ValueError(f"ProprioSample.contact_flags must be booleans (or 0/1), got {flags.tolist()}")
             flags = flags.astype(bool).copy()
             flags.setflags(write=False)
             object.__setattr__(self, "contact_flags", flags)
@@ -131,11 +132,11 @@ class ProprioSample:
             try:
                 t_f = float(self.foot_force_stamp_s)
             except (TypeError, ValueError):
-                raise TypeError("ProprioSample.foot_force_stamp_s must be a number, "
-                                f"got {self.foot_force_stamp_s!r}") from None
+                raise TypeError(
+                    f"ProprioSample.foot_force_stamp_s must be a number, got {self.foot_force_stamp_s!r}"
+                ) from None
             if not (np.isfinite(t_f) and t_f <= stamp + 1e-9):
-                raise ValueError(f"ProprioSample.foot_force_stamp_s must be finite and <= stamp_s ({stamp}), "
-                                 f"got {t_f}")
+                raise ValueError(f"ProprioSample.foot_force_stamp_s must be finite and <= stamp_s ({stamp}), got {t_f}")
             object.__setattr__(self, "foot_force_stamp_s", t_f)
 
     @classmethod
@@ -187,4 +188,4 @@ class ProprioSample:
 
     def leg_tau(self, leg: int) -> np.ndarray:
         """The 3 joint torques (N m) of ``leg`` (0..3 = FL, FR, RL, RR)."""
-        return self.tau[3 * leg: 3 * leg + 3]
+        return self.tau[3 * leg : 3 * leg + 3]

@@ -131,13 +131,21 @@ class ContactTrackerConfig(ConfigMixin):
             raise ValueError(f"{name}.n_min_samples must be an integer >= 1, got {self.n_min_samples!r}")
         for key in ("kappa_min", "v_min_m_per_s", "eps_f_n", "loading_window_s", "touchdown_force_n"):
             check_positive(name, key, getattr(self, key))
-        for key in ("liftoff_force_n", "sensor_bounce_s", "still_foot_speed_m_per_s", "light_touch_force_n", "contact_height_band_m"):
+        for key in (
+            "liftoff_force_n",
+            "sensor_bounce_s",
+            "still_foot_speed_m_per_s",
+            "light_touch_force_n",
+            "contact_height_band_m",
+        ):
             check_positive(name, key, getattr(self, key), allow_zero=True)
         if not (0.0 <= self.reject_below <= 1.0):
             raise ValueError(f"{name}.reject_below must be in [0, 1], got {self.reject_below!r}")
         if self.liftoff_force_n >= self.touchdown_force_n:
-            raise ValueError(f"{name}: liftoff_force_n ({self.liftoff_force_n}) must be below "
-                             f"touchdown_force_n ({self.touchdown_force_n}) for hysteresis")
+            raise ValueError(
+                f"{name}: liftoff_force_n ({self.liftoff_force_n}) must be below "
+                f"touchdown_force_n ({self.touchdown_force_n}) for hysteresis"
+            )
         if not isinstance(self.grf, GrfConfig):
             raise TypeError(f"{name}.grf must be a GrfConfig, got {type(self.grf).__name__}")
 
@@ -209,11 +217,17 @@ class ContactOutcome:
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-friendly dict (NaN kept as float NaN)."""
-        out: dict[str, Any] = {"foot": self.foot, "foot_name": self.foot_name,
-                               "touchdown_s": self.touchdown_s, "liftoff_s": self.liftoff_s,
-                               "touchdown_pos_odom": self.touchdown_pos_odom.tolist(),
-                               "n_samples": self.n_samples, "n_force_samples": self.n_force_samples,
-                               "n_touchdown_samples": self.n_touchdown_samples, "rejected": self.rejected}
+        out: dict[str, Any] = {
+            "foot": self.foot,
+            "foot_name": self.foot_name,
+            "touchdown_s": self.touchdown_s,
+            "liftoff_s": self.liftoff_s,
+            "touchdown_pos_odom": self.touchdown_pos_odom.tolist(),
+            "n_samples": self.n_samples,
+            "n_force_samples": self.n_force_samples,
+            "n_touchdown_samples": self.n_touchdown_samples,
+            "rejected": self.rejected,
+        }
         for i, name in enumerate(INDICATORS):
             out[name] = float(self.y[i])
             out[f"c_{name}"] = float(self.c[i])
@@ -230,14 +244,14 @@ class StanceRecord:
     """
 
     foot: int
-    stamps_s: np.ndarray          # (N,)
-    foot_pos_odom: np.ndarray     # (N, 3)
-    normal_n: np.ndarray          # (N,)
+    stamps_s: np.ndarray  # (N,)
+    foot_pos_odom: np.ndarray  # (N, 3)
+    normal_n: np.ndarray  # (N,)
     tangential_norm_n: np.ndarray  # (N,)
-    kappa: np.ndarray             # (N,)
-    power_abs_w: np.ndarray       # (N,)
+    kappa: np.ndarray  # (N,)
+    power_abs_w: np.ndarray  # (N,)
     speed_xy_m_per_s: np.ndarray  # (N,)
-    realised_normal_n: Optional[np.ndarray] = None           # (N,) realised-force option
+    realised_normal_n: Optional[np.ndarray] = None  # (N,) realised-force option
     realised_tangential_norm_n: Optional[np.ndarray] = None  # (N,)
 
     def __post_init__(self) -> None:
@@ -246,8 +260,15 @@ class StanceRecord:
             raise ValueError("StanceRecord needs at least one sample")
         if not 0 <= self.foot < 4:
             raise ValueError(f"StanceRecord.foot must be in 0..3, got {self.foot}")
-        expected = {"stamps_s": (n,), "foot_pos_odom": (n, 3), "normal_n": (n,), "tangential_norm_n": (n,),
-                    "kappa": (n,), "power_abs_w": (n,), "speed_xy_m_per_s": (n,)}
+        expected = {
+            "stamps_s": (n,),
+            "foot_pos_odom": (n, 3),
+            "normal_n": (n,),
+            "tangential_norm_n": (n,),
+            "kappa": (n,),
+            "power_abs_w": (n,),
+            "speed_xy_m_per_s": (n,),
+        }
         for key in ("realised_normal_n", "realised_tangential_norm_n"):
             if getattr(self, key) is not None:
                 expected[key] = (n,)
@@ -265,8 +286,12 @@ def _nanmean_or_nan(x: np.ndarray) -> float:
     return float(np.mean(x)) if x.size else float("nan")
 
 
-def outcome_from_stance(record: StanceRecord, config: ContactTrackerConfig = ContactTrackerConfig(),
-                        robot_mass_kg: float = GO2_MASS_KG, g: float = 9.81) -> ContactOutcome:
+def outcome_from_stance(
+    record: StanceRecord,
+    config: ContactTrackerConfig = ContactTrackerConfig(),
+    robot_mass_kg: float = GO2_MASS_KG,
+    g: float = 9.81,
+) -> ContactOutcome:
     """The five indicators and confidences of one stance (Sec. III-B).
 
     * slip: ``||p(t_lo) - p(t_td)||_xy`` (m); ``c = min(1, N / N_min)``.
@@ -302,8 +327,9 @@ def outcome_from_stance(record: StanceRecord, config: ContactTrackerConfig = Con
     if record.realised_normal_n is not None and record.realised_tangential_norm_n is not None:
         ok = np.isfinite(record.realised_normal_n) & np.isfinite(record.realised_tangential_norm_n)
         if ok.any():
-            realised = _mean_normal_and_traction(record.realised_normal_n[ok],
-                                                 record.realised_tangential_norm_n[ok], cfg)
+            realised = _mean_normal_and_traction(
+                record.realised_normal_n[ok], record.realised_tangential_norm_n[ok], cfg
+            )
 
     power = _nanmean_or_nan(record.power_abs_w)
     speed = _nanmean_or_nan(record.speed_xy_m_per_s)
@@ -321,11 +347,21 @@ def outcome_from_stance(record: StanceRecord, config: ContactTrackerConfig = Con
         c[4] = min(1.0, n_td / 3.0) * min(1.0, kappa_td / cfg.kappa_min)
 
     c = np.where(np.isfinite(y), np.clip(c, 0.0, 1.0), 0.0)
-    return ContactOutcome(foot=record.foot, foot_name=FOOT_NAMES[record.foot], touchdown_s=float(t[0]),
-                          liftoff_s=float(t[-1]), touchdown_pos_odom=_readonly(p_td), y=_readonly(y),
-                          c=_readonly(c), n_samples=n, n_force_samples=n_force, n_touchdown_samples=n_td,
-                          rejected=bool(c.min() < cfg.reject_below), realised_mean_normal_grf_n=realised[0],
-                          realised_traction_index=realised[1])
+    return ContactOutcome(
+        foot=record.foot,
+        foot_name=FOOT_NAMES[record.foot],
+        touchdown_s=float(t[0]),
+        liftoff_s=float(t[-1]),
+        touchdown_pos_odom=_readonly(p_td),
+        y=_readonly(y),
+        c=_readonly(c),
+        n_samples=n,
+        n_force_samples=n_force,
+        n_touchdown_samples=n_td,
+        rejected=bool(c.min() < cfg.reject_below),
+        realised_mean_normal_grf_n=realised[0],
+        realised_traction_index=realised[1],
+    )
 
 
 def _mean_normal_and_traction(fn: np.ndarray, ft: np.ndarray, cfg: ContactTrackerConfig) -> tuple[float, float]:
@@ -337,10 +373,18 @@ def _mean_normal_and_traction(fn: np.ndarray, ft: np.ndarray, cfg: ContactTracke
 def _record_from_rows(foot: int, rows: list[tuple[float, ...]], realised: bool) -> StanceRecord:
     """Rows of (stamp, x, y, z, F_n, |F_t|, kappa, P_abs, v_xy, realised F_n, realised |F_t|)."""
     a = np.array(rows, dtype=np.float64)
-    return StanceRecord(foot=foot, stamps_s=a[:, 0], foot_pos_odom=a[:, 1:4], normal_n=a[:, 4],
-                        tangential_norm_n=a[:, 5], kappa=a[:, 6], power_abs_w=a[:, 7], speed_xy_m_per_s=a[:, 8],
-                        realised_normal_n=a[:, 9] if realised else None,
-                        realised_tangential_norm_n=a[:, 10] if realised else None)
+    return StanceRecord(
+        foot=foot,
+        stamps_s=a[:, 0],
+        foot_pos_odom=a[:, 1:4],
+        normal_n=a[:, 4],
+        tangential_norm_n=a[:, 5],
+        kappa=a[:, 6],
+        power_abs_w=a[:, 7],
+        speed_xy_m_per_s=a[:, 8],
+        realised_normal_n=a[:, 9] if realised else None,
+        realised_tangential_norm_n=a[:, 10] if realised else None,
+    )
 
 
 class ContactTracker:
@@ -352,15 +396,22 @@ class ContactTracker:
     :class:`traversability.grf_realised.LegDynamicsGrf`) adds the realised-force option.
     """
 
-    def __init__(self, config: ContactTrackerConfig = ContactTrackerConfig(),
-                 robot_mass_kg: float = GO2_MASS_KG, g: float = 9.81, realised_grf: Any = None) -> None:
+    def __init__(
+        self,
+        config: ContactTrackerConfig = ContactTrackerConfig(),
+        robot_mass_kg: float = GO2_MASS_KG,
+        g: float = 9.81,
+        realised_grf: Any = None,
+    ) -> None:
         if not isinstance(config, ContactTrackerConfig):
             raise TypeError(f"ContactTracker needs a ContactTrackerConfig, got {type(config).__name__}")
         check_positive("ContactTracker", "robot_mass_kg", robot_mass_kg)
         check_positive("ContactTracker", "g", g)
         if config.grf_estimator == "realised" and realised_grf is None:
-            raise ValueError("ContactTrackerConfig.grf_estimator = 'realised' needs a LegDynamicsGrf "
-                             "(ContactTracker(realised_grf=...))")
+            raise ValueError(
+                "ContactTrackerConfig.grf_estimator = 'realised' needs a LegDynamicsGrf "
+                "(ContactTracker(realised_grf=...))"
+            )
         self.config = config
         self.robot_mass_kg = float(robot_mass_kg)
         self.g = float(g)
@@ -375,7 +426,7 @@ class ContactTracker:
         self._rows: list[Optional[list[tuple[float, ...]]]] = [None] * 4
         self._observed = np.zeros(4, dtype=bool)
         self._last_stamp: Optional[float] = None
-        self._started = False         # a sample has been given a stance state
+        self._started = False  # a sample has been given a stance state
         self._pending: deque[ProprioSample] = deque()  # samples waiting for the flags of their instant
         # samples with their raw flags and bounce window, awaiting the look-ahead
         self._flagged: deque[tuple[ProprioSample, np.ndarray, float]] = deque()
@@ -418,8 +469,9 @@ class ContactTracker:
         if not isinstance(sample, ProprioSample):
             raise TypeError(f"ContactTracker.update needs a ProprioSample, got {type(sample).__name__}")
         if self._last_stamp is not None and sample.stamp_s <= self._last_stamp:
-            raise ValueError(f"ContactTracker.update: stamps must increase; got {sample.stamp_s} "
-                             f"after {self._last_stamp}")
+            raise ValueError(
+                f"ContactTracker.update: stamps must increase; got {sample.stamp_s} after {self._last_stamp}"
+            )
         self._last_stamp = sample.stamp_s
         outcomes: list[ContactOutcome] = []
         if self.config.contact_source == "sensor" and sample.contact_flags is not None:
@@ -427,10 +479,12 @@ class ContactTracker:
             self._pending.append(sample)
             t_c = sample.contact_stamp_s
             if t_c <= self._resolved_stamp + _WINDOW_TOL_S:
-                return outcomes   # a repeated report (sensor warming up): nothing new
+                return outcomes  # a repeated report (sensor warming up): nothing new
             self._resolved_stamp = t_c
-            while self._pending and (self._pending[0].stamp_s <= t_c + _WINDOW_TOL_S
-                                     or len(self._pending) > self.config.max_sensor_delay_samples):
+            while self._pending and (
+                self._pending[0].stamp_s <= t_c + _WINDOW_TOL_S
+                or len(self._pending) > self.config.max_sensor_delay_samples
+            ):
                 s = self._pending.popleft()
                 # a sample older than the instant the flags describe had no report: keep the last flags
                 if s.stamp_s >= t_c - _WINDOW_TOL_S:
@@ -457,8 +511,9 @@ class ContactTracker:
         (a bounce at impact) stays in stance; otherwise liftoff is its first unloaded sample.
         """
         outcomes: list[ContactOutcome] = []
-        while self._flagged and (final or self._flagged[-1][0].stamp_s >= self._flagged[0][0].stamp_s
-                                 + self._flagged[0][2] - _WINDOW_TOL_S):
+        while self._flagged and (
+            final or self._flagged[-1][0].stamp_s >= self._flagged[0][0].stamp_s + self._flagged[0][2] - _WINDOW_TOL_S
+        ):
             s, raw, bounce = self._flagged.popleft()
             state = raw.copy()
             drop = self._in_stance & ~raw
@@ -494,14 +549,32 @@ class ContactTracker:
             rows = self._rows[leg]
             assert rows is not None  # a stance always has its rows
             p = sample.foot_pos_odom[leg]
-            rows.append((sample.stamp_s, p[0], p[1], p[2], est.normal_n[leg], ft[leg], est.kappa[leg], power, speed,
-                         realised_fn[leg], realised_ft[leg]))
+            rows.append(
+                (
+                    sample.stamp_s,
+                    p[0],
+                    p[1],
+                    p[2],
+                    est.normal_n[leg],
+                    ft[leg],
+                    est.kappa[leg],
+                    power,
+                    speed,
+                    realised_fn[leg],
+                    realised_ft[leg],
+                )
+            )
             if was and not now:
                 self._rows[leg] = None
                 if self._observed[leg]:
-                    outcomes.append(outcome_from_stance(
-                        _record_from_rows(leg, rows, self.realised_grf is not None), self.config,
-                        self.robot_mass_kg, self.g))
+                    outcomes.append(
+                        outcome_from_stance(
+                            _record_from_rows(leg, rows, self.realised_grf is not None),
+                            self.config,
+                            self.robot_mass_kg,
+                            self.g,
+                        )
+                    )
         z = sample.foot_pos_odom[:, 2]
         self._stand_z = np.where(state & np.isfinite(z), z, self._stand_z)
         self._in_stance = state
@@ -516,8 +589,11 @@ def summarize_outcomes(outcomes: Sequence[ContactOutcome]) -> dict[str, Any]:
     """
     total = len(outcomes)
     accepted = [o for o in outcomes if not o.rejected]
-    out: dict[str, Any] = {"n_contacts": total, "n_accepted": len(accepted),
-                           "acceptance_rate": (len(accepted) / total) if total else float("nan")}
+    out: dict[str, Any] = {
+        "n_contacts": total,
+        "n_accepted": len(accepted),
+        "acceptance_rate": (len(accepted) / total) if total else float("nan"),
+    }
     y = np.array([o.y for o in accepted]).reshape(-1, 5)
     c = np.array([o.c for o in accepted]).reshape(-1, 5)
     for i, name in enumerate(INDICATORS):

@@ -70,8 +70,14 @@ def anchor_limit(j_anc_cur: float, rho_max: float) -> float:
     return float(j_anc_cur) + float(rho_max) * max(abs(float(j_anc_cur)), ANCHOR_SCALE_FLOOR)
 
 
-def decide(j_rec_cur: float, j_rec_cand: float, j_anc_cur: float, j_anc_cand: float,
-           config: GateConfig | None = None, candidate_finite: bool = True) -> GateDecision:
+def decide(
+    j_rec_cur: float,
+    j_rec_cand: float,
+    j_anc_cur: float,
+    j_anc_cand: float,
+    config: GateConfig | None = None,
+    candidate_finite: bool = True,
+) -> GateDecision:
     """Apply Eq. (paper_promotion_gate) to the four objective values.
 
     A candidate whose own objectives are not finite, or whose outputs were flagged

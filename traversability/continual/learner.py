@@ -92,15 +92,18 @@ class ContinualConfig(ConfigMixin):
                     if kind is int and coerced != float(value):
                         raise ValueError
                 except (TypeError, ValueError):
-                    raise ValueError(f"ContinualConfig.{f.name} must be a{'n integer' if kind is int else ' number'},"
-                                     f" got {value!r}") from None
+                    raise ValueError(
+                        f"ContinualConfig.{f.name} must be a{'n integer' if kind is int else ' number'}, got {value!r}"
+                    ) from None
                 object.__setattr__(self, f.name, coerced)
         try:
             object.__setattr__(self, "lr_grid", tuple(float(v) for v in self.lr_grid))
         except (TypeError, ValueError):
             raise ValueError(f"ContinualConfig.lr_grid must be a list of numbers, got {self.lr_grid!r}") from None
         if not self.lr_grid or min(self.lr_grid) <= 0:
-            raise ValueError(f"ContinualConfig.lr_grid must be a non-empty list of numbers > 0, got {list(self.lr_grid)}")
+            raise ValueError(
+                f"ContinualConfig.lr_grid must be a non-empty list of numbers > 0, got {list(self.lr_grid)}"
+            )
         if self.variant not in VARIANTS:
             raise ValueError(f"ContinualConfig.variant must be one of {list(VARIANTS)}, got {self.variant!r}")
         if self.mode not in MODES:
@@ -110,21 +113,35 @@ class ContinualConfig(ConfigMixin):
                 raise ValueError(f"ContinualConfig.{name} must lie in [0, 1], got {getattr(self, name)}")
         if not -1.0 <= self.duplicate_cosine <= 1.0:
             raise ValueError(f"ContinualConfig.duplicate_cosine must lie in [-1, 1], got {self.duplicate_cosine}")
-        for name in ("min_recent_train", "min_recent_val", "memory_capacity", "slip_bins", "max_steps",
-                     "batch_size", "probe_size", "calibration_k"):
+        for name in (
+            "min_recent_train",
+            "min_recent_val",
+            "memory_capacity",
+            "slip_bins",
+            "max_steps",
+            "batch_size",
+            "probe_size",
+            "calibration_k",
+        ):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"ContinualConfig.{name} must be >= 1, got {getattr(self, name)}")
         if self.replay_max < 0:
             raise ValueError(f"ContinualConfig.replay_max must be >= 0, got {self.replay_max}")
         if not self.lr > 0 or self.lambda_e < 0 or self.weight_decay < 0:
-            raise ValueError(f"ContinualConfig needs lr > 0, lambda_e >= 0, weight_decay >= 0; got "
-                             f"{self.lr}, {self.lambda_e}, {self.weight_decay}")
+            raise ValueError(
+                f"ContinualConfig needs lr > 0, lambda_e >= 0, weight_decay >= 0; got "
+                f"{self.lr}, {self.lambda_e}, {self.weight_decay}"
+            )
         self.gate()  # validates delta_min and rho_max
 
     def gate(self) -> _gate.GateConfig:
         """The gate of this variant (Eq. paper_promotion_gate, switched per ablation)."""
-        return _gate.GateConfig(delta_min=self.delta_min, rho_max=self.rho_max,
-                                use_recent=self.variant != "naive", use_anchor=self.variant == "clp")
+        return _gate.GateConfig(
+            delta_min=self.delta_min,
+            rho_max=self.rho_max,
+            use_recent=self.variant != "naive",
+            use_anchor=self.variant == "clp",
+        )
 
     @property
     def uses_replay(self) -> bool:
@@ -184,9 +201,16 @@ class ContinualLearner:
     candidate optimiser (:func:`traversability.learning.training.train_steps`), e.g. in tests.
     """
 
-    def __init__(self, model: TraversabilityModel, anchor, config: ContinualConfig | None = None,
-                 checkpoint_path: str | os.PathLike | None = None, event_log: str | os.PathLike | None = None,
-                 offline=None, trainer: Trainer | None = None) -> None:
+    def __init__(
+        self,
+        model: TraversabilityModel,
+        anchor,
+        config: ContinualConfig | None = None,
+        checkpoint_path: str | os.PathLike | None = None,
+        event_log: str | os.PathLike | None = None,
+        offline=None,
+        trainer: Trainer | None = None,
+    ) -> None:
         self.config = config or ContinualConfig()
         self._anchor = _xyc(anchor)
         if len(self._anchor[0]) == 0:
@@ -194,29 +218,35 @@ class ContinualLearner:
         self._offline = _xyc(offline) if offline is not None else None
         self._dim = model.config.input_dim
         self._deployed = model.copy()
-        self._model_lock = threading.Lock()   # guards only the deployed reference
-        self._lock = threading.RLock()        # guards buffers, memory, index, counters
+        self._model_lock = threading.Lock()  # guards only the deployed reference
+        self._lock = threading.RLock()  # guards buffers, memory, index, counters
         self._trainer = trainer or self._default_trainer
         self.checkpoint_path = Path(checkpoint_path) if checkpoint_path is not None else None
         if self.checkpoint_path is not None:  # the live checkpoint always holds the deployed model
             remove_stale_candidates(self.checkpoint_path)
             self._deployed.save(self.checkpoint_path)
         self.event_log = Path(event_log) if event_log is not None else None
-        self.memory = SlipMemory(self._dim, self.config.memory_capacity, self.config.slip_bins,
-                                 seed=self.config.seed)
+        self.memory = SlipMemory(self._dim, self.config.memory_capacity, self.config.slip_bins, seed=self.config.seed)
         self._train, self._val = _Buffer(self._dim), _Buffer(self._dim)
         self._index = DescriptorIndex(self._dim)
         self._pending: np.ndarray | None = None
         self._worker: threading.Thread | None = None
         self._error: BaseException | None = None
         self.events: list[dict[str, Any]] = []
-        self.counts = {"observed": 0, "recent_train": 0, "recent_val": 0, "duplicates": 0, "updates": 0,
-                       **{r: 0 for r in _gate.REASONS}}
+        self.counts = {
+            "observed": 0,
+            "recent_train": 0,
+            "recent_val": 0,
+            "duplicates": 0,
+            "updates": 0,
+            **{r: 0 for r in _gate.REASONS},
+        }
         self.max_replay_drawn = 0
 
     @classmethod
-    def resume(cls, checkpoint_path: str | os.PathLike, anchor, config: ContinualConfig | None = None,
-               **kwargs) -> "ContinualLearner":
+    def resume(
+        cls, checkpoint_path: str | os.PathLike, anchor, config: ContinualConfig | None = None, **kwargs
+    ) -> "ContinualLearner":
         """Restart from the live checkpoint (e.g. after a crash): it becomes the deployed model."""
         model = TraversabilityModel.load(checkpoint_path)
         return cls(model, anchor, config, checkpoint_path=checkpoint_path, **kwargs)
@@ -263,8 +293,9 @@ class ContinualLearner:
         """Feed a SampleSet in order; ``on_event`` is called after each finished update."""
         n_events = len(self.events)
         for i in range(len(samples)):
-            self.observe(samples.X[i], samples.Y[i], samples.C[i], str(samples.session_id[i]),
-                         float(samples.stamp_s[i]))
+            self.observe(
+                samples.X[i], samples.Y[i], samples.C[i], str(samples.session_id[i]), float(samples.stamp_s[i])
+            )
             if on_event is not None:
                 while n_events < len(self.events):
                     on_event(self.events[n_events])
@@ -285,8 +316,9 @@ class ContinualLearner:
         if cfg.mode == "inline":
             self._update(k, rec_train, rec_val)
         else:
-            self._worker = threading.Thread(target=self._run_worker, args=(k, rec_train, rec_val),
-                                            name=f"clp-candidate-{k}", daemon=True)
+            self._worker = threading.Thread(
+                target=self._run_worker, args=(k, rec_train, rec_val), name=f"clp-candidate-{k}", daemon=True
+            )
             self._worker.start()
 
     def _run_worker(self, k, rec_train, rec_val) -> None:
@@ -322,8 +354,18 @@ class ContinualLearner:
     # ---- one update opportunity -----------------------------------------------------
     def _default_trainer(self, cand, X, Y, C, steps, seed) -> None:
         cfg = self.config
-        train_steps(cand, X, Y, C, steps=steps, lr=cfg.lr, batch_size=cfg.batch_size, seed=seed,
-                    lambda_e=cfg.lambda_e, weight_decay=cfg.weight_decay)
+        train_steps(
+            cand,
+            X,
+            Y,
+            C,
+            steps=steps,
+            lr=cfg.lr,
+            batch_size=cfg.batch_size,
+            seed=seed,
+            lambda_e=cfg.lambda_e,
+            weight_decay=cfg.weight_decay,
+        )
 
     def _replay(self, rng: np.random.Generator):
         """Replay set of Eq. (paper_replay_set): <= replay_max rows from memory and offline samples."""
@@ -334,8 +376,10 @@ class ContinualLearner:
         n_offline = 0 if self._offline is None else len(self._offline[0])
         with self._lock:
             # offline samples take their share and fill whatever the memory cannot supply
-            n_mem = min(len(self.memory), cfg.replay_max - int(round(cfg.replay_max * cfg.offline_fraction))
-                        if n_offline else cfg.replay_max)
+            n_mem = min(
+                len(self.memory),
+                cfg.replay_max - int(round(cfg.replay_max * cfg.offline_fraction)) if n_offline else cfg.replay_max,
+            )
             n_off = min(cfg.replay_max - n_mem, n_offline)
             idx = self.memory.draw(n_mem, rng)
             parts = [(self.memory.X[idx], self.memory.Y[idx], self.memory.C[idx])]
@@ -353,7 +397,7 @@ class ContinualLearner:
         rep = self._replay(rng)
         X, Y, C = (np.concatenate([a, b]) for a, b in zip(rec_train, rep))
         cand = self.deployed.copy()
-        self._trainer(cand, X, Y, C, cfg.max_steps, int(rng.integers(2 ** 31)))
+        self._trainer(cand, X, Y, C, cfg.max_steps, int(rng.integers(2**31)))
         return cand, rep
 
     def _update(self, k: int, rec_train, rec_val) -> None:
@@ -361,15 +405,16 @@ class ContinualLearner:
         current = self.deployed
         cand, rep = self.train_candidate(k, rec_train)
         Xa, Ya, Ca = self._anchor
-        probe = np.concatenate([rec_val[0], Xa[:cfg.probe_size]])
+        probe = np.concatenate([rec_val[0], Xa[: cfg.probe_size]])
         finite = _finite_outputs(cand, probe)
         j = {"J_rec_cur": current.nll(*rec_val), "J_anc_cur": current.nll(Xa, Ya, Ca)}
         if finite:
             j.update(J_rec_cand=cand.nll(*rec_val), J_anc_cand=cand.nll(Xa, Ya, Ca))
         else:
             j.update(J_rec_cand=float("nan"), J_anc_cand=float("nan"))
-        dec = _gate.decide(j["J_rec_cur"], j["J_rec_cand"], j["J_anc_cur"], j["J_anc_cand"], cfg.gate(),
-                           candidate_finite=finite)
+        dec = _gate.decide(
+            j["J_rec_cur"], j["J_rec_cand"], j["J_anc_cur"], j["J_anc_cand"], cfg.gate(), candidate_finite=finite
+        )
         reason = dec.reason
         if dec.promote and not self._install(cand, probe):
             reason = _gate.CHECKPOINT_FAILED
@@ -381,12 +426,21 @@ class ContinualLearner:
             self._index.reset(np.concatenate(held))
             self.counts[reason] += 1
             self.max_replay_drawn = max(self.max_replay_drawn, len(rep[0]))
-        event = {"update": k, "variant": cfg.variant, "n_observed": self.counts["observed"],
-                 "n_recent_train": len(rec_train[0]), "n_recent_val": len(rec_val[0]), "n_replay": len(rep[0]),
-                 "n_memory": len(self.memory), "steps": cfg.max_steps, **{n: float(v) for n, v in j.items()},
-                 "anchor_limit": dec.anchor_limit, "decision": "promoted" if promoted else "rejected",
-                 "reason": reason,
-                 "J_anc_deployed": float(j["J_anc_cand"] if promoted else j["J_anc_cur"])}
+        event = {
+            "update": k,
+            "variant": cfg.variant,
+            "n_observed": self.counts["observed"],
+            "n_recent_train": len(rec_train[0]),
+            "n_recent_val": len(rec_val[0]),
+            "n_replay": len(rep[0]),
+            "n_memory": len(self.memory),
+            "steps": cfg.max_steps,
+            **{n: float(v) for n, v in j.items()},
+            "anchor_limit": dec.anchor_limit,
+            "decision": "promoted" if promoted else "rejected",
+            "reason": reason,
+            "J_anc_deployed": float(j["J_anc_cand"] if promoted else j["J_anc_cur"]),
+        }
         self.events.append(event)
         if self.event_log is not None:
             self.event_log.parent.mkdir(parents=True, exist_ok=True)
@@ -420,5 +474,9 @@ class ContinualLearner:
     def stats(self) -> dict[str, Any]:
         """Counters, memory size and the largest replay draw so far."""
         with self._lock:
-            return {**self.counts, "memory": len(self.memory), "max_replay_drawn": self.max_replay_drawn,
-                    "pending": 0 if self._pending is None else len(self._pending)}
+            return {
+                **self.counts,
+                "memory": len(self.memory),
+                "max_replay_drawn": self.max_replay_drawn,
+                "pending": 0 if self._pending is None else len(self._pending),
+            }

@@ -46,21 +46,27 @@ class Calibration:
     chosen_lr: float | None
     rho_max: float
     k: int
-    overridden_by: float | None = None   # --lr given: used instead of the calibrated lr
+    overridden_by: float | None = None  # --lr given: used instead of the calibrated lr
 
     @property
     def lr(self) -> float:
         return self.overridden_by if self.overridden_by is not None else self.chosen_lr
 
     def to_dict(self) -> dict[str, Any]:
-        return {"grid": list(self.grid), "per_lr_median_change": {repr(k): v for k, v in
-                                                                   self.per_lr_median_change.items()},
-                "chosen_lr": self.chosen_lr, "rho_max": self.rho_max, "k": self.k,
-                "lr_used": self.lr, "overridden_by_lr_flag": self.overridden_by}
+        return {
+            "grid": list(self.grid),
+            "per_lr_median_change": {repr(k): v for k, v in self.per_lr_median_change.items()},
+            "chosen_lr": self.chosen_lr,
+            "rho_max": self.rho_max,
+            "k": self.k,
+            "lr_used": self.lr,
+            "overridden_by_lr_flag": self.overridden_by,
+        }
 
 
-def null_candidate_changes(model: TraversabilityModel, fit_set, selection_set, config: ContinualConfig,
-                           lr: float) -> np.ndarray:
+def null_candidate_changes(
+    model: TraversabilityModel, fit_set, selection_set, config: ContinualConfig, lr: float
+) -> np.ndarray:
     """Relative |ΔJ| on ``selection_set`` of ``config.calibration_k`` null candidates at ``lr``."""
     fit, sel = _xyc(fit_set), _xyc(selection_set)
     n_rec = min(config.min_recent_train, len(fit[0]))
@@ -68,7 +74,7 @@ def null_candidate_changes(model: TraversabilityModel, fit_set, selection_set, c
     out = []
     for i in range(config.calibration_k):
         cfg = replace(config, variant="clp", mode="inline", lr=float(lr), seed=int(config.seed) + i)
-        learner = ContinualLearner(model, sel, cfg)         # no checkpoint, no event log
+        learner = ContinualLearner(model, sel, cfg)  # no checkpoint, no event log
         learner.memory.add(*fit)
         rows = np.sort(np.random.default_rng([cfg.seed, 0x5EED]).choice(len(fit[0]), n_rec, replace=False))
         cand, _ = learner.train_candidate(0, tuple(a[rows] for a in fit))
@@ -87,13 +93,16 @@ def calibrate_lr(model: TraversabilityModel, fit_set, selection_set, config: Con
     ok = [lr for lr in grid if med[lr] <= config.rho_max]
     if not ok:
         best = min(grid, key=lambda lr: med[lr])
-        raise CalibrationError(f"lr_grid {list(grid)}: no lr keeps the median null-candidate change <= rho_max "
-                               f"{config.rho_max}; closest lr {best:g} changes J by {med[best]:.5f}")
+        raise CalibrationError(
+            f"lr_grid {list(grid)}: no lr keeps the median null-candidate change <= rho_max "
+            f"{config.rho_max}; closest lr {best:g} changes J by {med[best]:.5f}"
+        )
     return Calibration(grid, med, max(ok), config.rho_max, config.calibration_k)
 
 
-def calibrated_config(model: TraversabilityModel, fit_set, selection_set, config: ContinualConfig,
-                      lr: float | None = None) -> tuple[ContinualConfig, Calibration]:
+def calibrated_config(
+    model: TraversabilityModel, fit_set, selection_set, config: ContinualConfig, lr: float | None = None
+) -> tuple[ContinualConfig, Calibration]:
     """``config`` with its lr calibrated (or ``lr`` when given, recorded as an override)."""
     if lr is not None:
         if not lr > 0:

@@ -36,7 +36,7 @@ def is_validation(session_id: str, stamp_s: float, val_fraction: float = 0.2) ->
     if not 0.0 <= val_fraction <= 1.0:
         raise ValueError(f"val_fraction must lie in [0, 1], got {val_fraction}")
     digest = hashlib.blake2b(partition_key(session_id, stamp_s).encode("utf-8"), digest_size=8).digest()
-    return int.from_bytes(digest, "big") / 2.0 ** 64 < val_fraction
+    return int.from_bytes(digest, "big") / 2.0**64 < val_fraction
 
 
 def _unit(x: np.ndarray) -> np.ndarray:
@@ -66,14 +66,14 @@ class DescriptorIndex:
         if X is not None and len(X):
             if len(X) > len(self._u):
                 self._u = np.zeros((len(X), self._u.shape[1]))
-            self._u[:len(X)] = _unit(X)
+            self._u[: len(X)] = _unit(X)
             self._n = len(X)
 
     def max_cosine(self, x: np.ndarray) -> float:
         """Largest cosine similarity of ``x`` to a stored descriptor (-inf when empty)."""
         if self._n == 0:
             return -np.inf
-        return float(np.max(self._u[:self._n] @ _unit(x)))
+        return float(np.max(self._u[: self._n] @ _unit(x)))
 
 
 class SlipMemory:
@@ -84,11 +84,11 @@ class SlipMemory:
     and draw.
     """
 
-    def __init__(self, dim: int, capacity: int = 1000, n_bins: int = 10, seed: int = 0,
-                 history: int = 20000) -> None:
+    def __init__(self, dim: int, capacity: int = 1000, n_bins: int = 10, seed: int = 0, history: int = 20000) -> None:
         if capacity <= 0 or n_bins <= 0 or history <= 0:
-            raise ValueError(f"SlipMemory needs positive capacity, n_bins and history; got "
-                             f"{capacity}, {n_bins}, {history}")
+            raise ValueError(
+                f"SlipMemory needs positive capacity, n_bins and history; got {capacity}, {n_bins}, {history}"
+            )
         self.capacity, self.n_bins = int(capacity), int(n_bins)
         self._rng = np.random.default_rng(seed)
         self.X = np.zeros((0, int(dim)), dtype=np.float32)
@@ -156,8 +156,13 @@ class SlipMemory:
         b = self.bins()
         counts = np.bincount(b, minlength=self.n_bins)
         keep_n = self._shares(counts, self.capacity)
-        keep = np.concatenate([self._rng.choice(np.flatnonzero(b == k), int(keep_n[k]), replace=False)
-                               for k in range(len(counts)) if keep_n[k] > 0])
+        keep = np.concatenate(
+            [
+                self._rng.choice(np.flatnonzero(b == k), int(keep_n[k]), replace=False)
+                for k in range(len(counts))
+                if keep_n[k] > 0
+            ]
+        )
         keep.sort()
         self.X, self.Y, self.C = self.X[keep], self.Y[keep], self.C[keep]
 
@@ -168,6 +173,7 @@ class SlipMemory:
         b = self.bins()
         counts = np.bincount(b, minlength=self.n_bins)
         take = self._shares(counts, int(n))
-        out = [rng.choice(np.flatnonzero(b == k), int(take[k]), replace=False)
-               for k in range(len(counts)) if take[k] > 0]
+        out = [
+            rng.choice(np.flatnonzero(b == k), int(take[k]), replace=False) for k in range(len(counts)) if take[k] > 0
+        ]
         return np.sort(np.concatenate(out)).astype(np.int64)

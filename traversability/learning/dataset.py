@@ -105,8 +105,18 @@ class ShardWriter:
         """Samples buffered and not yet on disk."""
         return len(self._buf["X"])
 
-    def append(self, descriptor: np.ndarray, y: np.ndarray, c: np.ndarray, session_id: str, stamp_s: float,
-               foot: str | int, x: float, y_pos: float, surface: str = "") -> None:
+    def append(
+        self,
+        descriptor: np.ndarray,
+        y: np.ndarray,
+        c: np.ndarray,
+        session_id: str,
+        stamp_s: float,
+        foot: str | int,
+        x: float,
+        y_pos: float,
+        surface: str = "",
+    ) -> None:
         """Buffer one sample; writes a shard when the buffer is full."""
         d = np.asarray(descriptor, dtype=np.float32).reshape(-1)
         yv = np.asarray(y, dtype=np.float64).reshape(-1)
@@ -127,8 +137,9 @@ class ShardWriter:
             if not 0 <= int(foot) < len(FEET):
                 raise ValueError(f"foot index must be in 0..{len(FEET) - 1}, got {foot}")
             foot = FEET[int(foot)]
-        for k, v in zip(_FIELDS, (d, yv, cv, str(session_id), float(stamp_s), str(foot), float(x),
-                                  float(y_pos), str(surface))):
+        for k, v in zip(
+            _FIELDS, (d, yv, cv, str(session_id), float(stamp_s), str(foot), float(x), float(y_pos), str(surface))
+        ):
             self._buf[k].append(v)
         if len(self) >= self.shard_size:
             self.flush()
@@ -139,11 +150,13 @@ class ShardWriter:
             return None
         arrays = {
             "X": np.stack(self._buf["X"]).astype(np.float32),
-            "Y": np.stack(self._buf["Y"]), "C": np.stack(self._buf["C"]),
+            "Y": np.stack(self._buf["Y"]),
+            "C": np.stack(self._buf["C"]),
             "session_id": np.asarray(self._buf["session_id"], dtype=str),
             "stamp_s": np.asarray(self._buf["stamp_s"], dtype=np.float64),
             "foot": np.asarray(self._buf["foot"], dtype=str),
-            "x": np.asarray(self._buf["x"], dtype=np.float64), "y": np.asarray(self._buf["y"], dtype=np.float64),
+            "x": np.asarray(self._buf["x"], dtype=np.float64),
+            "y": np.asarray(self._buf["y"], dtype=np.float64),
             "surface": np.asarray(self._buf["surface"], dtype=str),
         }
         bio = io.BytesIO()
@@ -199,8 +212,9 @@ def nonfinite_rows(samples: SampleSet) -> np.ndarray:
     return np.flatnonzero(bad)
 
 
-def load_samples_counted(dir_or_dirs: str | os.PathLike | Iterable[str | os.PathLike],
-                         drop_nonfinite: bool = False) -> tuple[SampleSet, int]:
+def load_samples_counted(
+    dir_or_dirs: str | os.PathLike | Iterable[str | os.PathLike], drop_nonfinite: bool = False
+) -> tuple[SampleSet, int]:
     """All samples of the complete shards under the folder(s), in shard order, and how many
     non-finite rows (:func:`nonfinite_rows`) were dropped.
 
@@ -219,8 +233,10 @@ def load_samples_counted(dir_or_dirs: str | os.PathLike | Iterable[str | os.Path
             continue
         bad = nonfinite_rows(part)
         if len(bad) and not drop_nonfinite:
-            raise ValueError(f"shard {p} row {int(bad[0])} holds a non-finite descriptor or indicator "
-                             f"({len(bad)} such rows in this shard); pass --drop-nonfinite to skip them")
+            raise ValueError(
+                f"shard {p} row {int(bad[0])} holds a non-finite descriptor or indicator "
+                f"({len(bad)} such rows in this shard); pass --drop-nonfinite to skip them"
+            )
         if len(bad):
             part, dropped = part[np.setdiff1d(np.arange(len(part)), bad)], dropped + len(bad)
         parts.append(part)
@@ -244,11 +260,13 @@ def group_ids(samples: SampleSet, stamp_decimals: int = 6) -> np.ndarray:
     if n == 0:
         return np.zeros(0, dtype=np.int64)
     stamps = np.round(np.asarray(samples.stamp_s, dtype=np.float64), stamp_decimals)
-    key_a = np.unique(np.char.add(np.char.add(samples.session_id.astype(str), "|"), stamps.astype(str)),
-                      return_inverse=True)[1].reshape(-1)
+    key_a = np.unique(
+        np.char.add(np.char.add(samples.session_id.astype(str), "|"), stamps.astype(str)), return_inverse=True
+    )[1].reshape(-1)
     desc = np.ascontiguousarray(samples.X)
-    key_b = np.unique(desc.view(np.dtype((np.void, desc.dtype.itemsize * desc.shape[1]))).reshape(-1),
-                      return_inverse=True)[1].reshape(-1)
+    key_b = np.unique(
+        desc.view(np.dtype((np.void, desc.dtype.itemsize * desc.shape[1]))).reshape(-1), return_inverse=True
+    )[1].reshape(-1)
     na = key_a.max() + 1
     # bipartite graph: sample i -- key node (n + key_a[i]) and (n + na + key_b[i])
     rows = np.concatenate([np.arange(n), np.arange(n)])
@@ -259,8 +277,9 @@ def group_ids(samples: SampleSet, stamp_decimals: int = 6) -> np.ndarray:
     return np.unique(labels[:n], return_inverse=True)[1].reshape(-1)
 
 
-def grouped_split(samples: SampleSet, fractions: Sequence[float] = (0.7, 0.15, 0.15),
-                  seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def grouped_split(
+    samples: SampleSet, fractions: Sequence[float] = (0.7, 0.15, 0.15), seed: int = 0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Train / validation / test indices with whole groups per partition (Sec. III-C).
 
     Groups are visited in a seeded random order; each goes to the partition furthest

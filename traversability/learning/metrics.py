@@ -39,8 +39,9 @@ def r2(y: np.ndarray, mean: np.ndarray, c: np.ndarray | None = None) -> float:
     return float(1.0 - np.sum((y[ok] - mean[ok]) ** 2) / ss_tot) if ss_tot > 0 else float("nan")
 
 
-def coverage(y: np.ndarray, loc: np.ndarray, scale: np.ndarray, dof: np.ndarray, level: float = 0.8,
-             c: np.ndarray | None = None) -> float:
+def coverage(
+    y: np.ndarray, loc: np.ndarray, scale: np.ndarray, dof: np.ndarray, level: float = 0.8, c: np.ndarray | None = None
+) -> float:
     """Percentage of targets inside the central ``level`` Student-t interval."""
     from scipy.stats import t as student_t
 
@@ -54,16 +55,21 @@ def coverage(y: np.ndarray, loc: np.ndarray, scale: np.ndarray, dof: np.ndarray,
     return float(100.0 * np.mean(np.abs(y[ok] - np.asarray(loc, float)[ok]) <= half))
 
 
-def nig_nll_np(y: np.ndarray, gamma: np.ndarray, nu: np.ndarray, alpha: np.ndarray,
-               beta: np.ndarray) -> np.ndarray:
+def nig_nll_np(y: np.ndarray, gamma: np.ndarray, nu: np.ndarray, alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
     """NumPy twin of :func:`traversability.learning.regressor.nig_nll` (Amini et al. 2020, Eq. 8)."""
     omega = 2.0 * beta * (1.0 + nu)
-    return (0.5 * np.log(np.pi / nu) + 0.5 * np.log(omega)
-            + (alpha + 0.5) * np.log1p(nu * (y - gamma) ** 2 / omega) + gammaln(alpha) - gammaln(alpha + 0.5))
+    return (
+        0.5 * np.log(np.pi / nu)
+        + 0.5 * np.log(omega)
+        + (alpha + 0.5) * np.log1p(nu * (y - gamma) ** 2 / omega)
+        + gammaln(alpha)
+        - gammaln(alpha + 0.5)
+    )
 
 
-def mean_nll(y: np.ndarray, gamma: np.ndarray, nu: np.ndarray, alpha: np.ndarray, beta: np.ndarray,
-             c: np.ndarray | None = None) -> float:
+def mean_nll(
+    y: np.ndarray, gamma: np.ndarray, nu: np.ndarray, alpha: np.ndarray, beta: np.ndarray, c: np.ndarray | None = None
+) -> float:
     """Confidence-weighted mean NIG NLL (units those of ``y``)."""
     y = np.asarray(y, float)
     ok = _valid(y, c)
@@ -81,8 +87,14 @@ def standardised_mae(y: np.ndarray, mean: np.ndarray, train_std: float, c: np.nd
     return mae(y, mean, c) / float(train_std)
 
 
-def evaluate(prediction, Y: np.ndarray, C: np.ndarray, y_mean: Sequence[float], y_std: Sequence[float],
-             names: Sequence[str] = INDICATORS) -> dict[str, dict[str, float]]:
+def evaluate(
+    prediction,
+    Y: np.ndarray,
+    C: np.ndarray,
+    y_mean: Sequence[float],
+    y_std: Sequence[float],
+    names: Sequence[str] = INDICATORS,
+) -> dict[str, dict[str, float]]:
     """Per-indicator ``{"mae", "r2", "c80", "nll", "smae", "n"}`` for a physical-unit Prediction.
 
     ``y_mean`` and ``y_std`` are the frozen target scaler's; the NLL is reported in
@@ -94,8 +106,12 @@ def evaluate(prediction, Y: np.ndarray, C: np.ndarray, y_mean: Sequence[float], 
         y, c = Y[:, p], C[:, p]
         s, m = float(y_std[p]), float(y_mean[p])
         # NIG parameters back in standardised units: gamma shifts and scales, beta scales with std^2
-        zs = ((prediction.gamma[:, p] - m) / s, prediction.nu[:, p], prediction.alpha[:, p],
-              prediction.beta[:, p] / s ** 2)
+        zs = (
+            (prediction.gamma[:, p] - m) / s,
+            prediction.nu[:, p],
+            prediction.alpha[:, p],
+            prediction.beta[:, p] / s**2,
+        )
         out[name] = {
             "mae": mae(y, prediction.mean[:, p], c),
             "r2": r2(y, prediction.mean[:, p], c),
@@ -107,13 +123,18 @@ def evaluate(prediction, Y: np.ndarray, C: np.ndarray, y_mean: Sequence[float], 
     return out
 
 
-def reliability_curve(prediction, Y: np.ndarray, C: np.ndarray,
-                      levels: Sequence[float] = tuple(np.round(np.arange(0.05, 1.0, 0.05), 2)),
-                      ) -> dict[str, list[float]]:
+def reliability_curve(
+    prediction,
+    Y: np.ndarray,
+    C: np.ndarray,
+    levels: Sequence[float] = tuple(np.round(np.arange(0.05, 1.0, 0.05), 2)),
+) -> dict[str, list[float]]:
     """Empirical coverage (percent) at each nominal level, per indicator (reliability diagram)."""
     Y, C = np.asarray(Y, float), np.asarray(C, float)
     out: dict[str, list[float]] = {"nominal": [100.0 * float(v) for v in levels]}
     for p, name in enumerate(INDICATORS):
-        out[name] = [coverage(Y[:, p], prediction.mean[:, p], prediction.scale[:, p], prediction.dof[:, p],
-                              float(lv), C[:, p]) for lv in levels]
+        out[name] = [
+            coverage(Y[:, p], prediction.mean[:, p], prediction.scale[:, p], prediction.dof[:, p], float(lv), C[:, p])
+            for lv in levels
+        ]
     return out

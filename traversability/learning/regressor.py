@@ -92,12 +92,15 @@ class EvidentialRegressor(nn.Module):
             raise ValueError(f"EvidentialRegressor expects (B, {self.config.input_dim}) input, got {tuple(x.shape)}")
         return self._heads(self.trunk(x))
 
-    def forward_unscaled(self, x_raw: torch.Tensor, in_mean: torch.Tensor,
-                         in_inv_std: torch.Tensor) -> tuple[torch.Tensor, ...]:
+    def forward_unscaled(
+        self, x_raw: torch.Tensor, in_mean: torch.Tensor, in_inv_std: torch.Tensor
+    ) -> tuple[torch.Tensor, ...]:
         """Same as ``forward((x_raw - in_mean) * in_inv_std)``, with the input scaler folded
         into the first layer (one pass less over the (B, 384) input at inference)."""
         if x_raw.dim() != 2 or x_raw.shape[1] != self.config.input_dim:
-            raise ValueError(f"EvidentialRegressor expects (B, {self.config.input_dim}) input, got {tuple(x_raw.shape)}")
+            raise ValueError(
+                f"EvidentialRegressor expects (B, {self.config.input_dim}) input, got {tuple(x_raw.shape)}"
+            )
         first = self.trunk[0]
         w = first.weight * in_inv_std
         z = torch.relu(torch.addmm(first.bias - w @ in_mean, x_raw, w.T))
@@ -106,7 +109,7 @@ class EvidentialRegressor(nn.Module):
     def _heads(self, z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
         h, k = self.head_w1.shape[:2]
         hid = F.relu(z @ self.head_w1.reshape(h * k, -1).T + self.head_b1.reshape(-1))  # (B, H*K)
-        hid = hid.view(-1, h, k).transpose(0, 1)                            # (H, B, K)
+        hid = hid.view(-1, h, k).transpose(0, 1)  # (H, B, K)
         out = torch.baddbmm(self.head_b2.unsqueeze(1), hid, self.head_w2.transpose(1, 2))  # (H, B, 4)
         gamma = out[..., 0].T
         nu = F.softplus(out[..., 1].T) + _MIN_POSITIVE
@@ -115,8 +118,9 @@ class EvidentialRegressor(nn.Module):
         return gamma, nu, alpha, beta
 
 
-def nig_nll(y: torch.Tensor, gamma: torch.Tensor, nu: torch.Tensor, alpha: torch.Tensor,
-            beta: torch.Tensor) -> torch.Tensor:
+def nig_nll(
+    y: torch.Tensor, gamma: torch.Tensor, nu: torch.Tensor, alpha: torch.Tensor, beta: torch.Tensor
+) -> torch.Tensor:
     """Elementwise NIG negative log-likelihood (Amini et al. 2020, Eq. 8).
 
     It is the negative log-density of the Student-t with 2 alpha degrees of freedom,
@@ -126,19 +130,23 @@ def nig_nll(y: torch.Tensor, gamma: torch.Tensor, nu: torch.Tensor, alpha: torch
     cancellation of two large terms when alpha is large.
     """
     omega = 2.0 * beta * (1.0 + nu)
-    return (0.5 * torch.log(np.pi / nu) + 0.5 * torch.log(omega)
-            + (alpha + 0.5) * torch.log1p(nu * (y - gamma) ** 2 / omega)
-            + torch.lgamma(alpha) - torch.lgamma(alpha + 0.5))
+    return (
+        0.5 * torch.log(np.pi / nu)
+        + 0.5 * torch.log(omega)
+        + (alpha + 0.5) * torch.log1p(nu * (y - gamma) ** 2 / omega)
+        + torch.lgamma(alpha)
+        - torch.lgamma(alpha + 0.5)
+    )
 
 
-def evidence_regulariser(y: torch.Tensor, gamma: torch.Tensor, nu: torch.Tensor,
-                         alpha: torch.Tensor) -> torch.Tensor:
+def evidence_regulariser(y: torch.Tensor, gamma: torch.Tensor, nu: torch.Tensor, alpha: torch.Tensor) -> torch.Tensor:
     """Elementwise ``|y - gamma| (2 nu + alpha)``, the second term of Eq. (paper_evidential_loss)."""
     return torch.abs(y - gamma) * (2.0 * nu + alpha)
 
 
-def evidential_loss(params: tuple[torch.Tensor, ...], y: torch.Tensor, c: torch.Tensor,
-                    lambda_e: float = 0.01) -> torch.Tensor:
+def evidential_loss(
+    params: tuple[torch.Tensor, ...], y: torch.Tensor, c: torch.Tensor, lambda_e: float = 0.01
+) -> torch.Tensor:
     """Confidence-weighted batch loss of Eq. (paper_evidential_loss).
 
     ``params`` = (gamma, nu, alpha, beta), ``y`` and ``c`` all (B, H) in standardised target
@@ -147,10 +155,12 @@ def evidential_loss(params: tuple[torch.Tensor, ...], y: torch.Tensor, c: torch.
     """
     gamma, nu, alpha, beta = params
     if y.shape != gamma.shape or c.shape != gamma.shape:
-        raise ValueError(f"evidential_loss: y {tuple(y.shape)} and c {tuple(c.shape)} must match "
-                         f"the predictions {tuple(gamma.shape)}")
+        raise ValueError(
+            f"evidential_loss: y {tuple(y.shape)} and c {tuple(c.shape)} must match "
+            f"the predictions {tuple(gamma.shape)}"
+        )
     active = c > 0
-    y_safe = torch.where(active, y, gamma.detach())       # finite stand-in where unused
+    y_safe = torch.where(active, y, gamma.detach())  # finite stand-in where unused
     ell = nig_nll(y_safe, gamma, nu, alpha, beta) + lambda_e * evidence_regulariser(y_safe, gamma, nu, alpha)
     weights = torch.where(active, c, torch.zeros_like(c))
     total = weights.sum()
@@ -236,17 +246,25 @@ def _as_2d(x: np.ndarray, width: int, name: str) -> np.ndarray:
 class TraversabilityModel:
     """Network + frozen scalers + score normaliser + configuration: one checkpoint."""
 
-    def __init__(self, net: EvidentialRegressor, x_scaler: Standardizer, y_scaler: Standardizer,
-                 score: ScoreNormalizer | None = None) -> None:
+    def __init__(
+        self,
+        net: EvidentialRegressor,
+        x_scaler: Standardizer,
+        y_scaler: Standardizer,
+        score: ScoreNormalizer | None = None,
+    ) -> None:
         cfg = net.config
         if x_scaler.mean.shape != (cfg.input_dim,) or y_scaler.mean.shape != (cfg.n_outputs,):
-            raise ValueError(f"scalers of widths {x_scaler.mean.shape[0]}/{y_scaler.mean.shape[0]} do not fit "
-                             f"a network of {cfg.input_dim} inputs and {cfg.n_outputs} outputs")
+            raise ValueError(
+                f"scalers of widths {x_scaler.mean.shape[0]}/{y_scaler.mean.shape[0]} do not fit "
+                f"a network of {cfg.input_dim} inputs and {cfg.n_outputs} outputs"
+            )
         self.net, self.x_scaler, self.y_scaler, self.score = net, x_scaler, y_scaler, score
 
     @classmethod
-    def from_training_data(cls, X: np.ndarray, Y: np.ndarray, C: np.ndarray,
-                           config: RegressorConfig | None = None, seed: int = 0) -> "TraversabilityModel":
+    def from_training_data(
+        cls, X: np.ndarray, Y: np.ndarray, C: np.ndarray, config: RegressorConfig | None = None, seed: int = 0
+    ) -> "TraversabilityModel":
         """Fresh network; scalers fitted on the training split (targets where c > 0) and frozen."""
         config = config or RegressorConfig()
         X = _as_2d(X, config.input_dim, "X")
@@ -272,7 +290,7 @@ class TraversabilityModel:
         self.net.eval()
         with torch.no_grad():
             for i in range(0, max(len(X), 1), batch_size):
-                xb = torch.from_numpy(np.ascontiguousarray(X[i:i + batch_size], dtype=np.float32))
+                xb = torch.from_numpy(np.ascontiguousarray(X[i : i + batch_size], dtype=np.float32))
                 for acc, p in zip(outs, self.net.forward_unscaled(xb, mean, inv_std)):
                     acc.append(p.numpy())
         self.net.train(was_training)
@@ -283,9 +301,16 @@ class TraversabilityModel:
         g, nu, a, b = self.predict_standardised(X, batch_size)
         s = self.y_scaler.std
         gamma = self.y_scaler.inverse(g)
-        beta = b * s ** 2                      # the NIG's variance parameter scales with std^2
-        return Prediction(mean=gamma, var_aleatoric=beta / (a - 1.0), var_epistemic=beta / (nu * (a - 1.0)),
-                          gamma=gamma, nu=nu, alpha=a, beta=beta)
+        beta = b * s**2  # the NIG's variance parameter scales with std^2
+        return Prediction(
+            mean=gamma,
+            var_aleatoric=beta / (a - 1.0),
+            var_epistemic=beta / (nu * (a - 1.0)),
+            gamma=gamma,
+            nu=nu,
+            alpha=a,
+            beta=beta,
+        )
 
     def predict_scores(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Property scores in [0, 1] and their epistemic variances (score units), each (N, 5)."""
@@ -316,7 +341,9 @@ class TraversabilityModel:
     def state_dict(self) -> dict[str, Any]:
         """Everything a checkpoint holds, as tensors, lists and plain values."""
         return {
-            "format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, "indicators": list(INDICATORS),
+            "format": CHECKPOINT_FORMAT,
+            "version": CHECKPOINT_VERSION,
+            "indicators": list(INDICATORS),
             "config": self.config.to_dict(),
             "weights": {k: v.detach().clone() for k, v in self.net.state_dict().items()},
             "x_scaler": {"mean": torch.from_numpy(self.x_scaler.mean), "std": torch.from_numpy(self.x_scaler.std)},
@@ -325,8 +352,9 @@ class TraversabilityModel:
         }
 
     @classmethod
-    def from_state_dict(cls, state: Mapping[str, Any], source: str = "state",
-                        expected: RegressorConfig | None = None) -> "TraversabilityModel":
+    def from_state_dict(
+        cls, state: Mapping[str, Any], source: str = "state", expected: RegressorConfig | None = None
+    ) -> "TraversabilityModel":
         """Rebuild a model, refusing any mismatch of format, names, configuration or shapes."""
         if state.get("format") != CHECKPOINT_FORMAT:
             raise ValueError(f"{source}: not a regressor checkpoint (format {state.get('format')!r})")
@@ -336,23 +364,31 @@ class TraversabilityModel:
         if expected is not None:
             for f in fields(RegressorConfig):
                 if getattr(config, f.name) != getattr(expected, f.name):
-                    raise ValueError(f"{source}: {f.name} is {getattr(config, f.name)} in the checkpoint "
-                                     f"but {getattr(expected, f.name)} was expected")
+                    raise ValueError(
+                        f"{source}: {f.name} is {getattr(config, f.name)} in the checkpoint "
+                        f"but {getattr(expected, f.name)} was expected"
+                    )
         net = EvidentialRegressor(config)
         own, stored = net.state_dict(), state["weights"]
         if set(own) != set(stored):
-            raise ValueError(f"{source}: weight names differ; missing {sorted(set(own) - set(stored))}, "
-                             f"unexpected {sorted(set(stored) - set(own))}")
+            raise ValueError(
+                f"{source}: weight names differ; missing {sorted(set(own) - set(stored))}, "
+                f"unexpected {sorted(set(stored) - set(own))}"
+            )
         for k, v in own.items():
             if tuple(stored[k].shape) != tuple(v.shape):
-                raise ValueError(f"{source}: weight {k!r} has shape {tuple(stored[k].shape)} in the checkpoint "
-                                 f"but the configuration {config} needs {tuple(v.shape)}")
+                raise ValueError(
+                    f"{source}: weight {k!r} has shape {tuple(stored[k].shape)} in the checkpoint "
+                    f"but the configuration {config} needs {tuple(v.shape)}"
+                )
         net.load_state_dict(stored)
         xs = Standardizer(state["x_scaler"]["mean"].numpy(), state["x_scaler"]["std"].numpy())
         ys = Standardizer(state["y_scaler"]["mean"].numpy(), state["y_scaler"]["std"].numpy())
         if xs.mean.shape != (config.input_dim,) or ys.mean.shape != (config.n_outputs,):
-            raise ValueError(f"{source}: scaler widths {xs.mean.shape[0]}/{ys.mean.shape[0]} do not match "
-                             f"input_dim {config.input_dim} / n_outputs {config.n_outputs}")
+            raise ValueError(
+                f"{source}: scaler widths {xs.mean.shape[0]}/{ys.mean.shape[0]} do not match "
+                f"input_dim {config.input_dim} / n_outputs {config.n_outputs}"
+            )
         score = None if state.get("score") is None else ScoreNormalizer.from_dict(state["score"])
         return cls(net, xs, ys, score)
 

@@ -35,15 +35,18 @@ class ScoreNormalizer:
             raise ValueError(f"ScoreNormalizer.signs must be -1 or +1, got {signs}")
         bad = [i for i, (a, b) in enumerate(zip(p5, p95)) if not (np.isfinite(a) and np.isfinite(b) and b > a)]
         if bad:
-            raise ValueError(f"ScoreNormalizer: property(ies) {bad} need finite p5 < p95, got "
-                             f"p5={[p5[i] for i in bad]}, p95={[p95[i] for i in bad]}")
+            raise ValueError(
+                f"ScoreNormalizer: property(ies) {bad} need finite p5 < p95, got "
+                f"p5={[p5[i] for i in bad]}, p95={[p95[i] for i in bad]}"
+            )
         object.__setattr__(self, "p5", p5)
         object.__setattr__(self, "p95", p95)
         object.__setattr__(self, "signs", signs)
 
     @classmethod
-    def from_reference(cls, predictions: np.ndarray, signs: tuple[int, ...] = SIGNS,
-                       min_width: float = 1e-9) -> "ScoreNormalizer":
+    def from_reference(
+        cls, predictions: np.ndarray, signs: tuple[int, ...] = SIGNS, min_width: float = 1e-9
+    ) -> "ScoreNormalizer":
         """Percentiles of the oriented reference predictions (N, P).
 
         A property whose reference predictions are (nearly) constant gets an interval of
@@ -74,7 +77,7 @@ class ScoreNormalizer:
 
     def scale_variance(self, var: np.ndarray) -> np.ndarray:
         """Variances in score units: divided by the squared interval, not clipped."""
-        return self._check(var, "var") / self.width ** 2
+        return self._check(var, "var") / self.width**2
 
     def _check(self, v: np.ndarray, name: str) -> np.ndarray:
         v = np.asarray(v, dtype=np.float64)

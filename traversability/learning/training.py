@@ -71,8 +71,16 @@ def _tensors(model: TraversabilityModel, X: np.ndarray, Y: np.ndarray, C: np.nda
     return xs, ys, torch.from_numpy(C.astype(np.float32))
 
 
-def _steps(model: TraversabilityModel, opt: torch.optim.Optimizer, data, steps: int, batch_size: int,
-           gen: torch.Generator, lambda_e: float, clip: float) -> list[float]:
+def _steps(
+    model: TraversabilityModel,
+    opt: torch.optim.Optimizer,
+    data,
+    steps: int,
+    batch_size: int,
+    gen: torch.Generator,
+    lambda_e: float,
+    clip: float,
+) -> list[float]:
     xs, ys, cs = data
     n = len(xs)
     losses: list[float] = []
@@ -81,7 +89,7 @@ def _steps(model: TraversabilityModel, opt: torch.optim.Optimizer, data, steps: 
     for _ in range(steps):
         if pos >= n:
             perm, pos = torch.randperm(n, generator=gen), 0
-        idx = perm[pos:pos + batch_size]
+        idx = perm[pos : pos + batch_size]
         pos += batch_size
         loss = evidential_loss(model.net(xs[idx]), ys[idx], cs[idx], lambda_e=lambda_e)
         opt.zero_grad(set_to_none=True)
@@ -93,9 +101,19 @@ def _steps(model: TraversabilityModel, opt: torch.optim.Optimizer, data, steps: 
     return losses
 
 
-def train_steps(model: TraversabilityModel, X: np.ndarray, Y: np.ndarray, C: np.ndarray, steps: int,
-                lr: float = 1e-3, batch_size: int = 64, seed: int = 0, lambda_e: float = 0.01,
-                weight_decay: float = 0.0, grad_clip_norm: float = 10.0) -> list[float]:
+def train_steps(
+    model: TraversabilityModel,
+    X: np.ndarray,
+    Y: np.ndarray,
+    C: np.ndarray,
+    steps: int,
+    lr: float = 1e-3,
+    batch_size: int = 64,
+    seed: int = 0,
+    lambda_e: float = 0.01,
+    weight_decay: float = 0.0,
+    grad_clip_norm: float = 10.0,
+) -> list[float]:
     """Run ``steps`` Adam steps on (X, Y, C) from the model's current parameters, in place.
 
     The loss is Eq. (paper_evidential_loss) with the model's frozen scalers; minibatches
@@ -125,8 +143,14 @@ def _arrays(obj) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return X, Y, C
 
 
-def fit(model: TraversabilityModel, train_set, val_set, config: TrainConfig | None = None, seed: int = 0,
-        progress: bool = True) -> FitResult:
+def fit(
+    model: TraversabilityModel,
+    train_set,
+    val_set,
+    config: TrainConfig | None = None,
+    seed: int = 0,
+    progress: bool = True,
+) -> FitResult:
     """Train with early stopping on validation NLL; restore the best epoch; set score reference.
 
     ``train_set`` / ``val_set``: a :class:`~traversability.learning.dataset.SampleSet` or a tuple
@@ -154,8 +178,9 @@ def fit(model: TraversabilityModel, train_set, val_set, config: TrainConfig | No
     epoch = 0
     try:
         for epoch in range(1, config.max_epochs + 1):
-            losses = _steps(model, opt, train, steps_per_epoch, config.batch_size, gen, config.lambda_e,
-                            config.grad_clip_norm)
+            losses = _steps(
+                model, opt, train, steps_per_epoch, config.batch_size, gen, config.lambda_e, config.grad_clip_norm
+            )
             val_nll = _val_nll(model, val)
             history.append({"epoch": epoch, "train_loss": float(np.mean(losses)), "val_nll": val_nll})
             if math.isfinite(val_nll) and val_nll < best[0] - config.min_delta:
@@ -172,5 +197,11 @@ def fit(model: TraversabilityModel, train_set, val_set, config: TrainConfig | No
     model.net.load_state_dict(best[2])
     model.net.eval()
     model.set_score_reference(Xt)
-    return FitResult(best_epoch=best[1], best_val_nll=best[0], epochs_run=epoch, stopped_early=stopped,
-                     wall_s=time.perf_counter() - t0, history=history)
+    return FitResult(
+        best_epoch=best[1],
+        best_val_nll=best[0],
+        epochs_run=epoch,
+        stopped_early=stopped,
+        wall_s=time.perf_counter() - t0,
+        history=history,
+    )

@@ -30,8 +30,13 @@ class GlobalTraversabilityMap(LayeredGrid):
 
     kind = "global"
 
-    def __init__(self, origin_xy: Sequence[float], size_xy_m: Sequence[float],
-                 resolution_m: float = 0.1, config: GridMapConfig | None = None) -> None:
+    def __init__(
+        self,
+        origin_xy: Sequence[float],
+        size_xy_m: Sequence[float],
+        resolution_m: float = 0.1,
+        config: GridMapConfig | None = None,
+    ) -> None:
         res = float(resolution_m)
         if not (math.isfinite(res) and res > 0):
             raise ValueError(f"resolution_m must be positive, got {resolution_m}")
@@ -49,13 +54,14 @@ class GlobalTraversabilityMap(LayeredGrid):
 
     def _offset_cells(self, local: LayeredGrid) -> tuple[int, int]:
         if abs(local.resolution_m - self._res) > 1e-9 * self._res:
-            raise ValueError(f"local map resolution {local.resolution_m} differs from the "
-                             f"global {self._res}")
+            raise ValueError(f"local map resolution {local.resolution_m} differs from the global {self._res}")
         off = (local.origin_xy - self._origin) / self._res
         r = np.round(off)
         if np.any(np.abs(off - r) > 1e-6):
-            raise ValueError(f"local origin {local.origin_xy.tolist()} is not on the global lattice "
-                             f"(origin {self._origin.tolist()}, {self._res} m cells)")
+            raise ValueError(
+                f"local origin {local.origin_xy.tolist()} is not on the global lattice "
+                f"(origin {self._origin.tolist()}, {self._res} m cells)"
+            )
         return int(r[0]), int(r[1])
 
     def absorb(self, local: TraversabilityGridMap) -> int:
@@ -68,7 +74,7 @@ class GlobalTraversabilityMap(LayeredGrid):
         gy0, gy1 = max(0, oy), min(gny, oy + lny)
         if gx0 >= gx1 or gy0 >= gy1:
             return 0
-        src = local._data[:, gx0 - ox:gx1 - ox, gy0 - oy:gy1 - oy]
+        src = local._data[:, gx0 - ox : gx1 - ox, gy0 - oy : gy1 - oy]
         seen = src[_COUNT] > 0
         if not seen.any():
             return 0
@@ -84,9 +90,12 @@ class GlobalTraversabilityMap(LayeredGrid):
         layers, meta = cls._read_npz(path)
         res = meta["resolution_m"]
         nx, ny = layers["tau"].shape
-        cfg = GridMapConfig.from_dict({"resolution_m": res,
-                                       **{k: meta[k] for k in ("weights", "fusion_lambda",
-                                                               "ema_alpha", "lethal_tau") if k in meta}})
+        cfg = GridMapConfig.from_dict(
+            {
+                "resolution_m": res,
+                **{k: meta[k] for k in ("weights", "fusion_lambda", "ema_alpha", "lethal_tau") if k in meta},
+            }
+        )
         m = cls(meta["origin_xy"], (nx * res, ny * res), res, cfg)
         m._set_layers(layers)
         return m

@@ -47,9 +47,9 @@ N_PROPS = len(INDICATORS)
 #: every layer of a map, in storage order
 
 
-LAYER_NAMES: tuple[str, ...] = (tuple(f"mean_{p}" for p in INDICATORS)
-                                + tuple(f"var_{p}" for p in INDICATORS)
-                                + ("tau", "count", "last_seen_s"))
+LAYER_NAMES: tuple[str, ...] = (
+    tuple(f"mean_{p}" for p in INDICATORS) + tuple(f"var_{p}" for p in INDICATORS) + ("tau", "count", "last_seen_s")
+)
 _L = {name: i for i, name in enumerate(LAYER_NAMES)}
 _MEAN = slice(0, N_PROPS)
 _VAR = slice(N_PROPS, 2 * N_PROPS)
@@ -80,9 +80,13 @@ def _check_lambda(fusion_lambda: float) -> float:
     return lam
 
 
-def fuse_tau(means: np.ndarray, variances: np.ndarray,
-             weights: Sequence[float] | Mapping[str, float] = W_SIM,
-             fusion_lambda: float = 0.15, axis: int = 0) -> np.ndarray:
+def fuse_tau(
+    means: np.ndarray,
+    variances: np.ndarray,
+    weights: Sequence[float] | Mapping[str, float] = W_SIM,
+    fusion_lambda: float = 0.15,
+    axis: int = 0,
+) -> np.ndarray:
     """Traversability from property scores, Eq. paper_traversability_fusion.
 
     ``means`` and ``variances`` share a shape whose ``axis`` has the 5 properties
@@ -124,8 +128,10 @@ class GridMapConfig(ConfigMixin):
             raise ValueError(f"GridMapConfig.resolution_m must be positive, got {self.resolution_m}")
         n = self.size_m / self.resolution_m
         if abs(n - round(n)) > 1e-6 or round(n) < 1:
-            raise ValueError(f"GridMapConfig.size_m ({self.size_m}) must be a whole number of "
-                             f"cells of resolution_m ({self.resolution_m})")
+            raise ValueError(
+                f"GridMapConfig.size_m ({self.size_m}) must be a whole number of "
+                f"cells of resolution_m ({self.resolution_m})"
+            )
         if not (0.0 < self.ema_alpha <= 1.0):
             raise ValueError(f"GridMapConfig.ema_alpha must be in (0, 1], got {self.ema_alpha}")
         _check_lambda(self.fusion_lambda)
@@ -151,8 +157,9 @@ class LayeredGrid:
 
     kind = "layers"
 
-    def __init__(self, origin_xy: Sequence[float], resolution_m: float, shape: tuple[int, int],
-                 config: GridMapConfig) -> None:
+    def __init__(
+        self, origin_xy: Sequence[float], resolution_m: float, shape: tuple[int, int], config: GridMapConfig
+    ) -> None:
         self.config = config
         self._origin = np.array([float(origin_xy[0]), float(origin_xy[1])])
         self._res = float(resolution_m)
@@ -191,8 +198,9 @@ class LayeredGrid:
         """Cells observed at least once, bool (nx, ny)."""
         return self._data[_COUNT] > 0
 
-    def tau(self, weights: Sequence[float] | Mapping[str, float] | None = None,
-            fusion_lambda: float | None = None) -> np.ndarray:
+    def tau(
+        self, weights: Sequence[float] | Mapping[str, float] | None = None, fusion_lambda: float | None = None
+    ) -> np.ndarray:
         """Traversability (Eq. paper_traversability_fusion) recomputed from the stored
         property layers; with no arguments, the stored ``tau`` layer (configured defaults)."""
         if weights is None and fusion_lambda is None:
@@ -201,9 +209,12 @@ class LayeredGrid:
         lam = self.config.fusion_lambda if fusion_lambda is None else fusion_lambda
         return fuse_tau(self._data[_MEAN], self._data[_VAR], w, lam, axis=0)
 
-    def lethal_mask(self, threshold: float | None = None,
-                    weights: Sequence[float] | Mapping[str, float] | None = None,
-                    fusion_lambda: float | None = None) -> np.ndarray:
+    def lethal_mask(
+        self,
+        threshold: float | None = None,
+        weights: Sequence[float] | Mapping[str, float] | None = None,
+        fusion_lambda: float | None = None,
+    ) -> np.ndarray:
         """Observed cells with tau below ``threshold`` (default ``config.lethal_tau``)."""
         thr = self.config.lethal_tau if threshold is None else float(threshold)
         if not (0.0 <= thr <= 1.0):
@@ -222,19 +233,23 @@ class LayeredGrid:
     def _refresh_tau(self, flat_cells: np.ndarray | None = None) -> None:
         d2 = self._data.reshape(len(LAYER_NAMES), -1)
         sel = slice(None) if flat_cells is None else flat_cells
-        d2[_TAU, sel] = fuse_tau(d2[_MEAN, sel], d2[_VAR, sel], self.config.weights,
-                                 self.config.fusion_lambda, axis=0)
+        d2[_TAU, sel] = fuse_tau(d2[_MEAN, sel], d2[_VAR, sel], self.config.weights, self.config.fusion_lambda, axis=0)
 
     def save_npz(self, path: str | os.PathLike) -> Path:
         """Write every layer, ``tau``, ``lethal`` (bool), the geometry and the fusion
         defaults to one ``.npz`` (atomically; the name is kept as given)."""
         arrays: dict[str, np.ndarray] = {name: self._data[i] for i, name in enumerate(LAYER_NAMES)}
-        arrays.update(origin_xy=self._origin, resolution_m=np.float64(self._res),
-                      lethal=self.lethal_mask(), kind=np.str_(self.kind),
-                      layer_names=np.array(LAYER_NAMES), weights=np.array(self.config.weights),
-                      fusion_lambda=np.float64(self.config.fusion_lambda),
-                      ema_alpha=np.float64(self.config.ema_alpha),
-                      lethal_tau=np.float64(self.config.lethal_tau))
+        arrays.update(
+            origin_xy=self._origin,
+            resolution_m=np.float64(self._res),
+            lethal=self.lethal_mask(),
+            kind=np.str_(self.kind),
+            layer_names=np.array(LAYER_NAMES),
+            weights=np.array(self.config.weights),
+            fusion_lambda=np.float64(self.config.fusion_lambda),
+            ema_alpha=np.float64(self.config.ema_alpha),
+            lethal_tau=np.float64(self.config.lethal_tau),
+        )
         buf = io.BytesIO()
         np.savez_compressed(buf, **arrays)
         return write_bytes_atomic(path, buf.getvalue())
@@ -246,8 +261,7 @@ class LayeredGrid:
             if missing:
                 raise ValueError(f"{path}: not a traversability map, missing {missing}")
             layers = {k: np.asarray(z[k], dtype=np.float64) for k in LAYER_NAMES}
-            meta = {"origin_xy": np.asarray(z["origin_xy"], dtype=np.float64),
-                    "resolution_m": float(z["resolution_m"])}
+            meta = {"origin_xy": np.asarray(z["origin_xy"], dtype=np.float64), "resolution_m": float(z["resolution_m"])}
             for k in ("weights", "fusion_lambda", "ema_alpha", "lethal_tau"):
                 if k in z.files:
                     meta[k] = z[k].tolist()
@@ -265,8 +279,7 @@ class TraversabilityGridMap(LayeredGrid):
 
     kind = "local"
 
-    def __init__(self, config: GridMapConfig | None = None,
-                 center_xy: Sequence[float] = (0.0, 0.0)) -> None:
+    def __init__(self, config: GridMapConfig | None = None, center_xy: Sequence[float] = (0.0, 0.0)) -> None:
         config = GridMapConfig() if config is None else config
         n = config.cells
         super().__init__((0.0, 0.0), config.resolution_m, (n, n), config)
@@ -292,15 +305,20 @@ class TraversabilityGridMap(LayeredGrid):
         ox0, ox1 = max(0, dx), min(nx, nx + dx)
         oy0, oy1 = max(0, dy), min(ny, ny + dy)
         if ox0 < ox1 and oy0 < oy1:
-            new[:, ox0 - dx:ox1 - dx, oy0 - dy:oy1 - dy] = self._data[:, ox0:ox1, oy0:oy1]
+            new[:, ox0 - dx : ox1 - dx, oy0 - dy : oy1 - dy] = self._data[:, ox0:ox1, oy0:oy1]
         self._data = new
         self._k = k
         self._origin = self._k * self._res
         return dx, dy
 
-    def integrate_frame(self, corners_xy: np.ndarray, score_mean: np.ndarray,
-                        score_var: np.ndarray, stamp_s: float,
-                        valid: np.ndarray | None = None) -> int:
+    def integrate_frame(
+        self,
+        corners_xy: np.ndarray,
+        score_mean: np.ndarray,
+        score_var: np.ndarray,
+        stamp_s: float,
+        valid: np.ndarray | None = None,
+    ) -> int:
         """Add one frame of patch predictions; returns the number of cells updated.
 
         ``corners_xy`` (N, 4, 2) or (N, 4, 3) odom footprint corners (z ignored);
@@ -315,8 +333,7 @@ class TraversabilityGridMap(LayeredGrid):
             raise ValueError(f"corners_xy must be (N, 4, 2) or (N, 4, 3), got {c.shape}")
         n = c.shape[0]
         if mu.shape != (n, N_PROPS) or var.shape != (n, N_PROPS):
-            raise ValueError(f"score_mean and score_var must be ({n}, {N_PROPS}), "
-                             f"got {mu.shape} and {var.shape}")
+            raise ValueError(f"score_mean and score_var must be ({n}, {N_PROPS}), got {mu.shape} and {var.shape}")
         if not math.isfinite(float(stamp_s)):
             raise ValueError(f"stamp_s must be finite, got {stamp_s}")
         keep = np.all(np.isfinite(mu), axis=1) & np.all(np.isfinite(var), axis=1)
@@ -366,9 +383,13 @@ class TraversabilityGridMap(LayeredGrid):
         if nx != ny:
             raise ValueError(f"{path}: a local map is square, got {(nx, ny)}")
         res = meta["resolution_m"]
-        cfg = GridMapConfig.from_dict({"size_m": nx * res, "resolution_m": res,
-                                       **{k: meta[k] for k in ("weights", "fusion_lambda",
-                                                               "ema_alpha", "lethal_tau") if k in meta}})
+        cfg = GridMapConfig.from_dict(
+            {
+                "size_m": nx * res,
+                "resolution_m": res,
+                **{k: meta[k] for k in ("weights", "fusion_lambda", "ema_alpha", "lethal_tau") if k in meta},
+            }
+        )
         m = cls(cfg)
         m._k = np.round(meta["origin_xy"] / res).astype(np.int64)
         m._origin = m._k * res
@@ -376,5 +397,15 @@ class TraversabilityGridMap(LayeredGrid):
         return m
 
 
-__all__ = ["INDICATORS", "LAYER_NAMES", "W_REAL", "W_SIM", "GridMapConfig", "LayeredGrid",
-           "TraversabilityGridMap", "as_weights", "empty_layers", "fuse_tau"]
+__all__ = [
+    "INDICATORS",
+    "LAYER_NAMES",
+    "W_REAL",
+    "W_SIM",
+    "GridMapConfig",
+    "LayeredGrid",
+    "TraversabilityGridMap",
+    "as_weights",
+    "empty_layers",
+    "fuse_tau",
+]

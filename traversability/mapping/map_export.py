@@ -49,8 +49,16 @@ UNKNOWN_RAW = 255
 UNKNOWN_COLOR = "0.80"
 
 
-def _plot_layer(values: np.ndarray, grid: LayeredGrid, title: str, cmap_name: str, label: str,
-                path: Path, vmin: float = 0.0, vmax: float = 1.0) -> Path:
+def _plot_layer(
+    values: np.ndarray,
+    grid: LayeredGrid,
+    title: str,
+    cmap_name: str,
+    label: str,
+    path: Path,
+    vmin: float = 0.0,
+    vmax: float = 1.0,
+) -> Path:
     import matplotlib
     from matplotlib.figure import Figure
     from matplotlib.patches import Patch
@@ -61,32 +69,44 @@ def _plot_layer(values: np.ndarray, grid: LayeredGrid, title: str, cmap_name: st
     res = grid.resolution_m
     fig = Figure(figsize=(6.4, 5.6))
     ax = fig.add_subplot(1, 1, 1)
-    im = ax.imshow(np.ma.masked_invalid(values.T), origin="lower", cmap=cmap, vmin=vmin, vmax=vmax,
-                   extent=(ox, ox + nx * res, oy, oy + ny * res), interpolation="nearest")
+    im = ax.imshow(
+        np.ma.masked_invalid(values.T),
+        origin="lower",
+        cmap=cmap,
+        vmin=vmin,
+        vmax=vmax,
+        extent=(ox, ox + nx * res, oy, oy + ny * res),
+        interpolation="nearest",
+    )
     fig.colorbar(im, ax=ax, label=label, extend="both")
-    ax.legend(handles=[Patch(facecolor=UNKNOWN_COLOR, edgecolor="k", label="unknown (never observed)")],
-              loc="upper right", fontsize=8)
+    ax.legend(
+        handles=[Patch(facecolor=UNKNOWN_COLOR, edgecolor="k", label="unknown (never observed)")],
+        loc="upper right",
+        fontsize=8,
+    )
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title(title)
     return save_figure_atomic(fig, path)
 
 
-def export_pngs(grid: LayeredGrid, out_dir: str | os.PathLike, prefix: str = "",
-                include_variance: bool = False) -> dict[str, Path]:
+def export_pngs(
+    grid: LayeredGrid, out_dir: str | os.PathLike, prefix: str = "", include_variance: bool = False
+) -> dict[str, Path]:
     """Write ``tau.png`` and ``mean_<p>.png`` per property (and ``var_<p>.png`` if asked)."""
     out = Path(out_dir)
-    paths = {"tau": _plot_layer(grid.tau(), grid, "traversability tau", "RdYlGn", "tau",
-                                out / f"{prefix}tau.png")}
+    paths = {"tau": _plot_layer(grid.tau(), grid, "traversability tau", "RdYlGn", "tau", out / f"{prefix}tau.png")}
     for p in INDICATORS:
         name = f"mean_{p}"
-        paths[name] = _plot_layer(grid.layer(name), grid, f"{p} (score mean)", "viridis",
-                                  "normalised score", out / f"{prefix}{name}.png")
+        paths[name] = _plot_layer(
+            grid.layer(name), grid, f"{p} (score mean)", "viridis", "normalised score", out / f"{prefix}{name}.png"
+        )
         if include_variance:
             v = grid.layer(f"var_{p}")
             vmax = float(np.nanmax(v)) if np.isfinite(v).any() and np.nanmax(v) > 0 else 1.0
-            paths[f"var_{p}"] = _plot_layer(v, grid, f"{p} (score variance)", "magma", "variance",
-                                            out / f"{prefix}var_{p}.png", vmax=vmax)
+            paths[f"var_{p}"] = _plot_layer(
+                v, grid, f"{p} (score variance)", "magma", "variance", out / f"{prefix}var_{p}.png", vmax=vmax
+            )
     return paths
 
 
@@ -119,9 +139,14 @@ def _encode(cost: np.ndarray, lethal: np.ndarray, mode: str, lethal_tau: float) 
     return np.where(known, x, UNKNOWN_TRINARY).astype(np.uint8)
 
 
-def export_nav2(grid: LayeredGrid, out_dir: str | os.PathLike, name: str = "traversability",
-                mode: str = "raw", lethal_tau: float | None = None,
-                free_thresh: float = 0.196) -> tuple[Path, Path]:
+def export_nav2(
+    grid: LayeredGrid,
+    out_dir: str | os.PathLike,
+    name: str = "traversability",
+    mode: str = "raw",
+    lethal_tau: float | None = None,
+    free_thresh: float = 0.196,
+) -> tuple[Path, Path]:
     """Write ``name.pgm`` (P5) and ``name.yaml`` for map_server; occupancy = 1 - tau."""
     if mode not in NAV2_MODES:
         raise ValueError(f"mode must be one of {list(NAV2_MODES)}, got {mode!r}")
@@ -131,8 +156,10 @@ def export_nav2(grid: LayeredGrid, out_dir: str | os.PathLike, name: str = "trav
     occupied_thresh = 1.0 - thr
     unknown_p = (255 - UNKNOWN_TRINARY) / 255.0
     if mode == "trinary" and not (0.0 <= free_thresh < unknown_p < occupied_thresh <= 1.0):
-        raise ValueError(f"trinary thresholds must satisfy 0 <= free_thresh ({free_thresh}) < "
-                         f"{unknown_p:.4f} < occupied_thresh (1 - lethal_tau = {occupied_thresh})")
+        raise ValueError(
+            f"trinary thresholds must satisfy 0 <= free_thresh ({free_thresh}) < "
+            f"{unknown_p:.4f} < occupied_thresh (1 - lethal_tau = {occupied_thresh})"
+        )
     tau = grid.tau()
     pix = _encode(1.0 - tau, grid.lethal_mask(thr), mode, thr)
     img = np.ascontiguousarray(pix.T[::-1, :])  # rows: top (max y) first; columns: x
@@ -141,11 +168,17 @@ def export_nav2(grid: LayeredGrid, out_dir: str | os.PathLike, name: str = "trav
     out = Path(out_dir)
     pgm = write_bytes_atomic(out / f"{name}.pgm", header.encode("ascii") + img.tobytes())
     ox, oy = (float(v) for v in grid.origin_xy)
-    note = (f"# raw: OccupancyGrid value = pixel = 100 (1 - tau), 255 = unknown; costmap static layer: "
-            f"trinary_costmap: false, lethal_cost_threshold: {raw_lethal_value(thr)}\n" if mode == "raw" else "")
-    text = (f"{note}image: {name}.pgm\nmode: {mode}\nresolution: {grid.resolution_m!r}\n"
-            f"origin: [{ox!r}, {oy!r}, 0.0]\nnegate: 0\n"
-            f"occupied_thresh: {occupied_thresh!r}\nfree_thresh: {float(free_thresh)!r}\n")
+    note = (
+        f"# raw: OccupancyGrid value = pixel = 100 (1 - tau), 255 = unknown; costmap static layer: "
+        f"trinary_costmap: false, lethal_cost_threshold: {raw_lethal_value(thr)}\n"
+        if mode == "raw"
+        else ""
+    )
+    text = (
+        f"{note}image: {name}.pgm\nmode: {mode}\nresolution: {grid.resolution_m!r}\n"
+        f"origin: [{ox!r}, {oy!r}, 0.0]\nnegate: 0\n"
+        f"occupied_thresh: {occupied_thresh!r}\nfree_thresh: {float(free_thresh)!r}\n"
+    )
     yml = write_text_atomic(out / f"{name}.yaml", text)
     return pgm, yml
 
@@ -154,15 +187,15 @@ def export_nav2(grid: LayeredGrid, out_dir: str | os.PathLike, name: str = "trav
 class Nav2Map:
     """A map_server pair read back; arrays in map orientation [ix, iy]."""
 
-    image: np.ndarray            # uint8 as stored (rows top to bottom)
+    image: np.ndarray  # uint8 as stored (rows top to bottom)
     resolution_m: float
     origin: tuple[float, float, float]
     negate: int
     occupied_thresh: float
     free_thresh: float
     mode: str
-    occupancy: np.ndarray        # int8 as map_server interprets it: -1, 0..100
-    cost: np.ndarray             # float, p from the pixel (raw: value / 100); NaN unknown
+    occupancy: np.ndarray  # int8 as map_server interprets it: -1, 0..100
+    cost: np.ndarray  # float, p from the pixel (raw: value / 100); NaN unknown
 
 
 def _read_pgm(path: Path) -> np.ndarray:
@@ -170,20 +203,20 @@ def _read_pgm(path: Path) -> np.ndarray:
     tokens: list[bytes] = []
     pos = 0
     while len(tokens) < 4:
-        while data[pos:pos + 1].isspace():
+        while data[pos : pos + 1].isspace():
             pos += 1
-        if data[pos:pos + 1] == b"#":
+        if data[pos : pos + 1] == b"#":
             pos = data.index(b"\n", pos) + 1
             continue
         end = pos
-        while not data[end:end + 1].isspace():
+        while not data[end : end + 1].isspace():
             end += 1
         tokens.append(data[pos:end])
         pos = end
     if tokens[0] != b"P5" or int(tokens[3]) != 255:
         raise ValueError(f"{path}: expected an 8-bit binary PGM (P5, maxval 255)")
     w, h = int(tokens[1]), int(tokens[2])
-    pixels = np.frombuffer(data[pos + 1:pos + 1 + w * h], dtype=np.uint8)
+    pixels = np.frombuffer(data[pos + 1 : pos + 1 + w * h], dtype=np.uint8)
     if pixels.size != w * h:
         raise ValueError(f"{path}: truncated, {pixels.size} of {w * h} pixels")
     return pixels.reshape(h, w)
@@ -214,7 +247,14 @@ def load_nav2(yaml_path: str | os.PathLike) -> Nav2Map:
     else:
         raise ValueError(f"{yaml_path}: mode {mode!r} is not read here (trinary or raw)")
     o = meta["origin"]
-    return Nav2Map(image=img, resolution_m=float(meta["resolution"]),
-                   origin=(float(o[0]), float(o[1]), float(o[2])), negate=int(meta["negate"]),
-                   occupied_thresh=occ_t, free_thresh=free_t, mode=mode,
-                   occupancy=occupancy, cost=cost)
+    return Nav2Map(
+        image=img,
+        resolution_m=float(meta["resolution"]),
+        origin=(float(o[0]), float(o[1]), float(o[2])),
+        negate=int(meta["negate"]),
+        occupied_thresh=occ_t,
+        free_thresh=free_t,
+        mode=mode,
+        occupancy=occupancy,
+        cost=cost,
+    )

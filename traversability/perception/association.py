@@ -47,7 +47,7 @@ class AssociationConfig:
 class AssociationMatch:
     """The descriptor chosen for a touchdown, with where it came from."""
 
-    descriptor: np.ndarray   # (D,) float32
+    descriptor: np.ndarray  # (D,) float32
     frame_stamp_s: float
     patch_index: int
 
@@ -55,9 +55,9 @@ class AssociationMatch:
 @dataclass
 class _Frame:
     stamp_s: float
-    keys: np.ndarray         # sorted int64 cell keys
+    keys: np.ndarray  # sorted int64 cell keys
     patch_of_key: np.ndarray  # (K,) patch index owning each key
-    features: np.ndarray     # (P, D) float32
+    features: np.ndarray  # (P, D) float32
 
 
 def _cell_key(ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
@@ -69,7 +69,7 @@ class AssociationHistory:
 
     def __init__(self, config: AssociationConfig = AssociationConfig()) -> None:
         self.config = config
-        self._frames: list[_Frame] = []   # sorted by stamp
+        self._frames: list[_Frame] = []  # sorted by stamp
         self._newest_s = -np.inf
 
     def __len__(self) -> int:
@@ -79,8 +79,9 @@ class AssociationHistory:
     def stamps_s(self) -> list[float]:
         return [f.stamp_s for f in self._frames]
 
-    def add_frame(self, stamp_s: float, corners_odom: np.ndarray, features: np.ndarray,
-                  valid: np.ndarray | None = None) -> int:
+    def add_frame(
+        self, stamp_s: float, corners_odom: np.ndarray, features: np.ndarray, valid: np.ndarray | None = None
+    ) -> int:
         """Register one frame: patch corners (P, 4, 2 or 3) in odom and descriptors (P, D).
 
         Returns the number of lattice cells the frame covers.
@@ -106,7 +107,7 @@ class AssociationHistory:
             centre = xy.mean(axis=1)  # NaN rows belong to invalid patches, which cover no cell
             d2 = ((gx + 0.5) * res - centre[q, 0]) ** 2 + ((gy + 0.5) * res - centre[q, 1]) ** 2
             keys = _cell_key(gx, gy)
-            order = np.lexsort((d2, keys))           # by key, nearest patch first
+            order = np.lexsort((d2, keys))  # by key, nearest patch first
             keys, q = keys[order], q[order]
             first = np.ones(len(keys), dtype=bool)
             first[1:] = keys[1:] != keys[:-1]
@@ -124,7 +125,7 @@ class AssociationHistory:
         horizon = self._newest_s - self.config.max_age_s - self.config.max_lookup_delay_s
         self._frames = [f for f in self._frames if f.stamp_s >= horizon]
         if len(self._frames) > self.config.max_frames:
-            self._frames = self._frames[-self.config.max_frames:]
+            self._frames = self._frames[-self.config.max_frames :]
 
     def lookup(self, x: float, y: float, t_touchdown_s: float) -> AssociationMatch | None:
         """Descriptor of the newest frame with ``t_td - max_age <= stamp <= t_td`` whose
@@ -151,8 +152,9 @@ class AssociationHistory:
             j = np.searchsorted(f.keys, key)
             if j < len(f.keys) and f.keys[j] == key:
                 patch = int(f.patch_of_key[j])
-                out.append(AssociationMatch(descriptor=f.features[patch].copy(), frame_stamp_s=f.stamp_s,
-                                            patch_index=patch))
+                out.append(
+                    AssociationMatch(descriptor=f.features[patch].copy(), frame_stamp_s=f.stamp_s, patch_index=patch)
+                )
                 if len(out) >= max_views:
                     break
         return out

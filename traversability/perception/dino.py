@@ -33,10 +33,12 @@ ENV_DIR = "GO2TRAV_DINOV3_DIR"
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 
-_HOW_TO = (f"install the extra with `pip install go2-traversability[dino]` and set "
-           f"DINOv3Config.model_dir or {ENV_DIR} to a folder written by `save_pretrained` of "
-           "facebook/dinov3-vits16-pretrain-lvd1689m (e.g. AutoModel.from_pretrained(...)"
-           ".save_pretrained(folder) on a machine with access to the weights)")
+_HOW_TO = (
+    f"install the extra with `pip install go2-traversability[dino]` and set "
+    f"DINOv3Config.model_dir or {ENV_DIR} to a folder written by `save_pretrained` of "
+    "facebook/dinov3-vits16-pretrain-lvd1689m (e.g. AutoModel.from_pretrained(...)"
+    ".save_pretrained(folder) on a machine with access to the weights)"
+)
 
 
 class BackboneUnavailable(RuntimeError):
@@ -48,7 +50,7 @@ class DINOv3Config:
     """Settings of :class:`DINOv3Backbone`; ``model_dir`` None means ``$GO2TRAV_DINOV3_DIR``."""
 
     model_dir: str | None = None
-    input_size: tuple[int, int] = (576, 576)   # (height, width), multiples of the patch size
+    input_size: tuple[int, int] = (576, 576)  # (height, width), multiples of the patch size
     device: str = "cpu"
     #: torch intra-op threads while the backbone runs (None: leave torch's setting alone)
     num_threads: int | None = None
@@ -67,8 +69,9 @@ class DINOv3Config:
             raise BackboneUnavailable(f"no DINOv3 weights folder given: {_HOW_TO}")
         path = Path(raw).expanduser()
         if not (path / "config.json").is_file():
-            raise BackboneUnavailable(f"DINOv3 weights folder {str(path)!r} does not exist or has no "
-                                      f"config.json: {_HOW_TO}")
+            raise BackboneUnavailable(
+                f"DINOv3 weights folder {str(path)!r} does not exist or has no config.json: {_HOW_TO}"
+            )
         return path
 
 
@@ -94,8 +97,9 @@ class DINOv3Backbone:
             try:
                 model = model_cls.from_pretrained(str(path))
             except (OSError, ValueError) as exc:
-                raise BackboneUnavailable(f"could not load DINOv3 weights from {str(path)!r} ({exc}): "
-                                          f"{_HOW_TO}") from exc
+                raise BackboneUnavailable(
+                    f"could not load DINOv3 weights from {str(path)!r} ({exc}): {_HOW_TO}"
+                ) from exc
         self.model = model.to(config.device).eval()
         for p in self.model.parameters():
             p.requires_grad_(False)
@@ -104,8 +108,10 @@ class DINOv3Backbone:
         self.patch_size: tuple[int, int] = (ps, ps) if isinstance(ps, int) else (int(ps[0]), int(ps[1]))
         h, w = config.input_size
         if h % self.patch_size[0] or w % self.patch_size[1]:
-            raise ValueError(f"DINOv3Config.input_size {config.input_size} must be multiples of the "
-                             f"model's patch size {self.patch_size}")
+            raise ValueError(
+                f"DINOv3Config.input_size {config.input_size} must be multiples of the "
+                f"model's patch size {self.patch_size}"
+            )
         self.num_prefix_tokens = 1 + int(getattr(mcfg, "num_register_tokens", 0) or 0)
         self.descriptor_dim: int = int(mcfg.hidden_size)
         self.grid: tuple[int, int] = (h // self.patch_size[0], w // self.patch_size[1])
@@ -137,20 +143,30 @@ class DINOv3Backbone:
             if self.config.num_threads is not None:
                 torch.set_num_threads(old_threads)
         rows, cols = self.grid
-        patches = tokens[0, self.num_prefix_tokens:, :]
+        patches = tokens[0, self.num_prefix_tokens :, :]
         if patches.shape[0] != rows * cols:
             raise RuntimeError(f"DINOv3 returned {patches.shape[0]} patch tokens, expected {rows} x {cols}")
         feats = patches.reshape(rows, cols, -1).float().cpu().numpy()
-        return FeatureGrid(features=np.ascontiguousarray(feats, dtype=np.float32),
-                           patch_grid=PatchGrid(int(H), int(W), rows, cols))
+        return FeatureGrid(
+            features=np.ascontiguousarray(feats, dtype=np.float32), patch_grid=PatchGrid(int(H), int(W), rows, cols)
+        )
 
 
 def vits16_config(**overrides: Any):
     """A ``DINOv3ViTConfig`` of the ViT-S/16 architecture (12 layers, 384 wide, 6 heads, 4 registers)."""
     _, _ = _import_transformers()
     from transformers import DINOv3ViTConfig
-    kw: dict[str, Any] = dict(patch_size=16, hidden_size=384, intermediate_size=1536, num_hidden_layers=12,
-                              num_attention_heads=6, num_register_tokens=4, image_size=224,
-                              layerscale_value=1.0, use_gated_mlp=False)
+
+    kw: dict[str, Any] = dict(
+        patch_size=16,
+        hidden_size=384,
+        intermediate_size=1536,
+        num_hidden_layers=12,
+        num_attention_heads=6,
+        num_register_tokens=4,
+        image_size=224,
+        layerscale_value=1.0,
+        use_gated_mlp=False,
+    )
     kw.update(overrides)
     return DINOv3ViTConfig(**kw)

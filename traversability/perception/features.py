@@ -50,8 +50,9 @@ class FeatureGrid:
     def __post_init__(self) -> None:
         f = self.features
         if f.ndim != 3 or f.shape[:2] != (self.patch_grid.rows, self.patch_grid.cols):
-            raise ValueError(f"features are {f.shape}, the patch grid has "
-                             f"{self.patch_grid.rows} x {self.patch_grid.cols} patches")
+            raise ValueError(
+                f"features are {f.shape}, the patch grid has {self.patch_grid.rows} x {self.patch_grid.cols} patches"
+            )
         if f.dtype != np.float32:
             raise ValueError(f"features must be float32, got {f.dtype}")
 
@@ -69,8 +70,8 @@ class Backbone(Protocol):
     """A frozen image encoder: ``backbone(rgb uint8 (H, W, 3)) -> FeatureGrid``."""
 
     descriptor_dim: int
-    grid: tuple[int, int]                  # (rows, cols)
-    input_size: tuple[int, int] | None     # (height, width) the image is resized to
+    grid: tuple[int, int]  # (rows, cols)
+    input_size: tuple[int, int] | None  # (height, width) the image is resized to
 
     def __call__(self, rgb: np.ndarray) -> FeatureGrid: ...
 
@@ -92,8 +93,8 @@ def check_rgb(rgb: np.ndarray) -> np.ndarray:
 class TextureBackboneConfig:
     """Settings of :class:`TextureBackbone` (defaults: 288 x 288 in, 36 x 36 x 384 out)."""
 
-    input_size: tuple[int, int] = (288, 288)   # (height, width); images are resized to it
-    grid: tuple[int, int] = (36, 36)           # (rows, cols)
+    input_size: tuple[int, int] = (288, 288)  # (height, width); images are resized to it
+    grid: tuple[int, int] = (36, 36)  # (rows, cols)
     #: neighbourhood sizes, in patches, at which every per-patch statistic is pooled
     scales: tuple[int, ...] = (1, 3, 5, 7)
     #: LBP counts a neighbour as brighter when it exceeds the centre by this (grey levels)
@@ -103,8 +104,10 @@ class TextureBackboneConfig:
         h, w = self.input_size
         r, c = self.grid
         if r <= 0 or c <= 0 or h % (4 * r) or w % (4 * c):
-            raise ValueError(f"TextureBackboneConfig.input_size {self.input_size} must be positive "
-                             f"multiples of 4 x grid {self.grid} (patches of a multiple of 4 px)")
+            raise ValueError(
+                f"TextureBackboneConfig.input_size {self.input_size} must be positive "
+                f"multiples of 4 x grid {self.grid} (patches of a multiple of 4 px)"
+            )
         if not self.scales or any(s < 1 or s % 2 == 0 for s in self.scales):
             raise ValueError(f"TextureBackboneConfig.scales must be odd and >= 1, got {self.scales}")
 
@@ -113,9 +116,9 @@ class TextureBackboneConfig:
         return _PER_SCALE_DIM * len(self.scales)
 
 
-_N_OHIST = 8      # unsigned gradient-orientation bins (a power of two)
-_N_LBP = 10       # rotation-invariant uniform LBP codes (0..8 ones, plus "non-uniform")
-_L_BINS = np.array([15.0, 40.0, 65.0, 90.0])     # soft bin centres of L* (0..100)
+_N_OHIST = 8  # unsigned gradient-orientation bins (a power of two)
+_N_LBP = 10  # rotation-invariant uniform LBP codes (0..8 ones, plus "non-uniform")
+_L_BINS = np.array([15.0, 40.0, 65.0, 90.0])  # soft bin centres of L* (0..100)
 _AB_BINS = np.array([-30.0, -10.0, 10.0, 30.0])  # soft bin centres of a* and b*
 # colour 9 means + 9 stds; per pyramid level (3) 4 first- + 4 second-order energies,
 # |gradient| and |Laplacian|; orientation histograms at 2 levels; LBP at 2 levels; 12 colour bins
@@ -166,10 +169,9 @@ class TextureBackbone:
             img = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA)
         moments = self._patch_moments(img)
         pooled = np.stack([self._neighbourhood(moments, s) for s in self.config.scales])  # (S, r, c, M)
-        feats = self._features(pooled)                                                  # (S, r, c, 96)
+        feats = self._features(pooled)  # (S, r, c, 96)
         out = feats.transpose(1, 2, 0, 3).reshape(self.grid[0], self.grid[1], -1)
-        return FeatureGrid(features=np.ascontiguousarray(out),
-                           patch_grid=PatchGrid(H, W, self.grid[0], self.grid[1]))
+        return FeatureGrid(features=np.ascontiguousarray(out), patch_grid=PatchGrid(H, W, self.grid[0], self.grid[1]))
 
     # -------------------------------------------------------------- per-patch moments
     def _pool(self, x: np.ndarray) -> np.ndarray:
@@ -199,13 +201,19 @@ class TextureBackbone:
     def _patch_moments(self, img: np.ndarray) -> np.ndarray:
         """Every per-patch mean the descriptor is built from, (rows, cols, M)."""
         rgbf = img.astype(np.float32) * np.float32(1.0 / 255.0)
-        lab = cv2.cvtColor(rgbf, cv2.COLOR_RGB2Lab)          # L 0..100, a/b about -100..100
-        hsv = cv2.cvtColor(rgbf, cv2.COLOR_RGB2HSV)          # H degrees (wraps at red), S, V
+        lab = cv2.cvtColor(rgbf, cv2.COLOR_RGB2Lab)  # L 0..100, a/b about -100..100
+        hsv = cv2.cvtColor(rgbf, cv2.COLOR_RGB2HSV)  # H degrees (wraps at red), S, V
         labn = lab * np.array([0.01, 0.02, 0.02], np.float32)
         hsvn = hsv * np.array([1.0 / 360.0, 1.0, 1.0], np.float32)
-        parts = [self._pool(rgbf), self._pool(labn), self._pool(hsvn),           # 9 means
-                 self._pool(rgbf * rgbf), self._pool(labn * labn), self._pool(hsvn * hsvn)]  # 9 squares
-        grey = np.ascontiguousarray(lab[:, :, 0]) * np.float32(2.55)   # 0..255
+        parts = [
+            self._pool(rgbf),
+            self._pool(labn),
+            self._pool(hsvn),  # 9 means
+            self._pool(rgbf * rgbf),
+            self._pool(labn * labn),
+            self._pool(hsvn * hsvn),
+        ]  # 9 squares
+        grey = np.ascontiguousarray(lab[:, :, 0]) * np.float32(2.55)  # 0..255
         levels = [grey, cv2.pyrDown(grey)]
         levels.append(cv2.pyrDown(levels[1]))
         hists = []
@@ -242,8 +250,8 @@ class TextureBackbone:
 
     def _orientation_hist(self, gx: np.ndarray, gy: np.ndarray, mag: np.ndarray) -> np.ndarray:
         """Magnitude-weighted, linearly interpolated unsigned orientation histogram per patch."""
-        ang = cv2.phase(gx, gy)                                       # [0, 2 pi)
-        ang *= np.float32(_N_OHIST / np.pi)                           # [0, 2 n): unsigned after & (n - 1)
+        ang = cv2.phase(gx, gy)  # [0, 2 pi)
+        ang *= np.float32(_N_OHIST / np.pi)  # [0, 2 n): unsigned after & (n - 1)
         lo = ang.astype(np.int32)
         w_hi = (ang - lo) * mag
         lo &= _N_OHIST - 1
@@ -258,7 +266,7 @@ class TextureBackbone:
         code = np.zeros((h, w), np.uint8)
         offsets = ((0, 0), (0, 1), (0, 2), (1, 2), (2, 2), (2, 1), (2, 0), (1, 0))
         for bit, (dy, dx) in enumerate(offsets):
-            code |= (p[dy:dy + h, dx:dx + w] > centre).astype(np.uint8) << np.uint8(bit)
+            code |= (p[dy : dy + h, dx : dx + w] > centre).astype(np.uint8) << np.uint8(bit)
         return _LBP_LABEL[code]
 
     @staticmethod
@@ -288,7 +296,7 @@ class TextureBackbone:
 
         def take(n: int) -> np.ndarray:
             nonlocal i
-            out = m[..., i:i + n]
+            out = m[..., i : i + n]
             i += n
             return out
 
@@ -297,12 +305,12 @@ class TextureBackbone:
         out = [(mean - 0.5) * 2.0, std * 5.0]
         for _ in range(3):
             d = take(10)
-            out.append(np.sqrt(d / 8.0) - 0.5)       # compress the heavy-tailed energies
+            out.append(np.sqrt(d / 8.0) - 0.5)  # compress the heavy-tailed energies
         for _ in range(2):
             oh = take(_N_OHIST)
             total = oh.sum(axis=-1, keepdims=True)
-            out.append(oh / (total + 1.0) * 4.0 - 0.5)        # orientation distribution
-            out.append(take(_N_LBP) * 3.0 - 0.3)              # LBP code fractions
-        out.append(take(12) * 2.0 - 0.5)                       # colour-bin fractions
+            out.append(oh / (total + 1.0) * 4.0 - 0.5)  # orientation distribution
+            out.append(take(_N_LBP) * 3.0 - 0.3)  # LBP code fractions
+        out.append(take(12) * 2.0 - 0.5)  # colour-bin fractions
         assert i == m.shape[-1]
         return np.concatenate(out, axis=-1)

@@ -32,8 +32,10 @@ class PatchGrid:
             if getattr(self, name) <= 0:
                 raise ValueError(f"PatchGrid.{name} must be positive, got {getattr(self, name)}")
         if self.rows > self.height_px or self.cols > self.width_px:
-            raise ValueError(f"PatchGrid of {self.rows} x {self.cols} patches does not fit an image of "
-                             f"{self.height_px} x {self.width_px} px")
+            raise ValueError(
+                f"PatchGrid of {self.rows} x {self.cols} patches does not fit an image of "
+                f"{self.height_px} x {self.width_px} px"
+            )
 
     def row_edges(self) -> np.ndarray:
         """Pixel row boundaries, ``rows + 1`` integers from 0 to ``height_px``."""
@@ -44,13 +46,13 @@ class PatchGrid:
         return np.round(np.linspace(0, self.width_px, self.cols + 1)).astype(int)
 
 
-def patch_median_depth(depth_m: np.ndarray, grid: PatchGrid, min_depth_m: float = 0.1,
-                       max_depth_m: float = 8.0) -> np.ndarray:
+def patch_median_depth(
+    depth_m: np.ndarray, grid: PatchGrid, min_depth_m: float = 0.1, max_depth_m: float = 8.0
+) -> np.ndarray:
     """Median of the valid depths inside each patch, (rows, cols); NaN where none is valid."""
     depth = np.asarray(depth_m, dtype=np.float64)
     if depth.shape != (grid.height_px, grid.width_px):
-        raise ValueError(f"depth image is {depth.shape}, the patch grid expects "
-                         f"{(grid.height_px, grid.width_px)}")
+        raise ValueError(f"depth image is {depth.shape}, the patch grid expects {(grid.height_px, grid.width_px)}")
     valid = np.isfinite(depth) & (depth >= min_depth_m) & (depth <= max_depth_m)
     d = np.where(valid, depth, np.nan)
     re, ce = grid.row_edges(), grid.col_edges()
@@ -61,22 +63,29 @@ def patch_median_depth(depth_m: np.ndarray, grid: PatchGrid, min_depth_m: float 
         blocks = d.reshape(grid.rows, ph, grid.cols, pw).transpose(0, 2, 1, 3).reshape(grid.rows, grid.cols, -1)
         with np.errstate(all="ignore"):
             import warnings
+
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
                 out = np.nanmedian(blocks, axis=2)
         return out
     import warnings
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         for i in range(grid.rows):
             for j in range(grid.cols):
-                out[i, j] = np.nanmedian(d[re[i]:re[i + 1], ce[j]:ce[j + 1]])
+                out[i, j] = np.nanmedian(d[re[i] : re[i + 1], ce[j] : ce[j + 1]])
     return out
 
 
-def deproject_patch_corners(depth_m: np.ndarray, K: np.ndarray, T_odom_cam: np.ndarray,
-                            grid: PatchGrid, min_depth_m: float = 0.1,
-                            max_depth_m: float = 8.0) -> tuple[np.ndarray, np.ndarray]:
+def deproject_patch_corners(
+    depth_m: np.ndarray,
+    K: np.ndarray,
+    T_odom_cam: np.ndarray,
+    grid: PatchGrid,
+    min_depth_m: float = 0.1,
+    max_depth_m: float = 8.0,
+) -> tuple[np.ndarray, np.ndarray]:
     """Footprint corners of every patch in odom.
 
     Returns ``corners`` (rows*cols, 4, 3) in odom (corner order: top-left, top-right,
@@ -101,8 +110,9 @@ def deproject_patch_corners(depth_m: np.ndarray, K: np.ndarray, T_odom_cam: np.n
     return corners, valid
 
 
-def rasterize_quads(corners_xy: np.ndarray, origin_xy: np.ndarray, resolution_m: float,
-                    shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def rasterize_quads(
+    corners_xy: np.ndarray, origin_xy: np.ndarray, resolution_m: float, shape: tuple[int, int]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cells whose centre lies inside each convex quadrilateral.
 
     ``corners_xy`` is (N, 4, 2) in odom, corners in order around the quad (either sense).
