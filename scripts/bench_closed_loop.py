@@ -27,6 +27,7 @@ def bench(args: argparse.Namespace) -> dict:
     from scripts.bench_env import _random_model
     from scripts.bench_locomotion import _measure
     from scripts.closed_loop import TrialSpec, run_trial
+    from scripts.config import ExperimentConfig, override
 
     quick = bool(getattr(args, "quick", False))
     repeats = 1 if quick else max(1, int(getattr(args, "repeats", 3)))
@@ -36,9 +37,11 @@ def bench(args: argparse.Namespace) -> dict:
         model_path = str(_random_model(Path(tmp) / "model.pt"))
         for k in range(repeats):
             # lethal_tau 0: an untrained model marks no cell lethal, so the robot walks and replans
-            spec = TrialSpec(
-                "paper_sim", "offline", trial=k, seed=0, model_path=model_path, max_time_s=sim_s, lethal_tau=0.0
+            exp = override(
+                ExperimentConfig(),
+                {"scenario": "paper_sim", "seed": 0, "trials.max_time_s": sim_s, "costmap.lethal_tau": 0.0},
             )
+            spec = TrialSpec("offline", trial=k, model_path=model_path, experiment=exp)
             t0, c0 = time.perf_counter(), time.process_time()
             out = run_trial(spec)
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
