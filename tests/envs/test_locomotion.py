@@ -336,14 +336,13 @@ def test_slip_grows_on_low_friction(tmp_path):
         assert main(["walk", "--friction", str(mu), "--duration", "20", "--cmd", "0.5,0,0", "--out", str(out)]) == 0
         surf = json.loads((out / "summary.json").read_text())["per_surface"][f"flat_mu{mu:g}"]
         med[mu] = (
-            surf["planar_slip_m"]["median"],
-            surf["gait_events"]["rolling_corrected_slip_m"]["median"],
-            surf["gait_events"]["planar_slip_m"]["median"],
+            surf["planar_slip_m"]["median"],  # the one stance definition: the tracker, from the foot sensor
+            surf["ground_truth"]["touchdown_lag_s"]["median"],  # tracker touchdown - first physical contact
         )
-    assert med[0.45][0] > 1.5 * med[1.1][0]  # physical stance, foot centre (rolling included)
+    assert med[0.45][0] > 1.5 * med[1.1][0]
     assert med[0.3][0] >= 2.0 * med[1.1][0]  # the friction quick and stream use doubles it
-    assert med[0.45][0] > med[0.45][2]  # the gait's late touchdown misses the touchdown slide
-    assert med[0.45][1] >= 2.0 * med[1.1][1]  # sliding alone
+    # touchdown at the first physical contact (within one 4 ms control tick), so the slide is counted
+    assert all(abs(m[1]) <= 0.004 for m in med.values()), med
     assert math.isfinite(med[0.45][0])
 
 

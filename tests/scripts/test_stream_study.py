@@ -391,12 +391,6 @@ def test_quick_recorded_stream_promotes_clp_candidates(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured: median 0.21 % > rho_max on the 421-contact quick anchor at the "
-    "calibrated 3e-5 (0.108 % on the 1318-contact full anchor walk); the calibration reads the "
-    "selection split only, so the anchor's own noise is not covered",
-)
 def test_null_candidate_keeps_the_recorded_quick_anchor(tmp_path):
     """At the calibrated lr a null candidate moves the recorded anchor by <= rho_max (median of 5 seeds)."""
     out = tmp_path / "quick"
