@@ -15,3 +15,34 @@ def tiny_model(dim: int = 384, seed: int = 0):
     m = TraversabilityModel.from_training_data(X, Y, np.ones_like(Y), RegressorConfig(input_dim=dim), seed=seed)
     m.set_score_reference(X)
     return m
+
+
+#: the per-trial metrics two runs of `go2trav trials` must agree on
+TRIAL_METRIC_KEYS = (
+    "success",
+    "reason",
+    "time_s",
+    "path_length_m",
+    "e_bad_pct",
+    "bad_time_pct",
+    "touchdowns",
+    "replans",
+    "final_pos_err_m",
+    "final_yaw_err_rad",
+    "trajectory",
+)
+
+
+def trial_rows(out) -> list[dict]:
+    """The rows of a trials run's ``trials.jsonl``."""
+    import json
+
+    return [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+
+
+def trial_metrics(out) -> list[dict]:
+    """:data:`TRIAL_METRIC_KEYS` of every trial, sorted by (method, trial)."""
+    return sorted(
+        ({k: r[k] for k in TRIAL_METRIC_KEYS} | {"m": r["method"], "t": r["trial"]} for r in trial_rows(out)),
+        key=lambda r: (r["m"], r["t"]),
+    )

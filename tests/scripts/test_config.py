@@ -10,31 +10,7 @@ import yaml
 from scripts.cli import main
 from scripts.config import ExperimentConfig, build_experiment
 from scripts.errors import UserError
-
-KEYS = (
-    "success",
-    "reason",
-    "time_s",
-    "path_length_m",
-    "e_bad_pct",
-    "bad_time_pct",
-    "touchdowns",
-    "replans",
-    "final_pos_err_m",
-    "final_yaw_err_rad",
-    "trajectory",
-)
-
-
-def _rows(out):
-    return [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
-
-
-def _metrics(out):
-    return sorted(
-        ({k: r[k] for k in KEYS} | {"m": r["method"], "t": r["trial"]} for r in _rows(out)),
-        key=lambda r: (r["m"], r["t"]),
-    )
+from tests.helpers import trial_metrics, trial_rows
 
 
 def test_yaml_reaches_ema_alpha_rho_max_lethal_tau_and_weights(tmp_path):
@@ -77,7 +53,7 @@ def test_yaml_reaches_ema_alpha_rho_max_lethal_tau_and_weights(tmp_path):
         )
         == 0
     )
-    spec = _rows(out)[0]["spec"]["experiment"]
+    spec = trial_rows(out)[0]["spec"]["experiment"]
     assert spec["map"]["ema_alpha"] == 0.2 and spec["continual"]["rho_max"] == 0.01
     summary = json.loads((out / "summary.json").read_text())
     assert summary["lethal_tau"] == 0.07 and summary["weights"] == [1.0, 0.0, 1.0, 0.0, 0.0]
@@ -134,7 +110,7 @@ def test_trials_rerun_from_config_yaml_give_identical_metrics(tmp_path):
         == 0
     )
     assert main(["trials", "--config", str(a / "config.yaml"), "--out", str(b)]) == 0
-    assert _metrics(a) == _metrics(b) and len(_metrics(a)) == 2
+    assert trial_metrics(a) == trial_metrics(b) and len(trial_metrics(a)) == 2
     assert (a / "config.yaml").read_text() == (b / "config.yaml").read_text()
     assert main(["trials", "--config", str(a / "config.yaml"), "--out", str(tmp_path / "c")]) == 0
 

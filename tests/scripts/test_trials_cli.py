@@ -8,27 +8,7 @@ import pytest
 
 from scripts.cli import main
 from scripts.trials import run_trials, wilson_ci95
-
-KEYS = (
-    "success",
-    "reason",
-    "time_s",
-    "path_length_m",
-    "e_bad_pct",
-    "bad_time_pct",
-    "touchdowns",
-    "replans",
-    "final_pos_err_m",
-    "final_yaw_err_rad",
-    "trajectory",
-)
-
-
-def _metrics(out):
-    rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
-    return sorted(
-        ({k: r[k] for k in KEYS} | {"m": r["method"], "t": r["trial"]} for r in rows), key=lambda r: (r["m"], r["t"])
-    )
+from tests.helpers import trial_metrics
 
 
 def test_same_seed_same_trials(tmp_path):
@@ -49,7 +29,7 @@ def test_same_seed_same_trials(tmp_path):
     ]
     assert main(args + ["--out", str(tmp_path / "a")]) == 0
     assert main(args + ["--out", str(tmp_path / "b")]) == 0
-    a, b = _metrics(tmp_path / "a"), _metrics(tmp_path / "b")
+    a, b = trial_metrics(tmp_path / "a"), trial_metrics(tmp_path / "b")
     assert a == b and len(a) == 4
     assert a[0]["trajectory"] != a[1]["trajectory"]  # per-trial start jitter differs
     s = json.loads((tmp_path / "a" / "summary.json").read_text())
@@ -66,7 +46,7 @@ def test_ray_backend_matches_the_process_pool(tmp_path):
     )
     run_trials(out=tmp_path / "pool", workers=2, backend="process", **common)
     run_trials(out=tmp_path / "ray", workers=2, backend="ray", **common)
-    assert _metrics(tmp_path / "pool") == _metrics(tmp_path / "ray")
+    assert trial_metrics(tmp_path / "pool") == trial_metrics(tmp_path / "ray")
 
 
 def test_wilson_interval_and_bad_arguments(tmp_path):
