@@ -148,20 +148,41 @@ def drive(
     for cb in callbacks:
         cb.on_rollout_start(session, pipeline)
     try:
-        _loop(
-            session,
-            pipeline,
-            command,
-            duration_s,
-            stop,
-            command_hz,
-            progress,
-            recover_falls,
-            callbacks,
-            favorable_at,
-            stats,
-            st,
-        )
+        while session.time_s - st.t0 < duration_s:
+            t = session.time_s
+            if t + 1e-9 >= st.next_cmd_s:
+                s = session.state
+                session.set_command(*command(t, float(s.base_pos[0]), float(s.base_pos[1]), yaw_of(s)))
+                st.next_cmd_s += 1.0 / command_hz
+                if stop is not None and stop(session):
+                    stats.stopped_early = True
+                    break
+            tick = session.tick()
+            if tick.fallen:
+                stats.falls += 1
+                if not recover_falls:
+                    break
+                session.recover()
+                pipeline.reset()
+                continue
+            if tick.frame is not None:
+                pipeline.on_frame(tick.frame, robot_xy=(float(tick.state.base_pos[0]), float(tick.state.base_pos[1])))
+                stats.frames += 1
+            samples = pipeline.on_proprio(ProprioSample.from_mapping(proprio_mapping(tick.state, tick.foot_force)))
+            if samples:
+                for cb in callbacks:
+                    cb.on_samples(samples)
+            go_on = True
+            for cb in callbacks:
+                go_on = cb.on_step(tick.state) and go_on
+            x, y = float(tick.state.base_pos[0]), float(tick.state.base_pos[1])
+            exposure.add_position(x, y, None if favorable_at is None else not favorable_at(x, y))
+            if progress is not None and tick.state.stamp_s - st.t0 - st.shown_s >= 1.0:
+                progress.update(round(tick.state.stamp_s - st.t0 - st.shown_s, 3))
+                st.shown_s = tick.state.stamp_s - st.t0
+            if not go_on:
+                stats.stopped_early = True
+                break
     finally:
         pipeline.on_outcome.remove(on_outcome)
     stats.sim_s = session.time_s - st.t0
@@ -169,58 +190,6 @@ def drive(
     for cb in callbacks:
         cb.on_rollout_end(stats)
     return stats
-
-
-def _loop(
-    session,
-    pipeline,
-    command,
-    duration_s,
-    stop,
-    command_hz,
-    progress,
-    recover_falls,
-    callbacks,
-    favorable_at,
-    stats: RolloutStats,
-    st: RolloutState,
-) -> None:
-    exposure = stats.exposure
-    while session.time_s - st.t0 < duration_s:
-        t = session.time_s
-        if t + 1e-9 >= st.next_cmd_s:
-            s = session.state
-            session.set_command(*command(t, float(s.base_pos[0]), float(s.base_pos[1]), yaw_of(s)))
-            st.next_cmd_s += 1.0 / command_hz
-            if stop is not None and stop(session):
-                stats.stopped_early = True
-                return
-        tick = session.tick()
-        if tick.fallen:
-            stats.falls += 1
-            if not recover_falls:
-                return
-            session.recover()
-            pipeline.reset()
-            continue
-        if tick.frame is not None:
-            pipeline.on_frame(tick.frame, robot_xy=(float(tick.state.base_pos[0]), float(tick.state.base_pos[1])))
-            stats.frames += 1
-        samples = pipeline.on_proprio(ProprioSample.from_mapping(proprio_mapping(tick.state, tick.foot_force)))
-        if samples:
-            for cb in callbacks:
-                cb.on_samples(samples)
-        go_on = True
-        for cb in callbacks:
-            go_on = cb.on_step(tick.state) and go_on
-        x, y = float(tick.state.base_pos[0]), float(tick.state.base_pos[1])
-        exposure.add_position(x, y, None if favorable_at is None else not favorable_at(x, y))
-        if progress is not None and tick.state.stamp_s - st.t0 - st.shown_s >= 1.0:
-            progress.update(round(tick.state.stamp_s - st.t0 - st.shown_s, 3))
-            st.shown_s = tick.state.stamp_s - st.t0
-        if not go_on:
-            stats.stopped_early = True
-            return
 
 
 def explore(
