@@ -89,34 +89,52 @@ class GaitClock:
         c = self.config
         return np.where(ph < c.duty, 1.0, (ph - c.duty) / (1.0 - c.duty))
 
+    def swing_progress_list(self) -> list[float]:
+        """:meth:`swing_progress` as plain floats (the same arithmetic, without numpy's per-call cost)."""
+        c = self.config
+        base = self.t_s / c.period_s
+        duty = c.duty
+        out = []
+        for off in c.offsets:
+            ph = (base + off) % 1.0
+            out.append(1.0 if ph < duty else (ph - duty) / (1.0 - duty))
+        return out
+
     def stance_progress(self) -> np.ndarray:
         """(4,) in [0, 1]: progress through the planned stance (1 in swing)."""
         ph = self.phases()
         return np.where(ph < self.config.duty, ph / self.config.duty, 1.0)
 
-    def advance(self, dt_s: float, contact_est: np.ndarray, walking: bool) -> None:
+    def advance(
+        self, dt_s: float, contact_est: np.ndarray | list[bool], walking: bool
+    ) -> tuple[list[int], list[bool], list[bool]]:
         """Advance the clock by ``dt_s`` and update the contact state machine.
 
-        contact_est: (4,) bool proprioceptive touchdown estimate. walking: False parks
-        the gait in four-foot stance at the next instant all four feet are in stance.
+        contact_est: (4,) bool proprioceptive touchdown estimate (an array or a list).
+        walking: False parks the gait in four-foot stance at the next instant all four
+        feet are in stance. Returns ``mode``, ``touchdown_event`` and ``liftoff_event``
+        as lists (the attributes hold the same as arrays).
         """
         c = self.config
-        self.touchdown_event = np.zeros(4, dtype=bool)
-        self.liftoff_event = np.zeros(4, dtype=bool)
+        mode = self.mode.tolist()
+        no_event = [False] * 4
         if self.standing and not walking:
-            return
+            self.touchdown_event = np.zeros(4, dtype=bool)
+            self.liftoff_event = np.zeros(4, dtype=bool)
+            return mode, no_event, no_event
         duty = c.duty
         if self.standing and walking:
             self.standing = False
             self.t_s = 0.0
-        elif not walking and bool(np.all(self.mode == STANCE)) and bool(np.all(self.phases() < duty)):
+        elif not walking and all(m == STANCE for m in mode) and bool(np.all(self.phases() < duty)):
             self.standing = True
-            return
+            self.touchdown_event = np.zeros(4, dtype=bool)
+            self.liftoff_event = np.zeros(4, dtype=bool)
+            return mode, no_event, no_event
         self.t_s += dt_s
         t = self.t_s
         base = t / c.period_s
-        mode = self.mode.tolist()
-        contact = contact_est.tolist()
+        contact = contact_est.tolist() if isinstance(contact_est, np.ndarray) else list(contact_est)
         td = [False] * 4
         lo = [False] * 4
         for i in range(4):
@@ -150,3 +168,4 @@ class GaitClock:
         self.mode = np.array(mode, dtype=int)
         self.touchdown_event = np.array(td)
         self.liftoff_event = np.array(lo)
+        return mode, td, lo

@@ -34,6 +34,7 @@ FOOT_RADIUS_M = 0.022
 #: nominal standing joint angles (hip, thigh, calf), rad
 NOMINAL_LEG_Q: tuple[float, float, float] = (0.0, 0.8, -1.5)
 GRAVITY_M_S2 = 9.81
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def go2_urdf_path() -> str:
@@ -75,6 +76,8 @@ class Go2Kinematics:
         if names != JOINT_NAMES:
             raise ValueError(f"URDF joint order {names} differs from {JOINT_NAMES}")
         self._foot_frames = [self.model.getFrameId(n) for n in FOOT_LINK_NAMES]
+        # references into data.oMf (pinocchio updates them in place): no per-call lookups
+        self._foot_placements = [self.data.oMf[f] for f in self._foot_frames]
         self.total_mass: float = float(sum(inert.mass for inert in self.model.inertias))
         self.lower_limits = np.asarray(self.model.lowerPositionLimit, dtype=float).copy()
         self.upper_limits = np.asarray(self.model.upperPositionLimit, dtype=float).copy()
@@ -96,21 +99,24 @@ class Go2Kinematics:
         pin.updateFramePlacements(self.model, self.data)
         out = np.empty((4, 3, 3))
         for i, f in enumerate(self._foot_frames):
-            J = pin.getFrameJacobian(self.model, self.data, f, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            J = pin.getFrameJacobian(self.model, self.data, f, _LWA)
             out[i] = J[:3, 3 * i : 3 * i + 3]
         return out
 
     def feet_and_jacobians_base(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Both :meth:`foot_positions_base` and :meth:`foot_jacobians_base` in one pass."""
+        """Both :meth:`foot_positions_base` and :meth:`foot_jacobians_base` in one pass.
+
+        One joint-Jacobian pass for all four legs; ``getFrameJacobian`` places each foot
+        frame itself (``oMf = oMi * placement``, what ``updateFramePlacements`` computes),
+        so the positions are read from the cached placements afterwards.
+        """
         q = _check_q(q)
-        pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        pos = np.empty((4, 3))
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
         jac = np.empty((4, 3, 3))
         for i, f in enumerate(self._foot_frames):
-            pos[i] = self.data.oMf[f].translation
-            J = pin.getFrameJacobian(self.model, self.data, f, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-            jac[i] = J[:3, 3 * i : 3 * i + 3]
+            jac[i] = pin.getFrameJacobian(model, data, f, _LWA)[:3, 3 * i : 3 * i + 3]
+        pos = np.array([m.translation for m in self._foot_placements])
         return pos, jac
 
     def foot_rotations_base(self, q: np.ndarray) -> np.ndarray:
@@ -162,6 +168,7 @@ class Go2Kinematics:
         quat = np.asarray(base_quat, dtype=float)
         if quat.shape != (4,):
             raise ValueError(f"base_quat must be xyzw with shape (4,), got {quat.shape}")
-        R = pin.Quaternion(quat[3], quat[0], quat[1], quat[2]).normalized().toRotationMatrix()
+        x, y, z, w = quat.tolist()
+        R = pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
         self.model.gravity.linear = R.T @ self._g_world
         return np.asarray(pin.computeGeneralizedGravity(self.model, self.data, q), dtype=float).copy()

@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from common.angles import wrap_angle
+from common.linalg import solve
 from envs.go2.gait import LATE, STANCE, GaitClock, GaitConfig
 from envs.go2.kinematics import (
     FOOT_RADIUS_M,
@@ -130,6 +131,7 @@ class TrotController:
         self.mass = robot.total_mass
         self.com_b, self.inertia_b = _centroidal_inertia()
         self._acc_step = np.asarray(config.max_acc) * (self.dt * config.control_every)
+        self._acc_step_list = self._acc_step.tolist()
         self._kp_att = np.asarray(config.kp_att, dtype=float)
         self._kd_att = np.asarray(config.kd_att, dtype=float)
         self.hips_b = np.array([[sx * HIP_OFFSET_X_M, sy * config.foot_y_m, 0.0] for sx, sy in LEG_SIGNS])
@@ -160,7 +162,7 @@ class TrotController:
         self.landing = s.foot_pos.copy()
         self.forces = np.zeros((4, 3))
         self._qp_count = 0
-        self._last_stance = np.ones(4, dtype=bool)
+        self._last_stance_l = [True] * 4
         self._g_tau = self.kin.gravity_torques(s.q, s.base_quat)
         self._step_count = 0
         self._tau_ff = np.zeros((4, 3))
@@ -186,7 +188,7 @@ class TrotController:
         """(4,) upward foot force (world z, N) estimated from the commanded torques."""
         rhs = (self._g_tau - s.tau).reshape(4, 3, 1)
         try:
-            f_b = np.linalg.solve(s.foot_jacobians_base.transpose(0, 2, 1), rhs)[:, :, 0]
+            f_b = solve(s.foot_jacobians_base.transpose(0, 2, 1), rhs)[:, :, 0]
         except np.linalg.LinAlgError:
             return np.zeros(4)
         return f_b @ s.rot[2]
@@ -213,43 +215,59 @@ class TrotController:
         return s
 
     def _control_tick(self, s: RobotState) -> None:
-        """Gait, stance QP and swing targets; sets the joint law's terms."""
+        """Gait, stance QP and swing targets; sets the joint law's terms.
+
+        Scalar and per-leg arithmetic runs on plain floats (the same operations in the same
+        order as numpy's elementwise ones, so the same numbers); matrix products and
+        solves stay numpy calls of the same shapes.
+        """
         c = self.config
         gcfg = self.gait.config
         dt = self.dt * c.control_every
-        self.ramped += np.minimum(np.maximum(self.command - self.ramped, -self._acc_step), self._acc_step)
-        vx, vy, wz = self.ramped.tolist()
-        walking = bool(np.abs(self.command).max() > 1e-3 or max(abs(vx), abs(vy), abs(wz)) > 1e-3)
+        cmd = self.command.tolist()
+        ramped = self.ramped.tolist()
+        acc = self._acc_step_list
+        for a in range(3):
+            ramped[a] += min(max(cmd[a] - ramped[a], -acc[a]), acc[a])
+        self.ramped[:] = ramped
+        vx, vy, wz = ramped
+        walking = max(abs(cmd[0]), abs(cmd[1]), abs(cmd[2])) > 1e-3 or max(abs(vx), abs(vy), abs(wz)) > 1e-3
         self._g_tau = g_tau = self.kin.gravity_torques(s.q, s.base_quat)
-        fz_est = self._contact_estimate(s)
+        fz_est = self._contact_estimate(s).tolist()
+        feet = s.foot_pos.tolist()
+        ground_z = self.ground_z.tolist()
         # touchdown: the legs feel the ground push, near where the ground is expected
-        near_ground = s.foot_pos[:, 2] - FOOT_RADIUS_M - self.ground_z < c.contact_band_m
+        contact = [
+            fz_est[i] > gcfg.contact_force_n and feet[i][2] - FOOT_RADIUS_M - ground_z[i] < c.contact_band_m
+            for i in range(4)
+        ]
         gait = self.gait
-        gait.advance(dt, (fz_est > gcfg.contact_force_n) & near_ground, walking)
-        mode = gait.mode
-        stance = mode == STANCE
-        if gait.touchdown_event.any():
-            td = gait.touchdown_event
-            z = s.foot_pos[td, 2] - FOOT_RADIUS_M
-            self.ground_z[td] = np.clip(
-                z, self.ground_z[td] - c.max_ground_step_m, self.ground_z[td] + c.max_ground_step_m
-            )
-        if gait.liftoff_event.any():
-            lo = gait.liftoff_event
-            self.liftoff_pos[lo] = s.foot_pos[lo]
+        mode_l, td, lo = gait.advance(dt, contact, walking)
+        stance_l = [m == STANCE for m in mode_l]
+        for i in range(4):
+            if td[i]:
+                z = feet[i][2] - FOOT_RADIUS_M
+                self.ground_z[i] = min(max(z, ground_z[i] - c.max_ground_step_m), ground_z[i] + c.max_ground_step_m)
+            if lo[i]:
+                self.liftoff_pos[i] = s.foot_pos[i]
 
         R = s.rot
-        yaw = math.atan2(R[1, 0], R[0, 0])
+        Rl = R.tolist()
+        bx, by, bz = s.base_pos.tolist()
+        yaw = math.atan2(Rl[1][0], Rl[0][0])
         cy, sy = math.cos(yaw), math.sin(yaw)
-        v_des = np.array([cy * vx - sy * vy, sy * vx + cy * vy, 0.0])
-        w_des = np.array([0.0, 0.0, wz])
+        vdx, vdy = cy * vx - sy * vy, sy * vx + cy * vy
         # integrated command targets, clamped near the measured pose
-        self.p_des += v_des[:2] * dt
-        err = self.p_des - s.base_pos[:2]
-        n = math.hypot(err[0], err[1])
+        px, py = self.p_des.tolist()
+        px += vdx * dt
+        py += vdy * dt
+        ex, ey = px - bx, py - by
+        n = math.hypot(ex, ey)
         if n > c.max_pos_err_m:
-            err = err * (c.max_pos_err_m / n)
-            self.p_des = s.base_pos[:2] + err
+            k = c.max_pos_err_m / n
+            ex, ey = ex * k, ey * k
+            px, py = bx + ex, by + ey
+        self.p_des[0], self.p_des[1] = px, py
         self.yaw_des += wz * dt
         e_yaw = wrap_angle(self.yaw_des - yaw)
         e_yaw = min(max(e_yaw, -c.max_yaw_err_rad), c.max_yaw_err_rad)
@@ -258,47 +276,73 @@ class TrotController:
         J = s.foot_jacobians_base
         JT = J.transpose(0, 2, 1)
         # --- stance: QP forces, tau = -J^T R^T f ---
-        if stance.any():
-            if self._qp_count % c.qp_every == 0 or np.any(stance != self._last_stance):
+        if any(stance_l):
+            if self._qp_count % c.qp_every == 0 or stance_l != self._last_stance_l:
                 com_w = s.base_pos + R @ self.com_b
                 z_des = float(self.ground_z.mean()) + c.body_height_m
-                v = s.base_lin_vel
-                a_des = np.array(
-                    [
-                        c.kp_xy * err[0] + c.kd_xy * (v_des[0] - v[0]),
-                        c.kp_xy * err[1] + c.kd_xy * (v_des[1] - v[1]),
-                        c.kp_z * (z_des - s.base_pos[2]) - c.kd_z * v[2] + G,
-                    ]
-                )
+                v = s.base_lin_vel.tolist()
+                w = s.base_ang_vel.tolist()
                 cd, sd = math.cos(yaw + e_yaw), math.sin(yaw + e_yaw)
                 R_des = np.array([[cd, -sd, 0.0], [sd, cd, 0.0], [0.0, 0.0, 1.0]])
-                alpha = self._kp_att * _rot_error(R_des, R) + self._kd_att * (w_des - s.base_ang_vel)
-                wrench = np.concatenate([self.mass * a_des, R @ (self.inertia_b @ (R.T @ alpha))])
-                self.forces = solve_stance_forces(c.qp, stance, s.foot_pos - com_w, wrench)
+                rot_err = _rot_error(R_des, R)
+                w_des = (0.0, 0.0, wz)
+                kp_att, kd_att = c.kp_att, c.kd_att
+                alpha = [kp_att[a] * rot_err[a] + kd_att[a] * (w_des[a] - w[a]) for a in range(3)]
+                m = self.mass
+                wrench = np.empty(6)
+                wrench[0] = m * (c.kp_xy * ex + c.kd_xy * (vdx - v[0]))
+                wrench[1] = m * (c.kp_xy * ey + c.kd_xy * (vdy - v[1]))
+                wrench[2] = m * (c.kp_z * (z_des - bz) - c.kd_z * v[2] + G)
+                wrench[3:] = R @ (self.inertia_b @ (R.T @ np.array(alpha)))
+                self.forces = solve_stance_forces(c.qp, np.array(stance_l), s.foot_pos - com_w, wrench)
             self._qp_count += 1
         self._tau_ff = -(JT @ (self.forces @ R)[:, :, None])[:, :, 0]
         self._q_des = s.q
-        self._last_stance = stance
-        swing = ~stance
-        if not swing.any():
+        self._last_stance_l = stance_l
+        swing = [not x for x in stance_l]
+        if not any(swing):
             self._Kq = self._Dq = np.zeros((4, 3, 3))
             return
         # --- swing: Raibert landing points, swing curve, Cartesian PD through J^T + gravity ---
-        p_ref, v_ref = self._swing_references(s, mode, swing, cy, sy, v_des, wz)
+        p_ref, v_ref = self._swing_references(s, mode_l, swing, cy, sy, vdx, vdy, wz)
         # Cartesian PD through J^T, held as a joint impedance until the next tick:
         # tau = g + J^T (Kp e_p + Kd v_ref,rel) + J^T Kp J (q_tick - q) - J^T Kd J dq
-        v_ref_rel = (v_ref - s.base_lin_vel - _cross(s.base_ang_vel, s.foot_pos - s.base_pos)) @ R
-        F_b = (c.swing_kp * (p_ref - s.foot_pos)) @ R + c.swing_kd * v_ref_rel
+        # v_ref,rel = v_ref - v_base - w x (p_foot - p_base), rotated into the base frame
+        vb = s.base_lin_vel.tolist()
+        wx, wy, wzb = s.base_ang_vel.tolist()
+        v_rel, e_p = [], []
+        kp = c.swing_kp
+        for i in range(4):
+            fx, fy, fz = feet[i]
+            rx, ry, rz = fx - bx, fy - by, fz - bz
+            vr, pr = v_ref[i], p_ref[i]
+            v_rel.append(
+                [
+                    vr[0] - vb[0] - (wy * rz - wzb * ry),
+                    vr[1] - vb[1] - (wzb * rx - wx * rz),
+                    vr[2] - vb[2] - (wx * ry - wy * rx),
+                ]
+            )
+            e_p.append([kp * (pr[0] - fx), kp * (pr[1] - fy), kp * (pr[2] - fz)])
+        F_b = np.array(e_p) @ R + c.swing_kd * (np.array(v_rel) @ R)
         tau_sw = (JT @ F_b[:, :, None])[:, :, 0] + g_tau.reshape(4, 3)
-        sw = swing[:, None]
+        sw = np.array(swing)[:, None]
         self._tau_ff = np.where(sw, tau_sw, self._tau_ff)
         JTJ = (JT @ J) * sw[:, :, None]
         self._Kq = c.swing_kp * JTJ
         self._Dq = c.swing_kd * JTJ
 
     def _swing_references(
-        self, s: RobotState, mode: np.ndarray, swing: np.ndarray, cy: float, sy: float, v_des: np.ndarray, wz: float
-    ) -> tuple[np.ndarray, np.ndarray]:
+        self,
+        s: RobotState,
+        mode: list[int],
+        swing: list[bool],
+        cy: float,
+        sy: float,
+        vdx: float,
+        vdy: float,
+        wz: float,
+    ) -> tuple[list[list[float]], list[list[float]]]:
         """(4, 3) swing foot position and velocity references, world (zero on stance legs).
 
         Landing points follow the Raibert rule until 85 % of the swing, then freeze; a LATE
@@ -308,21 +352,22 @@ class TrotController:
         gcfg = self.gait.config
         gait = self.gait
         t_sw = gcfg.swing_s
-        progress = gait.swing_progress().tolist()
+        progress = gait.swing_progress_list()
         R = s.rot.tolist()
         bx, by, _ = s.base_pos.tolist()
         vbx, vby, _ = s.base_lin_vel.tolist()
         wx, wy, wzb = s.base_ang_vel.tolist()
-        vdx, vdy = float(v_des[0]), float(v_des[1])
-        p_ref = np.zeros((4, 3))
-        v_ref = np.zeros((4, 3))
-        for i in np.flatnonzero(swing).tolist():
+        p_ref = [[0.0, 0.0, 0.0] for _ in range(4)]
+        v_ref = [[0.0, 0.0, 0.0] for _ in range(4)]
+        for i in range(4):
+            if not swing[i]:
+                continue
             u = progress[i]
             land = self.landing[i]
             if mode[i] == LATE:
                 depth = min(gcfg.late_descent_m_s * (gait.t_s - gait.late_since_s[i]), gcfg.late_max_depth_m)
-                p_ref[i] = (land[0], land[1], land[2] - depth)
-                v_ref[i] = (0.0, 0.0, -gcfg.late_descent_m_s)
+                p_ref[i] = [float(land[0]), float(land[1]), float(land[2] - depth)]
+                v_ref[i] = [0.0, 0.0, -gcfg.late_descent_m_s]
                 continue
             if u < 0.85:
                 hx, hy = self._hips_xy[i]
@@ -337,19 +382,8 @@ class TrotController:
                 )
                 land[0], land[1] = lx, ly
                 land[2] = self.ground_z[i] + FOOT_RADIUS_M - 0.01
-            p, v = swing_point(u, self.liftoff_pos[i].tolist(), land.tolist(), gcfg.swing_height_m, t_sw)
-            p_ref[i] = p
-            v_ref[i] = v
+            p_ref[i], v_ref[i] = swing_point(u, self.liftoff_pos[i].tolist(), land.tolist(), gcfg.swing_height_m, t_sw)
         return p_ref, v_ref
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross products of a (3,) vector ``a`` with each row of the (n, 3) array ``b``."""
-    out = np.empty(b.shape)
-    out[:, 0] = a[1] * b[:, 2] - a[2] * b[:, 1]
-    out[:, 1] = a[2] * b[:, 0] - a[0] * b[:, 2]
-    out[:, 2] = a[0] * b[:, 1] - a[1] * b[:, 0]
-    return out
 
 
 class Walker:

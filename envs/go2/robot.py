@@ -22,6 +22,7 @@ from envs.go2.kinematics import (
     nominal_q,
 )
 
+_TORQUE_CONTROL = p.TORQUE_CONTROL
 #: base height below which (above the ground under it, m) the robot counts as fallen
 FALL_HEIGHT_M = 0.15
 #: |roll| or |pitch| above which (rad) the robot counts as fallen
@@ -167,35 +168,32 @@ class Go2Robot:
     # --- reads -------------------------------------------------------------------
     def read_state(self) -> RobotState:
         """Read joints and base in batched calls; derive feet and Jacobians."""
-        cid = self.client_id
-        js = p.getJointStates(self.body_id, self.joint_ids, physicsClientId=cid)
+        cid, body = self.client_id, self.body_id
+        js = p.getJointStates(body, self.joint_ids, physicsClientId=cid)
         q = np.array([s[0] for s in js])
         dq = np.array([s[1] for s in js])
-        com, com_quat = p.getBasePositionAndOrientation(self.body_id, physicsClientId=cid)
-        v_com, w = p.getBaseVelocity(self.body_id, physicsClientId=cid)
+        com, com_quat = p.getBasePositionAndOrientation(body, physicsClientId=cid)
+        v_com, w = p.getBaseVelocity(body, physicsClientId=cid)
         pos, quat = p.multiplyTransforms(com, com_quat, self._inv_inertial[0], self._inv_inertial[1])
-        R = np.asarray(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
-        w = np.asarray(w)
-        base_pos = np.asarray(pos)
-        offset = np.asarray(com) - base_pos
+        R = np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        # velocity of the link origin: v_com - w x (com - origin), in plain floats (same arithmetic)
+        wx, wy, wz = w
+        ox, oy, oz = com[0] - pos[0], com[1] - pos[1], com[2] - pos[2]
         base_vel = np.array(
-            [
-                v_com[0] - (w[1] * offset[2] - w[2] * offset[1]),
-                v_com[1] - (w[2] * offset[0] - w[0] * offset[2]),
-                v_com[2] - (w[0] * offset[1] - w[1] * offset[0]),
-            ]
+            [v_com[0] - (wy * oz - wz * oy), v_com[1] - (wz * ox - wx * oz), v_com[2] - (wx * oy - wy * ox)]
         )
+        base_pos = np.array(pos)
         feet_b, jac = self.kin.feet_and_jacobians_base(q)
         feet_w = base_pos + feet_b @ R.T
         return RobotState(
             self._steps * self.time_step_s,
             q,
             dq,
-            self._tau.copy(),
+            self._tau,  # apply_torques stores a new array each step, never written in place
             base_pos,
-            np.asarray(quat),
+            np.array(quat),
             base_vel,
-            w,
+            np.array(w),
             feet_w,
             jac,
             feet_b,
@@ -219,7 +217,7 @@ class Go2Robot:
             raise ValueError(f"tau must have shape (12,), got {tau.shape}")
         tau = np.minimum(np.maximum(tau, self._neg_effort), self.effort_limits)
         p.setJointMotorControlArray(
-            self.body_id, self.joint_ids, p.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=self.client_id
+            self.body_id, self.joint_ids, _TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=self.client_id
         )
         self._tau = tau
         return tau

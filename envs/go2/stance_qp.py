@@ -59,17 +59,46 @@ def _constraints(n: int, mu: float, f_min: float, f_max: float) -> tuple[np.ndar
     return _CONSTRAINTS[key]
 
 
-_FORCE_ROWS: dict[int, tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]] = {}
+class _Rows:
+    """Per stance count n: the (6, 3n) template [I I ...; 0] of A, and where r goes into it.
+
+    The moment rows r x f are the skew(r) blocks; ``flat`` holds their positions in A
+    (row-major), ``gather`` which entry of the stance feet's r (n, 3, row-major) each one
+    takes and ``sign`` its sign, so that one ``put`` fills them.
+    """
+
+    def __init__(self, n: int) -> None:
+        self.template = np.zeros((6, 3 * n))
+        self.template[0:3] = np.tile(np.eye(3), n)
+        self.diag = np.diag_indices(3 * n)
+        flat, gather, sign = [], [], []
+        width = 3 * n
+        for k in range(n):
+            x, y, z = 3 * k, 3 * k + 1, 3 * k + 2
+            # (row, column in A, component of r_k, sign): [r]_x f = r x f
+            for row, col, comp, sg in (
+                (3, y, 2, -1.0),
+                (3, z, 1, 1.0),
+                (4, x, 2, 1.0),
+                (4, z, 0, -1.0),
+                (5, x, 1, -1.0),
+                (5, y, 0, 1.0),
+            ):
+                flat.append(row * width + col)
+                gather.append(3 * k + comp)
+                sign.append(sg)
+        self.flat = np.array(flat)
+        self.gather = np.array(gather)
+        self.sign = np.array(sign)
+
+    def matrix(self, r: np.ndarray) -> np.ndarray:
+        """A fresh A for the stance feet's r (n, 3): exact copies (and negations) of r's entries."""
+        A = self.template.copy()
+        A.put(self.flat, r.take(self.gather) * self.sign)
+        return A
 
 
-def _force_rows(n: int) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
-    """A fresh (6, 3n) matrix holding the force rows [I I ...] (moment rows zero), and G's diagonal index."""
-    if n not in _FORCE_ROWS:
-        A = np.zeros((6, 3 * n))
-        A[0:3] = np.tile(np.eye(3), n)
-        _FORCE_ROWS[n] = (A, np.diag_indices(3 * n))
-    A, diag = _FORCE_ROWS[n]
-    return A.copy(), diag
+_ROWS: dict[int, _Rows] = {}
 
 
 def solve_stance_forces(
@@ -86,15 +115,13 @@ def solve_stance_forces(
     n = len(legs)
     if n == 0:
         return out
-    r = r_feet[legs]
-    A, diag = _force_rows(n)
-    # rows of the moment r x f: skew(r) blocks
-    A[3, 1::3], A[3, 2::3] = -r[:, 2], r[:, 1]
-    A[4, 0::3], A[4, 2::3] = r[:, 2], -r[:, 0]
-    A[5, 0::3], A[5, 1::3] = -r[:, 1], r[:, 0]
+    rows = _ROWS.get(n)
+    if rows is None:
+        rows = _ROWS[n] = _Rows(n)
+    A = rows.matrix(r_feet[legs])
     AS = A.T * np.asarray(config.weights)
     G = AS @ A
-    G[diag] += config.regularisation
+    G[rows.diag] += config.regularisation
     a = AS @ wrench_des
     C, b = _constraints(n, config.friction, config.f_min_n, config.f_max_n)
     try:
