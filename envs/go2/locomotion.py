@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from common.angles import wrap_angle
-from common.linalg import solve
+from common.fastnp import solve
 from envs.go2.gait import LATE, STANCE, GaitClock, GaitConfig
 from envs.go2.kinematics import (
     FOOT_RADIUS_M,

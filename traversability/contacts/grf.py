@@ -26,6 +26,7 @@ import numpy as np
 
 from common.checks import check_positive  # noqa: F401  (re-exported for contacts.py)
 from common.config import ConfigMixin
+from common.fastnp import all_finite, singular_values, solve, svd_full
 from traversability.contacts.proprio import ProprioSample, quat_xyzw_to_matrix
 
 
@@ -86,26 +87,43 @@ def damped_grf_base(jacobians: np.ndarray, tau: np.ndarray, damping_mu: float = 
     if J.shape[-2:] != (3, 3) or t.shape[-1:] != (3,) or J.shape[:-2] != t.shape[:-1]:
         raise ValueError(f"damped_grf_base: need J (..., 3, 3) and tau (..., 3), got {J.shape} and {t.shape}")
     check_positive("damped_grf_base", "damping_mu", damping_mu, allow_zero=True)
+    if all_finite(J) and all_finite(t):  # every row usable: the same products without the masking copies
+        return -(J @ _damped_solve(J, t, damping_mu))[..., 0]
     ok = np.all(np.isfinite(J), axis=(-2, -1)) & np.all(np.isfinite(t), axis=-1)
-    Js = np.where(ok[..., None, None], J, np.eye(3))
+    Js = np.where(ok[..., None, None], J, _EYE3)
     ts = np.where(ok[..., None], t, 0.0)
-    A = np.swapaxes(Js, -1, -2) @ Js + (damping_mu**2) * np.eye(3)
-    try:
-        x = np.linalg.solve(A, ts[..., None])
-    except np.linalg.LinAlgError:  # singular J with mu = 0: fall back to the pseudo-inverse
-        x = np.linalg.pinv(A) @ ts[..., None]
-    force = -(Js @ x)[..., 0]
+    force = -(Js @ _damped_solve(Js, ts, damping_mu))[..., 0]
     return np.where(ok[..., None], force, np.nan)
+
+
+_EYE3 = np.eye(3)
+_DAMPING: dict[float, np.ndarray] = {}
+
+
+def _damped_solve(J: np.ndarray, t: np.ndarray, damping_mu: float) -> np.ndarray:
+    """``(J^T J + mu^2 I)^-1 tau`` as (..., 3, 1); the pseudo-inverse where that matrix is singular."""
+    damping = _DAMPING.get(damping_mu)
+    if damping is None:
+        damping = _DAMPING[damping_mu] = (damping_mu**2) * _EYE3
+    A = np.swapaxes(J, -1, -2) @ J + damping
+    try:
+        return solve(A, t[..., None])
+    except np.linalg.LinAlgError:  # singular J with mu = 0: fall back to the pseudo-inverse
+        return np.linalg.pinv(A) @ t[..., None]
 
 
 def jacobian_conditioning(jacobians: np.ndarray) -> np.ndarray:
     """``kappa = sigma_min(J) / sigma_max(J)`` in [0, 1] per Jacobian (..., 3, 3); NaN if missing."""
     J = np.asarray(jacobians, dtype=np.float64)
+    if all_finite(J):
+        return _kappa(singular_values(J))
     ok = np.all(np.isfinite(J), axis=(-2, -1))
-    s = np.linalg.svd(np.where(ok[..., None, None], J, 0.0), compute_uv=False)
+    return np.where(ok, _kappa(singular_values(np.where(ok[..., None, None], J, 0.0))), np.nan)
+
+
+def _kappa(s: np.ndarray) -> np.ndarray:
     smax = s[..., 0]
-    kappa = np.divide(s[..., -1], smax, out=np.zeros_like(smax), where=smax > 0)
-    return np.where(ok, kappa, np.nan)
+    return np.divide(s[..., -1], smax, out=np.zeros_like(smax), where=smax > 0)
 
 
 def support_plane_normal(
@@ -131,7 +149,7 @@ def support_plane_normal(
     if len(pts) < 3:
         return horizontal, False
     centred = pts - pts.mean(axis=0)
-    _, s, vt = np.linalg.svd(centred, full_matrices=True)
+    _, s, vt = svd_full(centred)
     if s[1] / np.sqrt(len(pts)) < max(config.plane_min_spread_m, 1e-12):
         return horizontal, False
     normal = vt[2] / np.linalg.norm(vt[2])
@@ -161,19 +179,35 @@ def estimate_grf(
     J = sample.foot_jacobians_base
     if force_base is None:
         force_base = damped_grf_base(J, sample.tau.reshape(4, 3), config.damping_mu)
-    else:
-        force_base = np.asarray(force_base, dtype=np.float64)
-        if force_base.shape != (4, 3):
-            raise ValueError(f"estimate_grf: force_base must be (4, 3), got {force_base.shape}")
     kappa = jacobian_conditioning(J)
-    if np.all(np.isfinite(sample.base_quat_odom)):
+    if stance is None:
+        stance = sample.contact_flags
+    normal, fitted = support_plane_normal(sample.foot_pos_odom, stance, config)
+    return _split(sample, force_base, kappa, normal, fitted)
+
+
+def estimate_grf_like(sample: ProprioSample, like: GrfEstimate, force_base: np.ndarray) -> GrfEstimate:
+    """:func:`estimate_grf` of the same ``sample`` for another base-frame force ``force_base``.
+
+    ``like`` is the sample's estimate with the same ``stance`` and config: its support plane
+    and Jacobian conditioning (which do not depend on the force) are reused, not refitted;
+    the result equals ``estimate_grf(sample, stance, config, force_base)``.
+    """
+    return _split(sample, force_base, like.kappa, like.plane_normal_odom, like.plane_fitted)
+
+
+def _split(
+    sample: ProprioSample, force_base: np.ndarray, kappa: np.ndarray, normal: np.ndarray, fitted: bool
+) -> GrfEstimate:
+    """Rotate ``force_base`` into odom and split it along ``normal``: F_n = F . n, F_t = F - F_n n."""
+    force_base = np.asarray(force_base, dtype=np.float64)
+    if force_base.shape != (4, 3):
+        raise ValueError(f"estimate_grf: force_base must be (4, 3), got {force_base.shape}")
+    if all_finite(sample.base_quat_odom):
         R = quat_xyzw_to_matrix(sample.base_quat_odom)
         force_odom = force_base @ R.T
     else:
         force_odom = np.full((4, 3), np.nan)
-    if stance is None:
-        stance = sample.contact_flags
-    normal, fitted = support_plane_normal(sample.foot_pos_odom, stance, config)
     fn = force_odom @ normal
     ft = force_odom - fn[:, None] * normal[None, :]
     valid = np.all(np.isfinite(force_odom), axis=1)

@@ -27,6 +27,7 @@ Conventions
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from typing import Any, Mapping, Optional
 
@@ -68,10 +69,10 @@ def quat_xyzw_to_matrix(quat_xyzw: np.ndarray) -> np.ndarray:
     q = np.asarray(quat_xyzw, dtype=np.float64)
     if q.shape != (4,):
         raise ValueError(f"quaternion must have shape (4,), got {q.shape}")
-    n = np.linalg.norm(q)
-    if not np.isfinite(n) or n < 1e-9:
+    n = math.sqrt(q.dot(q))  # np.linalg.norm's own arithmetic for a vector
+    if not math.isfinite(n) or n < 1e-9:
         raise ValueError(f"quaternion must be finite and non-zero, got {q.tolist()}")
-    x, y, z, w = q / n
+    x, y, z, w = (q / n).tolist()
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],

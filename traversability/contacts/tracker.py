@@ -54,6 +54,7 @@ mean F_n and traction index beside the chosen estimator's (``realised_*``). A fo
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Any, Optional, Sequence
@@ -68,6 +69,7 @@ from traversability.contacts.grf import (
     GrfEstimate,
     check_positive,
     estimate_grf,
+    estimate_grf_like,
 )
 from traversability.contacts.indicators import INDICATORS
 from traversability.contacts.proprio import FOOT_NAMES, ProprioSample
@@ -502,7 +504,9 @@ class ContactTracker:
             self._flagged.append((self._pending.popleft(), raw, 0.0))
         outcomes = self._resolve_flagged(final=True)
         est = estimate_grf(sample, self._in_stance, self.config.grf)
-        return outcomes + self._advance(sample, self._torque_rule(sample, est.normal_n), est)
+        state = self._torque_rule(sample, est.normal_n)
+        # est's support plane is fitted to the stance before this sample, not to ``state``
+        return outcomes + self._advance(sample, state, est, plane_of_state=bool(np.array_equal(state, self._in_stance)))
 
     def _resolve_flagged(self, final: bool) -> list[ContactOutcome]:
         """Give the flagged samples their stance state once ``sensor_bounce_s`` of flags lies ahead.
@@ -524,40 +528,56 @@ class ContactTracker:
             outcomes += self._advance(s, state, estimate_grf(s, state, self.config.grf))
         return outcomes
 
-    def _advance(self, sample: ProprioSample, state: np.ndarray, est: GrfEstimate) -> list[ContactOutcome]:
-        """Give ``sample`` its stance ``state``: extend, open and close the contacts."""
+    def _advance(
+        self, sample: ProprioSample, state: np.ndarray, est: GrfEstimate, plane_of_state: bool = True
+    ) -> list[ContactOutcome]:
+        """Give ``sample`` its stance ``state``: extend, open and close the contacts.
+
+        ``plane_of_state``: ``est``'s support plane was fitted to the feet of ``state`` (the
+        realised-force option then reuses it instead of fitting it again)."""
         first = not self._started
         self._started = True
-        realised_fn = realised_ft = np.full(4, np.nan)
+        nan = float("nan")
+        realised_fn = realised_ft = [nan] * 4
         if self.realised_grf is not None:
             f_real = self.realised_grf.force_base(sample)
-            real = estimate_grf(sample, state, self.config.grf, force_base=f_real)
-            realised_fn, realised_ft = real.normal_n, real.tangential_norm_n
+            # the same plane and conditioning as ``est`` (same sample and stance): only the force differs
+            if plane_of_state:
+                real = estimate_grf_like(sample, est, f_real)
+            else:
+                real = estimate_grf(sample, state, self.config.grf, force_base=f_real)
+            realised_fn, realised_ft = real.normal_n.tolist(), real.tangential_norm_n.tolist()
             if self.config.grf_estimator == "realised":
                 est = real
         joint_power = np.abs(sample.tau * sample.dq)
-        power = float(joint_power.sum()) if np.all(np.isfinite(joint_power)) else float("nan")
-        speed = float(np.linalg.norm(sample.base_lin_vel_odom[:2]))
-        ft = est.tangential_norm_n
+        total = joint_power.sum()
+        power = float(total) if math.isfinite(total) or np.all(np.isfinite(joint_power)) else nan
+        v_xy = sample.base_lin_vel_odom[:2]
+        speed = math.sqrt(v_xy.dot(v_xy))  # np.linalg.norm's own arithmetic for a vector
+        # per-leg values as plain floats (the rows become float64 again in _record_from_rows)
+        fn, ft, kappa = est.normal_n.tolist(), est.tangential_norm_n.tolist(), est.kappa.tolist()
+        feet = sample.foot_pos_odom.tolist()
+        stamp = sample.stamp_s
+        was_l, now_l = self._in_stance.tolist(), state.tolist()
         outcomes: list[ContactOutcome] = []
         for leg in range(4):
-            was, now = bool(self._in_stance[leg]), bool(state[leg])
+            was, now = was_l[leg], now_l[leg]
             if not was and not now:
                 continue
             if not was and now:  # at the very first sample the touchdown itself was not seen
                 self._rows[leg], self._observed[leg] = [], not first
             rows = self._rows[leg]
             assert rows is not None  # a stance always has its rows
-            p = sample.foot_pos_odom[leg]
+            p = feet[leg]
             rows.append(
                 (
-                    sample.stamp_s,
+                    stamp,
                     p[0],
                     p[1],
                     p[2],
-                    est.normal_n[leg],
+                    fn[leg],
                     ft[leg],
-                    est.kappa[leg],
+                    kappa[leg],
                     power,
                     speed,
                     realised_fn[leg],
