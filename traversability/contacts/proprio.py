@@ -33,6 +33,8 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 
+from common.fastnp import all_finite
+
 #: leg names, in the order used by every per-leg array
 FOOT_NAMES: tuple[str, ...] = ("FL", "FR", "RL", "RR")
 #: joint names within one leg
@@ -53,7 +55,14 @@ _ARRAY_SHAPES: dict[str, tuple[int, ...]] = {
 }
 
 
+_F64 = np.dtype(np.float64)
+
+
 def _as_float_array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    if type(value) is np.ndarray and value.dtype == _F64 and value.shape == shape:
+        arr = value.copy()  # the common case (a robot state's arrays): the same C-ordered copy
+        arr.setflags(write=False)
+        return arr
     try:
         arr = np.array(value, dtype=np.float64)  # copy: the sample owns its data
     except (TypeError, ValueError) as exc:
@@ -109,13 +118,14 @@ class ProprioSample:
             stamp = float(self.stamp_s)
         except (TypeError, ValueError):
             raise TypeError(f"ProprioSample.stamp_s must be a number, got {self.stamp_s!r}") from None
-        if not np.isfinite(stamp):
+        if not math.isfinite(stamp):
             raise ValueError(f"ProprioSample.stamp_s must be finite, got {stamp}")
-        object.__setattr__(self, "stamp_s", stamp)
+        setattr_ = object.__setattr__
+        setattr_(self, "stamp_s", stamp)
         for name, shape in _ARRAY_SHAPES.items():
-            object.__setattr__(self, name, _as_float_array(name, getattr(self, name), shape))
+            setattr_(self, name, _as_float_array(name, getattr(self, name), shape))
         quat = self.base_quat_odom
-        if np.all(np.isfinite(quat)) and np.linalg.norm(quat) < 1e-9:
+        if all_finite(quat) and math.sqrt(quat.dot(quat)) < 1e-9:  # np.linalg.norm's arithmetic
             raise ValueError("ProprioSample.base_quat_odom must be a non-zero quaternion (x, y, z, w)")
         if self.contact_flags is not None:
             flags = np.asarray(self.contact_flags)
@@ -124,7 +134,8 @@ class ProprioSample:
             if flags.dtype != np.bool_:
                 if not np.all(np.isin(flags, (0, 1))):
                     raise ValueError(f"ProprioSample.contact_flags must be booleans (or 0/1), got {flags.tolist()}")
-            flags = flags.astype(bool).copy()
+                flags = flags.astype(bool)
+            flags = flags.copy()
             flags.setflags(write=False)
             object.__setattr__(self, "contact_flags", flags)
         if self.foot_force is not None:
@@ -143,7 +154,11 @@ class ProprioSample:
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
         """Names of all fields, in declaration order (the keys :meth:`from_mapping` accepts)."""
-        return tuple(f.name for f in fields(cls))
+        names = cls.__dict__.get("_field_names")
+        if names is None:
+            names = tuple(f.name for f in fields(cls))
+            setattr(cls, "_field_names", names)
+        return names
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> "ProprioSample":
@@ -156,14 +171,15 @@ class ProprioSample:
         if not isinstance(data, Mapping):
             raise TypeError(f"ProprioSample.from_mapping needs a mapping, got {type(data).__name__}")
         known = cls.field_names()
-        unknown = sorted(str(k) for k in data if k not in known)
-        if unknown:
+        keys = data.keys()
+        if not keys <= set(known):
+            unknown = sorted(str(k) for k in data if k not in known)
             raise ValueError(f"ProprioSample: unknown key(s) {unknown}; known keys are {list(known)}")
         optional = ("contact_flags", "foot_force", "foot_force_stamp_s")
-        missing = [k for k in known if k not in optional and k not in data]
+        missing = [k for k in known if k not in optional and k not in keys]
         if missing:
             raise ValueError(f"ProprioSample: missing key(s) {missing}")
-        return cls(**{k: data[k] for k in known if k in data})
+        return cls(**{k: data[k] for k in known if k in keys})
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping` (arrays as numpy arrays)."""
