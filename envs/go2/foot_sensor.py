@@ -107,7 +107,8 @@ class FootForceSensor:
     """Four foot-force sensors on a robot in a PyBullet client (module docstring).
 
     ``body_id`` and ``foot_link_ids`` (FL, FR, RL, RR) name the feet; ``clock`` returns the
-    simulation time (s) of the current physics state.
+    simulation time (s) of the current physics state; ``contact_points`` (optional) returns
+    ``getContactPoints(bodyA=body_id)`` of that state (a robot's shared per-step query).
     """
 
     def __init__(
@@ -117,6 +118,7 @@ class FootForceSensor:
         foot_link_ids: list[int],
         clock,
         config: FootForceSensorConfig = FootForceSensorConfig(),
+        contact_points=None,
     ) -> None:
         if not isinstance(config, FootForceSensorConfig):
             raise TypeError(f"FootForceSensor needs a FootForceSensorConfig, got {type(config).__name__}")
@@ -128,6 +130,9 @@ class FootForceSensor:
         self.body_id = body_id
         self._leg_of_link = {int(link): leg for leg, link in enumerate(foot_link_ids)}
         self.clock = clock
+        self._contact_points = contact_points or (
+            lambda: p.getContactPoints(bodyA=self.body_id, physicsClientId=self.client_id)
+        )
         self.config = config
         self.rng = np.random.default_rng(config.seed)
         self.reset()
@@ -135,7 +140,14 @@ class FootForceSensor:
     @classmethod
     def for_robot(cls, robot, config: FootForceSensorConfig = FootForceSensorConfig()) -> "FootForceSensor":
         """The sensor of a :class:`envs.go2.robot.Go2Robot`."""
-        return cls(robot.client_id, robot.body_id, list(robot.foot_link_ids), lambda: robot.time_s, config)
+        return cls(
+            robot.client_id,
+            robot.body_id,
+            list(robot.foot_link_ids),
+            lambda: robot.time_s,
+            config,
+            robot.contact_points,
+        )
 
     def reset(self) -> None:
         """Forget the reports in flight and the contact state (the noise stream goes on)."""
@@ -144,12 +156,12 @@ class FootForceSensor:
 
     def true_normal_force_n(self) -> np.ndarray:
         """(4,) the simulator's contact normal force on each foot now, N (the sensor's input)."""
-        f = np.zeros(4)
-        for c in p.getContactPoints(bodyA=self.body_id, physicsClientId=self.client_id):
+        f = [0.0] * 4
+        for c in self._contact_points():
             leg = self._leg_of_link.get(c[3])
             if leg is not None and c[2] != self.body_id:
                 f[leg] += c[9]
-        return f
+        return np.array(f)
 
     def measure(self, true_force_n: np.ndarray) -> np.ndarray:
         """The sensor model on a (4,) true normal force: bias, noise, quantisation, saturation."""

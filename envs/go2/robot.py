@@ -125,6 +125,7 @@ class Go2Robot:
         )
         self._tau = np.zeros(12)
         self._steps = 0
+        self._contacts: tuple | None = None  # getContactPoints of the current physics state
         self.stand_height_m = float(-self.kin.foot_positions_base(nominal_q())[:, 2].mean() + FOOT_RADIUS_M)
 
     # --- reset -----------------------------------------------------------------
@@ -161,6 +162,7 @@ class Go2Robot:
             self.body_id, self.joint_ids, p.VELOCITY_CONTROL, forces=[0.0] * 12, physicsClientId=cid
         )
         self._tau = np.zeros(12)
+        self._contacts = None
         if not keep_clock:
             self._steps = 0
         return self.read_state()
@@ -226,11 +228,24 @@ class Go2Robot:
         """Advance physics one step and the robot's clock."""
         p.stepSimulation(physicsClientId=self.client_id)
         self._steps += 1
+        self._contacts = None
 
     @property
     def time_s(self) -> float:
         """Simulation time since the last reset, s."""
         return self._steps * self.time_step_s
+
+    def contact_points(self) -> tuple:
+        """``getContactPoints(bodyA=robot)`` of the current physics state, queried once per state.
+
+        The foot-force sensor and the ground-truth log read the same state each tick; the
+        query runs once and is kept until the next :meth:`step_simulation` or :meth:`reset`.
+        (A state changed behind the robot's back, e.g. ``restoreState`` without a reset,
+        must be followed by :meth:`reset`, as every caller here does.)
+        """
+        if self._contacts is None:
+            self._contacts = p.getContactPoints(bodyA=self.body_id, physicsClientId=self.client_id)
+        return self._contacts
 
     # --- validation ------------------------------------------------------------------
     def contact_forces_ground_truth(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -245,7 +260,7 @@ class Go2Robot:
         forces = np.zeros((4, 3))
         flags = np.zeros(4, dtype=bool)
         bodies = np.full(4, -1, dtype=int)
-        for c in p.getContactPoints(bodyA=self.body_id, physicsClientId=self.client_id):
+        for c in self.contact_points():
             leg = self._foot_link_to_leg.get(c[3])
             if leg is None or c[2] == self.body_id:
                 continue
