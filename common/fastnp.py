@@ -30,7 +30,10 @@ def _plain(a: np.ndarray) -> bool:
 
 
 def all_finite(x: np.ndarray) -> bool:
-    """``bool(np.all(np.isfinite(x)))`` for a float64 array: a finite sum proves it at once."""
+    """``bool(np.all(np.isfinite(x)))`` for a float64 array: a finite sum proves it at once.
+
+    (Finite values whose sum overflows, beyond 1.8e308, take numpy's check, after numpy's
+    overflow warning.)"""
     return math.isfinite(x.sum()) or bool(np.all(np.isfinite(x)))
 
 
