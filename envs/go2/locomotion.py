@@ -208,8 +208,11 @@ class TrotController:
         else:
             q, dq = self.robot.read_joints()
         self._step_count += 1
-        e = (self._q_des - q).reshape(4, 3, 1)
-        tau = self._tau_ff + ((self._Kq @ e) - (self._Dq @ dq.reshape(4, 3, 1)))[:, :, 0]
+        if s is not None:  # q_des is the q just read: Kq (q_des - q) is zero
+            tau = self._tau_ff - (self._Dq @ dq.reshape(4, 3, 1))[:, :, 0]
+        else:
+            e = (self._q_des - q).reshape(4, 3, 1)
+            tau = self._tau_ff + ((self._Kq @ e) - (self._Dq @ dq.reshape(4, 3, 1)))[:, :, 0]
         self.robot.apply_torques(tau.reshape(12))
         self.robot.step_simulation()
         return s

@@ -70,7 +70,7 @@ class _Rows:
     def __init__(self, n: int) -> None:
         self.template = np.zeros((6, 3 * n))
         self.template[0:3] = np.tile(np.eye(3), n)
-        self.diag = np.diag_indices(3 * n)
+        self.diag_step = 3 * n + 1  # G.ravel()[::diag_step] is G's diagonal
         flat, gather, sign = [], [], []
         width = 3 * n
         for k in range(n):
@@ -99,6 +99,7 @@ class _Rows:
 
 
 _ROWS: dict[int, _Rows] = {}
+_WEIGHTS: dict[tuple[float, ...], np.ndarray] = {}
 
 
 def solve_stance_forces(
@@ -119,9 +120,12 @@ def solve_stance_forces(
     if rows is None:
         rows = _ROWS[n] = _Rows(n)
     A = rows.matrix(r_feet[legs])
-    AS = A.T * np.asarray(config.weights)
+    weights = _WEIGHTS.get(config.weights)
+    if weights is None:
+        weights = _WEIGHTS[config.weights] = np.asarray(config.weights, dtype=float)
+    AS = A.T * weights
     G = AS @ A
-    G[rows.diag] += config.regularisation
+    G.ravel()[:: rows.diag_step] += config.regularisation  # a view: G is a fresh C-ordered product
     a = AS @ wrench_des
     C, b = _constraints(n, config.friction, config.f_min_n, config.f_max_n)
     try:
