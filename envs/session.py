@@ -11,19 +11,27 @@ imports ``traversability``. With a foot-force sensor (``SessionConfig.foot_senso
 :mod:`envs.go2.foot_sensor`) every tick also carries the sensor's report, sampled at
 the instant of the tick's state and delivered with the sensor's latency.
 
-Falls are detected by the :class:`~envs.go2.locomotion.Walker` (base height below 0.15 m or
-|roll|, |pitch| above 1 rad), counted, and reported in every tick; :meth:`recover` puts
-the robot back on its feet where it fell (an "intervention", which trials count as failure).
+The session owns the lifecycle around the controller: :meth:`Go2Session.reset` starts an
+episode, :meth:`Go2Session.tick` steps the physics through the controller, and every
+``SessionConfig.fall_check_every`` control ticks checks for a fall
+(:meth:`~envs.go2.robot.Go2Robot.is_fallen`: base height below 0.15 m or |roll|, |pitch|
+above 1 rad), which is counted, logged and reported in every tick until
+:meth:`Go2Session.recover` puts the robot back on its feet where it fell (an
+"intervention", which trials count as failure). The world is a scenario's, or a flat plane
+(:func:`envs.world.terrain.build_flat_world`, passed as ``world`` with no scenario).
 """
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from envs.go2.camera import BodyCamera, CameraConfig, CameraFrame
 from envs.go2.foot_sensor import FootForceReading, FootForceSensorConfig, make_foot_sensor
-from envs.go2.locomotion import ControllerConfig, TrotController, Walker
+from envs.go2.locomotion import ControllerConfig, TrotController
 from envs.go2.robot import Go2Robot, RobotState
 from envs.world.scenario import Scenario
 from envs.world.sim import SimConfig, configure
@@ -32,13 +40,20 @@ from envs.world.terrain import TerrainConfig, World, build_world
 
 @dataclass(frozen=True)
 class SessionConfig:
-    """Physics, controller, camera and foot-sensor settings; ``None`` runs without that device."""
+    """Physics, controller, camera and foot-sensor settings; ``None`` runs without that device.
+
+    ``fall_check_every``: control ticks between two fall checks (5 = 50 Hz at 250 Hz ticks)."""
 
     sim: SimConfig = SimConfig()
     controller: ControllerConfig = ControllerConfig()
     camera: CameraConfig | None = CameraConfig()
     terrain: TerrainConfig = TerrainConfig()
     foot_sensor: FootForceSensorConfig | None = FootForceSensorConfig()
+    fall_check_every: int = 5
+
+    def __post_init__(self) -> None:
+        if self.fall_check_every < 1:
+            raise ValueError(f"fall_check_every must be >= 1, got {self.fall_check_every}")
 
 
 @dataclass(frozen=True)
@@ -76,10 +91,21 @@ def yaw_of(state: RobotState) -> float:
     return math.atan2(R[1, 0], R[0, 0])
 
 
-class Go2Session:
-    """World + Go2 + trot controller + body camera for one scenario."""
+log = logging.getLogger(__name__)
 
-    def __init__(self, scenario: Scenario, config: SessionConfig = SessionConfig(), world: World | None = None) -> None:
+
+class Go2Session:
+    """World + Go2 + trot controller + body camera for one scenario (or a flat ``world``).
+
+    ``falls`` counts fall events since :meth:`reset` (logged as warnings); ``fallen`` is
+    True from a fall until :meth:`recover` or :meth:`reset`.
+    """
+
+    def __init__(
+        self, scenario: Scenario | None, config: SessionConfig = SessionConfig(), world: World | None = None
+    ) -> None:
+        if scenario is None and world is None:
+            raise ValueError("Go2Session needs a scenario or a world")
         self.scenario = scenario
         self.config = config
         self.world = world if world is not None else build_world(scenario, config=config.terrain)
@@ -87,7 +113,9 @@ class Go2Session:
         configure(self.client_id, config.sim)
         self.robot = Go2Robot(self.client_id, config.sim.time_step_s, ground_height=self._ground_height)
         self.controller = TrotController(self.robot, config=config.controller)
-        self.walker = Walker(self.robot, self.controller)
+        self.falls = 0
+        self.fallen = False
+        self._fall_ticks = 0  # control ticks since the fall check's phase began
         self.camera = BodyCamera(self.client_id, config.camera) if config.camera is not None else None
         self.foot_sensor = make_foot_sensor(self.robot, config.foot_sensor)
         self.control_dt_s = config.sim.time_step_s * config.controller.control_every
@@ -114,15 +142,16 @@ class Go2Session:
     def time_s(self) -> float:
         return self.state.stamp_s
 
-    @property
-    def falls(self) -> int:
-        return self.walker.falls
-
     def reset(self, pose: tuple[float, float, float] | None = None) -> RobotState:
-        """Stand the robot at ``pose`` (x, y, yaw; default: the scenario's start); time restarts at 0."""
-        x, y, yaw = pose if pose is not None else self.scenario.start
-        self._state = self.walker.reset(float(x), float(y), float(yaw))
-        self.walker.falls = 0
+        """Stand the robot at ``pose`` (x, y, yaw; default: the scenario's start, or the origin
+        of a flat world); time restarts at 0, and so do the fall and intervention counts."""
+        if pose is None:
+            pose = self.scenario.start if self.scenario is not None else (0.0, 0.0, 0.0)
+        x, y, yaw = pose
+        self._state = self.robot.reset(float(x), float(y), float(yaw))
+        self.controller.reset()
+        self.fallen = False
+        self.falls = 0
         self.interventions = 0
         self._next_frame_s = 0.0
         if self.foot_sensor is not None:
@@ -136,26 +165,38 @@ class Go2Session:
 
     def restart_fall_check(self) -> None:
         """Restart the fall check's phase (every ``fall_check_every`` ticks) from this tick."""
-        self.walker.restart_fall_check()
+        self._fall_ticks = 0
 
     def set_command(self, vx: float, vy: float, wz: float) -> None:
         """Base-frame velocity command (m/s, m/s, rad/s) for the gait controller."""
-        self.walker.set_command(vx, vy, wz)
+        self.controller.set_command(vx, vy, wz)
 
     def tick(self, want_frame: bool = True) -> Tick:
         """Advance to the next control tick; a camera frame comes with it when one is due."""
         every = self.config.controller.control_every
         # the sensor samples the contacts of the physics state that this tick's state is read from
         reading = self.foot_sensor.sample() if self.foot_sensor is not None else None
-        self.walker.step(every)
-        self._state = self.walker.state
+        for _ in range(every):  # physics steps; the first one is the control tick
+            s = self.controller.step()
+            if s is not None:
+                self._check_fall(s)
+        self._state = self.controller.state
         frame = None
         if want_frame and self.camera is not None and self._state.stamp_s + 1e-9 >= self._next_frame_s:
             frame = self.camera.capture(self._state.stamp_s, self._state.base_pos, self._state.base_quat)
             self._next_frame_s += 1.0 / self.config.camera.rate_hz
             while self._next_frame_s <= self._state.stamp_s:
                 self._next_frame_s += 1.0 / self.config.camera.rate_hz
-        return Tick(self._state, frame, self.walker.fallen, reading)
+        return Tick(self._state, frame, self.fallen, reading)
+
+    def _check_fall(self, s: RobotState) -> None:
+        """Every ``fall_check_every`` control ticks: a new fall is counted and logged."""
+        self._fall_ticks += 1
+        if self._fall_ticks % self.config.fall_check_every == 0 and self.robot.is_fallen(s):
+            if not self.fallen:
+                self.falls += 1
+                log.warning("Go2 fell at t=%.2f s, base at %s", s.stamp_s, np.round(s.base_pos, 3))
+            self.fallen = True
 
     def recover(self) -> RobotState:
         """Put a fallen robot back on its feet where it is (counts an intervention).
@@ -165,7 +206,7 @@ class Go2Session:
         self.interventions += 1
         self.robot.reset(float(s.base_pos[0]), float(s.base_pos[1]), yaw_of(s), keep_clock=True)
         self.controller.reset()
-        self.walker.fallen = False
+        self.fallen = False
         if self.foot_sensor is not None:
             self.foot_sensor.reset()
         self._state = self.controller.state

@@ -16,39 +16,35 @@ def _measure(world_name: str, steps: int, repeats: int) -> dict:
     import numpy as np
     import pybullet as p
 
-    from envs.go2.locomotion import TrotController, Walker
-    from envs.go2.robot import Go2Robot
-    from envs.world.sim import SimConfig, add_flat_ground, configure, connect
+    from envs.session import Go2Session, SessionConfig
+    from envs.world.scenario import load_scenario
+    from envs.world.sim import SimConfig
+    from envs.world.terrain import build_flat_world
 
     cfg = SimConfig()
-    cid = connect(cfg)
-    start = (0.0, 0.0, 0.0)
-    height = None
-    world = None
+    config = SessionConfig(sim=cfg, camera=None, foot_sensor=None)
     if world_name == "flat":
-        add_flat_ground(cid, 1.1)
+        session = Go2Session(None, config, world=build_flat_world(1.1))
     else:
-        from envs.world.scenario import load_scenario
-        from envs.world.terrain import build_world
-
-        world = build_world(load_scenario(world_name), cid)
-        configure(cid, cfg)
-        gt = world.ground_truth
-        height = lambda x, y: float(gt.height_at(x, y))  # noqa: E731
-        start = world.scenario.start
-    robot = Go2Robot(cid, time_step_s=cfg.time_step_s, ground_height=height)
-    walker = Walker(robot, TrotController(robot))
+        session = Go2Session(load_scenario(world_name), config)
+    cid = session.client_id
+    ce = config.controller.control_every
     walk_rtf, bare_rtf, walk_cpu, bare_cpu = [], [], [], []
+    falls = 0
     for _ in range(repeats):
-        walker.reset(*start)
-        walker.step(250)
-        walker.set_command(0.5, 0.0, 0.0)
-        walker.step(250)
+        session.reset()
+        for _ in range(250 // ce):
+            session.tick()
+        session.set_command(0.5, 0.0, 0.0)
+        for _ in range(250 // ce):
+            session.tick()
         state = p.saveState(physicsClientId=cid)
         t0, c0 = time.perf_counter(), time.process_time()
-        walker.step(steps)
+        for _ in range(steps // ce):
+            session.tick()
         walk_rtf.append(steps * cfg.time_step_s / (time.perf_counter() - t0))
         walk_cpu.append(steps * cfg.time_step_s / (time.process_time() - c0))
+        falls += session.falls  # reset() restarts the count
         p.restoreState(state, physicsClientId=cid)
         t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(steps):
@@ -59,7 +55,7 @@ def _measure(world_name: str, steps: int, repeats: int) -> dict:
     out = {
         "physics_dt_s": cfg.time_step_s,
         "steps": steps,
-        "falls": walker.falls,
+        "falls": falls,
         "walk_rtf_median": float(np.median(walk_rtf)),
         "walk_rtf_max": float(np.max(walk_rtf)),
         "bare_step_rtf_median": float(np.median(bare_rtf)),
@@ -69,9 +65,7 @@ def _measure(world_name: str, steps: int, repeats: int) -> dict:
         "bare_step_rtf_cpu_median": float(np.median(bare_cpu)),
         "walk_vs_bare_cpu": float(np.median(walk_cpu) / np.median(bare_cpu)),
     }
-    if world is not None:
-        world.close()
-    p.disconnect(cid)
+    session.close()
     return out
 
 

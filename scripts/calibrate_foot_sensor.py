@@ -22,6 +22,8 @@ import json
 
 import numpy as np
 
+from scripts.rollout import BaseCallback, drive
+
 WINDOWS_S = (0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08)
 
 
@@ -43,23 +45,55 @@ def _physical_stances(t, contact, merge_s=0.02):
     return out
 
 
+class _TrackerBank(BaseCallback):
+    """A drive callback that owns the foot-force sensor and feeds every tick's sample to one
+    tracker per bounce window (the session runs without a sensor of its own)."""
+
+    def __init__(self, sensor_config, robot_mass_kg: float) -> None:
+        from traversability.contacts.tracker import ContactTracker, ContactTrackerConfig
+
+        self.sensor_config = sensor_config
+        self.trackers = {
+            w: ContactTracker(ContactTrackerConfig(sensor_bounce_s=w), robot_mass_kg=robot_mass_kg) for w in WINDOWS_S
+        }
+        self.outcomes = {w: [] for w in WINDOWS_S}
+
+    def on_rollout_start(self, session, pipeline) -> None:
+        from envs.go2.foot_sensor import make_foot_sensor
+
+        self.sensor = make_foot_sensor(session.robot, self.sensor_config)
+
+    def on_tick_start(self, session) -> None:
+        self.reading = self.sensor.sample()  # at the instant this tick's state is read
+
+    def on_step(self, state) -> bool:
+        from envs.session import proprio_mapping
+        from traversability.contacts.proprio import ProprioSample
+
+        sample = ProprioSample.from_mapping(proprio_mapping(state, self.reading))
+        for w, tr in self.trackers.items():
+            self.outcomes[w] += tr.update(sample)
+        return True
+
+
 def calibrate_walk(friction: float, seconds: float = 12.0, speed: float = 0.5, seed: int = 1) -> dict:
-    import pybullet as p
+    from envs.go2.foot_sensor import FootForceSensorConfig
+    from envs.session import Go2Session, SessionConfig
+    from envs.world.terrain import build_flat_world
+    from traversability.pipeline import TraversabilityPipeline
 
-    from envs.go2.foot_sensor import FootForceSensorConfig, make_foot_sensor
-    from envs.go2.locomotion import TrotController, Walker
-    from envs.go2.robot import Go2Robot
-    from envs.session import proprio_mapping
-    from envs.world.sim import SimConfig, add_flat_ground, connect
-    from traversability.contacts.proprio import ProprioSample
-    from traversability.contacts.tracker import ContactTracker, ContactTrackerConfig
+    settle = 125
+    n_ticks = settle + int(seconds / 0.004)
+    calls = []
 
-    cid = connect(SimConfig())
-    try:
-        add_flat_ground(cid, friction)
-        robot = Go2Robot(cid)
-        walker = Walker(robot, TrotController(robot))
-        walker.reset(0.0, 0.0, 0.0)
+    def command(t, x, y, yaw):  # asked before every control tick (command_hz=None)
+        calls.append(t)
+        return (speed, 0.0, 0.0) if len(calls) > settle else (0.0, 0.0, 0.0)
+
+    config = SessionConfig(camera=None, foot_sensor=None)
+    with Go2Session(None, config, world=build_flat_world(friction)) as session:
+        session.reset()
+        robot = session.robot
         steps = []
         step = robot.step_simulation
 
@@ -68,24 +102,15 @@ def calibrate_walk(friction: float, seconds: float = 12.0, speed: float = 0.5, s
             steps.append((robot.time_s, robot.contact_forces_ground_truth()[1]))
 
         robot.step_simulation = logged_step
-        sensor = make_foot_sensor(robot, FootForceSensorConfig(seed=seed))
-        trackers = {
-            w: ContactTracker(ContactTrackerConfig(sensor_bounce_s=w), robot_mass_kg=robot.total_mass)
-            for w in WINDOWS_S
-        }
-        outcomes = {w: [] for w in WINDOWS_S}
-        settle = 125
-        for k in range(settle + int(seconds / 0.004)):
-            if k == settle:
-                walker.set_command(speed, 0.0, 0.0)
-            reading = sensor.sample()
-            if not walker.step(2):
-                raise RuntimeError(f"the Go2 fell on friction {friction}")
-            sample = ProprioSample.from_mapping(proprio_mapping(walker.state, reading))
-            for w, tr in trackers.items():
-                outcomes[w] += tr.update(sample)
-    finally:
-        p.disconnect(cid)
+        bank = _TrackerBank(FootForceSensorConfig(seed=seed), robot.total_mass)
+        pipeline = TraversabilityPipeline(None, robot_mass_kg=robot.total_mass)
+        # drive's clock lags the physics by one tick: this duration runs n_ticks control ticks
+        stats = drive(
+            session, pipeline, command, (n_ticks - 1.5) * 0.004, command_hz=None, recover_falls=False, callbacks=[bank]
+        )
+        if stats.falls:
+            raise RuntimeError(f"the Go2 fell on friction {friction}")
+    outcomes = bank.outcomes
     t = np.array([s[0] for s in steps])
     c = np.array([s[1] for s in steps])
     t_walk = settle * 0.004 + speed / 0.5 + 0.5  # after the command ramp (0.5 m/s^2)

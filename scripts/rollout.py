@@ -1,16 +1,18 @@
-"""The one drive loop shared by collect, map, stream and trials: sim ticks -> pipeline -> commands.
+"""The one drive loop shared by collect, map, stream, trials and walk: sim ticks -> pipeline -> commands.
 
 :func:`drive` runs a :class:`envs.session.Go2Session` with a
 :class:`traversability.pipeline.TraversabilityPipeline` attached: every control tick's state
 goes to ``pipeline.on_proprio`` (contact outcomes and causal samples), every camera frame
 (2 Hz) to ``pipeline.on_frame`` (association history and, with a model, the map), and a
-command function is asked for (vx, vy, wz) at ``command_hz`` (10 Hz). A fall is counted and
-the robot recovered where it fell (``pipeline.reset()`` restarts the contact tracker so no
-stance straddles it), or it ends the run (``recover_falls=False``, as in the trials).
+command function is asked for (vx, vy, wz) at ``command_hz`` (10 Hz; ``None``: before every
+control tick). A fall is counted and the robot recovered where it fell (``pipeline.reset()``
+restarts the contact tracker so no stance straddles it), or it ends the run
+(``recover_falls=False``, as in the trials).
 
 The loop's state is explicit (:class:`RolloutState`, :class:`RolloutStats`); whatever else a
 command wants to see goes through a small callback protocol modelled on Stable-Baselines3's
-``BaseCallback``: ``on_rollout_start`` -> (``on_samples``, ``on_step``)* -> ``on_rollout_end``.
+``BaseCallback``: ``on_rollout_start`` -> (``on_tick_start``, ``on_samples``, ``on_step``)* ->
+``on_rollout_end``.
 E_bad, path length and bad-ground time are counted by :class:`common.exposure.Exposure`.
 """
 
@@ -62,6 +64,10 @@ class BaseCallback:
 
     def on_rollout_start(self, session: Go2Session, pipeline: TraversabilityPipeline) -> None:
         """Before the first tick."""
+
+    def on_tick_start(self, session: Go2Session) -> None:
+        """Before every control tick, after its command: the physics is at the instant whose
+        state the tick reads (where a sensor samples)."""
 
     def on_samples(self, samples: list[CausalSample]) -> None:
         """Causal samples completed at this tick (never empty)."""
@@ -116,7 +122,7 @@ def drive(
     duration_s: float,
     on_samples: Callable[[list[CausalSample]], None] | None = None,
     stop: Callable[[Go2Session], bool] | None = None,
-    command_hz: float = 10.0,
+    command_hz: float | None = 10.0,
     progress=None,
     recover_falls: bool = True,
     callbacks: Sequence[BaseCallback] = (),
@@ -124,7 +130,8 @@ def drive(
 ) -> RolloutStats:
     """Run the loop for ``duration_s`` of sim time (or until ``stop(session)`` is true).
 
-    ``command(t, x, y, yaw)`` returns the base-frame velocity command; ``stop`` is asked
+    ``command(t, x, y, yaw)`` returns the base-frame velocity command for the next control
+    tick, from the latest state (its stamp ``t`` lags the physics by up to one tick); ``stop`` is asked
     right after each command; ``on_samples`` is a shorthand for a callback that only sees
     samples; ``progress`` is an optional tqdm bar advanced in sim seconds. With
     ``favorable_at(x, y)`` (ground truth) the stats' exposure also counts E_bad and the
@@ -150,13 +157,16 @@ def drive(
     try:
         while session.time_s - st.t0 < duration_s:
             t = session.time_s
-            if t + 1e-9 >= st.next_cmd_s:
+            if command_hz is None or t + 1e-9 >= st.next_cmd_s:
                 s = session.state
                 session.set_command(*command(t, float(s.base_pos[0]), float(s.base_pos[1]), yaw_of(s)))
-                st.next_cmd_s += 1.0 / command_hz
+                if command_hz is not None:
+                    st.next_cmd_s += 1.0 / command_hz
                 if stop is not None and stop(session):
                     stats.stopped_early = True
                     break
+            for cb in callbacks:
+                cb.on_tick_start(session)
             tick = session.tick()
             if tick.fallen:
                 stats.falls += 1

@@ -19,7 +19,10 @@ contact forces (split along world z), medians over stances. ``ground_truth`` hol
 validation only, the simulator's figures over the same stances: the lag of the tracker's
 touchdown after the first physical contact and of its liftoff after the last (one control
 tick resolution) and the true mean normal force.
-A fall is counted, logged, and the robot is set back on its feet where it fell.
+A fall is counted, logged, and the robot is set back on its feet where it fell (its clock
+goes on). The walk is a :class:`envs.session.Go2Session` (on the scenario, or on
+:func:`envs.world.terrain.build_flat_world`) driven by :func:`scripts.rollout.drive`, the one
+drive loop, with a command every control tick.
 
 Example::
 
@@ -31,11 +34,12 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-import time
 
 from common.angles import wrap_angle
+from envs.session import yaw_of
 from scripts.argcheck import DEFAULT_SCENARIO
 from scripts.errors import UserError
+from scripts.rollout import BaseCallback, drive
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -107,15 +111,94 @@ class RandomCommands:
         return self.cmd
 
 
+class _WalkCommands:
+    """The walk's command for each control tick: zero while standing (the first ``n_settle``
+    ticks), then the fixed command or the random ones; remembers the last command and where
+    walking began.
+
+    :func:`scripts.rollout.drive` with ``command_hz=None`` asks before every control tick, so
+    the k-th call is for tick k at ``k * tick_s`` (the latest state it is given is one tick
+    older).
+    """
+
+    def __init__(self, settle_s: float, tick_s: float, fixed, random: RandomCommands | None) -> None:
+        self.settle_s, self.tick_s = settle_s, tick_s
+        self.n_settle = int(round(settle_s / tick_s))
+        self.fixed, self.random = fixed, random
+        self.current = (0.0, 0.0, 0.0)
+        self.start_xy: tuple[float, float] | None = None
+        self._k = 0
+
+    def walking_at(self, k: int) -> bool:
+        return k >= self.n_settle
+
+    def __call__(self, t: float, x: float, y: float, yaw: float) -> tuple[float, float, float]:
+        k, self._k = self._k, self._k + 1
+        if not self.walking_at(k):
+            return self.current
+        if self.start_xy is None:
+            self.start_xy = (x, y)
+        t_walk = k * self.tick_s - self.settle_s  # random segments are timed from the end of the settle
+        self.current = self.fixed if self.fixed is not None else self.random(t_walk, x, y, yaw)
+        return self.current
+
+
+class _WalkLog(BaseCallback):
+    """What walk reports, per control tick: commanded vs measured velocity (every ``log_every``
+    ticks once walking), the tracker's contact outcomes once walking, and the simulator's
+    contact truth at the instant each tick's state is read (for validation)."""
+
+    def __init__(self, commands: _WalkCommands, log_every: int) -> None:
+        self.commands, self.log_every = commands, log_every
+        self.rows: list[tuple] = []  # t, cmd(3), measured(3)
+        self.outcomes: list = []
+        self.truth = _TruthLog()
+
+    def _tick_index(self, stamp_s: float) -> int:
+        return round(stamp_s / self.commands.tick_s)
+
+    def on_rollout_start(self, session, pipeline) -> None:
+        self.session = session
+        self._yaw = yaw_of(session.state)  # of the latest state, the one the command saw
+        self._falls = session.falls
+        pipeline.on_outcome.append(self._on_outcome)
+
+    def _on_outcome(self, outcome) -> None:
+        if self.commands.walking_at(self._tick_index(self.session.time_s)):
+            self.outcomes.append(outcome)
+
+    def on_tick_start(self, session) -> None:
+        self._truth_now = session.robot.contact_forces_ground_truth()  # what this tick's state is read from
+
+    def on_step(self, state) -> bool:
+        if self.session.falls != self._falls:  # recovered from a fall: no contact event across it
+            self._falls = self.session.falls
+            self.truth.gap()
+        gt_force, gt_contact, _ = self._truth_now
+        self.truth.add(state.stamp_s, gt_force, gt_contact, self.session.controller.forces)
+        k = self._tick_index(state.stamp_s)
+        if self.commands.walking_at(k) and k % self.log_every == 0:
+            c, sn = math.cos(self._yaw), math.sin(self._yaw)
+            v = state.base_lin_vel
+            vx, vy = c * v[0] + sn * v[1], -sn * v[0] + c * v[1]
+            self.rows.append((k * self.commands.tick_s, *self.commands.current, vx, vy, state.base_ang_vel[2]))
+        self._yaw = yaw_of(state)
+        return True
+
+
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from envs.go2.foot_sensor import FootForceSensorConfig, make_foot_sensor
+    from envs.go2.foot_sensor import FootForceSensorConfig
     from envs.go2.kinematics import go2_urdf_path
-    from envs.go2.locomotion import ControllerConfig, TrotController, Walker
-    from envs.go2.robot import Go2Robot
-    from envs.world.sim import SimConfig, add_flat_ground, configure, connect
+    from envs.go2.locomotion import ControllerConfig
+    from envs.session import Go2Session, SessionConfig
+    from envs.world.sim import SimConfig
+    from envs.world.terrain import build_flat_world
+    from scripts.errors import load_scenario_arg
     from scripts.io import write_json_atomic
+    from traversability.contacts.grf_realised import LegDynamicsGrf
+    from traversability.pipeline import TraversabilityPipeline
 
     if args.duration <= 0 or args.settle < 0:
         raise UserError(f"--duration must be > 0 and --settle >= 0, got {args.duration}, {args.settle}")
@@ -126,108 +209,65 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UserError(f"--dt: {exc}") from None
     fixed = _parse_floats(args.cmd, 3, "--cmd") if args.cmd else None
+    start = _parse_floats(args.start, 3, "--start") if args.start else None
 
-    cid = connect(sim_cfg)
-    world = None
+    ce = max(1, round(0.004 / args.dt))  # control tick 250 Hz, joint law every physics step
+    sensor_cfg = None if getattr(args, "no_foot_sensor", False) else FootForceSensorConfig(seed=args.seed)
+    config = SessionConfig(
+        sim=sim_cfg, controller=ControllerConfig(control_every=ce), camera=None, foot_sensor=sensor_cfg
+    )
     if args.friction is not None:
-        add_flat_ground(cid, args.friction)
-        flat_name = f"flat_mu{args.friction:g}"
-        surface_at = lambda x, y: flat_name  # noqa: E731
-        height_at = lambda x, y: 0.0  # noqa: E731
+        session = Go2Session(None, config, world=build_flat_world(args.friction))
         bounds = (-40.0, -40.0, 40.0, 40.0)
-        start = (0.0, 0.0, 0.0)
         world_desc = {"flat_friction": args.friction}
     else:
-        from envs.world.terrain import build_world
-        from scripts.errors import load_scenario_arg
-
         scenario = load_scenario_arg(args.scenario)
-        world = build_world(scenario, cid)
-        configure(cid, sim_cfg)
-        gt = world.ground_truth
-        surface_at = gt.surface_at
-        height_at = lambda x, y: float(gt.height_at(x, y))  # noqa: E731
+        session = Go2Session(scenario, config)
         bounds = (0.0, 0.0, scenario.size[0], scenario.size[1])
-        start = scenario.start
         world_desc = {"scenario": scenario.name}
-    if args.start:
-        start = _parse_floats(args.start, 3, "--start")
+    with session:
+        session.reset(start)
+        # the one stance definition: the tracker (sensor flags, torque rule without a sensor);
+        # the realised-force option rides along for the traction table
+        pipeline = TraversabilityPipeline(
+            None, robot_mass_kg=session.robot.total_mass, realised_grf=LegDynamicsGrf(go2_urdf_path())
+        )
+        tick_s = session.control_dt_s
+        random = RandomCommands(np.random.default_rng(args.seed), bounds) if fixed is None else None
+        commands = _WalkCommands(args.settle, tick_s, fixed, random)
+        n_ticks = commands.n_settle + int(round(args.duration / tick_s))
+        walk_log = _WalkLog(commands, log_every=max(1, int(round(0.02 / tick_s))))
+        from tqdm import tqdm
 
-    robot = Go2Robot(cid, time_step_s=args.dt, ground_height=height_at)
-    ce = max(1, round(0.004 / args.dt))  # control tick 250 Hz, joint law every physics step
-    ctrl = TrotController(robot, config=ControllerConfig(control_every=ce))
-    walker = Walker(robot, ctrl)
-    walker.reset(*start)
-    sensor_cfg = None if getattr(args, "no_foot_sensor", False) else FootForceSensorConfig(seed=args.seed)
-    sensor = make_foot_sensor(robot, sensor_cfg)
-    from envs.session import proprio_mapping
-    from traversability.contacts.grf_realised import LegDynamicsGrf
-    from traversability.contacts.proprio import ProprioSample
-    from traversability.contacts.tracker import ContactTracker
+        progress = tqdm(
+            total=round(args.settle + args.duration),
+            unit="sim s",
+            mininterval=2.0,
+            disable=True if args.no_progress or args.settle + args.duration < 60 else None,
+        )
+        # drive's clock is the latest state's stamp, one tick behind the physics (and 0 for the
+        # first two ticks): a duration between n_ticks - 2 and n_ticks - 1 ticks runs n_ticks ticks
+        stats = drive(
+            session,
+            pipeline,
+            commands,
+            (n_ticks - 1.5) * tick_s,
+            command_hz=None,
+            progress=progress,
+            callbacks=[walk_log],
+        )
+        progress.close()
+        tracker = pipeline.tracker
+        sim_s = n_ticks * tick_s
+        final = session.state.base_pos
+        walk_start = commands.start_xy if commands.start_xy is not None else final[:2]
+        falls = session.falls
+        surface_at = session.ground_truth.surface_at
 
-    # the one stance definition: the tracker (sensor flags, torque rule without a sensor);
-    # the realised-force option rides along for the traction table
-    tracker = ContactTracker(robot_mass_kg=robot.total_mass, realised_grf=LegDynamicsGrf(go2_urdf_path()))
-    outcomes = []
-    commands = RandomCommands(np.random.default_rng(args.seed), bounds) if fixed is None else None
-
-    tick_s = args.dt * ce
-    n_settle = int(round(args.settle / tick_s))
-    n_walk = int(round(args.duration / tick_s))
-    log_every = max(1, int(round(0.02 / tick_s)))
-    rows = []  # t, cmd(3), measured(3)
-    walk_start = walker.state.base_pos.copy()
-    truth = _TruthLog()  # simulator contacts and QP forces per tick, for validation
-    from tqdm import tqdm
-
-    progress = tqdm(
-        total=round(args.settle + args.duration),
-        unit="sim s",
-        mininterval=2.0,
-        disable=True if args.no_progress or args.settle + args.duration < 60 else None,
-    )
-    t0 = time.perf_counter()
-    cmd = (0.0, 0.0, 0.0)
-    for k in range(n_settle + n_walk):
-        if k % int(round(1.0 / tick_s)) == 0 and k:
-            progress.update(1)
-        s = walker.state
-        t = k * tick_s
-        if k == n_settle:
-            walk_start = s.base_pos.copy()
-        if k >= n_settle:
-            yaw = math.atan2(s.rot[1, 0], s.rot[0, 0])
-            cmd = fixed if fixed is not None else commands(t - args.settle, s.base_pos[0], s.base_pos[1], yaw)
-            walker.set_command(*cmd)
-        # the sensor and the truth see the physics state that this tick's robot state is read from
-        reading = sensor.sample() if sensor is not None else None
-        gt_force, gt_contact, _ = robot.contact_forces_ground_truth()
-        ok = walker.step(ce)
-        s = walker.state
-        if ok:
-            truth.add(s.stamp_s, gt_force, gt_contact, ctrl.forces)
-            done = tracker.update(ProprioSample.from_mapping(proprio_mapping(s, reading)))
-            if k >= n_settle:
-                outcomes.extend(done)
-        if k >= n_settle and k % log_every == 0:
-            c, sn = math.cos(yaw), math.sin(yaw)
-            v = s.base_lin_vel
-            rows.append((t, *cmd, c * v[0] + sn * v[1], -sn * v[0] + c * v[1], s.base_ang_vel[2]))
-        if not ok:
-            yaw = math.atan2(s.rot[1, 0], s.rot[0, 0])
-            walker.reset(float(s.base_pos[0]), float(s.base_pos[1]), yaw)
-            tracker.reset()
-            truth.gap()
-            if sensor is not None:
-                sensor.reset()
-    wall_s = time.perf_counter() - t0
-    progress.close()
-    sim_s = (n_settle + n_walk) * tick_s
-
-    arr = np.asarray(rows)
+    arr = np.asarray(walk_log.rows)
     err = np.abs(arr[:, 4:7] - arr[:, 1:4])
     by_surface: dict[str, list] = {}
-    for o in outcomes:
+    for o in walk_log.outcomes:
         by_surface.setdefault(str(surface_at(*o.touchdown_pos_odom[:2])), []).append(o)
     if tracker.fallback_samples == 0:
         source = "foot_force_sensor"
@@ -235,6 +275,7 @@ def run(args: argparse.Namespace) -> int:
         source = "torque (fallback: no foot-force sensor)"
     else:
         source = "mixed (sensor, torque fallback where a sample had no flags)"
+    wall_s = stats.wall_s
     summary = {
         "world": world_desc,
         "seed": args.seed,
@@ -244,7 +285,7 @@ def run(args: argparse.Namespace) -> int:
         "sim_s": round(sim_s, 3),
         "wall_s": round(wall_s, 3),
         "rtf": round(sim_s / wall_s, 2),
-        "falls": walker.falls,
+        "falls": falls,
         "tracking": {
             "vx_mae": float(err[:, 0].mean()),
             "vy_mae": float(err[:, 1].mean()),
@@ -256,19 +297,14 @@ def run(args: argparse.Namespace) -> int:
             "fallback_samples": tracker.fallback_samples,
             "foot_sensor": None if sensor_cfg is None else dataclasses.asdict(sensor_cfg),
         },
-        "per_surface": {name: _surface_summary(v, truth) for name, v in sorted(by_surface.items())},
-        "final_pose": [float(x) for x in walker.state.base_pos],
-        "planar_displacement_m": float(np.hypot(*(walker.state.base_pos - walk_start)[:2])),
+        "per_surface": {name: _surface_summary(v, walk_log.truth) for name, v in sorted(by_surface.items())},
+        "final_pose": [float(x) for x in final],
+        "planar_displacement_m": float(np.hypot(final[0] - walk_start[0], final[1] - walk_start[1])),
     }
     write_json_atomic(f"{args.out}/summary.json", summary)
     _plot(arr, f"{args.out}/velocity.png")
-    if world is not None:
-        world.close()
-    import pybullet as p
-
-    p.disconnect(cid)
     print(
-        f"sim {sim_s:.1f} s in {wall_s:.1f} s (rtf {sim_s / wall_s:.1f}), falls {walker.falls}, "
+        f"sim {sim_s:.1f} s in {wall_s:.1f} s (rtf {sim_s / wall_s:.1f}), falls {falls}, "
         f"mae vx {summary['tracking']['vx_mae']:.3f} vy {summary['tracking']['vy_mae']:.3f} "
         f"wz {summary['tracking']['wz_mae']:.3f}; contacts from {source}; wrote {args.out}/summary.json"
     )

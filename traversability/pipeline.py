@@ -114,17 +114,20 @@ class TraversabilityPipeline:
 
     def __init__(
         self,
-        backbone: Callable[[np.ndarray], Any],
+        backbone: Callable[[np.ndarray], Any] | None,
         model: ScoreModel | None = None,
         config: PipelineConfig = PipelineConfig(),
         robot_mass_kg: float | None = None,
+        realised_grf: Any = None,
     ) -> None:
+        """``backbone`` may be None for a run without camera frames; ``realised_grf`` (a
+        ``traversability.contacts.grf_realised.LegDynamicsGrf``) goes to the contact tracker."""
         self.backbone = backbone
         self.config = config
         self.model = model
         self.association = AssociationHistory(config.association)
         tracker_kwargs = {} if robot_mass_kg is None else {"robot_mass_kg": robot_mass_kg}
-        self.tracker = ContactTracker(config.contacts, **tracker_kwargs)
+        self.tracker = ContactTracker(config.contacts, realised_grf=realised_grf, **tracker_kwargs)
         self.map = TraversabilityGridMap(config.map)
         self.stats = PipelineStats()
         #: the most recent contact outcomes (bounded; subscribe to ``on_outcome`` to see every one)

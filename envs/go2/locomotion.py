@@ -20,7 +20,6 @@ Base state is read from the simulator (no estimator). The QP assumes a fixed fri
 
 from __future__ import annotations
 
-import logging
 import math
 from dataclasses import dataclass, field
 
@@ -40,7 +39,6 @@ from envs.go2.robot import Go2Robot, RobotState
 from envs.go2.stance_qp import StanceQPConfig, solve_stance_forces
 from envs.go2.swing import raibert_landing_xy, swing_point
 
-log = logging.getLogger(__name__)
 G = 9.81
 
 
@@ -350,56 +348,3 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     out[:, 1] = a[2] * b[:, 0] - a[0] * b[:, 2]
     out[:, 2] = a[0] * b[:, 1] - a[1] * b[:, 0]
     return out
-
-
-class Walker:
-    """Robot plus controller: steps the simulation and reports falls (never silently).
-
-    ``falls`` counts fall events (logged as warnings); ``fallen`` is True from a fall
-    until :meth:`reset`. The fall test (:meth:`Go2Robot.is_fallen`) runs every
-    ``fall_check_every`` control ticks (every 5 ticks = 50 Hz by default).
-    """
-
-    def __init__(self, robot: Go2Robot, controller: TrotController, fall_check_every: int = 5) -> None:
-        if fall_check_every < 1:
-            raise ValueError(f"fall_check_every must be >= 1, got {fall_check_every}")
-        self.robot = robot
-        self.controller = controller
-        self.fall_check_every = fall_check_every
-        self.falls = 0
-        self.fallen = False
-        self._ticks = 0
-
-    @property
-    def state(self) -> RobotState:
-        """The state read at the last control tick (before its torques were applied)."""
-        return self.controller.state
-
-    def set_command(self, vx: float, vy: float, wz: float) -> None:
-        """See :meth:`TrotController.set_command`."""
-        self.controller.set_command(vx, vy, wz)
-
-    def reset(self, x: float, y: float, yaw: float) -> RobotState:
-        """Put the robot at (x, y, yaw) on the ground, standing, and restart the gait."""
-        s = self.robot.reset(x, y, yaw)
-        self.controller.reset()
-        self.fallen = False
-        return s
-
-    def restart_fall_check(self) -> None:
-        """Count control ticks for the fall check from zero again (a new episode)."""
-        self._ticks = 0
-
-    def step(self, n: int = 1) -> bool:
-        """Advance ``n`` physics steps; returns False (and logs a warning) once fallen."""
-        for _ in range(n):
-            s = self.controller.step()
-            if s is None:
-                continue
-            self._ticks += 1
-            if self._ticks % self.fall_check_every == 0 and self.robot.is_fallen(s):
-                if not self.fallen:
-                    self.falls += 1
-                    log.warning("Go2 fell at t=%.2f s, base at %s", s.stamp_s, np.round(s.base_pos, 3))
-                self.fallen = True
-        return not self.fallen

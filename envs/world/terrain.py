@@ -13,6 +13,10 @@ Example::
     world = build_world(load_scenario("paper_sim"))
     world.ground_truth.surface_at(10.0, 10.0)   # 'ice'
     world.close()
+
+:func:`build_flat_world` is the other kind of world: one flat plane of one friction around
+the origin (``go2trav walk --friction`` and the controller tests), with a
+:class:`FlatGround` answering the same ground-truth questions.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ import pybullet as p
 
 from envs.world.groundtruth import GroundTruth
 from envs.world.scenario import Scenario
+from envs.world.sim import add_flat_ground
 from envs.world.textures import make_texture
 
 #: Bullet's per-shape vertex cap is 8192 (B3_MAX_NUM_VERTICES); stay well below it.
@@ -46,11 +51,14 @@ class TerrainConfig:
 
 @dataclass
 class World:
-    """A built world: the physics client, the terrain bodies and the ground truth."""
+    """A built world: the physics client, the terrain bodies and the ground truth.
+
+    ``scenario`` is None for a flat world (:func:`build_flat_world`), whose ground truth is
+    a :class:`FlatGround`."""
 
     client_id: int
-    scenario: Scenario
-    ground_truth: GroundTruth
+    scenario: Scenario | None
+    ground_truth: "GroundTruth | FlatGround"
     body_surface: dict[int, str]
     wall_bodies: tuple[int, ...]
     build_s: float
@@ -147,6 +155,55 @@ def _mesh_arrays(xyz: np.ndarray, uv: np.ndarray):
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True) + 1e-12
     normals = np.repeat(nrm, 4, axis=0)
     return verts.tolist(), tri.astype(int).tolist(), uvs.tolist(), normals.tolist()
+
+
+class FlatGround:
+    """Ground truth of a flat plane (z = 0) of one surface, named ``flat_mu<friction>``.
+
+    Answers what :class:`~envs.world.groundtruth.GroundTruth` answers for a scenario, for
+    scalars (plain Python values) and arrays alike; the plane is favourable everywhere."""
+
+    def __init__(self, friction: float) -> None:
+        self.friction = float(friction)
+        self.name = f"flat_mu{friction:g}"
+        self.surface_names = (self.name,)
+
+    def surface_at(self, x, y):
+        return self.name if np.ndim(x) == 0 else np.full(np.shape(x), self.name, dtype=object)
+
+    def friction_at(self, x, y):
+        return self.friction if np.ndim(x) == 0 else np.full(np.shape(x), self.friction)
+
+    def favorable_at(self, x, y):
+        return True if np.ndim(x) == 0 else np.ones(np.shape(x), dtype=bool)
+
+    def height_at(self, x, y):
+        return 0.0 if np.ndim(x) == 0 else np.zeros(np.shape(x))
+
+
+def build_flat_world(friction: float, client_id: int | None = None, half_extent_m: float = 50.0) -> World:
+    """A flat plane of lateral friction ``friction`` (top face z = 0, ``half_extent_m`` around
+    the origin) in a PyBullet client (DIRECT if new); see :func:`envs.world.sim.add_flat_ground`."""
+    t0 = time.perf_counter()
+    owns = client_id is None
+    cid = p.connect(p.DIRECT) if owns else int(client_id)
+    try:
+        body = add_flat_ground(cid, friction, half_extent_m)
+    except BaseException:
+        if owns:
+            p.disconnect(cid)
+        raise
+    gt = FlatGround(friction)
+    return World(
+        client_id=cid,
+        scenario=None,
+        ground_truth=gt,
+        body_surface={body: gt.name},
+        wall_bodies=(),
+        build_s=time.perf_counter() - t0,
+        textures={},
+        owns_client=owns,
+    )
 
 
 def build_world(scenario: Scenario, client_id: int | None = None, config: TerrainConfig = TerrainConfig()) -> World:

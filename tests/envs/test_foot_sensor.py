@@ -93,24 +93,18 @@ def test_config_refuses_nonsense_by_name(key, value):
 
 
 def _walk(friction):
-    import pybullet as p
-
     from envs.go2.foot_sensor import make_foot_sensor
     from envs.go2.kinematics import go2_urdf_path
-    from envs.go2.locomotion import TrotController, Walker
-    from envs.go2.robot import Go2Robot
-    from envs.session import proprio_mapping
-    from envs.world.sim import SimConfig, add_flat_ground, connect
+    from envs.session import Go2Session, SessionConfig, proprio_mapping
+    from envs.world.terrain import build_flat_world
     from traversability.contacts.grf_realised import LegDynamicsGrf
     from traversability.contacts.proprio import ProprioSample
     from traversability.contacts.tracker import ContactTracker
 
-    cid = connect(SimConfig())
+    session = Go2Session(None, SessionConfig(camera=None, foot_sensor=None), world=build_flat_world(friction))
     try:
-        add_flat_ground(cid, friction)
-        robot = Go2Robot(cid)
-        walker = Walker(robot, TrotController(robot))
-        walker.reset(0.0, 0.0, 0.0)
+        session.reset()
+        robot = session.robot
         steps = []  # (time after the step, contact flags) at every physics step
         step = robot.step_simulation
 
@@ -131,16 +125,17 @@ def _walk(friction):
         tick_t, tick_f = [], []
         for k in range(SETTLE_TICKS + WALK_TICKS):
             if k == SETTLE_TICKS:
-                walker.set_command(0.5, 0.0, 0.0)
+                session.set_command(0.5, 0.0, 0.0)
             readings = {name: s.sample() for name, s in sensors.items()}
             tick_f.append(robot.contact_forces_ground_truth()[0])
-            assert walker.step(2), "the Go2 fell"
-            tick_t.append(walker.state.stamp_s)
+            tick = session.tick()
+            assert not tick.fallen, "the Go2 fell"
+            tick_t.append(tick.state.stamp_s)
             for name, tr in trackers.items():
-                done = tr.update(ProprioSample.from_mapping(proprio_mapping(walker.state, readings[name])))
+                done = tr.update(ProprioSample.from_mapping(proprio_mapping(tick.state, readings[name])))
                 outcomes[name] += [o for o in done if o.touchdown_s > SETTLE_TICKS * 0.004]
     finally:
-        p.disconnect(cid)
+        session.close()
     t = np.array([s[0] for s in steps])
     c = np.array([s[1] for s in steps]).astype(int)
     d = np.diff(c, axis=0)
@@ -191,47 +186,6 @@ def test_realised_force_traction_within_15_percent_of_pybullet(walk):
         est.append(o.realised_traction_index)
     ratio = np.nanmedian(est) / np.median(true)
     assert abs(ratio - 1.0) <= 0.15, f"realised {np.nanmedian(est):.4f} vs true {np.median(true):.4f}"
-
-
-@pytest.mark.parametrize(
-    "flag, source", [([], "foot_force_sensor"), (["--no-foot-sensor"], "torque (fallback: no foot-force sensor)")]
-)
-def test_walk_says_where_its_contacts_came_from(tmp_path, flag, source):
-    import json
-
-    from scripts.cli import main
-
-    out = tmp_path / "walk"
-    assert (
-        main(
-            [
-                "walk",
-                "--friction",
-                "1.1",
-                "--duration",
-                "1.5",
-                "--settle",
-                "0.5",
-                "--cmd",
-                "0.4,0,0",
-                "--out",
-                str(out),
-                *flag,
-            ]
-        )
-        == 0
-    )
-    summary = json.loads((out / "summary.json").read_text())
-    det = summary["contact_detection"]
-    assert det["source"] == source
-    assert (det["sensor_samples"] > 0) == (not flag) and (det["fallback_samples"] > 0) == bool(flag)
-    surf = summary["per_surface"]["flat_mu1.1"]
-    assert surf["touchdowns"] >= 4 and set(surf["traction_index"]) == {
-        "tracker",
-        "realised_force",
-        "qp_command",
-        "pybullet_truth",
-    }
 
 
 def test_session_ticks_carry_the_sensor_report():

@@ -6,9 +6,7 @@ acceptance figures (20-60 s walks, paper_sim ramp and bump).
 
 from __future__ import annotations
 
-import json
 import logging
-import math
 
 import numpy as np
 import pybullet as p
@@ -16,42 +14,47 @@ import pytest
 
 from envs.go2.gait import LATE, STANCE, SWING, GaitClock, GaitConfig
 from envs.go2.kinematics import nominal_q
-from envs.go2.locomotion import ControllerConfig, TrotController, Walker
-from envs.go2.robot import Go2Robot
+from envs.go2.locomotion import ControllerConfig
 from envs.go2.stance_qp import StanceQPConfig, solve_stance_forces
 from envs.go2.swing import raibert_landing_xy, swing_point
-from envs.world.sim import SimConfig, add_flat_ground, connect
+from envs.session import Go2Session, SessionConfig
+from envs.world.sim import SimConfig
+from envs.world.terrain import build_flat_world
+
+BARE = SessionConfig(camera=None, foot_sensor=None)  # robot and controller only
 
 
 @pytest.fixture
 def flat():
-    """Factory: a DIRECT client with a flat plane of the given friction and a Walker."""
-    clients = []
+    """Factory: a session on a flat plane of the given friction, the Go2 standing at the origin."""
+    sessions = []
 
     def make(friction: float = 1.1):
-        cid = connect(SimConfig())
-        clients.append(cid)
-        add_flat_ground(cid, friction)
-        robot = Go2Robot(cid)
-        walker = Walker(robot, TrotController(robot))
-        walker.reset(0.0, 0.0, 0.0)
-        return cid, robot, walker
+        session = Go2Session(None, BARE, world=build_flat_world(friction))
+        sessions.append(session)
+        session.reset()
+        return session.client_id, session.robot, session
 
     yield make
-    for cid in clients:
-        p.disconnect(cid)
+    for session in sessions:
+        session.close()
 
 
-def _walk(walker: Walker, cmd, seconds: float, settle_s: float = 1.0, skip_s: float = 0.0):
+def _steps(session: Go2Session, n: int) -> bool:
+    """Advance ``n`` physics steps (whole control ticks); False once fallen."""
+    for _ in range(n // session.config.controller.control_every):
+        session.tick()
+    return not session.fallen
+
+
+def _walk(session: Go2Session, cmd, seconds: float, settle_s: float = 1.0, skip_s: float = 0.0):
     """Settle, then walk; returns (|error| per tick (n, 3) after ``skip_s``, states)."""
-    tick = walker.robot.time_step_s * walker.controller.config.control_every
-    ce = walker.controller.config.control_every
-    walker.step(int(round(settle_s / walker.robot.time_step_s)))
-    walker.set_command(*cmd)
+    tick = session.control_dt_s
+    _steps(session, int(round(settle_s / session.robot.time_step_s)))
+    session.set_command(*cmd)
     errs, states = [], []
     for k in range(int(round(seconds / tick))):
-        walker.step(ce)
-        s = walker.state
+        s = session.tick().state
         states.append(s)
         if k * tick >= skip_s:
             v = s.rot.T @ s.base_lin_vel  # roll/pitch are small: base frame ~ yaw frame
@@ -84,20 +87,20 @@ def test_torques_are_clamped_and_recorded(flat):
 
 
 def test_standing_ground_truth_forces_carry_the_weight(flat):
-    _, robot, walker = flat()
-    walker.step(500)
+    _, robot, session = flat()
+    _steps(session, 500)
     forces, touching, bodies = robot.contact_forces_ground_truth()
     assert touching.all() and (bodies >= 0).all()
     assert forces[:, 2].sum() == pytest.approx(robot.total_mass * 9.81, rel=0.05)
 
 
 def test_ground_truth_friction_opposes_a_push(flat):
-    cid, robot, walker = flat()
-    walker.step(250)
+    cid, robot, session = flat()
+    _steps(session, 250)
     total = np.zeros(3)
     for k in range(100):
         p.applyExternalForce(robot.body_id, -1, [30.0, 0.0, 0.0], [0.0, 0.0, 0.0], p.LINK_FRAME, physicsClientId=cid)
-        walker.step(1)
+        session.controller.step()  # one physics step: the push lasts one step
         if k >= 50:
             total += robot.contact_forces_ground_truth()[0].sum(axis=0)
     mean = total / 50
@@ -106,18 +109,18 @@ def test_ground_truth_friction_opposes_a_push(flat):
 
 
 def test_fall_is_detected_and_reported(flat, caplog):
-    cid, robot, walker = flat()
+    cid, robot, session = flat()
     robot.reset(0.0, 0.0, 0.0, z=0.3)
-    walker.controller.reset()
+    session.controller.reset()
     quat = p.getQuaternionFromEuler([1.4, 0.0, 0.0])
     com, _ = p.getBasePositionAndOrientation(robot.body_id, physicsClientId=cid)
     p.resetBasePositionAndOrientation(robot.body_id, com, quat, physicsClientId=cid)
-    with caplog.at_level(logging.WARNING, logger="envs.go2.locomotion"):
-        ok = walker.step(50)
-    assert not ok and walker.fallen and walker.falls == 1
+    with caplog.at_level(logging.WARNING, logger="envs.session"):
+        ok = _steps(session, 50)
+    assert not ok and session.fallen and session.falls == 1
     assert "fell" in caplog.text
-    walker.reset(0.0, 0.0, 0.0)
-    assert not walker.fallen and walker.falls == 1
+    session.recover()
+    assert not session.fallen and session.falls == 1 and session.interventions == 1
 
 
 # --- pieces --------------------------------------------------------------------------
@@ -209,66 +212,42 @@ def test_config_checks():
 
 
 def test_command_ramp_limits_acceleration(flat):
-    _, robot, walker = flat()
-    ctrl = walker.controller
-    walker.set_command(1.0, 0.0, 0.0)
-    walker.step(ctrl.config.control_every)
+    _, robot, session = flat()
+    ctrl = session.controller
+    session.set_command(1.0, 0.0, 0.0)
+    session.tick()
     tick = robot.time_step_s * ctrl.config.control_every
     assert ctrl.ramped[0] == pytest.approx(ctrl.config.max_acc[0] * tick)
-    walker.set_command(5.0, 0.0, 0.0)
+    session.set_command(5.0, 0.0, 0.0)
     assert ctrl.command[0] == ctrl.config.max_cmd[0]
 
 
 def test_stands_still_on_zero_command(flat):
-    _, robot, walker = flat()
+    _, robot, session = flat()
     start = robot.read_state().base_pos.copy()
-    err, states = _walk(walker, (0.0, 0.0, 0.0), 3.0)
+    err, states = _walk(session, (0.0, 0.0, 0.0), 3.0)
     end = states[-1].base_pos
     assert np.hypot(*(end - start)[:2]) < 0.02
-    assert abs(end[2] - walker.controller.config.body_height_m) < 0.03
-    assert walker.falls == 0 and err.max() < 0.05
+    assert abs(end[2] - session.controller.config.body_height_m) < 0.03
+    assert session.falls == 0 and err.max() < 0.05
 
 
 def test_trots_forward_at_half_a_metre_per_second(flat):
-    _, robot, walker = flat(1.1)
-    err, states = _walk(walker, (0.5, 0.0, 0.0), 4.0, skip_s=1.0)
-    assert walker.falls == 0
+    _, robot, session = flat(1.1)
+    err, states = _walk(session, (0.5, 0.0, 0.0), 4.0, skip_s=1.0)
+    assert session.falls == 0
     assert err[:, 0].mean() < 0.05
     assert states[-1].base_pos[0] > 1.2
     # feet alternate in trot pairs
-    assert walker.controller.gait.config.offsets == (0.0, 0.5, 0.5, 0.0)
+    assert session.controller.gait.config.offsets == (0.0, 0.5, 0.5, 0.0)
 
 
 def test_turns_in_place(flat):
-    _, robot, walker = flat(1.1)
-    err, states = _walk(walker, (0.0, 0.0, 0.6), 4.0, skip_s=1.0)
-    assert walker.falls == 0
+    _, robot, session = flat(1.1)
+    err, states = _walk(session, (0.0, 0.0, 0.6), 4.0, skip_s=1.0)
+    assert session.falls == 0
     assert err[:, 2].mean() < 0.1
     assert np.hypot(*states[-1].base_pos[:2]) < 0.15
-
-
-def test_walk_cli_writes_summary(tmp_path):
-    from scripts.cli import main
-
-    out = tmp_path / "walk"
-    assert (
-        main(["walk", "--friction", "0.6", "--duration", "2", "--settle", "0.5", "--cmd", "0.4,0,0", "--out", str(out)])
-        == 0
-    )
-    summary = json.loads((out / "summary.json").read_text())
-    for key in ("sim_s", "wall_s", "rtf", "falls", "tracking", "per_surface"):
-        assert key in summary
-    assert set(summary["tracking"]) == {"vx_mae", "vy_mae", "wz_mae"}
-    surf = summary["per_surface"]["flat_mu0.6"]
-    assert surf["touchdowns"] > 10 and surf["planar_slip_m"]["median"] > 0
-    assert summary["falls"] == 0 and (out / "velocity.png").stat().st_size > 1000
-
-
-def test_walk_cli_refuses_bad_input(tmp_path):
-    from scripts.cli import main
-
-    assert main(["walk", "--friction", "1", "--duration", "1", "--cmd", "0.4,0", "--out", str(tmp_path)]) == 2
-    assert main(["walk", "--friction", "-1", "--duration", "1", "--cmd", "0,0,0", "--out", str(tmp_path)]) == 2
 
 
 # --- acceptance (slow) -----------------------------------------------------------------
@@ -279,27 +258,27 @@ def test_walk_cli_refuses_bad_input(tmp_path):
     "cmd, axis, tol", [((0.5, 0.0, 0.0), 0, 0.05), ((0.0, 0.2, 0.0), 1, 0.05), ((0.0, 0.0, 0.6), 2, 0.1)]
 )
 def test_flat_tracking_over_20_s(flat, cmd, axis, tol):
-    _, _, walker = flat(1.1)
-    err, _ = _walk(walker, cmd, 20.0, settle_s=2.0)
-    assert walker.falls == 0
+    _, _, session = flat(1.1)
+    err, _ = _walk(session, cmd, 20.0, settle_s=2.0)
+    assert session.falls == 0
     assert err[:, axis].mean() <= tol
 
 
 @pytest.mark.slow
 def test_zero_command_drift_over_10_s(flat):
-    _, robot, walker = flat(1.1)
-    walker.step(1000)
-    start = walker.state.base_pos.copy()
-    _walk(walker, (0.0, 0.0, 0.0), 10.0, settle_s=0.0)
-    assert np.hypot(*(walker.state.base_pos - start)[:2]) < 0.05
+    _, robot, session = flat(1.1)
+    _steps(session, 1000)
+    start = session.state.base_pos.copy()
+    _walk(session, (0.0, 0.0, 0.0), 10.0, settle_s=0.0)
+    assert np.hypot(*(session.state.base_pos - start)[:2]) < 0.05
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("friction, speed", [(0.45, 0.5), (0.3, 0.3), (0.2, 0.3)])
 def test_low_friction_60_s_without_falling(flat, friction, speed):
-    _, _, walker = flat(friction)
-    _, states = _walk(walker, (speed, 0.0, 0.0), 60.0)
-    assert walker.falls == 0
+    _, _, session = flat(friction)
+    _, states = _walk(session, (speed, 0.0, 0.0), 60.0)
+    assert session.falls == 0
     assert states[-1].base_pos[0] > 0.8 * speed * 60.0
 
 
@@ -307,70 +286,9 @@ def test_low_friction_60_s_without_falling(flat, friction, speed):
 @pytest.mark.parametrize("start, end_x", [((14.8, 10.0, 0.0), 18.5), ((8.0, 16.8, 0.0), 12.3)])
 def test_paper_sim_ramp_and_bump_at_0_4(start, end_x):
     from envs.world.scenario import load_scenario
-    from envs.world.sim import configure
-    from envs.world.terrain import build_world
 
-    cid = connect(SimConfig())
-    try:
-        world = build_world(load_scenario("paper_sim"), cid)
-        configure(cid, SimConfig())
-        gt = world.ground_truth
-        robot = Go2Robot(cid, ground_height=lambda x, y: float(gt.height_at(x, y)))
-        walker = Walker(robot, TrotController(robot))
-        walker.reset(*start)
-        _walk(walker, (0.4, 0.0, 0.0), 12.0)
-        assert walker.falls == 0
-        assert walker.state.base_pos[0] > end_x
-        world.close()
-    finally:
-        p.disconnect(cid)
-
-
-@pytest.mark.slow
-def test_slip_grows_on_low_friction(tmp_path):
-    from scripts.cli import main
-
-    med = {}
-    for mu in (1.1, 0.45, 0.3):
-        out = tmp_path / f"mu{mu}"
-        assert main(["walk", "--friction", str(mu), "--duration", "20", "--cmd", "0.5,0,0", "--out", str(out)]) == 0
-        surf = json.loads((out / "summary.json").read_text())["per_surface"][f"flat_mu{mu:g}"]
-        med[mu] = (
-            surf["planar_slip_m"]["median"],  # the one stance definition: the tracker, from the foot sensor
-            surf["ground_truth"]["touchdown_lag_s"]["median"],  # tracker touchdown - first physical contact
-        )
-    assert med[0.45][0] > 1.5 * med[1.1][0]
-    assert med[0.3][0] >= 2.0 * med[1.1][0]  # the friction quick and stream use doubles it
-    # touchdown at the first physical contact (within one 4 ms control tick), so the slide is counted
-    assert all(abs(m[1]) <= 0.004 for m in med.values()), med
-    assert math.isfinite(med[0.45][0])
-
-
-def test_walk_cli_on_a_scenario_names_its_surfaces(tmp_path):
-    from scripts.cli import main
-
-    out = tmp_path / "quick"
-    assert (
-        main(
-            [
-                "walk",
-                "--scenario",
-                "quick",
-                "--duration",
-                "3",
-                "--settle",
-                "0.5",
-                "--start",
-                "2.4,3.0,0",
-                "--cmd",
-                "0.5,0,0",
-                "--out",
-                str(out),
-            ]
-        )
-        == 0
-    )
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["world"] == {"scenario": "quick"} and summary["falls"] == 0
-    # starts on the floor and walks onto the ice patch (x >= 3)
-    assert {"floor", "ice"} <= set(summary["per_surface"])
+    with Go2Session(load_scenario("paper_sim"), BARE) as session:
+        session.reset(start)
+        _walk(session, (0.4, 0.0, 0.0), 12.0)
+        assert session.falls == 0
+        assert session.state.base_pos[0] > end_x

@@ -42,22 +42,23 @@ def to_sample(state) -> ProprioSample:
 def walk():
     import pybullet as p
 
-    from envs.go2.locomotion import TrotController, Walker
-    from envs.go2.robot import Go2Robot
-    from envs.world.sim import SimConfig, add_flat_ground, connect
+    from envs.session import Go2Session, SessionConfig
+    from envs.world.sim import SimConfig
+    from envs.world.terrain import build_flat_world
 
-    cid = connect(SimConfig(time_step_s=DT))
+    config = SessionConfig(sim=SimConfig(time_step_s=DT), camera=None, foot_sensor=None)
+    session = Go2Session(None, config, world=build_flat_world(1.1))
+    cid, robot = session.client_id, session.robot
     try:
-        add_flat_ground(cid, friction=1.1)
-        robot = Go2Robot(cid, time_step_s=DT)
-        walker = Walker(robot, TrotController(robot))
-        walker.reset(0.0, 0.0, 0.0)
-        assert walker.step(250)  # settle on four feet
-        walker.set_command(0.3, 0.0, 0.0)
+        session.reset()
+        for _ in range(250 // config.controller.control_every):
+            session.tick()  # settle on four feet
+        assert not session.fallen
+        session.set_command(0.3, 0.0, 0.0)
         tracker = ContactTracker(robot_mass_kg=robot.total_mass)
         stamps, gt_fn, gt_contact, link_pos, outcomes = [], [], [], [], []
         for _ in range(int(WALK_S / DT)):
-            assert walker.step(), "the Go2 fell"
+            session.controller.step()  # one physics step
             # after the step: q at the new time, tau = the torque applied during the step,
             # and the contacts that step produced
             state = robot.read_state()
@@ -69,8 +70,9 @@ def walk():
             link_pos.append([link[4] for link in links])
             outcomes += tracker.update(to_sample(state))
         base_x = state.base_pos[0]
+        assert not robot.is_fallen(state), "the Go2 fell"
     finally:
-        p.disconnect(cid)
+        session.close()
     return dict(
         t=np.array(stamps),
         gt_fn=np.array(gt_fn),
