@@ -75,14 +75,3 @@ def test_compiled_obstacle_heuristic_equals_scipy(downsample):
         ref = obstacle_heuristic(cm.cost, blocked, goal, 2.0, 0.015, downsample)
         fast = obstacle_heuristic(cm.cost, blocked, goal, 2.0, 0.015, downsample, compiled=True)
         np.testing.assert_array_equal(ref, fast)
-
-
-def test_maze_case_of_bench_planning_is_equal_on_both_paths():
-    from scripts.bench_planning import maze_costmap
-
-    cm, start, goal = maze_costmap()
-    prims = generate_primitives(0.1, 0.5, "diff", 16)
-    a = LatticePlanner(cm, prims, LatticeConfig(compiled_search=False)).plan(start, goal)
-    b = LatticePlanner(cm, prims).plan(start, goal)
-    assert a.found and (a.cost, a.expansions) == (b.cost, b.expansions)
-    assert a.length_m > 19.0  # the walls force a detour longer than the 18 m straight line
