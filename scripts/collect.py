@@ -16,9 +16,21 @@ the newest earlier frame covering its touchdown cell and appended to ``OUT/shard
 from __future__ import annotations
 
 import argparse
+import json
+from collections import Counter
 from pathlib import Path
 
+import numpy as np
+
+from envs.go2.camera import CameraConfig
+from envs.session import Go2Session, SessionConfig
 from scripts.argcheck import DEFAULT_SCENARIO
+from scripts.errors import UserError, load_scenario_arg
+from scripts.io import write_json_atomic
+from scripts.rollout import explore
+from traversability.learning.dataset import ShardWriter, load_samples, shard_paths
+from traversability.perception.backbones import make_backbone
+from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -55,18 +67,6 @@ def collect(
     views: int = 1,
 ) -> dict:
     """Walk and record; returns the summary dict (also written to ``out/summary.json``)."""
-    from collections import Counter
-
-    import numpy as np
-
-    from envs.go2.camera import CameraConfig
-    from envs.session import Go2Session, SessionConfig
-    from scripts.io import write_json_atomic
-    from scripts.rollout import explore
-    from traversability.learning.dataset import ShardWriter
-    from traversability.perception.backbones import make_backbone
-    from traversability.pipeline import PipelineConfig, TraversabilityPipeline
-
     bb = make_backbone(backbone)
     cam = CameraConfig() if backbone == "texture" else CameraConfig(width_px=576, height_px=576)
     session = Go2Session(scenario, SessionConfig(camera=cam))
@@ -125,10 +125,6 @@ def collect(
 
 def _sessions_in(out: Path) -> dict:
     """session id -> {"samples", "per_surface"} of the shards already in ``out`` (empty when none)."""
-    from collections import Counter
-
-    from traversability.learning.dataset import load_samples, shard_paths
-
     if not out.is_dir() or not shard_paths(out):
         return {}
     s = load_samples(out)
@@ -152,8 +148,6 @@ def folder_summary(out: Path, this_session: dict) -> dict:
     """``this_session``'s summary with ``samples`` and ``per_surface`` counted over every shard of
     the folder, and ``sessions``: one entry per session id (earlier runs' statistics are kept
     from the previous summary.json when it has them)."""
-    import json
-
     previous = {}
     try:
         for e in json.loads((out / "summary.json").read_text()).get("sessions", []):
@@ -183,8 +177,6 @@ def folder_summary(out: Path, this_session: dict) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from scripts.errors import UserError, load_scenario_arg
-
     if args.minutes <= 0:
         raise UserError(f"--minutes must be > 0, got {args.minutes}")
     scenario = load_scenario_arg(args.scenario)

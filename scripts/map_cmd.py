@@ -20,7 +20,21 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import numpy as np
+
+from envs.session import Go2Session
 from scripts.argcheck import DEFAULT_SCENARIO
+from scripts.errors import UserError, load_scenario_arg, parse_weights_arg
+from scripts.experiments.map_metrics import delta_tau
+from scripts.io import write_json_atomic, write_text_atomic
+from scripts.rollout import explore
+from traversability.contacts.indicators import WEIGHT_PRESETS
+from traversability.learning.regressor import TraversabilityModel
+from traversability.mapping.global_map import GlobalTraversabilityMap
+from traversability.mapping.gridmap import GridMapConfig
+from traversability.mapping.map_export import export_nav2, export_pngs, load_nav2
+from traversability.perception.backbones import make_backbone
+from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
 PAPER_DELTA_TAU_SIM = 0.2991
 
@@ -56,10 +70,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def measure_delta_tau(global_map, ground_truth, weights=None, fusion_lambda=None) -> dict:
     """Delta tau of a global map over the scenario, with per-surface means by name."""
-    import numpy as np
-
-    from scripts.experiments.map_metrics import delta_tau
-
     labels = ground_truth.label_raster(global_map.resolution_m)
     tau = global_map.tau(weights=weights, fusion_lambda=fusion_lambda)
     if labels.shape != tau.shape:
@@ -90,14 +100,6 @@ def build_map(
 
     ``map_config`` (a :class:`GridMapConfig`, e.g. the experiment tree's ``map``) sets the map's
     resolution, EMA and fusion defaults; None: the defaults."""
-    from envs.session import Go2Session
-    from scripts.rollout import explore
-    from traversability.learning.regressor import TraversabilityModel
-    from traversability.mapping.global_map import GlobalTraversabilityMap
-    from traversability.mapping.gridmap import GridMapConfig
-    from traversability.perception.backbones import make_backbone
-    from traversability.pipeline import PipelineConfig, TraversabilityPipeline
-
     model = TraversabilityModel.load(model_path)
     session = Go2Session(scenario)
     gt = session.ground_truth
@@ -118,8 +120,6 @@ def build_map(
 
 
 def _weights(text):
-    from scripts.errors import parse_weights_arg
-
     return parse_weights_arg(text) if isinstance(text, str) else tuple(text)
 
 
@@ -128,23 +128,14 @@ CONFIG_BINDINGS = {"scenario": ("scenario", None), "weights": ("map.weights", _w
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from scripts.errors import UserError, load_scenario_arg, parse_weights_arg
-
     if args.minutes <= 0:
         raise UserError(f"--minutes must be > 0, got {args.minutes}")
     model_path = Path(args.model)
     if not model_path.is_file():
         raise UserError(f"--model {args.model!r} does not exist (write one with `go2trav train`)")
-    from traversability.contacts.indicators import WEIGHT_PRESETS
-
     exp = getattr(args, "experiment", None)
     weights = list(exp.map.weights) if exp is not None else list(parse_weights_arg(args.weights))
     scenario = load_scenario_arg(exp.scenario if exp is not None else args.scenario)
-
-    from scripts.io import write_json_atomic, write_text_atomic
-    from traversability.mapping.map_export import export_nav2, export_pngs, load_nav2
 
     out = Path(args.out)
     global_map, gt, pstats, rstats = build_map(

@@ -22,8 +22,21 @@ import math
 from pathlib import Path
 from typing import Any
 
-from scripts.argcheck import DEFAULT_SCENARIO
+import numpy as np
+import yaml
+
+from envs.world.groundtruth import GroundTruth
+from envs.world.scenario import load_scenario
+from planning.costmap import Costmap, CostmapConfig
+from planning.costmap import oracle_costmap as oracle_costmap_from_rasters
+from planning.evaluate import bad_fraction
+from planning.lattice import LatticeConfig, LatticePlanner, PlanningError
+from planning.primitives import generate_primitives, load_nav2_primitives
+from planning.sampling import SamplingConfig, SamplingPlanner
+from scripts.argcheck import DEFAULT_SCENARIO, check_pose
+from scripts.config import TRIAL_COSTMAP
 from scripts.errors import UserError
+from scripts.io import save_figure_atomic, write_json_atomic
 
 PLANNER_NAMES = ("lattice", "bitstar", "rrtstar", "aorrtc")
 
@@ -57,8 +70,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     prim.add_argument(
         "--headings", type=int, default=16, choices=(4, 8, 16), help="heading bins of the generated primitives"
     )
-    from scripts.config import TRIAL_COSTMAP
-
     cost = parser.add_argument_group("costmap (the same defaults as `go2trav trials`)")
     cost.add_argument(
         "--cost-inflation",
@@ -80,28 +91,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def parse_pose(text: str, name: str) -> tuple[float, float, float]:
     """``"x,y,yaw"`` -> three floats; a :class:`UserError` naming ``--name`` otherwise."""
-    from scripts.argcheck import check_pose
-
     return check_pose(f"--{name}", text)
 
 
 def oracle_costmap(scenario: Any, resolution_m: float, unfavorable_tau: float = 0.2, config: Any = None):
     """Costmap from a scenario's ground truth: tau 1 favourable, ``unfavorable_tau`` elsewhere, walls lethal."""
-    from envs.world.groundtruth import GroundTruth
-    from planning.costmap import oracle_costmap as from_rasters
-
     gt = GroundTruth(scenario)
-    return from_rasters(
+    return oracle_costmap_from_rasters(
         gt.favorable_raster(resolution_m), gt.wall_raster(resolution_m), resolution_m, unfavorable_tau, config
     ), gt
 
 
 def make_planner(name: str, costmap: Any, sections: dict, args: argparse.Namespace):
     """The planner object for ``name`` (lattice or a sampling baseline)."""
-    from planning.lattice import LatticeConfig, LatticePlanner
-    from planning.primitives import generate_primitives, load_nav2_primitives
-    from planning.sampling import SamplingConfig, SamplingPlanner
-
     if name == "lattice":
         if args.primitives:
             prims = load_nav2_primitives(args.primitives)
@@ -124,7 +126,6 @@ def plot_plan(costmap: Any, poses: Any, start: Any, goal: Any, title: str):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
 
     x0, x1, y0, y1 = costmap.extent
     img = np.where(costmap.lethal, np.nan, costmap.cost).T
@@ -145,13 +146,6 @@ def plot_plan(costmap: Any, poses: Any, start: Any, goal: Any, title: str):
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
-    import yaml
-
-    from planning.costmap import Costmap, CostmapConfig
-    from planning.lattice import PlanningError
-    from scripts.io import save_figure_atomic, write_json_atomic
-
     if bool(args.oracle) == bool(args.costmap):
         raise UserError("give exactly one of --oracle (with --scenario) or --costmap MAP.npz")
     if args.oracle and not args.scenario:
@@ -172,8 +166,6 @@ def run(args: argparse.Namespace) -> int:
         )
         scenario = gt = None
         if args.scenario:
-            from envs.world.scenario import load_scenario
-
             scenario = load_scenario(args.scenario)
         if args.oracle:
             costmap, gt = oracle_costmap(scenario, args.resolution, args.unfavorable_tau, cm_cfg)
@@ -182,8 +174,6 @@ def run(args: argparse.Namespace) -> int:
                 raise UserError(f"--costmap {args.costmap!r}: no such file")
             costmap = Costmap.load_npz(args.costmap, cm_cfg)
             if scenario is not None:
-                from envs.world.groundtruth import GroundTruth
-
                 gt = GroundTruth(scenario)
         if args.start:
             start = parse_pose(args.start, "start")
@@ -203,8 +193,6 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(str(exc)) from None
     bad = None
     if gt is not None and result.found:
-        from planning.evaluate import bad_fraction
-
         bad = bad_fraction(result.poses, gt.favorable_at)
     out = Path(args.out)
     write_json_atomic(

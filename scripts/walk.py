@@ -35,11 +35,23 @@ import argparse
 import dataclasses
 import math
 
+import numpy as np
+from tqdm import tqdm
+
 from common.angles import wrap_angle
-from envs.session import yaw_of
+from envs.go2.foot_sensor import FootForceSensorConfig
+from envs.go2.kinematics import go2_urdf_path
+from envs.go2.locomotion import ControllerConfig
+from envs.session import Go2Session, SessionConfig, yaw_of
+from envs.world.sim import SimConfig
+from envs.world.terrain import build_flat_world
 from scripts.argcheck import DEFAULT_SCENARIO
-from scripts.errors import UserError
+from scripts.errors import UserError, load_scenario_arg
+from scripts.io import save_figure_atomic, write_json_atomic
 from scripts.rollout import BaseCallback, drive
+from traversability.contacts.grf_realised import LegDynamicsGrf
+from traversability.contacts.tracker import summarize_outcomes
+from traversability.pipeline import TraversabilityPipeline
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -187,19 +199,6 @@ class _WalkLog(BaseCallback):
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from envs.go2.foot_sensor import FootForceSensorConfig
-    from envs.go2.kinematics import go2_urdf_path
-    from envs.go2.locomotion import ControllerConfig
-    from envs.session import Go2Session, SessionConfig
-    from envs.world.sim import SimConfig
-    from envs.world.terrain import build_flat_world
-    from scripts.errors import load_scenario_arg
-    from scripts.io import write_json_atomic
-    from traversability.contacts.grf_realised import LegDynamicsGrf
-    from traversability.pipeline import TraversabilityPipeline
-
     if args.duration <= 0 or args.settle < 0:
         raise UserError(f"--duration must be > 0 and --settle >= 0, got {args.duration}, {args.settle}")
     if args.friction is not None and args.friction <= 0:
@@ -237,8 +236,6 @@ def run(args: argparse.Namespace) -> int:
         commands = _WalkCommands(args.settle, tick_s, fixed, random)
         n_ticks = commands.n_settle + int(round(args.duration / tick_s))
         walk_log = _WalkLog(commands, log_every=max(1, int(round(0.02 / tick_s))))
-        from tqdm import tqdm
-
         progress = tqdm(
             total=round(args.settle + args.duration),
             unit="sim s",
@@ -335,24 +332,16 @@ class _TruthLog:
             self.contact[-1] = self.contact[-1] & False
 
     def arrays(self):
-        import numpy as np
-
         return np.asarray(self.t), np.asarray(self.force), np.asarray(self.contact), np.asarray(self.qp)
 
 
 def traction_index(fn, ft, eps_f_n: float = 1.0) -> float:
     """mean ||F_t|| / (|mean F_n| + eps_F), Eq. (paper_traction_index), of per-sample forces."""
-    import numpy as np
-
     return float(np.mean(ft) / (abs(np.mean(fn)) + eps_f_n))
 
 
 def _surface_summary(outcomes: list, truth: "_TruthLog") -> dict:
     """Slip, indicators, traction table and simulator figures over the tracker's stances."""
-    import numpy as np
-
-    from traversability.contacts.tracker import summarize_outcomes
-
     t, force, contact, qp = truth.arrays()
     c = contact.astype(int)
     rises = [t[1:][np.diff(c[:, i]) == 1] for i in range(4)]  # first tick in contact
@@ -388,8 +377,6 @@ def _surface_summary(outcomes: list, truth: "_TruthLog") -> dict:
 
 
 def _stats(values: list[float]) -> dict[str, float]:
-    import numpy as np
-
     if not values:
         return {"median": float("nan"), "p90": float("nan")}
     return {"median": float(np.median(values)), "p90": float(np.percentile(values, 90))}
@@ -400,8 +387,6 @@ def _plot(arr, path: str) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from scripts.io import save_figure_atomic
 
     fig, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
     for ax, j, label in zip(axes, range(3), ("vx (m/s)", "vy (m/s)", "wz (rad/s)")):
