@@ -97,6 +97,16 @@ RANGES: dict[str, dict[str, Range]] = {
         "lethal_tau": Range(0.0, 1.0, hi_open=True),
     },
     "reproduce": {"workers": Range(1, 256)},
+    "benchmark": {
+        "worlds": Range(1, 1000),
+        "workers": Range(1, 256),
+        "collect_minutes": POSITIVE,
+        "views": Range(1, 64),
+        "max_epochs": Range(1, 100000),
+        "map_minutes": POSITIVE,
+        "trials": Range(1, 10000),
+        "max_time": POSITIVE,
+    },
     "stream": {"anchor_fraction": Range(0.0, 1.0, lo_open=True, hi_open=True), "stream_orders": Range(1, 100)},
     "train": {"max_epochs": Range(1, 100000), "threads": Range(1, 1024)},
     "walk": {
@@ -364,6 +374,11 @@ def _map(args: argparse.Namespace) -> None:
     parse_weights_arg(args.weights)
 
 
+def _benchmark(args: argparse.Namespace) -> None:
+    if args.weights is not None:
+        _map(args)
+
+
 #: command -> cross-flag checks run after the generic ones
 EXTRA: dict[str, Callable[[argparse.Namespace], None]] = {
     "walk": _walk,
@@ -372,6 +387,7 @@ EXTRA: dict[str, Callable[[argparse.Namespace], None]] = {
     "stream": _stream,
     "train": _train,
     "map": _map,
+    "benchmark": _benchmark,
 }
 
 #: the scenario every command uses when none is given

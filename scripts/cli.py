@@ -53,6 +53,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "scripts.plan",
         "Plan a path on a traversability costmap (lattice, BIT*, RRT* or AORRTC) and write path, figure and summary.",
     ),
+    "benchmark": (
+        "scripts.benchmark",
+        "Generated-worlds benchmark: draw N unseen worlds, then collect, train, map and run trials on each.",
+    ),
     "rl": ("scripts.rl", "Train a PPO agent (stable-baselines3, MultiInputPolicy) on a Go2 terrain env."),
 }
 

@@ -69,10 +69,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of every step (collect route, split, trials)")
 
 
-def _step(name: str, argv: list[str], log: list[dict]) -> bool:
+def _step(name: str, argv: list[str], log: list[dict], prefix: str = "reproduce") -> bool:
+    """Run ``go2trav ARGV`` in this process, append its record to ``log``; True when it exited 0."""
     from scripts.cli import main
 
-    print(f"[reproduce] {name}: go2trav {' '.join(argv)}", flush=True)
+    print(f"[{prefix}] {name}: go2trav {' '.join(argv)}", flush=True)
     t0 = time.perf_counter()
     try:
         rc = main(argv)

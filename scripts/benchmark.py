@@ -1,0 +1,511 @@
+"""Generated-worlds benchmark: draw N unseen worlds, then collect, train, map and run trials on each.
+
+Example::
+
+    go2trav benchmark --worlds 10 --seed 0 --workers 2 --out runs/benchmark
+    go2trav benchmark --worlds 1 --collect-minutes 0.5 --map-minutes 0.3 --max-time 20 \\
+        --max-epochs 5 --out runs/benchmark_tiny          # a smoke run of a few minutes
+
+World ``i`` is drawn by :mod:`envs.world.generator` from seed ``1000 * SEED + i`` and kept only
+when the oracle planner finds a bad-free route on its ground truth
+(:func:`planning.oracle_route.bad_free_route`); the scenario files go to
+``OUT/worlds/world_<i>.yaml``. On each world the benchmark runs the commands a user runs,
+into ``OUT/world_<i>/``: ``collect`` (``--collect-minutes``, ``--views``), ``train``, ``map``
+(``--map-minutes``; Delta tau under the weights the trials use, w_sim beside it) and
+``trials --methods oracle,offline,naive`` (``--trials`` each, ``--max-time`` sim s). Worlds
+run in parallel (``--workers`` processes, or Ray tasks with ``--backend ray``); each
+world's step output goes to ``OUT/world_<i>/log.txt``. Writes ``OUT/summary.json``
+(per-world figures and step times; median and IQR over worlds of Delta tau and of
+offline - oracle E_bad; success and failed plans per trial by method), ``OUT/report.md`` and
+``OUT/benchmark.png``. A world whose step fails is reported with its error; the command
+then exits 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+#: the methods every world's trials run
+METHODS = ("oracle", "offline", "naive")
+#: offline's E_bad counts as matching the oracle's within this many percentage points (issue 21)
+WITHIN_PP = 3.0
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--worlds", type=int, required=True, help="number of generated worlds")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the worlds and of every step")
+    parser.add_argument("--workers", type=int, default=1, help="worlds run in parallel")
+    parser.add_argument(
+        "--backend",
+        choices=("process", "ray"),
+        default="process",
+        help="how worlds run in parallel: a process pool, or Ray tasks (extra dist)",
+    )
+    parser.add_argument("--collect-minutes", type=float, default=3.0, help="collect: simulated minutes per world")
+    parser.add_argument("--views", type=int, default=8, help="collect: views associated with each contact")
+    parser.add_argument("--max-epochs", type=int, default=None, help="train: epoch limit (default: train's)")
+    parser.add_argument("--map-minutes", type=float, default=1.5, help="map: simulated minutes per world")
+    parser.add_argument("--trials", type=int, default=1, help="trials per method and world")
+    parser.add_argument("--max-time", type=float, default=180.0, help="time limit per trial, sim s")
+    parser.add_argument(
+        "--weights",
+        default=None,
+        help="fusion weights of map and trials (default: the trials' default, printed in the summary)",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    parser.add_argument("--out", required=True, help="output folder")
+
+
+#: flag dest -> experiment-tree key: `--config` YAML and these flags set the same keys
+CONFIG_BINDINGS = {"seed": ("seed", None)}
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    """What one world's run needs (picklable: it crosses into a worker process or a Ray task)."""
+
+    index: int
+    seed: int
+    scenario: str  # the world's scenario file
+    out: str  # the world's run folder
+    collect_minutes: float
+    views: int
+    max_epochs: int | None
+    map_minutes: float
+    trials: int
+    max_time_s: float
+    weights: str
+    config: str | None = None  # an experiment-tree YAML passed to collect, map and trials
+
+
+def trials_default_weights() -> str:
+    """The ``--weights`` that ``go2trav trials`` uses when none is given."""
+    from scripts import trials
+
+    p = argparse.ArgumentParser()
+    trials.add_arguments(p)
+    return str(p.get_default("weights"))
+
+
+def world_seed(seed: int, index: int) -> int:
+    """The generator seed of world ``index`` (worlds of different ``--seed`` differ for N <= 1000)."""
+    return 1000 * int(seed) + int(index)
+
+
+def oracle_route_check(scenario, experiment=None):
+    """:func:`planning.oracle_route.bad_free_route` on ``scenario``'s ground truth, with the
+    costmap, navigator and oracle tau of the trials (``experiment``: their configuration)."""
+    from envs.world.groundtruth import GroundTruth
+    from planning.oracle_route import bad_free_route
+    from scripts.closed_loop import ORACLE_UNFAVORABLE_TAU
+    from scripts.config import ExperimentConfig
+
+    exp = experiment or ExperimentConfig()
+    res = exp.map.resolution_m
+    gt = GroundTruth(scenario)
+    return bad_free_route(
+        gt.favorable_raster(res),
+        gt.wall_raster(res),
+        res,
+        scenario.start,
+        scenario.goal,
+        ORACLE_UNFAVORABLE_TAU,
+        exp.costmap,
+        exp.navigator,
+    )
+
+
+def draw_worlds(n: int, seed: int, folder: Path, experiment=None) -> list[dict]:
+    """Draw ``n`` worlds with a bad-free oracle route and write them to ``folder/world_<i>.yaml``;
+    returns one record per world (file, generator seed, attempts, the route check)."""
+    import yaml
+
+    from envs.world.generator import generate_scenario
+    from scripts.io import write_text_atomic
+
+    folder.mkdir(parents=True, exist_ok=True)
+    worlds = []
+    for i in range(n):
+        checks: list = []
+
+        def accept(scn):
+            checks.append(oracle_route_check(scn, experiment))
+            return checks[-1].reason or None
+
+        g = generate_scenario(world_seed(seed, i), accept=accept)
+        path = write_text_atomic(folder / f"world_{i:02d}.yaml", yaml.safe_dump(g.data, sort_keys=False))
+        s = g.scenario
+        worlds.append(
+            {
+                "world": i,
+                "scenario": str(path),
+                "name": s.name,
+                "generator_seed": world_seed(seed, i),
+                "attempts": g.attempts,
+                "size_m": list(s.size),
+                "goal_distance_m": round(s.goal_distance_m(), 2),
+                "surfaces": {k: {"friction": v.friction, "favorable": v.favorable} for k, v in s.surfaces.items()},
+                "oracle_route": {
+                    "length_m": round(checks[-1].length_m, 2),
+                    "clearance_m": round(checks[-1].clearance_m, 3),
+                },
+            }
+        )
+    return worlds
+
+
+def _world_steps(spec: WorldSpec) -> list[tuple[str, list[str]]]:
+    d = Path(spec.out)
+    cfg = ["--config", spec.config] if spec.config else []
+    model = str(d / "train" / "model.pt")
+    common = ["--scenario", spec.scenario, "--no-progress"]
+    return [
+        (
+            "collect",
+            ["collect", *common, "--minutes", str(spec.collect_minutes), "--views", str(spec.views)]
+            + ["--seed", str(spec.seed), "--out", str(d / "collect"), *cfg],
+        ),
+        (
+            "train",
+            [
+                "train",
+                "--data",
+                str(d / "collect"),
+                "--out",
+                str(d / "train"),
+                "--seed",
+                str(spec.seed),
+                "--no-progress",
+            ]
+            + (["--max-epochs", str(spec.max_epochs)] if spec.max_epochs else []),
+        ),
+        (
+            "map",
+            ["map", *common, "--model", model, "--minutes", str(spec.map_minutes), "--weights", spec.weights]
+            + ["--seed", str(spec.seed + 1), "--out", str(d / "map"), *cfg],
+        ),
+        (
+            "trials",
+            ["trials", *common, "--model", model, "--methods", ",".join(METHODS), "--trials", str(spec.trials)]
+            + ["--seed", str(spec.seed), "--max-time", str(spec.max_time_s), "--weights", spec.weights]
+            + ["--workers", "1", "--keep-going", "--out", str(d / "trials"), *cfg],
+        ),
+    ]
+
+
+def run_world(spec: WorldSpec) -> dict:
+    """Run collect, train, map and trials on one world (each step as ``go2trav STEP ...`` in
+    this process, output to ``OUT/world_<i>/log.txt``) and gather its figures."""
+    from scripts.reproduce import _step
+
+    d = Path(spec.out)
+    d.mkdir(parents=True, exist_ok=True)
+    log: list[dict] = []
+    t0 = time.perf_counter()
+    with (
+        open(d / "log.txt", "a", encoding="utf-8") as fh,
+        contextlib.redirect_stdout(fh),
+        contextlib.redirect_stderr(fh),
+    ):
+        for name, argv in _world_steps(spec):
+            if not _step(name, argv, log, prefix=f"benchmark world {spec.index}"):
+                break
+    record = {"world": spec.index, "wall_s": round(time.perf_counter() - t0, 1), "steps": log}
+    record.update(world_figures(d))
+    failed = [s for s in log if s["rc"] != 0]
+    if failed:
+        s = failed[0]
+        record["error"] = f"{s['step']}: {s.get('error') or 'exit status ' + str(s['rc'])} (see {d / 'log.txt'})"
+    return record
+
+
+def _read_json(path: Path):
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def world_figures(folder: Path) -> dict:
+    """One world's figures from its run folders: Delta tau (the trials' weights and w_sim),
+    per method E_bad, success and failed plans per trial, offline - oracle E_bad."""
+    out: dict = {}
+    m = _read_json(folder / "map" / "summary.json")
+    if m is not None:
+        out["delta_tau"] = m.get("delta_tau")
+        out["delta_tau_wsim"] = (m.get("delta_tau_by_weights") or {}).get("sim")
+        out["per_surface_tau"] = m.get("per_surface_tau")
+    jsonl = folder / "trials" / "trials.jsonl"
+    if jsonl.is_file():
+        trials = [json.loads(ln) for ln in jsonl.read_text().splitlines() if ln.strip()]
+        methods = {}
+        for method in METHODS:
+            rs = [r for r in trials if r.get("method") == method]
+            e = [r["e_bad_pct"] for r in rs if r.get("e_bad_pct") is not None]
+            methods[method] = {
+                "trials": len(rs),
+                "successes": sum(bool(r.get("success")) for r in rs),
+                "e_bad_pct": sum(e) / len(e) if e else None,
+                "failed_plans": [int(r.get("failed_plans") or 0) for r in rs],
+                "replans": [int(r.get("replans") or 0) for r in rs],
+                "path_length_m": [r.get("path_length_m") for r in rs],
+                "reasons": [r.get("reason") for r in rs],
+            }
+        out["methods"] = methods
+        on, off = methods["oracle"]["e_bad_pct"], methods["offline"]["e_bad_pct"]
+        out["offline_minus_oracle_e_bad_pp"] = off - on if on is not None and off is not None else None
+    return out
+
+
+def _median_iqr(values) -> dict:
+    import numpy as np
+
+    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
+    if v.size == 0:
+        return {"n": 0, "median": None, "iqr": None}
+    q1, med, q3 = np.percentile(v, [25, 50, 75])
+    return {"n": int(v.size), "median": float(med), "iqr": [float(q1), float(q3)]}
+
+
+def aggregate(records: list[dict]) -> dict:
+    """Figures over worlds: median and IQR of Delta tau and of offline - oracle E_bad; worlds
+    where offline is within :data:`WITHIN_PP` of the oracle; success and failed plans per trial."""
+    import numpy as np
+
+    diffs = [r.get("offline_minus_oracle_e_bad_pp") for r in records]
+    known = [d for d in diffs if d is not None]
+    per_method = {}
+    for method in METHODS:
+        ms = [r["methods"][method] for r in records if "methods" in r]
+        fp = [x for m in ms for x in m["failed_plans"]]
+        n, k = sum(m["trials"] for m in ms), sum(m["successes"] for m in ms)
+        per_method[method] = {
+            "trials": n,
+            "successes": k,
+            "success_rate": k / n if n else None,
+            "e_bad_pct": _median_iqr([m["e_bad_pct"] for m in ms]),
+            "failed_plans_per_trial": {
+                "median": float(np.median(fp)) if fp else None,
+                "max": int(max(fp)) if fp else None,
+            },
+        }
+    return {
+        "worlds": len(records),
+        "worlds_failed": sum(1 for r in records if r.get("error")),
+        "delta_tau": _median_iqr([r.get("delta_tau") for r in records]),
+        "delta_tau_wsim": _median_iqr([r.get("delta_tau_wsim") for r in records]),
+        "offline_minus_oracle_e_bad_pp": _median_iqr(diffs),
+        "offline_within_pp": WITHIN_PP,
+        "offline_within_worlds": sum(1 for d in known if d <= WITHIN_PP),
+        "offline_within_of": len(known),
+        "methods": per_method,
+    }
+
+
+def _f(v, digits: int = 3) -> str:
+    return "n/a" if v is None else f"{v:.{digits}f}"
+
+
+def _mi(s: dict, digits: int = 3) -> str:
+    if s["median"] is None:
+        return "n/a"
+    return f"{s['median']:.{digits}f} [{s['iqr'][0]:.{digits}f}, {s['iqr'][1]:.{digits}f}]"
+
+
+def report_markdown(summary: dict) -> str:
+    a = summary["aggregate"]
+    b = summary["budget"]
+    lines = [
+        f"# Generated-worlds benchmark ({a['worlds']} worlds, seed {summary['seed']})",
+        "",
+        f"Per world: collect {b['collect_minutes']} min ({b['views']} views), train, map {b['map_minutes']} min, "
+        f"{b['trials']} trial(s) each of {', '.join(METHODS)} (limit {b['max_time_s']} sim s). "
+        f"Fusion weights: `{summary['weights']}`. Wall time {summary['wall_s'] / 60:.1f} min "
+        f"with {summary['workers']} worker(s).",
+        "",
+        "| world | size (m) | start-goal (m) | surfaces (friction, + favourable) | Delta tau | Delta tau (w_sim) "
+        "| E_bad oracle / offline / naive (%) | offline - oracle (pp) | success o/off/n | failed plans o/off/n "
+        "| wall (min) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for w, r in zip(summary["worlds"], summary["per_world"]):
+        surf = ", ".join(f"{v['friction']:.2f}{'+' if v['favorable'] else ''}" for v in w["surfaces"].values())
+        ms = r.get("methods") or {}
+
+        def col(key, fmt, ms=ms):
+            return " / ".join(fmt(ms[m][key]) if m in ms else "n/a" for m in METHODS)
+
+        success = " / ".join(f"{ms[m]['successes']}/{ms[m]['trials']}" if m in ms else "n/a" for m in METHODS)
+        lines.append(
+            f"| {w['world']} | {w['size_m'][0]:.1f} x {w['size_m'][1]:.1f} | {w['goal_distance_m']:.1f} | {surf} "
+            f"| {_f(r.get('delta_tau'))} | {_f(r.get('delta_tau_wsim'))} | {col('e_bad_pct', lambda v: _f(v, 2))} "
+            f"| {_f(r.get('offline_minus_oracle_e_bad_pp'), 2)} "
+            f"| {success} "
+            f"| {col('failed_plans', lambda v: ','.join(map(str, v)) or '-')} | {r.get('wall_s', 0) / 60:.1f} |"
+        )
+    lines += [
+        "",
+        "## Over worlds (median [IQR])",
+        "",
+        "| figure | value | issue 21 target |",
+        "| --- | --- | --- |",
+        f"| Delta tau ({summary['weights']}) | {_mi(a['delta_tau'])} | median >= 0.45 |",
+        f"| Delta tau (w_sim) | {_mi(a['delta_tau_wsim'])} | reported |",
+        f"| offline - oracle E_bad (pp) | {_mi(a['offline_minus_oracle_e_bad_pp'], 2)} | |",
+        f"| worlds with offline within {a['offline_within_pp']:g} pp of oracle | {a['offline_within_worlds']} of "
+        f"{a['offline_within_of']} | >= 8 of 10 |",
+    ]
+    for m, s in a["methods"].items():
+        fp = s["failed_plans_per_trial"]
+        lines.append(
+            f"| {m}: success, failed plans per trial (median, max) | {s['successes']}/{s['trials']}, "
+            f"{_f(fp['median'], 1)}, {fp['max'] if fp['max'] is not None else 'n/a'} "
+            f"| {'100 %, median <= 5' if m == 'offline' else ''} |"
+        )
+    errors = [(r["world"], r["error"]) for r in summary["per_world"] if r.get("error")]
+    if errors:
+        lines += ["", "## Failed worlds", ""] + [f"- world {w}: {e}" for w, e in errors]
+    lines += [
+        "",
+        "Delta tau: mean tau on favourable minus unfavourable ground-truth cells (the map step's protocol). "
+        "E_bad: share of foot touchdowns on unfavourable ground, mean over a world's trials. Worlds come from "
+        "`envs.world.generator` (see docs/scenarios.md); each has a bad-free oracle route and a straight "
+        "start-goal line that crosses bad ground.",
+        "",
+        "![benchmark](benchmark.png)",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def benchmark_figure(summary: dict):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    recs = summary["per_world"]
+    x = np.arange(len(recs))
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.2))
+
+    def vals(key):
+        return [np.nan if r.get(key) is None else r[key] for r in recs]
+
+    ax1.bar(x - 0.2, vals("delta_tau"), 0.4, label=f"weights {summary['weights']}")
+    ax1.bar(x + 0.2, vals("delta_tau_wsim"), 0.4, label="w_sim")
+    ax1.axhline(0.45, color="k", ls="--", lw=1, label="target 0.45")
+    ax1.set(xlabel="world", ylabel="Delta tau", title="map contrast per world", xticks=x)
+    ax1.legend(fontsize=8)
+    for j, m in enumerate(METHODS):
+        e = [
+            np.nan if (r.get("methods") or {}).get(m, {}).get("e_bad_pct") is None else r["methods"][m]["e_bad_pct"]
+            for r in recs
+        ]
+        ax2.bar(x + (j - 1) * 0.27, e, 0.27, label=m)
+    ax2.set(xlabel="world", ylabel="E_bad (% touchdowns)", title="touchdowns on unfavourable ground", xticks=x)
+    ax2.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def _write_outputs(out: Path, summary: dict) -> None:
+    from scripts.io import save_figure_atomic, write_json_atomic, write_text_atomic
+
+    write_json_atomic(out / "summary.json", summary)
+    write_text_atomic(out / "report.md", report_markdown(summary))
+    save_figure_atomic(benchmark_figure(summary), out / "benchmark.png")
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from common.config import config_to_dict
+    from scripts.config import ExperimentConfig
+    from scripts.errors import parse_weights_arg
+    from scripts.io import write_text_atomic
+    from scripts.parallel import run_all
+
+    exp = getattr(args, "experiment", None) or ExperimentConfig()
+    weights = args.weights or trials_default_weights()
+    parse_weights_arg(weights)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    config = None
+    if getattr(args, "_config_path", None):  # the tree reaches every step that takes it
+        import yaml
+
+        tree = {k: v for k, v in config_to_dict(exp).items() if k not in ("args", "scenario", "seed")}
+        config = str(write_text_atomic(out / "experiment.yaml", yaml.safe_dump(tree, sort_keys=False)))
+    t0 = time.perf_counter()
+    print(f"[benchmark] drawing {args.worlds} world(s) into {out / 'worlds'}", flush=True)
+    worlds = draw_worlds(args.worlds, exp.seed, out / "worlds", exp)
+    specs = [
+        WorldSpec(
+            index=w["world"],
+            seed=exp.seed,
+            scenario=str(Path(w["scenario"]).resolve()),
+            out=str((out / f"world_{w['world']:02d}").resolve()),
+            collect_minutes=args.collect_minutes,
+            views=args.views,
+            max_epochs=args.max_epochs,
+            map_minutes=args.map_minutes,
+            trials=args.trials,
+            max_time_s=args.max_time,
+            weights=weights,
+            config=config,
+        )
+        for w in worlds
+    ]
+    records: dict[int, dict] = {}
+    bar = tqdm(total=len(specs), unit="world", desc="benchmark", disable=None if not args.no_progress else True)
+
+    def on_result(r: dict) -> None:
+        records[r["world"]] = r
+        bar.update(1)
+        d = r.get("delta_tau")
+        bar.write(
+            f"[benchmark] world {r['world']}: "
+            + (
+                f"FAILED ({r['error']})"
+                if r.get("error")
+                else f"Delta tau {_f(d)}, offline - oracle E_bad {_f(r.get('offline_minus_oracle_e_bad_pp'), 2)} pp"
+            )
+            + f", {r['wall_s'] / 60:.1f} min"
+        )
+
+    try:
+        run_all(run_world, specs, args.workers, args.backend, on_result)
+    finally:
+        bar.close()
+    per_world = [records[w["world"]] for w in worlds]
+    summary = {
+        "seed": exp.seed,
+        "weights": weights,
+        "workers": args.workers,
+        "backend": args.backend,
+        "budget": {
+            "collect_minutes": args.collect_minutes,
+            "views": args.views,
+            "max_epochs": args.max_epochs,
+            "map_minutes": args.map_minutes,
+            "trials": args.trials,
+            "max_time_s": args.max_time,
+        },
+        "wall_s": round(time.perf_counter() - t0, 1),
+        "aggregate": aggregate(per_world),
+        "worlds": worlds,
+        "per_world": per_world,
+        "specs": [asdict(s) for s in specs],
+    }
+    _write_outputs(out, summary)
+    a = summary["aggregate"]
+    print(
+        f"[benchmark] {a['worlds']} world(s) in {summary['wall_s'] / 60:.1f} min: median Delta tau "
+        f"{_f(a['delta_tau']['median'])} (w_sim {_f(a['delta_tau_wsim']['median'])}), offline within "
+        f"{WITHIN_PP:g} pp of oracle on {a['offline_within_worlds']}/{a['offline_within_of']}; "
+        f"wrote {out}/summary.json, report.md, benchmark.png, worlds/, world_*/"
+    )
+    return 1 if a["worlds_failed"] else 0
