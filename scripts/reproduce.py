@@ -8,7 +8,8 @@ Example::
 Each step runs the same subcommand a user would run, into its own folder under OUT
 (``collect/``, ``train/``, ``map/``, ``stream/`` and ``stream_gentle/`` (the harsh and the
 paper-like continual-learning stream), ``trials/`` with slip weights,
-``trials_wsim/`` with the paper's w_sim), then ``OUT/report.md``
+``trials_wsim/`` with the paper's w_sim; in full mode also ``benchmark/``, ``go2trav benchmark
+--worlds 3`` on generated worlds), then ``OUT/report.md``
 gathers every table (Table I, Delta tau, Table II, the navigation table) and figure, the
 paper's numbers beside ours, and notes on where the simulation differs from the paper's.
 ``OUT/reproduce.json`` records each step's command, wall time and exit status. A step that
@@ -116,7 +117,9 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     log: list[dict] = []
     t0 = time.perf_counter()
-    d = {k: out / k for k in ("collect", "train", "map", "stream", "stream_gentle", "trials", "trials_wsim")}
+    d = {
+        k: out / k for k in ("collect", "train", "map", "stream", "stream_gentle", "trials", "trials_wsim", "benchmark")
+    }
     ok_collect = _step(
         "collect",
         [
@@ -200,6 +203,9 @@ def run(args: argparse.Namespace) -> int:
             trials + ["--methods", "offline,clp", "--weights", "sim", "--out", str(d["trials_wsim"])],
             log,
         )
+    if not args.quick:  # unseen worlds: the generated-worlds benchmark (its own collect/train per world)
+        bench = ["benchmark", "--worlds", "3", "--seed", str(args.seed), "--workers", str(args.workers)]
+        _step("benchmark", bench + ["--out", str(d["benchmark"]), "--no-progress"], log)
     wall = time.perf_counter() - t0
     write_json_atomic(out / "reproduce.json", {"quick": args.quick, "wall_s": round(wall, 1), "steps": log})
 
@@ -236,6 +242,7 @@ def run(args: argparse.Namespace) -> int:
         ),
         _section("Navigation trials", d["trials"] / "report.md", ["paths.png", "tau_offline.png", "tau_clp.png"], out),
         _section("Navigation trials with the paper's w_sim", d["trials_wsim"] / "report.md", ["paths.png"], out),
+        *([] if args.quick else [_section("Generated worlds", d["benchmark"] / "report.md", ["benchmark.png"], out)]),
         DIFFERENCES,
     ]
     write_text_atomic(out / "report.md", "\n".join(parts))

@@ -19,7 +19,8 @@ from a seed and a frozen :class:`GeneratorConfig`. What varies from seed to seed
   ``require_crossing`` (default) the straight segment between them crosses unfavourable
   ground, so walking straight is never the answer.
 
-A draw is kept only when it parses (the scenario contract) and, when ``accept`` is given,
+A draw is kept only when it parses (the scenario contract), passes :func:`layout_problem`
+(every surface visible, clear start and goal, a crossing), and, when ``accept`` is given,
 when ``accept(scenario)`` returns ``None``; otherwise the next attempt is drawn (attempt k
 uses the random stream ``(seed, k)``, so a seed always gives the same world). ``envs`` must
 not import ``planning``, so the route check (the oracle planner on the ground-truth raster,
@@ -75,6 +76,7 @@ class GeneratorConfig:
     goal_distance_m: tuple[float, float] = (12.0, 18.0)
     edge_margin_m: float = 1.5
     pose_clearance_m: float = 0.6
+    min_surface_area_m2: float = 2.0  # every surface shows at least this much ground
     require_crossing: bool = True
     max_attempts: int = 200
 
@@ -226,18 +228,25 @@ def draw_scenario_dict(seed: int, attempt: int = 0, config: GeneratorConfig = Ge
     }
 
 
-def pose_problem(scenario: Scenario, clearance_m: float, require_crossing: bool = False) -> str | None:
-    """Why start or goal is not on favourable ground with ``clearance_m`` around it (or, with
-    ``require_crossing``, why the straight start-goal segment misses unfavourable ground), or ``None``."""
+def layout_problem(scenario: Scenario, config: GeneratorConfig = GeneratorConfig()) -> str | None:
+    """Why a parsed draw is refused, or ``None``: a surface covering less than
+    ``min_surface_area_m2`` (later patches may hide earlier ones), start or goal within
+    ``pose_clearance_m`` of unfavourable ground, or (``require_crossing``) a straight start-goal
+    segment that misses unfavourable ground."""
     gt = GroundTruth(scenario)
+    area = gt.area_m2()
+    small = sorted(n for n in scenario.surfaces if area.get(n, 0.0) < config.min_surface_area_m2)
+    if small:
+        return f"surfaces {small} cover less than {config.min_surface_area_m2} m^2"
+    r = config.pose_clearance_m
     ang = np.linspace(0, 2 * math.pi, 16, endpoint=False)
-    rings = np.concatenate([[0.0], np.full(16, clearance_m / 2), np.full(16, clearance_m)])
+    rings = np.concatenate([[0.0], np.full(16, r / 2), np.full(16, r)])
     dirs = np.concatenate([[0.0], ang, ang])
     for name, pose in (("start", scenario.start), ("goal", scenario.goal)):
         x, y = pose[0] + rings * np.cos(dirs), pose[1] + rings * np.sin(dirs)
         if not np.all(gt.favorable_at(x, y)):
-            return f"{name} lies within {clearance_m} m of unfavourable ground"
-    if require_crossing:
+            return f"{name} lies within {r} m of unfavourable ground"
+    if config.require_crossing:
         t = np.linspace(0.0, 1.0, 400)
         (x0, y0, _), (x1, y1, _) = scenario.start, scenario.goal
         if np.all(gt.favorable_at(x0 + t * (x1 - x0), y0 + t * (y1 - y0))):
@@ -261,9 +270,7 @@ def generate_scenario(
         except ScenarioError as exc:
             reason = str(exc)
             continue
-        reason = pose_problem(scenario, config.pose_clearance_m, config.require_crossing) or (
-            accept(scenario) if accept else None
-        )
+        reason = layout_problem(scenario, config) or (accept(scenario) if accept else None)
         if reason is None:
             return GeneratedScenario(data, scenario, attempt + 1)
     raise GenerationError(f"seed {seed}: no draw passed in {config.max_attempts} attempts (last: {reason})")

@@ -6,11 +6,11 @@ import numpy as np
 import pybullet as p
 import pytest
 
+from envs.world.generator import generate_scenario
 from envs.world.groundtruth import GroundTruth
 from envs.world.scenario import TEXTURE_KINDS, TextureSpec, load_scenario, parse_scenario
 from envs.world.terrain import build_world
 from envs.world.textures import make_texture
-from tests.envs.scenario_gen import random_scenario_dict
 
 
 def test_paper_sim_builds_fast_and_deterministically():
@@ -94,8 +94,8 @@ def test_heights_continuous_across_borders_and_match_contact():
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_random_contract_scenarios_build(seed):
-    scn = parse_scenario(random_scenario_dict(seed))
+def test_generated_scenarios_build(seed):
+    scn = parse_scenario(generate_scenario(seed).data)
     with build_world(scn) as world:
         gt = world.ground_truth
         assert set(world.body_surface.values()) == {n for n, a in gt.area_m2().items() if a > 0}

@@ -60,9 +60,9 @@ def test_wilson_interval_and_bad_arguments(tmp_path):
 def test_trials_run_on_an_unseen_scenario_file(tmp_path):
     import yaml
 
-    from tests.envs.scenario_gen import random_scenario_dict
+    from envs.world.generator import generate_scenario
 
-    d = random_scenario_dict(21)
+    d = generate_scenario(21).data
     d["goal"] = [min(d["size"][0] - 1.0, d["start"][0] + 2.0), d["start"][1], 0.0]
     f = tmp_path / "unseen.yaml"
     f.write_text(yaml.safe_dump(d))
@@ -87,4 +87,4 @@ def test_trials_run_on_an_unseen_scenario_file(tmp_path):
     )
     rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
     assert len(rows) == 2 and all("error" not in r for r in rows)
-    assert json.loads((out / "summary.json").read_text())["scenario"] == "random_21"
+    assert json.loads((out / "summary.json").read_text())["scenario"] == "generated_s21"

@@ -8,8 +8,8 @@ import sys
 
 import yaml
 
+from envs.world.generator import generate_scenario
 from scripts.cli import main
-from tests.envs.scenario_gen import random_scenario_dict
 
 
 def test_world_writes_three_files(tmp_path):
@@ -26,14 +26,14 @@ def test_world_writes_three_files(tmp_path):
 
 def test_world_on_unseen_file(tmp_path):
     f = tmp_path / "unseen.yaml"
-    f.write_text(yaml.safe_dump(random_scenario_dict(11)))
+    f.write_text(yaml.safe_dump(generate_scenario(11).data))
     out = tmp_path / "out"
     assert main(["world", "--scenario", str(f), "--out", str(out), "--view-size", "160", "120"]) == 0
-    assert json.loads((out / "summary.json").read_text())["scenario"] == "random_11"
+    assert json.loads((out / "summary.json").read_text())["scenario"] == "generated_s11"
 
 
 def test_malformed_file_exits_nonzero_with_one_line(tmp_path):
-    d = random_scenario_dict(3)
+    d = generate_scenario(3).data
     d["surfaces"][d["default_surface"]]["friction"] = -0.2
     f = tmp_path / "bad.yaml"
     f.write_text(yaml.safe_dump(d))
