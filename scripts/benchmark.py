@@ -292,9 +292,15 @@ def aggregate(records: list[dict]) -> dict:
                 "max": int(max(fp)) if fp else None,
             },
         }
+    step_wall: dict[str, list[float]] = {}
+    for r in records:
+        for st in r.get("steps", []):
+            step_wall.setdefault(st["step"], []).append(st["wall_s"])
     return {
         "worlds": len(records),
         "worlds_failed": sum(1 for r in records if r.get("error")),
+        "world_wall_s": _median_iqr([r.get("wall_s") for r in records]),
+        "step_wall_s": {k: _median_iqr(v) for k, v in step_wall.items()},
         "delta_tau": _median_iqr([r.get("delta_tau") for r in records]),
         "delta_tau_wsim": _median_iqr([r.get("delta_tau_wsim") for r in records]),
         "offline_minus_oracle_e_bad_pp": _median_iqr(diffs),
@@ -365,6 +371,12 @@ def report_markdown(summary: dict) -> str:
             f"{_f(fp['median'], 1)}, {fp['max'] if fp['max'] is not None else 'n/a'} "
             f"| {'100 %, median <= 5' if m == 'offline' else ''} |"
         )
+    lines += [
+        "",
+        "Wall time per world, median [IQR] over worlds (s): "
+        + "; ".join(f"{k} {_mi(v, 0)}" for k, v in a.get("step_wall_s", {}).items())
+        + f"; whole world {_mi(a['world_wall_s'], 0)}.",
+    ]
     errors = [(r["world"], r["error"]) for r in summary["per_world"] if r.get("error")]
     if errors:
         lines += ["", "## Failed worlds", ""] + [f"- world {w}: {e}" for w, e in errors]

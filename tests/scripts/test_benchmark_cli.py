@@ -87,9 +87,11 @@ def test_figures_over_worlds():
         _record(0, 0.2, 0.1, 0.0, 1.0, 0),
         _record(1, 0.4, 0.1, 0.0, 5.0, 10),
         _record(2, 0.6, 0.2, 1.0, 3.5, 3),
-        {"world": 3, "error": "collect: boom"},
+        {"world": 3, "error": "collect: boom", "wall_s": 4.0, "steps": [{"step": "collect", "wall_s": 4.0, "rc": 1}]},
     ]
+    recs[0].update(wall_s=20.0, steps=[{"step": "collect", "wall_s": 12.0, "rc": 0}])
     a = benchmark.aggregate(recs)
+    assert a["step_wall_s"]["collect"]["median"] == 8.0 and a["world_wall_s"]["median"] == 12.0
     assert a["worlds"] == 4 and a["worlds_failed"] == 1
     assert a["delta_tau"]["n"] == 3 and math.isclose(a["delta_tau"]["median"], 0.4)
     assert a["delta_tau"]["iqr"] == pytest.approx([0.3, 0.5])
