@@ -14,7 +14,8 @@ into ``OUT/world_<i>/``: ``collect`` (``--collect-minutes``, ``--views``), ``tra
 (``--map-minutes``; Delta tau under the weights the trials use, w_sim beside it) and
 ``trials --methods oracle,offline,naive`` (``--trials`` each, ``--max-time`` sim s). Worlds
 run in parallel (``--workers`` processes, or Ray tasks with ``--backend ray``); each
-world's step output goes to ``OUT/world_<i>/log.txt``. Writes ``OUT/summary.json``
+world's step output goes to ``OUT/world_<i>/log.txt`` and its figures, as it finishes, to a
+line of ``OUT/worlds.jsonl``. At the end it writes ``OUT/summary.json``
 (per-world figures and step times; median and IQR over worlds of Delta tau and of
 offline - oracle E_bad; success and failed plans per trial by method), ``OUT/report.md`` and
 ``OUT/benchmark.png``. A world whose step fails is reported with its error; the command
@@ -474,8 +475,13 @@ def run(args: argparse.Namespace) -> int:
     records: dict[int, dict] = {}
     bar = tqdm(total=len(specs), unit="world", desc="benchmark", disable=None if not args.no_progress else True)
 
+    jsonl = out / "worlds.jsonl"  # one line per finished world: an interrupted run keeps them
+    jsonl.write_text("")
+
     def on_result(r: dict) -> None:
         records[r["world"]] = r
+        with jsonl.open("a") as fh:
+            fh.write(json.dumps(r) + "\n")
         bar.update(1)
         d = r.get("delta_tau")
         bar.write(

@@ -116,6 +116,7 @@ def test_one_world_on_a_tiny_budget_through_the_cli(tmp_path):
     assert set(w["methods"]) == {"oracle", "offline", "naive"}
     assert all(m["trials"] == 1 for m in w["methods"].values())
     assert s["aggregate"]["delta_tau"]["median"] == w["delta_tau"]
+    assert [json.loads(ln) for ln in (out / "worlds.jsonl").read_text().splitlines()] == [w]
     for f in ("report.md", "benchmark.png", "config.yaml", "world_00/trials/paths.png", "world_00/log.txt"):
         assert (out / f).stat().st_size > 0
     assert "Generated-worlds benchmark" in (out / "report.md").read_text()
