@@ -12,6 +12,12 @@ set, or off the map. The robot's footprint (the Go2's body, about 0.70 x 0.31 m)
 as an oriented rectangle: for each of ``footprint_bins`` heading bins the lethal mask is
 dilated by the cells the rectangle can cover over that bin, so a lookup per pose answers
 "does the footprint touch a lethal cell or leave the world" (conservatively).
+
+Lethal cells come in two kinds: *hard* ones (walls, the optional ``lethal`` mask) and *learned*
+ones (tau below ``lethal_tau``, :attr:`Costmap.soft_lethal`). Learned scores are costs, never
+walls, under the robot's own footprint: :meth:`Costmap.soften` turns the learned-lethal cells
+of a region into cells of the highest cost (1), which is what the navigator's recoveries
+(:mod:`planning.recovery`) do around the robot; hard cells are never softened.
 """
 
 from __future__ import annotations
@@ -76,6 +82,7 @@ class Costmap:
         origin_xy: Any,
         resolution_m: float,
         config: CostmapConfig | None = None,
+        soft_lethal: np.ndarray | None = None,
     ) -> None:
         cost = np.asarray(cost, dtype=np.float64)
         lethal = np.asarray(lethal, dtype=bool)
@@ -94,6 +101,11 @@ class Costmap:
         self.cost.setflags(write=False)
         self.lethal = lethal.copy()
         self.lethal.setflags(write=False)
+        soft = np.zeros_like(lethal) if soft_lethal is None else np.asarray(soft_lethal, dtype=bool)
+        if soft.shape != lethal.shape:
+            raise ValueError(f"soft_lethal mask has shape {soft.shape}, cost has {cost.shape}")
+        #: lethal cells that are lethal only by a learned score (a subset of ``lethal``)
+        self.soft_lethal = _readonly(soft & lethal)
         self.origin_xy = origin
         self.resolution_m = float(resolution_m)
         self.config = config or CostmapConfig()
@@ -119,11 +131,13 @@ class Costmap:
             raise ValueError("tau must lie in [0, 1] (NaN marks unknown cells)")
         cost = np.where(known, 1.0 - np.where(known, tau, 0.0), config.unknown_cost)
         dead = known & (tau < config.lethal_tau)
+        soft = dead
         if lethal is not None:
             lethal = np.asarray(lethal, dtype=bool)
             if lethal.shape != tau.shape:
                 raise ValueError(f"lethal mask has shape {lethal.shape}, tau has {tau.shape}")
             dead = dead | lethal
+            soft = soft & ~lethal
         if config.cost_inflation_m > 0:
             from scipy import ndimage
 
@@ -132,7 +146,46 @@ class Costmap:
                 u = np.arange(-r, r + 1)
                 disc = (u[:, None] ** 2 + u[None, :] ** 2) <= r * r
                 cost = ndimage.maximum_filter(np.where(dead, 0.0, cost), footprint=disc, mode="nearest")
-        return cls(cost, dead, origin_xy, resolution_m, config)
+        return cls(cost, dead, origin_xy, resolution_m, config, soft_lethal=soft)
+
+    def soften(self, region: np.ndarray) -> "Costmap":
+        """This costmap with the learned-lethal cells inside ``region`` (bool ``(nx, ny)``) made
+        passable at the highest cost (1); hard-lethal cells stay lethal. Returns ``self`` when
+        the region holds no learned-lethal cell."""
+        region = np.asarray(region, dtype=bool)
+        if region.shape != self.shape:
+            raise ValueError(f"region has shape {region.shape}, the costmap {self.shape}")
+        freed = region & self.soft_lethal
+        if not freed.any():
+            return self
+        cost = self.cost.copy()
+        cost[freed] = 1.0
+        return Costmap(
+            cost, self.lethal & ~freed, self.origin_xy, self.resolution_m, self.config, self.soft_lethal & ~freed
+        )
+
+    @property
+    def hard_lethal(self) -> np.ndarray:
+        """Lethal cells that no recovery may soften (walls, the given ``lethal`` mask)."""
+        return self.lethal & ~self.soft_lethal
+
+    def footprint_mask(self, poses: Any) -> np.ndarray:
+        """Bool ``(nx, ny)``: the cells the footprints at ``poses`` (N, 3) can touch (the offsets of
+        :meth:`footprint_offsets`, clipped to the map)."""
+        poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+        out = np.zeros(self.shape, dtype=bool)
+        ix, iy = self.world_to_cell(poses[:, 0], poses[:, 1])
+        for b, cx, cy in zip(self.footprint_bin(poses[:, 2]).tolist(), ix.tolist(), iy.tolist()):
+            dx, dy = self.footprint_offsets(b)
+            x, y = cx + dx, cy + dy
+            keep = (x >= 0) & (y >= 0) & (x < self.shape[0]) & (y < self.shape[1])
+            out[x[keep], y[keep]] = True
+        return out
+
+    def disc_mask(self, x: float, y: float, radius_m: float) -> np.ndarray:
+        """Bool ``(nx, ny)``: cells whose centre lies within ``radius_m`` of odom point (x, y)."""
+        cx, cy = self.cell_center(np.arange(self.shape[0]), np.arange(self.shape[1]))
+        return (cx[:, None] - x) ** 2 + (cy[None, :] - y) ** 2 <= radius_m**2
 
     @classmethod
     def load_npz(cls, path: str | os.PathLike, config: CostmapConfig | None = None) -> "Costmap":

@@ -15,7 +15,11 @@ pose (x, y, yaw in odom) and the sim time. It holds what Nav2 splits over its se
   and turns in place to the goal heading (gain ``FollowerConfig.rotate_gain``, clipped to
   ``rotate_max_wz_rad_s``).
 
-Planning failures are counted by :class:`planning.errors.FailureKind`. The costmap is either
+Planning failures are counted by :class:`planning.errors.FailureKind`. A start or goal on
+learned-lethal cells is planned from (to) the nearest free pose, and when a plan fails with no
+valid path left, Nav2-style recoveries (clear around the robot, back up, spin) run in order;
+both are counted by :class:`planning.recovery.RecoveryKind` (see :mod:`planning.recovery`).
+The costmap is either
 fixed (a :class:`~planning.costmap.Costmap`) or fetched afresh at every replan (a callable
 returning one), e.g. from a growing traversability map. No simulator is involved, so a
 Gymnasium env or an RL wrapper can drive the same navigator.
@@ -37,6 +41,7 @@ from planning.evaluate import path_cost_integral
 from planning.follower import FollowerConfig, RegulatedPurePursuit
 from planning.lattice import LatticeConfig, LatticePlanner
 from planning.primitives import MotionPrimitives, generate_primitives
+from planning.recovery import Recoveries, RecoveryConfig, RecoveryKind, nearest_free_pose, segment
 
 
 @dataclass(frozen=True)
@@ -54,6 +59,7 @@ class NavigatorConfig(ConfigMixin):
     num_headings: int = 16
     planner: LatticeConfig = LatticeConfig(max_planning_time_s=2.0)
     follower: FollowerConfig = FollowerConfig()
+    recovery: RecoveryConfig = RecoveryConfig()
 
     def __post_init__(self) -> None:
         from common.checks import check_positive
@@ -68,16 +74,21 @@ class NavigatorConfig(ConfigMixin):
 
 @dataclass
 class NavigatorStats:
-    """What the navigator did: planning calls, failures by kind, planning times."""
+    """What the navigator did: planning calls, failures by kind, planning times, recoveries by kind."""
 
     replans: int = 0
     failed_plans: int = 0
     failures: dict = field(default_factory=dict)  # FailureKind -> count
     plan_ms: list = field(default_factory=list)
+    recoveries: dict = field(default_factory=dict)  # RecoveryKind value -> count
 
     def failure_counts(self) -> dict[str, int]:
         """Failures keyed by :class:`FailureKind` value (JSON-ready)."""
         return {k.value: n for k, n in self.failures.items()}
+
+    def recovery_counts(self) -> dict[str, int]:
+        """Recoveries keyed by :class:`~planning.recovery.RecoveryKind` value (JSON-ready)."""
+        return dict(self.recoveries)
 
     def _fail(self, kind: FailureKind) -> None:
         self.failed_plans += 1
@@ -121,10 +132,14 @@ class Navigator:
         self.planner: LatticePlanner | None = (
             None if self._costmap_fn is not None else LatticePlanner(costmap, primitives, config.planner)
         )
+        self._fixed = self.planner  # the fixed costmap's planner (warm replans), kept beside softened ones
         self.path: np.ndarray | None = None
         self.succeeded = False
         self.stats = NavigatorStats()
+        self.recovery = Recoveries(config.recovery)
+        self.stats.recoveries = self.recovery.counts
         self._next_replan = 0.0
+        self._failed = False
 
     def goal_errors(self, pose) -> tuple[float, float]:
         """Distance (m) and absolute heading error (rad) from ``pose`` to the goal."""
@@ -139,30 +154,71 @@ class Navigator:
             and bool(self.planner.costmap.pose_lethal(p[:, 0], p[:, 1], p[:, 2]).any())
         )
 
-    def _replan(self, pose: np.ndarray, invalid: bool) -> None:
+    def _relocated(self, cm: Costmap, pose: np.ndarray, kind: RecoveryKind, toward) -> np.ndarray | None:
+        """The nearest free pose of a pose whose footprint touches learned-lethal cells only, else None."""
+        cfg = self.config.recovery
+        if not cfg.relocate or not bool(cm.in_bounds(pose[0], pose[1])) or not bool(cm.pose_lethal(*pose)):
+            return None
+        if (cm.footprint_mask(pose) & cm.hard_lethal).any():
+            return None  # a wall under the footprint: no relocation, the plan fails as in_collision
+        free = nearest_free_pose(cm, pose, cfg.relocate_max_m, self.primitives.heading_angles, toward)
+        if free is not None:
+            self.recovery.count(kind)
+        return free
+
+    def _costmap_now(self, t: float, pose: np.ndarray) -> tuple[Costmap, bool]:
+        """The costmap of this replan, with the cleared disc softened; True if it is the fixed map unchanged."""
+        base = self._costmap_fn() if self._costmap_fn is not None else self._fixed.costmap
+        region = self.recovery.clear_region(base, t, pose)
+        cm = base if region is None else base.soften(region)
+        return cm, cm is base and self._costmap_fn is None
+
+    def _replan(self, t: float, pose: np.ndarray, invalid: bool) -> bool:
+        """One planning request; True if it produced a path (the current one may be kept)."""
         cfg, goal = self.config, self.goal
-        if self._costmap_fn is not None:
-            self.planner = LatticePlanner(self._costmap_fn(), self.primitives, cfg.planner)
+        cm, fixed = self._costmap_now(t, pose)
+        spacing = cm.resolution_m / 2
+        start, target, head, tail = pose, goal, np.empty((0, 3)), np.empty((0, 3))
+        # learned scores are costs, never walls, under the footprints of the moved-over segments
+        moved = self._relocated(cm, goal, RecoveryKind.GOAL_RELOCATED, None)
+        if moved is not None:
+            target, tail = moved, segment(moved, goal, spacing)[1:]
+            cm, fixed = cm.soften(cm.footprint_mask(np.vstack([moved, tail]))), False
+            approach = segment(pose, goal, spacing)
+            if math.hypot(*(pose[:2] - goal[:2])) <= math.hypot(*(moved[:2] - goal[:2])) + spacing and not bool(
+                cm.pose_lethal(approach[:, 0], approach[:, 1], approach[:, 2]).any()
+            ):
+                # on the final approach inside the softened corridor: straight on to the goal
+                self.planner = LatticePlanner(cm, self.primitives, cfg.planner)
+                self.path = approach
+                return True
+        moved = self._relocated(cm, pose, RecoveryKind.START_RELOCATED, goal[:2])
+        if moved is not None:
+            start, head = moved, segment(pose, moved, spacing)[:-1]
+            cm, fixed = cm.soften(cm.footprint_mask(np.vstack([head, moved]))), False
+        self.planner = self._fixed if fixed else LatticePlanner(cm, self.primitives, cfg.planner)
         try:
-            result = self.planner.plan(pose, goal)
+            result = self.planner.plan(start, target)
         except PlanningError as exc:
             self.stats._fail(exc.kind)
-            return
+            return False
         self.stats.plan_ms.append(result.plan_ms)
         self.stats.replans += 1
         if not (result.found and len(result.poses)):
             self.stats._fail(FailureKind.from_status(result.status))
-            return
-        new_path = result.poses
+            return False
+        new_path = np.vstack([head, result.poses, tail])
         if np.hypot(*(new_path[-1, :2] - goal[:2])) > 1e-3:
             # the search stops within its goal tolerance: finish at the goal itself
             new_path = np.vstack([new_path, goal[None, :]])
         if (
             self.path is None
             or invalid
+            or len(head) + len(tail) > 0  # the old path's softened segments hold only on the old costmap
             or is_cheaper(self.planner.costmap, new_path, self.path, pose, cfg.switch_margin)
         ):
             self.path = new_path
+        return True
 
     def command(self, t: float, pose_xyyaw) -> tuple[float, float, float]:
         """Velocity command (vx, vy, wz) in the base frame for the pose at sim time ``t``."""
@@ -173,10 +229,27 @@ class Navigator:
         if d_goal <= cfg.goal_tol_m and abs(wrap_angle(goal[2] - pose[2])) <= cfg.goal_tol_rad:
             self.succeeded = True
             return 0.0, 0.0, 0.0
+        recovering = self.recovery.command(t, pose)
+        if recovering is not None:
+            return recovering
         invalid = self._path_invalid()
-        if d_goal > cfg.final_rotate_m and (t + 1e-9 >= self._next_replan or self.path is None or invalid):
+        # after a failed plan with no path, the next attempt waits for the replan period (or the
+        # end of a recovery behaviour) instead of failing again at every tick
+        due = t + 1e-9 >= self._next_replan or (self.path is None and not self._failed)
+        if d_goal > cfg.final_rotate_m and (due or invalid):
             self._next_replan = t + 1.0 / cfg.replan_hz
-            self._replan(pose, invalid)
+            self._failed = not self._replan(t, pose, invalid)
+            if not self._failed:
+                self.recovery.reset()
+            elif self.path is None or invalid:
+                # no valid path to follow: the next recovery behaviour (Nav2's RecoveryNode)
+                self.path = None
+                cm = self.planner.costmap if self.planner is not None else None
+                if self.recovery.start_next(t, pose, cm, goal):
+                    self._next_replan = t  # replan as soon as the behaviour ends
+                recovering = self.recovery.command(t, pose)
+                if recovering is not None:
+                    return recovering
         if d_goal <= cfg.final_rotate_m:
             # inside the position tolerance: turn in place to the goal heading instead of
             # replanning a loop to approach it again (a rotate-to-goal-heading behaviour)

@@ -229,6 +229,7 @@ def _run(spec: TrialSpec) -> dict:
         "replans": nav.replans,
         "failed_plans": nav.failed_plans,
         "plan_failures": nav.failure_counts(),
+        "recoveries": nav.recovery_counts(),
         "plan_ms": {
             "median": float(np.median(nav.plan_ms)) if nav.plan_ms else None,
             "max": float(np.max(nav.plan_ms)) if nav.plan_ms else None,

@@ -149,6 +149,16 @@ def summarise(results: list[dict], methods: list[str]) -> dict:
             "falls": sum(int(r.get("falls", 0) or 0) for r in rs),
             "errors": [r["error"] for r in rs if r.get("error")],
             "reasons": sorted({r.get("reason", "") for r in rs}),
+            # failed plans by FailureKind and recoveries by RecoveryKind, per trial (planning/recovery.py)
+            "planning": [
+                {
+                    "trial": r["trial"],
+                    "failed_plans": r.get("failed_plans"),
+                    "plan_failures": r.get("plan_failures", {}),
+                    "recoveries": r.get("recoveries", {}),
+                }
+                for r in rs
+            ],
         }
     return out
 
