@@ -83,7 +83,18 @@ def collect(
         def on_samples(samples):
             for smp in samples:
                 surface = gt.surface_at(smp.x, smp.y_pos)
-                writer.append(smp.descriptor, smp.y, smp.c, sid, smp.touchdown_s, smp.foot, smp.x, smp.y_pos, surface)
+                writer.append(
+                    smp.descriptor,
+                    smp.y,
+                    smp.c,
+                    sid,
+                    smp.touchdown_s,
+                    smp.foot,
+                    smp.x,
+                    smp.y_pos,
+                    surface,
+                    view_distance_m=smp.view_distance_m,
+                )
                 per_surface[surface] += 1
 
         stats, reached = explore(

@@ -9,6 +9,8 @@ and writes into --out:
   report.md         the paper's Table I layout beside the paper's numbers
   reliability.png   nominal vs empirical coverage of the predictive Student-t
   scatter.png       predicted vs measured, per indicator
+  distance.png      test MAE and mean epistemic variance per 0.5 m view-distance bin, per
+                    surface (report.json "distance"; traversability/learning/distance_diagnosis.py)
 
 Example::
 
@@ -128,6 +130,37 @@ def _markdown(report: dict, domain: str) -> str:
     return "\n".join(lines)
 
 
+def _distance_markdown(diag: dict) -> str:
+    """The distance diagnosis of report.json as a Markdown table (planar slip and traction, all surfaces)."""
+    if not diag.get("available"):
+        return f"\n## By view distance\n\nNot available: {diag.get('reason')}.\n"
+    rows = diag["groups"]["all"]
+    lines = [
+        "",
+        f"## By view distance (test split, {diag['bin_m']} m bins, all surfaces; per surface in report.json)",
+        "",
+        "| distance (m) | n | slip MAE | slip epistemic var | traction MAE | traction epistemic var |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+
+    def f(v):
+        return "-" if v is None else f"{v:.4g}"
+
+    for k, lo in enumerate(diag["bins_lo_m"]):
+        s, t = rows["planar_slip_m"], rows["traction_index"]
+        lines.append(
+            f"| {lo:.1f}-{lo + diag['bin_m']:.1f} | {rows['count'][k]} | {f(s['mae'][k])} | "
+            f"{f(s['epistemic_var'][k])} | {f(t['mae'][k])} | {f(t['epistemic_var'][k])} |"
+        )
+    lines += [
+        "",
+        f"Slip MAE, farthest over nearest bin with >= {diag['min_count']} samples: "
+        f"{f(rows['planar_slip_m']['far_to_near_mae'])} (issue 21 asks <= 1.5).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
 def _figures(out: Path, prediction, Y, C, curve) -> None:
     import matplotlib
 
@@ -193,8 +226,9 @@ def load_training_split(run_dir):
 def run(args: argparse.Namespace) -> int:
     import torch
 
-    from scripts.io import write_bytes_atomic, write_json_atomic, write_text_atomic
+    from scripts.io import save_figure_atomic, write_bytes_atomic, write_json_atomic, write_text_atomic
     from traversability.learning import metrics
+    from traversability.learning.distance_diagnosis import distance_diagnosis, distance_figure
     from traversability.learning.dataset import grouped_split, load_samples_counted
     from traversability.learning.regressor import TraversabilityModel
     from traversability.learning.training import fit
@@ -256,10 +290,17 @@ def run(args: argparse.Namespace) -> int:
         "paper": {k: {"mae": v[0], "r2": v[1], "c80": v[2]} for k, v in PAPER_TABLE_I[args.domain].items()},
         "history": result.history,
     }
-    write_json_atomic(out / "report.json", report)
-    write_text_atomic(out / "report.md", _markdown(report, args.domain))
+    report["distance"] = distance_diagnosis(
+        pred, test.Y, test.C, test.view_distance_m, test.surface, model.y_scaler.std
+    )
     _figures(out, pred, test.Y, test.C, metrics.reliability_curve(pred, test.Y, test.C))
+    write_json_atomic(out / "report.json", report)
+    write_text_atomic(out / "report.md", _markdown(report, args.domain) + _distance_markdown(report["distance"]))
+    save_figure_atomic(distance_figure(report["distance"]), out / "distance.png")
     for name, r in per.items():
         print(f"{name:>22s}: MAE {r['mae']:.4g}  R2 {r['r2']:.3f}  C80 {r['c80']:.1f}%  NLL {r['nll']:.3f}")
-    print(f"wrote {out / 'model.pt'}, report.json, report.md, reliability.png, scatter.png")
+    slip = report["distance"].get("groups", {}).get("all", {}).get("planar_slip_m", {})
+    if slip.get("far_to_near_mae") is not None:
+        print(f"planar slip MAE, farthest / nearest populated distance bin: {slip['far_to_near_mae']:.2f}")
+    print(f"wrote {out / 'model.pt'}, report.json, report.md, reliability.png, scatter.png, distance.png")
     return 0

@@ -85,6 +85,7 @@ class CausalSample:
     x: float
     y_pos: float
     outcome: ContactOutcome = field(repr=False)
+    view_distance_m: float = float("nan")  #: camera-to-patch planar distance of the view (m)
 
 
 @dataclass
@@ -154,7 +155,7 @@ class TraversabilityPipeline:
         corners, valid = deproject_patch_corners(
             frame.depth_m, frame.K, frame.T_odom_cam, grid.patch_grid, self.config.min_depth_m, self.config.max_depth_m
         )
-        self.association.add_frame(frame.stamp_s, corners, feats, valid)
+        self.association.add_frame(frame.stamp_s, corners, feats, valid, camera_xy=frame.T_odom_cam[:2, 3])
         updated = 0
         model = self.model
         if model is not None:
@@ -203,6 +204,7 @@ class TraversabilityPipeline:
                         x=x,
                         y_pos=y,
                         outcome=oc,
+                        view_distance_m=match.view_distance_m,
                     )
                 )
         self.stats.samples += len(out)

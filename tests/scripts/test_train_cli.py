@@ -24,6 +24,7 @@ def _args(argv):
 def _write_shards(path, n=400, seed=0):
     rng = np.random.default_rng(seed)
     direction = rng.normal(size=384)
+    views = np.random.default_rng(seed + 1).uniform(0.3, 4.0, n)  # view distances, m
     with ShardWriter(path, shard_size=64) as w:
         for i in range(n):
             friction = rng.choice([0.45, 1.1])
@@ -40,7 +41,8 @@ def _write_shards(path, n=400, seed=0):
             if i % 9 == 0:
                 c[4], y[4] = 0.0, np.nan
             stamp = float(i // 2) * 0.002  # pairs of feet touch down together
-            w.append(d, y, c, "synthetic", stamp, i % 4, 0.0, 0.0, "floor" if friction > 1 else "ice")
+            surface = "floor" if friction > 1 else "ice"
+            w.append(d, y, c, "synthetic", stamp, i % 4, 0.0, 0.0, surface, view_distance_m=views[i])
 
 
 def test_train_writes_model_report_and_figures(tmp_path, capsys):
@@ -50,7 +52,7 @@ def test_train_writes_model_report_and_figures(tmp_path, capsys):
         _args(["--data", str(data), "--out", str(out), "--seed", "1", "--max-epochs", "15", "--no-progress"])
     )
     assert rc == 0
-    for name in ("model.pt", "report.json", "report.md", "reliability.png", "scatter.png"):
+    for name in ("model.pt", "report.json", "report.md", "reliability.png", "scatter.png", "distance.png"):
         assert (out / name).stat().st_size > 0, name
     report = json.loads((out / "report.json").read_text())
     assert sum(report["split"].values()) == 400
@@ -60,6 +62,11 @@ def test_train_writes_model_report_and_figures(tmp_path, capsys):
     assert report["indicators"]["planar_slip_m"]["r2"] > 0.5  # friction is visible in the descriptor
     md = (out / "report.md").read_text()
     assert "0.3958" in md and "not informative in a rigid simulator" in md
+    dist = report["distance"]  # the test split by 0.5 m view-distance bins, per surface
+    assert dist["available"] and dist["bins_lo_m"] == [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5]
+    assert set(dist["groups"]) == {"all", "floor", "ice"}
+    assert sum(dist["groups"]["all"]["count"]) == report["split"]["test"]
+    assert "By view distance" in md
     model = TraversabilityModel.load(out / "model.pt")
     assert model.score is not None
     assert "planar_slip_m" in capsys.readouterr().out

@@ -2,8 +2,9 @@
 
 A sample (paper, Sec. III-B) links a pre-contact visual descriptor to the five contact
 indicators ``y`` and their confidences ``c``, with metadata: session id, touchdown stamp,
-foot, touchdown position (x, y) and the ground-truth surface name. The surface is for
-evaluation only and is never a training input.
+foot, touchdown position (x, y), the ground-truth surface name and the view distance (planar
+camera-to-patch distance of the frame the descriptor came from; NaN in shards written before
+it was recorded). Surface and view distance are for evaluation only and never training inputs.
 
 Storage: :class:`ShardWriter` buffers samples and writes each full buffer as one
 ``shard_NNNNNN.npz`` through a temporary file and a rename, so a writer killed at any
@@ -31,7 +32,9 @@ from traversability.contacts.indicators import N_INDICATORS
 
 FEET: tuple[str, ...] = ("FL", "FR", "RL", "RR")
 SHARD_PATTERN = re.compile(r"^shard_(\d{6})\.npz$")
-_FIELDS = ("X", "Y", "C", "session_id", "stamp_s", "foot", "x", "y", "surface")
+_FIELDS = ("X", "Y", "C", "session_id", "stamp_s", "foot", "x", "y", "surface", "view_distance_m")
+#: fields a shard may lack (older shards): filled with NaN
+_OPTIONAL = ("view_distance_m",)
 
 
 @dataclass(frozen=True)
@@ -47,9 +50,12 @@ class SampleSet:
     x: np.ndarray
     y: np.ndarray
     surface: np.ndarray
+    view_distance_m: np.ndarray | None = None  #: (N,) metres; None: unknown (NaN)
 
     def __post_init__(self) -> None:
         n = len(self.X)
+        if self.view_distance_m is None:
+            object.__setattr__(self, "view_distance_m", np.full(n, np.nan))
         if np.ndim(self.X) != 2:
             raise ValueError(f"SampleSet.X must be (N, D), got shape {np.shape(self.X)}")
         for name in ("Y", "C"):
@@ -116,6 +122,7 @@ class ShardWriter:
         x: float,
         y_pos: float,
         surface: str = "",
+        view_distance_m: float = float("nan"),
     ) -> None:
         """Buffer one sample; writes a shard when the buffer is full."""
         d = np.asarray(descriptor, dtype=np.float32).reshape(-1)
@@ -138,7 +145,19 @@ class ShardWriter:
                 raise ValueError(f"foot index must be in 0..{len(FEET) - 1}, got {foot}")
             foot = FEET[int(foot)]
         for k, v in zip(
-            _FIELDS, (d, yv, cv, str(session_id), float(stamp_s), str(foot), float(x), float(y_pos), str(surface))
+            _FIELDS,
+            (
+                d,
+                yv,
+                cv,
+                str(session_id),
+                float(stamp_s),
+                str(foot),
+                float(x),
+                float(y_pos),
+                str(surface),
+                float(view_distance_m),
+            ),
         ):
             self._buf[k].append(v)
         if len(self) >= self.shard_size:
@@ -158,6 +177,7 @@ class ShardWriter:
             "x": np.asarray(self._buf["x"], dtype=np.float64),
             "y": np.asarray(self._buf["y"], dtype=np.float64),
             "surface": np.asarray(self._buf["surface"], dtype=str),
+            "view_distance_m": np.asarray(self._buf["view_distance_m"], dtype=np.float64),
         }
         bio = io.BytesIO()
         np.savez(bio, **arrays)
@@ -192,10 +212,10 @@ def shard_paths(dir_or_dirs: str | os.PathLike | Iterable[str | os.PathLike]) ->
 def _load_shard(path: Path) -> SampleSet:
     try:
         with np.load(path, allow_pickle=False) as z:
-            missing = [k for k in _FIELDS if k not in z.files]
+            missing = [k for k in _FIELDS if k not in z.files and k not in _OPTIONAL]
             if missing:
                 raise ValueError(f"lacks {missing}")
-            return SampleSet(**{k: z[k] for k in _FIELDS})
+            return SampleSet(**{k: z[k] for k in _FIELDS if k in z.files})
     except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
         raise ValueError(f"shard {path} cannot be read: {type(exc).__name__}: {exc}") from exc
 

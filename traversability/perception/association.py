@@ -50,6 +50,8 @@ class AssociationMatch:
     descriptor: np.ndarray  # (D,) float32
     frame_stamp_s: float
     patch_index: int
+    #: planar distance (m) from the camera to the patch's footprint centre; NaN if the frame gave no camera position
+    view_distance_m: float = float("nan")
 
 
 @dataclass
@@ -58,6 +60,7 @@ class _Frame:
     keys: np.ndarray  # sorted int64 cell keys
     patch_of_key: np.ndarray  # (K,) patch index owning each key
     features: np.ndarray  # (P, D) float32
+    distance_m: np.ndarray | None = None  # (P,) camera-to-patch planar distance
 
 
 def _cell_key(ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
@@ -80,9 +83,16 @@ class AssociationHistory:
         return [f.stamp_s for f in self._frames]
 
     def add_frame(
-        self, stamp_s: float, corners_odom: np.ndarray, features: np.ndarray, valid: np.ndarray | None = None
+        self,
+        stamp_s: float,
+        corners_odom: np.ndarray,
+        features: np.ndarray,
+        valid: np.ndarray | None = None,
+        camera_xy=None,
     ) -> int:
         """Register one frame: patch corners (P, 4, 2 or 3) in odom and descriptors (P, D).
+
+        ``camera_xy`` (the camera's odom x, y) lets each match report its view distance.
 
         Returns the number of lattice cells the frame covers.
         """
@@ -114,7 +124,11 @@ class AssociationHistory:
             keys, q = keys[first], q[first]
         else:
             keys, q = np.zeros(0, np.int64), np.zeros(0, np.int64)
-        frame = _Frame(float(stamp_s), keys, q.astype(np.int32), feats)
+        dist = None
+        if camera_xy is not None:
+            cam = np.asarray(camera_xy, dtype=np.float64).reshape(2)
+            dist = np.hypot(*(xy.mean(axis=1) - cam).T).astype(np.float32)
+        frame = _Frame(float(stamp_s), keys, q.astype(np.int32), feats, dist)
         i = bisect.bisect_right(self.stamps_s, frame.stamp_s)
         self._frames.insert(i, frame)
         self._newest_s = max(self._newest_s, frame.stamp_s)
@@ -152,8 +166,14 @@ class AssociationHistory:
             j = np.searchsorted(f.keys, key)
             if j < len(f.keys) and f.keys[j] == key:
                 patch = int(f.patch_of_key[j])
+                d = float("nan") if f.distance_m is None else float(f.distance_m[patch])
                 out.append(
-                    AssociationMatch(descriptor=f.features[patch].copy(), frame_stamp_s=f.stamp_s, patch_index=patch)
+                    AssociationMatch(
+                        descriptor=f.features[patch].copy(),
+                        frame_stamp_s=f.stamp_s,
+                        patch_index=patch,
+                        view_distance_m=d,
+                    )
                 )
                 if len(out) >= max_views:
                     break
