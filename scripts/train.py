@@ -228,8 +228,8 @@ def run(args: argparse.Namespace) -> int:
 
     from scripts.io import save_figure_atomic, write_bytes_atomic, write_json_atomic, write_text_atomic
     from traversability.learning import metrics
-    from traversability.learning.distance_diagnosis import distance_diagnosis, distance_figure
     from traversability.learning.dataset import grouped_split, load_samples_counted
+    from traversability.learning.distance_diagnosis import distance_diagnosis, distance_figure
     from traversability.learning.regressor import TraversabilityModel
     from traversability.learning.training import fit
 
