@@ -35,6 +35,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--views", type=int, default=1, help="pre-touchdown views per contact (1 = the paper's most recent frame)"
     )
+    parser.add_argument(
+        "--view-age",
+        type=float,
+        default=None,
+        help="oldest pre-touchdown view (s) the association may use (default: the paper's 5 s); with --views, "
+        "older views are farther ones (at 0.5 m/s and 2 Hz, 5 s reach about 2.5 m)",
+    )
     parser.add_argument("--session-id", default=None, help="session id stored with each sample")
     parser.add_argument("--out", required=True, help="output folder (shards + summary.json)")
     parser.add_argument(
@@ -53,6 +60,7 @@ def collect(
     session_id: str | None = None,
     progress: bool = True,
     views: int = 1,
+    view_age_s: float | None = None,
 ) -> dict:
     """Walk and record; returns the summary dict (also written to ``out/summary.json``)."""
     from collections import Counter
@@ -64,15 +72,22 @@ def collect(
     from scripts.io import write_json_atomic
     from scripts.rollout import explore
     from traversability.learning.dataset import ShardWriter
+    from traversability.perception.association import AssociationConfig
     from traversability.perception.backbones import make_backbone
     from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
+    assoc = AssociationConfig()
+    if view_age_s is not None:  # 2 Hz frames: the history holds at least the frames of that age
+        assoc = AssociationConfig(max_age_s=view_age_s, max_frames=max(assoc.max_frames, int(4 * view_age_s) + 4))
     bb = make_backbone(backbone)
     cam = CameraConfig() if backbone == "texture" else CameraConfig(width_px=576, height_px=576)
     session = Go2Session(scenario, SessionConfig(camera=cam))
     gt = session.ground_truth
     pipeline = TraversabilityPipeline(
-        bb, model=None, robot_mass_kg=session.robot.total_mass, config=PipelineConfig(association_views=views)
+        bb,
+        model=None,
+        robot_mass_kg=session.robot.total_mass,
+        config=PipelineConfig(association_views=views, association=assoc),
     )
     sid = session_id or f"{scenario.name}-collect-{seed}"
     per_surface: Counter = Counter()
@@ -128,6 +143,7 @@ def collect(
         "scenario": scenario.name,
         "seed": seed,
         "views": views,
+        "view_age_s": assoc.max_age_s,
     }
     write_json_atomic(out / "summary.json", folder_summary(out, summary))
     session.close()
@@ -202,6 +218,8 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if args.views < 1:
         raise UserError(f"--views must be >= 1, got {args.views}")
+    if args.view_age is not None and not args.view_age > 0:
+        raise UserError(f"--view-age must be > 0, got {args.view_age}")
     session_id = args.session_id
     if args.append:
         try:
@@ -224,6 +242,7 @@ def run(args: argparse.Namespace) -> int:
         session_id,
         progress=not args.no_progress,
         views=args.views,
+        view_age_s=args.view_age,
     )
     print(
         f"collected {s['samples']} samples ({s['rejected']} contacts rejected, {s['unassociated']} unassociated) "
