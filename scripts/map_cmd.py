@@ -23,6 +23,28 @@ from pathlib import Path
 from scripts.argcheck import DEFAULT_SCENARIO
 
 PAPER_DELTA_TAU_SIM = 0.2991
+#: the map's temporal update rules (traversability.mapping.gridmap.TEMPORAL_MODES; "ema" is the paper's)
+FUSION_CHOICES = ("ema", "variance", "distance", "variance_distance")
+DEFAULT_FUSION = "ema"
+
+
+def add_fusion_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--fusion`` (the tree's ``map.temporal``) and ``--paper`` (= ``--fusion ema``), for map and trials."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument(
+        "--fusion",
+        choices=FUSION_CHOICES,
+        default=DEFAULT_FUSION,
+        help="temporal fusion of each map cell: ema (the paper's, alpha map.ema_alpha = 0.05), or a mean "
+        "weighted by each observation's epistemic variance, its view distance, or both",
+    )
+    group.add_argument(
+        "--paper",
+        dest="fusion",
+        action="store_const",
+        const="ema",
+        help="the paper's fusion: the EMA of each cell (alpha map.ema_alpha, default 0.05)",
+    )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,6 +72,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="map_server mode of traversability.yaml: raw keeps every cost (default), "
         "trinary reads mid costs as unknown",
     )
+    add_fusion_arguments(parser)
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
@@ -124,7 +147,11 @@ def _weights(text):
 
 
 #: flag dest -> (experiment-tree key, converter); the tree's ``map`` (ema_alpha, ...) builds the map
-CONFIG_BINDINGS = {"scenario": ("scenario", None), "weights": ("map.weights", _weights)}
+CONFIG_BINDINGS = {
+    "scenario": ("scenario", None),
+    "weights": ("map.weights", _weights),
+    "fusion": ("map.temporal", None),
+}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -189,6 +216,7 @@ def run(args: argparse.Namespace) -> int:
         "model": str(model_path),
         "weights": weights,
         "fusion_lambda": args.fusion_lambda,
+        "fusion": global_map.config.temporal,
         "nav2": nav2,
     }
     write_json_atomic(out / "summary.json", summary)
@@ -202,7 +230,7 @@ def run(args: argparse.Namespace) -> int:
         (
             f"# Traversability map on `{scenario.name}`\n\n"
             f"Delta tau = E[tau | favourable] - E[tau | unfavourable] = **{m['delta_tau']:.4f}** "
-            f"(paper, sim: {PAPER_DELTA_TAU_SIM}); {pstats.frames} frames, "
+            f"(paper, sim: {PAPER_DELTA_TAU_SIM}; fusion {global_map.config.temporal}); {pstats.frames} frames, "
             f"{summary['ms_per_frame']:.1f} ms per frame (backbone + association + regressor + map).\n\n"
             "| surface | class | friction | mean tau | cells |\n| --- | --- | --- | --- | --- |\n" + rows + "\n\n"
             "Delta tau under each weight preset (same map layers, fusion at query time): "

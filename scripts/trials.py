@@ -77,6 +77,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=LETHAL_TAU,
         help="planning: tau below this is lethal (0 disables learned lethal cells)",
     )
+    from scripts.map_cmd import add_fusion_arguments
+
+    add_fusion_arguments(parser)
     parser.add_argument(
         "--keep-going",
         action="store_true",
@@ -415,6 +418,7 @@ CONFIG_BINDINGS = {
     "start_jitter": (("trials.start_jitter_m", "trials.start_jitter_rad"), None),
     "weights": ("map.weights", _weights),
     "lethal_tau": ("costmap.lethal_tau", None),
+    "fusion": ("map.temporal", None),
 }
 
 

@@ -162,14 +162,14 @@ class TraversabilityPipeline:
             centre = robot_xy if robot_xy is not None else frame.T_odom_cam[:2, 3]
             self.map.recenter(float(centre[0]), float(centre[1]))
             use = valid
+            centre_xy = corners[:, :, :2].mean(axis=1)  # NaN for invalid patches, excluded below
+            dist = np.hypot(*(centre_xy - frame.T_odom_cam[:2, 3]).T)
             if self.config.map_max_range_m is not None:
-                centre_xy = corners[:, :, :2].mean(axis=1)  # NaN for invalid patches, excluded below
-                dist = np.hypot(*(centre_xy - frame.T_odom_cam[:2, 3]).T)
                 use = valid & (dist <= self.config.map_max_range_m)
             idx = np.nonzero(use)[0]
             if idx.size:
                 mean, var = model.predict_scores(feats[idx])
-                updated = self.map.integrate_frame(corners[idx, :, :2], mean, var, frame.stamp_s)
+                updated = self.map.integrate_frame(corners[idx, :, :2], mean, var, frame.stamp_s, distance_m=dist[idx])
             for hook in self.on_map_update:
                 hook(self.map)
         self.stats.frames += 1

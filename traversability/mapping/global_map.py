@@ -19,6 +19,7 @@ import numpy as np
 from traversability.mapping.gridmap import (
     _COUNT,
     LAYER_NAMES,
+    MAP_CONFIG_KEYS,
     GridMapConfig,
     LayeredGrid,
     TraversabilityGridMap,
@@ -93,7 +94,7 @@ class GlobalTraversabilityMap(LayeredGrid):
         cfg = GridMapConfig.from_dict(
             {
                 "resolution_m": res,
-                **{k: meta[k] for k in ("weights", "fusion_lambda", "ema_alpha", "lethal_tau") if k in meta},
+                **{k: meta[k] for k in MAP_CONFIG_KEYS if k in meta},
             }
         )
         m = cls(meta["origin_xy"], (nx * res, ny * res), res, cfg)

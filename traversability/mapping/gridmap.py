@@ -6,8 +6,21 @@ in one frame are combined by their first and second moments (Eq. paper_spatial_m
 
     mu_bar_c = 1/M_c sum_j mu_j,    v_bar_c = 1/M_c sum_j (v_j + mu_j^2) - mu_bar_c^2
 
-then one exponential update per observed cell and frame (alpha_EMA = 0.05). The first
-observation of a cell initialises it. **EMA of the variance**: we update the mean and the
+then one temporal update per observed cell and frame, chosen by ``GridMapConfig.temporal``:
+
+* ``"ema"`` (the paper's, the default): an exponential update with alpha_EMA = 0.05; the first
+  observation of a cell initialises it, so it keeps a share ``(1 - alpha)^(n - 1)`` of the
+  cell after n frames (a third after 21), however far it was seen from;
+* ``"variance"``: a weighted mean over every frame, each frame's observation weighted by
+  ``1 / (v_bar + var_floor)`` with ``v_bar`` its epistemic score variance (per property), so
+  no observation holds a fixed share and uncertain ones count less;
+* ``"distance"``: weights ``1 / (1 + (d / distance_scale_m)^2)``, with ``d`` the mean planar
+  camera-to-patch distance of the cell's covering patches in that frame (0 when the caller
+  gives no distances);
+* ``"variance_distance"``: the product of the two.
+
+The weighted modes keep a per-cell, per-property weight sum beside the layers (local map
+only; a map read from ``.npz`` resumes with weight 1 per cell observed). **EMA of the variance**: we update the mean and the
 *second moment* ``s = v + mu^2`` with the same alpha and recover ``v = s - mu^2``, so the
 temporal rule treats past and present frames exactly as Eq. paper_spatial_moments treats
 overlapping patches (the variance also carries disagreement between frames).
@@ -43,6 +56,10 @@ from traversability.contacts.indicators import INDICATORS, W_REAL, W_SIM
 from traversability.perception.footprints import rasterize_quads
 
 N_PROPS = len(INDICATORS)
+#: the GridMapConfig keys a map's .npz records (read back by load_npz)
+MAP_CONFIG_KEYS = ("weights", "fusion_lambda", "ema_alpha", "lethal_tau", "temporal", "var_floor", "distance_scale_m")
+#: the temporal update rules of :class:`GridMapConfig` (``temporal``)
+TEMPORAL_MODES: tuple[str, ...] = ("ema", "variance", "distance", "variance_distance")
 
 #: every layer of a map, in storage order
 
@@ -120,6 +137,14 @@ class GridMapConfig(ConfigMixin):
     weights: tuple[float, ...] = W_SIM
     #: cells with tau below this are exported as lethal
     lethal_tau: float = LETHAL_TAU
+    #: temporal update per cell and frame: one of TEMPORAL_MODES ("ema" = the paper's)
+    temporal: str = "ema"
+    #: added to the epistemic score variance in the "variance" weights (keeps them finite)
+    var_floor: float = 1e-4
+    #: distance at which the "distance" weight halves; 2.5 m = the reach of the association's
+    #: training views (5 s at 0.5 m/s: `collect --views 8` records none farther, see `train`'s
+    #: distance diagnosis), so patches seen farther than any training view count less
+    distance_scale_m: float = 2.5
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.size_m) and self.size_m > 0):
@@ -138,6 +163,12 @@ class GridMapConfig(ConfigMixin):
         object.__setattr__(self, "weights", tuple(float(x) for x in as_weights(self.weights)))
         if not (0.0 <= self.lethal_tau <= 1.0):
             raise ValueError(f"GridMapConfig.lethal_tau must be in [0, 1], got {self.lethal_tau}")
+        if self.temporal not in TEMPORAL_MODES:
+            raise ValueError(f"GridMapConfig.temporal must be one of {list(TEMPORAL_MODES)}, got {self.temporal!r}")
+        for key in ("var_floor", "distance_scale_m"):
+            v = getattr(self, key)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"GridMapConfig.{key} must be positive, got {v}")
 
     @property
     def cells(self) -> int:
@@ -249,6 +280,9 @@ class LayeredGrid:
             fusion_lambda=np.float64(self.config.fusion_lambda),
             ema_alpha=np.float64(self.config.ema_alpha),
             lethal_tau=np.float64(self.config.lethal_tau),
+            temporal=np.str_(self.config.temporal),
+            var_floor=np.float64(self.config.var_floor),
+            distance_scale_m=np.float64(self.config.distance_scale_m),
         )
         buf = io.BytesIO()
         np.savez_compressed(buf, **arrays)
@@ -262,7 +296,7 @@ class LayeredGrid:
                 raise ValueError(f"{path}: not a traversability map, missing {missing}")
             layers = {k: np.asarray(z[k], dtype=np.float64) for k in LAYER_NAMES}
             meta = {"origin_xy": np.asarray(z["origin_xy"], dtype=np.float64), "resolution_m": float(z["resolution_m"])}
-            for k in ("weights", "fusion_lambda", "ema_alpha", "lethal_tau"):
+            for k in MAP_CONFIG_KEYS:
                 if k in z.files:
                     meta[k] = z[k].tolist()
         return layers, meta
@@ -285,6 +319,7 @@ class TraversabilityGridMap(LayeredGrid):
         super().__init__((0.0, 0.0), config.resolution_m, (n, n), config)
         self._k = self._origin_cells_for(center_xy)
         self._origin = self._k * self._res
+        self._wsum = np.zeros((N_PROPS, n, n))  # temporal weight sums of the weighted modes
 
     def _origin_cells_for(self, center_xy: Sequence[float]) -> np.ndarray:
         c = np.asarray(center_xy, dtype=np.float64).reshape(-1)
@@ -304,9 +339,11 @@ class TraversabilityGridMap(LayeredGrid):
         # old cell i becomes new cell i - dx
         ox0, ox1 = max(0, dx), min(nx, nx + dx)
         oy0, oy1 = max(0, dy), min(ny, ny + dy)
+        wsum = np.zeros_like(self._wsum)
         if ox0 < ox1 and oy0 < oy1:
             new[:, ox0 - dx : ox1 - dx, oy0 - dy : oy1 - dy] = self._data[:, ox0:ox1, oy0:oy1]
-        self._data = new
+            wsum[:, ox0 - dx : ox1 - dx, oy0 - dy : oy1 - dy] = self._wsum[:, ox0:ox1, oy0:oy1]
+        self._data, self._wsum = new, wsum
         self._k = k
         self._origin = self._k * self._res
         return dx, dy
@@ -318,13 +355,16 @@ class TraversabilityGridMap(LayeredGrid):
         score_var: np.ndarray,
         stamp_s: float,
         valid: np.ndarray | None = None,
+        distance_m: np.ndarray | None = None,
     ) -> int:
         """Add one frame of patch predictions; returns the number of cells updated.
 
         ``corners_xy`` (N, 4, 2) or (N, 4, 3) odom footprint corners (z ignored);
         ``score_mean``/``score_var`` (N, 5) normalised scores and their variances;
-        ``valid`` (N,) bool. Patches that are invalid or have a non-finite value are skipped.
-        Per cell: Eq. paper_spatial_moments over the covering patches, then the EMA.
+        ``valid`` (N,) bool; ``distance_m`` (N,) the planar camera-to-patch distances (the
+        ``distance`` weights; None: 0). Patches that are invalid or have a non-finite value are
+        skipped. Per cell: Eq. paper_spatial_moments over the covering patches, then the
+        temporal update of ``config.temporal``.
         """
         c = np.asarray(corners_xy, dtype=np.float64)
         mu = np.asarray(score_mean, dtype=np.float64)
@@ -363,17 +403,42 @@ class TraversabilityGridMap(LayeredGrid):
         m_bar, s_bar = sums[:N_PROPS], sums[N_PROPS:]  # Eq. paper_spatial_moments (s = v + mu^2)
         d2 = self._data.reshape(len(LAYER_NAMES), -1)
         first = d2[_COUNT, cells] == 0
-        a = self.config.ema_alpha
         m_old = d2[_MEAN, cells]
         s_old = d2[_VAR, cells] + m_old * m_old
-        m_new = np.where(first, m_bar, (1.0 - a) * m_old + a * m_bar)
-        s_new = np.where(first, s_bar, (1.0 - a) * s_old + a * s_bar)
+        if self.config.temporal == "ema":
+            a = self.config.ema_alpha
+            m_new = np.where(first, m_bar, (1.0 - a) * m_old + a * m_bar)
+            s_new = np.where(first, s_bar, (1.0 - a) * s_old + a * s_bar)
+        else:
+            d_cell = None
+            if distance_m is not None:
+                d = np.asarray(distance_m, dtype=np.float64).reshape(-1)
+                if d.shape != (n,):
+                    raise ValueError(f"distance_m must be ({n},), got {d.shape}")
+                d_cell = np.bincount(k, weights=np.nan_to_num(d[idx[q]]), minlength=cells.size) / cnt[cells]
+            w = self._frame_weights(np.maximum(s_bar - m_bar * m_bar, 0.0), d_cell)
+            ws = self._wsum.reshape(N_PROPS, -1)
+            w_old = np.where(first, 0.0, ws[:, cells])
+            w_sum = w_old + w
+            m_new = (w_old * np.where(first, 0.0, m_old) + w * m_bar) / w_sum
+            s_new = (w_old * np.where(first, 0.0, s_old) + w * s_bar) / w_sum
+            ws[:, cells] = w_sum
         d2[_MEAN, cells] = m_new
         d2[_VAR, cells] = np.maximum(s_new - m_new * m_new, 0.0)
         d2[_COUNT, cells] += 1.0
         d2[_SEEN, cells] = float(stamp_s)
         self._refresh_tau(cells)
         return int(cells.size)
+
+    def _frame_weights(self, v_bar: np.ndarray, d_cell: np.ndarray | None) -> np.ndarray:
+        """Temporal weights (5, cells) of one frame's observations (see the module docstring)."""
+        cfg = self.config
+        w = np.ones_like(v_bar)
+        if cfg.temporal in ("variance", "variance_distance"):
+            w = w / (v_bar + cfg.var_floor)
+        if cfg.temporal in ("distance", "variance_distance") and d_cell is not None:
+            w = w / (1.0 + (d_cell / cfg.distance_scale_m) ** 2)[None, :]
+        return w
 
     @classmethod
     def load_npz(cls, path: str | os.PathLike) -> "TraversabilityGridMap":
@@ -387,13 +452,14 @@ class TraversabilityGridMap(LayeredGrid):
             {
                 "size_m": nx * res,
                 "resolution_m": res,
-                **{k: meta[k] for k in ("weights", "fusion_lambda", "ema_alpha", "lethal_tau") if k in meta},
+                **{k: meta[k] for k in MAP_CONFIG_KEYS if k in meta},
             }
         )
         m = cls(cfg)
         m._k = np.round(meta["origin_xy"] / res).astype(np.int64)
         m._origin = m._k * res
         m._set_layers(layers)
+        m._wsum = np.repeat((layers["count"] > 0)[None].astype(np.float64), N_PROPS, axis=0)
         return m
 
 
@@ -404,6 +470,7 @@ __all__ = [
     "W_SIM",
     "GridMapConfig",
     "LayeredGrid",
+    "TEMPORAL_MODES",
     "TraversabilityGridMap",
     "as_weights",
     "empty_layers",
