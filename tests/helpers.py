@@ -46,3 +46,18 @@ def trial_metrics(out) -> list[dict]:
         ({k: r[k] for k in TRIAL_METRIC_KEYS} | {"m": r["method"], "t": r["trial"]} for r in trial_rows(out)),
         key=lambda r: (r["m"], r["t"]),
     )
+
+
+def unicycle(nav, pose, dt: float = 0.1, steps: int = 600):
+    """Drive a navigator's commands with a unicycle model from ``pose`` until it succeeds; the final pose."""
+    import math
+
+    pose = np.array(pose, dtype=float)
+    for k in range(steps):
+        vx, _vy, wz = nav.command(k * dt, pose)
+        if nav.succeeded:
+            break
+        pose[0] += math.cos(pose[2]) * vx * dt
+        pose[1] += math.sin(pose[2]) * vx * dt
+        pose[2] += wz * dt
+    return pose

@@ -10,24 +10,13 @@ import pytest
 from planning.costmap import Costmap
 from planning.errors import FailureKind
 from planning.navigator import Navigator, NavigatorConfig, is_cheaper
-
-
-def _unicycle(nav, pose, dt=0.1, steps=600):
-    pose = np.array(pose, dtype=float)
-    for k in range(steps):
-        vx, vy, wz = nav.command(k * dt, pose)
-        if nav.succeeded:
-            break
-        pose[0] += math.cos(pose[2]) * vx * dt
-        pose[1] += math.sin(pose[2]) * vx * dt
-        pose[2] += wz * dt
-    return pose
+from tests.helpers import unicycle
 
 
 def test_reaches_the_goal_on_a_free_map_and_stops():
     cm = Costmap.from_tau(np.ones((60, 40)), (0.0, 0.0), 0.1)
     nav = Navigator(NavigatorConfig(), (4.5, 2.0, 0.0), cm)
-    pose = _unicycle(nav, (1.0, 2.0, 0.0))
+    pose = unicycle(nav, (1.0, 2.0, 0.0))
     d, e = nav.goal_errors(pose)
     assert nav.succeeded and d <= 0.2 and e <= 0.25
     assert nav.command(99.0, pose) == (0.0, 0.0, 0.0)

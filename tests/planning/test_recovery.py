@@ -11,18 +11,7 @@ from planning.costmap import Costmap
 from planning.errors import FailureKind
 from planning.navigator import Navigator, NavigatorConfig
 from planning.recovery import RecoveryConfig, nearest_free_pose, segment
-
-
-def _unicycle(nav, pose, dt=0.1, steps=600):
-    pose = np.array(pose, dtype=float)
-    for k in range(steps):
-        vx, vy, wz = nav.command(k * dt, pose)
-        if nav.succeeded:
-            break
-        pose[0] += math.cos(pose[2]) * vx * dt
-        pose[1] += math.sin(pose[2]) * vx * dt
-        pose[2] += wz * dt
-    return pose
+from tests.helpers import unicycle
 
 
 def _learned_lethal_start():
@@ -49,7 +38,7 @@ def test_a_start_on_learned_lethal_cells_plans_from_the_nearest_free_pose_and_co
     start, goal = (1.5, 2.0, 0.0), (6.5, 2.0, 0.0)
     assert cm.pose_lethal(*start)
     nav = Navigator(NavigatorConfig(), goal, cm)
-    pose = _unicycle(nav, start)
+    pose = unicycle(nav, start)
     assert nav.succeeded and nav.goal_errors(pose)[0] <= 0.2
     assert nav.stats.failed_plans == 0
     assert nav.stats.recovery_counts()["start_relocated"] >= 1
@@ -72,7 +61,7 @@ def test_a_goal_on_learned_lethal_cells_is_planned_to_its_nearest_free_pose():
     tau = np.ones((80, 40))
     tau[55:75, 10:30] = 0.0
     nav = Navigator(NavigatorConfig(), (6.5, 2.0, 0.0), Costmap.from_tau(tau, (0.0, 0.0), 0.1))
-    pose = _unicycle(nav, (1.0, 2.0, 0.0))
+    pose = unicycle(nav, (1.0, 2.0, 0.0))
     assert nav.succeeded and nav.goal_errors(pose)[0] <= 0.2
     assert nav.stats.recovery_counts().get("goal_relocated", 0) >= 1 and nav.stats.failed_plans == 0
 
@@ -85,7 +74,7 @@ def test_clearing_around_the_robot_recovers_from_a_learned_ring():
     cm = Costmap.from_tau(tau, (0.0, 0.0), 0.1)
     assert not cm.pose_lethal(2.0, 3.0, 0.0) and cm0.cost.shape == cm.cost.shape
     nav = Navigator(NavigatorConfig(), (6.0, 3.0, 0.0), cm)
-    pose = _unicycle(nav, (2.0, 3.0, 0.0))
+    pose = unicycle(nav, (2.0, 3.0, 0.0))
     counts = nav.stats.recovery_counts()
     assert nav.succeeded and nav.goal_errors(pose)[0] <= 0.2
     assert counts.get("clear_around_robot") == 1 and "back_up" not in counts

@@ -8,7 +8,7 @@ import pytest
 
 from scripts.cli import main
 from scripts.trials import run_trials, wilson_ci95
-from tests.helpers import trial_metrics
+from tests.helpers import trial_metrics, trial_rows
 
 
 def test_same_seed_same_trials(tmp_path):
@@ -35,6 +35,14 @@ def test_same_seed_same_trials(tmp_path):
     s = json.loads((tmp_path / "a" / "summary.json").read_text())
     assert s["methods"]["oracle"]["success_rate"] == 1.0  # a 6 m goal with a detour to take
     assert s["methods"]["oracle"]["e_bad_pct"]["mean"] < s["methods"]["naive"]["e_bad_pct"]["mean"]
+    rows = {(r["method"], r["trial"]): r for r in trial_rows(tmp_path / "a")}
+    for m in ("oracle", "naive"):  # failed plans and recoveries by kind, per trial
+        per = s["methods"][m]["planning"]
+        assert [p["trial"] for p in per] == [0, 1]
+        for p in per:
+            r = rows[(m, p["trial"])]
+            assert p["plan_failures"] == r["plan_failures"] and p["recoveries"] == r["recoveries"]
+            assert p["failed_plans"] == sum(p["plan_failures"].values())
     for f in ("report.md", "paths.png"):
         assert (tmp_path / "a" / f).stat().st_size > 0
 
