@@ -77,6 +77,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=LETHAL_TAU,
         help="planning: tau below this is lethal (0 disables learned lethal cells)",
     )
+    from scripts.map_cmd import add_fusion_arguments
+
+    add_fusion_arguments(parser)
     parser.add_argument(
         "--keep-going",
         action="store_true",
@@ -149,6 +152,16 @@ def summarise(results: list[dict], methods: list[str]) -> dict:
             "falls": sum(int(r.get("falls", 0) or 0) for r in rs),
             "errors": [r["error"] for r in rs if r.get("error")],
             "reasons": sorted({r.get("reason", "") for r in rs}),
+            # failed plans by FailureKind and recoveries by RecoveryKind, per trial (planning/recovery.py)
+            "planning": [
+                {
+                    "trial": r["trial"],
+                    "failed_plans": r.get("failed_plans"),
+                    "plan_failures": r.get("plan_failures", {}),
+                    "recoveries": r.get("recoveries", {}),
+                }
+                for r in rs
+            ],
         }
     return out
 
@@ -379,6 +392,7 @@ CONFIG_BINDINGS = {
     "start_jitter": (("trials.start_jitter_m", "trials.start_jitter_rad"), None),
     "weights": ("map.weights", _weights),
     "lethal_tau": ("costmap.lethal_tau", None),
+    "fusion": ("map.temporal", None),
 }
 
 

@@ -85,6 +85,7 @@ class CausalSample:
     x: float
     y_pos: float
     outcome: ContactOutcome = field(repr=False)
+    view_distance_m: float = float("nan")  #: camera-to-patch planar distance of the view (m)
 
 
 @dataclass
@@ -157,21 +158,21 @@ class TraversabilityPipeline:
         corners, valid = deproject_patch_corners(
             frame.depth_m, frame.K, frame.T_odom_cam, grid.patch_grid, self.config.min_depth_m, self.config.max_depth_m
         )
-        self.association.add_frame(frame.stamp_s, corners, feats, valid)
+        self.association.add_frame(frame.stamp_s, corners, feats, valid, camera_xy=frame.T_odom_cam[:2, 3])
         updated = 0
         model = self.model
         if model is not None:
             centre = robot_xy if robot_xy is not None else frame.T_odom_cam[:2, 3]
             self.map.recenter(float(centre[0]), float(centre[1]))
             use = valid
+            centre_xy = corners[:, :, :2].mean(axis=1)  # NaN for invalid patches, excluded below
+            dist = np.hypot(*(centre_xy - frame.T_odom_cam[:2, 3]).T)
             if self.config.map_max_range_m is not None:
-                centre_xy = corners[:, :, :2].mean(axis=1)  # NaN for invalid patches, excluded below
-                dist = np.hypot(*(centre_xy - frame.T_odom_cam[:2, 3]).T)
                 use = valid & (dist <= self.config.map_max_range_m)
             idx = np.nonzero(use)[0]
             if idx.size:
                 mean, var = model.predict_scores(feats[idx])
-                updated = self.map.integrate_frame(corners[idx, :, :2], mean, var, frame.stamp_s)
+                updated = self.map.integrate_frame(corners[idx, :, :2], mean, var, frame.stamp_s, distance_m=dist[idx])
             for hook in self.on_map_update:
                 hook(self.map)
         self.stats.frames += 1
@@ -206,6 +207,7 @@ class TraversabilityPipeline:
                         x=x,
                         y_pos=y,
                         outcome=oc,
+                        view_distance_m=match.view_distance_m,
                     )
                 )
         self.stats.samples += len(out)
