@@ -96,6 +96,14 @@ RANGES: dict[str, dict[str, Range]] = {
         "start_jitter": Range(0.0, 10.0),
         "lethal_tau": Range(0.0, 1.0, hi_open=True),
     },
+    "campaign": {
+        "trials": Range(1, 10000),
+        "retention_trials": Range(0, 10000),
+        "workers": Range(1, 256),
+        "max_time": POSITIVE,
+        "start_jitter": Range(0.0, 10.0),
+        "lethal_tau": Range(0.0, 1.0, hi_open=True),
+    },
     "reproduce": {"workers": Range(1, 256)},
     "stream": {"anchor_fraction": Range(0.0, 1.0, lo_open=True, hi_open=True), "stream_orders": Range(1, 100)},
     "train": {"max_epochs": Range(1, 100000), "threads": Range(1, 1024)},
@@ -347,6 +355,36 @@ def _trials(args: argparse.Namespace) -> None:
         )
 
 
+def parse_seeds(text) -> tuple[int, ...]:
+    """``'0-2'`` -> (0, 1, 2); ``'3,5'`` -> (3, 5); a list passes through. Raises UserError naming --seeds."""
+    if isinstance(text, (list, tuple)):
+        return tuple(int(s) for s in text)
+    t = str(text).strip()
+    try:
+        if "-" in t.lstrip("-") and "," not in t:
+            a, b = (int(v) for v in t.split("-", 1))
+            if b < a:
+                raise UserError(f"--seeds {text!r}: the range ends before it starts ({b} < {a})")
+            seeds = tuple(range(a, b + 1))
+        else:
+            seeds = tuple(int(v) for v in t.split(",") if v.strip())
+    except ValueError:
+        raise UserError(f"--seeds {text!r}: give 'A-B' or 'A,B,C' (integers >= 0)") from None
+    if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
+        raise UserError(f"--seeds {text!r}: give distinct integers >= 0, 'A-B' or 'A,B,C'")
+    return seeds
+
+
+def _campaign(args: argparse.Namespace) -> None:
+    _trials(args)
+    parse_seeds(args.seeds)
+    if args.retention_scenario is not None:
+        try:
+            check_scenario(args.retention_scenario)
+        except UserError as exc:
+            raise _fail("--retention-scenario", args.retention_scenario, str(exc)) from None
+
+
 def _stream(args: argparse.Namespace) -> None:
     for flag, value in (("--data", args.data), ("--recording", args.recording)):
         if value is not None:
@@ -369,6 +407,7 @@ EXTRA: dict[str, Callable[[argparse.Namespace], None]] = {
     "walk": _walk,
     "plan": _plan,
     "trials": _trials,
+    "campaign": _campaign,
     "stream": _stream,
     "train": _train,
     "map": _map,
@@ -395,7 +434,8 @@ def check(command: str, args: argparse.Namespace, parser: argparse.ArgumentParse
     if command in EXTRA:
         EXTRA[command](args)
     if ns.get("out") is not None:
-        check_out(command, str(ns["out"]), bool(ns.get("overwrite")), bool(ns.get("append")))
+        # `collect --append` adds to the folder and `campaign --resume` continues in it, on purpose
+        check_out(command, str(ns["out"]), bool(ns.get("overwrite")), bool(ns.get("append") or ns.get("resume")))
         _inputs_outside_out(command, args, flags)
 
 

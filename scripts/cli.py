@@ -36,6 +36,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "scripts.trials",
         "Closed-loop navigation trials: Offline vs CL-P, with oracle and naive baselines (paper, Sec. IV-D).",
     ),
+    "campaign": (
+        "scripts.campaign",
+        "Campaign of navigation trials on unseen terrain: chains of trials that carry what was learned.",
+    ),
     "reproduce": (
         "scripts.reproduce",
         "Reproduce the paper's experiments in one command: collect -> train -> map -> stream -> trials.",

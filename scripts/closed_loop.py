@@ -132,11 +132,13 @@ def _observer(spec: TrialSpec, pipeline, global_map, gt, shape):
     return trial_observer(spec.record_dir, spec.record, f"{spec.method}_trial{spec.trial}", pipeline, tau_now, res)
 
 
-def run_trial(spec: TrialSpec) -> dict:
-    """Run one trial; a crash is returned as a failed trial with its error."""
+def run_trial(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
+    """Run one trial; a crash is returned as a failed trial with its error. ``learner`` (clp /
+    replay): a continual learner carried over from earlier trials (``go2trav campaign``); it
+    serves from the start and goes on learning in place. Default: a fresh one from the model."""
     t_wall = time.perf_counter()
     try:
-        out = _run(spec)
+        out = _run(spec, learner)
     except Exception as exc:  # the sweep goes on; the error is recorded
         out = {
             "success": False,
@@ -156,7 +158,7 @@ def run_trial(spec: TrialSpec) -> dict:
     return out
 
 
-def _run(spec: TrialSpec) -> dict:
+def _run(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
 
     exp = spec.experiment
     scenario = load_scenario(exp.scenario)
@@ -173,8 +175,10 @@ def _run(spec: TrialSpec) -> dict:
     walls = gt.wall_raster(res)
     weights = exp.map.weights
 
-    learner = global_map = None
+    global_map = None
     model = TraversabilityModel.load(spec.model_path) if learned else None
+    if learner is not None:  # a carried learner's deployed model serves from the first frame
+        model = learner.deployed
     # without a model the pipeline only tracks contacts (no camera: no frames, no map)
     pipeline = TraversabilityPipeline(
         make_backbone("texture"), model, PipelineConfig(map=exp.map), robot_mass_kg=session.robot.total_mass
@@ -182,7 +186,7 @@ def _run(spec: TrialSpec) -> dict:
     if learned:
         global_map = GlobalTraversabilityMap((0.0, 0.0), scenario.size, res, pipeline.map.config)
         pipeline.on_map_update.append(global_map.absorb)
-        if spec.method in ("clp", "replay"):
+        if spec.method in ("clp", "replay") and learner is None:
             learner = _learner(spec, model)
 
         def costmap() -> Costmap:

@@ -3,7 +3,8 @@
 :class:`ExperimentConfig` composes the frozen configuration dataclasses of the packages
 (``map``: :class:`~traversability.mapping.gridmap.GridMapConfig`, ``costmap``:
 :class:`~planning.costmap.CostmapConfig`, ``navigator``: :class:`~planning.navigator.NavigatorConfig`,
-``continual``: :class:`~traversability.continual.learner.ContinualConfig`, ``trials``: :class:`TrialsConfig`);
+``continual``: :class:`~traversability.continual.learner.ContinualConfig`, ``trials``: :class:`TrialsConfig`,
+``campaign``: :class:`CampaignConfig`);
 each value has its default in exactly one of them. A YAML file holds any part of the tree
 (nested mappings; keys left out keep their defaults) and, under ``args:``, values of the
 command's own flags by their argparse name.
@@ -56,6 +57,18 @@ class TrialsConfig(ConfigMixin):
 
 
 @dataclass(frozen=True)
+class CampaignConfig(ConfigMixin):
+    """``go2trav campaign``: chains of trials per (method, seed) and the retention trials after them
+    (the model, workers, backend and per-trial settings come from :class:`TrialsConfig`)."""
+
+    methods: tuple[str, ...] = ("offline", "clp", "replay", "naive", "oracle")
+    trials: int = 10
+    seeds: tuple[int, ...] = (0, 1, 2)
+    retention_scenario: str | None = None
+    retention_trials: int = 3
+
+
+@dataclass(frozen=True)
 class ExperimentConfig(ConfigMixin):
     """The whole experiment: scenario, seed and every package's configuration."""
 
@@ -66,6 +79,7 @@ class ExperimentConfig(ConfigMixin):
     navigator: NavigatorConfig = NavigatorConfig()
     continual: ContinualConfig = ContinualConfig()
     trials: TrialsConfig = TrialsConfig()
+    campaign: CampaignConfig = CampaignConfig()
     args: dict = field(default_factory=dict)  # the command's flags (argparse dest -> value)
 
 

@@ -223,35 +223,9 @@ def paths_figure(results: list[dict], world_textures, ground_truth):
 
 def _run_all(specs, workers: int, backend: str, on_result):
     from scripts.closed_loop import run_trial
+    from scripts.pool import run_tasks
 
-    if backend == "ray":
-        try:
-            import ray
-        except ImportError:
-            from scripts.errors import UserError
-
-            raise UserError("--backend ray needs the `dist` extra: pip install 'go2-traversability[dist]'") from None
-        if not ray.is_initialized():
-            ray.init(num_cpus=max(1, workers), include_dashboard=False, log_to_driver=False)
-        remote = ray.remote(num_cpus=1)(run_trial)
-        pending = {remote.remote(s): s for s in specs}
-        while pending:
-            done, _ = ray.wait(list(pending), num_returns=1)
-            for ref in done:
-                pending.pop(ref)
-                on_result(ray.get(ref))
-        return
-    if workers <= 1:
-        for s in specs:
-            on_result(run_trial(s))
-        return
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        futures = [pool.submit(run_trial, s) for s in specs]
-        for f in as_completed(futures):
-            on_result(f.result())
+    run_tasks(run_trial, specs, workers, backend, on_result)
 
 
 def run_trials(

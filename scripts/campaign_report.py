@@ -1,0 +1,241 @@
+"""The outputs of ``go2trav campaign``: summary.json, report.md, campaign.png, paths.png, trials.jsonl.
+
+Early is trials 1-2 of a chain, late its last 3 (fewer when the chain is shorter); each
+figure is first averaged within a chain, then over seeds: mean and a 95 % Student-t
+interval over seeds (none with one seed). The report also checks the figures against the
+targets of issue 16 ("Done when") and says, for each, whether the run met it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+EARLY = (1, 2)
+LATE_N = 3
+PER_TRIAL_KEYS = ("trial", "seed", "success", "e_bad_pct", "path_length_m", "time_s", "promoted", "gate_rejected")
+
+
+def over_seeds(values: list[float]) -> dict:
+    """Mean and 95 % Student-t interval of per-seed values (``ci95`` None with fewer than 2)."""
+    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
+    if v.size == 0:
+        return {"mean": None, "ci95": None, "per_seed": list(values)}
+    mean = float(v.mean())
+    if v.size < 2:
+        return {"mean": mean, "ci95": None, "per_seed": list(values)}
+    from scipy.stats import t
+
+    half = float(t.ppf(0.975, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
+    return {"mean": mean, "ci95": [mean - half, mean + half], "per_seed": list(values)}
+
+
+def _window_mean(rows: list[dict], key: str, trials: set[int]) -> float | None:
+    v = [r.get(key) for r in rows if r["trial"] in trials and r.get(key) is not None]
+    return float(np.mean(v)) if v else None
+
+
+def summarise(results: list[dict], methods: list[str], seeds: list[int], n_trials: int) -> dict:
+    """Per method: per-trial rows, early / late E_bad and L over seeds, success, promotions, retention."""
+    early = set(EARLY) & set(range(1, n_trials + 1))
+    late = set(range(max(1, n_trials - LATE_N + 1), n_trials + 1))
+    out = {}
+    for m in methods:
+        camp = sorted((r for r in results if r["method"] == m and r["phase"] == "campaign"), key=_order)
+        ret = [r for r in results if r["method"] == m and r["phase"] == "retention"]
+        by_seed = {s: [r for r in camp if r["seed"] == s] for s in seeds}
+        s_out = {"per_trial": [{k: r.get(k) for k in PER_TRIAL_KEYS} for r in camp]}
+        for name, window in (("early", early), ("late", late)):
+            for key in ("e_bad_pct", "path_length_m"):
+                s_out[f"{name}_{key}"] = over_seeds([_window_mean(by_seed[s], key, window) for s in seeds])
+        s_out["success_rate"] = float(np.mean([bool(r.get("success")) for r in camp])) if camp else None
+        s_out["promotions_per_seed"] = {str(s): int(sum(r.get("promoted") or 0 for r in by_seed[s])) for s in seeds}
+        s_out["gate_rejections_per_seed"] = {
+            str(s): int(sum(r.get("gate_rejected") or 0 for r in by_seed[s])) for s in seeds
+        }
+        s_out["errors"] = [r["error"] for r in camp + ret if r.get("error")]
+        s_out["wall_s_per_trial"] = float(np.mean([r["wall_s"] for r in camp])) if camp else None
+        if ret:
+            ret_by_seed = {s: [r for r in ret if r["seed"] == s] for s in seeds}
+            s_out["retention"] = {
+                "trials": len(ret),
+                "success_rate": float(np.mean([bool(r.get("success")) for r in ret])),
+                **{
+                    key: over_seeds(
+                        [float(np.mean([r[key] for r in rs])) if rs else None for rs in ret_by_seed.values()]
+                    )
+                    for key in ("e_bad_pct", "path_length_m")
+                },
+            }
+        else:
+            s_out["retention"] = None
+        out[m] = s_out
+    return out
+
+
+def _order(r: dict) -> tuple:
+    return (r["seed"], r["trial"])
+
+
+def _mean(s: dict | None):
+    return None if s is None else s["mean"]
+
+
+def checks(methods: dict) -> list[tuple[str, bool | None, str]]:
+    """The issue's "Done when" targets, each (text, met or None when not measurable, measured)."""
+    rows: list[tuple[str, bool | None, str]] = []
+
+    def fmt(v):
+        return "n/a" if v is None else f"{v:.2f}"
+
+    off, clp, ora = methods.get("offline"), methods.get("clp"), methods.get("oracle")
+    if off:
+        e, l_ = _mean(off["early_e_bad_pct"]), _mean(off["late_e_bad_pct"])
+        ok = None if e is None or l_ is None or e == 0 else abs(l_ - e) <= 0.3 * e
+        rows.append(("Offline late E_bad within ±30 % of its early E_bad", ok, f"{fmt(e)} % -> {fmt(l_)} %"))
+        if ora:
+            o = _mean(ora["late_e_bad_pct"])
+            ok = None if l_ is None or o is None else l_ >= o + 5.0
+            rows.append(("Offline late E_bad >= 5 pp above oracle's", ok, f"{fmt(l_)} % vs oracle {fmt(o)} %"))
+    if clp:
+        e, l_ = _mean(clp["early_e_bad_pct"]), _mean(clp["late_e_bad_pct"])
+        ok = None if e is None or l_ is None else l_ <= 0.5 * e
+        rows.append(("CL-P late E_bad <= 50 % of its early E_bad", ok, f"{fmt(e)} % -> {fmt(l_)} %"))
+        if off:
+            o = _mean(off["late_e_bad_pct"])
+            ok = None if l_ is None or o is None else l_ <= 0.5 * o
+            rows.append(("CL-P late E_bad <= 50 % of Offline's late E_bad", ok, f"{fmt(l_)} % vs {fmt(o)} %"))
+        sr = clp["success_rate"]
+        rows.append(
+            ("CL-P success rate 100 %", None if sr is None else sr == 1.0, f"{fmt(None if sr is None else 100 * sr)} %")
+        )
+        pps = clp["promotions_per_seed"]
+        rows.append(("CL-P promoted >= 1 candidate in every seed", all(v >= 1 for v in pps.values()), str(pps)))
+        if clp["retention"] and off and off["retention"]:
+            c, o = _mean(clp["retention"]["e_bad_pct"]), _mean(off["retention"]["e_bad_pct"])
+            ok = None if c is None or o is None else abs(c - o) <= 1.0
+            rows.append(("CL-P retention E_bad within 1 pp of Offline's", ok, f"{fmt(c)} % vs {fmt(o)} %"))
+    return rows
+
+
+def _cell(s: dict | None, digits: int = 2) -> str:
+    if s is None or s["mean"] is None:
+        return "n/a"
+    ci = s["ci95"]
+    return f"{s['mean']:.{digits}f}" + (f" [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]" if ci else "")
+
+
+def report_markdown(summary: dict) -> str:
+    ms = summary["methods"]
+    ret = summary["retention_scenario"]
+    lines = [
+        f"# Campaign on `{summary['scenario']}`: {summary['trials']} trials x seeds {summary['seeds']}",
+        "",
+        "Each (method, seed) is a chain of trials in sequence; clp and replay carry their learner "
+        "from trial to trial, the map starts empty in every trial. Early = trials 1-2, late = the "
+        "last 3; mean [95 % CI over seeds].",
+        "",
+        "| method | success | E_bad early (%) | E_bad late (%) | L early (m) | L late (m) | promoted per seed |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for m, s in ms.items():
+        sr = "n/a" if s["success_rate"] is None else f"{100 * s['success_rate']:.0f} %"
+        lines.append(
+            f"| {m} | {sr} | {_cell(s['early_e_bad_pct'])} | {_cell(s['late_e_bad_pct'])} | "
+            f"{_cell(s['early_path_length_m'])} | {_cell(s['late_path_length_m'])} | "
+            f"{', '.join(f'{v}' for v in s['promotions_per_seed'].values())} |"
+        )
+    if ret:
+        lines += [
+            "",
+            f"## Navigation after adaptation: retention on `{ret}`",
+            "",
+            "Each method's final model (clp, replay: the deployed model after the last trial; offline: "
+            "the trained model), frozen; naive and oracle as references.",
+            "",
+            "| method | success | E_bad (%) | L (m) |",
+            "| --- | --- | --- | --- |",
+        ]
+        for m, s in ms.items():
+            r = s["retention"]
+            if r:
+                lines.append(
+                    f"| {m} | {100 * r['success_rate']:.0f} % | {_cell(r['e_bad_pct'])} | {_cell(r['path_length_m'])} |"
+                )
+    lines += ["", "## Targets (issue 16)", "", "| target | met | measured |", "| --- | --- | --- |"]
+    for text, ok, measured in checks(ms):
+        lines.append(f"| {text} | {'n/a' if ok is None else 'yes' if ok else 'no'} | {measured} |")
+    lines += ["", f"Wall time {summary['wall_s'] / 60:.1f} min (this run; a resumed run counts its own part)."]
+    errs = [(m, e) for m, s in ms.items() for e in s["errors"]]
+    if errs:
+        lines += ["", "## Crashed trials", ""] + [f"- {m}: {e}" for m, e in errs]
+    lines += ["", "![campaign](campaign.png)", "", "![paths](paths.png)"]
+    return "\n".join(lines) + "\n"
+
+
+def campaign_figure(summary: dict):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    cmap = plt.get_cmap("tab10")
+    for i, (m, s) in enumerate(summary["methods"].items()):
+        rows = s["per_trial"]
+        trials = sorted({r["trial"] for r in rows})
+        for ax, key in zip(axes, ("e_bad_pct", "path_length_m")):
+            stats = [over_seeds([r[key] for r in rows if r["trial"] == k]) for k in trials]
+            mean = np.array([np.nan if st["mean"] is None else st["mean"] for st in stats])
+            ax.plot(trials, mean, "o-", color=cmap(i), label=m)
+            if all(st["ci95"] for st in stats):
+                lo, hi = (np.array([st["ci95"][j] for st in stats]) for j in (0, 1))
+                ax.fill_between(trials, lo, hi, color=cmap(i), alpha=0.2)
+    axes[0].set(xlabel="trial", ylabel="E_bad (% touchdowns on unfavourable ground)")
+    axes[1].set(xlabel="trial", ylabel="path length L (m)")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{summary['scenario']}: mean over seeds {summary['seeds']} (bands: 95 % CI)")
+    return fig
+
+
+def write_outputs(out: Path, exp, results: list[dict], wall_s: float) -> dict:
+    """Write summary.json, report.md, campaign.png, paths.png and a sorted trials.jsonl; returns the summary."""
+    from envs.world.scenario import load_scenario
+    from envs.world.terrain import build_world
+    from scripts.io import save_figure_atomic, write_json_atomic, write_text_atomic
+    from scripts.trials import paths_figure
+
+    cc = exp.campaign
+    methods, seeds = list(cc.methods), list(cc.seeds)
+    results = sorted(results, key=lambda r: (methods.index(r["method"]), r["phase"] != "campaign", *_order(r)))
+    scenario = load_scenario(exp.scenario)
+    summary = {
+        "scenario": scenario.name,
+        "retention_scenario": cc.retention_scenario if cc.retention_trials else None,
+        "trials": cc.trials,
+        "seeds": seeds,
+        "retention_trials": cc.retention_trials if cc.retention_scenario else 0,
+        "model": exp.trials.model,
+        "wall_s": round(wall_s, 1),
+        "methods": summarise(results, methods, seeds, cc.trials),
+    }
+    if not cc.retention_scenario:
+        summary["retention_scenario"] = None
+    write_text_atomic(out / "trials.jsonl", "".join(json.dumps(r) + "\n" for r in results))
+    write_json_atomic(out / "summary.json", summary)
+    write_text_atomic(out / "report.md", report_markdown(summary))
+    save_figure_atomic(campaign_figure(summary), out / "campaign.png")
+    first_seed = seeds[0]
+    shown = [
+        {**r, "method": f"{r['method']} trial {r['trial']}"}
+        for r in results
+        if r["phase"] == "campaign" and r["seed"] == first_seed and r["trial"] in (1, cc.trials)
+    ]
+    with build_world(scenario) as world:
+        fig = paths_figure(shown, world.textures, world.ground_truth)
+        fig.axes[0].set_title(f"{scenario.name}: first and last trial of each method (seed {first_seed})")
+        save_figure_atomic(fig, out / "paths.png")
+    return summary

@@ -1,0 +1,61 @@
+"""Run picklable tasks in parallel: in this process, a process pool, or Ray tasks.
+
+One pattern for ``go2trav trials`` (independent trials) and ``go2trav campaign`` (chains of
+trials, each trial submitted when the one before it in its chain has finished):
+:func:`run_tasks` calls ``fn(task)`` for every task, hands each result to ``on_result`` as
+it arrives, and submits whatever follow-up tasks ``on_result`` returns. ``workers <= 1``
+runs everything here, in order; ``backend="ray"`` (extra ``dist``) runs ``fn`` as Ray
+tasks on a local instance; otherwise a ``spawn`` process pool runs it.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any, Callable, Iterable
+
+
+def run_tasks(
+    fn: Callable[[Any], Any],
+    tasks: Iterable[Any],
+    workers: int,
+    backend: str,
+    on_result: Callable[[Any], Iterable[Any] | None],
+) -> None:
+    """Run ``fn`` on every task and on every follow-up task ``on_result(result)`` returns."""
+    if backend == "ray":
+        _run_ray(fn, list(tasks), workers, on_result)
+    elif workers <= 1:
+        queue = deque(tasks)
+        while queue:
+            queue.extend(on_result(fn(queue.popleft())) or ())
+    else:
+        _run_processes(fn, list(tasks), workers, on_result)
+
+
+def _run_ray(fn, tasks: list, workers: int, on_result) -> None:
+    try:
+        import ray
+    except ImportError:
+        from scripts.errors import UserError
+
+        raise UserError("--backend ray needs the `dist` extra: pip install 'go2-traversability[dist]'") from None
+    if not ray.is_initialized():
+        ray.init(num_cpus=max(1, workers), include_dashboard=False, log_to_driver=False)
+    remote = ray.remote(num_cpus=1)(fn)
+    pending = [remote.remote(t) for t in tasks]
+    while pending:
+        done, pending = ray.wait(pending, num_returns=1)
+        for ref in done:
+            pending += [remote.remote(t) for t in on_result(ray.get(ref)) or ()]
+
+
+def _run_processes(fn, tasks: list, workers: int, on_result) -> None:
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        pending = {pool.submit(fn, t) for t in tasks}
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in done:
+                pending |= {pool.submit(fn, t) for t in on_result(f.result()) or ()}
