@@ -204,7 +204,7 @@ def _check_resume(out: Path, ident: dict) -> None:
     old = json.loads(path.read_text())
 
     def first_difference(a, b, prefix=""):
-        for k in sorted(set(a) | set(b)):
+        for k in sorted(set(a) | set(b), key=lambda k: (k != "scenario", k)):  # the scenario first
             x, y = a.get(k), b.get(k)
             if isinstance(x, dict) and isinstance(y, dict):
                 d = first_difference(x, y, f"{prefix}{k}.")
@@ -245,11 +245,11 @@ def run_campaign(exp, out: Path, resume: bool = False, progress: bool = True) ->
     from scripts.pool import run_tasks
 
     cc, tc = exp.campaign, exp.trials
-    out.mkdir(parents=True, exist_ok=True)
     ident = identity(exp)
     if resume:
         _check_resume(out, ident)
     else:
+        out.mkdir(parents=True, exist_ok=True)
         write_json_atomic(out / IDENTITY, ident)
     model = tc.model
     n, n_ret = cc.trials, cc.retention_trials if cc.retention_scenario else 0

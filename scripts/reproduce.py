@@ -8,7 +8,8 @@ Example::
 Each step runs the same subcommand a user would run, into its own folder under OUT
 (``collect/``, ``train/``, ``map/``, ``stream/`` and ``stream_gentle/`` (the harsh and the
 paper-like continual-learning stream), ``trials/`` with slip weights,
-``trials_wsim/`` with the paper's w_sim), then ``OUT/report.md``
+``trials_wsim/`` with the paper's w_sim, ``campaign/``: chains of trials on ``novel_sim``,
+terrain the model never saw, with retention trials on ``paper_sim`` in the full mode), then ``OUT/report.md``
 gathers every table (Table I, Delta tau, Table II, the navigation table) and figure, the
 paper's numbers beside ours, and notes on where the simulation differs from the paper's.
 ``OUT/reproduce.json`` records each step's command, wall time and exit status. A step that
@@ -30,6 +31,11 @@ PLAN = {
     "stream_orders": ("1", "3"),
     "trials": (1, 5),
     "trial_scenario": ("quick", "paper_sim"),
+    # the campaign on terrain the model never saw (novel_sim): trials per chain, seeds, methods, retention
+    "campaign_trials": (4, 10),
+    "campaign_seeds": (1, 3),
+    "campaign_methods": ("offline,clp,oracle", "offline,clp,replay,naive,oracle"),
+    "campaign_retention": (None, "paper_sim"),
 }
 
 DIFFERENCES = """\
@@ -115,7 +121,9 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     log: list[dict] = []
     t0 = time.perf_counter()
-    d = {k: out / k for k in ("collect", "train", "map", "stream", "stream_gentle", "trials", "trials_wsim")}
+    d = {
+        k: out / k for k in ("collect", "train", "map", "stream", "stream_gentle", "trials", "trials_wsim", "campaign")
+    }
     ok_collect = _step(
         "collect",
         [
@@ -199,6 +207,30 @@ def run(args: argparse.Namespace) -> int:
             trials + ["--methods", "offline,clp", "--weights", "sim", "--out", str(d["trials_wsim"])],
             log,
         )
+        retention = PLAN["campaign_retention"][q]
+        _step(
+            "campaign",
+            [
+                "campaign",
+                "--scenario",
+                "novel_sim",
+                "--model",
+                str(model),
+                "--methods",
+                PLAN["campaign_methods"][q],
+                "--trials",
+                str(PLAN["campaign_trials"][q]),
+                "--seeds",
+                f"{args.seed}-{args.seed + PLAN['campaign_seeds'][q] - 1}",
+                "--workers",
+                str(args.workers),
+                "--out",
+                str(d["campaign"]),
+                "--no-progress",
+            ]
+            + (["--retention-scenario", retention, "--retention-trials", "3"] if retention else []),
+            log,
+        )
     wall = time.perf_counter() - t0
     write_json_atomic(out / "reproduce.json", {"quick": args.quick, "wall_s": round(wall, 1), "steps": log})
 
@@ -235,6 +267,12 @@ def run(args: argparse.Namespace) -> int:
         ),
         _section("Navigation trials", d["trials"] / "report.md", ["paths.png", "tau_offline.png", "tau_clp.png"], out),
         _section("Navigation trials with the paper's w_sim", d["trials_wsim"] / "report.md", ["paths.png"], out),
+        _section(
+            "Navigation after adaptation (campaign on novel_sim)",
+            d["campaign"] / "report.md",
+            ["campaign.png", "paths.png"],
+            out,
+        ),
         DIFFERENCES,
     ]
     write_text_atomic(out / "report.md", "\n".join(parts))

@@ -75,6 +75,8 @@ def files(tmp_path_factory, tiny_model_path):
     (d / "nonempty").mkdir()
     (d / "nonempty" / "earlier.json").write_text("{}")
     (d / "empty").mkdir()
+    (d / "other_campaign").mkdir()  # a campaign folder of another campaign, for campaign --resume
+    (d / "other_campaign" / "campaign.json").write_text('{"scenario": "stream"}')
     np.savez(d / "nokeys.npz", foo=np.zeros(3))
     (d / "prims.json").write_text("{not json")
     _shards(d / "good")
@@ -369,6 +371,22 @@ CASES = [
     ),
     ("plan-start-two", ["plan", *SC, "--oracle", "--start", "1,2", "--out", OUT], "--start"),
     # rl
+    # campaign
+    ("campaign-trials-0", ["campaign", *SC, "--methods", "oracle", "--trials", "0", "--out", OUT], "--trials"),
+    ("campaign-seeds-3-1", ["campaign", *SC, "--methods", "oracle", "--seeds", "3-1", "--out", OUT], "--seeds '3-1'"),
+    ("campaign-seeds-text", ["campaign", *SC, "--methods", "oracle", "--seeds", "a-b", "--out", OUT], "--seeds"),
+    (
+        "campaign-retention-missing",
+        ["campaign", *SC, "--methods", "oracle", "--retention-scenario", "atlantis", "--out", OUT],
+        "--retention-scenario 'atlantis'",
+    ),
+    ("campaign-no-model", ["campaign", *SC, "--methods", "clp", "--out", OUT], "--model"),
+    (
+        "campaign-resume-other",
+        ["campaign", *SC, "--methods", "oracle", "--resume", "--out", "{d}/other_campaign"],
+        "--resume",
+    ),
+    ("campaign-resume-empty", ["campaign", *SC, "--methods", "oracle", "--resume", "--out", "{d}/empty"], "--resume"),
     ("rl-steps-0", ["rl", "--steps", "0", "--out", OUT], "--steps"),
     ("rl-steps-neg", ["rl", "--steps", "-1", "--out", OUT], "--steps"),
     ("rl-n-steps-1", ["rl", "--steps", "10", "--n-steps", "1", "--out", OUT], "--n-steps"),

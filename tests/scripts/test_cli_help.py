@@ -55,6 +55,7 @@ def test_one_default_scenario():
     }
     defaults.pop("plan")  # --scenario is optional there; --oracle without it uses the default
     defaults.pop("stream")  # the continual-learning world (see README)
+    defaults.pop("campaign")  # novel_sim: terrain the offline model never saw (see README)
     assert set(defaults.values()) == {argcheck.DEFAULT_SCENARIO}, defaults
 
 
