@@ -118,6 +118,7 @@ class ChainTask:
     phase: str
     spec: object  # scripts.closed_loop.TrialSpec
     chain_dir: str
+    continual: object = None  # the calibrated ContinualConfig of trial 1 (clp / replay)
 
     @property
     def folder(self) -> Path:
@@ -129,18 +130,38 @@ def chain_name(method: str, seed: int) -> str:
 
 
 def _carried_learner(task: ChainTask):
-    """The chain's learner: restored from the previous trial's folder, or new for trial 1."""
-    from scripts.closed_loop import _learner
+    """The chain's learner: new for trial 1 (as a trial's, with the campaign's one calibrated
+    config), else restored from the previous trial's folder."""
+    from dataclasses import replace
+
     from scripts.train import load_training_split
     from traversability.continual.checkpoint import load_learner_state
+    from traversability.continual.learner import ContinualLearner
     from traversability.learning.regressor import TraversabilityModel
 
     spec = task.spec
-    if task.trial == 1:
-        return _learner(spec, TraversabilityModel.load(spec.model_path))
     samples, tr, _va, te = load_training_split(Path(spec.model_path).parent)
-    prev = Path(task.chain_dir) / f"trial_{task.trial - 1}"
-    return load_learner_state(prev, samples[te].arrays, offline=samples[tr].arrays)
+    anchor, offline = samples[te].arrays, samples[tr].arrays
+    if task.trial == 1:
+        cfg = replace(task.continual, variant=spec.method, mode="inline", seed=spec.seed * 1000 + spec.trial)
+        return ContinualLearner(TraversabilityModel.load(spec.model_path), anchor, cfg, offline=offline)
+    return load_learner_state(Path(task.chain_dir) / f"trial_{task.trial - 1}", anchor, offline=offline)
+
+
+def calibrated_continual(exp, out: Path):
+    """The experiment's ContinualConfig with the candidate lr calibrated once for the campaign (as
+    ``go2trav trials`` does per trial: :mod:`traversability.continual.lr_calibration`), kept in
+    ``OUT/state/continual.json`` so that a resumed campaign uses the same one."""
+    from scripts.closed_loop import _calibrated_continual
+    from scripts.io import write_json_atomic
+    from traversability.continual.learner import ContinualConfig
+
+    path = out / STATE / "continual.json"
+    if path.is_file():
+        return ContinualConfig.from_dict(json.loads(path.read_text()))
+    cfg = _calibrated_continual(exp.trials.model, exp.continual)
+    write_json_atomic(path, cfg.to_dict())
+    return cfg
 
 
 def run_chain_trial(task: ChainTask) -> dict:
@@ -264,13 +285,14 @@ def run_campaign(exp, out: Path, resume: bool = False, progress: bool = True) ->
             final = chain_dir / f"trial_{n}" / "deployed.pt" if method in CARRIED else model
             spec = TrialSpec("offline" if method in LEARNED else method, k, str(final) if final else None)
             spec = replace(spec, experiment=exp_ret[seed])
-        return ChainTask(method, seed, k, phase, spec, str(chain_dir))
+        return ChainTask(method, seed, k, phase, spec, str(chain_dir), continual if method in CARRIED else None)
 
     def follow_ups(method: str, seed: int, done: int, done_ret: int) -> list[ChainTask]:
         if done < n:
             return [task(method, seed, "campaign", done + 1)]
         return [task(method, seed, "retention", j) for j in range(done_ret + 1, n_ret + 1)]
 
+    continual = calibrated_continual(exp, out) if set(cc.methods) & set(CARRIED) else None
     results: list[dict] = []
     pending: list[ChainTask] = []
     for m in cc.methods:

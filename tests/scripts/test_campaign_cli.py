@@ -193,7 +193,7 @@ def _trial(world, model, method: str):
     )
     spec = TrialSpec(method, 1, str(model) if method in LEARNED else None, exp)
     chain_dir = tempfile.mkdtemp(prefix=f"{method}_", dir=world)
-    return run_chain_trial(ChainTask(method, 0, 1, "campaign", spec, chain_dir))
+    return run_chain_trial(ChainTask(method, 0, 1, "campaign", spec, chain_dir, exp.continual))
 
 
 #: where a learned method's trial may query surfaces: the simulator (envs/) and the metrics of the drive loop
