@@ -316,9 +316,11 @@ def run_campaign(exp, out: Path, resume: bool = False, progress: bool = True) ->
         bar.set_postfix_str(f"{r['method']} s{r['seed']} {r['phase'][:3]}#{r['trial']}: {r.get('reason')}")
         if r["phase"] == "campaign" and r["trial"] < n:
             return [task(r["method"], r["seed"], "campaign", r["trial"] + 1)]
-        if r["phase"] == "campaign":
-            return follow_ups(r["method"], r["seed"], n, 0)
-        return []
+        nxt = follow_ups(r["method"], r["seed"], n, 0) if r["phase"] == "campaign" else []
+        mine = [x for x in results if x["method"] == r["method"] and x["seed"] == r["seed"]]
+        if not nxt and len(mine) == n + n_ret:  # a whole chain is done: outputs so far, for a look meanwhile
+            write_outputs(out, exp, results, wall_s=time.perf_counter() - t0)
+        return nxt
 
     try:
         run_tasks(run_chain_trial, pending, tc.workers, tc.backend, on_result)

@@ -5,7 +5,9 @@ trials, each trial submitted when the one before it in its chain has finished):
 :func:`run_tasks` calls ``fn(task)`` for every task, hands each result to ``on_result`` as
 it arrives, and submits whatever follow-up tasks ``on_result`` returns. ``workers <= 1``
 runs everything here, in order; ``backend="ray"`` (extra ``dist``) runs ``fn`` as Ray
-tasks on a local instance; otherwise a ``spawn`` process pool runs it.
+tasks on a local instance; otherwise a ``spawn`` process pool runs it. At most ``workers``
+tasks are in flight and follow-ups go first, so chains finish one after another (depth
+first) rather than all advancing together: an interrupted run leaves whole chains behind.
 """
 
 from __future__ import annotations
@@ -42,20 +44,24 @@ def _run_ray(fn, tasks: list, workers: int, on_result) -> None:
     if not ray.is_initialized():
         ray.init(num_cpus=max(1, workers), include_dashboard=False, log_to_driver=False)
     remote = ray.remote(num_cpus=1)(fn)
-    pending = [remote.remote(t) for t in tasks]
-    while pending:
+    backlog, pending = deque(tasks), []
+    while backlog or pending:
+        while backlog and len(pending) < max(1, workers):
+            pending.append(remote.remote(backlog.popleft()))
         done, pending = ray.wait(pending, num_returns=1)
         for ref in done:
-            pending += [remote.remote(t) for t in on_result(ray.get(ref)) or ()]
+            backlog.extendleft(reversed(list(on_result(ray.get(ref)) or ())))
 
 
 def _run_processes(fn, tasks: list, workers: int, on_result) -> None:
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
+    backlog, pending = deque(tasks), set()
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        pending = {pool.submit(fn, t) for t in tasks}
-        while pending:
+        while backlog or pending:
+            while backlog and len(pending) < workers:
+                pending.add(pool.submit(fn, backlog.popleft()))
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for f in done:
-                pending |= {pool.submit(fn, t) for t in on_result(f.result()) or ()}
+                backlog.extendleft(reversed(list(on_result(f.result()) or ())))
