@@ -439,7 +439,7 @@ def run(args: argparse.Namespace) -> int:
     from scripts.config import ExperimentConfig
     from scripts.errors import parse_weights_arg
     from scripts.io import write_text_atomic
-    from scripts.parallel import run_all
+    from scripts.pool import run_tasks
 
     exp = getattr(args, "experiment", None) or ExperimentConfig()
     weights = args.weights or trials_default_weights()
@@ -495,7 +495,7 @@ def run(args: argparse.Namespace) -> int:
         )
 
     try:
-        run_all(run_world, specs, args.workers, args.backend, on_result)
+        run_tasks(run_world, specs, args.workers, args.backend, on_result)
     finally:
         bar.close()
     per_world = [records[w["world"]] for w in worlds]

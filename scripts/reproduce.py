@@ -8,8 +8,9 @@ Example::
 Each step runs the same subcommand a user would run, into its own folder under OUT
 (``collect/``, ``train/``, ``map/``, ``stream/`` and ``stream_gentle/`` (the harsh and the
 paper-like continual-learning stream), ``trials/`` with slip weights,
-``trials_wsim/`` with the paper's w_sim; in full mode also ``benchmark/``, ``go2trav benchmark
---worlds 3`` on generated worlds), then ``OUT/report.md``
+``trials_wsim/`` with the paper's w_sim, ``campaign/``: chains of trials on ``novel_sim``,
+terrain the model never saw, with retention trials on ``paper_sim`` in the full mode; in full
+mode also ``benchmark/``, ``go2trav benchmark --worlds 3`` on generated worlds), then ``OUT/report.md``
 gathers every table (Table I, Delta tau, Table II, the navigation table) and figure, the
 paper's numbers beside ours, and notes on where the simulation differs from the paper's.
 ``OUT/reproduce.json`` records each step's command, wall time and exit status. A step that
@@ -31,6 +32,11 @@ PLAN = {
     "stream_orders": ("1", "3"),
     "trials": (1, 5),
     "trial_scenario": ("quick", "paper_sim"),
+    # the campaign on terrain the model never saw (novel_sim): trials per chain, seeds, methods, retention
+    "campaign_trials": (4, 10),
+    "campaign_seeds": (1, 3),
+    "campaign_methods": ("offline,clp,oracle", "offline,clp,replay,naive,oracle"),
+    "campaign_retention": (None, "paper_sim"),
 }
 
 DIFFERENCES = """\
@@ -118,7 +124,8 @@ def run(args: argparse.Namespace) -> int:
     log: list[dict] = []
     t0 = time.perf_counter()
     d = {
-        k: out / k for k in ("collect", "train", "map", "stream", "stream_gentle", "trials", "trials_wsim", "benchmark")
+        k: out / k
+        for k in ("collect", "train", "map", "stream", "stream_gentle", "trials", "trials_wsim", "campaign", "benchmark")
     }
     ok_collect = _step(
         "collect",
@@ -203,6 +210,30 @@ def run(args: argparse.Namespace) -> int:
             trials + ["--methods", "offline,clp", "--weights", "sim", "--out", str(d["trials_wsim"])],
             log,
         )
+        retention = PLAN["campaign_retention"][q]
+        _step(
+            "campaign",
+            [
+                "campaign",
+                "--scenario",
+                "novel_sim",
+                "--model",
+                str(model),
+                "--methods",
+                PLAN["campaign_methods"][q],
+                "--trials",
+                str(PLAN["campaign_trials"][q]),
+                "--seeds",
+                f"{args.seed}-{args.seed + PLAN['campaign_seeds'][q] - 1}",
+                "--workers",
+                str(args.workers),
+                "--out",
+                str(d["campaign"]),
+                "--no-progress",
+            ]
+            + (["--retention-scenario", retention, "--retention-trials", "3"] if retention else []),
+            log,
+        )
     if not args.quick:  # unseen worlds: the generated-worlds benchmark (its own collect/train per world)
         bench = ["benchmark", "--worlds", "3", "--seed", str(args.seed), "--workers", str(args.workers)]
         _step("benchmark", bench + ["--out", str(d["benchmark"]), "--no-progress"], log)
@@ -242,6 +273,12 @@ def run(args: argparse.Namespace) -> int:
         ),
         _section("Navigation trials", d["trials"] / "report.md", ["paths.png", "tau_offline.png", "tau_clp.png"], out),
         _section("Navigation trials with the paper's w_sim", d["trials_wsim"] / "report.md", ["paths.png"], out),
+        _section(
+            "Navigation after adaptation (campaign on novel_sim)",
+            d["campaign"] / "report.md",
+            ["campaign.png", "paths.png"],
+            out,
+        ),
         *([] if args.quick else [_section("Generated worlds", d["benchmark"] / "report.md", ["benchmark.png"], out)]),
         DIFFERENCES,
     ]

@@ -236,9 +236,9 @@ def paths_figure(results: list[dict], world_textures, ground_truth):
 
 def _run_all(specs, workers: int, backend: str, on_result):
     from scripts.closed_loop import run_trial
-    from scripts.parallel import run_all
+    from scripts.pool import run_tasks
 
-    run_all(run_trial, specs, workers, backend, on_result)
+    run_tasks(run_trial, specs, workers, backend, on_result)
 
 
 def run_trials(
