@@ -125,7 +125,17 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     d = {
         k: out / k
-        for k in ("collect", "train", "map", "stream", "stream_gentle", "trials", "trials_wsim", "campaign", "benchmark")
+        for k in (
+            "collect",
+            "train",
+            "map",
+            "stream",
+            "stream_gentle",
+            "trials",
+            "trials_wsim",
+            "campaign",
+            "benchmark",
+        )
     }
     ok_collect = _step(
         "collect",
