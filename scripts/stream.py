@@ -252,7 +252,12 @@ def run(args: argparse.Namespace) -> int:
         train_initial_model,
     )
     from scripts.io import save_figure_atomic, write_json_atomic, write_text_atomic
-    from traversability.continual.lr_calibration import CalibrationError, calibrated_config
+    from traversability.continual.lr_calibration import (
+        CalibrationError,
+        calibrated_config,
+        choose_optimizer,
+        optimizer_table,
+    )
 
     cfg = _study_config(args, seeds)
     initial, anchor, stream, tests, data = _load_parts(args, out)
@@ -268,9 +273,13 @@ def run(args: argparse.Namespace) -> int:
         continual, calibration = calibrated_config(model, initial[fit_idx], initial[sel_idx], cfg.continual, lr=args.lr)
     except CalibrationError as exc:
         raise UserError(str(exc)) from None
+    if cfg.optimizer_table and args.lr is None:  # the optimiser rule, recomputed on this run's floor data
+        table = optimizer_table(model, initial[fit_idx], initial[sel_idx], cfg.continual, calibration=calibration)
+        calibration = replace(calibration, optimizer_table=tuple(table))
     cfg = replace(cfg, continual=continual)
     print(
-        f"[stream] candidate lr {continual.lr:g} ({'--lr' if args.lr is not None else 'calibrated'}; "
+        f"[stream] candidate optimiser {continual.optimizer}, lr {continual.lr:g} "
+        f"({'--lr' if args.lr is not None else 'calibrated'}; "
         f"median null change per lr {calibration.per_lr_median_change})",
         flush=True,
     )
@@ -329,7 +338,10 @@ def run(args: argparse.Namespace) -> int:
         "n_stream": len(stream),
         "n_anchor": len(anchor),
         "wall_s": round(wall, 1),
-        "calibration": calibration.to_dict(),
+        "calibration": {
+            **calibration.to_dict(),
+            "optimizer_rule_choice": choose_optimizer(list(calibration.optimizer_table)),
+        },
         "target_shift_floor_std": shift,
         "all_orders": {"methods": pooled, "ci": pooled_ci, "target": target_check(pooled, pooled_ci)},
         "orders": [
@@ -365,6 +377,7 @@ def run(args: argparse.Namespace) -> int:
         "stream": len(stream),
         "tests": {str(s): len(t) for s, t in tests.items()},
         "indicators": list(cfg.eval_indicators),
+        "candidate optimiser": continual.optimizer,
         "candidate lr": f"{continual.lr:g} ("
         + ("--lr override; calibration not run" if args.lr is not None else "calibrated")
         + ")",

@@ -69,6 +69,10 @@ def stream_order(scenario, initial_surface: str, order: list[str] | None) -> lis
     return order
 
 
+#: source the recording never runs: a change there keeps a recording valid
+NOT_RECORDING: tuple[str, ...] = ("traversability/continual/", "traversability/learning/training.py")
+
+
 def recording_key(
     scenario,
     initial_surface: str,
@@ -78,7 +82,8 @@ def recording_key(
     speed: float = 0.5,
 ) -> str:
     """Fingerprint of what a recording depends on: the scenario's contents, the settings, and
-    the source of the simulator and contact code (``envs/``, ``traversability/``).
+    the source of the simulator and contact code (``envs/``, ``traversability/`` except
+    :data:`NOT_RECORDING` -- the continual learner and the optimiser, which only replay it).
 
     ``go2trav stream`` reuses a recording only when its key matches, so a changed controller,
     scenario or minute budget records anew instead of reusing stale contacts.
@@ -102,7 +107,8 @@ def recording_key(
     )
     for package in ("envs", "traversability"):
         for f in sorted((root / package).rglob("*")):
-            if f.suffix in (".py", ".yaml") and f.is_file():
+            rel = f.relative_to(root).as_posix()
+            if f.suffix in (".py", ".yaml") and f.is_file() and not rel.startswith(NOT_RECORDING):
                 h.update(f.relative_to(root).as_posix().encode())
                 h.update(f.read_bytes())
     return h.hexdigest()[:16]

@@ -196,6 +196,36 @@ def candidate_figure(runs: Sequence[Mapping[str, Any]], rho_max: float, methods:
     return fig
 
 
+def optimizer_section(cal: Mapping[str, Any]) -> list[str]:
+    """The optimiser rule's table (lr_calibration.optimizer_table), recomputed on this run's floor data."""
+    table = cal.get("optimizer_table") or []
+    if not table:
+        return []
+    out = [
+        "",
+        "### Candidate optimiser (sensitivity table of the optimiser rule; floor data only)",
+        "",
+        "Synthetic new surface: the floor fit block with every descriptor moved by one floor std per dimension "
+        "(fixed random signs) and every target by one floor std. Gain: median relative change of J on the "
+        "equally shifted selection split; floor change: on the unshifted selection split. `cal`: the "
+        "null-candidate lr; `floor`: the floor-matched lr (largest lr whose candidates, with those of every "
+        "smaller lr, keep the median floor change <= rho_max). Rule: the optimiser with the most negative gain "
+        f"at its floor-matched lr. Rule's choice on this run's floor data: **{cal.get('optimizer_rule_choice')}**; "
+        f"configured: **{cal.get('optimizer')}**.",
+        "",
+        "| optimiser | lr | null change | null abs. change | gain | floor change |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    mark = lambda r: "".join(t for t, k in ((" cal", "calibrated"), (" floor", "floor_matched")) if r[k])
+    out += [
+        f"| {r['optimizer']} | {r['lr']:g}{mark(r)} | {r['null_median_change']:.5f} | "
+        f"{r['null_median_abs_change']:.5f} | {_f(r['informative_median_gain'], 4)} | "
+        f"{_f(r['informative_median_floor_change'], 5)} |"
+        for r in table
+    ]
+    return out
+
+
 def study_sections(summary: Mapping[str, Any], candidate_png: str) -> list[str]:
     """Report sections beyond Table II: calibration, target shift, pooled CIs, candidates, sensitivity."""
     cal = summary["calibration"]
@@ -205,14 +235,19 @@ def study_sections(summary: Mapping[str, Any], candidate_png: str) -> list[str]:
     else:
         out += [
             f"Calibrated before the stream on the floor fit / model-selection split only: {cal['k']} null "
-            f"candidates per lr (the real protocol on floor data the model was fitted on); chosen: the largest lr "
-            f"whose median relative change of J on the selection split is <= rho_max = {cal['rho_max']}. "
-            f"Chosen lr: **{cal['chosen_lr']:g}**.",
+            f"candidates per lr (the real protocol, optimiser **{cal.get('optimizer')}**, on floor data the model "
+            f"was fitted on); chosen: the largest lr that, with every smaller lr of the grid, keeps the median "
+            f"signed relative change of J on the selection split <= rho_max = {cal['rho_max']} (the anchor test "
+            f"is one-sided; |change| is shown for reference). Chosen lr: **{cal['chosen_lr']:g}**.",
             "",
-            "| lr | median null-candidate change of J |",
-            "| --- | --- |",
+            "| lr | median null-candidate change of J | median abs. change |",
+            "| --- | --- | --- |",
         ]
-        out += [f"| {float(k):g} | {v:.5f} |" for k, v in cal["per_lr_median_change"].items()]
+        absolute = cal.get("per_lr_median_abs_change") or {}
+        out += [
+            f"| {float(k):g} | {v:.5f} | {_f(absolute.get(k), 5)} |" for k, v in cal["per_lr_median_change"].items()
+        ]
+    out += optimizer_section(cal)
     shift = summary["target_shift_floor_std"]
     inds = list(next(iter(shift.values()))) if shift else []
     out += [
@@ -297,3 +332,62 @@ def report_markdown(
         out += ["", f"![Fig. 2]({fig})", ""]
     out += list(extra)
     return "\n".join(out) + "\n"
+
+
+def readme_table(summaries: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """README Table II from finished runs' summary.json (``{label: summary}``): pooled over all
+    orders and seeds, 95 % CIs, candidate counts, the optimiser, the lr and the targets."""
+    out = [
+        "| stream | method | Adapt. % | Lab % | Anchor NLL % | promoted / opportunities |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    cell = lambda d: f"{_f(d['mean'], 2)} [{_f(d['lo'], 2)}, {_f(d['hi'], 2)}]"
+    notes = []
+    for label, s in summaries.items():
+        pooled, ci = s["all_orders"]["methods"], s["all_orders"]["ci"]
+        for m, row in pooled.items():
+            out.append(
+                f"| `{label}` | {_LABELS.get(m, m)} | "
+                + " | ".join(cell(ci[m][k]) for k in ("adapt_pct", "lab_pct", "anchor_nll_pct"))
+                + f" | {row['promoted']} / {row['opportunities']} |"
+            )
+        cal, t, d = s["calibration"], s["all_orders"]["target"], ci.get("clp_minus_replay")
+        notes.append(
+            f"- `{label}`: {len(s['seeds'])} seeds x {len(s['orders'])} order(s), anchor {s['n_anchor']} contacts, "
+            f"stream {s['n_stream']}; candidate optimiser {cal.get('optimizer')}, lr {cal['lr_used']:g}; "
+            f"study wall time {s['wall_s']:.0f} s."
+            + (
+                f" CL-P promoted {_f(100 * t['clp_promoted_fraction'], 1)} %; anchor reduction vs Replay "
+                f"{_f(t['anchor_reduction_pct'], 1)} % (CL-P - Replay {cell(d)} points); adaptation ratio "
+                f"{_f(t['adapt_ratio'], 3)}."
+                if t and d
+                else ""
+            )
+        )
+    return out + [""] + notes
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m scripts.experiments.stream_report LABEL=RUN_DIR ...``: print the README Table II."""
+    import json
+    import sys
+    from pathlib import Path
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or any("=" not in a for a in args):
+        print("usage: python -m scripts.experiments.stream_report LABEL=RUN_DIR [LABEL=RUN_DIR ...]", file=sys.stderr)
+        return 2
+    runs = {}
+    for a in args:
+        label, run = a.split("=", 1)
+        try:
+            runs[label] = json.loads((Path(run) / "summary.json").read_text())
+        except (OSError, ValueError) as exc:
+            print(f"{a}: {exc}", file=sys.stderr)
+            return 2
+    print("\n".join(readme_table(runs)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -86,8 +86,12 @@ class StreamStudyConfig(ConfigMixin):
     min_anchor: int = 300
     #: bootstrap resamples of the confidence intervals (over contacts, paired)
     n_boot: int = 1000
-    #: learning rates of the sensitivity table (clp and replay, first order); () skips it
-    sensitivity_lrs: tuple[float, ...] = (1e-3, 1e-4, 3e-5, 1e-5)
+    #: learning rates of the sensitivity table (clp and replay, first order, the configured
+    #: optimiser: decades around sgd's calibrated lr); () skips it
+    sensitivity_lrs: tuple[float, ...] = (1e-2, 1e-3, 1e-4, 1e-5)
+    #: recompute the optimiser x lr table of the optimiser rule on this run's floor data
+    #: (:func:`traversability.continual.lr_calibration.optimizer_table`), for the report
+    optimizer_table: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sensitivity_lrs", tuple(float(v) for v in self.sensitivity_lrs))

@@ -51,7 +51,9 @@ def data_dir(sets, tmp_path_factory):
     _write(root / "anchor", [sets["anchor"]])
     _write(root / "stream", [sets["stream"]])
     _write(root / "test", list(sets["tests"].values()))
-    (root / "config.yaml").write_text(f"continual: {{lr_grid: {SYNTHETIC_GRID}}}\nsensitivity_lrs: []\n")
+    (root / "config.yaml").write_text(
+        f"continual: {{lr_grid: {SYNTHETIC_GRID}}}\nsensitivity_lrs: []\noptimizer_table: false\n"
+    )
     (root / "config_sens.yaml").write_text(f"continual: {{lr_grid: {SYNTHETIC_GRID}}}\n")
     return root
 
@@ -143,8 +145,10 @@ def test_stream_command_end_to_end(data_dir, tmp_path):
     assert len(list((out / "events" / "order0").glob("events_*.jsonl"))) == 6
     cal = summary["calibration"]
     assert cal["grid"] == sorted(SYNTHETIC_GRID, reverse=True) and cal["overridden_by_lr_flag"] is None
-    ok = [float(k) for k, v in cal["per_lr_median_change"].items() if v <= 0.0015]
-    assert cal["chosen_lr"] == max(ok) == summary["config"]["continual"]["lr"]
+    med = {float(k): v for k, v in cal["per_lr_median_change"].items()}
+    first_bad = min((lr for lr, v in med.items() if v > 0.0015), default=np.inf)
+    assert cal["chosen_lr"] == max(lr for lr in med if lr < first_bad) == summary["config"]["continual"]["lr"]
+    assert all(v <= 0.0015 for lr, v in med.items() if lr <= cal["chosen_lr"])  # the whole range below is stable
     assert summary["methods"]["clp"]["promoted"] >= 1  # CL-P adapts at the calibrated lr
     ci = summary["all_orders"]["ci"]
     for m in ("clp", "replay", "naive"):
@@ -290,9 +294,23 @@ def test_stream_command_three_orders(data_dir, tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     sens = summary["sensitivity"]
     assert [(r["lr"], r["method"]) for r in sens] == [
-        (lr, m) for lr in (1e-3, 1e-4, 3e-5, 1e-5) for m in ("clp", "replay")
+        (lr, m) for lr in StreamStudyConfig().sensitivity_lrs for m in ("clp", "replay")
     ]
-    assert "Sensitivity to the candidate lr" in (out / "report.md").read_text()
+    report = (out / "report.md").read_text()
+    assert "Sensitivity to the candidate lr" in report
+    # the optimiser rule's table, recomputed on this run's floor data, stands beside the headline
+    cal = summary["calibration"]
+    assert cal["optimizer"] == summary["config"]["continual"]["optimizer"] == "adamw"
+    assert {r["optimizer"] for r in cal["optimizer_table"]} == {"adamw", "sgd"}
+    assert cal["optimizer_rule_choice"] in ("adamw", "sgd", None)
+    assert "Candidate optimiser (sensitivity table of the optimiser rule" in report
+    # the README's Table II is generated from the run, not typed in
+    from scripts.experiments.stream_report import readme_table
+
+    table = "\n".join(readme_table({"s": summary}))
+    clp = summary["all_orders"]["methods"]["clp"]
+    assert f"| `s` | CL-P | {summary['all_orders']['ci']['clp']['adapt_pct']['mean']:.2f} [" in table
+    assert f"| {clp['promoted']} / {clp['opportunities']} |" in table and "3 order(s)" in table
     assert len(summary["orders"]) == 3 and len({tuple(o["order"]) for o in summary["orders"]}) == 3
     assert all(
         (out / f).exists() for f in ("fig2_anchor_nll.png", "fig2_anchor_nll_order1.png", "fig2_anchor_nll_order2.png")
@@ -371,6 +389,11 @@ def test_stream_bad_inputs_write_nothing(data_dir, tmp_path, capsys):
     assert main(base + ["--config", str(tmp_path / "grid.yaml")]) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert "lr_grid" in err and "closest lr" in err and "rho_max" in err
+    # an unknown candidate optimiser
+    (tmp_path / "opt.yaml").write_text("continual: {optimizer: rmsprop}\n")
+    assert main(base + ["--config", str(tmp_path / "opt.yaml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "optimizer" in err[0] and "rmsprop" in err[0]
     assert not out.exists()
 
 

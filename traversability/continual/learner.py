@@ -44,7 +44,7 @@ from common.config import ConfigMixin
 from traversability.continual import gate as _gate
 from traversability.continual.replay import DescriptorIndex, SlipMemory, is_validation
 from traversability.learning.regressor import Prediction, TraversabilityModel
-from traversability.learning.training import train_steps
+from traversability.learning.training import OPTIMIZERS, train_steps
 
 VARIANTS: tuple[str, ...] = ("clp", "replay", "naive")
 
@@ -74,13 +74,23 @@ class ContinualConfig(ConfigMixin):
     batch_size: int = 64
     lambda_e: float = 0.01
     weight_decay: float = 0.0
+    #: candidate optimiser (:data:`traversability.learning.training.OPTIMIZERS`) and its momentum (sgd).
+    #: adamw: picked by the floor-data rule of :mod:`traversability.continual.lr_calibration`
+    #: (:func:`~traversability.continual.lr_calibration.choose_optimizer`) on the quick stream's floor walk;
+    #: every stream report recomputes that table on its own floor data
+    optimizer: str = "adamw"
+    momentum: float = 0.9
     delta_min: float = 0.0
     rho_max: float = 0.0015
     probe_size: int = 64
     seed: int = 0
-    #: learning rates tried by :func:`traversability.continual.lr_calibration.calibrate_lr`, and its null candidates per lr
-    lr_grid: tuple[float, ...] = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)
+    #: learning rates tried by :func:`traversability.continual.lr_calibration.calibrate_lr` (wide enough for
+    #: adamw and sgd), and its null candidates per lr
+    lr_grid: tuple[float, ...] = (1e-1, 3e-2, 1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)
     calibration_k: int = 5
+    #: target shift (floor stds) of the synthetic new surface that ranks the optimisers
+    #: (:func:`traversability.continual.lr_calibration.optimizer_table`)
+    informative_shift_std: float = 1.0
 
     def __post_init__(self) -> None:
         for f in fields(self):  # YAML may hand over numbers as text ("1e-5"): coerce, naming the key
@@ -106,6 +116,10 @@ class ContinualConfig(ConfigMixin):
             )
         if self.variant not in VARIANTS:
             raise ValueError(f"ContinualConfig.variant must be one of {list(VARIANTS)}, got {self.variant!r}")
+        if self.optimizer not in OPTIMIZERS:
+            raise ValueError(f"ContinualConfig.optimizer must be one of {list(OPTIMIZERS)}, got {self.optimizer!r}")
+        if not 0.0 <= self.momentum < 1.0:
+            raise ValueError(f"ContinualConfig.momentum must lie in [0, 1), got {self.momentum}")
         if self.mode not in MODES:
             raise ValueError(f"ContinualConfig.mode must be one of {list(MODES)}, got {self.mode!r}")
         for name in ("val_fraction", "offline_fraction"):
@@ -365,6 +379,8 @@ class ContinualLearner:
             seed=seed,
             lambda_e=cfg.lambda_e,
             weight_decay=cfg.weight_decay,
+            optimizer=cfg.optimizer,
+            momentum=cfg.momentum,
         )
 
     def _replay(self, rng: np.random.Generator):

@@ -2,9 +2,10 @@
 
 Two entry points share one optimisation step:
 
-* :func:`train_steps` runs a fixed number of Adam steps from the model's current
-  parameters on given arrays and confidences; the continual learner's candidate update
-  (<= 50 steps from the deployed parameters, Sec. III-D) is exactly this.
+* :func:`train_steps` runs a fixed number of optimiser steps (AdamW, or SGD with
+  momentum: :data:`OPTIMIZERS`) from the model's current parameters on given arrays and
+  confidences; the continual learner's candidate update (<= 50 steps from the deployed
+  parameters, Sec. III-D) is exactly this.
 * :func:`fit` trains offline epoch by epoch with early stopping on the validation
   confidence-weighted NIG NLL, restores the best parameters, and fixes the score
   normaliser's reference percentiles on the training split.
@@ -24,6 +25,21 @@ import torch
 
 from common.config import ConfigMixin
 from traversability.learning.regressor import TraversabilityModel, evidential_loss
+
+#: optimisers :func:`train_steps` can build: ``adamw`` (per-parameter normalised steps) and
+#: ``sgd`` (steps proportional to the gradient, heavy-ball momentum)
+OPTIMIZERS: tuple[str, ...] = ("adamw", "sgd")
+
+
+def make_optimizer(
+    params, name: str, lr: float, weight_decay: float = 0.0, momentum: float = 0.9
+) -> torch.optim.Optimizer:
+    """A fresh optimiser ``name`` of :data:`OPTIMIZERS` over ``params``."""
+    if name == "adamw":
+        return torch.optim.AdamW(params, lr=lr, weight_decay=weight_decay)
+    if name == "sgd":
+        return torch.optim.SGD(params, lr=lr, momentum=momentum, weight_decay=weight_decay)
+    raise ValueError(f"optimizer must be one of {list(OPTIMIZERS)}, got {name!r}")
 
 
 @dataclass(frozen=True)
@@ -113,8 +129,11 @@ def train_steps(
     lambda_e: float = 0.01,
     weight_decay: float = 0.0,
     grad_clip_norm: float = 10.0,
+    optimizer: str = "adamw",
+    momentum: float = 0.9,
 ) -> list[float]:
-    """Run ``steps`` Adam steps on (X, Y, C) from the model's current parameters, in place.
+    """Run ``steps`` steps of a fresh ``optimizer`` (:func:`make_optimizer`) on (X, Y, C) from
+    the model's current parameters, in place.
 
     The loss is Eq. (paper_evidential_loss) with the model's frozen scalers; minibatches
     are seeded reshuffles of the given rows. Returns the per-step losses. Copy the model
@@ -125,7 +144,7 @@ def train_steps(
     if len(X) == 0:
         raise ValueError("train_steps needs at least one sample")
     data = _tensors(model, X, Y, C)
-    opt = torch.optim.AdamW(model.net.parameters(), lr=lr, weight_decay=weight_decay)
+    opt = make_optimizer(model.net.parameters(), optimizer, lr, weight_decay, momentum)
     gen = torch.Generator().manual_seed(int(seed))
     return _steps(model, opt, data, int(steps), int(batch_size), gen, lambda_e, grad_clip_norm)
 
