@@ -17,7 +17,8 @@ pose (x, y, yaw in odom) and the sim time. It holds what Nav2 splits over its se
 
 Planning failures are counted by :class:`planning.errors.FailureKind`. A start or goal on
 learned-lethal cells is planned from (to) the nearest free pose, and when a plan fails with no
-valid path left, Nav2-style recoveries (clear around the robot, back up, spin) run in order;
+valid path left, Nav2-style recoveries (clear around the robot, back up, spin, clear the whole
+costmap) run in turn (round robin);
 both are counted by :class:`planning.recovery.RecoveryKind` (see :mod:`planning.recovery`).
 The costmap is either
 fixed (a :class:`~planning.costmap.Costmap`) or fetched afresh at every replan (a callable
@@ -239,9 +240,7 @@ class Navigator:
         if d_goal > cfg.final_rotate_m and (due or invalid):
             self._next_replan = t + 1.0 / cfg.replan_hz
             self._failed = not self._replan(t, pose, invalid)
-            if not self._failed:
-                self.recovery.reset()
-            elif self.path is None or invalid:
+            if self._failed and (self.path is None or invalid):
                 # no valid path to follow: the next recovery behaviour (Nav2's RecoveryNode)
                 self.path = None
                 cm = self.planner.costmap if self.planner is not None else None

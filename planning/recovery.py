@@ -20,10 +20,17 @@ each (as Nav2's ``RecoveryNode`` around its ``ComputePathToPose``):
   that lasted one replan would be undone before the robot moved);
 * ``back_up`` (Nav2's ``BackUp``): drive backwards ``backup_dist_m`` at ``backup_speed_m_s``
   unless the footprint there touches a hard-lethal cell (then it is skipped, not counted);
-* ``spin`` (Nav2's ``Spin``): turn in place by ``spin_rad`` towards the goal's bearing.
+* ``spin`` (Nav2's ``Spin``): turn in place by ``spin_rad`` towards the goal's bearing;
+* ``clear_costmap`` (Nav2's ``ClearEntireCostmap`` of the global costmap, which its default
+  behaviour tree clears beside the local one): every learned-lethal cell becomes a cost for
+  ``clear_hold_s``, so a map whose learned walls close every route still yields the cheapest
+  path (on an unseen world the three behaviours above alone looped: the map's lethal cells lay
+  farther than ``clear_radius_m``, and each cycle backed the robot up again).
 
-A successful plan resets the sequence; once it is exhausted, it starts again at the next replan
-period (a trial has a time limit; Nav2 would abort after ``number_of_retries``).
+As in Nav2's ``RoundRobin`` recovery node, a successful plan does not reset the sequence: the
+next failure runs the next behaviour, so a robot that fails again and again does not back up
+every time. Once the sequence is exhausted it starts again at the next replan period (a trial
+has a time limit; Nav2 would abort after ``number_of_retries``).
 """
 
 from __future__ import annotations
@@ -47,9 +54,15 @@ class RecoveryKind(str, Enum):
     CLEAR_AROUND_ROBOT = "clear_around_robot"
     BACK_UP = "back_up"
     SPIN = "spin"
+    CLEAR_COSTMAP = "clear_costmap"
 
 
-BEHAVIOURS = (RecoveryKind.CLEAR_AROUND_ROBOT.value, RecoveryKind.BACK_UP.value, RecoveryKind.SPIN.value)
+BEHAVIOURS = (
+    RecoveryKind.CLEAR_AROUND_ROBOT.value,
+    RecoveryKind.BACK_UP.value,
+    RecoveryKind.SPIN.value,
+    RecoveryKind.CLEAR_COSTMAP.value,
+)
 
 
 @dataclass(frozen=True)
@@ -146,7 +159,7 @@ class Recoveries:
         self.counts: dict[str, int] = {}
         self._next = 0
         self._active: tuple[str, float, np.ndarray] | None = None  # (kind, start t, start pose)
-        self._clear: tuple[np.ndarray, float] | None = None  # (centre xy, until t)
+        self._clear: tuple[np.ndarray | None, float] | None = None  # (centre xy or None = all, until t)
 
     def count(self, kind: RecoveryKind | str) -> None:
         key = RecoveryKind(kind).value
@@ -161,18 +174,17 @@ class Recoveries:
     def exhausted(self) -> bool:
         return self._next >= len(self.config.behaviours)
 
-    def reset(self) -> None:
-        """A plan succeeded: the next failure starts the sequence from its first behaviour."""
-        self._next = 0
-
     def clear_region(self, costmap: Costmap, t: float, pose) -> np.ndarray | None:
-        """The cleared disc (bool mask) while it holds at ``t`` and ``pose``, else None."""
+        """The cleared region (bool mask: a disc, or the whole map) while it holds at ``t`` and ``pose``, else None."""
         if self._clear is None:
             return None
         centre, until = self._clear
-        if t > until or math.hypot(*(np.asarray(pose)[:2] - centre)) > self.config.clear_radius_m:
+        away = centre is not None and math.hypot(*(np.asarray(pose)[:2] - centre)) > self.config.clear_radius_m
+        if t > until or away:
             self._clear = None
             return None
+        if centre is None:
+            return np.ones(costmap.shape, dtype=bool)
         return costmap.disc_mask(centre[0], centre[1], self.config.clear_radius_m)
 
     def start_next(self, t: float, pose, costmap: Costmap | None, goal) -> bool:
@@ -184,6 +196,8 @@ class Recoveries:
             self._next += 1
             if kind == RecoveryKind.CLEAR_AROUND_ROBOT.value:
                 self._clear = (pose[:2].copy(), t + cfg.clear_hold_s)
+            elif kind == RecoveryKind.CLEAR_COSTMAP.value:
+                self._clear = (None, t + cfg.clear_hold_s)
             elif kind == RecoveryKind.BACK_UP.value:
                 c, s = math.cos(pose[2]), math.sin(pose[2])
                 back = pose - np.array([c, s, 0.0]) * cfg.backup_dist_m

@@ -92,10 +92,22 @@ def test_behaviours_run_in_order_and_each_is_counted():
         vx, _, wz = nav.command(0.1 * k, pose)
         seen.append(dict(nav.stats.recovery_counts()))
         pose = pose + 0.1 * np.array([math.cos(pose[2]) * vx, math.sin(pose[2]) * vx, wz])
-    first = [next(i for i, c in enumerate(seen) if c.get(kind)) for kind in ("clear_around_robot", "back_up", "spin")]
-    assert first == sorted(first) and len(set(first)) == 3
+    kinds = ("clear_around_robot", "back_up", "spin", "clear_costmap")
+    first = [next(i for i, c in enumerate(seen) if c.get(kind)) for kind in kinds]
+    assert first == sorted(first) and len(set(first)) == 4
     assert seen[-1]["clear_around_robot"] >= 2  # the sequence starts again once exhausted
     assert nav.stats.failures[FailureKind.NOT_FOUND] >= 4 and not nav.succeeded
+
+
+def test_clearing_the_whole_costmap_crosses_a_learned_wall_out_of_reach():
+    tau = np.ones((80, 40))
+    tau[40:43, :] = 0.0  # a learned-lethal band across the world, 2 m ahead: no route around it
+    nav = Navigator(NavigatorConfig(), (6.5, 2.0, 0.0), Costmap.from_tau(tau, (0.0, 0.0), 0.1))
+    pose = unicycle(nav, (1.0, 2.0, 0.0), steps=900)
+    counts = nav.stats.recovery_counts()
+    assert nav.succeeded and nav.goal_errors(pose)[0] <= 0.2
+    assert counts["clear_costmap"] >= 1 and counts["clear_around_robot"] >= 1
+    assert nav.stats.failures.get(FailureKind.NOT_FOUND, 0) >= 4  # the first three behaviours did not help
 
 
 def test_recovery_config_is_checked():
