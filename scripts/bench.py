@@ -30,6 +30,7 @@ COMPONENTS: dict[str, str] = {
     "planning": "scripts.bench_planning:bench",
     "env": "scripts.bench_env:bench",
     "closed_loop": "scripts.bench_closed_loop:bench",
+    "contacts": "scripts.bench_contacts:bench",
 }
 
 

@@ -1,0 +1,55 @@
+"""Self-time table of a py-spy profile (raw / collapsed-stack output), for docs/performance.md.
+
+Example::
+
+    py-spy record -r 250 --nonblocking -f raw -o walk.txt -- \\
+        python -m scripts.cli bench locomotion --repeats 3 --out /tmp/bench.json
+    python -m scripts.bench_profile walk.txt --under Walker.step --top 10
+
+Each line of py-spy's raw format is ``frame;frame;...;frame COUNT``. Only stacks that pass
+through a frame containing ``--under`` count; a function's self time is the share of those
+samples in which it is the innermost frame (lines of one function are summed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+from collections import Counter
+from pathlib import Path
+
+
+def self_time(path: str | Path, under: str) -> tuple[int, Counter]:
+    """(samples under ``under``, Counter of innermost function -> samples)."""
+    counts: Counter = Counter()
+    total = 0
+    for line in Path(path).read_text().splitlines():
+        if not line.strip():
+            continue
+        stack, n = line.rsplit(" ", 1)
+        frames = stack.split(";")
+        hits = [i for i, f in enumerate(frames) if under in f]
+        if not hits:
+            continue
+        total += int(n)
+        counts[re.sub(r":\d+\)$", ")", frames[-1])] += int(n)
+    return total, counts
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("profile", help="py-spy raw output (-f raw)")
+    parser.add_argument("--under", default="<module>", help="count only stacks through this frame")
+    parser.add_argument("--top", type=int, default=10)
+    args = parser.parse_args(argv)
+    total, counts = self_time(args.profile, args.under)
+    if not total:
+        raise SystemExit(f"no samples under {args.under!r} in {args.profile}")
+    print(f"{total} samples under {args.under}\n\n| share | function |\n| ---: | --- |")
+    for name, n in counts.most_common(args.top):
+        print(f"| {100 * n / total:.1f} % | `{name}` |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
