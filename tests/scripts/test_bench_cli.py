@@ -13,3 +13,15 @@ def test_bench_closed_loop_quick_measures_the_loop_beside_its_ceiling(tmp_path):
     assert loop["sim_s"] > 5.0 and loop["replans"] >= 1
     assert r["closed_loop_rtf_median"] > 0 and r["bare_step_rtf_median"] > r["closed_loop_rtf_median"]
     assert 0 < r["closed_loop_vs_bare"] < 1
+
+
+def test_bench_contacts_quick_times_the_tracker_beside_the_session_tick(tmp_path):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "contacts", "--quick", "--out", str(out)]) == 0
+    r = json.loads(out.read_text())["components"]["contacts"]
+    assert r["ticks"] == 500 and r["session_tick_cpu_us_median"] > 0
+    for case in ("sensor", "torque", "sensor_realised"):
+        assert r[f"tracker_{case}_cpu_us_median"] > 0 and r[f"tracker_{case}_vs_tick"] > 0
+        assert r[f"tracker_{case}_outcomes"] > 0  # the walk closed contacts
+    # the realised-force option changes the forces, not the sensor's stances
+    assert r["tracker_sensor_realised_outcomes"] == r["tracker_sensor_outcomes"]
