@@ -132,8 +132,8 @@ class TrotController:
         self.com_b, self.inertia_b = _centroidal_inertia()
         self._acc_step = np.asarray(config.max_acc) * (self.dt * config.control_every)
         self._acc_step_list = self._acc_step.tolist()
-        self._kp_att = np.asarray(config.kp_att, dtype=float)
-        self._kd_att = np.asarray(config.kd_att, dtype=float)
+        self._kp_att = np.asarray(config.kp_att, dtype=float).tolist()
+        self._kd_att = np.asarray(config.kd_att, dtype=float).tolist()
         self.hips_b = np.array([[sx * HIP_OFFSET_X_M, sy * config.foot_y_m, 0.0] for sx, sy in LEG_SIGNS])
         self._hips_xy = [(float(h[0]), float(h[1])) for h in self.hips_b]
         self.reset()
@@ -289,7 +289,7 @@ class TrotController:
                 R_des = np.array([[cd, -sd, 0.0], [sd, cd, 0.0], [0.0, 0.0, 1.0]])
                 rot_err = _rot_error(R_des, R)
                 w_des = (0.0, 0.0, wz)
-                kp_att, kd_att = c.kp_att, c.kd_att
+                kp_att, kd_att = self._kp_att, self._kd_att
                 alpha = [kp_att[a] * rot_err[a] + kd_att[a] * (w_des[a] - w[a]) for a in range(3)]
                 m = self.mass
                 wrench = np.empty(6)
