@@ -4,7 +4,7 @@ Example::
 
     py-spy record -r 250 --nonblocking -f raw -o walk.txt -- \\
         python -m scripts.cli bench locomotion --repeats 3 --out /tmp/bench.json
-    python -m scripts.bench_profile walk.txt --under Walker.step --top 10
+    python -m scripts.bench_profile walk.txt --under Go2Session.tick --top 10
 
 Each line of py-spy's raw format is ``frame;frame;...;frame COUNT``. Only stacks that pass
 through a frame containing ``--under`` count; a function's self time is the share of those

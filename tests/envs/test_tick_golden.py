@@ -27,7 +27,7 @@ def walk_trajectory() -> dict[str, np.ndarray]:
     """Controller-only trot on flat friction 0.6: turns, a stop and a restart (1500 ticks)."""
     import pybullet as p
 
-    from envs.go2.locomotion import TrotController, Walker
+    from envs.go2.locomotion import TrotController
     from envs.go2.robot import Go2Robot
     from envs.world.sim import SimConfig, add_flat_ground, connect
 
@@ -35,15 +35,20 @@ def walk_trajectory() -> dict[str, np.ndarray]:
     add_flat_ground(cid, 0.6)
     robot = Go2Robot(cid)
     ctrl = TrotController(robot)
-    walker = Walker(robot, ctrl)
-    walker.reset(0.0, 0.0, 0.0)
-    walker.step(250)
+
+    def advance(n: int) -> None:  # what the recording's Walker.step did (its fall check only reads)
+        for _ in range(n):
+            ctrl.step()
+
+    robot.reset(0.0, 0.0, 0.0)
+    ctrl.reset()
+    advance(250)
     rec: dict[str, list] = {k: [] for k in ("q", "dq", "tau", "base_pos", "forces", "tau_ff", "Kq", "landing", "mode")}
     commands = {0: (0.5, 0.1, 0.3), 500: (0.7, -0.1, -0.2), 800: (0.0, 0.0, 0.0), 1100: (0.4, 0.0, 0.5)}
     for k in range(1500):
         if k in commands:
-            walker.set_command(*commands[k])
-        walker.step(2)
+            ctrl.set_command(*commands[k])
+        advance(2)
         if k % 25 == 0:
             s = ctrl.state
             for key, value in (
