@@ -9,10 +9,9 @@ enough, its footprint touches no lethal cell and no cell under it costs more tha
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from common.angles import wrap_angle
 from planning.costmap import Costmap
 
 
@@ -33,5 +32,5 @@ def analytic_expansion(
         return None
     seg = np.hypot(np.diff(np.r_[pose[0], pts[:, 0]]), np.diff(np.r_[pose[1], pts[:, 1]])) / cm.resolution_m
     cost = float(np.sum(seg * ((1 - cfg.retrospective_penalty) + cfg.cost_penalty * n)))
-    curved = abs(math.atan2(math.sin(goal[2] - pose[2]), math.cos(goal[2] - pose[2]))) > 1e-6
+    curved = abs(wrap_angle(goal[2] - pose[2])) > 1e-6
     return pts, cost * (cfg.non_straight_penalty if curved else 1.0)

@@ -25,12 +25,9 @@ from typing import Any
 
 import numpy as np
 
+from common.angles import wrap_angle
 from common.checks import check_positive
 from common.config import ConfigMixin
-
-
-def _wrap(a: float) -> float:
-    return math.atan2(math.sin(a), math.cos(a))
 
 
 @dataclass(frozen=True)
@@ -83,7 +80,7 @@ class RegulatedPurePursuit:
         p, g = np.asarray(pose_xyyaw, float), np.asarray(goal_xyyaw, float)
         return (
             math.hypot(g[0] - p[0], g[1] - p[1]) <= self.config.goal_tolerance_m
-            and abs(_wrap(g[2] - p[2])) <= self.config.yaw_tolerance_rad
+            and abs(wrap_angle(g[2] - p[2])) <= self.config.yaw_tolerance_rad
         )
 
     def _rotate(self, error: float) -> tuple[float, float, float]:
@@ -106,7 +103,7 @@ class RegulatedPurePursuit:
         goal_yaw = float(goal[2]) if path.shape[1] > 2 else float(pose[2])
         d_goal = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
         if d_goal <= cfg.goal_tolerance_m:
-            err = _wrap(goal_yaw - pose[2])
+            err = wrap_angle(goal_yaw - pose[2])
             if abs(err) <= cfg.yaw_tolerance_rad:
                 return 0.0, 0.0, 0.0
             return self._rotate(err)

@@ -19,6 +19,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from common.angles import wrap_angle
+
 DISTANCE_MODELS = ("dubins", "reeds_shepp", "se2")
 
 
@@ -110,7 +112,7 @@ class DistanceHeuristic:
         out = np.empty((n, 3))
         if self.model == "se2":
             t = np.arange(1, n + 1) / n
-            dyaw = math.atan2(math.sin(b[2] - a[2]), math.cos(b[2] - a[2]))
+            dyaw = wrap_angle(b[2] - a[2])
             out[:, 0] = a[0] + t * (b[0] - a[0])
             out[:, 1] = a[1] + t * (b[1] - a[1])
             out[:, 2] = a[2] + t * dyaw

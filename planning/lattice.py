@@ -53,6 +53,7 @@ from typing import Any
 
 import numpy as np
 
+from common.angles import wrap_angle
 from common.config import ConfigMixin
 from planning.analytic_expansion import analytic_expansion
 from planning.costmap import Costmap
@@ -407,7 +408,7 @@ class LatticePlanner:
         path = np.vstack(poses)
         if np.hypot(*(path[0, :2] - start[:2])) > 1e-9 or abs(path[0, 2] - start[2]) > 1e-9:
             path = np.vstack([start, path])
-        path[:, 2] = np.arctan2(np.sin(path[:, 2]), np.cos(path[:, 2]))
+        path[:, 2] = wrap_angle(path[:, 2])
         return PlanResult(
             "found",
             reason,

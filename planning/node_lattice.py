@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from common.angles import wrap_angle
 from planning.costmap import Costmap
 from planning.primitives import MotionPrimitives, Primitive
 
@@ -25,7 +26,7 @@ def densify(prim: Primitive, start_yaw: float, resolution_m: float, spacing_cell
     for a, b in zip(pts[:-1], pts[1:]):
         d = math.hypot(b[0] - a[0], b[1] - a[1]) / resolution_m
         k = max(1, int(math.ceil(d / spacing_cells - 1e-9)))
-        dyaw = math.atan2(math.sin(b[2] - a[2]), math.cos(b[2] - a[2]))
+        dyaw = wrap_angle(b[2] - a[2])
         for i in range(1, k + 1):
             t = i / k
             out.append((a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * dyaw))

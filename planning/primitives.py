@@ -25,13 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from common.angles import wrap_angle
+
 MOTION_MODELS = ("ackermann", "diff", "omni")
 _TWO_PI = 2.0 * math.pi
-
-
-def _wrap(a: float) -> float:
-    """Angle in (-pi, pi]."""
-    return math.atan2(math.sin(a), math.cos(a))
 
 
 @dataclass(frozen=True)
@@ -69,7 +66,7 @@ class MotionPrimitives:
 
     def heading_index(self, yaw: float) -> int:
         """Index of the lattice heading nearest to ``yaw``."""
-        d = [abs(_wrap(yaw - a)) for a in self.heading_angles]
+        d = [abs(wrap_angle(yaw - a)) for a in self.heading_angles]
         return int(np.argmin(d))
 
     def check_resolution(self, resolution_m: float) -> None:
@@ -89,11 +86,13 @@ def _classify(
     xy = float(np.hypot(poses[-1, 0], poses[-1, 1]))
     if start != end:
         if left_turn is None:
-            left_turn = _wrap(heading_angles[end] - heading_angles[start]) > 0
+            # a half turn (+pi) wraps to -pi, a right turn; Nav2 files name left_turn, generated
+            # sets never turn by pi
+            left_turn = wrap_angle(heading_angles[end] - heading_angles[start]) > 0
         turn = 1 if left_turn else -1
         return ("rotate" if xy < 1e-6 else "turn"), turn
     direction = math.atan2(poses[-1, 1], poses[-1, 0])
-    if xy > 1e-9 and abs(_wrap(direction - heading_angles[start])) > math.pi / 4:
+    if xy > 1e-9 and abs(wrap_angle(direction - heading_angles[start])) > math.pi / 4:
         return "lateral", 0
     return "straight", 0
 
@@ -147,7 +146,7 @@ def load_nav2_primitives(path: str | os.PathLike) -> MotionPrimitives:
         elif "start_angle" in p:
 
             def index(a: float) -> int:
-                d = [abs(_wrap(a - b)) for b in angles]
+                d = [abs(wrap_angle(a - b)) for b in angles]
                 i = int(np.argmin(d))
                 if d[i] > 1e-3:
                     raise ValueError(f"{loc}: angle {a} is not one of the file's heading_angles")
@@ -254,7 +253,7 @@ def generate_primitives(
         for d in range(1, dmax + 1):
             for sign in (1, -1):
                 j = (i + sign * d) % num_headings
-                delta = _wrap(angles[j] - a0)
+                delta = wrap_angle(angles[j] - a0)
                 u1 = np.array([math.cos(a0), math.sin(a0)])
                 u2 = np.array([math.cos(angles[j]), math.sin(angles[j])])
                 # P = t1 u1 + t2 u2

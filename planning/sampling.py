@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from common.angles import wrap_angle
 from common.config import ConfigMixin
 from planning.costmap import Costmap
 from planning.errors import FailureKind, PlanningError
@@ -224,7 +225,7 @@ class SamplingPlanner:
         poses = np.array(
             [[s.getX(), s.getY(), s.getYaw()] for s in (path.getState(i) for i in range(path.getStateCount()))]
         )
-        poses[:, 2] = np.arctan2(np.sin(poses[:, 2]), np.cos(poses[:, 2]))
+        poses[:, 2] = wrap_angle(poses[:, 2])
         if (
             np.hypot(*(poses[0, :2] - start[:2])) > 1e-6
             or np.hypot(*(poses[-1, :2] - goal[:2])) > cfg.goal_tolerance_m + 1e-6
