@@ -161,6 +161,25 @@ def draw_worlds(n: int, seed: int, folder: Path, experiment=None) -> list[dict]:
     return worlds
 
 
+def step_config(experiment, out: Path) -> str | None:
+    """Where ``--config`` changed the experiment tree: write it (less scenario and seed, which
+    each world sets) to ``out/experiment.yaml`` for the collect, map and trials steps and return
+    its path; ``None`` when the tree is all defaults (the steps then run with theirs)."""
+    import yaml
+
+    from common.config import config_to_dict
+    from scripts.config import ExperimentConfig
+    from scripts.io import write_text_atomic
+
+    def tree(exp) -> dict:
+        return {k: v for k, v in config_to_dict(exp).items() if k not in ("args", "scenario", "seed")}
+
+    t = tree(experiment)
+    if t == tree(ExperimentConfig()):
+        return None
+    return str(write_text_atomic(Path(out) / "experiment.yaml", yaml.safe_dump(t, sort_keys=False)))
+
+
 def _world_steps(spec: WorldSpec) -> list[tuple[str, list[str]]]:
     d = Path(spec.out)
     cfg = ["--config", spec.config] if spec.config else []
@@ -435,10 +454,8 @@ def _write_outputs(out: Path, summary: dict) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from common.config import config_to_dict
     from scripts.config import ExperimentConfig
     from scripts.errors import parse_weights_arg
-    from scripts.io import write_text_atomic
     from scripts.parallel import run_all
 
     exp = getattr(args, "experiment", None) or ExperimentConfig()
@@ -446,12 +463,7 @@ def run(args: argparse.Namespace) -> int:
     parse_weights_arg(weights)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    config = None
-    if getattr(args, "_config_path", None):  # the tree reaches every step that takes it
-        import yaml
-
-        tree = {k: v for k, v in config_to_dict(exp).items() if k not in ("args", "scenario", "seed")}
-        config = str(write_text_atomic(out / "experiment.yaml", yaml.safe_dump(tree, sort_keys=False)))
+    config = step_config(exp, out)
     t0 = time.perf_counter()
     print(f"[benchmark] drawing {args.worlds} world(s) into {out / 'worlds'}", flush=True)
     worlds = draw_worlds(args.worlds, exp.seed, out / "worlds", exp)

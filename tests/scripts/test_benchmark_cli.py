@@ -148,3 +148,16 @@ def test_reproduce_runs_three_worlds_in_full_mode_only(tmp_path, monkeypatch, qu
         assert argv[argv.index("--worlds") + 1] == "3"
         build_parser("benchmark").parse_args(argv)
         assert "## Generated worlds" in report and "| world | Delta tau |" in report
+
+
+def test_a_config_tree_reaches_the_steps_and_defaults_stay_out(tmp_path):
+    import yaml
+
+    from scripts.config import ExperimentConfig, build_experiment
+
+    assert benchmark.step_config(ExperimentConfig(seed=5), tmp_path) is None  # seed: each world sets it
+    exp = build_experiment({"costmap": {"lethal_tau": 0.2}, "scenario": "quick"})
+    path = benchmark.step_config(exp, tmp_path)
+    tree = yaml.safe_load(open(path))
+    assert "scenario" not in tree and "seed" not in tree
+    assert build_experiment(tree).costmap.lethal_tau == 0.2
