@@ -127,7 +127,8 @@ def draw_worlds(n: int, seed: int, folder: Path, experiment=None) -> list[dict]:
     returns one record per world (file, generator seed, attempts, the route check)."""
     import yaml
 
-    from envs.world.generator import generate_scenario
+    from envs.world.generator import GenerationError, generate_scenario
+    from scripts.errors import UserError
     from scripts.io import write_text_atomic
 
     folder.mkdir(parents=True, exist_ok=True)
@@ -139,7 +140,10 @@ def draw_worlds(n: int, seed: int, folder: Path, experiment=None) -> list[dict]:
             checks.append(oracle_route_check(scn, experiment))
             return checks[-1].reason or None
 
-        g = generate_scenario(world_seed(seed, i), accept=accept)
+        try:
+            g = generate_scenario(world_seed(seed, i), accept=accept)
+        except GenerationError as exc:
+            raise UserError(f"--seed {seed}: world {i}: {exc}") from None
         path = write_text_atomic(folder / f"world_{i:02d}.yaml", yaml.safe_dump(g.data, sort_keys=False))
         s = g.scenario
         worlds.append(

@@ -161,3 +161,15 @@ def test_a_config_tree_reaches_the_steps_and_defaults_stay_out(tmp_path):
     tree = yaml.safe_load(open(path))
     assert "scenario" not in tree and "seed" not in tree
     assert build_experiment(tree).costmap.lethal_tau == 0.2
+
+
+def test_a_seed_without_a_valid_world_is_one_line_and_exit_2(tmp_path, monkeypatch, capsys):
+    from envs.world import generator
+
+    def never(seed, config=generator.GeneratorConfig(), accept=None):
+        raise generator.GenerationError(f"seed {seed}: no draw passed in 200 attempts (last: x)")
+
+    monkeypatch.setattr(generator, "generate_scenario", never)
+    assert main(["benchmark", "--worlds", "1", "--seed", "7", "--out", str(tmp_path / "b")]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(err) == 1 and "--seed 7" in err[0] and "7000" in err[0]
