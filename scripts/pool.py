@@ -29,7 +29,7 @@ def run_tasks(
     elif workers <= 1:
         queue = deque(tasks)
         while queue:
-            queue.extend(on_result(fn(queue.popleft())) or ())
+            queue.extendleft(reversed(list(on_result(fn(queue.popleft())) or ())))
     else:
         _run_processes(fn, list(tasks), workers, on_result)
 

@@ -34,7 +34,7 @@ PLAN = {
     # the campaign on terrain the model never saw (novel_sim): trials per chain, seeds, methods, retention
     "campaign_trials": (4, 10),
     "campaign_seeds": (1, 3),
-    "campaign_methods": ("offline,clp,oracle", "offline,clp,replay,naive,oracle"),
+    "campaign_methods": ("offline,clp", "offline,clp,replay,naive,oracle"),
     "campaign_retention": (None, "paper_sim"),
 }
 
