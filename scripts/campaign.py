@@ -39,9 +39,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from common.defaults import LETHAL_TAU
 from scripts.argcheck import parse_seeds
-from scripts.trials import _methods, _weights
+from scripts.trials import CONFIG_BINDINGS as TRIAL_BINDINGS
+from scripts.trials import _methods, add_trial_loop_arguments
 
 CARRIED = ("clp", "replay")  # methods whose learner state goes from trial to trial
 LEARNED = ("offline", "clp", "replay")
@@ -69,17 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--backend", choices=("process", "ray"), default="process", help="a process pool, or Ray tasks (extra dist)"
     )
-    parser.add_argument("--max-time", type=float, default=180.0, help="time limit per trial, sim s")
-    parser.add_argument(
-        "--start-jitter",
-        type=float,
-        nargs=2,
-        default=(0.05, 0.05),
-        metavar=("M", "RAD"),
-        help="uniform start perturbation per trial (m, rad), seeded by (seed, trial)",
-    )
-    parser.add_argument("--weights", default="slip", help="fusion weights of the learned methods' tau (see trials)")
-    parser.add_argument("--lethal-tau", type=float, default=LETHAL_TAU, help="planning: tau below this is lethal")
+    add_trial_loop_arguments(parser)
     parser.add_argument(
         "--resume", action="store_true", help="continue the interrupted campaign in --out from its last finished trials"
     )
@@ -87,21 +77,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="output folder")
 
 
-#: flag dest -> (experiment-tree key(s), converter): `--config` YAML and these flags set the same keys
+#: flag dest -> (experiment-tree key(s), converter): `--config` YAML and these flags set the same keys;
+#: the per-trial flags bind as in `go2trav trials`, the chain's own ones to the tree's `campaign:`
 CONFIG_BINDINGS = {
-    "scenario": ("scenario", None),
+    **{k: v for k, v in TRIAL_BINDINGS.items() if k not in ("seed", "methods", "trials")},
     "methods": ("campaign.methods", _methods),
     "trials": ("campaign.trials", None),
     "seeds": ("campaign.seeds", parse_seeds),
     "retention_scenario": ("campaign.retention_scenario", None),
     "retention_trials": ("campaign.retention_trials", None),
-    "model": ("trials.model", None),
-    "workers": ("trials.workers", None),
-    "backend": ("trials.backend", None),
-    "max_time": ("trials.max_time_s", None),
-    "start_jitter": (("trials.start_jitter_m", "trials.start_jitter_rad"), None),
-    "weights": ("map.weights", _weights),
-    "lethal_tau": ("costmap.lethal_tau", None),
 }
 
 

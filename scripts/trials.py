@@ -54,6 +54,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="process",
         help="how trials run in parallel: a process pool, or Ray tasks (extra dist)",
     )
+    add_trial_loop_arguments(parser)
+    parser.add_argument(
+        "--keep-going",
+        action="store_true",
+        help="exit 0 even when a trial crashed (default: every trial is still run and "
+        "recorded, then the command exits 1 and prints the first error)",
+    )
+    parser.add_argument(
+        "--record",
+        choices=("mcap",),
+        default=None,
+        help="write a ROS 2 MCAP recording per trial into OUT/recordings (extra `record`)",
+    )
+    parser.add_argument(
+        "--video", action="store_true", help="write a chase-view mp4 per trial into OUT/videos (extra `record`)"
+    )
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    parser.add_argument("--out", required=True, help="output folder")
+
+
+def add_trial_loop_arguments(parser: argparse.ArgumentParser) -> None:
+    """The per-trial flags `trials` and `campaign` share: time limit, start jitter, fusion weights, lethal tau."""
     parser.add_argument("--max-time", type=float, default=180.0, help="time limit per trial, sim s")
     parser.add_argument(
         "--start-jitter",
@@ -77,23 +99,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=LETHAL_TAU,
         help="planning: tau below this is lethal (0 disables learned lethal cells)",
     )
-    parser.add_argument(
-        "--keep-going",
-        action="store_true",
-        help="exit 0 even when a trial crashed (default: every trial is still run and "
-        "recorded, then the command exits 1 and prints the first error)",
-    )
-    parser.add_argument(
-        "--record",
-        choices=("mcap",),
-        default=None,
-        help="write a ROS 2 MCAP recording per trial into OUT/recordings (extra `record`)",
-    )
-    parser.add_argument(
-        "--video", action="store_true", help="write a chase-view mp4 per trial into OUT/videos (extra `record`)"
-    )
-    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    parser.add_argument("--out", required=True, help="output folder")
 
 
 def _check_record_extra(record: tuple[str, ...]) -> None:
