@@ -52,10 +52,10 @@ def summarise(results: list[dict], methods: list[str], seeds: list[int], n_trial
             for key in ("e_bad_pct", "path_length_m"):
                 s_out[f"{name}_{key}"] = over_seeds([_window_mean(by_seed[s], key, window) for s in seeds])
         s_out["success_rate"] = float(np.mean([bool(r.get("success")) for r in camp])) if camp else None
-        s_out["promotions_per_seed"] = {str(s): int(sum(r.get("promoted") or 0 for r in by_seed[s])) for s in seeds}
-        s_out["gate_rejections_per_seed"] = {
-            str(s): int(sum(r.get("gate_rejected") or 0 for r in by_seed[s])) for s in seeds
-        }
+        for key, field in (("promotions_per_seed", "promoted"), ("gate_rejections_per_seed", "gate_rejected")):
+            s_out[key] = {  # None for a seed whose chain has not run yet
+                str(s): int(sum(r.get(field) or 0 for r in by_seed[s])) if by_seed[s] else None for s in seeds
+            }
         s_out["errors"] = [r["error"] for r in camp + ret if r.get("error")]
         s_out["wall_s_per_trial"] = float(np.mean([r["wall_s"] for r in camp])) if camp else None
         if ret:
@@ -113,7 +113,8 @@ def checks(methods: dict) -> list[tuple[str, bool | None, str]]:
             ("CL-P success rate 100 %", None if sr is None else sr == 1.0, f"{fmt(None if sr is None else 100 * sr)} %")
         )
         pps = clp["promotions_per_seed"]
-        rows.append(("CL-P promoted >= 1 candidate in every seed", all(v >= 1 for v in pps.values()), str(pps)))
+        ok = None if None in pps.values() else all(v >= 1 for v in pps.values())
+        rows.append(("CL-P promoted >= 1 candidate in every seed", ok, str(pps)))
         if clp["retention"] and off and off["retention"]:
             c, o = _mean(clp["retention"]["e_bad_pct"]), _mean(off["retention"]["e_bad_pct"])
             ok = None if c is None or o is None else abs(c - o) <= 1.0
@@ -146,7 +147,7 @@ def report_markdown(summary: dict) -> str:
         lines.append(
             f"| {m} | {sr} | {_cell(s['early_e_bad_pct'])} | {_cell(s['late_e_bad_pct'])} | "
             f"{_cell(s['early_path_length_m'])} | {_cell(s['late_path_length_m'])} | "
-            f"{', '.join(f'{v}' for v in s['promotions_per_seed'].values())} |"
+            f"{', '.join('n/a' if v is None else str(v) for v in s['promotions_per_seed'].values())} |"
         )
     if ret:
         lines += [
