@@ -195,6 +195,10 @@ def campaign_figure(summary: dict):
             if all(st["ci95"] for st in stats):
                 lo, hi = (np.array([st["ci95"][j] for st in stats]) for j in (0, 1))
                 ax.fill_between(trials, lo, hi, color=cmap(i), alpha=0.2)
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in axes:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     axes[0].set(xlabel="trial", ylabel="E_bad (% touchdowns on unfavourable ground)")
     axes[1].set(xlabel="trial", ylabel="path length L (m)")
     axes[0].legend(fontsize=8)
@@ -236,7 +240,13 @@ def write_outputs(out: Path, exp, results: list[dict], wall_s: float) -> dict:
         if r["phase"] == "campaign" and r["seed"] == first_seed and r["trial"] in (1, cc.trials)
     ]
     with build_world(scenario) as world:
-        fig = paths_figure(shown, world.textures, world.ground_truth)
-        fig.axes[0].set_title(f"{scenario.name}: first and last trial of each method (seed {first_seed})")
+        gt = world.ground_truth
+        fig = paths_figure(shown, world.textures, gt)
+        ax = fig.axes[0]
+        res = 0.1
+        bad = ~gt.favorable_raster(res)  # outlined: unfavourable ground may look benign (novel_sim)
+        xs, ys = ((np.arange(n) + 0.5) * res for n in bad.shape)
+        ax.contour(xs, ys, bad.T.astype(float), levels=[0.5], colors="red", linewidths=1.0, linestyles="--")
+        ax.set_title(f"{scenario.name}: first and last trial of each method (seed {first_seed}); red: unfavourable")
         save_figure_atomic(fig, out / "paths.png")
     return summary
