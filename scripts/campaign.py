@@ -250,6 +250,7 @@ def run_campaign(exp, out: Path, resume: bool = False, progress: bool = True) ->
     from scripts.pool import run_tasks
 
     cc, tc = exp.campaign, exp.trials
+    t0 = time.perf_counter()  # the wall time reported includes the lr calibration
     ident = identity(exp)
     if resume:
         _check_resume(out, ident)
@@ -290,7 +291,6 @@ def run_campaign(exp, out: Path, resume: bool = False, progress: bool = True) ->
     jsonl.write_text("".join(json.dumps(r) + "\n" for r in results))
     total = len(cc.methods) * len(cc.seeds) * (n + n_ret)
     bar = tqdm(total=total, initial=len(results), unit="trial", desc="campaign", disable=None if progress else True)
-    t0 = time.perf_counter()
 
     def on_result(r: dict) -> list[ChainTask]:
         results.append(r)
