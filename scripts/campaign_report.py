@@ -52,10 +52,10 @@ def summarise(results: list[dict], methods: list[str], seeds: list[int], n_trial
             for key in ("e_bad_pct", "path_length_m"):
                 s_out[f"{name}_{key}"] = over_seeds([_window_mean(by_seed[s], key, window) for s in seeds])
         s_out["success_rate"] = float(np.mean([bool(r.get("success")) for r in camp])) if camp else None
-        s_out["promotions_per_seed"] = {str(s): int(sum(r.get("promoted") or 0 for r in by_seed[s])) for s in seeds}
-        s_out["gate_rejections_per_seed"] = {
-            str(s): int(sum(r.get("gate_rejected") or 0 for r in by_seed[s])) for s in seeds
-        }
+        for key, field in (("promotions_per_seed", "promoted"), ("gate_rejections_per_seed", "gate_rejected")):
+            s_out[key] = {  # None for a seed whose chain has not run yet
+                str(s): int(sum(r.get(field) or 0 for r in by_seed[s])) if by_seed[s] else None for s in seeds
+            }
         s_out["errors"] = [r["error"] for r in camp + ret if r.get("error")]
         s_out["wall_s_per_trial"] = float(np.mean([r["wall_s"] for r in camp])) if camp else None
         if ret:
@@ -113,7 +113,8 @@ def checks(methods: dict) -> list[tuple[str, bool | None, str]]:
             ("CL-P success rate 100 %", None if sr is None else sr == 1.0, f"{fmt(None if sr is None else 100 * sr)} %")
         )
         pps = clp["promotions_per_seed"]
-        rows.append(("CL-P promoted >= 1 candidate in every seed", all(v >= 1 for v in pps.values()), str(pps)))
+        ok = None if None in pps.values() else all(v >= 1 for v in pps.values())
+        rows.append(("CL-P promoted >= 1 candidate in every seed", ok, str(pps)))
         if clp["retention"] and off and off["retention"]:
             c, o = _mean(clp["retention"]["e_bad_pct"]), _mean(off["retention"]["e_bad_pct"])
             ok = None if c is None or o is None else abs(c - o) <= 1.0
@@ -146,7 +147,7 @@ def report_markdown(summary: dict) -> str:
         lines.append(
             f"| {m} | {sr} | {_cell(s['early_e_bad_pct'])} | {_cell(s['late_e_bad_pct'])} | "
             f"{_cell(s['early_path_length_m'])} | {_cell(s['late_path_length_m'])} | "
-            f"{', '.join(f'{v}' for v in s['promotions_per_seed'].values())} |"
+            f"{', '.join('n/a' if v is None else str(v) for v in s['promotions_per_seed'].values())} |"
         )
     if ret:
         lines += [
@@ -194,6 +195,10 @@ def campaign_figure(summary: dict):
             if all(st["ci95"] for st in stats):
                 lo, hi = (np.array([st["ci95"][j] for st in stats]) for j in (0, 1))
                 ax.fill_between(trials, lo, hi, color=cmap(i), alpha=0.2)
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in axes:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     axes[0].set(xlabel="trial", ylabel="E_bad (% touchdowns on unfavourable ground)")
     axes[1].set(xlabel="trial", ylabel="path length L (m)")
     axes[0].legend(fontsize=8)
@@ -235,7 +240,13 @@ def write_outputs(out: Path, exp, results: list[dict], wall_s: float) -> dict:
         if r["phase"] == "campaign" and r["seed"] == first_seed and r["trial"] in (1, cc.trials)
     ]
     with build_world(scenario) as world:
-        fig = paths_figure(shown, world.textures, world.ground_truth)
-        fig.axes[0].set_title(f"{scenario.name}: first and last trial of each method (seed {first_seed})")
+        gt = world.ground_truth
+        fig = paths_figure(shown, world.textures, gt)
+        ax = fig.axes[0]
+        res = 0.1
+        bad = ~gt.favorable_raster(res)  # outlined: unfavourable ground may look benign (novel_sim)
+        xs, ys = ((np.arange(n) + 0.5) * res for n in bad.shape)
+        ax.contour(xs, ys, bad.T.astype(float), levels=[0.5], colors="red", linewidths=1.0, linestyles="--")
+        ax.set_title(f"{scenario.name}: first and last trial of each method (seed {first_seed}); red: unfavourable")
         save_figure_atomic(fig, out / "paths.png")
     return summary
