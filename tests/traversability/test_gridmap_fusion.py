@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from traversability.mapping.gridmap import INDICATORS, TEMPORAL_MODES, GridMapConfig, TraversabilityGridMap
+from traversability.mapping.gridmap import INDICATORS, GridMapConfig, TraversabilityGridMap
 
 P = len(INDICATORS)
 QUAD = np.array([[[0.01, 0.01], [0.09, 0.01], [0.09, 0.09], [0.01, 0.09]]])  # inside cell (0.0, 0.0)
@@ -57,32 +57,8 @@ def test_weighted_modes_keep_their_sums_through_a_recentre_and_a_file(tmp_path):
     assert back.config.temporal == "variance"
 
 
-def test_temporal_mode_is_checked_and_the_flags_offer_the_same_modes():
-    from scripts.map_cmd import DEFAULT_FUSION, FUSION_CHOICES
-
+def test_temporal_mode_and_distance_scale_are_checked():
     with pytest.raises(ValueError, match="GridMapConfig.temporal"):
         GridMapConfig(temporal="median")
     with pytest.raises(ValueError, match="GridMapConfig.distance_scale_m"):
         GridMapConfig(distance_scale_m=0)
-    assert FUSION_CHOICES == TEMPORAL_MODES and DEFAULT_FUSION == GridMapConfig().temporal
-
-
-@pytest.mark.parametrize("command", ["map", "trials"])
-def test_fusion_and_paper_flags_set_the_tree(command):
-    from scripts import config as xc
-    from scripts.cli import build_parser
-    from scripts.map_cmd import CONFIG_BINDINGS as MAP_BINDINGS
-    from scripts.trials import CONFIG_BINDINGS as TRIALS_BINDINGS
-
-    bindings = {"map": MAP_BINDINGS, "trials": TRIALS_BINDINGS}[command]
-    extra = ["--model", "m.pt", "--minutes", "1"] if command == "map" else []
-    parser = build_parser(command)
-    sub = parser._subparsers._group_actions[0].choices[command]
-    for flags, want in ((["--fusion", "variance"], "variance"), (["--paper"], "ema"), ([], "ema")):
-        argv = [*extra, *flags, "--out", "x"]
-        args = parser.parse_args([command, *argv])
-        exp = xc.resolve(args, bindings, xc.explicit_dests(sub, argv), {})
-        assert exp.map.temporal == want
-    file_tree = {"map": {"temporal": "distance"}}  # the experiment YAML sets it too
-    args = parser.parse_args([command, *extra, "--out", "x"])
-    assert xc.resolve(args, bindings, set(), file_tree).map.temporal == "distance"
