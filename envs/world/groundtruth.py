@@ -170,8 +170,9 @@ class GroundTruth:
     def _centres(self, resolution_m: float) -> tuple[np.ndarray, np.ndarray]:
         if resolution_m <= 0:
             raise ValueError(f"resolution_m must be positive, got {resolution_m}")
-        nx = max(1, int(round(self.scenario.size[0] / resolution_m)))
-        ny = max(1, int(round(self.scenario.size[1] / resolution_m)))
+        # whole cells that cover the world, as the global map counts them (a last partial cell
+        # is sampled at its centre, which may lie outside: the nearest world cell answers)
+        nx, ny = (max(1, math.ceil(v / resolution_m - 1e-9)) for v in self.scenario.size)
         cx = (np.arange(nx) + 0.5) * resolution_m
         cy = (np.arange(ny) + 0.5) * resolution_m
         return np.meshgrid(cx, cy, indexing="ij")
