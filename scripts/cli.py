@@ -14,9 +14,12 @@ subcommand by adding one line to :data:`COMMANDS`.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import os
 import sys
-from typing import Sequence
+import tempfile
+from typing import Iterator, Sequence
 
 from scripts import argcheck
 from scripts.errors import UserError  # re-exported for subcommands
@@ -67,6 +70,32 @@ COMMANDS: dict[str, tuple[str, str]] = {
 __all__ = ["COMMANDS", "UserError", "build_parser", "main"]
 
 
+@contextlib.contextmanager
+def _without_pybullet_banner() -> Iterator[None]:
+    """Drop the line pybullet's C extension prints on import ("pybullet build time: ...").
+
+    It goes straight to file descriptor 2, so a command whose module imports the simulator
+    would otherwise answer bad input with two lines instead of one. Everything else written
+    to stderr meanwhile is passed on unchanged."""
+    if "pybullet" in sys.modules:
+        yield
+        return
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as capture:
+        os.dup2(capture.fileno(), 2)
+        try:
+            yield
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+            capture.seek(0)
+            kept = [ln for ln in capture.read().splitlines(keepends=True) if not ln.startswith(b"pybullet build time:")]
+            if kept:
+                os.write(2, b"".join(kept))
+
+
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The ``go2trav`` parser. Subcommands register lazily: only ``only``'s module is imported
     (and its arguments added); ``only=None`` imports and registers every subcommand."""
@@ -79,11 +108,12 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         if only is not None and name != only:
             sub.add_parser(name, help=doc, add_help=False)
             continue
-        module = importlib.import_module(module_name)
-        p = sub.add_parser(
-            name, help=doc, description=(module.__doc__ or doc).strip(), formatter_class=argcheck.HelpFormatter
-        )
-        module.add_arguments(p)
+        with _without_pybullet_banner():  # the module, or what its add_arguments imports
+            module = importlib.import_module(module_name)
+            p = sub.add_parser(
+                name, help=doc, description=(module.__doc__ or doc).strip(), formatter_class=argcheck.HelpFormatter
+            )
+            module.add_arguments(p)
         if not any(a.dest == "config" for a in p._actions):
             p.add_argument(
                 "--config",

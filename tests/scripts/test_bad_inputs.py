@@ -458,6 +458,8 @@ def test_the_table_is_big_enough():
     [
         (["world", "--scenario", "quick", "--out"], "--out"),
         (["trials", "--max-time", "nan", "--methods", "oracle", "--out", "x"], "--max-time"),
+        # walk imports the simulator with its module: pybullet's import banner must not add a line
+        (["walk", "--duration", "nan", "--cmd", "0.5,0,0", "--out", "x"], "--duration"),
     ],
 )
 def test_a_real_process_prints_one_line_and_exits_2(tmp_path, argv, needle):
