@@ -116,7 +116,7 @@ def test_corrupt_model_is_refused_before_any_trial(tmp_path, tiny_model_path, ca
 def test_a_crashed_trial_is_recorded_and_the_command_fails_unless_keep_going(tmp_path, capsys, monkeypatch):
     import scripts.closed_loop as closed_loop
 
-    def crash(spec):
+    def crash(spec, learner=None):  # closed_loop._run(spec, learner)
         raise RuntimeError("simulated controller fault")
 
     monkeypatch.setattr(closed_loop, "_run", crash)
