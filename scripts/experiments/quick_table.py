@@ -1,0 +1,83 @@
+"""The README's "Quick run at this commit" table: headline figures of two `reproduce` runs side by side.
+
+Example::
+
+    python -m scripts.experiments.quick_table runs/quick_before runs/quick_now
+
+Prints a Markdown table (figure | OLD | NEW) read from each run folder's step summaries:
+Table I (train/report.json), Delta tau (map/summary.json), Table II (stream*/summary.json),
+the navigation trials (trials/summary.json), the campaign (campaign/summary.json) and the
+wall time (reproduce.json). A figure a run lacks shows as "–".
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+
+def _load(run: Path, rel: str) -> dict | None:
+    p = run / rel
+    return json.loads(p.read_text()) if p.is_file() else None
+
+
+def _mean(v) -> str:
+    v = v.get("mean") if isinstance(v, dict) else v
+    return "n/a" if v is None else f"{v:.2f}"
+
+
+def figures(run: str | Path) -> dict[str, str]:
+    """Figure name -> formatted value for one `reproduce` run folder."""
+    run = Path(run)
+    out: dict[str, str] = {}
+    train = _load(run, "train/report.json")
+    for k in ("planar_slip_m", "traction_index") if train else ():
+        v = train["indicators"][k]
+        out[f"Table I {k}: MAE / R² / C80"] = f"{v['mae']:.4g} / {v['r2']:.3f} / {v['c80']:.1f} %"
+    mp = _load(run, "map/summary.json")
+    if mp:
+        m = mp["delta_tau_by_weights"]
+        out["Δτ sim / real / slip"] = f"{m['sim']:.3f} / {m['real']:.3f} / {m['slip']:.3f}"
+    for stream in ("stream", "stream_gentle"):
+        st = _load(run, f"{stream}/summary.json")
+        ms = (st.get("all_orders", {}).get("methods") or st["methods"]) if st else {}
+        for meth in ("clp", "replay"):
+            if meth in ms:
+                v = ms[meth]
+                out[f"Table II {stream}, {meth}: Adapt / Lab / Anchor % (promoted)"] = (
+                    f"{v['adapt_pct']:.2f} / {v['lab_pct']:.2f} / {v['anchor_nll_pct']:.2f} "
+                    f"({v['promoted']} of {v['opportunities']})"
+                )
+    tr = _load(run, "trials/summary.json")
+    for meth, v in (tr["methods"] if tr else {}).items():
+        out[f"trials ({tr['scenario']}), {meth}: success, E_bad, L"] = (
+            f"{v['successes']}/{v['trials']}, {_mean(v['e_bad_pct'])} %, {_mean(v['path_length_m'])} m"
+        )
+    camp = _load(run, "campaign/summary.json")
+    for meth, v in (camp["methods"] if camp else {}).items():
+        rows = v["per_trial"]
+        promoted = sum(int(t.get("promoted") or 0) for t in rows)
+        rejected = sum(int(t.get("gate_rejected") or 0) for t in rows)
+        out[f"campaign (novel_sim), {meth}: success, E_bad early → late %, L early → late m, promoted / rejected"] = (
+            f"{sum(bool(t['success']) for t in rows)}/{len(rows)}, "
+            f"{_mean(v.get('early_e_bad_pct'))} → {_mean(v.get('late_e_bad_pct'))}, "
+            f"{_mean(v.get('early_path_length_m'))} → {_mean(v.get('late_path_length_m'))}, {promoted} / {rejected}"
+        )
+    rep = _load(run, "reproduce.json")
+    if rep:
+        out["wall time"] = f"{rep['wall_s'] / 60:.1f} min"
+    return out
+
+
+def table(old: str | Path, new: str | Path, labels: tuple[str, str] = ("before", "now")) -> str:
+    a, b = figures(old), figures(new)
+    lines = [f"| figure | {labels[0]} | {labels[1]} |", "| --- | --- | --- |"]
+    lines += [f"| {k} | {a.get(k, '–')} | {b.get(k, '–')} |" for k in {**a, **b}]
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    if len(sys.argv) not in (3, 5):
+        raise SystemExit("usage: python -m scripts.experiments.quick_table OLD_RUN NEW_RUN [OLD_LABEL NEW_LABEL]")
+    print(table(sys.argv[1], sys.argv[2], tuple(sys.argv[3:5]) or ("before", "now")), end="")
