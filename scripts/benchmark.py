@@ -32,6 +32,8 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from scripts.pool import add_parallel_arguments
+
 #: the methods every world's trials run
 METHODS = ("oracle", "offline", "naive")
 #: offline's E_bad counts as matching the oracle's within this many percentage points (issue 21)
@@ -41,13 +43,7 @@ WITHIN_PP = 3.0
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--worlds", type=int, required=True, help="number of generated worlds")
     parser.add_argument("--seed", type=int, default=0, help="seed of the worlds and of every step")
-    parser.add_argument("--workers", type=int, default=1, help="worlds run in parallel")
-    parser.add_argument(
-        "--backend",
-        choices=("process", "ray"),
-        default="process",
-        help="how worlds run in parallel: a process pool, or Ray tasks (extra dist)",
-    )
+    add_parallel_arguments(parser, "worlds")
     parser.add_argument("--collect-minutes", type=float, default=3.0, help="collect: simulated minutes per world")
     parser.add_argument("--views", type=int, default=8, help="collect: views associated with each contact")
     parser.add_argument("--max-epochs", type=int, default=None, help="train: epoch limit (default: train's)")

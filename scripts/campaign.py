@@ -40,6 +40,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from scripts.argcheck import parse_seeds
+from scripts.pool import add_parallel_arguments
 from scripts.trials import CONFIG_BINDINGS as TRIAL_BINDINGS
 from scripts.trials import _methods, add_trial_loop_arguments
 
@@ -65,10 +66,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="after the last trial, each method's final model runs trials here (default: none)",
     )
     parser.add_argument("--retention-trials", type=int, default=3, help="retention trials per chain")
-    parser.add_argument("--workers", type=int, default=1, help="chains run side by side")
-    parser.add_argument(
-        "--backend", choices=("process", "ray"), default="process", help="a process pool, or Ray tasks (extra dist)"
-    )
+    add_parallel_arguments(parser, "chains (method, seed)")
     add_trial_loop_arguments(parser)
     parser.add_argument(
         "--resume", action="store_true", help="continue the interrupted campaign in --out from its last finished trials"

@@ -12,8 +12,22 @@ first) rather than all advancing together: an interrupted run leaves whole chain
 
 from __future__ import annotations
 
+import argparse
 from collections import deque
 from typing import Any, Callable, Iterable
+
+BACKENDS: tuple[str, ...] = ("process", "ray")
+
+
+def add_parallel_arguments(parser: argparse.ArgumentParser, unit: str) -> None:
+    """``--workers`` and ``--backend``, the flags of :func:`run_tasks`, for a command whose tasks are ``unit``."""
+    parser.add_argument("--workers", type=int, default=1, help=f"{unit} run in parallel")
+    parser.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="process",
+        help=f"how {unit} run in parallel: a process pool, or Ray tasks (extra dist)",
+    )
 
 
 def run_tasks(

@@ -30,6 +30,7 @@ from pathlib import Path
 
 from common.defaults import LETHAL_TAU
 from scripts.argcheck import DEFAULT_SCENARIO
+from scripts.pool import add_parallel_arguments
 
 PAPER_NAV = {
     "offline": {"success": "5/5", "e_bad_pct": 3.13, "path_length_m": 23.75},
@@ -47,13 +48,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", default=None, help="model.pt of a `go2trav train` run (learned methods)")
     parser.add_argument("--trials", type=int, default=5, help="trials per method")
     parser.add_argument("--seed", type=int, default=0, help="seed of the start jitter and the learners")
-    parser.add_argument("--workers", type=int, default=1, help="parallel trial processes")
-    parser.add_argument(
-        "--backend",
-        choices=("process", "ray"),
-        default="process",
-        help="how trials run in parallel: a process pool, or Ray tasks (extra dist)",
-    )
+    add_parallel_arguments(parser, "trials")
     add_trial_loop_arguments(parser)
     parser.add_argument(
         "--keep-going",
