@@ -28,13 +28,18 @@ import numpy as np
 from common.angles import wrap_angle
 from common.checks import check_positive
 from common.config import ConfigMixin
+from common.defaults import WALK_SPEED_M_S
 
 
 @dataclass(frozen=True)
 class FollowerConfig(ConfigMixin):
-    """Limits and gains of the follower; defaults suit a Go2 trotting at <= 0.6 m/s."""
+    """Limits and gains of the follower; defaults suit a Go2 trotting at <= 0.6 m/s.
 
-    max_vx_m_s: float = 0.6
+    ``max_vx_m_s`` is the speed every acquisition walks at (:data:`common.defaults.WALK_SPEED_M_S`):
+    the trials walk as the robot walked when it learned (version history: 0.6 before 2026-12-15).
+    """
+
+    max_vx_m_s: float = WALK_SPEED_M_S
     max_vy_m_s: float = 0.3
     max_wz_rad_s: float = 1.0
     lookahead_m: float = 0.6

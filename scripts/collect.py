@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from common.defaults import WALK_SPEED_M_S
 from envs.go2.camera import CameraConfig
 from envs.session import Go2Session, SessionConfig
 from scripts.argcheck import DEFAULT_SCENARIO
@@ -44,7 +45,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=("texture", "dinov3"),
         help="frozen image backbone of the descriptors (dinov3 needs the dino extra)",
     )
-    parser.add_argument("--speed", type=float, default=0.5, help="walking speed on the route, m/s")
+    parser.add_argument(
+        "--speed",
+        type=float,
+        default=WALK_SPEED_M_S,
+        help=f"walking speed on the route, m/s (default {WALK_SPEED_M_S})",
+    )
     parser.add_argument(
         "--views", type=int, default=1, help="pre-touchdown views per contact (1 = the paper's most recent frame)"
     )
@@ -69,7 +75,7 @@ def collect(
     seed: int,
     out: Path,
     backbone: str = "texture",
-    speed: float = 0.5,
+    speed: float = WALK_SPEED_M_S,
     session_id: str | None = None,
     progress: bool = True,
     views: int = 1,

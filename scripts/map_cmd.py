@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from common.defaults import WALK_SPEED_M_S
 from envs.session import Go2Session
 from scripts.argcheck import DEFAULT_SCENARIO
 from scripts.errors import UserError, load_scenario_arg, parse_weights_arg
@@ -66,7 +67,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", required=True, help="model.pt written by `go2trav train`")
     parser.add_argument("--minutes", type=float, required=True, help="simulated walking time, minutes")
     parser.add_argument("--seed", type=int, default=1, help="seed of the exploration route")
-    parser.add_argument("--speed", type=float, default=0.5, help="walking speed on the route, m/s")
+    parser.add_argument(
+        "--speed",
+        type=float,
+        default=WALK_SPEED_M_S,
+        help=f"walking speed on the route, m/s (default {WALK_SPEED_M_S})",
+    )
     parser.add_argument(
         "--weights",
         default="sim",
@@ -114,7 +120,7 @@ def build_map(
     model_path: Path,
     minutes: float,
     seed: int,
-    speed: float = 0.5,
+    speed: float = WALK_SPEED_M_S,
     progress: bool = True,
     max_range_m: float | None = None,
     map_config=None,

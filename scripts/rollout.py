@@ -24,6 +24,7 @@ from typing import Callable, Sequence
 
 from tqdm import tqdm
 
+from common.defaults import WALK_SPEED_M_S
 from common.exposure import Exposure
 from envs.session import Go2Session, proprio_mapping, yaw_of
 from envs.world.exploration import ExplorationConfig, ExplorationRoute, WaypointFollower
@@ -207,7 +208,7 @@ def explore(
     pipeline: TraversabilityPipeline,
     seed: int,
     minutes: float,
-    speed_mps: float = 0.5,
+    speed_mps: float = WALK_SPEED_M_S,
     surfaces: tuple[str, ...] | None = None,
     on_samples: Callable[[list[CausalSample]], None] | None = None,
     desc: str = "explore",

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from common.defaults import WALK_SPEED_M_S
+
 
 def _walk(session, pipeline, writer, gt, surface, minutes, seed, sid, speed, progress, desc) -> dict:
     from scripts.rollout import explore
@@ -79,7 +81,7 @@ def recording_key(
     order: list[str] | None,
     minutes: tuple[float, float, float],
     seed: int,
-    speed: float = 0.5,
+    speed: float = WALK_SPEED_M_S,
 ) -> str:
     """Fingerprint of what a recording depends on: the scenario's contents, the settings, and
     the source of the simulator and contact code (``envs/``, ``traversability/`` except
@@ -124,7 +126,7 @@ def record_stream(
     test_minutes: float = 1.5,
     anchor_minutes: float = 3.0,
     seed: int = 0,
-    speed: float = 0.5,
+    speed: float = WALK_SPEED_M_S,
     progress: bool = True,
 ) -> dict:
     """Record the four parts under ``out``; returns counts per part and surface."""

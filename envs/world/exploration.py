@@ -19,6 +19,7 @@ import cv2
 import numpy as np
 
 from common.angles import wrap_angle
+from common.defaults import WALK_SPEED_M_S
 from envs.world.groundtruth import GroundTruth
 
 
@@ -28,7 +29,7 @@ class ExplorationConfig:
     edge_margin_m: float = 1.0
     border_margin_m: float = 0.5  # how far inside a surface region a waypoint must lie
     reach_m: float = 0.35  # waypoint counts as reached within this distance
-    max_speed_mps: float = 0.5
+    max_speed_mps: float = WALK_SPEED_M_S
     max_yaw_rate: float = 0.8
     yaw_gain: float = 1.5
 
