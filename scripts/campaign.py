@@ -107,6 +107,10 @@ class ChainTask:
         return Path(self.chain_dir) / f"{'trial' if self.phase == 'campaign' else 'retention'}_{self.trial}"
 
 
+#: what each trial's result keeps of a candidate's event (ContinualLearner.events)
+CANDIDATE_KEYS = ("update", "reason", "J_rec_cur", "J_rec_cand", "J_anc_cur", "J_anc_cand", "anchor_limit")
+
+
 def chain_name(method: str, seed: int) -> str:
     return f"{method}_seed{seed}"
 
@@ -155,6 +159,7 @@ def run_chain_trial(task: ChainTask) -> dict:
 
     learner = _carried_learner(task) if task.phase == "campaign" and task.method in CARRIED else None
     before = dict(learner.counts) if learner is not None else {}
+    n_events = len(learner.events) if learner is not None else 0
     r = run_trial(task.spec, learner)
     r.pop("_tau", None)
     r.pop("spec", None)  # campaign.json holds the configuration
@@ -171,6 +176,8 @@ def run_chain_trial(task: ChainTask) -> dict:
             "gate_rejected": after.get("updates", 0) - before.get("updates", 0) - promoted,
         }
     )
+    if learner is not None:  # every candidate judged in this trial: its gate objectives and decision
+        r["candidates"] = [{k: e[k] for k in CANDIDATE_KEYS} for e in learner.events[n_events:]]
     final, tmp = task.folder, task.folder.with_name(f".{task.folder.name}.tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)

@@ -33,6 +33,38 @@ def over_seeds(values: list[float]) -> dict:
     return {"mean": mean, "ci95": [mean - half, mean + half], "per_seed": list(values)}
 
 
+def candidate_summary(rows: list[dict]) -> dict | None:
+    """What the gate of Eq. (paper_promotion_gate) saw in every candidate of ``rows`` (the trials'
+    ``candidates``): the decisions by reason and the relative changes (J(cand) - J(cur)) / |J(cur)|,
+    in %, of the anchor NLL J_anc and the recent NLL J_rec (median, 10th and 90th percentile)."""
+    from collections import Counter
+
+    from traversability.continual.gate import ANCHOR_SCALE_FLOOR
+
+    cands = [c for r in rows for c in r.get("candidates") or []]
+    if not cands:
+        return None
+
+    def pct(which: str, keep) -> dict | None:
+        v = [
+            100.0 * (c[f"{which}_cand"] - c[f"{which}_cur"]) / max(abs(c[f"{which}_cur"]), ANCHOR_SCALE_FLOOR)
+            for c in cands
+            if keep(c) and math.isfinite(c[f"{which}_cand"])
+        ]
+        if not v:
+            return None
+        q10, q50, q90 = np.percentile(v, [10, 50, 90])
+        return {"median": float(q50), "p10": float(q10), "p90": float(q90), "n": len(v)}
+
+    return {
+        "n": len(cands),
+        "reasons": dict(Counter(c["reason"] for c in cands)),
+        "anchor_change_pct": pct("J_anc", lambda c: True),
+        "recent_change_pct": pct("J_rec", lambda c: True),
+        "rejected_anchor_change_pct": pct("J_anc", lambda c: c["reason"] == "anchor_degraded"),
+    }
+
+
 def _window_mean(rows: list[dict], key: str, trials: set[int]) -> float | None:
     v = [r.get(key) for r in rows if r["trial"] in trials and r.get(key) is not None]
     return float(np.mean(v)) if v else None
@@ -56,6 +88,7 @@ def summarise(results: list[dict], methods: list[str], seeds: list[int], n_trial
             s_out[key] = {  # None for a seed whose chain has not run yet
                 str(s): int(sum(r.get(field) or 0 for r in by_seed[s])) if by_seed[s] else None for s in seeds
             }
+        s_out["candidates"] = candidate_summary(camp)
         s_out["errors"] = [r["error"] for r in camp + ret if r.get("error")]
         s_out["wall_s_per_trial"] = float(np.mean([r["wall_s"] for r in camp])) if camp else None
         if ret:
@@ -166,6 +199,32 @@ def report_markdown(summary: dict) -> str:
                 lines.append(
                     f"| {m} | {100 * r['success_rate']:.0f} % | {_cell(r['e_bad_pct'])} | {_cell(r['path_length_m'])} |"
                 )
+    with_cands = {m: s["candidates"] for m, s in ms.items() if s.get("candidates")}
+    if with_cands:
+        rho = summary.get("rho_max")
+        lines += [
+            "",
+            "## Candidates: what the gate saw",
+            "",
+            "Relative change of each candidate's NLL against the deployed model's, in % "
+            "(Eq. paper_promotion_gate): anchor J_anc (allowed: +"
+            + ("n/a" if rho is None else f"{100 * rho:.2f}")
+            + " %) and recent validation J_rec (must fall); median [10th, 90th percentile] over all "
+            "candidates of all seeds.",
+            "",
+            "| method | candidates | promoted | anchor-rejected | recent-rejected | ΔJ_anc (%) | ΔJ_rec (%) |",
+            "| --- | --- | --- | --- | --- | --- | --- |",
+        ]
+        for m, c in with_cands.items():
+
+            def q(d):
+                return "n/a" if d is None else f"{d['median']:+.2f} [{d['p10']:+.2f}, {d['p90']:+.2f}]"
+
+            rs = c["reasons"]
+            lines.append(
+                f"| {m} | {c['n']} | {rs.get('promoted', 0)} | {rs.get('anchor_degraded', 0)} | "
+                f"{rs.get('recent_not_improved', 0)} | {q(c['anchor_change_pct'])} | {q(c['recent_change_pct'])} |"
+            )
     lines += ["", "## Targets (issue 16)", "", "| target | met | measured |", "| --- | --- | --- |"]
     for text, ok, measured in checks(ms):
         lines.append(f"| {text} | {'n/a' if ok is None else 'yes' if ok else 'no'} | {measured} |")
@@ -225,6 +284,7 @@ def write_outputs(out: Path, exp, results: list[dict], wall_s: float) -> dict:
         "retention_trials": cc.retention_trials if cc.retention_scenario else 0,
         "model": exp.trials.model,
         "wall_s": round(wall_s, 1),
+        "rho_max": exp.continual.rho_max,
         "methods": summarise(results, methods, seeds, cc.trials),
     }
     if not cc.retention_scenario:

@@ -107,6 +107,13 @@ def test_a_tiny_campaign_on_an_unseen_world_writes_every_output(world, tiny_run)
     clp = [r for r in rows if r["method"] == "clp" and r["phase"] == "campaign"]
     # the learner is carried: trial 2's counters continue trial 1's
     assert clp[1]["continual"]["observed"] > clp[0]["continual"]["observed"] > 0
+    # every candidate judged in a trial is kept with its gate objectives, and summarised per method
+    for r in clp:
+        assert len(r["candidates"]) == r["promoted"] + r["gate_rejected"]
+    cands = s["methods"]["clp"]["candidates"]
+    n = sum(len(r["candidates"]) for r in clp)
+    assert (cands is None) if n == 0 else (cands["n"] == n and sum(cands["reasons"].values()) == n)
+    assert s["methods"]["offline"]["candidates"] is None and "candidates" not in rows[0]
     assert (out / "state" / "clp_seed0" / "trial_2" / "learner.npz").is_file()
     assert not (out / "state" / "offline_seed0" / "trial_1" / "learner.npz").exists()
     assert "Navigation after adaptation" in (out / "report.md").read_text()
@@ -224,3 +231,29 @@ def test_a_learned_trial_is_blind_to_inverted_favourability(world, tiny_run, mon
     assert lying["clp"]["continual"] == honest["clp"]["continual"]
     assert lying["clp"]["e_bad_pct"] != honest["clp"]["e_bad_pct"]
     assert lying["oracle"]["trajectory"] != honest["oracle"]["trajectory"]
+
+
+def test_candidate_summary_gives_the_gate_s_relative_changes():
+    from scripts.campaign_report import candidate_summary
+
+    def cand(reason, anc, rec):
+        return {
+            "reason": reason,
+            "J_anc_cur": 2.0,
+            "J_anc_cand": 2.0 * (1 + anc),
+            "J_rec_cur": -1.0,
+            "J_rec_cand": -1.0 + rec,
+        }
+
+    rows = [
+        {"candidates": [cand("promoted", 0.001, -0.5), cand("anchor_degraded", 0.02, -0.2)]},
+        {"candidates": [cand("anchor_degraded", 0.04, -0.1)]},
+        {},  # a trial without candidates
+    ]
+    s = candidate_summary(rows)
+    assert s["n"] == 3 and s["reasons"] == {"promoted": 1, "anchor_degraded": 2}
+    assert s["anchor_change_pct"]["median"] == pytest.approx(2.0)
+    assert s["rejected_anchor_change_pct"]["median"] == pytest.approx(3.0)
+    # J_rec(cur) is negative: the relative change divides by |J|, so a fall is negative
+    assert s["recent_change_pct"]["median"] == pytest.approx(-20.0)
+    assert candidate_summary([{}, {"candidates": []}]) is None
