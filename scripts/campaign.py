@@ -108,7 +108,17 @@ class ChainTask:
 
 
 #: what each trial's result keeps of a candidate's event (ContinualLearner.events)
-CANDIDATE_KEYS = ("update", "reason", "J_rec_cur", "J_rec_cand", "J_anc_cur", "J_anc_cand", "anchor_limit")
+CANDIDATE_KEYS = (
+    "update",
+    "reason",
+    "J_rec_cur",
+    "J_rec_cand",
+    "J_anc_cur",
+    "J_anc_cand",
+    "anchor_limit",
+    "J_anc_by_indicator_cur",
+    "J_anc_by_indicator_cand",
+)
 
 
 def chain_name(method: str, seed: int) -> str:
@@ -177,7 +187,7 @@ def run_chain_trial(task: ChainTask) -> dict:
         }
     )
     if learner is not None:  # every candidate judged in this trial: its gate objectives and decision
-        r["candidates"] = [{k: e[k] for k in CANDIDATE_KEYS} for e in learner.events[n_events:]]
+        r["candidates"] = [{k: e.get(k) for k in CANDIDATE_KEYS} for e in learner.events[n_events:]]
     final, tmp = task.folder, task.folder.with_name(f".{task.folder.name}.tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)

@@ -39,6 +39,7 @@ def candidate_summary(rows: list[dict]) -> dict | None:
     in %, of the anchor NLL J_anc and the recent NLL J_rec (median, 10th and 90th percentile)."""
     from collections import Counter
 
+    from traversability.contacts.indicators import INDICATORS
     from traversability.continual.gate import ANCHOR_SCALE_FLOOR
 
     cands = [c for r in rows for c in r.get("candidates") or []]
@@ -56,9 +57,20 @@ def candidate_summary(rows: list[dict]) -> dict | None:
         q10, q50, q90 = np.percentile(v, [10, 50, 90])
         return {"median": float(q50), "p10": float(q10), "p90": float(q90), "n": len(v)}
 
+    by_indicator = [
+        100.0
+        * (np.asarray(c["J_anc_by_indicator_cand"]) - np.asarray(c["J_anc_by_indicator_cur"]))
+        / max(abs(c["J_anc_cur"]), ANCHOR_SCALE_FLOOR)
+        for c in cands
+        if c.get("J_anc_by_indicator_cand") is not None and c.get("J_anc_by_indicator_cur") is not None
+    ]
     return {
         "n": len(cands),
         "reasons": dict(Counter(c["reason"] for c in cands)),
+        # the median change of each indicator's share of J_anc, % of J_anc(cur): where it comes from
+        "anchor_change_by_indicator_pct": (
+            dict(zip(INDICATORS, np.median(np.stack(by_indicator), axis=0).tolist())) if by_indicator else None
+        ),
         "anchor_change_pct": pct("J_anc", lambda c: True),
         "recent_change_pct": pct("J_rec", lambda c: True),
         "rejected_anchor_change_pct": pct("J_anc", lambda c: c["reason"] == "anchor_degraded"),
@@ -225,6 +237,19 @@ def report_markdown(summary: dict) -> str:
                 f"| {m} | {c['n']} | {rs.get('promoted', 0)} | {rs.get('anchor_degraded', 0)} | "
                 f"{rs.get('recent_not_improved', 0)} | {q(c['anchor_change_pct'])} | {q(c['recent_change_pct'])} |"
             )
+        split = {m: c["anchor_change_by_indicator_pct"] for m, c in with_cands.items()}
+        split = {m: v for m, v in split.items() if v}
+        if split:
+            names = list(next(iter(split.values())))
+            lines += [
+                "",
+                "Where the change of J_anc comes from: median change of each indicator's share of J_anc, "
+                "% of J_anc(cur) (the shares add up to J_anc).",
+                "",
+                "| method | " + " | ".join(names) + " |",
+                "| --- | " + " | ".join("---" for _ in names) + " |",
+            ]
+            lines += [f"| {m} | " + " | ".join(f"{v[n]:+.2f}" for n in names) + " |" for m, v in split.items()]
     lines += ["", "## Targets (issue 16)", "", "| target | met | measured |", "| --- | --- | --- |"]
     for text, ok, measured in checks(ms):
         lines.append(f"| {text} | {'n/a' if ok is None else 'yes' if ok else 'no'} | {measured} |")

@@ -256,4 +256,11 @@ def test_candidate_summary_gives_the_gate_s_relative_changes():
     assert s["rejected_anchor_change_pct"]["median"] == pytest.approx(3.0)
     # J_rec(cur) is negative: the relative change divides by |J|, so a fall is negative
     assert s["recent_change_pct"]["median"] == pytest.approx(-20.0)
+    assert s["anchor_change_by_indicator_pct"] is None  # no split recorded
+    split = cand("anchor_degraded", 0.05, -0.1) | {
+        "J_anc_by_indicator_cur": [0.4, 0.4, 0.4, 0.4, 0.4],
+        "J_anc_by_indicator_cand": [0.4, 0.4, 0.4, 0.5, 0.4],
+    }
+    by = candidate_summary([{"candidates": [split]}])["anchor_change_by_indicator_pct"]
+    assert by["cost_of_transport"] == pytest.approx(5.0) and by["planar_slip_m"] == pytest.approx(0.0)
     assert candidate_summary([{}, {"candidates": []}]) is None

@@ -346,6 +346,10 @@ def test_inline_event_logs_identical_for_identical_seeds(tmp_path):
     ev = json.loads(text.splitlines()[0])
     for key in ("J_rec_cur", "J_rec_cand", "J_anc_cur", "J_anc_cand", "decision", "reason"):
         assert key in ev
+    # the anchor objective split by indicator adds up to the gate's J_anc, for both models
+    for which in ("cur", "cand"):
+        shares = ev[f"J_anc_by_indicator_{which}"]
+        assert len(shares) == 5 and sum(shares) == pytest.approx(ev[f"J_anc_{which}"], rel=1e-5, abs=1e-6)
 
 
 def _median_latency(fn, n=25):

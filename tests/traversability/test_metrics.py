@@ -63,3 +63,23 @@ def test_evaluate_reports_standardised_nll():
     assert out["planar_slip_m"]["nll"] == pytest.approx(phys - np.log(10.0), rel=1e-9)
     assert set(out["traction_index"]) == {"mae", "r2", "c80", "nll", "smae", "n"}
     assert out["traction_index"]["n"] == 3000
+
+
+def test_nll_contributions_split_the_gate_objective_by_indicator():
+    from traversability.learning.regressor import RegressorConfig, TraversabilityModel
+
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(200, 16)).astype(np.float32)
+    Y = rng.normal(size=(200, 5)) * [0.01, 5.0, 0.03, 0.2, 300.0] + [0.01, 50.0, 0.1, 0.7, 700.0]
+    C = rng.uniform(0.0, 1.0, (200, 5))
+    C[::7, 2] = 0.0  # entries without confidence count nowhere
+    Y[::7, 2] = np.nan
+    m = TraversabilityModel.from_training_data(X, Y, C, config=RegressorConfig(input_dim=16), seed=0)
+    shares = metrics.nll_contributions(m, X, Y, C)
+    assert shares.shape == (5,)
+    assert shares.sum() == pytest.approx(m.nll(X, Y, C), rel=1e-5)
+    # a change confined to one indicator's targets moves only that indicator's share
+    Y2 = Y.copy()
+    Y2[:, 3] += 0.5
+    moved = metrics.nll_contributions(m, X, Y2, C) - shares
+    assert moved[3] > 0 and np.allclose(np.delete(moved, 3), 0.0)

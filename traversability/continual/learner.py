@@ -43,6 +43,7 @@ from common.atomic import fsync_dir, remove_stale_temporaries
 from common.config import ConfigMixin
 from traversability.continual import gate as _gate
 from traversability.continual.replay import DescriptorIndex, SlipMemory, is_validation
+from traversability.learning.metrics import nll_contributions
 from traversability.learning.regressor import Prediction, TraversabilityModel
 from traversability.learning.training import OPTIMIZERS, train_steps
 
@@ -426,8 +427,14 @@ class ContinualLearner:
         j = {"J_rec_cur": current.nll(*rec_val), "J_anc_cur": current.nll(Xa, Ya, Ca)}
         if finite:
             j.update(J_rec_cand=cand.nll(*rec_val), J_anc_cand=cand.nll(Xa, Ya, Ca))
+            # where a change of J_anc comes from: each indicator's share (they sum to J_anc)
+            shares = {
+                "J_anc_by_indicator_cur": nll_contributions(current, Xa, Ya, Ca).tolist(),
+                "J_anc_by_indicator_cand": nll_contributions(cand, Xa, Ya, Ca).tolist(),
+            }
         else:
             j.update(J_rec_cand=float("nan"), J_anc_cand=float("nan"))
+            shares = {"J_anc_by_indicator_cur": None, "J_anc_by_indicator_cand": None}
         dec = _gate.decide(
             j["J_rec_cur"], j["J_rec_cand"], j["J_anc_cur"], j["J_anc_cand"], cfg.gate(), candidate_finite=finite
         )
@@ -456,6 +463,7 @@ class ContinualLearner:
             "decision": "promoted" if promoted else "rejected",
             "reason": reason,
             "J_anc_deployed": float(j["J_anc_cand"] if promoted else j["J_anc_cur"]),
+            **shares,
         }
         self.events.append(event)
         if self.event_log is not None:

@@ -80,6 +80,22 @@ def mean_nll(
     return float(np.sum(w[ok] * nll) / np.sum(w[ok]))
 
 
+def nll_contributions(model, X: np.ndarray, Y: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """Each indicator's share of the gate's J (``model.nll``), shape (5,), summing to J.
+
+    Entry h is sum_i c_ih NLL_ih / sum_ih c_ih in standardised target units, so the change of
+    J between two models splits exactly into the indicators' changes (what makes a candidate
+    fail the anchor test of Eq. paper_promotion_gate). ``model``: a TraversabilityModel.
+    """
+    Y, C = np.asarray(Y, float), np.asarray(C, float)
+    g, nu, a, b = model.predict_standardised(X)
+    active = (C > 0) & np.isfinite(Y)
+    ys = np.where(active, model.y_scaler.transform(np.where(active, Y, 0.0)), g)
+    ell = np.where(active, C * nig_nll_np(ys, g, nu, a, b), 0.0)
+    total = float(np.sum(np.where(active, C, 0.0)))
+    return ell.sum(axis=0) / total if total > 0 else np.zeros(Y.shape[1])
+
+
 def standardised_mae(y: np.ndarray, mean: np.ndarray, train_std: float, c: np.ndarray | None = None) -> float:
     """MAE divided by the training-target standard deviation."""
     if not train_std > 0:
