@@ -201,7 +201,11 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         self._chase = chase_camera(width, height)
         use_camera = self.observe_rgb or self.observe_depth or bool(capture_frames)
         self.camera_config = camera or CameraConfig()
-        self.session = Go2Session(self.scenario, SessionConfig(camera=self.camera_config if use_camera else None))
+        # no foot-force sensor: nothing in the env reads it (observations are joint and base
+        # states), and sampling it cost ~10 % of a step; the physics and controller are the same
+        self.session = Go2Session(
+            self.scenario, SessionConfig(camera=self.camera_config if use_camera else None, foot_sensor=None)
+        )
         self.control_dt_s = self.session.control_dt_s
         self.dt = self.control_dt_s * self.frame_skip
         # Bit-exact episodes whatever came before: overlapping pairs in a deterministic
