@@ -55,8 +55,19 @@ class GaitConfig:
         return self.period_s * (1.0 - self.duty)
 
 
+def _frozen(values: list, dtype) -> np.ndarray:
+    a = np.array(values, dtype=dtype)
+    a.setflags(write=False)
+    return a
+
+
 class GaitClock:
-    """Phase clock plus per-leg contact state (SWING, STANCE, LATE)."""
+    """Phase clock plus per-leg contact state (SWING, STANCE, LATE).
+
+    ``mode``, ``touchdown_event`` and ``liftoff_event`` are (4,) arrays built when read
+    (read-only: the clock keeps its state in lists, which the control tick reads directly);
+    ``any_touchdown`` says whether the last tick had a touchdown without building one.
+    """
 
     def __init__(self, config: GaitConfig = GaitConfig()) -> None:
         self.config = config
@@ -66,12 +77,31 @@ class GaitClock:
     def reset(self) -> None:
         """All four feet in stance, clock at 0."""
         self.t_s = 0.0
-        self.mode = np.full(4, STANCE, dtype=int)
+        self._mode = [STANCE] * 4
         self.late_since_s = np.zeros(4)
-        self.touchdown_event = np.zeros(4, dtype=bool)
-        self.liftoff_event = np.zeros(4, dtype=bool)
-        self._stance_planned_seen = np.ones(4, dtype=bool)
+        self._td = self._lo = [False] * 4
+        self._stance_planned_seen = [True] * 4
         self.standing = True
+
+    @property
+    def mode(self) -> np.ndarray:
+        """(4,) int: SWING, STANCE or LATE per leg."""
+        return _frozen(self._mode, int)
+
+    @property
+    def touchdown_event(self) -> np.ndarray:
+        """(4,) bool: legs that touched down at the last tick."""
+        return _frozen(self._td, bool)
+
+    @property
+    def liftoff_event(self) -> np.ndarray:
+        """(4,) bool: legs that lifted off at the last tick."""
+        return _frozen(self._lo, bool)
+
+    @property
+    def any_touchdown(self) -> bool:
+        """Whether any leg touched down at the last tick."""
+        return True in self._td
 
     def phases(self) -> np.ndarray:
         """(4,) leg phases in [0, 1)."""
@@ -116,11 +146,10 @@ class GaitClock:
         as lists (the attributes hold the same as arrays).
         """
         c = self.config
-        mode = self.mode.tolist()
+        mode = list(self._mode)
         no_event = [False] * 4
         if self.standing and not walking:
-            self.touchdown_event = np.zeros(4, dtype=bool)
-            self.liftoff_event = np.zeros(4, dtype=bool)
+            self._td = self._lo = no_event
             return mode, no_event, no_event
         duty = c.duty
         if self.standing and walking:
@@ -128,8 +157,7 @@ class GaitClock:
             self.t_s = 0.0
         elif not walking and all(m == STANCE for m in mode) and bool(np.all(self.phases() < duty)):
             self.standing = True
-            self.touchdown_event = np.zeros(4, dtype=bool)
-            self.liftoff_event = np.zeros(4, dtype=bool)
+            self._td = self._lo = no_event
             return mode, no_event, no_event
         self.t_s += dt_s
         t = self.t_s
@@ -165,7 +193,6 @@ class GaitClock:
                     td[i] = True
                 elif not planned:
                     mode[i] = SWING  # never found ground: swing again
-        self.mode = np.array(mode, dtype=int)
-        self.touchdown_event = np.array(td)
-        self.liftoff_event = np.array(lo)
-        return mode, td, lo
+        self._mode = mode
+        self._td, self._lo = td, lo
+        return list(mode), list(td), list(lo)

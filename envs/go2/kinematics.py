@@ -110,7 +110,10 @@ class Go2Kinematics:
         frame itself (``oMf = oMi * placement``, what ``updateFramePlacements`` computes),
         so the positions are read from the cached placements afterwards.
         """
-        q = _check_q(q)
+        return self._feet_and_jacobians(_check_q(q))
+
+    def _feet_and_jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`feet_and_jacobians_base` for a float64 (12,) ``q`` (the robot's read), unchecked."""
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q)
         jac = np.empty((4, 3, 3))
@@ -168,6 +171,10 @@ class Go2Kinematics:
         quat = np.asarray(base_quat, dtype=float)
         if quat.shape != (4,):
             raise ValueError(f"base_quat must be xyzw with shape (4,), got {quat.shape}")
+        return self._gravity_torques(q, quat)
+
+    def _gravity_torques(self, q: np.ndarray, quat: np.ndarray) -> np.ndarray:
+        """:meth:`gravity_torques` for float64 ``q`` (12,) and ``quat`` (4,) (a robot state's), unchecked."""
         x, y, z, w = quat.tolist()
         R = pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
         self.model.gravity.linear = R.T @ self._g_world

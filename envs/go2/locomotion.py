@@ -132,6 +132,7 @@ class TrotController:
         self._acc_step_list = self._acc_step.tolist()
         self._kp_att = np.asarray(config.kp_att, dtype=float).tolist()
         self._kd_att = np.asarray(config.kd_att, dtype=float).tolist()
+        self._control_every = config.control_every
         self.hips_b = np.array([[sx * HIP_OFFSET_X_M, sy * config.foot_y_m, 0.0] for sx, sy in LEG_SIGNS])
         self._hips_xy = [(float(h[0]), float(h[1])) for h in self.hips_b]
         self.reset()
@@ -198,7 +199,7 @@ class TrotController:
         every step; returns the state read at a control tick, else None.
         """
         s = None
-        if self._step_count % self.config.control_every == 0:
+        if self._step_count % self._control_every == 0:
             s = self.robot.read_state()
             self.state = s
             self._control_tick(s)
@@ -211,7 +212,7 @@ class TrotController:
         else:
             e = (self._q_des - q).reshape(4, 3, 1)
             tau = self._tau_ff + ((self._Kq @ e) - (self._Dq @ dq.reshape(4, 3, 1)))[:, :, 0]
-        self.robot.apply_torques(tau.reshape(12))
+        self.robot._command_torques(tau.reshape(12))  # float64 (12,): apply_torques without its checks
         self.robot.step_simulation()
         return s
 
@@ -233,7 +234,7 @@ class TrotController:
         self.ramped[:] = ramped
         vx, vy, wz = ramped
         walking = max(abs(cmd[0]), abs(cmd[1]), abs(cmd[2])) > 1e-3 or max(abs(vx), abs(vy), abs(wz)) > 1e-3
-        self._g_tau = g_tau = self.kin.gravity_torques(s.q, s.base_quat)
+        self._g_tau = g_tau = self.kin._gravity_torques(s.q, s.base_quat)  # a state's float64 arrays
         fz_est = self._contact_estimate(s).tolist()
         feet = s.foot_pos.tolist()
         ground_z = self.ground_z.tolist()
@@ -280,7 +281,8 @@ class TrotController:
         if any(stance_l):
             if self._qp_count % c.qp_every == 0 or stance_l != self._last_stance_l:
                 com_w = s.base_pos + R @ self.com_b
-                z_des = float(self.ground_z.mean()) + c.body_height_m
+                g0, g1, g2, g3 = ground_z_now = self.ground_z.tolist()
+                z_des = (((g0 + g1) + g2) + g3) / len(ground_z_now) + c.body_height_m  # numpy's mean, in order
                 v = s.base_lin_vel.tolist()
                 w = s.base_ang_vel.tolist()
                 cd, sd = math.cos(yaw + e_yaw), math.sin(yaw + e_yaw)
@@ -295,7 +297,7 @@ class TrotController:
                 wrench[1] = m * (c.kp_xy * ey + c.kd_xy * (vdy - v[1]))
                 wrench[2] = m * (c.kp_z * (z_des - bz) - c.kd_z * v[2] + G)
                 wrench[3:] = R @ (self.inertia_b @ (R.T @ np.array(alpha)))
-                self.forces = solve_stance_forces(c.qp, np.array(stance_l), s.foot_pos - com_w, wrench)
+                self.forces = solve_stance_forces(c.qp, stance_l, s.foot_pos - com_w, wrench)
             self._qp_count += 1
         self._tau_ff = -(JT @ (self.forces @ R)[:, :, None])[:, :, 0]
         self._q_des = s.q

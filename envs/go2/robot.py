@@ -7,7 +7,8 @@ is what :mod:`envs.go2.kinematics` and a real robot's state estimator use.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from operator import itemgetter
 from typing import Callable
 
 import numpy as np
@@ -62,6 +63,18 @@ class RobotState:
         return np.array(
             [np.arctan2(R[2, 1], R[2, 2]), -np.arcsin(np.clip(R[2, 0], -1, 1)), np.arctan2(R[1, 0], R[0, 0])]
         )
+
+
+_FIELDS = tuple(f.name for f in fields(RobotState))
+_first, _second = itemgetter(0), itemgetter(1)
+
+
+def _new_state(*values) -> RobotState:
+    """``RobotState(*values)`` without the frozen dataclass's per-field ``object.__setattr__``
+    (the same instance: a plain ``__dict__`` of the same fields; read once per control tick)."""
+    state = object.__new__(RobotState)
+    state.__dict__.update(zip(_FIELDS, values))
+    return state
 
 
 class Go2Robot:
@@ -172,8 +185,8 @@ class Go2Robot:
         """Read joints and base in batched calls; derive feet and Jacobians."""
         cid, body = self.client_id, self.body_id
         js = p.getJointStates(body, self.joint_ids, physicsClientId=cid)
-        q = np.array([s[0] for s in js])
-        dq = np.array([s[1] for s in js])
+        q = np.fromiter(map(_first, js), float, 12)
+        dq = np.fromiter(map(_second, js), float, 12)
         com, com_quat = p.getBasePositionAndOrientation(body, physicsClientId=cid)
         v_com, w = p.getBaseVelocity(body, physicsClientId=cid)
         pos, quat = p.multiplyTransforms(com, com_quat, self._inv_inertial[0], self._inv_inertial[1])
@@ -185,9 +198,9 @@ class Go2Robot:
             [v_com[0] - (wy * oz - wz * oy), v_com[1] - (wz * ox - wx * oz), v_com[2] - (wx * oy - wy * ox)]
         )
         base_pos = np.array(pos)
-        feet_b, jac = self.kin.feet_and_jacobians_base(q)
+        feet_b, jac = self.kin._feet_and_jacobians(q)  # q: float64 (12,), as checked there
         feet_w = base_pos + feet_b @ R.T
-        return RobotState(
+        return _new_state(
             self._steps * self.time_step_s,
             q,
             dq,
@@ -205,7 +218,7 @@ class Go2Robot:
     def read_joints(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, dq): the 12 joint angles (rad) and velocities (rad/s), one batched call."""
         js = p.getJointStates(self.body_id, self.joint_ids, physicsClientId=self.client_id)
-        return np.array([s[0] for s in js]), np.array([s[1] for s in js])
+        return np.fromiter(map(_first, js), float, 12), np.fromiter(map(_second, js), float, 12)
 
     # --- commands ------------------------------------------------------------------
     def apply_torques(self, tau: np.ndarray) -> np.ndarray:
@@ -217,6 +230,10 @@ class Go2Robot:
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (12,):
             raise ValueError(f"tau must have shape (12,), got {tau.shape}")
+        return self._command_torques(tau)
+
+    def _command_torques(self, tau: np.ndarray) -> np.ndarray:
+        """:meth:`apply_torques` for a float64 (12,) array (the controller's), without the checks."""
         tau = np.minimum(np.maximum(tau, self._neg_effort), self.effort_limits)
         p.setJointMotorControlArray(
             self.body_id, self.joint_ids, _TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=self.client_id

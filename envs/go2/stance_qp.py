@@ -107,11 +107,12 @@ def solve_stance_forces(
 ) -> np.ndarray:
     """(4, 3) ground forces on the feet (world, N); zero rows for swing legs.
 
-    stance: (4,) bool; r_feet: (4, 3) foot positions relative to the centre of mass,
+    stance: (4,) bool (an array or a list); r_feet: (4, 3) foot positions relative to the centre of mass,
     world, m; wrench_des: (6,) desired net force (N) and moment about the COM (N m).
     Falls back to an even vertical split when the QP is infeasible.
     """
-    legs = np.flatnonzero(stance)
+    # a list of flags (the control tick's) is indexed without building an array
+    legs = [i for i, x in enumerate(stance) if x] if isinstance(stance, list) else np.flatnonzero(stance)
     out = np.zeros((4, 3))
     n = len(legs)
     if n == 0:

@@ -388,13 +388,14 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         for _ in range(self.frame_skip):
             tick = self.session.tick(want_frame=False)
             self._episode_t_s += self.control_dt_s
-            td = gait.touchdown_event
-            if td.any():
+            if gait.any_touchdown:
+                td = gait.touchdown_event
                 feet = tick.state.foot_pos[td]
                 n_bad = int(np.count_nonzero(~np.asarray(gt.favorable_at(feet[:, 0], feet[:, 1]), dtype=bool)))
                 self._exposure.add_touchdowns(int(td.sum()), n_bad)
                 bad += n_bad
-            self._exposure.add_position(*tick.state.base_pos[:2])
+            x, y, _ = tick.state.base_pos.tolist()  # the same values as plain floats
+            self._exposure.add_position(x, y)
             if self.session.camera is not None and self._episode_t_s + 1e-9 >= self._next_frame_s:
                 self._capture()
             if tick.fallen:
