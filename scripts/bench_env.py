@@ -32,20 +32,22 @@ def _random_model(path: Path) -> Path:
     return m.save(path)
 
 
-def _steps_per_s(env, steps: int, repeats: int) -> tuple[float, float]:
+def _steps_per_s(env, steps: int, repeats: int) -> tuple[float, float, float]:
+    """(median, max) steps per wall second and the median per CPU second of this process."""
     import numpy as np
 
     action = np.array([0.5, 0.0, 0.0], dtype=np.float32)
-    rates = []
+    rates, cpu_rates = [], []
     env.reset(seed=0)
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(steps):
             _, _, term, trunc, _ = env.step(action)
             if term or trunc:
                 env.reset()
         rates.append(steps / (time.perf_counter() - t0))
-    return float(np.median(rates)), float(np.max(rates))
+        cpu_rates.append(steps / (time.process_time() - c0))
+    return float(np.median(rates)), float(np.max(rates)), float(np.median(cpu_rates))
 
 
 def bench(args: argparse.Namespace) -> dict:
@@ -70,13 +72,15 @@ def bench(args: argparse.Namespace) -> dict:
         configs.append(("camera_map", "Go2TerrainMap-v0", {"model_path": str(model)}, n_map))
         for name, env_id, kwargs, steps in configs:
             env = gym.make(env_id, scenario=scenario, **kwargs)
-            med, best = _steps_per_s(env, steps, repeats)
+            med, best, med_cpu = _steps_per_s(env, steps, repeats)
             env.close()
             out[name] = {
                 "env": env_id,
                 "steps": steps,
                 "steps_per_s_median": round(med, 2),
                 "steps_per_s_max": round(best, 2),
+                # per CPU second of this process: the figure to compare on a shared machine
+                "steps_per_s_cpu_median": round(med_cpu, 2),
                 "real_time_factor": round(0.1 * med, 2),
             }
     out["meets_50_steps_per_s"] = out["no_camera"]["steps_per_s_median"] >= 50.0

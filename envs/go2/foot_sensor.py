@@ -29,6 +29,7 @@ is read (before the physics steps of the tick); it returns the reading due at th
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 from typing import Optional
@@ -103,6 +104,28 @@ class FootForceReading:
     contact: np.ndarray
 
 
+def _measure_floats(true_n: list[float], noise: list[float] | None, cfg: FootForceSensorConfig) -> list[float]:
+    """The sensor model of :meth:`FootForceSensor.measure` on plain floats, numpy's operations in
+    numpy's order: ``(f + bias) + sigma e``, ``q * rint(f / q)`` (``round`` on a float is
+    round-half-even, as ``rint``), and ``np.clip``'s ``min(max(f, 0), saturation)`` with
+    numpy's comparisons (``a > b ? a : b``: a -0.0 reading clips to 0.0, as there)."""
+    out = []
+    bias, sigma, quantum, sat = cfg.bias_n, cfg.noise_std_n, cfg.quantum_n, cfg.saturation_n
+    for i, t in enumerate(true_n):
+        f = t + bias
+        if noise is not None:
+            f = f + sigma * noise[i]
+        if quantum > 0:
+            r = f / quantum
+            f = quantum * (float(round(r)) if math.isfinite(r) else r)
+        if f != f:  # NaN stays NaN, as in np.clip
+            out.append(f)
+            continue
+        f = f if f > 0.0 else 0.0
+        out.append(f if f < sat else sat)
+    return out
+
+
 class FootForceSensor:
     """Four foot-force sensors on a robot in a PyBullet client (module docstring).
 
@@ -166,12 +189,11 @@ class FootForceSensor:
     def measure(self, true_force_n: np.ndarray) -> np.ndarray:
         """The sensor model on a (4,) true normal force: bias, noise, quantisation, saturation."""
         cfg = self.config
-        f = np.asarray(true_force_n, dtype=float) + cfg.bias_n
-        if cfg.noise_std_n > 0:
-            f = f + cfg.noise_std_n * self.rng.standard_normal(4)
-        if cfg.quantum_n > 0:
-            f = cfg.quantum_n * np.round(f / cfg.quantum_n)
-        return np.clip(f, 0.0, cfg.saturation_n)
+        f = np.asarray(true_force_n, dtype=float)
+        if f.shape != (4,):
+            raise ValueError(f"true_force_n must have shape (4,), got {f.shape}")
+        noise = self.rng.standard_normal(4).tolist() if cfg.noise_std_n > 0 else None
+        return np.array(_measure_floats(f.tolist(), noise, cfg))
 
     def sample(self) -> FootForceReading:
         """Measure now and return the report due now: the measurement ``latency_ticks`` ago.

@@ -143,9 +143,8 @@ class TrotController:
         if not all(math.isfinite(v) for v in (vx, vy, wz)):
             raise ValueError(f"command must be finite, got {(vx, vy, wz)}")
         lim = self.config.max_cmd
-        self.command = np.array(
-            [np.clip(vx, -lim[0], lim[0]), np.clip(vy, -lim[1], lim[1]), np.clip(wz, -lim[2], lim[2])], dtype=float
-        )
+        # np.clip's min(max(v, -l), l) on plain floats (finite inputs: the same values)
+        self.command = np.array([min(max(float(v), -lim[a]), lim[a]) for a, v in enumerate((vx, vy, wz))], dtype=float)
 
     def reset(self) -> None:
         """Forget targets and gait state; call after :meth:`Go2Robot.reset`."""

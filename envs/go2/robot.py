@@ -274,19 +274,22 @@ class Go2Robot:
         force: Bullet also reports speculative points up to a millimetre above a triangle
         mesh, with no force, which would start stances early and end them late.
         """
-        forces = np.zeros((4, 3))
-        flags = np.zeros(4, dtype=bool)
-        bodies = np.full(4, -1, dtype=int)
+        forces = [[0.0, 0.0, 0.0] for _ in range(4)]
+        flags = [False] * 4
+        bodies = [-1] * 4
         for c in self.contact_points():
             leg = self._foot_link_to_leg.get(c[3])
             if leg is None or c[2] == self.body_id:
                 continue
-            f = c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
-            forces[leg] += f
+            # normal, lateral and spinning friction parts, per component in numpy's order
+            fn, n, f1, d1, f2, d2 = c[9], c[7], c[10], c[11], c[12], c[13]
+            acc = forces[leg]
+            for a in range(3):
+                acc[a] += (fn * n[a] + f1 * d1[a]) + f2 * d2[a]
             if c[8] <= 0.0 or c[9] > 0.0:
                 flags[leg] = True
                 bodies[leg] = c[2]
-        return forces, flags, bodies
+        return np.array(forces), np.array(flags), np.array(bodies, dtype=int)
 
     def is_fallen(self, state: RobotState | None = None) -> bool:
         """True when the base is below 0.15 m above the ground or |roll|/|pitch| > 1 rad."""

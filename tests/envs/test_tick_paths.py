@@ -188,3 +188,87 @@ def test_contact_points_are_queried_once_per_physics_state():
         assert robot.contact_points() == ()  # in the air
     finally:
         p.disconnect(cid)
+
+
+# --- issue 22, round 3 (env, walk and closed-loop speed) ------------------------------------
+
+
+def test_foot_sensor_float_model_equals_the_numpy_formula():
+    from envs.go2.foot_sensor import FootForceSensorConfig, _measure_floats
+
+    def numpy_model(f, noise, cfg):  # FootForceSensor.measure before round 3
+        f = np.asarray(f, dtype=float) + cfg.bias_n
+        if noise is not None:
+            f = f + cfg.noise_std_n * np.asarray(noise)
+        if cfg.quantum_n > 0:
+            f = cfg.quantum_n * np.round(f / cfg.quantum_n)
+        return np.clip(f, 0.0, cfg.saturation_n)
+
+    configs = [
+        FootForceSensorConfig(),
+        FootForceSensorConfig(noise_std_n=0.0),
+        FootForceSensorConfig(quantum_n=0.0, bias_n=-3.0),
+        FootForceSensorConfig(quantum_n=0.5, saturation_n=120.0, bias_n=1.5),
+    ]
+    for cfg in configs:
+        for _ in range(3000):
+            f = RNG.choice([0.0, 1.0, 1e3]) * RNG.normal(size=4) + RNG.choice([0.0, 40.0])
+            f[RNG.integers(4)] = RNG.choice([0.0, -0.0, 0.5, 2.5, -0.5, 400.0])  # ties, zeros, the limit
+            noise = RNG.normal(size=4) if cfg.noise_std_n > 0 else None
+            mine = np.array(_measure_floats(f.tolist(), None if noise is None else noise.tolist(), cfg))
+            assert np.array_equal(mine, numpy_model(f, noise, cfg))
+    nan_in = [np.nan, 1.0, 2.0, 3.0]
+    assert np.array_equal(
+        _measure_floats(nan_in, None, configs[1]), numpy_model(nan_in, None, configs[1]), equal_nan=True
+    )
+
+
+def test_plain_float_command_clip_and_mean_equal_numpy():
+    from envs.go2.locomotion import ControllerConfig
+
+    lim = ControllerConfig().max_cmd
+    for _ in range(5000):
+        v = (RNG.normal(size=3) * RNG.choice([0.1, 1.0, 3.0])).tolist()
+        mine = np.array([min(max(float(x), -lim[a]), lim[a]) for a, x in enumerate(v)], dtype=float)
+        ref = np.array([np.clip(v[0], -lim[0], lim[0]), np.clip(v[1], -lim[1], lim[1]), np.clip(v[2], -lim[2], lim[2])])
+        assert np.array_equal(mine, ref)
+        g = RNG.normal(size=4) * RNG.choice([1e-3, 0.1, 10.0]) + RNG.choice([0.0, 0.3])
+        g0, g1, g2, g3 = g.tolist()
+        assert (((g0 + g1) + g2) + g3) / 4 == float(g.mean())
+
+
+def test_ground_truth_contact_forces_equal_the_numpy_sum():
+    cid = connect(SimConfig())
+    add_flat_ground(cid, 0.8)
+    robot = Go2Robot(cid)
+    robot.reset(0.0, 0.0, 0.0)
+    checked = 0
+    for k in range(200):
+        robot.apply_torques(RNG.normal(size=12) * 5.0)
+        robot.step_simulation()
+        if k % 4:
+            continue
+        forces = np.zeros((4, 3))  # the formulation before round 3
+        for c in robot.contact_points():
+            leg = robot._foot_link_to_leg.get(c[3])
+            if leg is None or c[2] == robot.body_id:
+                continue
+            forces[leg] += c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
+            checked += 1
+        mine, flags, bodies = robot.contact_forces_ground_truth()
+        assert np.array_equal(mine, forces) and flags.dtype == bool and bodies.dtype.kind == "i"
+    p.disconnect(cid)
+    assert checked > 20
+
+
+def test_sample_rotation_is_cached_and_equals_the_quaternion_matrix():
+    from traversability.contacts.proprio import quat_xyzw_to_matrix
+
+    q = RNG.normal(size=4)
+    sample = ProprioSample(
+        0.0, np.zeros(12), np.zeros(12), np.zeros(12), np.zeros(3), q, np.zeros(3), np.zeros(3), np.zeros((4, 3)),
+        np.zeros((4, 3, 3)),
+    )  # fmt: skip
+    R = sample.base_rot_odom()
+    assert R is sample.base_rot_odom() and not R.flags.writeable
+    assert np.array_equal(R, quat_xyzw_to_matrix(q))

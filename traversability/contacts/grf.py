@@ -27,7 +27,7 @@ import numpy as np
 from common.checks import check_positive  # noqa: F401  (re-exported for contacts.py)
 from common.config import ConfigMixin
 from common.fastnp import all_finite, singular_values, solve, svd_full
-from traversability.contacts.proprio import ProprioSample, quat_xyzw_to_matrix
+from traversability.contacts.proprio import ProprioSample
 
 
 @dataclass(frozen=True)
@@ -204,7 +204,7 @@ def _split(
     if force_base.shape != (4, 3):
         raise ValueError(f"estimate_grf: force_base must be (4, 3), got {force_base.shape}")
     if all_finite(sample.base_quat_odom):
-        R = quat_xyzw_to_matrix(sample.base_quat_odom)
+        R = sample.base_rot_odom()
         force_odom = force_base @ R.T
     else:
         force_odom = np.full((4, 3), np.nan)

@@ -25,12 +25,14 @@ paper's estimator (``ContactTrackerConfig.grf_estimator``), never the default.
 
 from __future__ import annotations
 
+import math
 from typing import Optional
 
 import numpy as np
 
+from common.fastnp import all_finite
 from traversability.contacts.grf import GrfConfig, damped_grf_base
-from traversability.contacts.proprio import JOINT_NAMES, ProprioSample, quat_xyzw_to_matrix
+from traversability.contacts.proprio import JOINT_NAMES, ProprioSample
 
 
 class LegDynamicsGrf:
@@ -63,20 +65,20 @@ class LegDynamicsGrf:
 
     def force_base(self, sample: ProprioSample) -> np.ndarray:
         """(4, 3) realised ground-on-foot force per leg in the base frame (N); NaN rows if unknown."""
-        nan = np.full((4, 3), np.nan)
         quat = sample.base_quat_odom
-        if not (np.all(np.isfinite(quat)) and np.all(np.isfinite(sample.q)) and np.all(np.isfinite(sample.dq))):
+        if not (all_finite(quat) and all_finite(sample.q) and all_finite(sample.dq)):
             self._prev = None
-            return nan
-        R = quat_xyzw_to_matrix(quat)
+            return np.full((4, 3), np.nan)
+        R = sample.base_rot_odom()
         v = self._velocity(sample, R)
         prev, self._prev = self._prev, (sample.stamp_s, v)
-        if prev is None or not np.all(np.isfinite(v)) or sample.stamp_s <= prev[0]:
-            return nan
+        if prev is None or not all_finite(v) or sample.stamp_s <= prev[0]:
+            return np.full((4, 3), np.nan)
         a = (v - prev[1]) / (sample.stamp_s - prev[0])
-        q = np.concatenate([sample.base_pos_odom, quat / np.linalg.norm(quat), sample.q])
-        if not np.all(np.isfinite(q)):
-            return nan
+        # np.linalg.norm of a vector is sqrt(x . x); np.sqrt and math.sqrt are both IEEE sqrt
+        q = np.concatenate([sample.base_pos_odom, quat / math.sqrt(quat.dot(quat)), sample.q])
+        if not all_finite(q):
+            return np.full((4, 3), np.nan)
         dyn = np.asarray(self._pin.rnea(self.model, self.data, q, v, a))[6:]
         tau_c = (sample.tau - dyn).reshape(4, 3)
         return damped_grf_base(sample.foot_jacobians_base, tau_c, self.config.damping_mu)

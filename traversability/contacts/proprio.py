@@ -185,15 +185,27 @@ class ProprioSample:
         """The inverse of :meth:`from_mapping` (arrays as numpy arrays)."""
         return {name: getattr(self, name) for name in self.field_names()}
 
+    def base_rot_odom(self) -> np.ndarray:
+        """:func:`quat_xyzw_to_matrix` of ``base_quat_odom`` (read-only), computed once per sample.
+
+        The GRF split, the realised-force option and the foot velocities all need it; the
+        sample's arrays are read-only, so the cached matrix cannot go stale."""
+        R = self.__dict__.get("_base_rot_odom")
+        if R is None:
+            R = quat_xyzw_to_matrix(self.base_quat_odom)
+            R.setflags(write=False)
+            self.__dict__["_base_rot_odom"] = R
+        return R
+
     def foot_vel_odom(self) -> np.ndarray:
         """Foot velocities in odom (4, 3), m/s, from the base twist and the leg Jacobians.
 
         ``v_f = v_b + w_b x (p_f - p_b) + R (J dq_leg)`` (rigid-body kinematics, no
         differencing); NaN rows where an input is missing.
         """
-        if not np.all(np.isfinite(self.base_quat_odom)):
+        if not all_finite(self.base_quat_odom):
             return np.full((4, 3), np.nan)
-        R = quat_xyzw_to_matrix(self.base_quat_odom)
+        R = self.base_rot_odom()
         rel = self.foot_pos_odom - self.base_pos_odom
         v_leg_base = np.einsum("lij,lj->li", self.foot_jacobians_base, self.dq.reshape(4, 3))
         return self.base_lin_vel_odom + np.cross(self.base_ang_vel_odom, rel) + v_leg_base @ R.T
