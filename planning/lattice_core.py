@@ -408,6 +408,45 @@ def _work_arrays(n: int) -> _WorkArrays:
     return _WORK[n]
 
 
+_FLAT: dict[int, tuple[list, dict[str, np.ndarray]]] = {}
+
+
+def _flat_tables(tables: list) -> dict[str, np.ndarray]:
+    """The move tables as the flat arrays the compiled search reads, once per table list
+    (:mod:`planning.node_lattice` shares one list among the graphs of one map geometry, so
+    replanning flattens it once). The search only reads them."""
+    hit = _FLAT.get(id(tables))
+    if hit is not None and hit[0] is tables:
+        return hit[1]
+    offs, off_ptr, prim_ptr = [], [0], [0]
+    for t in tables:
+        starts = t["starts"].tolist() + [len(t["offs"])]
+        for a, b in itertools.pairwise(starts):
+            offs.append(t["offs"][a:b])
+            off_ptr.append(off_ptr[-1] + b - a)
+        prim_ptr.append(prim_ptr[-1] + len(t["lc"]))
+    cat = np.concatenate
+    flat = {
+        "offs": cat(offs).astype(np.int64),
+        "off_ptr": np.asarray(off_ptr, np.int64),
+        "prim_ptr": np.asarray(prim_ptr, np.int64),
+        "rot": cat([t["rot"] for t in tables]).astype(np.bool_),
+        "a_lc": cat([t["a_lc"] for t in tables]).astype(np.float64),
+        "cp_lc": cat([t["cp_lc"] for t in tables]).astype(np.float64),
+        "fac": np.ascontiguousarray(
+            np.stack([cat([t["fac"][p] for t in tables]) for p in (-1, 0, 1)]), dtype=np.float64
+        ),
+        "turn": np.asarray([v for t in tables for v in t["turn"]], np.int8),
+        "pdx": np.asarray([v for t in tables for v in t["dx"]], np.int64),
+        "pdy": np.asarray([v for t in tables for v in t["dy"]], np.int64),
+        "phj": np.asarray([v for t in tables for v in t["hj"]], np.int64),
+    }
+    if len(_FLAT) >= 16:
+        _FLAT.clear()
+    _FLAT[id(tables)] = (tables, flat)  # the list is kept alive with its entry: its id stays unique
+    return flat
+
+
 class CompiledSearch:
     """The planner's tables as flat arrays, plus per-planner work arrays reused by every plan.
 
@@ -431,27 +470,11 @@ class CompiledSearch:
     ) -> None:
         warm_up()
         H = len(tables)
-        offs, off_ptr, prim_ptr = [], [0], [0]
-        for t in tables:
-            starts = t["starts"].tolist() + [len(t["offs"])]
-            for a, b in itertools.pairwise(starts):
-                offs.append(t["offs"][a:b])
-                off_ptr.append(off_ptr[-1] + b - a)
-            prim_ptr.append(prim_ptr[-1] + len(t["lc"]))
-        cat = np.concatenate
-        self.offs = cat(offs).astype(np.int64)
-        self.off_ptr = np.asarray(off_ptr, np.int64)
-        self.prim_ptr = np.asarray(prim_ptr, np.int64)
-        self.rot = cat([t["rot"] for t in tables]).astype(np.bool_)
-        self.a_lc = cat([t["a_lc"] for t in tables]).astype(np.float64)
-        self.cp_lc = cat([t["cp_lc"] for t in tables]).astype(np.float64)
-        self.fac = np.ascontiguousarray(
-            np.stack([cat([t["fac"][p] for t in tables]) for p in (-1, 0, 1)]), dtype=np.float64
-        )
-        self.turn = np.asarray([v for t in tables for v in t["turn"]], np.int8)
-        self.pdx = np.asarray([v for t in tables for v in t["dx"]], np.int64)
-        self.pdy = np.asarray([v for t in tables for v in t["dy"]], np.int64)
-        self.phj = np.asarray([v for t in tables for v in t["hj"]], np.int64)
+        flat = _flat_tables(tables)
+        self.offs, self.off_ptr, self.prim_ptr, self.rot = flat["offs"], flat["off_ptr"], flat["prim_ptr"], flat["rot"]
+        self.a_lc, self.cp_lc, self.fac, self.turn = flat["a_lc"], flat["cp_lc"], flat["fac"], flat["turn"]
+        self.pdx, self.pdy, self.phj = flat["pdx"], flat["pdy"], flat["phj"]
+
         self.cf = np.ascontiguousarray(cf, dtype=np.float64)
         self.shape, self.H, self.pad, self.nyp = shape, H, pad, nyp
         self.origin_xy, self.res = (float(origin_xy[0]), float(origin_xy[1])), float(resolution_m)

@@ -54,6 +54,29 @@ def _dense_poses(primitives: MotionPrimitives, res: float, spacing: float) -> tu
     return hit[1], hit[2]
 
 
+_TABLES: dict[tuple, tuple[MotionPrimitives, list[dict]]] = {}
+
+
+def _move_tables(graph: "LatticeGraph", costmap: Costmap, nxp: int, cfg) -> list[dict]:
+    """The graph's move tables, built once per primitive set, configuration and padded map
+    geometry: they depend on the primitives, the resolution, the footprint bins and the
+    padded grid's shape, never on the costs, and replanning builds a graph per costmap of the
+    same geometry. Shared tables are read only (by :meth:`LatticeGraph.successors` and the
+    compiled search)."""
+    key = (id(graph.primitives), costmap.resolution_m, cfg, costmap.config.footprint_bins, nxp, graph._nyp, graph.pad)
+    hit = _TABLES.get(key)
+    if hit is None or hit[0] is not graph.primitives:
+        if len(_TABLES) >= 16:
+            _TABLES.clear()
+        tables = graph._build_tables(costmap, nxp * graph._nyp, cfg)
+        for t in tables:
+            for v in [*t.values(), *t["fac"].values()]:
+                if isinstance(v, np.ndarray):
+                    v.setflags(write=False)
+        hit = _TABLES[key] = (graph.primitives, tables)
+    return hit[1]
+
+
 class LatticeGraph:
     """Nodes, their poses and their valid moves with SMAC's traversal costs, for one costmap."""
 
@@ -69,9 +92,14 @@ class LatticeGraph:
         cpad = np.where(np.pad(costmap.lethal, pad, constant_values=True), np.inf, cpad)
         self._cf = np.where(stack, np.inf, cpad[None]).reshape(-1)
         nb, nxp, nyp = stack.shape
-        self._nyp, plane = nyp, nxp * nyp
+        self._nyp = nyp
         self._blocked = stack.all(axis=0)[pad : pad + costmap.shape[0], pad : pad + costmap.shape[1]]
-        self._tables = []
+        self._tables = _move_tables(self, costmap, nxp, cfg)
+
+    def _build_tables(self, costmap: Costmap, plane: int, cfg) -> list[dict]:
+        """Per heading: the moves' flat sample offsets and cost factors (costs not included)."""
+        res, nyp = costmap.resolution_m, self._nyp
+        tables = []
         a, cp = 1.0 - cfg.retrospective_penalty, cfg.cost_penalty
         for h in range(self.H):
             offs, starts = [], []
@@ -93,7 +121,7 @@ class LatticeGraph:
                 f[np.array([p.kind == "lateral" for p in prims])] = cfg.non_straight_penalty
                 f[rot] = 1.0
                 fac[parent] = f
-            self._tables.append(
+            tables.append(
                 dict(
                     offs=np.concatenate(offs),
                     starts=np.array(starts, np.int64),
@@ -108,6 +136,7 @@ class LatticeGraph:
                     hj=[p.end_heading for p in prims],
                 )
             )
+        return tables
 
     def state_pose(self, ix: int, iy: int, h: int) -> tuple[float, float, float]:
         """Pose of lattice state (ix, iy, heading index)."""

@@ -75,3 +75,32 @@ def test_compiled_obstacle_heuristic_equals_scipy(downsample):
         ref = obstacle_heuristic(cm.cost, blocked, goal, 2.0, 0.015, downsample)
         fast = obstacle_heuristic(cm.cost, blocked, goal, 2.0, 0.015, downsample, compiled=True)
         np.testing.assert_array_equal(ref, fast)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_move_tables_shared_across_costmaps_of_one_geometry_plan_the_same(compiled):
+    """Replanning builds a planner per costmap: the move tables (and the compiled search's
+    flat copy) are built once per geometry and give the plans a fresh build gives."""
+    from planning import lattice_core, node_lattice
+
+    prims = generate_primitives(0.1, 0.5, "diff", 16)
+    cfg = LatticeConfig(compiled_search=compiled)
+    rng = np.random.default_rng(5)
+    starts_goals = []
+    a, b = random_map(10), random_map(11)  # same shape, resolution and footprint; other costs
+    for cm in (a, b):
+        starts_goals.append([(free_pose(cm, rng), free_pose(cm, rng)) for _ in range(2)])
+    first = LatticePlanner(a, prims, cfg)
+    shared = LatticePlanner(b, prims, cfg)
+    assert shared.graph._tables is first.graph._tables
+    if compiled:
+        assert shared._core.offs is first._core.offs
+    cached = [shared.plan(s, g) for s, g in starts_goals[1]]
+    node_lattice._TABLES.clear()
+    lattice_core._FLAT.clear()
+    fresh = LatticePlanner(b, prims, cfg)
+    assert fresh.graph._tables is not first.graph._tables
+    for p, q in zip(cached, (fresh.plan(s, g) for s, g in starts_goals[1])):
+        assert (p.status, p.reason, p.expansions, p.cost) == (q.status, q.reason, q.expansions, q.cost)
+        np.testing.assert_array_equal(p.poses, q.poses)
+    assert LatticePlanner(random_map(12, shape=(60, 50)), prims, cfg).graph._tables is not fresh.graph._tables
