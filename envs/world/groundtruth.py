@@ -111,6 +111,12 @@ class GroundTruth:
 
     # ------------------------------------------------------------------ point queries
     def _cell(self, x, y) -> tuple[np.ndarray, np.ndarray]:
+        if type(x) is float and type(y) is float and math.isfinite(x) and math.isfinite(y):
+            # one point (the drive loop's per-tick ground-truth lookups): the same floor and
+            # clip on plain numbers, without numpy's per-call cost
+            return min(max(math.floor(x / self.cell_x), 0), self.nx - 1), min(
+                max(math.floor(y / self.cell_y), 0), self.ny - 1
+            )
         ix = np.clip(np.floor(np.asarray(x, dtype=np.float64) / self.cell_x).astype(np.int64), 0, self.nx - 1)
         iy = np.clip(np.floor(np.asarray(y, dtype=np.float64) / self.cell_y).astype(np.int64), 0, self.ny - 1)
         return ix, iy

@@ -272,3 +272,21 @@ def test_sample_rotation_is_cached_and_equals_the_quaternion_matrix():
     R = sample.base_rot_odom()
     assert R is sample.base_rot_odom() and not R.flags.writeable
     assert np.array_equal(R, quat_xyzw_to_matrix(q))
+
+
+def test_ground_truth_point_lookups_equal_the_array_path():
+    from envs.world.scenario import load_scenario
+    from envs.world.terrain import build_world
+
+    scenario = load_scenario("paper_sim")
+    world = build_world(scenario)
+    gt = world.ground_truth
+    sx, sy = scenario.size
+    pts = np.column_stack([RNG.uniform(-1.0, sx + 1.0, 4000), RNG.uniform(-1.0, sy + 1.0, 4000)])
+    pts[:50] = np.round(pts[:50] / gt.cell_x) * gt.cell_x  # on cell edges
+    arr = gt.surface_index_at(pts[:, 0], pts[:, 1])
+    fav = gt.favorable_at(pts[:, 0], pts[:, 1])
+    for (x, y), a, f in zip(pts.tolist(), arr, fav):
+        assert gt.surface_index_at(x, y) == a and gt.favorable_at(x, y) == bool(f)
+        assert gt.surface_index_at(np.float64(x), np.float64(y)) == a  # numpy scalars: the array path
+    world.close()
