@@ -203,9 +203,12 @@ class FootForceSensor:
         """
         cfg = self.config
         force = self.measure(self.true_normal_force_n())
-        self._contact = np.where(self._contact, force >= cfg.liftoff_force_n, force > cfg.touchdown_force_n)
+        f = force.tolist()
+        was = self._contact.tolist()
+        lo, td = cfg.liftoff_force_n, cfg.touchdown_force_n
+        self._contact = np.array([f[i] >= lo if was[i] else f[i] > td for i in range(4)])  # the hysteresis
         force.setflags(write=False)
-        contact = self._contact.copy()
+        contact = self._contact  # a new array each sample, never written in place: the report shares it
         contact.setflags(write=False)
         self._queue.append(FootForceReading(float(self.clock()), force, contact))
         while len(self._queue) > cfg.latency_ticks + 1:

@@ -27,7 +27,7 @@ import numpy as np
 from common.checks import check_positive  # noqa: F401  (re-exported for contacts.py)
 from common.config import ConfigMixin
 from common.fastnp import all_finite, singular_values, solve, svd_full
-from traversability.contacts.proprio import ProprioSample
+from traversability.contacts.proprio import ProprioSample, quat_xyzw_to_matrix  # noqa: F401  (re-exported)
 
 
 @dataclass(frozen=True)

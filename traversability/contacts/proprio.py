@@ -172,7 +172,11 @@ class ProprioSample:
             raise TypeError(f"ProprioSample.from_mapping needs a mapping, got {type(data).__name__}")
         known = cls.field_names()
         keys = data.keys()
-        if not keys <= set(known):
+        known_set = cls.__dict__.get("_field_name_set")
+        if known_set is None:
+            known_set = frozenset(known)
+            setattr(cls, "_field_name_set", known_set)
+        if not keys <= known_set:
             unknown = sorted(str(k) for k in data if k not in known)
             raise ValueError(f"ProprioSample: unknown key(s) {unknown}; known keys are {list(known)}")
         optional = ("contact_flags", "foot_force", "foot_force_stamp_s")
