@@ -7,6 +7,8 @@ whole walk and tracker against a recording of the old code.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 import pybullet as p
@@ -290,3 +292,11 @@ def test_ground_truth_point_lookups_equal_the_array_path():
         assert gt.surface_index_at(x, y) == a and gt.favorable_at(x, y) == bool(f)
         assert gt.surface_index_at(np.float64(x), np.float64(y)) == a  # numpy scalars: the array path
     world.close()
+
+
+def test_norm_rewrites_equal_np_linalg_norm():
+    for _ in range(3000):
+        t = RNG.normal(size=(4, 3)) * RNG.choice([1e-3, 1.0, 1e3])
+        assert np.array_equal(np.sqrt(np.add.reduce(t * t, axis=-1)), np.linalg.norm(t, axis=-1))
+        v = t[0]
+        assert np.array_equal(v / math.sqrt(v.dot(v)), v / np.linalg.norm(v))

@@ -19,6 +19,7 @@ compensated (as in the paper), so a swinging leg shows a few newtons.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Optional
 
@@ -73,7 +74,8 @@ class GrfEstimate:
     @property
     def tangential_norm_n(self) -> np.ndarray:
         """``||F_t||`` per leg (N)."""
-        return np.linalg.norm(self.tangential_odom, axis=-1)
+        t = self.tangential_odom
+        return np.sqrt(np.add.reduce(t * t, axis=-1))  # np.linalg.norm(t, axis=-1)'s own arithmetic
 
 
 def damped_grf_base(jacobians: np.ndarray, tau: np.ndarray, damping_mu: float = 1e-3) -> np.ndarray:
@@ -152,7 +154,7 @@ def support_plane_normal(
     _, s, vt = svd_full(centred)
     if s[1] / np.sqrt(len(pts)) < max(config.plane_min_spread_m, 1e-12):
         return horizontal, False
-    normal = vt[2] / np.linalg.norm(vt[2])
+    normal = vt[2] / math.sqrt(vt[2].dot(vt[2]))  # np.linalg.norm's arithmetic for a vector
     if normal[2] < 0:
         normal = -normal
     if normal[2] < np.cos(config.plane_max_tilt_rad):
