@@ -46,6 +46,25 @@ class PatchGrid:
         return np.round(np.linspace(0, self.width_px, self.cols + 1)).astype(int)
 
 
+def nanmedian_last_axis(x: np.ndarray) -> np.ndarray:
+    """``np.nanmedian(x, axis=-1)`` (NaN where a row has no finite value), without its warnings.
+
+    The same values as numpy's: for rows shorter than 600 numpy takes a masked median, which
+    sorts, picks the low and high middle values of the valid ones (the same one twice for an
+    odd count) and returns ``(low + high) / 2``; here a plain sort (NaN last) and the same
+    picks and arithmetic, without the masked-array machinery (several times faster)."""
+    x = np.asarray(x, dtype=np.float64)
+    s = np.sort(x, axis=-1)  # NaN sorts last: the valid values lead, in ascending order
+    n = np.count_nonzero(~np.isnan(x), axis=-1)
+    h = n // 2
+    lo = np.where(n % 2 == 1, h, h - 1)
+    low = np.take_along_axis(s, lo[..., None], axis=-1)[..., 0]
+    high = np.take_along_axis(s, h[..., None], axis=-1)[..., 0]
+    out = (low + high) / 2.0
+    out[n == 0] = np.nan
+    return out
+
+
 def patch_median_depth(
     depth_m: np.ndarray, grid: PatchGrid, min_depth_m: float = 0.1, max_depth_m: float = 8.0
 ) -> np.ndarray:
@@ -61,13 +80,7 @@ def patch_median_depth(
     if grid.height_px % grid.rows == 0 and grid.width_px % grid.cols == 0:
         ph, pw = grid.height_px // grid.rows, grid.width_px // grid.cols
         blocks = d.reshape(grid.rows, ph, grid.cols, pw).transpose(0, 2, 1, 3).reshape(grid.rows, grid.cols, -1)
-        with np.errstate(all="ignore"):
-            import warnings
-
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                out = np.nanmedian(blocks, axis=2)
-        return out
+        return nanmedian_last_axis(blocks)
     import warnings
 
     with warnings.catch_warnings():
