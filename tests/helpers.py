@@ -61,3 +61,17 @@ def unicycle(nav, pose, dt: float = 0.1, steps: int = 600):
         pose[1] += math.sin(pose[2]) * vx * dt
         pose[2] += wz * dt
     return pose
+
+
+def assert_equal_to_recording(recorded: dict, now: dict) -> None:
+    """Every array of a golden recording equals the one computed now, bit for bit (NaN = NaN)."""
+    for key, old in recorded.items():
+        new = now[key]
+        assert new.shape == old.shape, f"{key}: shape {new.shape}, recorded {old.shape}"
+        if not np.array_equal(new, old, equal_nan=True):
+            first = np.argwhere(~((new == old) | (np.isnan(new) & np.isnan(old))))[0]
+            raise AssertionError(
+                f"{key} differs from the recording (first at index {tuple(first)}: "
+                f"{new[tuple(first)]!r} vs {old[tuple(first)]!r}); on a CPU other than the recording's, "
+                "PyBullet and OpenBLAS may round differently: re-record with the old code there"
+            )

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tests.helpers import assert_equal_to_recording
+
 GOLDEN = Path(__file__).resolve().parents[1] / "data" / "env_golden.npz"
 
 #: step -> action held from that step on
@@ -91,29 +93,16 @@ def camera_rollout() -> dict[str, np.ndarray]:
     return {f"camera_{k}": v for k, v in env_rollout(40, observe_rgb=True, observe_depth=True).items()}
 
 
-def _assert_same(recorded: dict, now: dict) -> None:
-    for key, old in recorded.items():
-        new = now[key]
-        assert new.shape == old.shape, f"{key}: shape {new.shape}, recorded {old.shape}"
-        if not np.array_equal(new, old, equal_nan=True):
-            first = np.argwhere(~((new == old) | (np.isnan(new) & np.isnan(old))))[0]
-            raise AssertionError(
-                f"{key} differs from the recording (first at index {tuple(first)}: "
-                f"{new[tuple(first)]!r} vs {old[tuple(first)]!r}); on a CPU other than the recording's, "
-                "PyBullet and OpenBLAS may round differently: re-record with the old code there"
-            )
-
-
 def test_env_steps_equal_the_recording_bit_for_bit():
     recorded = np.load(GOLDEN)
     now = env_rollout()
     assert now["done"].sum() >= 1  # an episode ended and the env was reset
-    _assert_same({k: recorded[k] for k in recorded.files if not k.startswith("camera_")}, now)
+    assert_equal_to_recording({k: recorded[k] for k in recorded.files if not k.startswith("camera_")}, now)
 
 
 def test_camera_env_equals_the_recording_bit_for_bit():
     recorded = np.load(GOLDEN)
-    _assert_same({k: recorded[k] for k in recorded.files if k.startswith("camera_")}, camera_rollout())
+    assert_equal_to_recording({k: recorded[k] for k in recorded.files if k.startswith("camera_")}, camera_rollout())
 
 
 if __name__ == "__main__":

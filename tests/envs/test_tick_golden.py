@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tests.helpers import assert_equal_to_recording
+
 GOLDEN = Path(__file__).resolve().parents[1] / "data" / "tick_golden.npz"
 
 
@@ -110,29 +112,16 @@ def session_stream() -> dict[str, np.ndarray]:
     return rec
 
 
-def _assert_same(recorded: dict, now: dict) -> None:
-    for key, old in recorded.items():
-        new = now[key]
-        assert new.shape == old.shape, f"{key}: shape {new.shape}, recorded {old.shape}"
-        if not np.array_equal(new, old, equal_nan=True):
-            first = np.argwhere(~((new == old) | (np.isnan(new) & np.isnan(old))))[0]
-            raise AssertionError(
-                f"{key} differs from the pre-issue-22 recording (first at index {tuple(first)}: "
-                f"{new[tuple(first)]!r} vs {old[tuple(first)]!r}); on a CPU other than the recording's, "
-                "PyBullet and OpenBLAS may round differently: re-record with the old code there"
-            )
-
-
 def test_walk_equals_the_recording_bit_for_bit():
     recorded = np.load(GOLDEN)
-    _assert_same({k: recorded[k] for k in recorded.files if k.startswith("walk_")}, walk_trajectory())
+    assert_equal_to_recording({k: recorded[k] for k in recorded.files if k.startswith("walk_")}, walk_trajectory())
 
 
 def test_session_and_tracker_equal_the_recording_bit_for_bit():
     recorded = np.load(GOLDEN)
     now = session_stream()
     assert len(now["outcomes_sensor"]) > 20 and len(now["outcomes_torque"]) > 20  # contacts were closed
-    _assert_same({k: recorded[k] for k in recorded.files if not k.startswith("walk_")}, now)
+    assert_equal_to_recording({k: recorded[k] for k in recorded.files if not k.startswith("walk_")}, now)
 
 
 if __name__ == "__main__":
