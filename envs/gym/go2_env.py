@@ -201,7 +201,11 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         self._chase = chase_camera(width, height)
         use_camera = self.observe_rgb or self.observe_depth or bool(capture_frames)
         self.camera_config = camera or CameraConfig()
-        self.session = Go2Session(self.scenario, SessionConfig(camera=self.camera_config if use_camera else None))
+        # no foot-force sensor: nothing in the env reads it (observations are joint and base
+        # states), and sampling it cost ~10 % of a step; the physics and controller are the same
+        self.session = Go2Session(
+            self.scenario, SessionConfig(camera=self.camera_config if use_camera else None, foot_sensor=None)
+        )
         self.control_dt_s = self.session.control_dt_s
         self.dt = self.control_dt_s * self.frame_skip
         # Bit-exact episodes whatever came before: overlapping pairs in a deterministic
@@ -384,13 +388,14 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         for _ in range(self.frame_skip):
             tick = self.session.tick(want_frame=False)
             self._episode_t_s += self.control_dt_s
-            td = gait.touchdown_event
-            if td.any():
+            if gait.any_touchdown:
+                td = gait.touchdown_event
                 feet = tick.state.foot_pos[td]
                 n_bad = int(np.count_nonzero(~np.asarray(gt.favorable_at(feet[:, 0], feet[:, 1]), dtype=bool)))
                 self._exposure.add_touchdowns(int(td.sum()), n_bad)
                 bad += n_bad
-            self._exposure.add_position(*tick.state.base_pos[:2])
+            x, y, _ = tick.state.base_pos.tolist()  # the same values as plain floats
+            self._exposure.add_position(x, y)
             if self.session.camera is not None and self._episode_t_s + 1e-9 >= self._next_frame_s:
                 self._capture()
             if tick.fallen:
