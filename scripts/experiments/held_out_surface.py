@@ -13,7 +13,9 @@ model's own data (same world, same walk, same speed):
    :mod:`traversability.continual.lr_calibration` on those two splits only.
 3. **Anchor:** the run's test split without the held-out surface (never in gradients).
 4. **Stream:** the held-out surface's contacts of the fit and model-selection splits, in
-   time order, fed once to each method and seed (:func:`scripts.experiments.stream_study.run_one`).
+   time order, fed once to each method and seed (:func:`scripts.experiments.stream_study.run_one`),
+   with the initial fit split replayed beside the online memory, as in ``trials`` and
+   ``campaign`` (without it a pure new-surface stream replays only itself).
 5. **Figures** (Table II's, Sec. IV-C): Adapt = % fall of the held-out surface's test sMAE
    (its test-split contacts), Lab = % change of the other surfaces' test sMAE, Anchor = %
    change of J_anc; promotions and gate rejections; and the mean predicted planar slip on
@@ -93,7 +95,7 @@ def run(train_dir: Path, surface: str, methods: Sequence[str], seeds: Sequence[i
     with tempfile.TemporaryDirectory() as work:
         for m in methods:
             for s in seeds:
-                r = run_one(model, anchor, stream, tests, m, s, study, Path(work))
+                r = run_one(model, anchor, stream, tests, m, s, study, Path(work), offline=samples[fit_idx])
                 r.pop("contacts")
                 runs.append(r)
     # 5. the held-out surface's predicted slip before / after, against the measured one

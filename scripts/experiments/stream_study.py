@@ -272,14 +272,26 @@ def run_one(
     config: StreamStudyConfig,
     workdir: Path,
     event_log: Path | None = None,
+    offline: SampleSet | None = None,
 ) -> dict[str, Any]:
-    """One (method, seed) pass over the stream; metrics, counts and the anchor trajectory."""
+    """One (method, seed) pass over the stream; metrics, counts and the anchor trajectory.
+
+    ``offline``: samples replayed beside the online memory (Eq. paper_replay_set), as the
+    trials' learner replays its train run's fit split; Table II's study passes none (the
+    paper's stream study replays online contacts only)."""
     phases = stream_phases(stream)
     floor = [s for s in tests if s not in {p.surface for p in phases}]
     cfg = ContinualConfig.from_dict(
         {**config.continual.to_dict(), "variant": method, "mode": "inline", "seed": int(seed)}
     )
-    learner = ContinualLearner(model, anchor, cfg, checkpoint_path=workdir / f"{method}_{seed}.pt", event_log=event_log)
+    learner = ContinualLearner(
+        model,
+        anchor,
+        cfg,
+        checkpoint_path=workdir / f"{method}_{seed}.pt",
+        event_log=event_log,
+        offline=offline.arrays if offline is not None else None,
+    )
     from scripts.experiments.stream_stats import anchor_terms, contact_errors
 
     ind = config.eval_indicators
