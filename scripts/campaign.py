@@ -150,7 +150,7 @@ def calibrated_continual(exp, out: Path):
     ``OUT/state/continual.json`` so that a resumed campaign uses the same one."""
     from scripts.closed_loop import _calibrated_continual
     from scripts.io import write_json_atomic
-    from traversability.continual.learner import ContinualConfig
+    from traversability.continual.config import ContinualConfig
 
     path = out / STATE / "continual.json"
     if path.is_file():

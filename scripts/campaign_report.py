@@ -40,7 +40,7 @@ def candidate_summary(rows: list[dict]) -> dict | None:
     from collections import Counter
 
     from traversability.contacts.indicators import INDICATORS
-    from traversability.continual.gate import ANCHOR_SCALE_FLOOR
+    from traversability.continual.gate import ANCHOR_SCALE_FLOOR, relative_change
 
     cands = [c for r in rows for c in r.get("candidates") or []]
     if not cands:
@@ -48,7 +48,7 @@ def candidate_summary(rows: list[dict]) -> dict | None:
 
     def pct(which: str, keep) -> dict | None:
         v = [
-            100.0 * (c[f"{which}_cand"] - c[f"{which}_cur"]) / max(abs(c[f"{which}_cur"]), ANCHOR_SCALE_FLOOR)
+            100.0 * relative_change(c[f"{which}_cand"], c[f"{which}_cur"])
             for c in cands
             if keep(c) and math.isfinite(c[f"{which}_cand"])
         ]

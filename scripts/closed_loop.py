@@ -41,7 +41,8 @@ from scripts.config import ExperimentConfig
 from scripts.recording import RecordingCallback, trial_observer
 from scripts.rollout import ContinualCallback, TrajectoryCallback, drive
 from scripts.train import load_training_split
-from traversability.continual.learner import ContinualConfig, ContinualLearner
+from traversability.continual.config import ContinualConfig
+from traversability.continual.learner import ContinualLearner
 from traversability.continual.lr_calibration import calibrated_config
 from traversability.learning.regressor import TraversabilityModel
 from traversability.mapping.global_map import GlobalTraversabilityMap

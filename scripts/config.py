@@ -3,7 +3,7 @@
 :class:`ExperimentConfig` composes the frozen configuration dataclasses of the packages
 (``map``: :class:`~traversability.mapping.gridmap.GridMapConfig`, ``costmap``:
 :class:`~planning.costmap.CostmapConfig`, ``navigator``: :class:`~planning.navigator.NavigatorConfig`,
-``continual``: :class:`~traversability.continual.learner.ContinualConfig`, ``trials``: :class:`TrialsConfig`,
+``continual``: :class:`~traversability.continual.config.ContinualConfig`, ``trials``: :class:`TrialsConfig`,
 ``campaign``: :class:`CampaignConfig`);
 each value has its default in exactly one of them. A YAML file holds any part of the tree
 (nested mappings; keys left out keep their defaults) and, under ``args:``, values of the
@@ -31,7 +31,7 @@ from common.config import ConfigMixin, config_to_dict
 from planning.costmap import CostmapConfig
 from planning.navigator import NavigatorConfig
 from scripts.errors import UserError
-from traversability.continual.learner import ContinualConfig
+from traversability.continual.config import ContinualConfig
 from traversability.mapping.gridmap import GridMapConfig
 
 #: the navigation costmap of `plan` and `trials`: unknown cells at half cost, costs inflated by 0.2 m

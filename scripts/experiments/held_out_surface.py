@@ -18,8 +18,8 @@ model's own data (same world, same walk, same speed):
    ``campaign`` (without it a pure new-surface stream replays only itself).
 5. **Figures** (Table II's, Sec. IV-C): Adapt = % fall of the held-out surface's test sMAE
    (its test-split contacts), Lab = % change of the other surfaces' test sMAE, Anchor = %
-   change of J_anc; promotions and gate rejections; and the mean predicted planar slip on
-   the held-out surface's test contacts before and after, against the measured one.
+   change of J_anc; promotions and gate rejections; and the initial model's mean predicted
+   planar slip on the held-out surface's test contacts, against the measured one.
 
 Writes ``DIR/summary.json`` (settings, calibration, per-seed runs, Table II summary),
 ``DIR/report.md`` and ``DIR/config.yaml``. Bad input (unknown surface, a run folder without
@@ -98,7 +98,7 @@ def run(train_dir: Path, surface: str, methods: Sequence[str], seeds: Sequence[i
                 r = run_one(model, anchor, stream, tests, m, s, study, Path(work), offline=samples[fit_idx])
                 r.pop("contacts")
                 runs.append(r)
-    # 5. the held-out surface's predicted slip before / after, against the measured one
+    # 5. the initial model's predicted slip on the held-out surface, against the measured one
     slip = {
         "measured_mm": float(1e3 * np.nanmean(tests[surface].Y[:, 0])),
         "initial_mm": float(1e3 * model.predict(tests[surface].X).mean[:, 0].mean()),
@@ -137,6 +137,7 @@ def run(train_dir: Path, surface: str, methods: Sequence[str], seeds: Sequence[i
 
 def main(argv: Sequence[str] | None = None) -> int:
     from scripts.argcheck import parse_seeds
+    from traversability.continual.config import VARIANTS
 
     args = _parser().parse_args(argv)
     try:
@@ -144,9 +145,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not (train_dir / "split.npz").is_file() or not (train_dir / "report.json").is_file():
             raise UserError(f"--train {args.train!r}: not a `go2trav train` run folder (split.npz, report.json)")
         methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-        bad = [m for m in methods if m not in ("clp", "replay", "naive")]
+        bad = [m for m in methods if m not in VARIANTS]
         if bad or not methods:
-            raise UserError(f"--methods {args.methods!r}: choose from clp, replay, naive")
+            raise UserError(f"--methods {args.methods!r}: choose from {', '.join(VARIANTS)}")
         summary = run(train_dir, args.surface, methods, parse_seeds(args.seeds), Path(args.out))
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)

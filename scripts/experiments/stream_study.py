@@ -32,7 +32,8 @@ from common.config import ConfigMixin
 from traversability.contacts.indicators import INDICATORS
 
 #: summary fields per method, in report order
-from traversability.continual.learner import VARIANTS, ContinualConfig, ContinualLearner
+from traversability.continual.config import VARIANTS, ContinualConfig
+from traversability.continual.learner import ContinualLearner
 from traversability.learning.dataset import SampleSet, grouped_split
 from traversability.learning.metrics import standardised_mae
 from traversability.learning.regressor import RegressorConfig, TraversabilityModel

@@ -251,7 +251,7 @@ def test_null_candidate_at_the_calibrated_lr_keeps_the_anchor(sets):
     from dataclasses import replace
 
     from scripts.experiments.stream_study import initial_split, train_initial_model
-    from traversability.continual.learner import ContinualConfig
+    from traversability.continual.config import ContinualConfig
     from traversability.continual.lr_calibration import calibrate_lr, null_candidate_changes
 
     cfg = StreamStudyConfig(seeds=(42,))
@@ -438,7 +438,7 @@ def test_null_candidate_keeps_the_recorded_quick_anchor(tmp_path):
     )
     summary = json.loads((out / "summary.json").read_text())
     from scripts.experiments.stream_study import initial_split, train_initial_model
-    from traversability.continual.learner import ContinualConfig
+    from traversability.continual.config import ContinualConfig
     from traversability.continual.lr_calibration import null_candidate_changes
 
     initial, anchor, _stream, _tests = load_stream_data(out / "data")

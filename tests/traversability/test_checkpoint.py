@@ -8,7 +8,8 @@ import pytest
 
 from tests.traversability.test_continual import _data, _feed, _model
 from traversability.continual.checkpoint import load_learner_state, save_learner_state
-from traversability.continual.learner import ContinualConfig, ContinualLearner
+from traversability.continual.config import ContinualConfig
+from traversability.continual.learner import ContinualLearner
 
 CFG = ContinualConfig(min_recent_train=20, min_recent_val=4, max_steps=5, memory_capacity=60, lr=1e-3, seed=3)
 

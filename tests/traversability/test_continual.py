@@ -16,7 +16,8 @@ import pytest
 import torch
 
 from traversability.continual import gate
-from traversability.continual.learner import ContinualConfig, ContinualLearner
+from traversability.continual.config import ContinualConfig
+from traversability.continual.learner import ContinualLearner
 from traversability.continual.replay import (
     DescriptorIndex,
     SlipMemory,
@@ -234,7 +235,8 @@ _CHILD = textwrap.dedent("""
     torch.set_num_threads(1)
     sys.path.insert(0, {tests!r})
     from test_continual import _data, _model, _feed
-    from traversability.continual.learner import ContinualConfig, ContinualLearner
+    from traversability.continual.config import ContinualConfig
+    from traversability.continual.learner import ContinualLearner
     out = {out!r}
     m = _model()
     learner = ContinualLearner(m, _data(50, 9), ContinualConfig(variant="naive"), checkpoint_path=out + "/live.pt")
@@ -282,7 +284,8 @@ _CHILD_BETWEEN_RENAMES = textwrap.dedent("""
     torch.set_num_threads(1)
     sys.path.insert(0, {tests!r})
     from test_continual import _data, _model, _feed
-    from traversability.continual.learner import ContinualConfig, ContinualLearner
+    from traversability.continual.config import ContinualConfig
+    from traversability.continual.learner import ContinualLearner
     out = {out!r}
     learner = ContinualLearner(_model(), _data(50, 9), ContinualConfig(variant="naive"), checkpoint_path=out + "/live.pt")
     learner.deployed.save(out + "/initial_copy.pt")

@@ -7,8 +7,8 @@ import math
 import pytest
 
 from traversability.continual import gate
+from traversability.continual.config import ContinualConfig
 from traversability.continual.gate import GateConfig, anchor_limit, decide
-from traversability.continual.learner import ContinualConfig
 
 CLP = GateConfig()
 REPLAY = GateConfig(use_anchor=False)

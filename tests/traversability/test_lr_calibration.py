@@ -9,7 +9,7 @@ import pytest
 import torch
 
 import traversability.continual.lr_calibration as cal
-from traversability.continual.learner import ContinualConfig
+from traversability.continual.config import ContinualConfig
 from traversability.learning.regressor import RegressorConfig, TraversabilityModel, evidential_loss
 from traversability.learning.training import OPTIMIZERS, make_optimizer, train_steps
 

@@ -30,7 +30,8 @@ import numpy as np
 
 from common.atomic import write_atomic
 from common.config import config_to_dict
-from traversability.continual.learner import ContinualConfig, ContinualLearner, _Buffer
+from traversability.continual.config import ContinualConfig
+from traversability.continual.learner import ContinualLearner, _Buffer
 from traversability.learning.regressor import TraversabilityModel
 
 MODEL_FILE = "deployed.pt"

@@ -65,6 +65,11 @@ class GateDecision:
         return asdict(self)
 
 
+def relative_change(j_new: float, j_old: float) -> float:
+    """(J_new - J_old) / max(|J_old|, 1e-6): the scale on which the anchor test bounds a change."""
+    return (float(j_new) - float(j_old)) / max(abs(float(j_old)), ANCHOR_SCALE_FLOOR)
+
+
 def anchor_limit(j_anc_cur: float, rho_max: float) -> float:
     """Largest admissible candidate anchor NLL: J_anc(cur) + rho_max max(|J_anc(cur)|, 1e-6)."""
     return float(j_anc_cur) + float(rho_max) * max(abs(float(j_anc_cur)), ANCHOR_SCALE_FLOOR)

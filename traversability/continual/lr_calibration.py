@@ -61,8 +61,9 @@ from typing import Any
 
 import numpy as np
 
-from traversability.continual.gate import ANCHOR_SCALE_FLOOR
-from traversability.continual.learner import ContinualConfig, ContinualLearner, _xyc
+from traversability.continual.config import ContinualConfig
+from traversability.continual.gate import relative_change
+from traversability.continual.learner import ContinualLearner, _xyc
 from traversability.learning.regressor import TraversabilityModel
 from traversability.learning.training import OPTIMIZERS
 
@@ -104,10 +105,6 @@ class Calibration:
         }
 
 
-def _rel(j_new: float, j_old: float) -> float:
-    return (float(j_new) - float(j_old)) / max(abs(float(j_old)), ANCHOR_SCALE_FLOOR)
-
-
 def _candidates(model, memory, blocks, selection, config: ContinualConfig, lr: float) -> np.ndarray:
     """Signed relative change of J on ``selection`` of one candidate per (memory, block) pair."""
     j_cur = float(model.nll(*selection))
@@ -117,7 +114,7 @@ def _candidates(model, memory, blocks, selection, config: ContinualConfig, lr: f
         learner = ContinualLearner(model, selection, cfg)  # no checkpoint, no event log
         learner.memory.add(*mem)
         cand, _ = learner.train_candidate(0, block)
-        out.append(_rel(cand.nll(*selection), j_cur))
+        out.append(relative_change(cand.nll(*selection), j_cur))
     return np.asarray(out)
 
 
@@ -165,8 +162,8 @@ def informative_candidate_changes(
         learner = ContinualLearner(model, sel, cfg)  # no checkpoint, no event log
         learner.memory.add(*(a[rest] for a in fit))
         cand, _ = learner.train_candidate(0, (fit[0][rows] + dx, fit[1][rows] + dy, fit[2][rows]))
-        gain.append(_rel(cand.nll(*new_sel), j_new))
-        floor.append(_rel(cand.nll(*sel), j_floor))
+        gain.append(relative_change(cand.nll(*new_sel), j_new))
+        floor.append(relative_change(cand.nll(*sel), j_floor))
     return np.asarray(gain), np.asarray(floor)
 
 
