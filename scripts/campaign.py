@@ -110,6 +110,7 @@ class ChainTask:
 #: what each trial's result keeps of a candidate's event (ContinualLearner.events)
 CANDIDATE_KEYS = (
     "update",
+    "candidate",
     "reason",
     "J_rec_cur",
     "J_rec_cand",
@@ -136,12 +137,13 @@ def _carried_learner(task: ChainTask):
     from traversability.learning.regressor import TraversabilityModel
 
     spec = task.spec
-    samples, tr, _va, te = load_training_split(Path(spec.model_path).parent)
-    anchor, offline = samples[te].arrays, samples[tr].arrays
+    samples, tr, va, te = load_training_split(Path(spec.model_path).parent)
+    sets = {"offline": samples[tr].arrays, "selection": samples[va].arrays}  # fit / model-selection split
+    anchor = samples[te].arrays
     if task.trial == 1:
         cfg = replace(task.continual, variant=spec.method, mode="inline", seed=spec.seed * 1000 + spec.trial)
-        return ContinualLearner(TraversabilityModel.load(spec.model_path), anchor, cfg, offline=offline)
-    return load_learner_state(Path(task.chain_dir) / f"trial_{task.trial - 1}", anchor, offline=offline)
+        return ContinualLearner(TraversabilityModel.load(spec.model_path), anchor, cfg, **sets)
+    return load_learner_state(Path(task.chain_dir) / f"trial_{task.trial - 1}", anchor, **sets)
 
 
 def calibrated_continual(exp, out: Path):

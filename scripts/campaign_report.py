@@ -74,6 +74,21 @@ def candidate_summary(rows: list[dict]) -> dict | None:
         "anchor_change_pct": pct("J_anc", lambda c: True),
         "recent_change_pct": pct("J_rec", lambda c: True),
         "rejected_anchor_change_pct": pct("J_anc", lambda c: c["reason"] == "anchor_degraded"),
+        # refit candidates (ContinualConfig.refit_every) beside the step ones, where there are any
+        **(
+            {
+                "by_candidate": {
+                    kind: {
+                        "reasons": dict(Counter(c["reason"] for c in cands if c.get("candidate") == kind)),
+                        "anchor_change_pct": pct("J_anc", lambda c, kind=kind: c.get("candidate") == kind),
+                        "recent_change_pct": pct("J_rec", lambda c, kind=kind: c.get("candidate") == kind),
+                    }
+                    for kind in ("steps", "refit")
+                }
+            }
+            if any(c.get("candidate") == "refit" for c in cands)
+            else {}
+        ),
     }
 
 
@@ -232,11 +247,13 @@ def report_markdown(summary: dict) -> str:
             def q(d):
                 return "n/a" if d is None else f"{d['median']:+.2f} [{d['p10']:+.2f}, {d['p90']:+.2f}]"
 
-            rs = c["reasons"]
-            lines.append(
-                f"| {m} | {c['n']} | {rs.get('promoted', 0)} | {rs.get('anchor_degraded', 0)} | "
-                f"{rs.get('recent_not_improved', 0)} | {q(c['anchor_change_pct'])} | {q(c['recent_change_pct'])} |"
-            )
+            rows = [(m, c)] + [(f"{m}, {kind} candidates", k) for kind, k in c.get("by_candidate", {}).items()]
+            for label, k in rows:
+                rs = k["reasons"]
+                lines.append(
+                    f"| {label} | {sum(rs.values())} | {rs.get('promoted', 0)} | {rs.get('anchor_degraded', 0)} | "
+                    f"{rs.get('recent_not_improved', 0)} | {q(k['anchor_change_pct'])} | {q(k['recent_change_pct'])} |"
+                )
         split = {m: c["anchor_change_by_indicator_pct"] for m, c in with_cands.items()}
         split = {m: v for m, v in split.items() if v}
         if split:

@@ -93,14 +93,14 @@ def _learner(spec: TrialSpec, model):
     candidate lr calibrated on its train / validation split (``traversability.continual.lr_calibration``),
     as in ``go2trav stream``: the experiment tree's ContinualConfig and the same rule."""
 
-    samples, tr, _va, te = load_training_split(Path(spec.model_path).parent)
+    samples, tr, va, te = load_training_split(Path(spec.model_path).parent)
     cfg = replace(
         _calibrated_continual(spec.model_path, spec.experiment.continual),
         variant=spec.method,
         mode="inline",
         seed=spec.seed * 1000 + spec.trial,
     )
-    return ContinualLearner(model, samples[te].arrays, cfg, offline=samples[tr].arrays)
+    return ContinualLearner(model, samples[te].arrays, cfg, offline=samples[tr].arrays, selection=samples[va].arrays)
 
 
 @functools.lru_cache(maxsize=4)
@@ -182,7 +182,10 @@ def _run(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
         model = learner.deployed
     # without a model the pipeline only tracks contacts (no camera: no frames, no map)
     pipeline = TraversabilityPipeline(
-        make_backbone("texture"), model, PipelineConfig(map=exp.map), robot_mass_kg=session.robot.total_mass
+        make_backbone("texture"),
+        model,
+        PipelineConfig(map=exp.map, association_views=exp.trials.association_views),
+        robot_mass_kg=session.robot.total_mass,
     )
     if learned:
         global_map = GlobalTraversabilityMap((0.0, 0.0), scenario.size, res, pipeline.map.config)

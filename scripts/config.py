@@ -54,6 +54,10 @@ class TrialsConfig(ConfigMixin):
     start_jitter_rad: float = 0.05
     command_hz: float = 10.0
     record_path_every_s: float = 0.5
+    #: pre-touchdown views of the touchdown cell paired with each contact for the continual
+    #: learner (``PipelineConfig.association_views``): 1 is the paper's rule (the newest view);
+    #: ``collect --views N`` builds the offline data the same way
+    association_views: int = 1
 
 
 @dataclass(frozen=True)

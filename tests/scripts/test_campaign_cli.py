@@ -264,3 +264,33 @@ def test_candidate_summary_gives_the_gate_s_relative_changes():
     by = candidate_summary([{"candidates": [split]}])["anchor_change_by_indicator_pct"]
     assert by["cost_of_transport"] == pytest.approx(5.0) and by["planar_slip_m"] == pytest.approx(0.0)
     assert candidate_summary([{}, {"candidates": []}]) is None
+    assert "by_candidate" not in s  # step candidates only: no split by kind
+    kinds = candidate_summary(
+        [
+            {
+                "candidates": [
+                    cand("promoted", -0.001, -0.5) | {"candidate": "refit"},
+                    cand("anchor_degraded", 0.02, -0.2) | {"candidate": "steps"},
+                ]
+            }
+        ]
+    )
+    assert kinds["by_candidate"]["refit"]["reasons"] == {"promoted": 1}
+    assert kinds["by_candidate"]["steps"]["anchor_change_pct"]["median"] == pytest.approx(2.0)
+
+
+def test_refit_candidates_and_multi_view_samples_reach_a_campaign(world, tiny_run):  # noqa: F811
+    """continual.refit_every and trials.association_views from --config reach the carried learner."""
+    observed = {}
+    for views in (1, 3):
+        (world / f"exp{views}.yaml").write_text(FAST_CL + f"  refit_every: 1\ntrials:\n  association_views: {views}\n")
+        out = world / f"camp_views{views}"
+        argv = _argv(world, tiny_run, out, "--methods", "clp", "--trials", "1", "--max-time", "10")
+        argv[argv.index("--config") + 1] = str(world / f"exp{views}.yaml")
+        assert main(argv) == 0
+        (row,) = _rows(out)
+        observed[views] = row["continual"]["observed"]
+        cands = row["candidates"]
+        assert cands and all(c["candidate"] == "refit" for c in cands)  # every opportunity refits
+    # the same walk pairs each contact with up to 3 views of its cell: more samples reach the learner
+    assert observed[3] > observed[1] > 0

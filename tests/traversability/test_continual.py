@@ -184,6 +184,70 @@ def test_offline_samples_join_the_bounded_replay():
     assert naive.events and all(e["n_replay"] == 0 for e in naive.events)
 
 
+def test_consolidating_candidates_replay_every_memory_and_offline_row():
+    sizes = []
+    cfg = ContinualConfig(seed=1, replay_scope="consolidate", replay_max=150)
+    learner = ContinualLearner(
+        _model(),
+        _data(50, 9),
+        cfg,
+        offline=_data(500, seed=6),
+        trainer=lambda cand, X, Y, C, steps, seed: sizes.append(len(X)),
+    )
+    _feed(learner, *_data(400, seed=2))
+    ev = learner.events
+    assert len(ev) >= 2
+    # memory before the update (n_memory counts after it) plus all 500 offline rows, not 150
+    mem_before = [0] + [e["n_memory"] for e in ev[:-1]]
+    assert [e["n_replay"] for e in ev] == [m + 500 for m in mem_before]
+    assert [n - e["n_recent_train"] for n, e in zip(sizes, ev)] == [e["n_replay"] for e in ev]
+    with pytest.raises(ValueError, match="replay_scope"):
+        ContinualConfig(replay_scope="all")
+
+
+def test_every_nth_candidate_is_a_refit_on_everything_held(monkeypatch):
+    import traversability.continual.learner as learner_mod
+
+    seen = []
+    real = learner_mod.refit_candidate
+
+    def spy(deployed, data, selection, seed, lambda_e):
+        seen.append((len(data[0]), len(selection[0])))
+        return real(deployed, data, selection, seed, lambda_e)
+
+    monkeypatch.setattr(learner_mod, "refit_candidate", spy)
+    offline, selection = _data(300, seed=6), _data(60, seed=7)
+    cfg = ContinualConfig(seed=1, refit_every=2)
+    learner = ContinualLearner(_model(), _data(50, 9), cfg, offline=offline, selection=selection, trainer=_no_train)
+    deployed_score = learner.deployed.score
+    _feed(learner, *_data(300, seed=2))
+    ev = learner.events
+    assert len(ev) >= 4
+    assert [e["candidate"] for e in ev] == ["steps", "refit"] * (len(ev) // 2) + ["steps"] * (len(ev) % 2)
+    refits = [e for e in ev if e["candidate"] == "refit"]
+    # recent block + whole memory before the update + all 300 offline rows; stopped on the selection split
+    assert [n for n, _ in seen] == [e["n_recent_train"] + e["n_replay"] for e in refits]
+    mem_before = [0] + [e["n_memory"] for e in ev[:-1]]
+    assert all(e["n_replay"] == m + 300 for e, m in zip(ev, mem_before) if e["candidate"] == "refit")
+    assert all(n_sel == 60 for _, n_sel in seen)
+    assert learner.counts["promoted"] >= 1  # some refit replaced the deployed model ...
+    assert learner.deployed.score == deployed_score  # ... and tau kept its reference percentiles
+    with pytest.raises(ValueError, match="refit_every needs"):
+        ContinualLearner(_model(), _data(50, 9), cfg, offline=offline)
+    with pytest.raises(ValueError, match="refit_every"):
+        ContinualConfig(refit_every=-1)
+    naive = ContinualLearner(
+        _model(),
+        _data(50, 9),
+        ContinualConfig(variant="naive", refit_every=1),
+        offline=offline,
+        selection=selection,
+        trainer=_no_train,
+    )
+    _feed(naive, *_data(200, seed=2))
+    assert naive.events and all(e["candidate"] == "steps" for e in naive.events)  # naive replays nothing
+
+
 # ---- gate wiring, checkpoints ---------------------------------------------------------------
 def test_naive_promotes_and_checkpoint_holds_the_deployed_model(tmp_path):
     ckpt = tmp_path / "live.pt"

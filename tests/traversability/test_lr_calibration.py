@@ -125,3 +125,20 @@ def test_optimizer_table_and_rule(fitted, monkeypatch):
     calls.clear()
     assert cal.optimizer_table(m, fit, sel, ContinualConfig(lr_grid=grid), calibration=known) == table
     assert set(calls) == {"sgd"}
+
+
+def test_consolidating_null_candidates_replay_the_fit_split_as_in_a_trial(fitted, monkeypatch):
+    """With replay_scope consolidate a null candidate sees every memory row plus the fit split as
+    offline set (as a trial's learner, given the fit split); bounded ones stay <= replay_max."""
+    import traversability.continual.learner as learner_mod
+
+    sizes = []
+    real = learner_mod.train_steps
+    monkeypatch.setattr(learner_mod, "train_steps", lambda m_, X, *a, **k: sizes.append(len(X)) or real(m_, X, *a, **k))
+    m, fit, sel = fitted
+    n_fit = len(fit[0])
+    base = ContinualConfig(calibration_k=1, memory_capacity=200)
+    cal.null_candidate_changes(m, fit, sel, base, 1e-4)
+    cal.null_candidate_changes(m, fit, sel, replace(base, replay_scope="consolidate"), 1e-4)
+    recent = base.min_recent_train
+    assert sizes == [recent + base.replay_max, recent + 200 + n_fit]

@@ -87,11 +87,11 @@ def save_learner_state(learner: ContinualLearner, folder: str | os.PathLike) -> 
 
 
 def load_learner_state(
-    folder: str | os.PathLike, anchor, offline=None, trainer=None, restore_torch_rng: bool = True
+    folder: str | os.PathLike, anchor, offline=None, trainer=None, restore_torch_rng: bool = True, selection=None
 ) -> ContinualLearner:
     """A learner equal to the one :func:`save_learner_state` wrote into ``folder``.
 
-    ``anchor`` and ``offline`` are the same sets the saved learner was built with."""
+    ``anchor``, ``offline`` and ``selection`` are the same sets the saved learner was built with."""
     import torch
 
     folder = Path(folder)
@@ -102,7 +102,7 @@ def load_learner_state(
         arrays = {k: z[k] for k in z.files}
     config = ContinualConfig.from_dict(meta["config"])
     model = TraversabilityModel.load(folder / MODEL_FILE)
-    learner = ContinualLearner(model, anchor, config, offline=offline, trainer=trainer)
+    learner = ContinualLearner(model, anchor, config, offline=offline, trainer=trainer, selection=selection)
     mem = learner.memory
     mem.X, mem.Y, mem.C = arrays["memory_X"], arrays["memory_Y"], arrays["memory_C"]
     mem._slips, mem._seen = arrays["memory_slips"], int(meta["memory_seen"])

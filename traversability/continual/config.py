@@ -19,6 +19,11 @@ VARIANTS: tuple[str, ...] = ("clp", "replay", "naive")
 
 
 MODES: tuple[str, ...] = ("inline", "thread")
+#: what a candidate replays beside its recent block (:meth:`ContinualLearner._replay`):
+#: ``bounded``, Eq. (paper_replay_set), <= ``replay_max`` rows drawn from the online memory and the
+#: offline samples; ``consolidate``, every row of both (a deviation from the paper's bound of 150,
+#: README "Consolidating candidates")
+REPLAY_SCOPES: tuple[str, ...] = ("bounded", "consolidate")
 
 
 @dataclass(frozen=True)
@@ -32,10 +37,18 @@ class ContinualConfig(ConfigMixin):
     min_recent_train: int = 50
     min_recent_val: int = 10
     replay_max: int = 150
+    #: :data:`REPLAY_SCOPES`; ``consolidate`` ignores ``replay_max`` and ``offline_fraction``
+    replay_scope: str = "bounded"
     memory_capacity: int = 1000
     slip_bins: int = 10
     offline_fraction: float = 0.5
     max_steps: int = 50
+    #: every ``refit_every``-th update opportunity (0: never) the candidate is refitted from new
+    #: parameters on the offline fit split, the whole memory and the recent block, with the
+    #: offline fit's settings and early stopping on the offline model-selection split
+    #: (:meth:`ContinualLearner.train_candidate`); gated like every candidate. A deviation from
+    #: the paper's <= 50 steps from the deployed parameters (README "Refit candidates")
+    refit_every: int = 0
     lr: float = 1e-3
     batch_size: int = 64
     lambda_e: float = 0.01
@@ -86,6 +99,10 @@ class ContinualConfig(ConfigMixin):
             raise ValueError(f"ContinualConfig.optimizer must be one of {list(OPTIMIZERS)}, got {self.optimizer!r}")
         if not 0.0 <= self.momentum < 1.0:
             raise ValueError(f"ContinualConfig.momentum must lie in [0, 1), got {self.momentum}")
+        if self.replay_scope not in REPLAY_SCOPES:
+            raise ValueError(
+                f"ContinualConfig.replay_scope must be one of {list(REPLAY_SCOPES)}, got {self.replay_scope!r}"
+            )
         if self.mode not in MODES:
             raise ValueError(f"ContinualConfig.mode must be one of {list(MODES)}, got {self.mode!r}")
         for name in ("val_fraction", "offline_fraction"):
@@ -105,6 +122,8 @@ class ContinualConfig(ConfigMixin):
         ):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"ContinualConfig.{name} must be >= 1, got {getattr(self, name)}")
+        if self.refit_every < 0:
+            raise ValueError(f"ContinualConfig.refit_every must be >= 0, got {self.refit_every}")
         if self.replay_max < 0:
             raise ValueError(f"ContinualConfig.replay_max must be >= 0, got {self.replay_max}")
         if not self.lr > 0 or self.lambda_e < 0 or self.weight_decay < 0:

@@ -21,6 +21,11 @@ Mechanism (DESIGN.md, "continual", "candidate", "gate"):
    decision as recent held-out data and never enters gradients or the memory, so every
    J_rec is measured on contacts no model has trained on.
 
+Two documented deviations are options, off by default: ``refit_every`` makes every n-th
+candidate a refit from new parameters on all the learner holds
+(:mod:`traversability.continual.refit`), ``replay_scope: consolidate`` replays every memory and
+offline row instead of <= 150 (README "Refit candidates").
+
 Variants: ``clp`` (both gate tests), ``replay`` (recent test only, no anchor constraint),
 ``naive`` (no replay and no gate; non-finite candidates are still refused).
 Modes: ``thread`` trains candidates in a background thread (:meth:`predict` never waits
@@ -41,6 +46,7 @@ import numpy as np
 from common.atomic import fsync_dir, remove_stale_temporaries
 from traversability.continual import gate as _gate
 from traversability.continual.config import ContinualConfig
+from traversability.continual.refit import refit_candidate
 from traversability.continual.replay import DescriptorIndex, SlipMemory, is_validation
 from traversability.learning.metrics import nll_contributions
 from traversability.learning.regressor import Prediction, TraversabilityModel
@@ -112,12 +118,19 @@ class ContinualLearner:
         event_log: str | os.PathLike | None = None,
         offline=None,
         trainer: Trainer | None = None,
+        selection=None,
     ) -> None:
         self.config = config or ContinualConfig()
         self._anchor = _xyc(anchor)
         if len(self._anchor[0]) == 0:
             raise ValueError("ContinualLearner needs a non-empty anchor set")
         self._offline = _xyc(offline) if offline is not None else None
+        self._selection = _xyc(selection) if selection is not None else None
+        if self.config.refit_every and (self._offline is None or self._selection is None):
+            raise ValueError(
+                "ContinualConfig.refit_every needs the offline fit split (offline=) and the offline "
+                "model-selection split (selection=): refit candidates train on the one, stop on the other"
+            )
         self._dim = model.config.input_dim
         self._deployed = model.copy()
         self._model_lock = threading.Lock()  # guards only the deployed reference
@@ -271,11 +284,21 @@ class ContinualLearner:
             momentum=cfg.momentum,
         )
 
-    def _replay(self, rng: np.random.Generator):
-        """Replay set of Eq. (paper_replay_set): <= replay_max rows from memory and offline samples."""
+    def _replay(self, rng: np.random.Generator, everything: bool = False):
+        """Replay set of Eq. (paper_replay_set): <= replay_max rows from memory and offline samples
+        (``replay_scope`` ``bounded``), or every memory and offline row (``consolidate``, or
+        ``everything``: a refit candidate's data)."""
         cfg = self.config
         empty = (np.zeros((0, self._dim), np.float32), np.zeros((0, 5)), np.zeros((0, 5)))
-        if not cfg.uses_replay or cfg.replay_max == 0:
+        if not cfg.uses_replay and not everything:
+            return empty
+        if everything or cfg.replay_scope == "consolidate":
+            with self._lock:
+                parts = [(self.memory.X, self.memory.Y, self.memory.C)]
+            if self._offline is not None:
+                parts.append(self._offline)
+            return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
+        if cfg.replay_max == 0:
             return empty
         n_offline = 0 if self._offline is None else len(self._offline[0])
         with self._lock:
@@ -298,11 +321,21 @@ class ContinualLearner:
         Returns (candidate, replay set). The calibration's null candidates use exactly this."""
         cfg = self.config
         rng = np.random.default_rng([cfg.seed, k])
+        if self.is_refit(k):  # every memory and offline row; new parameters (module refit)
+            rep = self._replay(rng, everything=True)
+            data = tuple(np.concatenate([a, b]) for a, b in zip(rec_train, rep))
+            seed = int(rng.integers(2**31))
+            return refit_candidate(self.deployed, data, self._selection, seed, cfg.lambda_e), rep
         rep = self._replay(rng)
         X, Y, C = (np.concatenate([a, b]) for a, b in zip(rec_train, rep))
         cand = self.deployed.copy()
         self._trainer(cand, X, Y, C, cfg.max_steps, int(rng.integers(2**31)))
         return cand, rep
+
+    def is_refit(self, k: int) -> bool:
+        """Whether update ``k``'s candidate is a refit (``refit_every``) rather than steps."""
+        cfg = self.config  # naive replays nothing, so it never refits
+        return bool(cfg.refit_every) and cfg.uses_replay and (k + 1) % cfg.refit_every == 0
 
     def _update(self, k: int, rec_train, rec_val) -> None:
         cfg = self.config
@@ -344,6 +377,7 @@ class ContinualLearner:
             "n_recent_val": len(rec_val[0]),
             "n_replay": len(rep[0]),
             "n_memory": len(self.memory),
+            "candidate": "refit" if self.is_refit(k) else "steps",
             "steps": cfg.max_steps,
             **{n: float(v) for n, v in j.items()},
             "anchor_limit": dec.anchor_limit,

@@ -11,7 +11,9 @@ fixed by *null candidates* on the initial (floor) data alone:
 2. Each null candidate is trained by :meth:`ContinualLearner.train_candidate`, i.e.
    exactly the real protocol: <= ``max_steps`` steps of ``config.optimizer``, the same
    batch size, the replay rule of Eq. (paper_replay_set) (<= ``replay_max`` rows from the
-   memory), a fresh optimiser per candidate (the documented choice, DESIGN.md "candidate").
+   memory; with ``replay_scope: consolidate`` every memory row, and the fit split again as the
+   offline set, as in a trial), a fresh optimiser per candidate (the documented choice,
+   DESIGN.md "candidate").
 3. Its change is (J(cand) - J(cur)) / max(|J(cur)|, 1e-6) on the model-selection split
    (held-out floor data), the anchor test's scale. The change is *signed*, as the anchor
    test is one-sided: a candidate that lowers J on held-out floor data passes it. (The
@@ -105,13 +107,22 @@ class Calibration:
         }
 
 
+def _step_config(config: ContinualConfig, lr: float, i: int) -> ContinualConfig:
+    """Config of calibration candidate ``i`` at ``lr``: inline, seeded, always a step candidate
+    (the rule calibrates the <= max_steps protocol; refit candidates take no lr)."""
+    return replace(config, variant="clp", mode="inline", lr=float(lr), seed=int(config.seed) + i, refit_every=0)
+
+
 def _candidates(model, memory, blocks, selection, config: ContinualConfig, lr: float) -> np.ndarray:
     """Signed relative change of J on ``selection`` of one candidate per (memory, block) pair."""
     j_cur = float(model.nll(*selection))
     out = []
     for i, (mem, block) in enumerate(zip(memory, blocks)):
-        cfg = replace(config, variant="clp", mode="inline", lr=float(lr), seed=int(config.seed) + i)
-        learner = ContinualLearner(model, selection, cfg)  # no checkpoint, no event log
+        cfg = _step_config(config, lr, i)
+        # no checkpoint, no event log; a consolidating candidate also replays every row of the
+        # memory as the offline set, as a trial's learner replays the fit split it is given
+        offline = mem if cfg.replay_scope == "consolidate" else None
+        learner = ContinualLearner(model, selection, cfg, offline=offline)
         learner.memory.add(*mem)
         cand, _ = learner.train_candidate(0, block)
         out.append(relative_change(cand.nll(*selection), j_cur))
@@ -158,7 +169,7 @@ def informative_candidate_changes(
     for i in range(config.calibration_k):
         rows = _recent_rows(len(fit[0]), config, i)
         rest = np.setdiff1d(np.arange(len(fit[0])), rows)
-        cfg = replace(config, variant="clp", mode="inline", lr=float(lr), seed=int(config.seed) + i)
+        cfg = _step_config(config, lr, i)
         learner = ContinualLearner(model, sel, cfg)  # no checkpoint, no event log
         learner.memory.add(*(a[rest] for a in fit))
         cand, _ = learner.train_candidate(0, (fit[0][rows] + dx, fit[1][rows] + dy, fit[2][rows]))
