@@ -40,7 +40,7 @@ from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 PAPER_DELTA_TAU_SIM = 0.2991
 #: the map's temporal update rules (traversability.mapping.gridmap.TEMPORAL_MODES; "ema" is the paper's)
 FUSION_CHOICES = ("ema", "variance", "distance", "variance_distance")
-DEFAULT_FUSION = "ema"
+DEFAULT_FUSION = GridMapConfig().temporal  # "variance" (README "Fusion")
 
 
 def add_fusion_arguments(parser: argparse.ArgumentParser) -> None:

@@ -65,7 +65,7 @@ def test_moment_aggregation_equals_brute_force():
 
 def test_ema_follows_alpha_and_first_observation_initialises():
     a = 0.05
-    m = TraversabilityGridMap(GridMapConfig(size_m=2.0, ema_alpha=a))
+    m = TraversabilityGridMap(GridMapConfig(size_m=2.0, ema_alpha=a, temporal="ema"))
     quad = _square(0.05, 0.05, 0.04)[None]  # inside one cell
     other = _square(0.55, 0.55, 0.04)[None]
     obs = [

@@ -8,10 +8,11 @@ in one frame are combined by their first and second moments (Eq. paper_spatial_m
 
 then one temporal update per observed cell and frame, chosen by ``GridMapConfig.temporal``:
 
-* ``"ema"`` (the paper's, the default): an exponential update with alpha_EMA = 0.05; the first
+* ``"ema"`` (the paper's; ``--paper``): an exponential update with alpha_EMA = 0.05; the first
   observation of a cell initialises it, so it keeps a share ``(1 - alpha)^(n - 1)`` of the
   cell after n frames (a third after 21), however far it was seen from;
-* ``"variance"``: a weighted mean over every frame, each frame's observation weighted by
+* ``"variance"`` (the default: the generated-worlds benchmark, README "Fusion", chose it over
+  ``ema`` by a rule fixed before either run): a weighted mean over every frame, each frame's observation weighted by
   ``1 / (v_bar + var_floor)`` with ``v_bar`` its epistemic score variance (per property), so
   no observation holds a fixed share and uncertain ones count less;
 * ``"distance"``: weights ``1 / (1 + (d / distance_scale_m)^2)``, with ``d`` the mean planar
@@ -137,8 +138,9 @@ class GridMapConfig(ConfigMixin):
     weights: tuple[float, ...] = W_SIM
     #: cells with tau below this are exported as lethal
     lethal_tau: float = LETHAL_TAU
-    #: temporal update per cell and frame: one of TEMPORAL_MODES ("ema" = the paper's)
-    temporal: str = "ema"
+    #: temporal update per cell and frame: one of TEMPORAL_MODES ("ema" = the paper's; "variance"
+    #: the default, chosen by the generated-worlds benchmark, README "Fusion")
+    temporal: str = "variance"
     #: added to the epistemic score variance in the "variance" weights (keeps them finite)
     var_floor: float = 1e-4
     #: distance at which the "distance" weight halves; 2.5 m = the reach of the association's
