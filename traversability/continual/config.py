@@ -22,7 +22,7 @@ MODES: tuple[str, ...] = ("inline", "thread")
 #: what a candidate replays beside its recent block (:meth:`ContinualLearner._replay`):
 #: ``bounded``, Eq. (paper_replay_set), <= ``replay_max`` rows drawn from the online memory and the
 #: offline samples; ``consolidate``, every row of both (a deviation from the paper's bound of 150,
-#: README "Consolidating candidates")
+#: README "Refit candidates")
 REPLAY_SCOPES: tuple[str, ...] = ("bounded", "consolidate")
 
 
