@@ -24,7 +24,8 @@ def test_fusion_and_paper_flags_set_the_tree(command):
     extra = ["--model", "m.pt", "--minutes", "1"] if command == "map" else []
     parser = build_parser(command)
     sub = parser._subparsers._group_actions[0].choices[command]
-    for flags, want in ((["--fusion", "variance"], "variance"), (["--paper"], "ema"), ([], "ema")):
+    # the default is the benchmark's choice, variance (README "Fusion"); --paper is the paper's EMA
+    for flags, want in ((["--fusion", "distance"], "distance"), (["--paper"], "ema"), ([], "variance")):
         argv = [*extra, *flags, "--out", "x"]
         args = parser.parse_args([command, *argv])
         exp = xc.resolve(args, bindings, xc.explicit_dests(sub, argv), {})
