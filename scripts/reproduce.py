@@ -37,7 +37,12 @@ PLAN = {
     "campaign_seeds": (1, 3),
     "campaign_methods": ("offline,clp", "offline,clp,replay,naive,oracle"),
     "campaign_retention": (None, "paper_sim"),
+    # full: the README's learning campaign (refit candidates, multi-view samples); quick keeps the
+    # paper's candidate protocol, which fits the demo's time
+    "campaign_config": (None, "campaign_refit.yaml"),
 }
+#: experiment files of the README's runs (configs/ at the repository root)
+CONFIGS_DIR = Path(__file__).resolve().parents[1] / "configs"
 
 DIFFERENCES = """\
 ## Where this simulation differs from the paper's
@@ -54,6 +59,10 @@ DIFFERENCES = """\
   ground the controller demands *more* tangential force while correcting slips, so the
   traction index is higher there; with the paper's sign (+1) its score points the wrong
   way in this simulation and lowers Delta tau under w_sim.
+- Candidates (full mode's campaign, `configs/campaign_refit.yaml`): every third CL-P / Replay
+  candidate is refitted on all the learner holds instead of 50 steps from the deployed model,
+  and the trial learner's samples pair each contact with up to 8 views, as the offline data;
+  the paper's protocol (quick mode) does not change a path on `novel_sim` (README).
 - Association views: each contact is paired with up to 8 pre-touchdown views of its cell
   (`collect --views 8`; the paper uses the most recent view only). With one view, the
   regressor only ever sees terrain from < 1 m and the map's distant patches are out of
@@ -241,7 +250,8 @@ def run(args: argparse.Namespace) -> int:
                 str(d["campaign"]),
                 "--no-progress",
             ]
-            + (["--retention-scenario", retention, "--retention-trials", "3"] if retention else []),
+            + (["--retention-scenario", retention, "--retention-trials", "3"] if retention else [])
+            + (["--config", str(CONFIGS_DIR / PLAN["campaign_config"][q])] if PLAN["campaign_config"][q] else []),
             log,
         )
     if not args.quick:  # unseen worlds: the generated-worlds benchmark (its own collect/train per world)

@@ -28,3 +28,16 @@ def test_a_rerun_moves_the_earlier_run_aside(tmp_path, monkeypatch, capsys):
     assert (previous[0] / "collect" / "shard_000000.npz").read_bytes() == b"earlier contacts"
     assert not (out / "collect" / "shard_000000.npz").exists()
     assert steps and steps[0] == "collect"
+
+
+def test_the_full_campaign_step_runs_the_readme_learning_config():
+    """Full mode's campaign uses configs/campaign_refit.yaml (refits, multi-view samples); the file
+    exists, loads as an experiment tree, and sets what the README says; quick keeps the defaults."""
+    from scripts import config as xc
+    from scripts.reproduce import CONFIGS_DIR, PLAN
+
+    quick, full = PLAN["campaign_config"]
+    assert quick is None
+    exp = xc.build_experiment(xc.load_yaml(CONFIGS_DIR / full))
+    assert exp.continual.refit_every == 3 and exp.trials.association_views == 8
+    assert exp.continual.rho_max == 0.0015  # the gate itself is the paper's
