@@ -131,15 +131,13 @@ def _carried_learner(task: ChainTask):
     config), else restored from the previous trial's folder."""
     from dataclasses import replace
 
-    from scripts.train import load_training_split
+    from scripts.closed_loop import learner_sets
     from traversability.continual.checkpoint import load_learner_state
     from traversability.continual.learner import ContinualLearner
     from traversability.learning.regressor import TraversabilityModel
 
     spec = task.spec
-    samples, tr, va, te = load_training_split(Path(spec.model_path).parent)
-    sets = {"offline": samples[tr].arrays, "selection": samples[va].arrays}  # fit / model-selection split
-    anchor = samples[te].arrays
+    anchor, sets = learner_sets(spec.model_path)
     if task.trial == 1:
         cfg = replace(task.continual, variant=spec.method, mode="inline", seed=spec.seed * 1000 + spec.trial)
         return ContinualLearner(TraversabilityModel.load(spec.model_path), anchor, cfg, **sets)

@@ -93,14 +93,21 @@ def _learner(spec: TrialSpec, model):
     candidate lr calibrated on its train / validation split (``traversability.continual.lr_calibration``),
     as in ``go2trav stream``: the experiment tree's ContinualConfig and the same rule."""
 
-    samples, tr, va, te = load_training_split(Path(spec.model_path).parent)
+    anchor, sets = learner_sets(spec.model_path)
     cfg = replace(
         _calibrated_continual(spec.model_path, spec.experiment.continual),
         variant=spec.method,
         mode="inline",
         seed=spec.seed * 1000 + spec.trial,
     )
-    return ContinualLearner(model, samples[te].arrays, cfg, offline=samples[tr].arrays, selection=samples[va].arrays)
+    return ContinualLearner(model, anchor, cfg, **sets)
+
+
+def learner_sets(model_path) -> tuple[tuple, dict]:
+    """(anchor, {offline, selection}) of a continual learner from the model's train run: the
+    held-out test split, the fit split it replays and the model-selection split refits stop on."""
+    samples, tr, va, te = load_training_split(Path(model_path).parent)
+    return samples[te].arrays, {"offline": samples[tr].arrays, "selection": samples[va].arrays}
 
 
 @functools.lru_cache(maxsize=4)

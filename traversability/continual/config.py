@@ -93,18 +93,16 @@ class ContinualConfig(ConfigMixin):
             raise ValueError(
                 f"ContinualConfig.lr_grid must be a non-empty list of numbers > 0, got {list(self.lr_grid)}"
             )
-        if self.variant not in VARIANTS:
-            raise ValueError(f"ContinualConfig.variant must be one of {list(VARIANTS)}, got {self.variant!r}")
-        if self.optimizer not in OPTIMIZERS:
-            raise ValueError(f"ContinualConfig.optimizer must be one of {list(OPTIMIZERS)}, got {self.optimizer!r}")
+        for name, allowed in (
+            ("variant", VARIANTS),
+            ("optimizer", OPTIMIZERS),
+            ("replay_scope", REPLAY_SCOPES),
+            ("mode", MODES),
+        ):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"ContinualConfig.{name} must be one of {list(allowed)}, got {getattr(self, name)!r}")
         if not 0.0 <= self.momentum < 1.0:
             raise ValueError(f"ContinualConfig.momentum must lie in [0, 1), got {self.momentum}")
-        if self.replay_scope not in REPLAY_SCOPES:
-            raise ValueError(
-                f"ContinualConfig.replay_scope must be one of {list(REPLAY_SCOPES)}, got {self.replay_scope!r}"
-            )
-        if self.mode not in MODES:
-            raise ValueError(f"ContinualConfig.mode must be one of {list(MODES)}, got {self.mode!r}")
         for name in ("val_fraction", "offline_fraction"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"ContinualConfig.{name} must lie in [0, 1], got {getattr(self, name)}")
@@ -122,10 +120,9 @@ class ContinualConfig(ConfigMixin):
         ):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"ContinualConfig.{name} must be >= 1, got {getattr(self, name)}")
-        if self.refit_every < 0:
-            raise ValueError(f"ContinualConfig.refit_every must be >= 0, got {self.refit_every}")
-        if self.replay_max < 0:
-            raise ValueError(f"ContinualConfig.replay_max must be >= 0, got {self.replay_max}")
+        for name in ("replay_max", "refit_every"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"ContinualConfig.{name} must be >= 0, got {getattr(self, name)}")
         if not self.lr > 0 or self.lambda_e < 0 or self.weight_decay < 0:
             raise ValueError(
                 f"ContinualConfig needs lr > 0, lambda_e >= 0, weight_decay >= 0; got "

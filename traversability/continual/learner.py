@@ -21,10 +21,8 @@ Mechanism (DESIGN.md, "continual", "candidate", "gate"):
    decision as recent held-out data and never enters gradients or the memory, so every
    J_rec is measured on contacts no model has trained on.
 
-Two documented deviations are options, off by default: ``refit_every`` makes every n-th
-candidate a refit from new parameters on all the learner holds
-(:mod:`traversability.continual.refit`), ``replay_scope: consolidate`` replays every memory and
-offline row instead of <= 150 (README "Refit candidates").
+Deviations, off by default (README "Refit candidates"): ``refit_every`` (every n-th candidate a
+refit, :mod:`traversability.continual.refit`), ``replay_scope: consolidate`` (replay every row).
 
 Variants: ``clp`` (both gate tests), ``replay`` (recent test only, no anchor constraint),
 ``naive`` (no replay and no gate; non-finite candidates are still refused).
@@ -47,7 +45,7 @@ from common.atomic import fsync_dir, remove_stale_temporaries
 from traversability.continual import gate as _gate
 from traversability.continual.config import ContinualConfig
 from traversability.continual.refit import refit_candidate
-from traversability.continual.replay import DescriptorIndex, SlipMemory, is_validation
+from traversability.continual.replay import DescriptorIndex, SlipMemory, is_validation, replay_set
 from traversability.learning.metrics import nll_contributions
 from traversability.learning.regressor import Prediction, TraversabilityModel
 from traversability.learning.training import train_steps
@@ -285,35 +283,9 @@ class ContinualLearner:
         )
 
     def _replay(self, rng: np.random.Generator, everything: bool = False):
-        """Replay set of Eq. (paper_replay_set): <= replay_max rows from memory and offline samples
-        (``replay_scope`` ``bounded``), or every memory and offline row (``consolidate``, or
-        ``everything``: a refit candidate's data)."""
-        cfg = self.config
-        empty = (np.zeros((0, self._dim), np.float32), np.zeros((0, 5)), np.zeros((0, 5)))
-        if not cfg.uses_replay and not everything:
-            return empty
-        if everything or cfg.replay_scope == "consolidate":
-            with self._lock:
-                parts = [(self.memory.X, self.memory.Y, self.memory.C)]
-            if self._offline is not None:
-                parts.append(self._offline)
-            return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
-        if cfg.replay_max == 0:
-            return empty
-        n_offline = 0 if self._offline is None else len(self._offline[0])
+        """This update's replay set (:func:`traversability.continual.replay.replay_set`)."""
         with self._lock:
-            # offline samples take their share and fill whatever the memory cannot supply
-            n_mem = min(
-                len(self.memory),
-                cfg.replay_max - int(round(cfg.replay_max * cfg.offline_fraction)) if n_offline else cfg.replay_max,
-            )
-            n_off = min(cfg.replay_max - n_mem, n_offline)
-            idx = self.memory.draw(n_mem, rng)
-            parts = [(self.memory.X[idx], self.memory.Y[idx], self.memory.C[idx])]
-        if n_off:
-            j = np.sort(rng.choice(len(self._offline[0]), n_off, replace=False))
-            parts.append(tuple(a[j] for a in self._offline))
-        return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
+            return replay_set(self.memory, self._offline, self.config, rng, self._dim, everything)
 
     def train_candidate(self, k: int, rec_train) -> tuple[TraversabilityModel, tuple]:
         """Candidate of update ``k``: a copy of the deployed model trained <= max_steps on the

@@ -177,3 +177,29 @@ class SlipMemory:
             rng.choice(np.flatnonzero(b == k), int(take[k]), replace=False) for k in range(len(counts)) if take[k] > 0
         ]
         return np.sort(np.concatenate(out)).astype(np.int64)
+
+
+def replay_set(memory: SlipMemory, offline, config, rng: np.random.Generator, dim: int, everything: bool = False):
+    """Replay set (X, Y, C) of Eq. (paper_replay_set) beside a recent block: <= ``config.replay_max``
+    rows drawn from ``memory`` and the ``offline`` (X, Y, C) samples (``replay_scope`` ``bounded``;
+    offline rows take ``offline_fraction`` and fill what the memory cannot supply), or every memory
+    and offline row (``consolidate``, or ``everything``: a refit candidate's data). ``config``: a
+    :class:`~traversability.continual.config.ContinualConfig`; the caller holds the memory's lock."""
+    empty = (np.zeros((0, dim), np.float32), np.zeros((0, 5)), np.zeros((0, 5)))
+    if not config.uses_replay and not everything:
+        return empty
+    if everything or config.replay_scope == "consolidate":
+        parts = [(memory.X, memory.Y, memory.C)] + ([offline] if offline is not None else [])
+        return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
+    if config.replay_max == 0:
+        return empty
+    n_offline = 0 if offline is None else len(offline[0])
+    share = config.replay_max - int(round(config.replay_max * config.offline_fraction))
+    n_mem = min(len(memory), share if n_offline else config.replay_max)
+    n_off = min(config.replay_max - n_mem, n_offline)
+    idx = memory.draw(n_mem, rng)
+    parts = [(memory.X[idx], memory.Y[idx], memory.C[idx])]
+    if n_off:
+        j = np.sort(rng.choice(n_offline, n_off, replace=False))
+        parts.append(tuple(a[j] for a in offline))
+    return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
