@@ -226,6 +226,21 @@ def optimizer_section(cal: Mapping[str, Any]) -> list[str]:
     return out
 
 
+def candidate_kind_section(methods: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """The gate's decisions split by candidate kind (steps / refit), when refits ran."""
+    rows = [(m, kind, c) for m, row in methods.items() for kind, c in (row.get("by_candidate") or {}).items()]
+    if not rows:
+        return []
+    out = [
+        "",
+        '## Candidates by kind (`continual.refit_every`; README "Refit candidates in the stream study")',
+        "",
+        "| method | candidate | promoted / opportunities |",
+        "| --- | --- | --- |",
+    ]
+    return out + [f"| {_LABELS.get(m, m)} | {kind} | {c['promoted']} / {c['opportunities']} |" for m, kind, c in rows]
+
+
 def study_sections(summary: Mapping[str, Any], candidate_png: str) -> list[str]:
     """Report sections beyond Table II: calibration, target shift, pooled CIs, candidates, sensitivity."""
     cal = summary["calibration"]
@@ -273,6 +288,7 @@ def study_sections(summary: Mapping[str, Any], candidate_png: str) -> list[str]:
             f"{_f(t['anchor_reduction_pct'], 1)} % (target >= 23.1 %, CI of the difference excludes 0: "
             f"{t.get('difference_ci_excludes_0')}); adaptation ratio {_f(t['adapt_ratio'], 3)} (target >= 0.90).",
         ]
+    out += candidate_kind_section(pooled["methods"])
     out += ["", f"![per-candidate anchor change]({candidate_png})", ""]
     if summary.get("sensitivity"):
         out += [

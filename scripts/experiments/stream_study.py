@@ -93,6 +93,11 @@ class StreamStudyConfig(ConfigMixin):
     #: recompute the optimiser x lr table of the optimiser rule on this run's floor data
     #: (:func:`traversability.continual.lr_calibration.optimizer_table`), for the report
     optimizer_table: bool = True
+    #: hand the learners the initial floor fit split as offline data (replayed beside the online
+    #: memory, Eq. paper_replay_set) and its model-selection split (refit candidates stop on it).
+    #: The paper's study replays online contacts only (False); refit candidates
+    #: (``continual.refit_every``) need it (README "Refit candidates in the stream study")
+    replay_initial: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sensitivity_lrs", tuple(float(v) for v in self.sensitivity_lrs))
@@ -115,6 +120,11 @@ class StreamStudyConfig(ConfigMixin):
             raise ValueError(f"StreamStudyConfig.eval_indicators: unknown {bad}; choose from {list(INDICATORS)}")
         if not 0.0 < self.init_val_fraction < 1.0:
             raise ValueError(f"StreamStudyConfig.init_val_fraction must lie in (0, 1), got {self.init_val_fraction}")
+        if self.continual.refit_every and not self.replay_initial:
+            raise ValueError(
+                f"StreamStudyConfig.continual.refit_every {self.continual.refit_every} needs replay_initial: true "
+                "(refit candidates train on the initial floor fit split and stop on its model-selection split)"
+            )
 
 
 @dataclass(frozen=True)
@@ -274,12 +284,14 @@ def run_one(
     workdir: Path,
     event_log: Path | None = None,
     offline: SampleSet | None = None,
+    selection: SampleSet | None = None,
 ) -> dict[str, Any]:
     """One (method, seed) pass over the stream; metrics, counts and the anchor trajectory.
 
     ``offline``: samples replayed beside the online memory (Eq. paper_replay_set), as the
-    trials' learner replays its train run's fit split; Table II's study passes none (the
-    paper's stream study replays online contacts only)."""
+    trials' learner replays its train run's fit split; Table II's study passes none unless
+    ``replay_initial`` (the paper's stream study replays online contacts only).
+    ``selection``: the offline model-selection split refit candidates stop on."""
     phases = stream_phases(stream)
     floor = [s for s in tests if s not in {p.surface for p in phases}]
     cfg = ContinualConfig.from_dict(
@@ -292,6 +304,7 @@ def run_one(
         checkpoint_path=workdir / f"{method}_{seed}.pt",
         event_log=event_log,
         offline=offline.arrays if offline is not None else None,
+        selection=selection.arrays if selection is not None else None,
     )
     from scripts.experiments.stream_stats import anchor_terms, contact_errors
 
@@ -330,12 +343,23 @@ def run_one(
         "duplicates": st["duplicates"],
         "max_memory": st["memory"],
         "max_replay_drawn": st["max_replay_drawn"],
+        "by_candidate": candidate_counts(learner.events),
         "events": [
-            {k: e[k] for k in ("n_observed", "J_anc_cur", "J_anc_cand", "J_anc_deployed", "reason")}
+            {k: e[k] for k in ("n_observed", "J_anc_cur", "J_anc_cand", "J_anc_deployed", "reason", "candidate")}
             for e in learner.events
         ],
         "contacts": contacts,  # per-contact errors for the bootstrap (not written to runs.json)
     }
+
+
+def candidate_counts(events: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, int]]:
+    """Update opportunities and promotions per candidate kind (``steps`` / ``refit``)."""
+    out: dict[str, dict[str, int]] = {}
+    for e in events:
+        row = out.setdefault(str(e["candidate"]), {"opportunities": 0, "promoted": 0})
+        row["opportunities"] += 1
+        row["promoted"] += int(e["decision"] == "promoted")
+    return out
 
 
 def summarise(runs: Sequence[Mapping[str, Any]], methods: Sequence[str]) -> dict[str, dict[str, float]]:
@@ -348,6 +372,15 @@ def summarise(runs: Sequence[Mapping[str, Any]], methods: Sequence[str]) -> dict
         row.update({f"{k}_max": float(np.max([r[k] for r in rs])) for k in SUMMARY_FIELDS[:4]})
         for k in ("promoted", "gate_rejected", "recent_rejected", "non_finite", "opportunities"):
             row[k] = int(sum(r[k] for r in rs))
+        kinds = sorted({kind for r in rs for kind in r.get("by_candidate", {})})
+        if kinds != ["steps"] and kinds:  # split by candidate kind only when refits ran
+            row["by_candidate"] = {
+                kind: {
+                    c: int(sum(r["by_candidate"].get(kind, {}).get(c, 0) for r in rs))
+                    for c in ("opportunities", "promoted")
+                }
+                for kind in kinds
+            }
         out[m] = row
     return out
 
@@ -377,6 +410,10 @@ def run_stream_study(
     if len(anchor_set) == 0 or len(initial_floor_set) == 0:
         raise ValueError("the initial and anchor sets must not be empty")
     model = initial_model or train_initial_model(initial_floor_set, config)
+    offline = selection = None
+    if config.replay_initial:  # the same grouped split the initial model was fitted and selected on
+        fit_idx, sel_idx = initial_split(initial_floor_set, config)
+        offline, selection = initial_floor_set[fit_idx], initial_floor_set[sel_idx]
     runs = []
     with tempfile.TemporaryDirectory(prefix="go2trav_stream_") as tmp:
         for method in config.methods:
@@ -387,7 +424,19 @@ def run_stream_study(
                 if log is not None and log.exists():
                     log.unlink()
                 runs.append(
-                    run_one(model, anchor_set, stream_set, test_sets, method, seed, config, Path(tmp), event_log=log)
+                    run_one(
+                        model,
+                        anchor_set,
+                        stream_set,
+                        test_sets,
+                        method,
+                        seed,
+                        config,
+                        Path(tmp),
+                        event_log=log,
+                        offline=offline,
+                        selection=selection,
+                    )
                 )
     from scripts.experiments.stream_stats import bootstrap_table
 
