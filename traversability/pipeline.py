@@ -42,7 +42,22 @@ class FrameLike(Protocol):
 
 
 class ScoreModel(Protocol):
+    """What the map needs of a model. A model may also have ``inputs(descriptors, distance_m)``
+    (:meth:`traversability.learning.regressor.TraversabilityModel.inputs`): the pipeline then
+    scores ``inputs(descriptors, view distances)``, e.g. with the distance as one more column."""
+
     def predict_scores(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+def check_model_fits(backbone: Any, model: Any) -> None:
+    """Refuse, in one line, a model whose descriptor width differs from the backbone's."""
+    got = getattr(backbone, "descriptor_dim", None)
+    cfg = getattr(model, "config", None)
+    want = getattr(cfg, "descriptor_dim", None)
+    if got is None or want is None or int(got) == int(want):
+        return
+    extra = " plus the view distance (regressor.distance_input)" if getattr(cfg, "distance_input", False) else ""
+    raise ValueError(f"the model takes {want}-d descriptors{extra}; the backbone gives {got}-d descriptors")
 
 
 @dataclass(frozen=True)
@@ -123,6 +138,7 @@ class TraversabilityPipeline:
     ) -> None:
         """``backbone`` may be None for a run without camera frames; ``realised_grf`` (a
         ``traversability.contacts.grf_realised.LegDynamicsGrf``) goes to the contact tracker."""
+        check_model_fits(backbone, model)
         self.backbone = backbone
         self.config = config
         self.model = model
@@ -145,6 +161,7 @@ class TraversabilityPipeline:
 
     def set_model(self, model: ScoreModel | None) -> None:
         """Deploy ``model`` for the next frames (thread-safe: a single reference swap)."""
+        check_model_fits(self.backbone, model)
         self.model = model
 
     def on_frame(self, frame: FrameLike, robot_xy: tuple[float, float] | None = None) -> int:
@@ -171,7 +188,9 @@ class TraversabilityPipeline:
                 use = valid & (dist <= self.config.map_max_range_m)
             idx = np.nonzero(use)[0]
             if idx.size:
-                mean, var = model.predict_scores(feats[idx])
+                inputs = getattr(model, "inputs", None)
+                X = feats[idx] if inputs is None else inputs(feats[idx], dist[idx])
+                mean, var = model.predict_scores(X)
                 updated = self.map.integrate_frame(corners[idx, :, :2], mean, var, frame.stamp_s, distance_m=dist[idx])
             for hook in self.on_map_update:
                 hook(self.map)

@@ -38,12 +38,22 @@ _MIN_POSITIVE = 1e-6  # floor added after softplus so nu, alpha - 1 and beta sta
 
 @dataclass(frozen=True)
 class RegressorConfig(ConfigMixin):
-    """Architecture of the evidential MLP (defaults: DESIGN.md, "regressor")."""
+    """Architecture of the evidential MLP (defaults: DESIGN.md, "regressor").
+
+    ``input_dim`` is the network's input width. ``distance_input`` (ours, issue 21; default
+    off, the paper's input is the descriptor alone): the last input column is the patch's view
+    distance in metres (planar camera-to-footprint-centre distance, ``view_distance_m``),
+    standardised by the frozen input scaler like every other column, so the regressor can
+    condition on how far away a patch was seen; ``input_dim`` then counts it (385 for the
+    384-d texture descriptor). :func:`model_inputs` builds that input in one place for training,
+    the map and the continual learner.
+    """
 
     input_dim: int = 384
     trunk_dims: tuple[int, ...] = (128, 64)
     head_hidden: int = 32
     n_outputs: int = N_INDICATORS
+    distance_input: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "trunk_dims", tuple(int(d) for d in self.trunk_dims))
@@ -52,6 +62,39 @@ class RegressorConfig(ConfigMixin):
                 raise ValueError(f"RegressorConfig.{name} must be positive, got {getattr(self, name)}")
         if not self.trunk_dims or min(self.trunk_dims) <= 0:
             raise ValueError(f"RegressorConfig.trunk_dims must be non-empty and positive, got {self.trunk_dims}")
+        if not isinstance(self.distance_input, bool):
+            raise ValueError(f"RegressorConfig.distance_input must be true or false, got {self.distance_input!r}")
+        if self.distance_input and self.input_dim < 2:
+            raise ValueError(f"RegressorConfig.input_dim must be >= 2 with distance_input, got {self.input_dim}")
+
+    @property
+    def descriptor_dim(self) -> int:
+        """Width of the visual descriptor: ``input_dim`` less the distance column, if any."""
+        return self.input_dim - int(self.distance_input)
+
+
+def model_inputs(config: RegressorConfig, descriptors: np.ndarray, distance_m: np.ndarray | None = None) -> np.ndarray:
+    """The network input for ``descriptors`` (N, ``config.descriptor_dim``): the descriptors
+    themselves, or with ``config.distance_input`` the descriptors and the view distance (N,) in
+    metres as one more column. A wrong descriptor width, or a missing (None / NaN) distance that
+    the model needs, is a one-line ``ValueError``."""
+    D = np.asarray(descriptors)
+    want = config.descriptor_dim
+    extra = " plus the view distance (regressor.distance_input)" if config.distance_input else ""
+    if D.ndim != 2 or D.shape[1] != want:
+        raise ValueError(f"descriptors have shape {D.shape}; the model takes {want}-d descriptors{extra}")
+    if not config.distance_input:
+        return D
+    d = np.full(len(D), np.nan) if distance_m is None else np.asarray(distance_m, dtype=np.float64).reshape(-1)
+    if d.shape != (len(D),):
+        raise ValueError(f"view distances have {d.size} values for {len(D)} descriptors")
+    missing = int((~np.isfinite(d)).sum())
+    if missing:
+        raise ValueError(
+            f"the model takes the view distance as an input (regressor.distance_input) but {missing} of "
+            f"{len(D)} rows have none (view_distance_m NaN: shards written before it was recorded?)"
+        )
+    return np.concatenate([D.astype(np.float32, copy=False), d.astype(np.float32)[:, None]], axis=1)
 
 
 class EvidentialRegressor(nn.Module):
@@ -274,6 +317,10 @@ class TraversabilityModel:
     @property
     def config(self) -> RegressorConfig:
         return self.net.config
+
+    def inputs(self, descriptors: np.ndarray, distance_m: np.ndarray | None = None) -> np.ndarray:
+        """This model's network input for descriptors seen at ``distance_m`` (:func:`model_inputs`)."""
+        return model_inputs(self.config, descriptors, distance_m)
 
     # ---- inference ------------------------------------------------------------------
     def standardise(self, X: np.ndarray) -> torch.Tensor:
