@@ -251,6 +251,12 @@ def check_model(flag: str, value: str) -> None:
         raise _fail(flag, value, f"not a usable model checkpoint ({' '.join(str(exc).split())[:200]})") from None
     if not all(np.all(np.isfinite(np.asarray(getattr(pred, f)))) for f in ("mean",)):
         raise _fail(flag, value, "the model predicts non-finite values")
+    from traversability.perception.features import TextureBackboneConfig
+
+    want, cfg = TextureBackboneConfig().descriptor_dim, model.config  # the backbone map / trials / stream run
+    if cfg.descriptor_dim != want:
+        plus = " plus the view distance" if cfg.distance_input else ""
+        raise _fail(flag, value, f"takes {cfg.descriptor_dim}-d descriptors{plus}; the texture backbone gives {want}")
 
 
 def check_yaml(flag: str, value: str) -> None:

@@ -104,7 +104,8 @@ class ContinualCallback(BaseCallback):
 
     def on_samples(self, samples: list[CausalSample]) -> None:
         for smp in samples:
-            self.learner.observe(smp.descriptor, smp.y, smp.c, self.session_id, smp.touchdown_s)
+            x = self.learner.deployed.inputs(smp.descriptor[None], [smp.view_distance_m])[0]  # the model's input
+            self.learner.observe(x, smp.y, smp.c, self.session_id, smp.touchdown_s)
         self.pipeline.set_model(self.learner.deployed)  # a promoted candidate serves the next frames
 
 

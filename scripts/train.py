@@ -208,19 +208,35 @@ def _npz_bytes(**arrays) -> bytes:
     return buf.getvalue()
 
 
+def with_model_inputs(samples, reg_cfg):
+    """``samples`` whose X is the network input of ``reg_cfg`` (``model_inputs``: with
+    ``regressor.distance_input`` the descriptors plus each row's ``view_distance_m``)."""
+    import dataclasses
+
+    from traversability.learning.regressor import model_inputs
+
+    if not reg_cfg.distance_input:
+        return samples
+    return dataclasses.replace(samples, X=model_inputs(reg_cfg, samples.X, samples.view_distance_m))
+
+
 def load_training_split(run_dir):
-    """(samples, train_idx, val_idx, test_idx) of a `go2trav train` run folder."""
+    """(samples, train_idx, val_idx, test_idx) of a `go2trav train` run folder; the samples' X is
+    the input of the run's model (:func:`with_model_inputs`), so a continual learner's anchor and
+    replay sets fit it."""
     import json
 
     import numpy as np
 
     from traversability.learning.dataset import load_samples_counted
+    from traversability.learning.regressor import RegressorConfig
 
     run_dir = Path(run_dir)
     report = json.loads((run_dir / "report.json").read_text())
     split = np.load(run_dir / "split.npz")
     samples = load_samples_counted(report["data"], drop_nonfinite=report.get("drop_nonfinite", False))[0]
-    return samples, split["train"], split["val"], split["test"]
+    reg_cfg = RegressorConfig.from_dict(report.get("config", {}).get("regressor"))
+    return with_model_inputs(samples, reg_cfg), split["train"], split["val"], split["test"]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -243,9 +259,16 @@ def run(args: argparse.Namespace) -> int:
         print(f"--drop-nonfinite: skipped {dropped} non-finite rows of {dropped + len(samples)}")
     if len(samples) < MIN_SAMPLES:
         raise UserError(f"--data holds {len(samples)} samples; training needs at least {MIN_SAMPLES}")
-    if samples.X.shape[1] != reg_cfg.input_dim:
-        raise UserError(f"descriptors have {samples.X.shape[1]} dims but regressor.input_dim is {reg_cfg.input_dim}")
-    tr, va, te = grouped_split(samples, (0.7, 0.15, 0.15), seed=args.seed)
+    if samples.X.shape[1] != reg_cfg.descriptor_dim:
+        plus = " and regressor.distance_input adds the view distance" if reg_cfg.distance_input else ""
+        raise UserError(
+            f"descriptors have {samples.X.shape[1]} dims but regressor.input_dim is {reg_cfg.input_dim}{plus}"
+        )
+    tr, va, te = grouped_split(samples, (0.7, 0.15, 0.15), seed=args.seed)  # on the descriptors alone
+    try:
+        samples = with_model_inputs(samples, reg_cfg)
+    except ValueError as exc:
+        raise UserError(f"--data: {exc}") from exc
     if min(len(tr), len(va), len(te)) == 0:
         raise UserError(
             f"the grouped split left an empty partition ({len(tr)}/{len(va)}/{len(te)}): "

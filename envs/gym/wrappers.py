@@ -160,9 +160,9 @@ def make_map_env(
     if model.score is None:
         raise ValueError(f"Go2TerrainMap-v0: model '{path}' has no score normaliser (set_score_reference)")
     bb = make_backbone(backbone)
-    if model.config.input_dim != bb.descriptor_dim:
+    if model.config.descriptor_dim != bb.descriptor_dim:
         raise ValueError(
-            f"Go2TerrainMap-v0: model '{path}' takes {model.config.input_dim}-d descriptors, "
+            f"Go2TerrainMap-v0: model '{path}' takes {model.config.descriptor_dim}-d descriptors, "
             f"backbone {backbone!r} gives {bb.descriptor_dim}"
         )
     make_kwargs = dict(

@@ -85,3 +85,39 @@ def test_train_refuses_bad_input(tmp_path):
                 ["--data", str(tmp_path / "few"), "--out", str(tmp_path / "o"), "--config", str(tmp_path / "cfg.yaml")]
             )
         )
+
+
+def test_train_with_distance_input_feeds_the_distance_to_the_model_and_its_learners(tmp_path):
+    data, out, cfg = tmp_path / "data", tmp_path / "run", tmp_path / "cfg.yaml"
+    _write_shards(data, n=200)
+    cfg.write_text("regressor: {input_dim: 385, distance_input: true}\n")
+    argv = ["--data", str(data), "--out", str(out), "--config", str(cfg), "--max-epochs", "3", "--no-progress"]
+    assert train_cmd.run(_args(argv)) == 0
+    model = TraversabilityModel.load(out / "model.pt")
+    assert model.config.distance_input and model.config.input_dim == 385
+    report = json.loads((out / "report.json").read_text())
+    assert report["config"]["regressor"]["distance_input"] is True
+    # the continual learner's anchor / replay sets come from here: they carry the distance column
+    samples, tr, va, te = train_cmd.load_training_split(out)
+    assert samples.X.shape == (200, 385)
+    np.testing.assert_allclose(samples.X[:, -1], samples.view_distance_m, rtol=1e-6)
+    assert np.isfinite(model.nll(*samples[te].arrays))
+    # the split is that of the descriptors alone (the same as without the option)
+    plain = tmp_path / "plain"
+    assert train_cmd.run(_args(["--data", str(data), "--out", str(plain), "--max-epochs", "1", "--no-progress"])) == 0
+    np.testing.assert_array_equal(np.load(plain / "split.npz")["test"], te)
+
+
+def test_train_with_distance_input_refuses_shards_without_distances_and_a_wrong_width(tmp_path):
+    cfg = tmp_path / "cfg.yaml"
+    cfg.write_text("regressor: {input_dim: 385, distance_input: true}\n")
+    old = tmp_path / "old"
+    with ShardWriter(old, shard_size=64) as w:  # no view distance recorded (NaN), as in older shards
+        rng = np.random.default_rng(0)
+        for i in range(60):
+            w.append(rng.normal(size=384), [0.01, 100, 0.5, 1.0, 500], np.ones(5), "s", i * 0.01, i % 4, 0, 0, "floor")
+    with pytest.raises(UserError, match=r"^--data: the model takes the view distance.*60 of \d+ rows have none"):
+        train_cmd.run(_args(["--data", str(old), "--out", str(tmp_path / "o"), "--config", str(cfg)]))
+    cfg.write_text("regressor: {distance_input: true}\n")  # input_dim 384 leaves 383 for the descriptor
+    with pytest.raises(UserError, match="regressor.input_dim is 384 and regressor.distance_input adds"):
+        train_cmd.run(_args(["--data", str(old), "--out", str(tmp_path / "o"), "--config", str(cfg)]))
