@@ -40,6 +40,9 @@ PLAN = {
     # full: the README's learning campaign (refit candidates, multi-view samples); quick keeps the
     # paper's candidate protocol, which fits the demo's time
     "campaign_config": (None, "campaign_refit.yaml"),
+    # full: Table II with refit candidates (README "Refit candidates in the stream study"); quick
+    # keeps the paper's candidate protocol and its lr sensitivity table
+    "stream_config": (None, "stream_refit.yaml"),
 }
 #: experiment files of the README's runs (configs/ at the repository root)
 CONFIGS_DIR = Path(__file__).resolve().parents[1] / "configs"
@@ -63,6 +66,10 @@ DIFFERENCES = """\
   candidate is refitted on all the learner holds instead of 50 steps from the deployed model,
   and the trial learner's samples pair each contact with up to 8 views, as the offline data;
   the paper's protocol (quick mode) does not change a path on `novel_sim` (README).
+- Candidates (full mode's Table II, `configs/stream_refit.yaml`): the same refits every third
+  CL-P / Replay candidate, so the learners also hold the initial floor fit split, which their
+  step candidates replay (the paper's stream study replays online contacts only); quick mode
+  runs the paper's protocol and its lr sensitivity table.
 - Association views: each contact is paired with up to 8 pre-touchdown views of its cell
   (`collect --views 8`; the paper uses the most recent view only). With one view, the
   regressor only ever sees terrain from < 1 m and the map's distant patches are out of
@@ -205,7 +212,8 @@ def run(args: argparse.Namespace) -> int:
                 str(d[world]),
                 "--no-progress",
             ]
-            + (["--quick"] if args.quick else []),
+            + (["--quick"] if args.quick else [])
+            + (["--config", str(CONFIGS_DIR / PLAN["stream_config"][q])] if PLAN["stream_config"][q] else []),
             log,
         )
     if ok_train:

@@ -41,3 +41,23 @@ def test_the_full_campaign_step_runs_the_readme_learning_config():
     exp = xc.build_experiment(xc.load_yaml(CONFIGS_DIR / full))
     assert exp.continual.refit_every == 3 and exp.trials.association_views == 8
     assert exp.continual.rho_max == 0.0015  # the gate itself is the paper's
+
+
+def test_the_full_stream_steps_run_the_readme_refit_study():
+    """Full mode's Table II uses configs/stream_refit.yaml: a StreamStudyConfig with refit
+    candidates and the initial splits they need; quick keeps the paper's protocol."""
+    from scripts.experiments.stream_study import StreamStudyConfig
+    from scripts.reproduce import CONFIGS_DIR, PLAN
+
+    quick, full = PLAN["stream_config"]
+    assert quick is None
+    cfg = StreamStudyConfig.from_dict(xc_yaml(CONFIGS_DIR / full))
+    assert cfg.continual.refit_every == 3 and cfg.replay_initial
+    assert cfg.continual.rho_max == 0.0015 and cfg.methods == ("clp", "replay", "naive")
+
+
+def xc_yaml(path):
+    from scripts import config as xc
+
+    assert not xc.is_experiment_file(xc.load_yaml(path))  # the stream's own YAML, not an experiment tree
+    return xc.load_yaml(path)
