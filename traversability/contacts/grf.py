@@ -69,7 +69,11 @@ class GrfEstimate:
     kappa: np.ndarray  # (4,)   sigma_min(J) / sigma_max(J)
     plane_normal_odom: np.ndarray  # (3,)  unit, z > 0
     plane_fitted: bool
-    valid: np.ndarray  # (4,) bool
+
+    @property
+    def valid(self) -> np.ndarray:
+        """(4,) bool: the leg's force is finite (computed when read; the tracker never reads it)."""
+        return np.all(np.isfinite(self.force_odom), axis=1)
 
     @property
     def tangential_norm_n(self) -> np.ndarray:
@@ -89,7 +93,12 @@ def damped_grf_base(jacobians: np.ndarray, tau: np.ndarray, damping_mu: float = 
     if J.shape[-2:] != (3, 3) or t.shape[-1:] != (3,) or J.shape[:-2] != t.shape[:-1]:
         raise ValueError(f"damped_grf_base: need J (..., 3, 3) and tau (..., 3), got {J.shape} and {t.shape}")
     check_positive("damped_grf_base", "damping_mu", damping_mu, allow_zero=True)
-    if all_finite(J) and all_finite(t):  # every row usable: the same products without the masking copies
+    return _damped_grf(J, t, damping_mu, all_finite(J) and all_finite(t))
+
+
+def _damped_grf(J: np.ndarray, t: np.ndarray, damping_mu: float, finite: bool) -> np.ndarray:
+    """:func:`damped_grf_base` of checked float64 arrays; ``finite``: every entry of J and t is."""
+    if finite:  # every row usable: the same products without the masking copies
         return -(J @ _damped_solve(J, t, damping_mu))[..., 0]
     ok = np.all(np.isfinite(J), axis=(-2, -1)) & np.all(np.isfinite(t), axis=-1)
     Js = np.where(ok[..., None, None], J, _EYE3)
@@ -107,7 +116,7 @@ def _damped_solve(J: np.ndarray, t: np.ndarray, damping_mu: float) -> np.ndarray
     damping = _DAMPING.get(damping_mu)
     if damping is None:
         damping = _DAMPING[damping_mu] = (damping_mu**2) * _EYE3
-    A = np.swapaxes(J, -1, -2) @ J + damping
+    A = J.swapaxes(-1, -2) @ J + damping  # the view np.swapaxes returns
     try:
         return solve(A, t[..., None])
     except np.linalg.LinAlgError:  # singular J with mu = 0: fall back to the pseudo-inverse
@@ -117,8 +126,17 @@ def _damped_solve(J: np.ndarray, t: np.ndarray, damping_mu: float) -> np.ndarray
 def jacobian_conditioning(jacobians: np.ndarray) -> np.ndarray:
     """``kappa = sigma_min(J) / sigma_max(J)`` in [0, 1] per Jacobian (..., 3, 3); NaN if missing."""
     J = np.asarray(jacobians, dtype=np.float64)
-    if all_finite(J):
-        return _kappa(singular_values(J))
+    return _conditioning(J, all_finite(J))
+
+
+def _conditioning(J: np.ndarray, finite: bool) -> np.ndarray:
+    """:func:`jacobian_conditioning` of a float64 stack; ``finite``: every entry of J is."""
+    if finite:
+        s = singular_values(J)
+        if s.ndim == 2:  # a stack of Jacobians (the sample's four): per row on floats
+            # IEEE division, as np.divide's; 0 where sigma_max is 0
+            return np.array([r[-1] / r[0] if r[0] > 0 else 0.0 for r in s.tolist()])
+        return _kappa(s)
     ok = np.all(np.isfinite(J), axis=(-2, -1))
     return np.where(ok, _kappa(singular_values(np.where(ok[..., None, None], J, 0.0))), np.nan)
 
@@ -138,27 +156,39 @@ def support_plane_normal(
     spread across the main direction below ``plane_min_spread_m``) or a plane tilted more
     than ``plane_max_tilt_rad`` give the horizontal plane ``(0, 0, 1)`` and ``False``.
     """
-    horizontal = np.array([0.0, 0.0, 1.0])
     pos = np.asarray(foot_pos_odom, dtype=np.float64)
     if pos.shape != (4, 3):
         raise ValueError(f"support_plane_normal: foot_pos_odom must be (4, 3), got {pos.shape}")
     if stance is None:
-        return horizontal, False
+        return np.array([0.0, 0.0, 1.0]), False
     mask = np.asarray(stance, dtype=bool)
     if mask.shape != (4,):
         raise ValueError(f"support_plane_normal: stance must be (4,) bool, got {mask.shape}")
-    pts = pos[mask & np.all(np.isfinite(pos), axis=1)]
-    if len(pts) < 3:
-        return horizontal, False
-    centred = pts - pts.mean(axis=0)
+    return _plane(pos, mask, config, all_finite(pos))
+
+
+_COS: dict[float, float] = {}
+
+
+def _plane(pos: np.ndarray, mask: np.ndarray, config: GrfConfig, finite: bool) -> tuple[np.ndarray, bool]:
+    """:func:`support_plane_normal` of checked arrays; ``finite``: every foot position is."""
+    pts = pos[mask] if finite else pos[mask & np.all(np.isfinite(pos), axis=1)]
+    n = len(pts)
+    if n < 3:
+        return np.array([0.0, 0.0, 1.0]), False
+    # pts.mean(axis=0) is this sum divided by the count (numpy's _mean)
+    centred = pts - np.add.reduce(pts, 0) / n
     _, s, vt = svd_full(centred)
-    if s[1] / np.sqrt(len(pts)) < max(config.plane_min_spread_m, 1e-12):
-        return horizontal, False
+    if s[1] / math.sqrt(n) < max(config.plane_min_spread_m, 1e-12):  # math.sqrt = np.sqrt (IEEE)
+        return np.array([0.0, 0.0, 1.0]), False
     normal = vt[2] / math.sqrt(vt[2].dot(vt[2]))  # np.linalg.norm's arithmetic for a vector
     if normal[2] < 0:
         normal = -normal
-    if normal[2] < np.cos(config.plane_max_tilt_rad):
-        return horizontal, False
+    cos_max = _COS.get(config.plane_max_tilt_rad)
+    if cos_max is None:
+        cos_max = _COS[config.plane_max_tilt_rad] = float(np.cos(config.plane_max_tilt_rad))
+    if normal[2] < cos_max:
+        return np.array([0.0, 0.0, 1.0]), False
     return normal, True
 
 
@@ -178,13 +208,22 @@ def estimate_grf(
     """
     if not isinstance(sample, ProprioSample):
         raise TypeError(f"estimate_grf needs a ProprioSample, got {type(sample).__name__}")
+    # the sample's arrays are float64 of the right shapes and config's damping is checked:
+    # the public functions' checks are skipped, and finiteness is asked of the sample (cached)
     J = sample.foot_jacobians_base
+    j_finite = sample.finite("foot_jacobians_base")
     if force_base is None:
-        force_base = damped_grf_base(J, sample.tau.reshape(4, 3), config.damping_mu)
-    kappa = jacobian_conditioning(J)
+        force_base = _damped_grf(J, sample.tau.reshape(4, 3), config.damping_mu, j_finite and sample.finite("tau"))
+    kappa = _conditioning(J, j_finite)
     if stance is None:
         stance = sample.contact_flags
-    normal, fitted = support_plane_normal(sample.foot_pos_odom, stance, config)
+    if stance is None:
+        normal, fitted = np.array([0.0, 0.0, 1.0]), False
+    else:
+        mask = np.asarray(stance, dtype=bool)
+        if mask.shape != (4,):
+            raise ValueError(f"support_plane_normal: stance must be (4,) bool, got {mask.shape}")
+        normal, fitted = _plane(sample.foot_pos_odom, mask, config, sample.finite("foot_pos_odom"))
     return _split(sample, force_base, kappa, normal, fitted)
 
 
@@ -205,15 +244,15 @@ def _split(
     force_base = np.asarray(force_base, dtype=np.float64)
     if force_base.shape != (4, 3):
         raise ValueError(f"estimate_grf: force_base must be (4, 3), got {force_base.shape}")
-    if all_finite(sample.base_quat_odom):
-        R = sample.base_rot_odom()
-        force_odom = force_base @ R.T
+    if sample.finite("base_quat_odom"):
+        force_odom = force_base @ sample.base_rot_odom().T
     else:
         force_odom = np.full((4, 3), np.nan)
     fn = force_odom @ normal
     ft = force_odom - fn[:, None] * normal[None, :]
-    valid = np.all(np.isfinite(force_odom), axis=1)
-    return GrfEstimate(
+    # GrfEstimate's fields, stored as its (frozen) __init__ would, without one object.__setattr__ each
+    est = object.__new__(GrfEstimate)
+    est.__dict__.update(
         force_base=force_base,
         force_odom=force_odom,
         normal_n=fn,
@@ -221,5 +260,5 @@ def _split(
         kappa=kappa,
         plane_normal_odom=normal,
         plane_fitted=fitted,
-        valid=valid,
     )
+    return est

@@ -31,7 +31,7 @@ from typing import Optional
 import numpy as np
 
 from common.fastnp import all_finite
-from traversability.contacts.grf import GrfConfig, damped_grf_base
+from traversability.contacts.grf import GrfConfig, _damped_grf
 from traversability.contacts.proprio import JOINT_NAMES, ProprioSample
 
 
@@ -66,7 +66,7 @@ class LegDynamicsGrf:
     def force_base(self, sample: ProprioSample) -> np.ndarray:
         """(4, 3) realised ground-on-foot force per leg in the base frame (N); NaN rows if unknown."""
         quat = sample.base_quat_odom
-        if not (all_finite(quat) and all_finite(sample.q) and all_finite(sample.dq)):
+        if not (sample.finite("base_quat_odom") and sample.finite("q") and sample.finite("dq")):
             self._prev = None
             return np.full((4, 3), np.nan)
         R = sample.base_rot_odom()
@@ -76,9 +76,13 @@ class LegDynamicsGrf:
             return np.full((4, 3), np.nan)
         a = (v - prev[1]) / (sample.stamp_s - prev[0])
         # np.linalg.norm of a vector is sqrt(x . x); np.sqrt and math.sqrt are both IEEE sqrt
-        q = np.concatenate([sample.base_pos_odom, quat / math.sqrt(quat.dot(quat)), sample.q])
-        if not all_finite(q):
+        # quat and q are finite here and ||quat|| >= 1e-9 (ProprioSample checks it), so q is finite
+        # exactly when the base position is
+        if not sample.finite("base_pos_odom"):
             return np.full((4, 3), np.nan)
+        q = np.concatenate([sample.base_pos_odom, quat / math.sqrt(quat.dot(quat)), sample.q])
         dyn = np.asarray(self._pin.rnea(self.model, self.data, q, v, a))[6:]
         tau_c = (sample.tau - dyn).reshape(4, 3)
-        return damped_grf_base(sample.foot_jacobians_base, tau_c, self.config.damping_mu)
+        # damped_grf_base without its checks: float64 arrays of the right shapes, a checked config
+        finite = sample.finite("foot_jacobians_base") and all_finite(tau_c)
+        return _damped_grf(sample.foot_jacobians_base, tau_c, self.config.damping_mu, finite)

@@ -56,6 +56,8 @@ _ARRAY_SHAPES: dict[str, tuple[int, ...]] = {
 
 
 _F64 = np.dtype(np.float64)
+#: the optional fields and their value when omitted
+_OPTIONAL_NONE: dict[str, None] = {"contact_flags": None, "foot_force": None, "foot_force_stamp_s": None}
 
 
 def _as_float_array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
@@ -114,18 +116,19 @@ class ProprioSample:
     foot_force_stamp_s: Optional[float] = None
 
     def __post_init__(self) -> None:
+        d = self.__dict__  # frozen: fields are written into the instance dict, not through __setattr__
         try:
             stamp = float(self.stamp_s)
         except (TypeError, ValueError):
             raise TypeError(f"ProprioSample.stamp_s must be a number, got {self.stamp_s!r}") from None
         if not math.isfinite(stamp):
             raise ValueError(f"ProprioSample.stamp_s must be finite, got {stamp}")
-        setattr_ = object.__setattr__
-        setattr_(self, "stamp_s", stamp)
+        d["stamp_s"] = stamp
         for name, shape in _ARRAY_SHAPES.items():
-            setattr_(self, name, _as_float_array(name, getattr(self, name), shape))
-        quat = self.base_quat_odom
-        if all_finite(quat) and math.sqrt(quat.dot(quat)) < 1e-9:  # np.linalg.norm's arithmetic
+            d[name] = _as_float_array(name, d[name], shape)
+        quat = d["base_quat_odom"]
+        # np.linalg.norm's arithmetic; a non-finite quaternion gives inf or NaN here, never < 1e-9
+        if math.sqrt(quat.dot(quat)) < 1e-9:
             raise ValueError("ProprioSample.base_quat_odom must be a non-zero quaternion (x, y, z, w)")
         if self.contact_flags is not None:
             flags = np.asarray(self.contact_flags)
@@ -137,9 +140,9 @@ class ProprioSample:
                 flags = flags.astype(bool)
             flags = flags.copy()
             flags.setflags(write=False)
-            object.__setattr__(self, "contact_flags", flags)
+            d["contact_flags"] = flags
         if self.foot_force is not None:
-            object.__setattr__(self, "foot_force", _as_float_array("foot_force", self.foot_force, (4,)))
+            d["foot_force"] = _as_float_array("foot_force", self.foot_force, (4,))
         if self.foot_force_stamp_s is not None:
             try:
                 t_f = float(self.foot_force_stamp_s)
@@ -147,9 +150,9 @@ class ProprioSample:
                 raise TypeError(
                     f"ProprioSample.foot_force_stamp_s must be a number, got {self.foot_force_stamp_s!r}"
                 ) from None
-            if not (np.isfinite(t_f) and t_f <= stamp + 1e-9):
+            if not (math.isfinite(t_f) and t_f <= stamp + 1e-9):
                 raise ValueError(f"ProprioSample.foot_force_stamp_s must be finite and <= stamp_s ({stamp}), got {t_f}")
-            object.__setattr__(self, "foot_force_stamp_s", t_f)
+            d["foot_force_stamp_s"] = t_f
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -179,15 +182,31 @@ class ProprioSample:
         if not keys <= known_set:
             unknown = sorted(str(k) for k in data if k not in known)
             raise ValueError(f"ProprioSample: unknown key(s) {unknown}; known keys are {list(known)}")
-        optional = ("contact_flags", "foot_force", "foot_force_stamp_s")
-        missing = [k for k in known if k not in optional and k not in keys]
+        missing = [k for k in known if k not in _OPTIONAL_NONE and k not in keys]
         if missing:
             raise ValueError(f"ProprioSample: missing key(s) {missing}")
-        return cls(**{k: data[k] for k in known if k in keys})
+        # the dataclass __init__ only stores the fields (one object.__setattr__ each, as it is
+        # frozen); __post_init__ then checks and copies every one of them, as after __init__
+        sample = object.__new__(cls)
+        sample.__dict__.update(_OPTIONAL_NONE)
+        sample.__dict__.update(data)
+        sample.__post_init__()
+        return sample
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping` (arrays as numpy arrays)."""
         return {name: getattr(self, name) for name in self.field_names()}
+
+    def finite(self, name: str) -> bool:
+        """Whether every entry of the array field ``name`` is finite (computed once per field:
+        the GRF split, the realised-force option and the foot velocities all ask)."""
+        cache = self.__dict__.get("_finite")
+        if cache is None:
+            cache = self.__dict__["_finite"] = {}
+        ok = cache.get(name)
+        if ok is None:
+            ok = cache[name] = all_finite(getattr(self, name))
+        return ok
 
     def base_rot_odom(self) -> np.ndarray:
         """:func:`quat_xyzw_to_matrix` of ``base_quat_odom`` (read-only), computed once per sample.
@@ -207,7 +226,7 @@ class ProprioSample:
         ``v_f = v_b + w_b x (p_f - p_b) + R (J dq_leg)`` (rigid-body kinematics, no
         differencing); NaN rows where an input is missing.
         """
-        if not all_finite(self.base_quat_odom):
+        if not self.finite("base_quat_odom"):
             return np.full((4, 3), np.nan)
         R = self.base_rot_odom()
         rel = self.foot_pos_odom - self.base_pos_odom

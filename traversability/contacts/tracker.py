@@ -68,6 +68,8 @@ from traversability.contacts.outcome import (
 )
 from traversability.contacts.proprio import ProprioSample
 
+_SUM = np.add.reduce
+
 __all__ = [
     "CONTACT_SOURCES",
     "GO2_MASS_KG",
@@ -115,7 +117,7 @@ class ContactTracker:
     def reset(self) -> None:
         """Forget all state: the next sample is treated as the first one."""
         self._in_stance = np.zeros(4, dtype=bool)
-        self._stand_z = np.full(4, np.nan)  # foot height (odom) at each foot's latest stance sample
+        self._stand_z = [math.nan] * 4  # foot height (odom) at each foot's latest stance sample
         # per foot: the rows of the ongoing stance (None in swing), and whether its touchdown was seen
         self._rows: list[Optional[list[tuple[float, ...]]]] = [None] * 4
         self._observed = np.zeros(4, dtype=bool)
@@ -142,7 +144,7 @@ class ContactTracker:
             still = np.linalg.norm(sample.foot_vel_odom(), axis=1) < cfg.still_foot_speed_m_per_s
         else:
             still = np.zeros(4, dtype=bool)  # a missing speed also compares False
-        near = np.abs(sample.foot_pos_odom[:, 2] - self._stand_z) < cfg.contact_height_band_m
+        near = np.abs(sample.foot_pos_odom[:, 2] - np.array(self._stand_z)) < cfg.contact_height_band_m
         light = (fn > cfg.light_touch_force_n) & (still | near)
         state = self._in_stance.copy()
         for leg in range(4):
@@ -212,8 +214,9 @@ class ContactTracker:
         ):
             s, raw, bounce = self._flagged.popleft()
             state = raw.copy()
-            drop = self._in_stance & ~raw
-            if drop.any() and bounce > 0:
+            # a foot in stance that the flags unload (on plain bools: 4 feet)
+            if bounce > 0 and any(w and not r for w, r in zip(self._in_stance.tolist(), raw.tolist())):
+                drop = self._in_stance & ~raw
                 ahead = [r for x, r, _ in self._flagged if x.stamp_s <= s.stamp_s + bounce + _WINDOW_TOL_S]
                 if ahead:
                     state |= drop & np.any(ahead, axis=0)
@@ -242,7 +245,7 @@ class ContactTracker:
             if self.config.grf_estimator == "realised":
                 est = real
         joint_power = np.abs(sample.tau * sample.dq)
-        total = joint_power.sum()
+        total = _SUM(joint_power, None)  # what joint_power.sum() calls
         power = float(total) if math.isfinite(total) or np.all(np.isfinite(joint_power)) else nan
         v_xy = sample.base_lin_vel_odom[:2]
         speed = math.sqrt(v_xy.dot(v_xy))  # np.linalg.norm's own arithmetic for a vector
@@ -287,7 +290,10 @@ class ContactTracker:
                             self.g,
                         )
                     )
-        z = sample.foot_pos_odom[:, 2]
-        self._stand_z = np.where(state & np.isfinite(z), z, self._stand_z)
+        stand_z = self._stand_z
+        for leg in range(4):  # each stance foot's finite height is its standing height
+            z = feet[leg][2]
+            if now_l[leg] and math.isfinite(z):
+                stand_z[leg] = z
         self._in_stance = state
         return outcomes
