@@ -35,6 +35,9 @@ from common.defaults import LETHAL_TAU
 
 #: (config, resolution, bin) -> footprint cell offsets (see :meth:`Costmap.footprint_offsets`)
 _FOOTPRINT_OFFSETS: dict[tuple[Any, float, int], tuple[np.ndarray, np.ndarray]] = {}
+#: (config, resolution, shape, pad) -> (lethal mask, footprint stack) of the latest costmap
+#: that built one (see :meth:`Costmap.footprint_lethal_stack`)
+_STACKS: dict[tuple[Any, float, tuple[int, int], int], tuple[np.ndarray, np.ndarray]] = {}
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -280,11 +283,28 @@ class Costmap:
         """``(bins, nx + 2 pad, ny + 2 pad)`` bool: the footprint at a cell and bin hits lethal or leaves the map.
 
         Cell (ix, iy) of the map is at ``[b, ix + pad, iy + pad]``; the padding ring is lethal.
+        The stack depends on the lethal mask, the shape, the resolution and the footprint only:
+        a costmap whose lethal cells equal those of the previous costmap of that geometry (a
+        replan's new costmap, where only costs changed) shares its read-only stack.
         """
         if pad < 0:
             raise ValueError(f"pad must be >= 0, got {pad}")
         if pad in self._stacks:
             return self._stacks[pad]
+        key = (self.config, self.resolution_m, self.shape, pad)
+        hit = _STACKS.get(key)
+        if hit is not None and np.array_equal(hit[0], self.lethal):
+            self._stacks[pad] = hit[1]
+            return hit[1]
+        out = self._build_lethal_stack(pad)
+        if len(_STACKS) >= 4:
+            _STACKS.clear()
+        _STACKS[key] = (self.lethal, out)  # read-only arrays: neither can change
+        self._stacks[pad] = out
+        return out
+
+    def _build_lethal_stack(self, pad: int) -> np.ndarray:
+        """:meth:`footprint_lethal_stack`, computed."""
         offsets = [self.footprint_offsets(b) for b in range(self.config.footprint_bins)]
         nx, ny = self.shape
         out = np.zeros((len(offsets), nx + 2 * pad, ny + 2 * pad), dtype=bool)
@@ -313,7 +333,6 @@ class Costmap:
                 m = reach + 1
                 out[b] |= ndimage.binary_dilation(big, structure=structure)[m : m + nx + 2 * pad, m : m + ny + 2 * pad]
         out.setflags(write=False)
-        self._stacks[pad] = out
         return out
 
     def pose_lethal(self, x: Any, y: Any, yaw: Any) -> np.ndarray:

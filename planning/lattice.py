@@ -174,7 +174,8 @@ class LatticePlanner:
             gr = self.graph
             self._core = core.CompiledSearch(
                 gr._tables,
-                gr._cf,
+                gr._stack,
+                gr._cpad,
                 costmap.shape,
                 gr.pad,
                 gr._nyp,

@@ -196,8 +196,10 @@ def search(
     par_s: np.ndarray,
     par_k: np.ndarray,
     turn_of: np.ndarray,
-    cf: np.ndarray,
+    stack: np.ndarray,
+    cpad: np.ndarray,
     offs: np.ndarray,
+    coffs: np.ndarray,
     off_ptr: np.ndarray,
     prim_ptr: np.ndarray,
     rot: np.ndarray,
@@ -296,7 +298,8 @@ def search(
         for k in range(prim_ptr[h], prim_ptr[h + 1]):
             m = -np.inf
             for o in range(off_ptr[k], off_ptr[k + 1]):
-                v = cf[offs[o] + base]
+                # the flat cost stack's entry: inf where the footprint is lethal, else the cell's cost
+                v = np.inf if stack[offs[o] + base] else cpad[coffs[o] + base]
                 if v > m or math.isnan(v):
                     m = v
             if rot[k]:
@@ -418,16 +421,18 @@ def _flat_tables(tables: list) -> dict[str, np.ndarray]:
     hit = _FLAT.get(id(tables))
     if hit is not None and hit[0] is tables:
         return hit[1]
-    offs, off_ptr, prim_ptr = [], [0], [0]
+    offs, coffs, off_ptr, prim_ptr = [], [], [0], [0]
     for t in tables:
         starts = t["starts"].tolist() + [len(t["offs"])]
         for a, b in itertools.pairwise(starts):
             offs.append(t["offs"][a:b])
+            coffs.append(t["coffs"][a:b])
             off_ptr.append(off_ptr[-1] + b - a)
         prim_ptr.append(prim_ptr[-1] + len(t["lc"]))
     cat = np.concatenate
     flat = {
         "offs": cat(offs).astype(np.int64),
+        "coffs": cat(coffs).astype(np.int64),
         "off_ptr": np.asarray(off_ptr, np.int64),
         "prim_ptr": np.asarray(prim_ptr, np.int64),
         "rot": cat([t["rot"] for t in tables]).astype(np.bool_),
@@ -452,13 +457,17 @@ class CompiledSearch:
 
     ``tables``: the per-heading dicts of :class:`planning.lattice.LatticePlanner` (offsets,
     starts, rotation flags, cost terms, parent-turn factors, end cells and headings);
-    ``cf``: the padded flat cost stack; ``shape``: (nx, ny) of the costmap.
+    ``stack``: the padded footprint stack (bins, nxp, nyp), bool; ``cpad``: the padded cell
+    costs (nxp, nyp), ``inf`` where lethal (the flat cost stack of
+    :class:`planning.node_lattice.LatticeGraph` is ``inf`` where ``stack``, else ``cpad``);
+    ``shape``: (nx, ny) of the costmap.
     """
 
     def __init__(
         self,
         tables: list,
-        cf: np.ndarray,
+        stack: np.ndarray,
+        cpad: np.ndarray,
         shape: tuple[int, int],
         pad: int,
         nyp: int,
@@ -472,10 +481,12 @@ class CompiledSearch:
         H = len(tables)
         flat = _flat_tables(tables)
         self.offs, self.off_ptr, self.prim_ptr, self.rot = flat["offs"], flat["off_ptr"], flat["prim_ptr"], flat["rot"]
+        self.coffs = flat["coffs"]
         self.a_lc, self.cp_lc, self.fac, self.turn = flat["a_lc"], flat["cp_lc"], flat["fac"], flat["turn"]
         self.pdx, self.pdy, self.phj = flat["pdx"], flat["pdy"], flat["phj"]
 
-        self.cf = np.ascontiguousarray(cf, dtype=np.float64)
+        self.stack = np.ascontiguousarray(stack, dtype=np.bool_).reshape(-1)
+        self.cpad = np.ascontiguousarray(cpad, dtype=np.float64).reshape(-1)
         self.shape, self.H, self.pad, self.nyp = shape, H, pad, nyp
         self.origin_xy, self.res = (float(origin_xy[0]), float(origin_xy[1])), float(resolution_m)
         self.angles = np.asarray(angles, np.float64)
@@ -574,8 +585,10 @@ class CompiledSearch:
                 self.par_s,
                 self.par_k,
                 self.turn_of,
-                self.cf,
+                self.stack,
+                self.cpad,
                 self.offs,
+                self.coffs,
                 self.off_ptr,
                 self.prim_ptr,
                 self.rot,
@@ -641,7 +654,9 @@ def warm_up() -> None:
         np.zeros(1, i64),
         np.zeros(1, np.int32),
         np.zeros(1, np.int8),
+        np.zeros(1, np.bool_),
         one.copy(),
+        np.zeros(1, i64),
         np.zeros(1, i64),
         np.zeros(2, i64),
         np.zeros(H + 1, i64),

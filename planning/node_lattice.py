@@ -6,10 +6,18 @@ offsets into a padded ``(footprint bins, nx, ny)`` cost stack whose lethal entri
 ``inf`` (the footprint check of :meth:`planning.costmap.Costmap.footprint_lethal_stack`,
 SMAC's collision checker), so one numpy gather and one ``maximum.reduceat`` cost all of a
 node's moves. Traversal costs follow SMAC (see :mod:`planning.lattice`).
+
+The stack's value at flat index ``i`` is ``inf`` where the footprint stack is set and the
+padded cell cost at ``i``'s cell otherwise; the compiled search reads those two arrays
+(the bool stack and the (nx, ny) padded costs, through each sample's cell offset) instead
+of the (bins x cells) float stack, which only the Python reference builds
+(:attr:`LatticeGraph._cf`, when first read): replanning builds a graph per costmap, and
+writing that stack was most of a graph's construction.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -55,6 +63,20 @@ def _dense_poses(primitives: MotionPrimitives, res: float, spacing: float) -> tu
 
 
 _TABLES: dict[tuple, tuple[MotionPrimitives, list[dict]]] = {}
+_ALL_BINS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _all_bins(stack: np.ndarray) -> np.ndarray:
+    """``stack.all(axis=0)`` (cells lethal at every heading), once per stack: costmaps with the
+    same lethal cells share one read-only stack (:meth:`Costmap.footprint_lethal_stack`)."""
+    hit = _ALL_BINS.get(id(stack))
+    if hit is None or hit[0] is not stack:
+        if len(_ALL_BINS) >= 8:
+            _ALL_BINS.clear()
+        blocked = stack.all(axis=0)
+        blocked.setflags(write=False)
+        hit = _ALL_BINS[id(stack)] = (stack, blocked)  # the stack is kept alive: its id stays unique
+    return hit[1]
 
 
 def _move_tables(graph: "LatticeGraph", costmap: Costmap, nxp: int, cfg) -> list[dict]:
@@ -90,11 +112,17 @@ class LatticeGraph:
         stack = costmap.footprint_lethal_stack(pad)
         cpad = np.pad(costmap.cost, pad, constant_values=np.inf)
         cpad = np.where(np.pad(costmap.lethal, pad, constant_values=True), np.inf, cpad)
-        self._cf = np.where(stack, np.inf, cpad[None]).reshape(-1)
+        self._stack, self._cpad = stack, cpad
         nb, nxp, nyp = stack.shape
         self._nyp = nyp
-        self._blocked = stack.all(axis=0)[pad : pad + costmap.shape[0], pad : pad + costmap.shape[1]]
+        self._blocked = _all_bins(stack)[pad : pad + costmap.shape[0], pad : pad + costmap.shape[1]]
         self._tables = _move_tables(self, costmap, nxp, cfg)
+
+    @functools.cached_property
+    def _cf(self) -> np.ndarray:
+        """The flat padded cost stack ``(bins x nxp x nyp,)``: ``inf`` where the footprint is
+        lethal, the padded cell cost elsewhere (the Python reference's gather reads it)."""
+        return np.where(self._stack, np.inf, self._cpad[None]).reshape(-1)
 
     def _build_tables(self, costmap: Costmap, plane: int, cfg) -> list[dict]:
         """Per heading: the moves' flat sample offsets and cost factors (costs not included)."""
@@ -102,13 +130,15 @@ class LatticeGraph:
         tables = []
         a, cp = 1.0 - cfg.retrospective_penalty, cfg.cost_penalty
         for h in range(self.H):
-            offs, starts = [], []
+            offs, coffs, starts = [], [], []
             for d in self._dense[h]:
                 o = np.floor(d[:, :2] / res + 0.5).astype(np.int64)
                 b = costmap.footprint_bin(d[:, 2])
-                flat = np.unique(b * plane + o[:, 0] * nyp + o[:, 1])
+                cell = o[:, 0] * nyp + o[:, 1]
+                flat, first = np.unique(b * plane + cell, return_index=True)
                 starts.append(sum(len(x) for x in offs))
                 offs.append(flat)
+                coffs.append(cell[first])  # each sample's cell offset in the padded (nxp, nyp) plane
             prims = self._prims[h]
             lc = np.array([p.length_m / res for p in prims])
             rot = np.array([p.kind == "rotate" for p in prims])
@@ -124,6 +154,7 @@ class LatticeGraph:
             tables.append(
                 dict(
                     offs=np.concatenate(offs),
+                    coffs=np.concatenate(coffs),
                     starts=np.array(starts, np.int64),
                     lc=lc,
                     rot=rot,
