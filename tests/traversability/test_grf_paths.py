@@ -137,7 +137,9 @@ def _realised_before(grf: LegDynamicsGrf, sample: ProprioSample) -> np.ndarray:
 def test_from_mapping_equals_the_constructor_and_checks_alike():
     for _ in range(50):
         data = _mapping(RNG, nan=0.3)
-        data.update(contact_flags=RNG.random(4) < 0.5, foot_force=RNG.normal(size=4), foot_force_stamp_s=0.0)
+        force = RNG.normal(size=4)
+        force[0] = np.nan if RNG.random() < 0.3 else force[0]  # finite() of a field beside the state arrays
+        data.update(contact_flags=RNG.random(4) < 0.5, foot_force=force, foot_force_stamp_s=0.0)
         a, b = ProprioSample.from_mapping(data), ProprioSample(**data)
         for name in ProprioSample.field_names():
             x, y = getattr(a, name), getattr(b, name)
@@ -146,8 +148,8 @@ def test_from_mapping_equals_the_constructor_and_checks_alike():
                 assert x is not data[name]
             else:
                 assert x == y
-            if name in ("q", "tau", "foot_pos_odom", "foot_jacobians_base"):
-                assert a.finite(name) == bool(np.isfinite(getattr(a, name)).all())
+            if isinstance(x, np.ndarray) and x.dtype == np.float64:  # every array field, foot_force too
+                assert a.finite(name) == bool(np.isfinite(x).all())
     bare = {k: v for k, v in _mapping(RNG).items()}
     s = ProprioSample.from_mapping(bare)
     assert s.contact_flags is None and s.foot_force is None and s.foot_force_stamp_s is None

@@ -198,14 +198,23 @@ class ProprioSample:
         return {name: getattr(self, name) for name in self.field_names()}
 
     def finite(self, name: str) -> bool:
-        """Whether every entry of the array field ``name`` is finite (computed once per field:
-        the GRF split, the realised-force option and the foot velocities all ask)."""
-        cache = self.__dict__.get("_finite")
+        """Whether every entry of the array field ``name`` is finite.
+
+        The GRF split, the realised-force option and the foot velocities all ask, about
+        seven fields: one check of all array fields together answers every question about
+        them when the sample is complete (the usual case); otherwise each field is checked once."""
+        d = self.__dict__
+        every = d.get("_all_finite")
+        if every is None:
+            every = d["_all_finite"] = all_finite(np.concatenate([d[k].reshape(-1) for k in _ARRAY_SHAPES]))
+        if every and name in _ARRAY_SHAPES:
+            return True
+        cache = d.get("_finite")
         if cache is None:
-            cache = self.__dict__["_finite"] = {}
+            cache = d["_finite"] = {}
         ok = cache.get(name)
         if ok is None:
-            ok = cache[name] = all_finite(getattr(self, name))
+            ok = cache[name] = all_finite(d[name])
         return ok
 
     def base_rot_odom(self) -> np.ndarray:
