@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from envs.go2.kinematics import Go2Kinematics, go2_urdf_path, nominal_q
+from envs.go2.kinematics import go2_urdf_path
+from tests.envs.test_tick_paths import _sample
 from traversability.contacts.grf import (
     GrfConfig,
     damped_grf_base,
@@ -23,23 +24,13 @@ from traversability.contacts.grf_realised import LegDynamicsGrf
 from traversability.contacts.proprio import ProprioSample
 
 RNG = np.random.default_rng(2204)
-KIN = Go2Kinematics()
 
 
 def _mapping(rng: np.random.Generator, nan: float = 0.0) -> dict:
-    quat = rng.normal(size=4)
-    data = {
-        "stamp_s": float(rng.uniform(0, 10)),
-        "q": nominal_q() + rng.normal(0, 0.3, 12),
-        "dq": rng.normal(size=12),
-        "tau": rng.normal(0, 10, 12),
-        "base_pos_odom": rng.normal(size=3),
-        "base_quat_odom": quat / np.linalg.norm(quat),
-        "base_lin_vel_odom": rng.normal(size=3),
-        "base_ang_vel_odom": rng.normal(size=3),
-        "foot_pos_odom": rng.normal(0, 0.3, (4, 3)) * np.array([1.0, 1.0, float(rng.choice([0.0, 0.1, 1.0]))]),
-        "foot_jacobians_base": KIN.feet_and_jacobians_base(nominal_q() + rng.normal(0, 0.3, 12))[1],
-    }
+    """A random sample's fields (``test_tick_paths``' sample), feet near a plane, some entries NaN."""
+    data = {k: v for k, v in _sample(rng).to_mapping().items() if v is not None}
+    data["stamp_s"] = float(rng.uniform(0, 10))
+    data["foot_pos_odom"] = rng.normal(0, 0.3, (4, 3)) * np.array([1.0, 1.0, float(rng.choice([0.0, 0.1, 1.0]))])
     for key in ("tau", "foot_pos_odom", "foot_jacobians_base", "q", "base_pos_odom"):
         if rng.random() < nan:
             a = data[key].copy()
