@@ -23,6 +23,7 @@ _SOLVE = getattr(_umath_linalg, "solve", None)
 _SVD_VALUES = getattr(_umath_linalg, "svd", None)
 _SVD_FULL = getattr(_umath_linalg, "svd_f", None)
 _F64 = np.dtype(np.float64)
+_SUM = np.add.reduce  # what ndarray.sum() calls (axis None), without its Python wrapper (_methods._sum)
 
 
 def _plain(a: np.ndarray) -> bool:
@@ -34,7 +35,7 @@ def all_finite(x: np.ndarray) -> bool:
 
     (Finite values whose sum overflows, beyond 1.8e308, take numpy's check, after numpy's
     overflow warning.)"""
-    return math.isfinite(x.sum()) or bool(np.all(np.isfinite(x)))
+    return math.isfinite(_SUM(x, None)) or bool(np.all(np.isfinite(x)))
 
 
 def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -46,7 +47,7 @@ def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """
     if _SOLVE is not None and _plain(a) and _plain(b) and a.ndim == b.ndim:
         x = _SOLVE(a, b, signature="dd->d")
-        if math.isfinite(x.sum()):
+        if math.isfinite(_SUM(x, None)):
             return x
     return np.linalg.solve(a, b)
 
@@ -55,7 +56,7 @@ def singular_values(a: np.ndarray) -> np.ndarray:
     """``np.linalg.svd(a, compute_uv=False)`` for a float64 stack a (..., m, n)."""
     if _SVD_VALUES is not None and _plain(a):
         s = _SVD_VALUES(a, signature="d->d")
-        if math.isfinite(s.sum()):
+        if math.isfinite(_SUM(s, None)):
             return s
     return np.linalg.svd(a, compute_uv=False)
 
@@ -64,7 +65,7 @@ def svd_full(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``np.linalg.svd(a, full_matrices=True)`` as (u, s, vh) for a float64 stack a (..., m, n)."""
     if _SVD_FULL is not None and _plain(a):
         u, s, vh = _SVD_FULL(a, signature="d->ddd")
-        if math.isfinite(s.sum()):
+        if math.isfinite(_SUM(s, None)):
             return u, s, vh
     u, s, vh = np.linalg.svd(a, full_matrices=True)
     return u, s, vh
