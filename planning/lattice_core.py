@@ -486,6 +486,7 @@ class CompiledSearch:
         self.pdx, self.pdy, self.phj = flat["pdx"], flat["pdy"], flat["phj"]
 
         self.stack = np.ascontiguousarray(stack, dtype=np.bool_).reshape(-1)
+        self.stack.setflags(write=False)  # always the read-only type warm_up compiles (costmap stacks are)
         self.cpad = np.ascontiguousarray(cpad, dtype=np.float64).reshape(-1)
         self.shape, self.H, self.pad, self.nyp = shape, H, pad, nyp
         self.origin_xy, self.res = (float(origin_xy[0]), float(origin_xy[1])), float(resolution_m)
@@ -634,6 +635,12 @@ class CompiledSearch:
         return out
 
 
+def _readonly_bools(n: int) -> np.ndarray:
+    a = np.zeros(n, np.bool_)
+    a.setflags(write=False)
+    return a
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) :func:`search` once for this process."""
     if getattr(warm_up, "done", False):
@@ -654,7 +661,7 @@ def warm_up() -> None:
         np.zeros(1, i64),
         np.zeros(1, np.int32),
         np.zeros(1, np.int8),
-        np.zeros(1, np.bool_),
+        _readonly_bools(1),  # the footprint stack: read-only, as CompiledSearch passes it
         one.copy(),
         np.zeros(1, i64),
         np.zeros(1, i64),
