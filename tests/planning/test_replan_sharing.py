@@ -65,3 +65,17 @@ def test_plans_with_a_shared_stack_equal_plans_with_a_fresh_one():
             p, q = shared.plan(s, g), fresh.plan(s, g)
             assert (p.status, p.reason, p.expansions, p.cost) == (q.status, q.reason, q.expansions, q.cost)
             np.testing.assert_array_equal(p.poses, q.poses)
+
+
+def test_warm_up_compiles_the_signature_a_plan_uses():
+    """The first plan of a process must not load a second specialisation of the search (the
+    footprint stack is read-only: warm_up compiles for that)."""
+    from planning import lattice_core
+
+    lattice_core.warm_up()
+    before = set(lattice_core.search.signatures)
+    cm, rng = random_map(3), np.random.default_rng(3)
+    planner = LatticePlanner(cm, generate_primitives(0.1, 0.5, "diff", 16))
+    assert not planner.graph._stack.flags.writeable  # what costmaps hand the search
+    planner.plan(free_pose(cm, rng), free_pose(cm, rng))
+    assert set(lattice_core.search.signatures) == before
