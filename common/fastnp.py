@@ -26,6 +26,11 @@ _F64 = np.dtype(np.float64)
 _SUM = np.add.reduce  # what ndarray.sum() calls (axis None), without its Python wrapper (_methods._sum)
 
 
+def array_sum(x: np.ndarray) -> float:
+    """``x.sum()`` of a float array (the same reduction, without numpy's Python wrapper)."""
+    return _SUM(x, None)
+
+
 def _plain(a: np.ndarray) -> bool:
     return type(a) is np.ndarray and a.dtype == _F64 and a.ndim >= 2
 

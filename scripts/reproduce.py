@@ -47,6 +47,13 @@ PLAN = {
 #: experiment files of the README's runs (configs/ at the repository root)
 CONFIGS_DIR = Path(__file__).resolve().parents[1] / "configs"
 
+
+def _config_args(step: str, q: int) -> list[str]:
+    """``--config configs/FILE`` for a step whose PLAN entry names an experiment file in this mode."""
+    name = PLAN[step][q]
+    return ["--config", str(CONFIGS_DIR / name)] if name else []
+
+
 DIFFERENCES = """\
 ## Where this simulation differs from the paper's
 
@@ -213,7 +220,7 @@ def run(args: argparse.Namespace) -> int:
                 "--no-progress",
             ]
             + (["--quick"] if args.quick else [])
-            + (["--config", str(CONFIGS_DIR / PLAN["stream_config"][q])] if PLAN["stream_config"][q] else []),
+            + _config_args("stream_config", q),
             log,
         )
     if ok_train:
@@ -259,7 +266,7 @@ def run(args: argparse.Namespace) -> int:
                 "--no-progress",
             ]
             + (["--retention-scenario", retention, "--retention-trials", "3"] if retention else [])
-            + (["--config", str(CONFIGS_DIR / PLAN["campaign_config"][q])] if PLAN["campaign_config"][q] else []),
+            + _config_args("campaign_config", q),
             log,
         )
     if not args.quick:  # unseen worlds: the generated-worlds benchmark (its own collect/train per world)

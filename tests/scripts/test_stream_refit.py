@@ -13,8 +13,8 @@ from scripts.cli import main
 from scripts.experiments.stream_report import candidate_kind_section
 from scripts.experiments.stream_study import StreamStudyConfig, initial_split, run_stream_study
 from scripts.experiments.synthetic_stream import make_study_sets
+from tests.scripts.test_stream_study import _write
 from traversability.continual.config import ContinualConfig
-from traversability.learning.dataset import ShardWriter
 from traversability.learning.training import TrainConfig
 
 torch.set_num_threads(1)
@@ -76,13 +76,6 @@ def test_refits_train_on_the_floor_fit_split_and_stop_on_its_selection_split(set
     assert "by_candidate" not in res["summary"]["naive"]  # steps only: no split
     lines = candidate_kind_section(res["summary"])
     assert any(line.startswith("| CL-P | refit |") for line in lines)
-
-
-def _write(folder, parts):
-    with ShardWriter(folder, shard_size=100) as w:
-        for s in parts:
-            for i in range(len(s)):
-                w.append(s.X[i], s.Y[i], s.C[i], s.session_id[i], s.stamp_s[i], s.foot[i], s.x[i], s.y[i], s.surface[i])
 
 
 def test_stream_command_with_refits(sets, tmp_path, capsys):

@@ -159,19 +159,19 @@ def support_plane_normal(
     pos = np.asarray(foot_pos_odom, dtype=np.float64)
     if pos.shape != (4, 3):
         raise ValueError(f"support_plane_normal: foot_pos_odom must be (4, 3), got {pos.shape}")
-    if stance is None:
-        return np.array([0.0, 0.0, 1.0]), False
-    mask = np.asarray(stance, dtype=bool)
-    if mask.shape != (4,):
-        raise ValueError(f"support_plane_normal: stance must be (4,) bool, got {mask.shape}")
-    return _plane(pos, mask, config, all_finite(pos))
+    return _plane(pos, stance, config, all_finite(pos))
 
 
 _COS: dict[float, float] = {}
 
 
-def _plane(pos: np.ndarray, mask: np.ndarray, config: GrfConfig, finite: bool) -> tuple[np.ndarray, bool]:
-    """:func:`support_plane_normal` of checked arrays; ``finite``: every foot position is."""
+def _plane(pos: np.ndarray, stance: Optional[np.ndarray], config: GrfConfig, finite: bool) -> tuple[np.ndarray, bool]:
+    """:func:`support_plane_normal` of a checked (4, 3) float64 ``pos``; ``finite``: every foot position is."""
+    if stance is None:
+        return np.array([0.0, 0.0, 1.0]), False
+    mask = np.asarray(stance, dtype=bool)
+    if mask.shape != (4,):
+        raise ValueError(f"support_plane_normal: stance must be (4,) bool, got {mask.shape}")
     pts = pos[mask] if finite else pos[mask & np.all(np.isfinite(pos), axis=1)]
     n = len(pts)
     if n < 3:
@@ -217,13 +217,7 @@ def estimate_grf(
     kappa = _conditioning(J, j_finite)
     if stance is None:
         stance = sample.contact_flags
-    if stance is None:
-        normal, fitted = np.array([0.0, 0.0, 1.0]), False
-    else:
-        mask = np.asarray(stance, dtype=bool)
-        if mask.shape != (4,):
-            raise ValueError(f"support_plane_normal: stance must be (4,) bool, got {mask.shape}")
-        normal, fitted = _plane(sample.foot_pos_odom, mask, config, sample.finite("foot_pos_odom"))
+    normal, fitted = _plane(sample.foot_pos_odom, stance, config, sample.finite("foot_pos_odom"))
     return _split(sample, force_base, kappa, normal, fitted)
 
 

@@ -55,6 +55,7 @@ from typing import Any, Optional
 
 import numpy as np
 
+from common.fastnp import array_sum
 from traversability.contacts.config import CONTACT_SOURCES, GRF_ESTIMATORS, ContactTrackerConfig
 from traversability.contacts.grf import GrfEstimate, check_positive, estimate_grf, estimate_grf_like
 from traversability.contacts.outcome import (
@@ -67,8 +68,6 @@ from traversability.contacts.outcome import (
     summarize_outcomes,
 )
 from traversability.contacts.proprio import ProprioSample
-
-_SUM = np.add.reduce
 
 __all__ = [
     "CONTACT_SOURCES",
@@ -245,7 +244,7 @@ class ContactTracker:
             if self.config.grf_estimator == "realised":
                 est = real
         joint_power = np.abs(sample.tau * sample.dq)
-        total = _SUM(joint_power, None)  # what joint_power.sum() calls
+        total = array_sum(joint_power)  # joint_power.sum()
         power = float(total) if math.isfinite(total) or np.all(np.isfinite(joint_power)) else nan
         v_xy = sample.base_lin_vel_odom[:2]
         speed = math.sqrt(v_xy.dot(v_xy))  # np.linalg.norm's own arithmetic for a vector
