@@ -232,9 +232,8 @@ def run(args: argparse.Namespace) -> int:
     torch.set_num_threads(1)
     from dataclasses import asdict, replace
 
+    from scripts.experiments.stream_figures import anchor_figure, candidate_figure
     from scripts.experiments.stream_report import (
-        anchor_figure,
-        candidate_figure,
         report_markdown,
         study_sections,
         target_check,
