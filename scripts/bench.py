@@ -2,11 +2,14 @@
 
 Components register in :data:`COMPONENTS` as ``name -> "module:function"``; the
 function takes the parsed arguments and returns a JSON-serialisable dict. With
-no component named, every registered component runs.
+no component named, every registered component runs. ``speed`` runs the components
+that carry issue 22's targets (:mod:`scripts.bench_targets`) and writes the target
+table beside the JSON file (``FILE.md``).
 
 Example::
 
     go2trav bench world --out runs/bench_world.json
+    go2trav bench speed --repeats 3 --out runs/bench_speed.json
 """
 
 from __future__ import annotations
@@ -16,9 +19,11 @@ import importlib
 import json
 import platform
 import time
+from pathlib import Path
 
+from scripts.bench_targets import SPEED_COMPONENTS, speed_targets, targets_markdown
 from scripts.errors import UserError
-from scripts.io import write_json_atomic
+from scripts.io import write_json_atomic, write_text_atomic
 
 #: component name -> "module:function" returning a dict of measurements
 COMPONENTS: dict[str, str] = {
@@ -31,20 +36,30 @@ COMPONENTS: dict[str, str] = {
     "env": "scripts.bench_env:bench",
     "closed_loop": "scripts.bench_closed_loop:bench",
     "contacts": "scripts.bench_contacts:bench",
+    "walk": "scripts.bench_walk:bench",
 }
+#: group name -> the components it runs, in order
+GROUPS: dict[str, tuple[str, ...]] = {"speed": SPEED_COMPONENTS}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("component", nargs="?", default=None, help=f"one of {sorted(COMPONENTS)}; all when omitted")
+    parser.add_argument(
+        "component", nargs="?", default=None, help=f"one of {sorted(COMPONENTS)}, or {sorted(GROUPS)}; all when omitted"
+    )
     parser.add_argument("--out", required=True, help="JSON file to write")
     parser.add_argument("--repeats", type=int, default=5, help="timed repetitions per measurement")
     parser.add_argument("--quick", action="store_true", help="fewer repetitions, smaller problems")
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.component is not None and args.component not in COMPONENTS:
-        raise UserError(f"component {args.component!r} is unknown; choose from {sorted(COMPONENTS)}")
-    names = [args.component] if args.component else sorted(COMPONENTS)
+    if args.component is not None and args.component not in COMPONENTS and args.component not in GROUPS:
+        raise UserError(
+            f"component {args.component!r} is unknown; choose from {sorted(COMPONENTS)} or {sorted(GROUPS)}"
+        )
+    if args.component in GROUPS:
+        names = list(GROUPS[args.component])
+    else:
+        names = [args.component] if args.component else sorted(COMPONENTS)
     results: dict[str, object] = {
         "machine": {
             "python": platform.python_version(),
@@ -61,6 +76,15 @@ def run(args: argparse.Namespace) -> int:
         out["bench_wall_s"] = round(time.perf_counter() - t0, 3)
         results["components"][name] = out
         print(f"{name}: {json.dumps(out)}")
+    md = None
+    if args.component in (None, "speed"):  # every target's component ran: the table
+        results["targets"] = speed_targets(results["components"])
+        table = targets_markdown(results["targets"])
+        md = Path(args.out).with_suffix(".md")
+        if md == Path(args.out):  # --out FILE.md: keep the JSON and the table apart
+            md = md.with_name(md.name + ".targets.md")
+        write_text_atomic(md, f"# Issue 22 targets, `go2trav bench {args.component or ''}`\n\n" + table)
+        print(table, end="")
     write_json_atomic(args.out, results)
-    print(f"wrote {args.out}")
+    print(f"wrote {args.out}" + (f" and {md}" if md else ""))
     return 0

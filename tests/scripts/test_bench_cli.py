@@ -25,3 +25,14 @@ def test_bench_contacts_quick_times_the_tracker_beside_the_session_tick(tmp_path
         assert r[f"tracker_{case}_outcomes"] > 0  # the walk closed contacts
     # the realised-force option changes the forces, not the sensor's stances
     assert r["tracker_sensor_realised_outcomes"] == r["tracker_sensor_outcomes"]
+
+
+def test_bench_walk_quick_reports_the_walk_commands_own_rtf(tmp_path):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "walk", "--quick", "--out", str(out)]) == 0
+    r = json.loads(out.read_text())["components"]["walk"]
+    (run,) = r["runs"]
+    assert run["sim_s"] == 10.0 and run["falls"] == 0  # 2 s settle + 8 s on the quick world
+    assert r["walk_command_rtf_median"] == run["rtf"] > 0
+    assert "--duration 8" in r["command"]
+    assert not (tmp_path / "bench.md").exists()  # a single component writes no target table

@@ -1,0 +1,148 @@
+"""Issue 22's speed targets, read from one ``go2trav bench speed`` run.
+
+``go2trav bench speed --repeats 3 --out FILE.json`` runs the components that carry the
+targets (``locomotion``, ``walk``, ``closed_loop``, ``planning``, ``env``) one after another
+in one process, so every figure comes from the same run on the same machine state. Each
+target below names the component and the figure it reads (medians over the repeats, wall
+time: the run is meant for an otherwise idle machine), the bound, and whether it is met.
+``bench`` writes the table into ``FILE.json`` (``targets``) and as Markdown into
+``FILE.md``; ``python -m scripts.bench_targets FILE.json`` prints it again.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional
+
+#: the components of ``go2trav bench speed``, in the order they run
+SPEED_COMPONENTS: tuple[str, ...] = ("locomotion", "walk", "closed_loop", "planning", "env")
+
+
+@dataclass(frozen=True)
+class SpeedTarget:
+    """One row of issue 22's table: ``read`` takes the run's components and returns the figure."""
+
+    measure: str
+    unit: str
+    bound: float
+    at_least: bool  # True: the figure must be >= bound; False: <= bound
+    read: Callable[[dict], Optional[float]]
+
+
+def _get(components: dict, *keys: str) -> Optional[float]:
+    node = components
+    for key in keys:
+        if not isinstance(node, dict) or key not in node:
+            return None
+        node = node[key]
+    return float(node) if isinstance(node, (int, float)) else None
+
+
+def _walk_vs_bare(world: str) -> Callable[[dict], Optional[float]]:
+    def read(c: dict) -> Optional[float]:
+        walk = _get(c, "locomotion", world, "walk_rtf_median")
+        bare = _get(c, "locomotion", world, "bare_step_rtf_median")
+        return None if walk is None or not bare else 100.0 * walk / bare
+
+    return read
+
+
+TARGETS: tuple[SpeedTarget, ...] = (
+    SpeedTarget("controller-only walking / bare stepping, flat (`locomotion`)", "%", 70.0, True, _walk_vs_bare("flat")),
+    SpeedTarget(
+        "controller-only walking / bare stepping, paper_sim (`locomotion`)", "%", 70.0, True, _walk_vs_bare("paper_sim")
+    ),
+    SpeedTarget(
+        "`walk` command, quick, 0.5 m/s (`walk`)",
+        "x real time",
+        10.0,
+        True,
+        lambda c: _get(c, "walk", "walk_command_rtf_median"),
+    ),
+    SpeedTarget(
+        "closed loop: camera 2 Hz, pipeline, map, replanning 1 Hz, paper_sim (`closed_loop`)",
+        "x real time",
+        6.0,
+        True,
+        lambda c: _get(c, "closed_loop", "closed_loop_rtf_median"),
+    ),
+    SpeedTarget(
+        "cold first plan, paper_sim oracle (`planning`, `plan_ms_cold`)",
+        "ms",
+        30.0,
+        False,
+        lambda c: _get(c, "planning", "lattice", "plan_ms_cold"),
+    ),
+    SpeedTarget(
+        "warm replan, paper_sim oracle (`planning`, `plan_ms_median`)",
+        "ms",
+        15.0,
+        False,
+        lambda c: _get(c, "planning", "lattice", "plan_ms_median"),
+    ),
+    SpeedTarget(
+        "cold plan, maze-like map (`planning`, `maze.plan_ms_cold`)",
+        "ms",
+        50.0,
+        False,
+        lambda c: _get(c, "planning", "maze", "plan_ms_cold"),
+    ),
+    SpeedTarget(
+        "Gymnasium env without camera (`env`, `no_camera`)",
+        "steps/s",
+        150.0,
+        True,
+        lambda c: _get(c, "env", "no_camera", "steps_per_s_median"),
+    ),
+)
+
+
+def speed_targets(components: dict) -> list[dict]:
+    """Each target's figure from ``components`` (a bench run's), its bound and whether it is met
+    (``met`` is None where the run lacks the component)."""
+    rows = []
+    for t in TARGETS:
+        value = t.read(components)
+        met = None if value is None else (value >= t.bound if t.at_least else value <= t.bound)
+        rows.append(
+            {
+                "measure": t.measure,
+                "unit": t.unit,
+                "target": (">= " if t.at_least else "<= ") + f"{t.bound:g}",
+                "measured": None if value is None else round(value, 2),
+                "met": met,
+            }
+        )
+    return rows
+
+
+def targets_markdown(rows: list[dict]) -> str:
+    """The target rows as a Markdown table."""
+    lines = ["| measure | target | measured | met |", "| --- | --- | ---: | --- |"]
+    for r in rows:
+        measured = "–" if r["measured"] is None else f"{r['measured']:g} {r['unit']}"
+        met = {True: "yes", False: "**no**", None: "not run"}[r["met"]]
+        lines.append(f"| {r['measure']} | {r['target']} {r['unit']} | {measured} | {met} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    parser = argparse.ArgumentParser(description="Print issue 22's target table of a `go2trav bench` JSON file.")
+    parser.add_argument("bench_json", help="a file written by `go2trav bench speed` (or any bench run)")
+    args = parser.parse_args(argv)
+    try:
+        results = json.loads(Path(args.bench_json).read_text())
+        components = results["components"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        print(f"bench_json: cannot read {args.bench_json!r}: {exc}", file=sys.stderr)
+        return 2
+    sys.stdout.write(targets_markdown(speed_targets(components)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

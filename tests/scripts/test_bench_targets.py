@@ -1,0 +1,81 @@
+"""Issue 22's target table reads each figure from its component and compares it with its bound."""
+
+import json
+
+import pytest
+
+from scripts import bench
+from scripts.bench_targets import SPEED_COMPONENTS, TARGETS, main, speed_targets, targets_markdown
+
+
+def _components(walk_rtf=8.0, cold_ms=14.0, steps=120.0):
+    loc = {"walk_rtf_median": 14.0, "bare_step_rtf_median": 20.0}  # 70 % exactly: met
+    return {
+        "locomotion": {"flat": dict(loc), "paper_sim": {"walk_rtf_median": 13.0, "bare_step_rtf_median": 20.0}},
+        "walk": {"walk_command_rtf_median": walk_rtf},
+        "closed_loop": {"closed_loop_rtf_median": 4.3},
+        "planning": {"lattice": {"plan_ms_cold": cold_ms, "plan_ms_median": 2.2}, "maze": {"plan_ms_cold": 9.6}},
+        "env": {"no_camera": {"steps_per_s_median": steps}},
+    }
+
+
+def test_each_target_reads_its_figure_and_bound():
+    rows = speed_targets(_components())
+    assert len(rows) == len(TARGETS) == 8
+    by = {r["measure"].split(" (")[0]: r for r in rows}
+    assert [r["measured"] for r in rows] == [70.0, 65.0, 8.0, 4.3, 14.0, 2.2, 9.6, 120.0]
+    assert [r["met"] for r in rows] == [True, False, False, False, True, True, True, False]
+    assert by["`walk` command, quick, 0.5 m/s"]["target"] == ">= 10"
+    assert rows[4]["target"] == "<= 30"
+
+
+@pytest.mark.parametrize("walk_rtf, met", [(9.99, False), (10.0, True), (12.0, True)])
+def test_at_least_bounds_are_inclusive(walk_rtf, met):
+    assert speed_targets(_components(walk_rtf=walk_rtf))[2]["met"] is met
+
+
+def test_at_most_bounds_are_inclusive():
+    assert speed_targets(_components(cold_ms=30.0))[4]["met"] is True
+    assert speed_targets(_components(cold_ms=30.01))[4]["met"] is False
+
+
+def test_a_missing_component_is_not_run_not_failed():
+    c = _components()
+    del c["env"]
+    row = speed_targets(c)[-1]
+    assert row["measured"] is None and row["met"] is None
+    assert "not run" in targets_markdown([row])
+
+
+def test_the_speed_group_runs_every_target_component_and_writes_the_table(tmp_path, monkeypatch):
+    ran = []
+
+    def fake(name):
+        def run(_args):
+            ran.append(name)
+            return _components()[name]
+
+        return run
+
+    monkeypatch.setattr(
+        bench.importlib,
+        "import_module",
+        lambda mod: type("M", (), {"bench": staticmethod(fake(mod.split("bench_")[-1]))}),
+    )
+    out = tmp_path / "speed.json"
+    args = type("A", (), {"component": "speed", "out": str(out), "repeats": 3, "quick": False})()
+    assert bench.run(args) == 0
+    assert tuple(ran) == SPEED_COMPONENTS
+    results = json.loads(out.read_text())
+    assert results["targets"] == speed_targets(_components())
+    md = (tmp_path / "speed.md").read_text()
+    assert "| `walk` command, quick, 0.5 m/s (`walk`) | >= 10 x real time | 8 x real time | **no** |" in md
+
+
+def test_the_printer_reads_a_bench_file_and_names_a_bad_one(tmp_path, capsys):
+    f = tmp_path / "b.json"
+    f.write_text(json.dumps({"components": _components()}))
+    assert main([str(f)]) == 0
+    assert "| closed loop" in capsys.readouterr().out
+    assert main([str(tmp_path / "missing.json")]) == 2
+    assert capsys.readouterr().err.startswith("bench_json: cannot read")
