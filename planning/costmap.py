@@ -32,12 +32,13 @@ import numpy as np
 from common.checks import check_positive
 from common.config import ConfigMixin
 from common.defaults import LETHAL_TAU
+from planning.footprint_stack import FootprintCoverage
 
 #: (config, resolution, bin) -> footprint cell offsets (see :meth:`Costmap.footprint_offsets`)
 _FOOTPRINT_OFFSETS: dict[tuple[Any, float, int], tuple[np.ndarray, np.ndarray]] = {}
-#: (config, resolution, shape, pad) -> (lethal mask, footprint stack) of the latest costmap
-#: that built one (see :meth:`Costmap.footprint_lethal_stack`)
-_STACKS: dict[tuple[Any, float, tuple[int, int], int], tuple[np.ndarray, np.ndarray]] = {}
+#: (config, resolution, shape, pad) -> the footprint stack of the latest costmap of that
+#: geometry, with its coverage counts (see :meth:`Costmap.footprint_lethal_stack`)
+_COVERAGE: dict[tuple[Any, float, tuple[int, int], int], FootprintCoverage] = {}
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -283,56 +284,23 @@ class Costmap:
         """``(bins, nx + 2 pad, ny + 2 pad)`` bool: the footprint at a cell and bin hits lethal or leaves the map.
 
         Cell (ix, iy) of the map is at ``[b, ix + pad, iy + pad]``; the padding ring is lethal.
-        The stack depends on the lethal mask, the shape, the resolution and the footprint only:
-        a costmap whose lethal cells equal those of the previous costmap of that geometry (a
-        replan's new costmap, where only costs changed) shares its read-only stack.
+        The stack depends on the lethal mask, the shape, the resolution and the footprint only.
+        The latest stack of each geometry is kept (:mod:`planning.footprint_stack`): a costmap
+        with the same lethal cells (a replan's new costmap, where only costs changed) shares
+        its read-only stack, and one whose lethal cells differ updates it by the changed cells.
         """
         if pad < 0:
             raise ValueError(f"pad must be >= 0, got {pad}")
         if pad in self._stacks:
             return self._stacks[pad]
         key = (self.config, self.resolution_m, self.shape, pad)
-        hit = _STACKS.get(key)
-        if hit is not None and np.array_equal(hit[0], self.lethal):
-            self._stacks[pad] = hit[1]
-            return hit[1]
-        out = self._build_lethal_stack(pad)
-        if len(_STACKS) >= 4:
-            _STACKS.clear()
-        _STACKS[key] = (self.lethal, out)  # read-only arrays: neither can change
-        self._stacks[pad] = out
-        return out
-
-    def _build_lethal_stack(self, pad: int) -> np.ndarray:
-        """:meth:`footprint_lethal_stack`, computed."""
-        offsets = [self.footprint_offsets(b) for b in range(self.config.footprint_bins)]
-        nx, ny = self.shape
-        out = np.zeros((len(offsets), nx + 2 * pad, ny + 2 * pad), dtype=bool)
-        ix = np.arange(nx + 2 * pad) - pad
-        iy = np.arange(ny + 2 * pad) - pad
-        lx, ly = np.nonzero(self.lethal)
-        for b, (dx, dy) in enumerate(offsets):
-            # the map is a rectangle, so the footprint leaves it exactly when its offset box does
-            out[b] |= ((ix + dx.min() < 0) | (ix + dx.max() >= nx))[:, None]
-            out[b] |= ((iy + dy.min() < 0) | (iy + dy.max() >= ny))[None, :]
-            if len(lx) == 0:
-                continue
-            if len(lx) * len(dx) <= 4_000_000:
-                # lethal at c if c + k is lethal for some offset k: mark every l - k
-                cx = (lx[:, None] - dx[None, :] + pad).reshape(-1)
-                cy = (ly[:, None] - dy[None, :] + pad).reshape(-1)
-                keep = (cx >= 0) & (cy >= 0) & (cx < nx + 2 * pad) & (cy < ny + 2 * pad)
-                out[b, cx[keep], cy[keep]] = True
-            else:
-                from scipy import ndimage
-
-                reach = int(max(np.abs(dx).max(), np.abs(dy).max()))
-                structure = np.zeros((2 * reach + 1, 2 * reach + 1), dtype=bool)
-                structure[reach - dx, reach - dy] = True  # reflected kernel
-                big = np.pad(self.lethal, pad + reach + 1)
-                m = reach + 1
-                out[b] |= ndimage.binary_dilation(big, structure=structure)[m : m + nx + 2 * pad, m : m + ny + 2 * pad]
-        out.setflags(write=False)
+        coverage = _COVERAGE.get(key)
+        if coverage is None:
+            if len(_COVERAGE) >= 4:
+                _COVERAGE.clear()
+            offsets = [self.footprint_offsets(b) for b in range(self.config.footprint_bins)]
+            coverage = _COVERAGE[key] = FootprintCoverage(self.shape, pad, offsets)
+        out = self._stacks[pad] = coverage.stack_for(self.lethal)
         return out
 
     def pose_lethal(self, x: Any, y: Any, yaw: Any) -> np.ndarray:

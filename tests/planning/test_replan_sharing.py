@@ -13,6 +13,7 @@ from planning import costmap as costmap_module
 from planning.costmap import Costmap
 from planning.lattice import LatticeConfig, LatticePlanner
 from planning.primitives import generate_primitives
+from tests.planning.test_footprint_stack import reference_stack
 from tests.planning.test_lattice_core import free_pose, random_map
 
 
@@ -39,8 +40,8 @@ def test_costmaps_with_the_same_lethal_cells_share_the_footprint_stack():
     sa = a.footprint_lethal_stack(7)
     assert same_lethal.footprint_lethal_stack(7) is sa  # only the costs differ: shared
     sb = b.footprint_lethal_stack(7)  # other lethal cells: built, and equal to a fresh build
-    assert sb is not sa and np.array_equal(sb, b._build_lethal_stack(7)) and not sb.flags.writeable
-    assert np.array_equal(sa, a._build_lethal_stack(7))
+    assert sb is not sa and np.array_equal(sb, reference_stack(b, 7)) and not sb.flags.writeable
+    assert np.array_equal(sa, reference_stack(a, 7))
     # a new costmap with a's lethal cells after b's: the latest stack is b's, so a's is rebuilt, equal
     again = Costmap(a.cost, a.lethal, a.origin_xy, a.resolution_m, a.config)
     assert np.array_equal(again.footprint_lethal_stack(7), sa)
@@ -57,7 +58,7 @@ def test_plans_with_a_shared_stack_equal_plans_with_a_fresh_one():
         LatticePlanner(base, prims, cfg)  # leaves its stack for the next costmap of these lethal cells
         shared = LatticePlanner(costlier, prims, cfg)
         assert shared.graph._stack is base.footprint_lethal_stack(shared.graph.pad)
-        costmap_module._STACKS.clear()
+        costmap_module._COVERAGE.clear()
         fresh_map = Costmap(costlier.cost, costlier.lethal, costlier.origin_xy, costlier.resolution_m, costlier.config)
         fresh = LatticePlanner(fresh_map, prims, cfg)
         assert fresh.graph._stack is not shared.graph._stack
