@@ -29,6 +29,7 @@ Gymnasium env or an RL wrapper can drive the same navigator.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -75,12 +76,17 @@ class NavigatorConfig(ConfigMixin):
 
 @dataclass
 class NavigatorStats:
-    """What the navigator did: planning calls, failures by kind, planning times, recoveries by kind."""
+    """What the navigator did: planning calls, failures by kind, planning times, recoveries by kind.
+
+    ``plan_ms``: each successful search's own time (:attr:`PlanResult.plan_ms`); ``replan_ms``:
+    the wall time of every planning request, successful or not, with what it builds first (the
+    costmap of the current map, relocation checks, the planner and its footprint stack)."""
 
     replans: int = 0
     failed_plans: int = 0
     failures: dict = field(default_factory=dict)  # FailureKind -> count
     plan_ms: list = field(default_factory=list)
+    replan_ms: list = field(default_factory=list)
     recoveries: dict = field(default_factory=dict)  # RecoveryKind value -> count
 
     def failure_counts(self) -> dict[str, int]:
@@ -239,7 +245,9 @@ class Navigator:
         due = t + 1e-9 >= self._next_replan or (self.path is None and not self._failed)
         if d_goal > cfg.final_rotate_m and (due or invalid):
             self._next_replan = t + 1.0 / cfg.replan_hz
+            t0 = time.perf_counter()
             self._failed = not self._replan(t, pose, invalid)
+            self.stats.replan_ms.append((time.perf_counter() - t0) * 1e3)
             if self._failed and (self.path is None or invalid):
                 # no valid path to follow: the next recovery behaviour (Nav2's RecoveryNode)
                 self.path = None

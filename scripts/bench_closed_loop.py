@@ -58,13 +58,19 @@ def bench(args: argparse.Namespace) -> dict:
                     "rtf_cpu": sim / cpu,
                     "replans": out["replans"],
                     "plan_ms_median": plan_med,
-                    # replans x median plan time: the planning share of the loop's wall time
+                    # replans x median plan time: the search's share of the loop's wall time
                     "planning_share_est": out["replans"] * plan_med * 1e-3 / wall,
+                    # measured: every planning request with its costmap and planner, share of the drive loop
+                    "replanning_share": out["replan_ms"]["share_of_loop"],
+                    # measured: camera rendering and the pipeline's frame updates, share of the drive loop
+                    "perception_share": out["perception_s"]["share_of_loop"],
                 }
             )
     steps = 1000 if quick else 5000
     base = _measure("paper_sim", steps, repeats)
     rtf = statistics.median(r["rtf_wall"] for r in loops)
+    replanning_share = statistics.median(r["replanning_share"] for r in loops)
+    perception_share = statistics.median(r["perception_share"] for r in loops)
     rtf_cpu = statistics.median(r["rtf_cpu"] for r in loops)
     bare, bare_cpu = base["bare_step_rtf_median"], base["bare_step_rtf_cpu_median"]
     return {
@@ -75,6 +81,8 @@ def bench(args: argparse.Namespace) -> dict:
         "loops": loops,
         "closed_loop_rtf_median": round(rtf, 3),
         "closed_loop_rtf_cpu_median": round(rtf_cpu, 3),
+        "replanning_share_median": round(replanning_share, 4),
+        "perception_share_median": round(perception_share, 4),
         "walk_rtf_median": round(base["walk_rtf_median"], 3),
         "bare_step_rtf_median": round(bare, 3),
         "walk_rtf_cpu_median": round(base["walk_rtf_cpu_median"], 3),

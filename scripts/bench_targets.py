@@ -42,6 +42,10 @@ def _get(components: dict, *keys: str) -> Optional[float]:
     return float(node) if isinstance(node, (int, float)) else None
 
 
+def _pct(share: Optional[float]) -> Optional[float]:
+    return None if share is None else 100.0 * share
+
+
 def _walk_vs_bare(world: str) -> Callable[[dict], Optional[float]]:
     def read(c: dict) -> Optional[float]:
         walk = _get(c, "locomotion", world, "walk_rtf_median")
@@ -69,6 +73,20 @@ TARGETS: tuple[SpeedTarget, ...] = (
         6.0,
         True,
         lambda c: _get(c, "closed_loop", "closed_loop_rtf_median"),
+    ),
+    SpeedTarget(
+        "closed loop: camera rendering + frame pipeline, share of the loop (`closed_loop`)",
+        "%",
+        25.0,
+        False,
+        lambda c: _pct(_get(c, "closed_loop", "perception_share_median")),
+    ),
+    SpeedTarget(
+        "closed loop: replanning (costmap, planner, search), share of the loop (`closed_loop`)",
+        "%",
+        10.0,
+        False,
+        lambda c: _pct(_get(c, "closed_loop", "replanning_share_median")),
     ),
     SpeedTarget(
         "cold first plan, paper_sim oracle (`planning`, `plan_ms_cold`)",

@@ -140,6 +140,16 @@ def _observer(spec: TrialSpec, pipeline, global_map, gt, shape):
     return trial_observer(spec.record_dir, spec.record, f"{spec.method}_trial{spec.trial}", pipeline, tau_now, res)
 
 
+def _perception(session, render_s0: float, stats) -> dict:
+    render_s = (session.camera.render_s - render_s0) if session.camera is not None else 0.0
+    total = render_s + stats.frame_s
+    return {
+        "render": round(render_s, 4),
+        "frame_pipeline": round(stats.frame_s, 4),
+        "share_of_loop": total / stats.wall_s if stats.wall_s > 0 else None,
+    }
+
+
 def run_trial(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
     """Run one trial; a crash is returned as a failed trial with its error. ``learner`` (clp /
     replay): a continual learner carried over from earlier trials (``go2trav campaign``); it
@@ -215,6 +225,7 @@ def _run(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
     observer = _observer(spec, pipeline, global_map, gt, walls.shape)
     if observer is not None:
         callbacks.append(RecordingCallback(observer, navigator))
+    render_s0 = session.camera.render_s if session.camera is not None else 0.0
     stats = drive(
         session,
         pipeline,
@@ -249,6 +260,14 @@ def _run(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
             "median": float(np.median(nav.plan_ms)) if nav.plan_ms else None,
             "max": float(np.max(nav.plan_ms)) if nav.plan_ms else None,
         },
+        # every planning request with what it builds (costmap, planner), as a share of the drive loop
+        "replan_ms": {
+            "median": float(np.median(nav.replan_ms)) if nav.replan_ms else None,
+            "total": float(np.sum(nav.replan_ms)),
+            "share_of_loop": float(np.sum(nav.replan_ms)) * 1e-3 / stats.wall_s if stats.wall_s > 0 else None,
+        },
+        # the camera's rendering and the pipeline's frame updates, as a share of the drive loop
+        "perception_s": _perception(session, render_s0, stats),
         "final_pos_err_m": round(float(math.hypot(*(goal[:2] - pose[:2]))), 4),
         "final_yaw_err_rad": round(abs(wrap_angle(goal[2] - pose[2])), 4),
         "trajectory": path,

@@ -13,6 +13,7 @@ pitched 30 degrees down, with an 80 degree field of view and a 0.1-8 m depth ran
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,8 +118,12 @@ class BodyCamera:
     def __init__(self, client_id: int, config: CameraConfig = CameraConfig()) -> None:
         self.client_id = int(client_id)
         self.config = config
+        #: wall time spent rendering since construction (s), for the benchmarks' shares
+        self.render_s = 0.0
 
     def capture(self, stamp_s: float, base_pos: np.ndarray, base_quat_xyzw: np.ndarray) -> CameraFrame:
+        t0 = time.perf_counter()
         T = base_camera_pose(base_pos, base_quat_xyzw, self.config)
         rgb, depth, K = render(self.client_id, T, self.config)
+        self.render_s += time.perf_counter() - t0
         return CameraFrame(stamp_s=float(stamp_s), rgb=rgb, depth_m=depth, K=K, T_odom_cam=T)

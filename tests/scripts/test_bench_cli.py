@@ -13,6 +13,8 @@ def test_bench_closed_loop_quick_measures_the_loop_beside_its_ceiling(tmp_path):
     assert loop["sim_s"] > 5.0 and loop["replans"] >= 1
     assert r["closed_loop_rtf_median"] > 0 and r["bare_step_rtf_median"] > r["closed_loop_rtf_median"]
     assert 0 < r["closed_loop_vs_bare"] < 1
+    # measured shares of the drive loop: rendering + frame pipeline, and every planning request
+    assert 0 < loop["perception_share"] < 1 and 0 < loop["replanning_share"] < 1
 
 
 def test_bench_contacts_quick_times_the_tracker_beside_the_session_tick(tmp_path):
