@@ -206,6 +206,37 @@ def build_flat_world(friction: float, client_id: int | None = None, half_extent_
     )
 
 
+#: (scenario, config) -> what :func:`_terrain_meshes` returns, for the latest few scenarios
+_MESHES: dict[tuple[str, TerrainConfig], tuple] = {}
+
+
+def _terrain_meshes(scenario: Scenario, gt: GroundTruth, config: TerrainConfig) -> tuple:
+    """Per surface label: its name, texture image and the mesh lists of its bodies.
+
+    Pure functions of the scenario and the config, so a process builds them once per scenario
+    (trials and campaigns build the same world for every trial) and hands every world the same
+    lists (PyBullet only reads them) and the same read-only texture images.
+    """
+    key = (repr(scenario), config)  # a scenario holds dicts: its repr, not its hash, is the key
+    hit = _MESHES.get(key)
+    if hit is None:
+        out = []
+        for label, name in enumerate(gt.surface_names):
+            surf = scenario.surfaces[name]
+            img = make_texture(surf.texture, config.texture_px)
+            img.setflags(write=False)
+            xyz, uv = _surface_quads(gt, label, surf.texture.period_m)
+            chunks = tuple(
+                _mesh_arrays(xyz[k : k + _MAX_QUADS_PER_BODY], uv[k : k + _MAX_QUADS_PER_BODY])
+                for k in range(0, len(xyz), _MAX_QUADS_PER_BODY)
+            )
+            out.append((name, img, chunks))
+        if len(_MESHES) >= 4:
+            _MESHES.clear()
+        hit = _MESHES[key] = tuple(out)
+    return hit
+
+
 def build_world(scenario: Scenario, client_id: int | None = None, config: TerrainConfig = TerrainConfig()) -> World:
     """Create the terrain and walls of ``scenario`` in a PyBullet client (DIRECT if new)."""
     t0 = time.perf_counter()
@@ -217,18 +248,13 @@ def build_world(scenario: Scenario, client_id: int | None = None, config: Terrai
     body_surface: dict[int, str] = {}
     textures: dict[str, np.ndarray] = {}
     try:
-        for label, name in enumerate(gt.surface_names):
+        for label, (name, img, chunks) in enumerate(_terrain_meshes(scenario, gt, config)):
             surf = scenario.surfaces[name]
-            img = make_texture(surf.texture, config.texture_px)
             textures[name] = img
             tex_path = tex_dir / f"{label:02d}_{name}.png"
             cv2.imwrite(str(tex_path), img[:, :, ::-1])
             tex_id = p.loadTexture(str(tex_path), physicsClientId=cid)
-            xyz, uv = _surface_quads(gt, label, surf.texture.period_m)
-            for k in range(0, len(xyz), _MAX_QUADS_PER_BODY):
-                verts, idx, uvs, normals = _mesh_arrays(
-                    xyz[k : k + _MAX_QUADS_PER_BODY], uv[k : k + _MAX_QUADS_PER_BODY]
-                )
+            for verts, idx, uvs, normals in chunks:
                 col = p.createCollisionShape(
                     p.GEOM_MESH, vertices=verts, indices=idx, flags=p.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=cid
                 )

@@ -123,3 +123,39 @@ def test_point_height_equals_the_array_path():
     ref = gt.height_at(pts[:, 0], pts[:, 1])
     assert any(h != 0.0 for h in fast)
     np.testing.assert_array_equal(np.array(fast), ref)
+
+
+def test_a_world_built_from_the_cached_meshes_walks_as_a_fresh_one():
+    """Worlds of one scenario share their mesh lists and textures (issue 22): the second world
+    holds the same bodies and the robot walks in it exactly as in a world built from scratch."""
+    from envs.session import Go2Session, SessionConfig
+    from envs.world import terrain
+
+    scn = load_scenario("quick")
+
+    def walk(world):
+        s = Go2Session(scn, SessionConfig(camera=None), world=world)
+        s.reset()
+        s.set_command(0.5, 0.0, 0.3)
+        for _ in range(150):
+            s.tick()
+        st = s.state
+        out = np.concatenate([st.base_pos, st.base_quat, st.q, st.dq])
+        s.close()
+        return out
+
+    terrain._MESHES.clear()
+    fresh = build_world(scn)
+    meshes = terrain._terrain_meshes(scn, fresh.ground_truth, terrain.TerrainConfig())
+    cached = build_world(scn)
+    assert terrain._terrain_meshes(scn, cached.ground_truth, terrain.TerrainConfig()) is meshes
+    assert len(terrain._MESHES) == 1
+    for b_fresh, b_cached in zip(sorted(fresh.body_surface), sorted(cached.body_surface)):
+        v1 = p.getMeshData(b_fresh, physicsClientId=fresh.client_id)
+        v2 = p.getMeshData(b_cached, physicsClientId=cached.client_id)
+        assert v1 == v2 and fresh.body_surface[b_fresh] == cached.body_surface[b_cached]
+    assert not cached.textures[scn.default_surface].flags.writeable
+    a = walk(cached)
+    terrain._MESHES.clear()
+    assert np.array_equal(a, walk(build_world(scn)))
+    fresh.close()
