@@ -26,288 +26,45 @@ only; a map read from ``.npz`` resumes with weight 1 per cell observed). **EMA o
 temporal rule treats past and present frames exactly as Eq. paper_spatial_moments treats
 overlapping patches (the variance also carries disagreement between frames).
 
-Fusion (Eq. paper_traversability_fusion) is the pure function :func:`fuse_tau`:
-``q_p = mu_p - lambda sqrt(v_p)``, ``tau = clip(sum_{w_p>0} w_p q_p / sum_{w_p>0} w_p, 0, 1)``.
-Weights and lambda are query-time arguments of :meth:`tau`; the stored ``tau`` layer uses the
-configured defaults. Unobserved cells are NaN in every float layer and stay NaN through
-fusion; they are never lethal.
+Fusion (Eq. paper_traversability_fusion) is the pure function :func:`fuse_tau`
+(:mod:`traversability.mapping.fusion`): ``q_p = mu_p - lambda sqrt(v_p)``,
+``tau = clip(sum_{w_p>0} w_p q_p / sum_{w_p>0} w_p, 0, 1)``. Weights and lambda are
+query-time arguments of :meth:`tau`; the stored ``tau`` layer uses the configured defaults.
+Unobserved cells are NaN in every float layer and stay NaN through fusion; they are never lethal.
 
 Grid convention (as in ``footprints.py``): arrays are indexed ``[ix, iy]`` with shape
 ``(nx, ny)``; ``origin_xy`` is the odom position of the lower corner of cell (0, 0); cell
 (ix, iy) spans ``origin + [ix, ix+1) * res``. The local map's origin always lies on the
 odom lattice ``k * res`` (integer k), so re-centring shifts by whole cells and a global map
 anchored on the same lattice absorbs it without resampling.
+
+This module is the map's public entry: the configuration (:mod:`~traversability.mapping.map_config`),
+the fusion (:mod:`~traversability.mapping.fusion`) and the shared layer grid
+(:mod:`~traversability.mapping.layered_grid`) import from here as before.
 """
 
 from __future__ import annotations
 
-import io
 import math
 import os
-from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Sequence
 
 import numpy as np
 
-from common.atomic import write_bytes_atomic
-from common.config import ConfigMixin
-from common.defaults import LETHAL_TAU, MAP_RESOLUTION_M
 from traversability.contacts.indicators import INDICATORS, W_REAL, W_SIM
-from traversability.perception.footprints import rasterize_quads
-
-N_PROPS = len(INDICATORS)
-#: the GridMapConfig keys a map's .npz records (read back by load_npz)
-MAP_CONFIG_KEYS = ("weights", "fusion_lambda", "ema_alpha", "lethal_tau", "temporal", "var_floor", "distance_scale_m")
-#: the temporal update rules of :class:`GridMapConfig` (``temporal``)
-TEMPORAL_MODES: tuple[str, ...] = ("ema", "variance", "distance", "variance_distance")
-
-#: every layer of a map, in storage order
-
-
-LAYER_NAMES: tuple[str, ...] = (
-    tuple(f"mean_{p}" for p in INDICATORS) + tuple(f"var_{p}" for p in INDICATORS) + ("tau", "count", "last_seen_s")
+from traversability.mapping.fusion import N_PROPS, as_weights, fuse_tau
+from traversability.mapping.layered_grid import (
+    _COUNT,
+    _MEAN,
+    _SEEN,
+    _VAR,
+    LAYER_NAMES,
+    MAP_CONFIG_KEYS,
+    LayeredGrid,
+    empty_layers,
 )
-_L = {name: i for i, name in enumerate(LAYER_NAMES)}
-_MEAN = slice(0, N_PROPS)
-_VAR = slice(N_PROPS, 2 * N_PROPS)
-_TAU, _COUNT, _SEEN = _L["tau"], _L["count"], _L["last_seen_s"]
-
-
-def as_weights(weights: Sequence[float] | Mapping[str, float]) -> np.ndarray:
-    """Validate fusion weights: 5 numbers in ``INDICATORS`` order, or ``{property: w}``
-    (missing properties get 0). Non-negative, finite, at least one positive."""
-    if isinstance(weights, Mapping):
-        unknown = sorted(set(weights) - set(INDICATORS))
-        if unknown:
-            raise ValueError(f"weights: unknown property name(s) {unknown}; known: {list(INDICATORS)}")
-        w = np.array([float(weights.get(p, 0.0)) for p in INDICATORS])
-    else:
-        w = np.asarray(weights, dtype=np.float64).reshape(-1)
-        if w.size != N_PROPS:
-            raise ValueError(f"weights must have {N_PROPS} entries ({list(INDICATORS)}), got {w.size}")
-    if not np.all(np.isfinite(w)) or np.any(w < 0) or not np.any(w > 0):
-        raise ValueError(f"weights must be finite, >= 0 and not all zero, got {w.tolist()}")
-    return w
-
-
-def _check_lambda(fusion_lambda: float) -> float:
-    lam = float(fusion_lambda)
-    if not math.isfinite(lam) or lam < 0:
-        raise ValueError(f"fusion_lambda must be finite and >= 0, got {fusion_lambda}")
-    return lam
-
-
-def fuse_tau(
-    means: np.ndarray,
-    variances: np.ndarray,
-    weights: Sequence[float] | Mapping[str, float] = W_SIM,
-    fusion_lambda: float = 0.15,
-    axis: int = 0,
-) -> np.ndarray:
-    """Traversability from property scores, Eq. paper_traversability_fusion.
-
-    ``means`` and ``variances`` share a shape whose ``axis`` has the 5 properties
-    (normalised score units, higher = better). Properties with ``w_p = 0`` are ignored,
-    even where unknown; a NaN in an active property gives NaN. Negative variances (round-off)
-    count as 0.
-    """
-    m = np.asarray(means, dtype=np.float64)
-    v = np.asarray(variances, dtype=np.float64)
-    if m.shape != v.shape:
-        raise ValueError(f"means {m.shape} and variances {v.shape} differ in shape")
-    if m.ndim == 0 or m.shape[axis] != N_PROPS:
-        raise ValueError(f"axis {axis} of means must have {N_PROPS} properties, shape is {m.shape}")
-    w = as_weights(weights)
-    lam = _check_lambda(fusion_lambda)
-    m, v = np.moveaxis(m, axis, 0), np.moveaxis(v, axis, 0)
-    act = np.flatnonzero(w > 0)
-    q = m[act] - lam * np.sqrt(np.maximum(v[act], 0.0))
-    tau = np.tensordot(w[act], q, axes=1) / w[act].sum()
-    return np.clip(tau, 0.0, 1.0)
-
-
-@dataclass(frozen=True)
-class GridMapConfig(ConfigMixin):
-    """Map geometry, temporal update and fusion defaults (DESIGN.md, Sec. III-E)."""
-
-    size_m: float = 15.0
-    resolution_m: float = MAP_RESOLUTION_M
-    ema_alpha: float = 0.05
-    fusion_lambda: float = 0.15
-    weights: tuple[float, ...] = W_SIM
-    #: cells with tau below this are exported as lethal
-    lethal_tau: float = LETHAL_TAU
-    #: temporal update per cell and frame: one of TEMPORAL_MODES ("ema" = the paper's; "variance"
-    #: the default, chosen by the generated-worlds benchmark, README "Fusion")
-    temporal: str = "variance"
-    #: added to the epistemic score variance in the "variance" weights (keeps them finite)
-    var_floor: float = 1e-4
-    #: distance at which the "distance" weight halves; 2.5 m = the reach of the association's
-    #: training views (5 s at 0.5 m/s: `collect --views 8` records none farther, see `train`'s
-    #: distance diagnosis), so patches seen farther than any training view count less
-    distance_scale_m: float = 2.5
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.size_m) and self.size_m > 0):
-            raise ValueError(f"GridMapConfig.size_m must be positive, got {self.size_m}")
-        if not (math.isfinite(self.resolution_m) and self.resolution_m > 0):
-            raise ValueError(f"GridMapConfig.resolution_m must be positive, got {self.resolution_m}")
-        n = self.size_m / self.resolution_m
-        if abs(n - round(n)) > 1e-6 or round(n) < 1:
-            raise ValueError(
-                f"GridMapConfig.size_m ({self.size_m}) must be a whole number of "
-                f"cells of resolution_m ({self.resolution_m})"
-            )
-        if not (0.0 < self.ema_alpha <= 1.0):
-            raise ValueError(f"GridMapConfig.ema_alpha must be in (0, 1], got {self.ema_alpha}")
-        _check_lambda(self.fusion_lambda)
-        object.__setattr__(self, "weights", tuple(float(x) for x in as_weights(self.weights)))
-        if not (0.0 <= self.lethal_tau <= 1.0):
-            raise ValueError(f"GridMapConfig.lethal_tau must be in [0, 1], got {self.lethal_tau}")
-        if self.temporal not in TEMPORAL_MODES:
-            raise ValueError(f"GridMapConfig.temporal must be one of {list(TEMPORAL_MODES)}, got {self.temporal!r}")
-        for key in ("var_floor", "distance_scale_m"):
-            v = getattr(self, key)
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"GridMapConfig.{key} must be positive, got {v}")
-
-    @property
-    def cells(self) -> int:
-        """Cells along each side."""
-        return int(round(self.size_m / self.resolution_m))
-
-
-def empty_layers(shape: tuple[int, int]) -> np.ndarray:
-    """A stack of all layers, unknown everywhere: NaN, with ``count`` 0."""
-    data = np.full((len(LAYER_NAMES),) + tuple(shape), np.nan)
-    data[_COUNT] = 0.0
-    return data
-
-
-class LayeredGrid:
-    """Layers side by side on one grid, with fusion queries and ``.npz`` I/O (shared base)."""
-
-    kind = "layers"
-
-    def __init__(
-        self, origin_xy: Sequence[float], resolution_m: float, shape: tuple[int, int], config: GridMapConfig
-    ) -> None:
-        self.config = config
-        self._origin = np.array([float(origin_xy[0]), float(origin_xy[1])])
-        self._res = float(resolution_m)
-        self._data = empty_layers((int(shape[0]), int(shape[1])))
-
-    @property
-    def origin_xy(self) -> np.ndarray:
-        """Odom (x, y) of the lower corner of cell (0, 0)."""
-        return self._origin.copy()
-
-    @property
-    def resolution_m(self) -> float:
-        return self._res
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        return (int(self._data.shape[1]), int(self._data.shape[2]))
-
-    @property
-    def layer_names(self) -> tuple[str, ...]:
-        return LAYER_NAMES
-
-    def layer(self, name: str) -> np.ndarray:
-        """A copy of one layer, (nx, ny)."""
-        if name not in _L:
-            raise KeyError(f"unknown layer {name!r}; layers are {list(LAYER_NAMES)}")
-        return self._data[_L[name]].copy()
-
-    @property
-    def layers(self) -> dict[str, np.ndarray]:
-        """Copies of every layer by name."""
-        return {name: self._data[i].copy() for i, name in enumerate(LAYER_NAMES)}
-
-    @property
-    def observed(self) -> np.ndarray:
-        """Cells observed at least once, bool (nx, ny)."""
-        return self._data[_COUNT] > 0
-
-    def tau(
-        self, weights: Sequence[float] | Mapping[str, float] | None = None, fusion_lambda: float | None = None
-    ) -> np.ndarray:
-        """Traversability (Eq. paper_traversability_fusion) recomputed from the stored
-        property layers; with no arguments, the stored ``tau`` layer (configured defaults)."""
-        if weights is None and fusion_lambda is None:
-            return self._data[_TAU].copy()
-        w = self.config.weights if weights is None else weights
-        lam = self.config.fusion_lambda if fusion_lambda is None else fusion_lambda
-        return fuse_tau(self._data[_MEAN], self._data[_VAR], w, lam, axis=0)
-
-    def lethal_mask(
-        self,
-        threshold: float | None = None,
-        weights: Sequence[float] | Mapping[str, float] | None = None,
-        fusion_lambda: float | None = None,
-    ) -> np.ndarray:
-        """Observed cells with tau below ``threshold`` (default ``config.lethal_tau``)."""
-        thr = self.config.lethal_tau if threshold is None else float(threshold)
-        if not (0.0 <= thr <= 1.0):
-            raise ValueError(f"lethal threshold must be in [0, 1], got {threshold}")
-        t = self.tau(weights, fusion_lambda)
-        return np.isfinite(t) & (t < thr)
-
-    def cell_of(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Cell indices ``(ix, iy, inside)`` of odom points (..., 2)."""
-        p = np.asarray(xy, dtype=np.float64)
-        ix = np.floor((p[..., 0] - self._origin[0]) / self._res).astype(np.int64)
-        iy = np.floor((p[..., 1] - self._origin[1]) / self._res).astype(np.int64)
-        nx, ny = self.shape
-        return ix, iy, (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
-
-    def _refresh_tau(self, flat_cells: np.ndarray | None = None) -> None:
-        d2 = self._data.reshape(len(LAYER_NAMES), -1)
-        sel = slice(None) if flat_cells is None else flat_cells
-        d2[_TAU, sel] = fuse_tau(d2[_MEAN, sel], d2[_VAR, sel], self.config.weights, self.config.fusion_lambda, axis=0)
-
-    def save_npz(self, path: str | os.PathLike) -> Path:
-        """Write every layer, ``tau``, ``lethal`` (bool), the geometry and the fusion
-        defaults to one ``.npz`` (atomically; the name is kept as given)."""
-        arrays: dict[str, np.ndarray] = {name: self._data[i] for i, name in enumerate(LAYER_NAMES)}
-        arrays.update(
-            origin_xy=self._origin,
-            resolution_m=np.float64(self._res),
-            lethal=self.lethal_mask(),
-            kind=np.str_(self.kind),
-            layer_names=np.array(LAYER_NAMES),
-            weights=np.array(self.config.weights),
-            fusion_lambda=np.float64(self.config.fusion_lambda),
-            ema_alpha=np.float64(self.config.ema_alpha),
-            lethal_tau=np.float64(self.config.lethal_tau),
-            temporal=np.str_(self.config.temporal),
-            var_floor=np.float64(self.config.var_floor),
-            distance_scale_m=np.float64(self.config.distance_scale_m),
-        )
-        buf = io.BytesIO()
-        np.savez_compressed(buf, **arrays)
-        return write_bytes_atomic(path, buf.getvalue())
-
-    @staticmethod
-    def _read_npz(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        with np.load(path, allow_pickle=False) as z:
-            missing = [k for k in LAYER_NAMES + ("origin_xy", "resolution_m") if k not in z.files]
-            if missing:
-                raise ValueError(f"{path}: not a traversability map, missing {missing}")
-            layers = {k: np.asarray(z[k], dtype=np.float64) for k in LAYER_NAMES}
-            meta = {"origin_xy": np.asarray(z["origin_xy"], dtype=np.float64), "resolution_m": float(z["resolution_m"])}
-            for k in MAP_CONFIG_KEYS:
-                if k in z.files:
-                    meta[k] = z[k].tolist()
-        return layers, meta
-
-    def _set_layers(self, layers: Mapping[str, np.ndarray]) -> None:
-        for name, arr in layers.items():
-            if arr.shape != self.shape:
-                raise ValueError(f"layer {name!r} is {arr.shape}, the map is {self.shape}")
-            self._data[_L[name]] = arr
+from traversability.mapping.map_config import TEMPORAL_MODES, GridMapConfig
+from traversability.perception.footprints import rasterize_quads
 
 
 class TraversabilityGridMap(LayeredGrid):
