@@ -6,10 +6,12 @@ Standardised 384-d descriptors pass a shared 384 -> 128 -> 64 trunk and five ind
 softplus. Uncertainties follow Eq. (paper_evidential_uncertainty); training minimises the
 confidence-weighted objective of Eq. (paper_evidential_loss), whose NIG negative
 log-likelihood is that of deep evidential regression (Amini et al., "Deep Evidential
-Regression", NeurIPS 2020, Eq. 8), written here in an algebraically equivalent, stabler form.
+Regression", NeurIPS 2020, Eq. 8): :mod:`traversability.learning.evidential_loss`.
 
 :class:`TraversabilityModel` wraps the network with the frozen input and target scalers,
-the score normaliser and the configuration, and is what one checkpoint file holds.
+the score normaliser and the configuration, and is what one checkpoint file holds. The losses
+and the scaler (:class:`~traversability.learning.standardizer.Standardizer`) import from here
+as before.
 """
 
 from __future__ import annotations
@@ -29,7 +31,9 @@ from torch import nn
 from common.atomic import write_atomic
 from common.config import ConfigMixin
 from traversability.contacts.indicators import INDICATORS, N_INDICATORS
+from traversability.learning.evidential_loss import evidence_regulariser, evidential_loss, nig_nll  # noqa: F401  (re-exported)
 from traversability.learning.scoring import ScoreNormalizer
+from traversability.learning.standardizer import Standardizer
 
 CHECKPOINT_FORMAT = "go2trav-evidential-regressor"
 CHECKPOINT_VERSION = 1
@@ -159,92 +163,6 @@ class EvidentialRegressor(nn.Module):
         alpha = F.softplus(out[..., 2].T) + 1.0 + _MIN_POSITIVE
         beta = F.softplus(out[..., 3].T) + _MIN_POSITIVE
         return gamma, nu, alpha, beta
-
-
-def nig_nll(
-    y: torch.Tensor, gamma: torch.Tensor, nu: torch.Tensor, alpha: torch.Tensor, beta: torch.Tensor
-) -> torch.Tensor:
-    """Elementwise NIG negative log-likelihood (Amini et al. 2020, Eq. 8).
-
-    It is the negative log-density of the Student-t with 2 alpha degrees of freedom,
-    location gamma and scale^2 = beta (1 + nu) / (nu alpha). With Omega = 2 beta (1 + nu),
-    Amini's ``-alpha log Omega + (alpha + 1/2) log(nu (y - gamma)^2 + Omega)`` is rewritten
-    as ``1/2 log Omega + (alpha + 1/2) log1p(nu (y - gamma)^2 / Omega)``, which avoids the
-    cancellation of two large terms when alpha is large.
-    """
-    omega = 2.0 * beta * (1.0 + nu)
-    return (
-        0.5 * torch.log(np.pi / nu)
-        + 0.5 * torch.log(omega)
-        + (alpha + 0.5) * torch.log1p(nu * (y - gamma) ** 2 / omega)
-        + torch.lgamma(alpha)
-        - torch.lgamma(alpha + 0.5)
-    )
-
-
-def evidence_regulariser(y: torch.Tensor, gamma: torch.Tensor, nu: torch.Tensor, alpha: torch.Tensor) -> torch.Tensor:
-    """Elementwise ``|y - gamma| (2 nu + alpha)``, the second term of Eq. (paper_evidential_loss)."""
-    return torch.abs(y - gamma) * (2.0 * nu + alpha)
-
-
-def evidential_loss(
-    params: tuple[torch.Tensor, ...], y: torch.Tensor, c: torch.Tensor, lambda_e: float = 0.01
-) -> torch.Tensor:
-    """Confidence-weighted batch loss of Eq. (paper_evidential_loss).
-
-    ``params`` = (gamma, nu, alpha, beta), ``y`` and ``c`` all (B, H) in standardised target
-    units. Entries with ``c == 0`` contribute nothing to the loss or its gradient, whatever
-    their target (NaN allowed there). A batch with no confidence at all gives 0.
-    """
-    gamma, nu, alpha, beta = params
-    if y.shape != gamma.shape or c.shape != gamma.shape:
-        raise ValueError(
-            f"evidential_loss: y {tuple(y.shape)} and c {tuple(c.shape)} must match "
-            f"the predictions {tuple(gamma.shape)}"
-        )
-    active = c > 0
-    y_safe = torch.where(active, y, gamma.detach())  # finite stand-in where unused
-    ell = nig_nll(y_safe, gamma, nu, alpha, beta) + lambda_e * evidence_regulariser(y_safe, gamma, nu, alpha)
-    weights = torch.where(active, c, torch.zeros_like(c))
-    total = weights.sum()
-    weighted = torch.where(active, weights * ell, torch.zeros_like(ell)).sum()
-    return weighted / total if float(total) > 0 else weighted * 0.0
-
-
-@dataclass(frozen=True)
-class Standardizer:
-    """Per-column affine scaler ``(v - mean) / std``; fitted once, then frozen."""
-
-    mean: np.ndarray
-    std: np.ndarray
-
-    def __post_init__(self) -> None:
-        m = np.asarray(self.mean, dtype=np.float64).reshape(-1)
-        s = np.asarray(self.std, dtype=np.float64).reshape(-1)
-        if m.shape != s.shape or not np.all(np.isfinite(m)) or not np.all(s > 0):
-            raise ValueError("Standardizer needs finite means and positive stds of equal length")
-        object.__setattr__(self, "mean", m)
-        object.__setattr__(self, "std", s)
-
-    @classmethod
-    def fit(cls, values: np.ndarray, mask: np.ndarray | None = None, min_std: float = 1e-8) -> "Standardizer":
-        """Column means and stds over the entries where ``mask`` is true (and finite)."""
-        v = np.asarray(values, dtype=np.float64)
-        ok = np.isfinite(v) if mask is None else (np.asarray(mask, bool) & np.isfinite(v))
-        n = ok.sum(axis=0)
-        if np.any(n == 0):
-            raise ValueError(f"Standardizer.fit: column(s) {np.flatnonzero(n == 0).tolist()} have no usable value")
-        vz = np.where(ok, v, 0.0)
-        mean = vz.sum(axis=0) / n
-        var = (np.where(ok, v - mean, 0.0) ** 2).sum(axis=0) / n
-        std = np.sqrt(var)
-        return cls(mean, np.where(std > min_std, std, 1.0))
-
-    def transform(self, v: np.ndarray) -> np.ndarray:
-        return (np.asarray(v, dtype=np.float64) - self.mean) / self.std
-
-    def inverse(self, v: np.ndarray) -> np.ndarray:
-        return np.asarray(v, dtype=np.float64) * self.std + self.mean
 
 
 @dataclass(frozen=True)
