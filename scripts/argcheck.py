@@ -15,20 +15,40 @@ What a user can rely on (README, "Errors"):
 The parser class and help formatter of every command live here too (:class:`CliParser`,
 :class:`HelpFormatter`): argparse's own usage errors become one line, and ``--help`` shows
 every default.
+
+The ``--out`` and input-file checks live in :mod:`scripts.argcheck_paths`, each command's
+cross-flag checks in :mod:`scripts.argcheck_commands`; this module keeps the numeric ranges
+and the entry points (:func:`check`, :func:`add_common_arguments`, :func:`prepare_out`) and
+re-exports the moved names.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
-from scripts.errors import UserError
+from scripts.argcheck_commands import (  # noqa: F401  (re-exported)
+    DEFAULT_SCENARIO,
+    EXTRA,
+    check_pose,
+    check_pose_in_world,
+    parse_seeds,
+)
+from scripts.argcheck_paths import (  # noqa: F401  (re-exported)
+    OUT_IS_FILE,
+    OUT_KEEP,
+    _fail,
+    check_costmap,
+    check_model,
+    check_out,
+    check_primitives,
+    check_scenario,
+    check_yaml,
+)
 
 __all__ = ["CliParser", "HelpFormatter", "RANGES", "Range", "add_common_arguments", "check", "prepare_out"]
 
@@ -141,20 +161,10 @@ RANGES: dict[str, dict[str, Range]] = {
     },
 }
 
-#: commands whose ``--out`` is one file, not a folder
-OUT_IS_FILE = {"bench"}
-#: command -> entries of ``--out`` that ``--overwrite`` leaves in place (reused inputs)
-OUT_KEEP = {"stream": ("data",)}
-
 
 def _flag(action_by_dest: dict[str, argparse.Action], dest: str) -> str:
     a = action_by_dest.get(dest)
     return a.option_strings[-1] if a is not None and a.option_strings else dest
-
-
-def _fail(flag: str, value: Any, why: str) -> UserError:
-    shown = repr(value) if isinstance(value, str) else str(value)
-    return UserError(f"{flag} {shown}: {why}")
 
 
 def _numbers(value: Any) -> list:
@@ -175,268 +185,6 @@ def check_numbers(command: str, args: argparse.Namespace, flags: dict[str, argpa
             r = ranges.get(dest)
             if r is not None and not r.contains(v):
                 raise _fail(_flag(flags, dest), value, f"must be {r}")
-
-
-# ----------------------------------------------------------------------------- files
-
-
-def _existing_ancestor(p: Path) -> Path:
-    p = p.absolute()
-    while not p.exists() and p != p.parent:
-        p = p.parent
-    return p
-
-
-def _probe_writable(flag: str, value: str, folder: Path) -> None:
-    """Create and delete a temporary file in ``folder`` (catches read-only file systems too)."""
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=".go2trav-probe-", dir=folder)
-        os.close(fd)
-        os.unlink(tmp)
-    except OSError as exc:
-        raise _fail(flag, value, f"cannot write in {folder} ({exc.strerror or exc})") from None
-
-
-def check_out(command: str, value: str, overwrite: bool, append: bool) -> None:
-    """``--out`` can be written: a folder (a file for :data:`OUT_IS_FILE`) that is not an existing
-    file, whose nearest existing ancestor is a writable folder, and that is empty unless
-    ``overwrite`` or ``append``."""
-    p = Path(value)
-    if command in OUT_IS_FILE:
-        if p.is_dir():
-            raise _fail("--out", value, "is a folder; give the JSON file to write")
-    elif p.exists() and not p.is_dir():
-        raise _fail("--out", value, "is an existing file; give a folder")
-    anc = _existing_ancestor(p if command not in OUT_IS_FILE else p.parent)
-    if not anc.is_dir():
-        raise _fail("--out", value, f"{anc} is a file, so the folder cannot be created")
-    _probe_writable("--out", value, anc)
-    if command not in OUT_IS_FILE and p.is_dir() and not (overwrite or append):
-        n = sum(1 for _ in p.iterdir())
-        shards = len(list(p.glob("shard_*.npz"))) if command == "collect" else 0
-        what = f"{shards} shards of an earlier collect" if shards else f"{n} entries of an earlier run"
-        also = ", --append to add to them" if shards else ""
-        if n:
-            raise _fail(
-                "--out",
-                value,
-                f"already holds {what}; give a new folder{also}, or --overwrite to move "
-                "the old run to OUT.prev-<date>-<time>",
-            )
-
-
-def _input_path(flag: str, value: Any, kind: str = "file") -> Path:
-    p = Path(value)
-    ok = p.is_file() if kind == "file" else p.is_dir()
-    if not ok:
-        raise _fail(
-            flag, str(value), f"no such {kind}" + (" (it is a folder)" if kind == "file" and p.is_dir() else "")
-        )
-    if not os.access(p, os.R_OK):
-        raise _fail(flag, str(value), "is not readable")
-    return p
-
-
-def check_model(flag: str, value: str) -> None:
-    """A regressor checkpoint that loads and predicts finite values."""
-    import numpy as np
-
-    from traversability.learning.regressor import TraversabilityModel
-
-    _input_path(flag, value)
-    try:
-        model = TraversabilityModel.load(value)
-        pred = model.predict(np.zeros((2, model.config.input_dim), dtype=np.float32))
-    except (ValueError, TypeError, KeyError, RuntimeError) as exc:
-        raise _fail(flag, value, f"not a usable model checkpoint ({' '.join(str(exc).split())[:200]})") from None
-    if not all(np.all(np.isfinite(np.asarray(getattr(pred, f)))) for f in ("mean",)):
-        raise _fail(flag, value, "the model predicts non-finite values")
-    from traversability.perception.features import TextureBackboneConfig
-
-    want, cfg = TextureBackboneConfig().descriptor_dim, model.config  # the backbone map / trials / stream run
-    if cfg.descriptor_dim != want:
-        plus = " plus the view distance" if cfg.distance_input else ""
-        raise _fail(flag, value, f"takes {cfg.descriptor_dim}-d descriptors{plus}; the texture backbone gives {want}")
-
-
-def check_yaml(flag: str, value: str) -> None:
-    """A UTF-8 YAML file holding a mapping (or nothing)."""
-    import yaml
-
-    p = _input_path(flag, value)
-    try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except UnicodeDecodeError as exc:
-        raise _fail(flag, value, f"is not UTF-8 text (byte offset {exc.start})") from None
-    except yaml.YAMLError as exc:
-        raise _fail(flag, value, f"is not valid YAML ({' '.join(str(exc).split())[:160]})") from None
-    if data is not None and not isinstance(data, dict):
-        raise _fail(flag, value, f"must hold a mapping of sections, got {type(data).__name__}")
-
-
-def check_scenario(value: str):
-    from scripts.errors import load_scenario_arg
-
-    return load_scenario_arg(value)
-
-
-def check_pose(flag: str, value: str) -> tuple[float, float, float]:
-    try:
-        parts = [float(v) for v in value.split(",")]
-    except ValueError:
-        parts = []
-    if len(parts) != 3 or not all(math.isfinite(v) for v in parts):
-        raise _fail(flag, value, "must be x,y,yaw (three finite numbers)")
-    return parts[0], parts[1], parts[2]
-
-
-def check_pose_in_world(flag: str, value: str, scenario) -> None:
-    from envs.world.scenario import footprint_problem
-
-    problem = footprint_problem(check_pose(flag, value), scenario.size, tuple(w.rect for w in scenario.walls))
-    if problem:
-        raise _fail(flag, value, f"{problem} of scenario {scenario.name!r}")
-
-
-def check_primitives(flag: str, value: str) -> None:
-    from planning.primitives import load_nav2_primitives
-
-    _input_path(flag, value)
-    try:
-        load_nav2_primitives(value)
-    except (ValueError, KeyError, TypeError, OSError) as exc:
-        raise _fail(flag, value, f"not a Nav2 lattice primitives file ({' '.join(str(exc).split())[:160]})") from None
-
-
-def check_costmap(flag: str, value: str) -> None:
-    import zipfile
-
-    import numpy as np
-
-    _input_path(flag, value)
-    try:
-        with np.load(value, allow_pickle=False) as z:
-            missing = [k for k in ("tau", "origin_xy", "resolution_m") if k not in z.files]
-            tau = z["tau"] if not missing else None
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise _fail(flag, value, f"not a readable npz file ({exc})") from None
-    if missing:
-        raise _fail(flag, value, f"lacks {missing}")
-    if tau.ndim != 2 or tau.size == 0:
-        raise _fail(flag, value, f"tau must be a non-empty 2-D grid, got shape {tau.shape}")
-
-
-# ----------------------------------------------------------------------------- per command
-
-
-def _walk(args: argparse.Namespace) -> None:
-    if args.cmd:
-        try:
-            cmd = [float(v) for v in args.cmd.split(",")]
-        except ValueError:
-            cmd = []
-        if len(cmd) != 3 or not all(math.isfinite(v) for v in cmd):
-            raise _fail("--cmd", args.cmd, "must be vx,vy,wz (three finite numbers)")
-    if args.start:
-        if args.friction is not None:
-            x, y, _ = check_pose("--start", args.start)
-            if max(abs(x), abs(y)) > 35.0:
-                raise _fail("--start", args.start, "lies off the 80 x 80 m flat plane (|x|, |y| <= 35 m)")
-        else:
-            check_pose_in_world("--start", args.start, check_scenario(args.scenario or DEFAULT_SCENARIO))
-
-
-def _plan(args: argparse.Namespace) -> None:
-    if bool(args.oracle) == bool(args.costmap):
-        raise UserError("give exactly one of --oracle (with --scenario) or --costmap MAP.npz")
-    scenario = check_scenario(args.scenario) if args.scenario else None
-    for flag, value in (("--start", args.start), ("--goal", args.goal)):
-        if value:
-            if scenario is not None and args.oracle:
-                check_pose_in_world(flag, value, scenario)
-            else:
-                check_pose(flag, value)
-    if args.primitives:
-        check_primitives("--primitives", args.primitives)
-    if args.costmap:
-        check_costmap("--costmap", args.costmap)
-
-
-def _trials(args: argparse.Namespace) -> None:
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    if any(m in ("offline", "clp", "replay") for m in methods) and not args.model:
-        raise UserError(
-            f"--model is required: --methods {args.methods!r} includes learned methods, which need "
-            "a model.pt of `go2trav train`"
-        )
-
-
-def parse_seeds(text) -> tuple[int, ...]:
-    """``'0-2'`` -> (0, 1, 2); ``'3,5'`` -> (3, 5); a list passes through. Raises UserError naming --seeds."""
-    if isinstance(text, (list, tuple)):
-        return tuple(int(s) for s in text)
-    t = str(text).strip()
-    try:
-        if "-" in t.lstrip("-") and "," not in t:
-            a, b = (int(v) for v in t.split("-", 1))
-            if b < a:
-                raise UserError(f"--seeds {text!r}: the range ends before it starts ({b} < {a})")
-            seeds = tuple(range(a, b + 1))
-        else:
-            seeds = tuple(int(v) for v in t.split(",") if v.strip())
-    except ValueError:
-        raise UserError(f"--seeds {text!r}: give 'A-B' or 'A,B,C' (integers >= 0)") from None
-    if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
-        raise UserError(f"--seeds {text!r}: give distinct integers >= 0, 'A-B' or 'A,B,C'")
-    return seeds
-
-
-def _campaign(args: argparse.Namespace) -> None:
-    _trials(args)
-    parse_seeds(args.seeds)
-    if args.retention_scenario is not None:
-        try:
-            check_scenario(args.retention_scenario)
-        except UserError as exc:
-            raise _fail("--retention-scenario", args.retention_scenario, str(exc)) from None
-
-
-def _stream(args: argparse.Namespace) -> None:
-    for flag, value in (("--data", args.data), ("--recording", args.recording)):
-        if value is not None:
-            _input_path(flag, value, "folder")
-
-
-def _train(args: argparse.Namespace) -> None:
-    for d in args.data:
-        _input_path("--data", d, "folder")
-
-
-def _map(args: argparse.Namespace) -> None:
-    from scripts.errors import parse_weights_arg
-
-    parse_weights_arg(args.weights)
-
-
-def _benchmark(args: argparse.Namespace) -> None:
-    if args.weights is not None:
-        _map(args)
-
-
-#: command -> cross-flag checks run after the generic ones
-EXTRA: dict[str, Callable[[argparse.Namespace], None]] = {
-    "walk": _walk,
-    "plan": _plan,
-    "trials": _trials,
-    "campaign": _campaign,
-    "stream": _stream,
-    "train": _train,
-    "map": _map,
-    "benchmark": _benchmark,
-}
-
-#: the scenario every command uses when none is given
-DEFAULT_SCENARIO = "paper_sim"
 
 
 def check(command: str, args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:

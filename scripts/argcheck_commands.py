@@ -1,0 +1,143 @@
+"""Per-command checks of :mod:`scripts.argcheck`: the cross-flag rules of each command (:data:`EXTRA`),
+run after the generic checks, with the pose and seed parsers they use.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Callable
+
+from scripts.argcheck_paths import _fail, _input_path, check_costmap, check_primitives, check_scenario
+from scripts.errors import UserError
+
+
+def check_pose(flag: str, value: str) -> tuple[float, float, float]:
+    try:
+        parts = [float(v) for v in value.split(",")]
+    except ValueError:
+        parts = []
+    if len(parts) != 3 or not all(math.isfinite(v) for v in parts):
+        raise _fail(flag, value, "must be x,y,yaw (three finite numbers)")
+    return parts[0], parts[1], parts[2]
+
+
+def check_pose_in_world(flag: str, value: str, scenario) -> None:
+    from envs.world.scenario import footprint_problem
+
+    problem = footprint_problem(check_pose(flag, value), scenario.size, tuple(w.rect for w in scenario.walls))
+    if problem:
+        raise _fail(flag, value, f"{problem} of scenario {scenario.name!r}")
+
+
+# ----------------------------------------------------------------------------- per command
+
+
+def _walk(args: argparse.Namespace) -> None:
+    if args.cmd:
+        try:
+            cmd = [float(v) for v in args.cmd.split(",")]
+        except ValueError:
+            cmd = []
+        if len(cmd) != 3 or not all(math.isfinite(v) for v in cmd):
+            raise _fail("--cmd", args.cmd, "must be vx,vy,wz (three finite numbers)")
+    if args.start:
+        if args.friction is not None:
+            x, y, _ = check_pose("--start", args.start)
+            if max(abs(x), abs(y)) > 35.0:
+                raise _fail("--start", args.start, "lies off the 80 x 80 m flat plane (|x|, |y| <= 35 m)")
+        else:
+            check_pose_in_world("--start", args.start, check_scenario(args.scenario or DEFAULT_SCENARIO))
+
+
+def _plan(args: argparse.Namespace) -> None:
+    if bool(args.oracle) == bool(args.costmap):
+        raise UserError("give exactly one of --oracle (with --scenario) or --costmap MAP.npz")
+    scenario = check_scenario(args.scenario) if args.scenario else None
+    for flag, value in (("--start", args.start), ("--goal", args.goal)):
+        if value:
+            if scenario is not None and args.oracle:
+                check_pose_in_world(flag, value, scenario)
+            else:
+                check_pose(flag, value)
+    if args.primitives:
+        check_primitives("--primitives", args.primitives)
+    if args.costmap:
+        check_costmap("--costmap", args.costmap)
+
+
+def _trials(args: argparse.Namespace) -> None:
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    if any(m in ("offline", "clp", "replay") for m in methods) and not args.model:
+        raise UserError(
+            f"--model is required: --methods {args.methods!r} includes learned methods, which need "
+            "a model.pt of `go2trav train`"
+        )
+
+
+def parse_seeds(text) -> tuple[int, ...]:
+    """``'0-2'`` -> (0, 1, 2); ``'3,5'`` -> (3, 5); a list passes through. Raises UserError naming --seeds."""
+    if isinstance(text, (list, tuple)):
+        return tuple(int(s) for s in text)
+    t = str(text).strip()
+    try:
+        if "-" in t.lstrip("-") and "," not in t:
+            a, b = (int(v) for v in t.split("-", 1))
+            if b < a:
+                raise UserError(f"--seeds {text!r}: the range ends before it starts ({b} < {a})")
+            seeds = tuple(range(a, b + 1))
+        else:
+            seeds = tuple(int(v) for v in t.split(",") if v.strip())
+    except ValueError:
+        raise UserError(f"--seeds {text!r}: give 'A-B' or 'A,B,C' (integers >= 0)") from None
+    if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
+        raise UserError(f"--seeds {text!r}: give distinct integers >= 0, 'A-B' or 'A,B,C'")
+    return seeds
+
+
+def _campaign(args: argparse.Namespace) -> None:
+    _trials(args)
+    parse_seeds(args.seeds)
+    if args.retention_scenario is not None:
+        try:
+            check_scenario(args.retention_scenario)
+        except UserError as exc:
+            raise _fail("--retention-scenario", args.retention_scenario, str(exc)) from None
+
+
+def _stream(args: argparse.Namespace) -> None:
+    for flag, value in (("--data", args.data), ("--recording", args.recording)):
+        if value is not None:
+            _input_path(flag, value, "folder")
+
+
+def _train(args: argparse.Namespace) -> None:
+    for d in args.data:
+        _input_path("--data", d, "folder")
+
+
+def _map(args: argparse.Namespace) -> None:
+    from scripts.errors import parse_weights_arg
+
+    parse_weights_arg(args.weights)
+
+
+def _benchmark(args: argparse.Namespace) -> None:
+    if args.weights is not None:
+        _map(args)
+
+
+#: command -> cross-flag checks run after the generic ones
+EXTRA: dict[str, Callable[[argparse.Namespace], None]] = {
+    "walk": _walk,
+    "plan": _plan,
+    "trials": _trials,
+    "campaign": _campaign,
+    "stream": _stream,
+    "train": _train,
+    "map": _map,
+    "benchmark": _benchmark,
+}
+
+#: the scenario every command uses when none is given
+DEFAULT_SCENARIO = "paper_sim"
