@@ -6,13 +6,17 @@ in one process, so every figure comes from the same run on the same machine stat
 target below names the component and the figure it reads (medians over the repeats, wall
 time: the run is meant for an otherwise idle machine), the bound, and whether it is met.
 ``bench`` writes the table into ``FILE.json`` (``targets``) and as Markdown into
-``FILE.md``; ``python -m scripts.bench_targets FILE.json`` prints it again.
+``FILE.md``; ``python -m scripts.bench_targets FILE.json`` prints it again. Given several
+runs (``FILE1.json FILE2.json ...``, e.g. the same command repeated on one machine, whose
+figures can move by a third from run to run on a shared VM), it prints each figure's median
+over the runs, its range and every run's value, and judges the target on the median.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -148,17 +152,41 @@ def targets_markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def runs_markdown(runs: list[list[dict]]) -> str:
+    """Several runs' target rows (same targets, same order) as one table: the median over the
+    runs, the range and each run's figure; ``met`` is judged on the median."""
+    lines = [
+        f"| measure | target | median of {len(runs)} runs | range | runs | met |",
+        "| --- | --- | ---: | ---: | --- | --- |",
+    ]
+    for k, first in enumerate(runs[0]):
+        values = [r[k]["measured"] for r in runs if r[k]["measured"] is not None]
+        if not values:
+            lines.append(f"| {first['measure']} | {first['target']} {first['unit']} | – | – | – | not run |")
+            continue
+        med = statistics.median(values)
+        bound = float(first["target"].split()[1])
+        met = med >= bound if first["target"].startswith(">=") else med <= bound
+        each = ", ".join(f"{v:g}" for v in values)
+        lines.append(
+            f"| {first['measure']} | {first['target']} {first['unit']} | {med:.4g} {first['unit']} | "
+            f"{min(values):g}-{max(values):g} | {each} | {'yes' if met else '**no**'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: Optional[list[str]] = None) -> int:
-    parser = argparse.ArgumentParser(description="Print issue 22's target table of a `go2trav bench` JSON file.")
-    parser.add_argument("bench_json", help="a file written by `go2trav bench speed` (or any bench run)")
+    parser = argparse.ArgumentParser(description="Print issue 22's target table of `go2trav bench` JSON files.")
+    parser.add_argument("bench_json", nargs="+", help="files written by `go2trav bench speed` (or any bench run)")
     args = parser.parse_args(argv)
-    try:
-        results = json.loads(Path(args.bench_json).read_text())
-        components = results["components"]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        print(f"bench_json: cannot read {args.bench_json!r}: {exc}", file=sys.stderr)
-        return 2
-    sys.stdout.write(targets_markdown(speed_targets(components)))
+    runs = []
+    for path in args.bench_json:
+        try:
+            runs.append(speed_targets(json.loads(Path(path).read_text())["components"]))
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            print(f"bench_json: cannot read {path!r}: {exc}", file=sys.stderr)
+            return 2
+    sys.stdout.write(targets_markdown(runs[0]) if len(runs) == 1 else runs_markdown(runs))
     return 0
 
 

@@ -83,3 +83,19 @@ def test_the_printer_reads_a_bench_file_and_names_a_bad_one(tmp_path, capsys):
     assert "| closed loop" in capsys.readouterr().out
     assert main([str(tmp_path / "missing.json")]) == 2
     assert capsys.readouterr().err.startswith("bench_json: cannot read")
+
+
+def test_several_runs_give_the_median_range_and_each_value(tmp_path, capsys):
+    files = []
+    for k, walk in enumerate((7.0, 11.0, 10.5)):
+        f = tmp_path / f"run{k}.json"
+        f.write_text(json.dumps({"components": _components(walk_rtf=walk)}))
+        files.append(str(f))
+    assert main(files) == 0
+    out = capsys.readouterr().out
+    assert "| median of 3 runs |" in out
+    # median 10.5 meets ">= 10" although one run did not
+    assert (
+        "| `walk` command, quick, 0.5 m/s (`walk`) | >= 10 x real time | 10.5 x real time | 7-11 | 7, 11, 10.5 | yes |"
+        in out
+    )
