@@ -188,7 +188,7 @@ def check_numbers(command: str, args: argparse.Namespace, flags: dict[str, argpa
 
 
 def check(command: str, args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
-    """Run every check on ``args`` of ``command``; raises :class:`UserError` on the first failure."""
+    """Run every check on ``args`` of ``command``; raises :class:`scripts.errors.UserError` on the first failure."""
     flags = {a.dest: a for a in parser._actions}
     check_numbers(command, args, flags)
     ns = vars(args)
