@@ -1,6 +1,6 @@
 """One test per fault of issue 19: corrupt model, inf / NaN descriptor, truncated shard, a model
 validation never selected, ``collect --append`` after a kill, a crashed trial, umask, --overwrite.
-(kill -9 between the learner's two renames: tests/traversability/test_continual.py.)"""
+(kill -9 between the learner's two renames: tests/traversability/test_continual_checkpoints.py.)"""
 
 from __future__ import annotations
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.traversability.test_continual import _data, _feed, _model
+from tests.traversability.continual_helpers import _data, _feed, _model
 from traversability.continual.checkpoint import load_learner_state, save_learner_state
 from traversability.continual.config import ContinualConfig
 from traversability.continual.learner import ContinualLearner
