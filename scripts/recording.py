@@ -265,7 +265,7 @@ class VideoRecorder:
     ) -> None:
         import imageio.v2 as imageio
 
-        from envs.gym.go2_env import chase_camera
+        from envs.gym.chase_camera import chase_camera
 
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -310,7 +310,7 @@ class VideoRecorder:
             self._inset = self._tau_rgb()
         if not self._every.due(t):
             return
-        from envs.gym.go2_env import chase_view
+        from envs.gym.chase_camera import chase_view
 
         img = chase_view(self._client_id, state.base_pos, yaw_of(state), self.camera).copy()
         if self._inset is not None:

@@ -23,9 +23,10 @@ from gymnasium.utils import EzPickle
 
 from common.angles import wrap_angle
 from common.exposure import Exposure
-from envs.go2.camera import CameraConfig, CameraFrame, look_at, render
+from envs.go2.camera import CameraConfig, CameraFrame
 from envs.go2.kinematics import nominal_q
 from envs.go2.robot import RobotState
+from envs.gym.chase_camera import chase_camera, chase_view
 from envs.session import Go2Session, SessionConfig, yaw_of
 from envs.world.scenario import Scenario, load_scenario
 
@@ -38,19 +39,6 @@ MAX_EPISODE_STEPS = 1800
 #: the base may come this close to the world's edge; beyond it the episode terminates
 WORLD_MARGIN_M = 0.3
 _PROPRIO_DIM = 3 + 3 + 3 + 12 + 12
-
-
-def chase_camera(width_px: int = 320, height_px: int = 240) -> CameraConfig:
-    """The third-person chase view's camera (``render`` and the trial videos)."""
-    return CameraConfig(width_px=int(width_px), height_px=int(height_px), fov_deg=60.0, near_m=0.05, far_m=30.0)
-
-
-def chase_view(client_id: int, base_pos: np.ndarray, yaw: float, camera: CameraConfig) -> np.ndarray:
-    """Render the chase view 2.2 m behind and 1.3 m above the base, looking at it (uint8 RGB)."""
-    x, y, z = (float(v) for v in base_pos[:3])
-    eye = np.array([x - 2.2 * math.cos(yaw), y - 2.2 * math.sin(yaw), z + 1.3])
-    rgb, _, _ = render(client_id, look_at(eye, np.array([x, y, z])), camera)
-    return rgb
 
 
 class Go2TerrainEnv(gym.Env, EzPickle):
