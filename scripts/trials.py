@@ -18,24 +18,23 @@ same trial function as Ray tasks. A trial that crashes is recorded as failed wit
 topics /tf, /traversability, /plan, /camera/image/compressed, /touchdowns; open it in
 Foxglove) and ``--video`` ``OUT/videos/<method>_trial<k>.mp4`` (chase view with the tau
 map inset); both need the extra ``record`` (see :mod:`scripts.recording`).
+
+The summary statistics and ``report.md`` live in :mod:`scripts.trials_report`, the figures in
+:mod:`scripts.trials_figures`; their public names are re-exported here.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
 from common.defaults import LETHAL_TAU
 from scripts.argcheck import DEFAULT_SCENARIO
 from scripts.pool import add_parallel_arguments
-
-PAPER_NAV = {
-    "offline": {"success": "5/5", "e_bad_pct": 3.13, "path_length_m": 23.75},
-    "clp": {"success": "5/5", "e_bad_pct": 2.76, "path_length_m": 24.53},
-}
+from scripts.trials_figures import _tau_figures, paths_figure
+from scripts.trials_report import PAPER_NAV, report_markdown, summarise, wilson_ci95  # noqa: F401  (re-exported)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -110,128 +109,6 @@ def _check_record_extra(record: tuple[str, ...]) -> None:
     if missing:
         flag = "--record mcap" if "mcap" in record else "--video"
         raise UserError(f"{flag} needs {', '.join(missing)}: pip install 'go2-traversability[record]'")
-
-
-def wilson_ci95(k: int, n: int) -> tuple[float, float]:
-    """Wilson score interval of a success proportion."""
-    if n == 0:
-        return (0.0, 1.0)
-    z = 1.959964
-    p = k / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return (max(0.0, c - h), min(1.0, c + h))
-
-
-def _stats(values: list[float]) -> dict:
-    import numpy as np
-
-    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
-    if v.size == 0:
-        return {"mean": None, "std": None, "ci95": None}
-    sd = float(v.std(ddof=1)) if v.size > 1 else 0.0
-    half = 1.959964 * sd / math.sqrt(v.size) if v.size > 1 else 0.0
-    return {"mean": float(v.mean()), "std": sd, "ci95": [float(v.mean() - half), float(v.mean() + half)]}
-
-
-def summarise(results: list[dict], methods: list[str]) -> dict:
-    out = {}
-    for m in methods:
-        rs = [r for r in results if r["method"] == m]
-        k = sum(bool(r.get("success")) for r in rs)
-        out[m] = {
-            "trials": len(rs),
-            "successes": k,
-            "success_rate": k / len(rs) if rs else 0.0,
-            "success_ci95": list(wilson_ci95(k, len(rs))),
-            "path_length_m": _stats([r.get("path_length_m") for r in rs]),
-            "e_bad_pct": _stats([r.get("e_bad_pct") for r in rs]),
-            "bad_time_pct": _stats([r.get("bad_time_pct") for r in rs]),
-            "time_s": _stats([r.get("time_s") for r in rs]),
-            "falls": sum(int(r.get("falls", 0) or 0) for r in rs),
-            "errors": [r["error"] for r in rs if r.get("error")],
-            "reasons": sorted({r.get("reason", "") for r in rs}),
-            # failed plans by FailureKind and recoveries by RecoveryKind, per trial (planning/recovery.py)
-            "planning": [
-                {
-                    "trial": r["trial"],
-                    "failed_plans": r.get("failed_plans"),
-                    "plan_failures": r.get("plan_failures", {}),
-                    "recoveries": r.get("recoveries", {}),
-                }
-                for r in rs
-            ],
-        }
-    return out
-
-
-def _fmt(s: dict, key: str, digits: int = 2) -> str:
-    v = s[key]
-    return "n/a" if v["mean"] is None else f"{v['mean']:.{digits}f} ± {v['std']:.{digits}f}"
-
-
-def report_markdown(summary: dict, scenario_name: str, n_trials: int, weights=None) -> str:
-    lines = [
-        f"# Navigation trials on `{scenario_name}` ({n_trials} per method)",
-        "",
-        f"Fusion weights of the learned methods: {list(weights) if weights is not None else 'w_sim'}.",
-        "",
-        "| method | success | E_bad (% touchdowns) | time over unfavourable (%) | L (m) | time (s) | paper |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    for m, s in summary.items():
-        paper = PAPER_NAV.get(m)
-        ref = f"{paper['success']}, E_bad {paper['e_bad_pct']} %, L {paper['path_length_m']} m" if paper else ""
-        lines.append(
-            f"| {m} | {s['successes']}/{s['trials']} | {_fmt(s, 'e_bad_pct')} | {_fmt(s, 'bad_time_pct')} | "
-            f"{_fmt(s, 'path_length_m')} | {_fmt(s, 'time_s', 1)} | {ref} |"
-        )
-    lines += [
-        "",
-        "E_bad counts foot touchdowns whose contact point lies on unfavourable ground truth "
-        "(the paper's 'steps taken in unfavourable regions'). Mean ± sample std over trials.",
-    ]
-    errs = {m: s["errors"] for m, s in summary.items() if s["errors"]}
-    if errs:
-        lines += ["", "## Crashed trials", ""] + [f"- {m}: {e}" for m, es in errs.items() for e in es]
-    return "\n".join(lines) + "\n"
-
-
-def paths_figure(results: list[dict], world_textures, ground_truth):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    gt = ground_truth
-    scn = gt.scenario
-    colours = np.array([world_textures[n].reshape(-1, 3).mean(0) / 255.0 for n in gt.surface_names])
-    fig, ax = plt.subplots(figsize=(9, 9 * scn.size[1] / scn.size[0] + 0.5))
-    ax.imshow(
-        np.transpose(colours[gt.labels], (1, 0, 2)), origin="lower", extent=(0, scn.size[0], 0, scn.size[1]), alpha=0.8
-    )
-    cmap = plt.get_cmap("tab10")
-    styles = ("-", "--", ":", "-.")
-    methods = sorted({r["method"] for r in results})
-    for i, m in enumerate(methods):  # distinct dashes: identical paths (e.g. clp = offline) stay visible
-        for j, r in enumerate(x for x in results if x["method"] == m and x.get("trajectory")):
-            tr = np.asarray(r["trajectory"])
-            ax.plot(
-                tr[:, 0],
-                tr[:, 1],
-                color=cmap(i),
-                ls=styles[i % len(styles)],
-                lw=1.6 - 0.25 * (i % 3),
-                alpha=0.85,
-                label=m if j == 0 else None,
-            )
-    ax.plot(*scn.start[:2], "o", color="green", ms=8, mec="k")
-    ax.plot(*scn.goal[:2], "*", color="red", ms=14, mec="k")
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set(xlabel="x (m)", ylabel="y (m)", title=f"{scn.name}: paths of every trial")
-    return fig
 
 
 def _run_all(specs, workers: int, backend: str, on_result):
@@ -340,33 +217,6 @@ def run_trials(
         save_figure_atomic(paths_figure(results, world.textures, world.ground_truth), out / "paths.png")
     _tau_figures(taus, out)
     return summary
-
-
-def _tau_figures(taus: dict, out: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    from scripts.io import save_figure_atomic
-
-    for method, tau in taus.items():
-        t = np.asarray(tau)
-        fig, ax = plt.subplots(figsize=(8, 6))
-        cmap = plt.get_cmap("RdYlGn").copy()
-        cmap.set_bad((0.75, 0.75, 0.75))
-        im = ax.imshow(
-            np.ma.masked_invalid(t.T),
-            origin="lower",
-            cmap=cmap,
-            vmin=0,
-            vmax=1,
-            extent=(0, t.shape[0] * 0.1, 0, t.shape[1] * 0.1),
-        )
-        fig.colorbar(im, ax=ax, label="tau (grey: unknown)")
-        ax.set(xlabel="x (m)", ylabel="y (m)", title=f"final tau map: {method}")
-        save_figure_atomic(fig, out / f"tau_{method}.png")
 
 
 def _methods(text: str) -> tuple[str, ...]:
