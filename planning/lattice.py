@@ -33,6 +33,9 @@ The planner is split along SMAC's files: this module is the search (``a_star.cpp
 (``collision_checker.cpp``); :mod:`planning.heuristics` the heuristics; :mod:`planning.primitives`
 the motion primitives.
 
+The search's settings (:class:`LatticeConfig`) and its outcome (:class:`PlanResult`,
+:func:`path_length`) live in :mod:`planning.lattice_types`, re-exported here.
+
 Building a :class:`LatticePlanner` precomputes the footprint stack for its costmap
 (~40 ms for 300 x 200 cells); build a new one when the map changes.
 
@@ -48,104 +51,20 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from common.angles import wrap_angle
-from common.config import ConfigMixin
 from planning.analytic_expansion import analytic_expansion
 from planning.costmap import Costmap
 from planning.errors import FailureKind, PlanningError
 from planning.heuristics import DistanceHeuristic, obstacle_heuristic
+from planning.lattice_types import LatticeConfig, PlanResult, path_length  # noqa: F401  (re-exported)
 from planning.node_lattice import LatticeGraph, densify
 from planning.primitives import MotionPrimitives
 
 __all__ = ["FailureKind", "LatticeConfig", "LatticePlanner", "PlanResult", "PlanningError", "densify", "path_length"]
-
-
-@dataclass(frozen=True)
-class LatticeConfig(ConfigMixin):
-    """Search settings; the defaults are SMAC State Lattice's (except where noted)."""
-
-    goal_tolerance_m: float = 0.25
-    goal_heading_tolerance_bins: int = 0
-    max_iterations: int = 1_000_000
-    max_planning_time_s: float = 5.0
-    change_penalty: float = 0.05
-    non_straight_penalty: float = 1.05
-    cost_penalty: float = 2.0
-    retrospective_penalty: float = 0.015
-    rotation_penalty: float = 5.0
-    use_analytic_expansion: bool = True
-    analytic_expansion_ratio: float = 3.5
-    analytic_expansion_max_length_m: float = 3.0
-    analytic_expansion_max_cost: float = 200.0 / 252.0  #: normalised (SMAC: 200 of 252)
-    use_obstacle_heuristic: bool = True
-    #: SMAC downsamples by 2 by default; here the full-resolution grid is the default because
-    #: its tighter estimate saves more Python expansions than the Dijkstra costs (paper_sim,
-    #: 15 m: 533 vs 3913 expansions, 27 vs 73 ms)
-    downsample_obstacle_heuristic: bool = False
-    distance_heuristic: str = "auto"  #: auto (Dubins; SE2 for omni), dubins, reeds_shepp, se2, none
-    distance_heuristic_radius_m: float = 10.0  #: beyond it the Euclidean lower bound is used
-    sample_spacing_cells: float = 0.5  #: primitives are densified to this spacing for checks
-    #: run the search in the compiled core (:mod:`planning.lattice_core`, same costs and order);
-    #: False runs the pure-Python loop below, the reference (Reeds-Shepp always uses it)
-    compiled_search: bool = True
-
-    def __post_init__(self) -> None:
-        for name in (
-            "goal_tolerance_m",
-            "change_penalty",
-            "cost_penalty",
-            "retrospective_penalty",
-            "rotation_penalty",
-            "analytic_expansion_max_length_m",
-            "distance_heuristic_radius_m",
-        ):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"LatticeConfig.{name} must be >= 0, got {getattr(self, name)}")
-        if self.non_straight_penalty < 1.0:
-            raise ValueError(f"LatticeConfig.non_straight_penalty must be >= 1, got {self.non_straight_penalty}")
-        if not 0 <= self.retrospective_penalty < 1:
-            raise ValueError("LatticeConfig.retrospective_penalty must lie in [0, 1)")
-        tol = self.goal_heading_tolerance_bins
-        if int(tol) != tol or tol < 0:
-            raise ValueError("LatticeConfig.goal_heading_tolerance_bins must be a non-negative integer")
-        if self.max_iterations < 1 or not self.max_planning_time_s > 0:
-            raise ValueError("LatticeConfig.max_iterations and max_planning_time_s must be positive")
-        if self.distance_heuristic not in ("auto", "dubins", "reeds_shepp", "se2", "none"):
-            raise ValueError(
-                f"LatticeConfig.distance_heuristic {self.distance_heuristic!r} is not one of "
-                "auto, dubins, reeds_shepp, se2, none"
-            )
-        if not 0 < self.sample_spacing_cells <= 1:
-            raise ValueError("LatticeConfig.sample_spacing_cells must lie in (0, 1]")
-
-
-@dataclass(frozen=True)
-class PlanResult:
-    """Outcome of one planning request."""
-
-    status: str  #: "found", "not_found" or "timed_out"
-    reason: str
-    poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  #: (N, 3) x, y, yaw
-    cost: float = math.inf  #: search cost in metres (cells x resolution)
-    length_m: float = 0.0
-    expansions: int = 0
-    plan_ms: float = 0.0
-
-    @property
-    def found(self) -> bool:
-        """True when a path was found."""
-        return self.status == "found"
-
-
-def path_length(poses: np.ndarray) -> float:
-    """Planar length of a pose sequence."""
-    p = np.asarray(poses)
-    return float(np.sum(np.hypot(np.diff(p[:, 0]), np.diff(p[:, 1])))) if len(p) > 1 else 0.0
 
 
 class LatticePlanner:
