@@ -32,7 +32,7 @@ from common.angles import wrap_angle
 from common.config import ConfigMixin
 from planning.costmap import Costmap
 from planning.errors import FailureKind, PlanningError
-from planning.lattice import PlanResult, path_length
+from planning.lattice_types import PlanResult, path_length
 
 PLANNERS = ("bitstar", "rrtstar", "aorrtc")
 
