@@ -36,6 +36,14 @@ class SpeedTarget:
     at_least: bool  # True: the figure must be >= bound; False: <= bound
     read: Callable[[dict], Optional[float]]
 
+    def met(self, value: float) -> bool:
+        return value >= self.bound if self.at_least else value <= self.bound
+
+    @property
+    def text(self) -> str:
+        """The bound as the table shows it, e.g. ``>= 10``."""
+        return (">= " if self.at_least else "<= ") + f"{self.bound:g}"
+
 
 def _get(components: dict, *keys: str) -> Optional[float]:
     node = components
@@ -129,14 +137,13 @@ def speed_targets(components: dict) -> list[dict]:
     rows = []
     for t in TARGETS:
         value = t.read(components)
-        met = None if value is None else (value >= t.bound if t.at_least else value <= t.bound)
         rows.append(
             {
                 "measure": t.measure,
                 "unit": t.unit,
-                "target": (">= " if t.at_least else "<= ") + f"{t.bound:g}",
+                "target": t.text,
                 "measured": None if value is None else round(value, 2),
-                "met": met,
+                "met": None if value is None else t.met(value),
             }
         )
     return rows
@@ -153,24 +160,22 @@ def targets_markdown(rows: list[dict]) -> str:
 
 
 def runs_markdown(runs: list[list[dict]]) -> str:
-    """Several runs' target rows (same targets, same order) as one table: the median over the
-    runs, the range and each run's figure; ``met`` is judged on the median."""
+    """Several runs' target rows (each in :data:`TARGETS`' order) as one table: the median over
+    the runs, the range and each run's figure; ``met`` is judged on the median."""
     lines = [
         f"| measure | target | median of {len(runs)} runs | range | runs | met |",
         "| --- | --- | ---: | ---: | --- | --- |",
     ]
-    for k, first in enumerate(runs[0]):
+    for k, t in enumerate(TARGETS):
         values = [r[k]["measured"] for r in runs if r[k]["measured"] is not None]
         if not values:
-            lines.append(f"| {first['measure']} | {first['target']} {first['unit']} | – | – | – | not run |")
+            lines.append(f"| {t.measure} | {t.text} {t.unit} | – | – | – | not run |")
             continue
         med = statistics.median(values)
-        bound = float(first["target"].split()[1])
-        met = med >= bound if first["target"].startswith(">=") else med <= bound
         each = ", ".join(f"{v:g}" for v in values)
         lines.append(
-            f"| {first['measure']} | {first['target']} {first['unit']} | {med:.4g} {first['unit']} | "
-            f"{min(values):g}-{max(values):g} | {each} | {'yes' if met else '**no**'} |"
+            f"| {t.measure} | {t.text} {t.unit} | {med:.4g} {t.unit} | "
+            f"{min(values):g}-{max(values):g} | {each} | {'yes' if t.met(med) else '**no**'} |"
         )
     return "\n".join(lines) + "\n"
 
