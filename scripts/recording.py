@@ -19,7 +19,7 @@ and sim time as the log time and header stamp:
 | ``/touchdowns`` | ``visualization_msgs/MarkerArray``: one sphere per new foot touchdown, | as they |
 |  | green (planar slip 0) to red (>= ``SLIP_RED_M``); grey when the slip is unknown | complete |
 
-:class:`VideoRecorder` (``trials --video``; ``imageio`` + ``imageio-ffmpeg``) writes an H.264
+:class:`~scripts.recording_video.VideoRecorder` (``trials --video``; ``imageio`` + ``imageio-ffmpeg``) writes an H.264
 mp4 of the chase view at 10 frames per sim second, with the current tau map as an inset
 (top right; unknown grey, the robot a black dot).
 """
@@ -34,16 +34,10 @@ from typing import Protocol
 
 import numpy as np
 
+from scripts.recording_clock import IMAGE_HZ, MAP_HZ, SLIP_RED_M, TF_HZ, Every
+from scripts.recording_video import VideoRecorder
 from scripts.rollout import BaseCallback
 from scripts.ros2_schemas import MARKER_ADD, MARKER_SPHERE
-
-#: planar slip (m) drawn fully red on the touchdown markers (about twice the ice's median slip)
-SLIP_RED_M = 0.05
-TF_HZ = 50.0
-MAP_HZ = 1.0
-IMAGE_HZ = 2.0
-VIDEO_FPS = 10.0
-VIDEO_SIZE = (320, 240)
 
 
 class TrialObserver(Protocol):
@@ -51,21 +45,6 @@ class TrialObserver(Protocol):
     def on_tick(self, state) -> None: ...
     def on_plan(self, t_s: float, path: np.ndarray) -> None: ...
     def close(self) -> dict[str, str]: ...
-
-
-class _Every:
-    """True once per period of sim time (the first call included)."""
-
-    def __init__(self, hz: float) -> None:
-        self.period_s = 1.0 / hz
-        self.next_s = -math.inf
-
-    def due(self, t_s: float) -> bool:
-        if t_s + 1e-9 < self.next_s:
-            return False
-        # keep the cadence; after a gap (or at the start) restart it from now
-        self.next_s = t_s + self.period_s if self.next_s + self.period_s <= t_s else self.next_s + self.period_s
-        return True
 
 
 def _stamp(t_s: float) -> dict:
@@ -126,7 +105,7 @@ class McapRecorder:
                 "visualization_msgs/MarkerArray",
             )
         }
-        self._tf, self._map, self._image = _Every(TF_HZ), _Every(MAP_HZ), _Every(IMAGE_HZ)
+        self._tf, self._map, self._image = Every(TF_HZ), Every(MAP_HZ), Every(IMAGE_HZ)
         self._pending: list = []  # contact outcomes since the last tick (pipeline.on_outcome)
         self._marker_id = 0
         self._camera = None
@@ -250,89 +229,6 @@ class McapRecorder:
         self._writer.finish()
         write_bytes_atomic(self.path, self._buf.getvalue())
         return {"mcap": str(self.path)}
-
-
-class VideoRecorder:
-    """Chase-view mp4 of one trial with the tau map inset (module docstring)."""
-
-    def __init__(
-        self,
-        path: str | os.PathLike,
-        tau_now: Callable[[], np.ndarray],
-        resolution_m: float,
-        size: tuple[int, int] = VIDEO_SIZE,
-        fps: float = VIDEO_FPS,
-    ) -> None:
-        import imageio.v2 as imageio
-
-        from envs.gym.chase_camera import chase_camera
-
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._tmp = self.path.with_name(f".{self.path.stem}.tmp.mp4")
-        self._out = imageio.get_writer(
-            str(self._tmp),
-            fps=fps,
-            codec="libx264",
-            pixelformat="yuv420p",
-            macro_block_size=16,
-            ffmpeg_log_level="error",
-        )
-        self.tau_now = tau_now
-        self.resolution_m = float(resolution_m)
-        self.camera = chase_camera(*size)
-        self._every = _Every(fps)
-        self._inset_every = _Every(MAP_HZ)
-        self._inset: np.ndarray | None = None
-        self._client_id: int | None = None
-        self.frames = 0
-
-    def start(self, session) -> None:
-        self._client_id = session.client_id
-        self.on_tick(session.state)
-
-    def _tau_rgb(self) -> np.ndarray:
-        import matplotlib
-
-        tau = np.asarray(self.tau_now(), dtype=np.float64)
-        lut = matplotlib.colormaps["RdYlGn"](np.linspace(0, 1, 256))[:, :3]
-        idx = np.rint(np.clip(np.nan_to_num(tau), 0, 1) * 255).astype(np.int64)
-        rgb = np.where(np.isfinite(tau)[..., None], lut[idx], 0.6)
-        return (255 * rgb).astype(np.uint8).transpose(1, 0, 2)[::-1]  # rows: y from the top
-
-    def on_tick(self, state) -> None:
-        import cv2
-
-        from envs.session import yaw_of
-
-        t = float(state.stamp_s)
-        if self._inset_every.due(t):
-            self._inset = self._tau_rgb()
-        if not self._every.due(t):
-            return
-        from envs.gym.chase_camera import chase_view
-
-        img = chase_view(self._client_id, state.base_pos, yaw_of(state), self.camera).copy()
-        if self._inset is not None:
-            h, w = img.shape[:2]
-            ny, nx = self._inset.shape[:2]
-            iw = max(8, w // 3)
-            ih = max(4, round(iw * ny / nx))
-            inset = cv2.resize(self._inset, (iw, ih), interpolation=cv2.INTER_NEAREST)
-            px = int(state.base_pos[0] / (nx * self.resolution_m) * iw)
-            py = int((1.0 - state.base_pos[1] / (ny * self.resolution_m)) * ih)
-            cv2.circle(inset, (px, py), 2, (0, 0, 0), -1)
-            img[2 : 2 + min(ih, h - 2), w - iw - 2 : w - 2] = inset[: h - 2]
-        self._out.append_data(img)
-        self.frames += 1
-
-    def on_plan(self, t_s: float, path: np.ndarray) -> None:
-        pass
-
-    def close(self) -> dict[str, str]:
-        self._out.close()
-        os.replace(self._tmp, self.path)
-        return {"video": str(self.path)}
 
 
 class Observers:
