@@ -13,7 +13,7 @@ from scripts.cli import main
 from scripts.experiments.stream_report import candidate_kind_section
 from scripts.experiments.stream_study import StreamStudyConfig, initial_split, run_stream_study
 from scripts.experiments.synthetic_stream import make_study_sets
-from tests.scripts.test_stream_study import _write
+from tests.scripts.stream_data import write_shards
 from traversability.continual.config import ContinualConfig
 from traversability.learning.training import TrainConfig
 
@@ -86,7 +86,7 @@ def test_stream_command_with_refits(sets, tmp_path, capsys):
         ("stream", [sets["stream"]]),
         ("test", list(sets["tests"].values())),
     ):
-        _write(data / name, parts)
+        write_shards(data / name, parts)
     base = ["stream", "--scenario", "stream", "--data", str(data), "--seeds", "42", "--quick", "--methods", "clp"]
     bad = tmp_path / "bad.yaml"
     bad.write_text("continual: {refit_every: 3}\nsensitivity_lrs: []\n")

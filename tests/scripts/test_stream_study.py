@@ -1,10 +1,11 @@
-"""Stream benchmark (Sec. IV-C, Table II, Fig. 2): phases, metrics, and the command end to end."""
+"""Stream benchmark (Sec. IV-C, Table II, Fig. 2): phases, metrics, and the command end to end.
+
+Fixtures ``sets`` and ``data_dir``: tests/scripts/conftest.py; the lr calibration: test_stream_calibration."""
 
 from __future__ import annotations
 
 import json
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,43 +20,12 @@ from scripts.experiments.stream_study import (
     stream_orders,
     stream_phases,
 )
-from scripts.experiments.synthetic_stream import make_study_sets
 from scripts.stream import load_stream_data
-from traversability.learning.dataset import SampleSet, ShardWriter
+from tests.scripts.stream_data import SYNTHETIC_GRID
+from traversability.learning.dataset import SampleSet
 from traversability.learning.training import TrainConfig
 
 torch.set_num_threads(1)
-
-
-@pytest.fixture(scope="module")
-def sets():
-    return make_study_sets(seed=1, n_initial=240, n_anchor=300, n_stream=(130, 130, 130), n_test=60)
-
-
-def _write(folder: Path, parts):
-    with ShardWriter(folder, shard_size=100) as w:
-        for s in parts:
-            for i in range(len(s)):
-                w.append(s.X[i], s.Y[i], s.C[i], s.session_id[i], s.stamp_s[i], s.foot[i], s.x[i], s.y[i], s.surface[i])
-
-
-#: the synthetic world's model is far more confident (J ~ 0.1) than the recorded one, so its
-#: null candidates need smaller rates than the default grid holds
-SYNTHETIC_GRID = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9]
-
-
-@pytest.fixture(scope="module")
-def data_dir(sets, tmp_path_factory):
-    root = tmp_path_factory.mktemp("stream_data")
-    _write(root / "initial", [sets["initial"]])
-    _write(root / "anchor", [sets["anchor"]])
-    _write(root / "stream", [sets["stream"]])
-    _write(root / "test", list(sets["tests"].values()))
-    (root / "config.yaml").write_text(
-        f"continual: {{lr_grid: {SYNTHETIC_GRID}}}\nsensitivity_lrs: []\noptimizer_table: false\n"
-    )
-    (root / "config_sens.yaml").write_text(f"continual: {{lr_grid: {SYNTHETIC_GRID}}}\n")
-    return root
 
 
 def test_phases_and_orders(sets):
@@ -209,65 +179,6 @@ def test_stream_command_end_to_end(data_dir, tmp_path):
     assert "`--lr 1e-05` given" in (tmp_path / "lr" / "report.md").read_text()
 
 
-def test_calibration_sees_only_the_floor_fit_and_selection_split(data_dir, sets, tmp_path, monkeypatch):
-    import traversability.continual.lr_calibration as cal
-
-    seen = []
-    real = cal.calibrated_config
-
-    def spy(model, fit_set, selection_set, config, lr=None):
-        seen.append((fit_set, selection_set))
-        return real(model, fit_set, selection_set, config, lr)
-
-    monkeypatch.setattr(cal, "calibrated_config", spy)
-    assert (
-        main(
-            [
-                "stream",
-                "--data",
-                str(data_dir),
-                "--out",
-                str(tmp_path / "c"),
-                "--seeds",
-                "42",
-                "--quick",
-                "--methods",
-                "clp",
-                "--config",
-                str(data_dir / "config.yaml"),
-            ]
-        )
-        == 0
-    )
-    ((fit, sel),) = seen
-    rows = lambda s: {x.tobytes() for x in np.asarray(s.X)}
-    assert len(fit) + len(sel) == len(sets["initial"]) and rows(fit) | rows(sel) == rows(sets["initial"])
-    assert not rows(fit) & rows(sel)
-    for other in [sets["anchor"], sets["stream"], *sets["tests"].values()]:
-        assert not (rows(fit) | rows(sel)) & rows(other)
-
-
-def test_null_candidate_at_the_calibrated_lr_keeps_the_anchor(sets):
-    from dataclasses import replace
-
-    from scripts.experiments.stream_study import initial_split, train_initial_model
-    from traversability.continual.config import ContinualConfig
-    from traversability.continual.lr_calibration import calibrate_lr, null_candidate_changes
-
-    cfg = StreamStudyConfig(seeds=(42,))
-    model = train_initial_model(sets["initial"], cfg)
-    tr, va = initial_split(sets["initial"], cfg)
-    cc = ContinualConfig(lr_grid=tuple(SYNTHETIC_GRID))
-    calib = calibrate_lr(model, sets["initial"][tr], sets["initial"][va], cc)
-    assert calib.chosen_lr is not None
-    changes = null_candidate_changes(
-        model, sets["initial"][tr], sets["anchor"], replace(cc, calibration_k=5), calib.chosen_lr
-    )
-    assert len(changes) == 5 and np.median(changes) <= cc.rho_max
-    # a larger lr moves the anchor by more than rho_max: the calibration is not vacuous
-    assert np.median(null_candidate_changes(model, sets["initial"][tr], sets["anchor"], cc, 1e-3)) > cc.rho_max
-
-
 def test_stream_command_three_orders(data_dir, tmp_path):
     out = tmp_path / "orders"
     assert (
@@ -395,63 +306,3 @@ def test_stream_bad_inputs_write_nothing(data_dir, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "optimizer" in err[0] and "rmsprop" in err[0]
     assert not out.exists()
-
-
-@pytest.mark.slow
-def test_quick_recorded_stream_promotes_clp_candidates(tmp_path):
-    """`make demo`'s stream step (reproduce --quick): recorded in the `stream` world, seeds 42-43."""
-    out = tmp_path / "quick"
-    assert (
-        main(
-            ["stream", "--scenario", "stream", "--seeds", "42-43", "--stream-orders", "1", "--quick", "--out", str(out)]
-        )
-        == 0
-    )
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["n_anchor"] >= 300
-    assert summary["calibration"]["chosen_lr"] is not None
-    assert summary["methods"]["clp"]["promoted"] >= 1
-
-
-@pytest.mark.slow
-def test_null_candidate_keeps_the_recorded_quick_anchor(tmp_path):
-    """At the calibrated lr a null candidate moves the recorded anchor by <= rho_max (median of 5 seeds)."""
-    out = tmp_path / "quick"
-    assert (
-        main(
-            [
-                "stream",
-                "--scenario",
-                "stream",
-                "--seeds",
-                "42",
-                "--methods",
-                "clp",
-                "--quick",
-                "--out",
-                str(out),
-                "--config",
-                str(_nosens(tmp_path)),
-            ]
-        )
-        == 0
-    )
-    summary = json.loads((out / "summary.json").read_text())
-    from scripts.experiments.stream_study import initial_split, train_initial_model
-    from traversability.continual.config import ContinualConfig
-    from traversability.continual.lr_calibration import null_candidate_changes
-
-    initial, anchor, _stream, _tests = load_stream_data(out / "data")
-    cfg = StreamStudyConfig()
-    model = train_initial_model(initial, cfg)
-    fit, _sel = initial_split(initial, cfg)
-    changes = null_candidate_changes(
-        model, initial[fit], anchor, ContinualConfig(), summary["calibration"]["chosen_lr"]
-    )
-    assert len(changes) == 5 and np.median(changes) <= 0.0015
-
-
-def _nosens(tmp_path):
-    p = tmp_path / "nosens.yaml"
-    p.write_text("sensitivity_lrs: []\n")
-    return p

@@ -1,0 +1,25 @@
+"""Synthetic stream-study data for the stream tests: shards on disk, the lr grid they need."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from traversability.learning.dataset import ShardWriter
+
+#: the synthetic world's model is far more confident (J ~ 0.1) than the recorded one, so its
+#: null candidates need smaller rates than the default grid holds
+SYNTHETIC_GRID = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9]
+
+
+def write_shards(folder: Path, parts):
+    with ShardWriter(folder, shard_size=100) as w:
+        for s in parts:
+            for i in range(len(s)):
+                w.append(s.X[i], s.Y[i], s.C[i], s.session_id[i], s.stamp_s[i], s.foot[i], s.x[i], s.y[i], s.surface[i])
+
+
+def nosens_config(tmp_path: Path) -> Path:
+    """A `--config` file without the lr sensitivity table."""
+    p = tmp_path / "nosens.yaml"
+    p.write_text("sensitivity_lrs: []\n")
+    return p
