@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.traversability.test_contacts import DT, one_foot_stream, run, sample_at, trapezoid_n
+from tests.traversability.contact_streams import DT, one_foot_stream, run, sample_at, trapezoid_n
 from traversability.contacts.proprio import ProprioSample
 from traversability.contacts.tracker import ContactTracker, ContactTrackerConfig
 
