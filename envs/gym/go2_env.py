@@ -27,6 +27,7 @@ from envs.go2.camera import CameraConfig, CameraFrame
 from envs.go2.kinematics import nominal_q
 from envs.go2.robot import RobotState
 from envs.gym.chase_camera import chase_camera, chase_view
+from envs.gym.start_pose import sample_start
 from envs.session import Go2Session, SessionConfig, yaw_of
 from envs.world.scenario import Scenario, load_scenario
 
@@ -39,6 +40,8 @@ MAX_EPISODE_STEPS = 1800
 #: the base may come this close to the world's edge; beyond it the episode terminates
 WORLD_MARGIN_M = 0.3
 _PROPRIO_DIM = 3 + 3 + 3 + 12 + 12
+#: the reward's terms, reported in ``info`` (zero at ``reset``)
+REWARD_TERMS = ("reward_progress", "reward_bad_touchdown", "reward_fall", "reward_out_of_world", "reward_success")
 
 
 class Go2TerrainEnv(gym.Env, EzPickle):
@@ -309,25 +312,6 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         info.update(terms)
         return info
 
-    def _sample_start(self) -> tuple[float, float, float]:
-        x, y, yaw = self.scenario.start
-        if self.start_xy_noise_m == 0.0 and self.start_yaw_noise_rad == 0.0:
-            return float(x), float(y), float(yaw)
-        sx, sy = self.scenario.size
-        margin = 0.5
-        for _ in range(50):
-            nx, ny = self.np_random.uniform(-self.start_xy_noise_m, self.start_xy_noise_m, 2)
-            cx, cy = float(np.clip(x + nx, margin, sx - margin)), float(np.clip(y + ny, margin, sy - margin))
-            if not any(
-                w.rect[0] - margin <= cx <= w.rect[2] + margin and w.rect[1] - margin <= cy <= w.rect[3] + margin
-                for w in self.scenario.walls
-            ):
-                break
-        else:
-            cx, cy = float(x), float(y)
-        dyaw = float(self.np_random.uniform(-self.start_yaw_noise_rad, self.start_yaw_noise_rad))
-        return cx, cy, wrap_angle(float(yaw) + dyaw)
-
     # ------------------------------------------------------------------ Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Restore the world, stand the robot at the (possibly randomised) start.
@@ -340,7 +324,7 @@ class Go2TerrainEnv(gym.Env, EzPickle):
             if len(start) != 3:
                 raise ValueError(f"options['start'] must be (x, y, yaw), got {options['start']}")
         else:
-            start = self._sample_start()
+            start = sample_start(self.scenario, self.start_xy_noise_m, self.start_yaw_noise_rad, self.np_random)
         self.session.reset(start)
         self.session.restart_fall_check()  # the fall check's phase restarts with the episode
         self._reset_counters()
@@ -353,14 +337,7 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         self._frame = None
         if self.session.camera is not None:
             self._capture()
-        terms = {
-            "reward_progress": 0.0,
-            "reward_bad_touchdown": 0.0,
-            "reward_fall": 0.0,
-            "reward_out_of_world": 0.0,
-            "reward_success": 0.0,
-        }
-        return self._get_obs(), self._info(terms, False, False)
+        return self._get_obs(), self._info(dict.fromkeys(REWARD_TERMS, 0.0), False, False)
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
