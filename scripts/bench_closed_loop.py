@@ -10,7 +10,10 @@ model predicts, and the benchmark needs no training run. Beside it, in the same 
 and world, controller-only walking and bare ``stepSimulation`` (``bench locomotion``'s
 measurement). Real-time factors are sim s / wall s and sim s / CPU s of this process
 (the CPU figure is the one to read on a shared machine); ``*_vs_bare`` are the ratios to
-bare stepping measured in the same run.
+bare stepping measured in the same run. The loop's measured shares of its drive loop:
+``perception_share`` (rendering and the frame pipeline), ``replanning_share`` (every planning
+request with its costmap and planner) and ``physics_share`` (``stepSimulation``); the rest is
+the controller, the robot's state reads and the contact tracker.
 """
 
 from __future__ import annotations
@@ -64,6 +67,8 @@ def bench(args: argparse.Namespace) -> dict:
                     "replanning_share": out["replan_ms"]["share_of_loop"],
                     # measured: camera rendering and the pipeline's frame updates, share of the drive loop
                     "perception_share": out["perception_s"]["share_of_loop"],
+                    # measured: the physics steps (stepSimulation), share of the drive loop
+                    "physics_share": out["physics_s"]["share_of_loop"],
                 }
             )
     steps = 1000 if quick else 5000
@@ -71,6 +76,7 @@ def bench(args: argparse.Namespace) -> dict:
     rtf = statistics.median(r["rtf_wall"] for r in loops)
     replanning_share = statistics.median(r["replanning_share"] for r in loops)
     perception_share = statistics.median(r["perception_share"] for r in loops)
+    physics_share = statistics.median(r["physics_share"] for r in loops)
     rtf_cpu = statistics.median(r["rtf_cpu"] for r in loops)
     bare, bare_cpu = base["bare_step_rtf_median"], base["bare_step_rtf_cpu_median"]
     return {
@@ -83,7 +89,10 @@ def bench(args: argparse.Namespace) -> dict:
         "closed_loop_rtf_cpu_median": round(rtf_cpu, 3),
         "replanning_share_median": round(replanning_share, 4),
         "perception_share_median": round(perception_share, 4),
+        "physics_share_median": round(physics_share, 4),
         "walk_rtf_median": round(base["walk_rtf_median"], 3),
+        # the walk's own physics (bench locomotion's walk_physics_*): the ceiling of a faster controller
+        "walk_physics_rtf_median": round(base["walk_physics_rtf_median"], 3),
         "bare_step_rtf_median": round(bare, 3),
         "walk_rtf_cpu_median": round(base["walk_rtf_cpu_median"], 3),
         "bare_step_rtf_cpu_median": round(bare_cpu, 3),

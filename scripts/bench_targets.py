@@ -67,10 +67,32 @@ def _walk_vs_bare(world: str) -> Callable[[dict], Optional[float]]:
     return read
 
 
+def _walk_vs_own_physics(world: str) -> Callable[[dict], Optional[float]]:
+    return lambda c: _pct(_get(c, "locomotion", world, "walk_vs_own_physics"))
+
+
+#: Issue 22's table, plus (marked "its own physics") the walking target against the walk's own
+#: physics: bare stepping from the walk's state steps a robot that has folded onto the ground,
+#: about twice a walking step's physics (``scripts.bench_locomotion``), so the issue's ratio
+#: flatters the controller. Same bound, the stricter ceiling.
 TARGETS: tuple[SpeedTarget, ...] = (
     SpeedTarget("controller-only walking / bare stepping, flat (`locomotion`)", "%", 70.0, True, _walk_vs_bare("flat")),
     SpeedTarget(
         "controller-only walking / bare stepping, paper_sim (`locomotion`)", "%", 70.0, True, _walk_vs_bare("paper_sim")
+    ),
+    SpeedTarget(
+        "controller-only walking / its own physics, flat (`locomotion`, `walk_vs_own_physics`)",
+        "%",
+        70.0,
+        True,
+        _walk_vs_own_physics("flat"),
+    ),
+    SpeedTarget(
+        "controller-only walking / its own physics, paper_sim (`locomotion`, `walk_vs_own_physics`)",
+        "%",
+        70.0,
+        True,
+        _walk_vs_own_physics("paper_sim"),
     ),
     SpeedTarget(
         "`walk` command, quick, 0.5 m/s (`walk`)",

@@ -146,8 +146,12 @@ def _perception(session, render_s0: float, stats) -> dict:
     return {
         "render": round(render_s, 4),
         "frame_pipeline": round(stats.frame_s, 4),
-        "share_of_loop": total / stats.wall_s if stats.wall_s > 0 else None,
+        "share_of_loop": _share(total, stats)["share_of_loop"],
     }
+
+
+def _share(seconds: float, stats) -> dict:
+    return {"total": round(seconds, 4), "share_of_loop": seconds / stats.wall_s if stats.wall_s > 0 else None}
 
 
 def run_trial(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
@@ -226,6 +230,7 @@ def _run(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
     if observer is not None:
         callbacks.append(RecordingCallback(observer, navigator))
     render_s0 = session.camera.render_s if session.camera is not None else 0.0
+    physics_s0 = session.robot.physics_s
     stats = drive(
         session,
         pipeline,
@@ -268,6 +273,8 @@ def _run(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
         },
         # the camera's rendering and the pipeline's frame updates, as a share of the drive loop
         "perception_s": _perception(session, render_s0, stats),
+        # the physics steps (stepSimulation), as a share of the drive loop
+        "physics_s": _share(session.robot.physics_s - physics_s0, stats),
         "final_pos_err_m": round(float(math.hypot(*(goal[:2] - pose[:2]))), 4),
         "final_yaw_err_rad": round(abs(wrap_angle(goal[2] - pose[2])), 4),
         "trajectory": path,

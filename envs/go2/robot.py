@@ -7,6 +7,7 @@ is what :mod:`envs.go2.kinematics` and a real robot's state estimator use.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, fields
 from operator import itemgetter
 from typing import Callable
@@ -138,6 +139,8 @@ class Go2Robot:
         )
         self._tau = np.zeros(12)
         self._steps = 0
+        #: wall time spent inside ``stepSimulation`` since construction (s), for the benchmarks' shares
+        self.physics_s = 0.0
         self._contacts: tuple | None = None  # getContactPoints of the current physics state
         self.stand_height_m = float(-self.kin.foot_positions_base(nominal_q())[:, 2].mean() + FOOT_RADIUS_M)
 
@@ -242,8 +245,10 @@ class Go2Robot:
         return tau
 
     def step_simulation(self) -> None:
-        """Advance physics one step and the robot's clock."""
+        """Advance physics one step and the robot's clock (its wall time adds to :attr:`physics_s`)."""
+        t0 = time.perf_counter()
         p.stepSimulation(physicsClientId=self.client_id)
+        self.physics_s += time.perf_counter() - t0
         self._steps += 1
         self._contacts = None
 

@@ -15,6 +15,22 @@ def test_bench_closed_loop_quick_measures_the_loop_beside_its_ceiling(tmp_path):
     assert 0 < r["closed_loop_vs_bare"] < 1
     # measured shares of the drive loop: rendering + frame pipeline, and every planning request
     assert 0 < loop["perception_share"] < 1 and 0 < loop["replanning_share"] < 1
+    # and the physics steps; the three are parts of one loop
+    assert 0 < loop["physics_share"] < 1
+    assert loop["perception_share"] + loop["replanning_share"] + loop["physics_share"] < 1
+
+
+def test_bench_locomotion_quick_measures_the_walks_own_physics_beside_bare_stepping(tmp_path):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "locomotion", "--quick", "--out", str(out)]) == 0
+    flat = json.loads(out.read_text())["components"]["locomotion"]["flat"]
+    assert flat["falls"] == 0
+    # physics is part of walking: its own rate is higher, its share of the walk below 1
+    assert flat["walk_physics_rtf_median"] > flat["walk_rtf_median"] > 0
+    assert 0 < flat["walk_vs_own_physics"] < 1
+    # bare stepping from the walk's state: nothing drives the joints and the robot lies down
+    # (a trot has at most 4 foot contacts; the folded robot touches with body and legs too)
+    assert flat["contacts_end_walk"] <= 4 < flat["contacts_end_bare"]
 
 
 def test_bench_contacts_quick_times_the_tracker_beside_the_session_tick(tmp_path):

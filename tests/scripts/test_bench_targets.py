@@ -9,9 +9,10 @@ from scripts.bench_targets import SPEED_COMPONENTS, TARGETS, main, speed_targets
 
 
 def _components(walk_rtf=8.0, cold_ms=14.0, steps=120.0):
-    loc = {"walk_rtf_median": 14.0, "bare_step_rtf_median": 20.0}  # 70 % exactly: met
+    loc = {"walk_rtf_median": 14.0, "bare_step_rtf_median": 20.0, "walk_vs_own_physics": 0.7}  # 70 %: met
+    sim = {"walk_rtf_median": 13.0, "bare_step_rtf_median": 20.0, "walk_vs_own_physics": 0.3}
     return {
-        "locomotion": {"flat": dict(loc), "paper_sim": {"walk_rtf_median": 13.0, "bare_step_rtf_median": 20.0}},
+        "locomotion": {"flat": dict(loc), "paper_sim": sim},
         "walk": {"walk_command_rtf_median": walk_rtf},
         "closed_loop": {
             "closed_loop_rtf_median": 4.3,
@@ -25,22 +26,23 @@ def _components(walk_rtf=8.0, cold_ms=14.0, steps=120.0):
 
 def test_each_target_reads_its_figure_and_bound():
     rows = speed_targets(_components())
-    assert len(rows) == len(TARGETS) == 10
+    assert len(rows) == len(TARGETS) == 12
     by = {r["measure"].split(" (")[0]: r for r in rows}
-    assert [r["measured"] for r in rows] == [70.0, 65.0, 8.0, 4.3, 30.0, 5.0, 14.0, 2.2, 9.6, 120.0]
-    assert [r["met"] for r in rows] == [True, False, False, False, False, True, True, True, True, False]
+    assert [r["measured"] for r in rows] == [70.0, 65.0, 70.0, 30.0, 8.0, 4.3, 30.0, 5.0, 14.0, 2.2, 9.6, 120.0]
+    assert [r["met"] for r in rows] == [True, False, True, False, False, False, False, True, True, True, True, False]
     assert by["`walk` command, quick, 0.5 m/s"]["target"] == ">= 10"
-    assert rows[6]["target"] == "<= 30" and rows[4]["unit"] == "%"
+    assert by["controller-only walking / its own physics, paper_sim"]["target"] == ">= 70"
+    assert rows[8]["target"] == "<= 30" and rows[6]["unit"] == "%"
 
 
 @pytest.mark.parametrize("walk_rtf, met", [(9.99, False), (10.0, True), (12.0, True)])
 def test_at_least_bounds_are_inclusive(walk_rtf, met):
-    assert speed_targets(_components(walk_rtf=walk_rtf))[2]["met"] is met
+    assert speed_targets(_components(walk_rtf=walk_rtf))[4]["met"] is met
 
 
 def test_at_most_bounds_are_inclusive():
-    assert speed_targets(_components(cold_ms=30.0))[6]["met"] is True
-    assert speed_targets(_components(cold_ms=30.01))[6]["met"] is False
+    assert speed_targets(_components(cold_ms=30.0))[8]["met"] is True
+    assert speed_targets(_components(cold_ms=30.01))[8]["met"] is False
 
 
 def test_a_missing_component_is_not_run_not_failed():
