@@ -32,6 +32,7 @@ COMPONENTS: dict[str, str] = {
     "regressor": "scripts.bench_regressor:bench",
     "map": "scripts.bench_map:bench",
     "backbones": "scripts.bench_backbones:bench",
+    "camera": "scripts.bench_camera:bench",
     "planning": "scripts.bench_planning:bench",
     "env": "scripts.bench_env:bench",
     "closed_loop": "scripts.bench_closed_loop:bench",

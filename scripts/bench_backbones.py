@@ -14,7 +14,6 @@ process), which a busy machine inflates much less than the wall time.
 
 from __future__ import annotations
 
-import math
 import os
 import time
 
@@ -25,16 +24,14 @@ TEXTURE_TARGET_MS = 15.0
 
 def _frame() -> np.ndarray:
     """One 288 x 288 body-camera frame of paper_sim looking across the ice border."""
-    from envs.go2.camera import CameraConfig, base_camera_pose, render
+    from envs.go2.camera import CameraConfig, render
     from envs.world.scenario import load_scenario
     from envs.world.terrain import build_world
+    from scripts.bench_camera import bench_view
 
     with build_world(load_scenario("paper_sim")) as world:
-        x, y, yaw = 4.5, 9.0, 0.3
-        z = float(world.ground_truth.height_at(x, y)) + 0.30
         cfg = CameraConfig()
-        T = base_camera_pose(np.array([x, y, z]), np.array([0, 0, math.sin(yaw / 2), math.cos(yaw / 2)]), cfg)
-        rgb, _, _ = render(world.client_id, T, cfg)
+        rgb, _, _ = render(world.client_id, bench_view(world, cfg), cfg)
     return rgb
 
 

@@ -54,3 +54,15 @@ def test_bench_walk_quick_reports_the_walk_commands_own_rtf(tmp_path):
     assert r["walk_command_rtf_median"] == run["rtf"] > 0
     assert "--duration 8" in r["command"]
     assert not (tmp_path / "bench.md").exists()  # a single component writes no target table
+
+
+def test_bench_camera_quick_times_a_frame_at_each_size_and_from_an_empty_client(tmp_path):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "camera", "--quick", "--out", str(out)]) == 0
+    r = json.loads(out.read_text())["components"]["camera"]
+    assert list(r["sizes"]) == ["72", "144", "288", "576"] and r["default_px"] == 288
+    assert r["cost_vs_default"]["288"] == 1.0 and r["pixels_vs_default"]["576"] == 4.0
+    assert all(s["cpu_ms_median"] > 0 for s in r["sizes"].values()) and r["empty_client_cpu_ms_median"] > 0
+    # 64 times the pixels: far more than the timing noise of a shared machine
+    assert r["sizes"]["576"]["cpu_ms_median"] > r["sizes"]["72"]["cpu_ms_median"]
+    assert 0 < r["terrain_pixel_fraction"] < 1  # the view holds terrain and sky
