@@ -8,7 +8,7 @@ and sim s / CPU s of this process (``*_cpu_*``, steadier on a shared machine).
 Two ceilings, both measured in the same run:
 
 * ``bare_step_*``: bare stepping from the walk's state. Nothing drives the joints, so the
-  robot folds onto its belly within ~0.3 s and the rest of the run steps a robot lying with
+  robot folds onto its belly in the first few hundred steps and the rest steps a robot lying with
   its body and legs on the ground (``contacts_end_bare`` robot contact points at the end,
   against ``contacts_end_walk`` after the walk): each step costs about twice a walking step's
   physics. Walking / bare stepping (``walk_rtf_median / bare_step_rtf_median``) is the ratio
