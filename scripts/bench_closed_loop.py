@@ -10,7 +10,9 @@ model predicts, and the benchmark needs no training run. Beside it, in the same 
 and world, controller-only walking and bare ``stepSimulation`` (``bench locomotion``'s
 measurement). Real-time factors are sim s / wall s and sim s / CPU s of this process
 (the CPU figure is the one to read on a shared machine); ``*_vs_bare`` are the ratios to
-bare stepping measured in the same run. The loop's measured shares of its drive loop:
+bare stepping measured in the same run (a robot folded onto the ground: about twice a walking
+step's physics, see :mod:`scripts.bench_locomotion`; ``walk_physics_rtf_median`` is the walk's
+own physics). The loop's measured shares of its drive loop:
 ``perception_share`` (rendering and the frame pipeline), ``replanning_share`` (every planning
 request with its costmap and planner) and ``physics_share`` (``stepSimulation``); the rest is
 the controller, the robot's state reads and the contact tracker.
