@@ -140,18 +140,21 @@ def _observer(spec: TrialSpec, pipeline, global_map, gt, shape):
     return trial_observer(spec.record_dir, spec.record, f"{spec.method}_trial{spec.trial}", pipeline, tau_now, res)
 
 
-def _perception(session, render_s0: float, stats) -> dict:
+def _perception(session, render_s0: float, pipeline: TraversabilityPipeline, stats) -> dict:
+    """Rendering (the camera's timer) and the frame updates (the trial's pipeline times each one)."""
     render_s = (session.camera.render_s - render_s0) if session.camera is not None else 0.0
-    total = render_s + stats.frame_s
+    frame_s = float(np.sum(pipeline.stats.frame_ms)) * 1e-3
+    total = render_s + frame_s
     return {
         "render": round(render_s, 4),
-        "frame_pipeline": round(stats.frame_s, 4),
-        "share_of_loop": _share(total, stats)["share_of_loop"],
+        "frame_pipeline": round(frame_s, 4),
+        "share_of_loop": _share_of_loop(total, stats),
     }
 
 
-def _share(seconds: float, stats) -> dict:
-    return {"total": round(seconds, 4), "share_of_loop": seconds / stats.wall_s if stats.wall_s > 0 else None}
+def _share_of_loop(seconds: float, stats) -> float | None:
+    """``seconds`` as a share of the drive loop's wall time."""
+    return seconds / stats.wall_s if stats.wall_s > 0 else None
 
 
 def run_trial(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
@@ -242,6 +245,7 @@ def _run(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
         callbacks=callbacks,
         favorable_at=gt.favorable_at,
     )
+    physics_s = session.robot.physics_s - physics_s0
     reason = "success" if navigator.succeeded else "fall" if stats.falls else "timeout"
     s = session.state
     pose = np.array([s.base_pos[0], s.base_pos[1], yaw_of(s)])
@@ -269,12 +273,12 @@ def _run(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
         "replan_ms": {
             "median": float(np.median(nav.replan_ms)) if nav.replan_ms else None,
             "total": float(np.sum(nav.replan_ms)),
-            "share_of_loop": float(np.sum(nav.replan_ms)) * 1e-3 / stats.wall_s if stats.wall_s > 0 else None,
+            "share_of_loop": _share_of_loop(float(np.sum(nav.replan_ms)) * 1e-3, stats),
         },
         # the camera's rendering and the pipeline's frame updates, as a share of the drive loop
-        "perception_s": _perception(session, render_s0, stats),
+        "perception_s": _perception(session, render_s0, pipeline, stats),
         # the physics steps (stepSimulation), as a share of the drive loop
-        "physics_s": _share(session.robot.physics_s - physics_s0, stats),
+        "physics_s": {"total": round(physics_s, 4), "share_of_loop": _share_of_loop(physics_s, stats)},
         "final_pos_err_m": round(float(math.hypot(*(goal[:2] - pose[:2]))), 4),
         "final_yaw_err_rad": round(abs(wrap_angle(goal[2] - pose[2])), 4),
         "trajectory": path,

@@ -38,7 +38,6 @@ class RolloutStats:
     wall_s: float = 0.0
     falls: int = 0
     frames: int = 0
-    frame_s: float = 0.0  # wall time of the pipeline's frame updates (features, regression, maps)
     stopped_early: bool = False
     touchdowns: list = field(default_factory=list)  # (x, y) of every contact outcome
     exposure: Exposure = field(default_factory=Exposure)
@@ -179,9 +178,7 @@ def drive(
                 pipeline.reset()
                 continue
             if tick.frame is not None:
-                t_frame = time.perf_counter()
                 pipeline.on_frame(tick.frame, robot_xy=(float(tick.state.base_pos[0]), float(tick.state.base_pos[1])))
-                stats.frame_s += time.perf_counter() - t_frame
                 stats.frames += 1
             samples = pipeline.on_proprio(ProprioSample.from_mapping(proprio_mapping(tick.state, tick.foot_force)))
             if samples:

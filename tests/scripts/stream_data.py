@@ -23,3 +23,12 @@ def nosens_config(tmp_path: Path) -> Path:
     p = tmp_path / "nosens.yaml"
     p.write_text("sensitivity_lrs: []\n")
     return p
+
+
+def stream_on_data(data_dir: Path, out: Path, *extra: str, seeds: str = "42", config: str = "config.yaml") -> int:
+    """``go2trav stream --quick`` on the synthetic recording ``data_dir`` with its ``config`` file
+    (a name in ``data_dir``) and ``extra`` flags; returns the exit code."""
+    from scripts.cli import main
+
+    argv = ["stream", "--data", str(data_dir), "--out", str(out), "--seeds", seeds, "--quick", *extra]
+    return main(argv + ["--config", str(data_dir / config)])

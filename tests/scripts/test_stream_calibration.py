@@ -13,7 +13,7 @@ import torch
 from scripts.cli import main
 from scripts.experiments.stream_study import StreamStudyConfig
 from scripts.stream import load_stream_data
-from tests.scripts.stream_data import SYNTHETIC_GRID, nosens_config
+from tests.scripts.stream_data import SYNTHETIC_GRID, nosens_config, stream_on_data
 
 torch.set_num_threads(1)
 
@@ -29,25 +29,7 @@ def test_calibration_sees_only_the_floor_fit_and_selection_split(data_dir, sets,
         return real(model, fit_set, selection_set, config, lr)
 
     monkeypatch.setattr(cal, "calibrated_config", spy)
-    assert (
-        main(
-            [
-                "stream",
-                "--data",
-                str(data_dir),
-                "--out",
-                str(tmp_path / "c"),
-                "--seeds",
-                "42",
-                "--quick",
-                "--methods",
-                "clp",
-                "--config",
-                str(data_dir / "config.yaml"),
-            ]
-        )
-        == 0
-    )
+    assert stream_on_data(data_dir, tmp_path / "c", "--methods", "clp") == 0
     ((fit, sel),) = seen
     rows = lambda s: {x.tobytes() for x in np.asarray(s.X)}
     assert len(fit) + len(sel) == len(sets["initial"]) and rows(fit) | rows(sel) == rows(sets["initial"])

@@ -21,7 +21,7 @@ from scripts.experiments.stream_study import (
     stream_phases,
 )
 from scripts.stream import load_stream_data
-from tests.scripts.stream_data import SYNTHETIC_GRID
+from tests.scripts.stream_data import SYNTHETIC_GRID, stream_on_data
 from traversability.learning.dataset import SampleSet
 from traversability.learning.training import TrainConfig
 
@@ -78,22 +78,7 @@ def test_study_metrics_are_consistent(sets):
 
 def test_stream_command_end_to_end(data_dir, tmp_path):
     out = tmp_path / "run"
-    rc = main(
-        [
-            "stream",
-            "--scenario",
-            "stream",
-            "--data",
-            str(data_dir),
-            "--out",
-            str(out),
-            "--seeds",
-            "42-43",
-            "--quick",
-            "--config",
-            str(data_dir / "config.yaml"),
-        ]
-    )
+    rc = stream_on_data(data_dir, out, "--scenario", "stream", seeds="42-43")
     assert rc == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["seeds"] == [42, 43]
@@ -134,46 +119,11 @@ def test_stream_command_end_to_end(data_dir, tmp_path):
     assert (out / "candidate_delta_anchor.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     first = (out / "events" / "order0" / "events_clp_42.jsonl").read_text()
     # rerun: the recorded stream is replayed identically, so the event logs are identical
-    rc = main(
-        [
-            "stream",
-            "--data",
-            str(data_dir),
-            "--out",
-            str(tmp_path / "again"),
-            "--seeds",
-            "42",
-            "--quick",
-            "--methods",
-            "clp",
-            "--config",
-            str(data_dir / "config.yaml"),
-        ]
-    )
+    rc = stream_on_data(data_dir, tmp_path / "again", "--methods", "clp")
     assert rc == 0
     assert (tmp_path / "again" / "events" / "order0" / "events_clp_42.jsonl").read_text() == first
     # --lr overrides the calibration, and the report says so
-    assert (
-        main(
-            [
-                "stream",
-                "--data",
-                str(data_dir),
-                "--out",
-                str(tmp_path / "lr"),
-                "--seeds",
-                "42",
-                "--quick",
-                "--methods",
-                "clp",
-                "--lr",
-                "1e-5",
-                "--config",
-                str(data_dir / "config.yaml"),
-            ]
-        )
-        == 0
-    )
+    assert stream_on_data(data_dir, tmp_path / "lr", "--methods", "clp", "--lr", "1e-5") == 0
     s2 = json.loads((tmp_path / "lr" / "summary.json").read_text())
     assert s2["calibration"]["overridden_by_lr_flag"] == 1e-5 and s2["config"]["continual"]["lr"] == 1e-5
     assert "`--lr 1e-05` given" in (tmp_path / "lr" / "report.md").read_text()
@@ -181,27 +131,8 @@ def test_stream_command_end_to_end(data_dir, tmp_path):
 
 def test_stream_command_three_orders(data_dir, tmp_path):
     out = tmp_path / "orders"
-    assert (
-        main(
-            [
-                "stream",
-                "--data",
-                str(data_dir),
-                "--out",
-                str(out),
-                "--seeds",
-                "42",
-                "--quick",
-                "--methods",
-                "clp,replay",
-                "--stream-orders",
-                "3",
-                "--config",
-                str(data_dir / "config_sens.yaml"),
-            ]
-        )
-        == 0
-    )
+    extra = ("--methods", "clp,replay", "--stream-orders", "3")
+    assert stream_on_data(data_dir, out, *extra, config="config_sens.yaml") == 0
     summary = json.loads((out / "summary.json").read_text())
     sens = summary["sensitivity"]
     assert [(r["lr"], r["method"]) for r in sens] == [
