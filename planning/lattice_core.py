@@ -22,6 +22,12 @@ the Python loop for it.
 Compiled with ``cache=True`` (the machine code is stored beside this file, so a new
 process loads it instead of compiling); :func:`warm_up` compiles or loads it once per
 process, which :class:`LatticePlanner` does at construction, outside ``plan_ms``.
+
+The jitted functions stay in this one file although it is long: numba's cache checks only the
+source file of the function it loads (its timestamp and size), not the modules of the jitted
+functions it calls, so a helper split into another module could change while the cached
+search that inlined it is still loaded (numba's developer notes, "Notes on Caching": cache
+invalidation fails to recognise changes in symbols defined in a different file).
 """
 
 from __future__ import annotations
