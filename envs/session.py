@@ -30,8 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from envs.go2.camera import BodyCamera, CameraConfig, CameraFrame
+from envs.go2.controllers import make_controller
 from envs.go2.foot_sensor import FootForceReading, FootForceSensorConfig, make_foot_sensor
-from envs.go2.locomotion import ControllerConfig, TrotController
+from envs.go2.locomotion import ControllerConfig
 from envs.go2.robot import Go2Robot, RobotState
 from envs.world.scenario import Scenario
 from envs.world.sim import SimConfig, configure
@@ -112,7 +113,7 @@ class Go2Session:
         self.client_id = self.world.client_id
         configure(self.client_id, config.sim)
         self.robot = Go2Robot(self.client_id, config.sim.time_step_s, ground_height=self._ground_height)
-        self.controller = TrotController(self.robot, config=config.controller)
+        self.controller = make_controller(self.robot, config.controller)
         self.falls = 0
         self.fallen = False
         self._fall_ticks = 0  # control ticks since the fall check's phase began

@@ -229,9 +229,25 @@ def _inputs_outside_out(command: str, args: argparse.Namespace, flags: dict[str,
                 )
 
 
+#: commands that walk the robot: they take ``--controller`` (the tree's ``controller.backend``)
+WALKING_COMMANDS: tuple[str, ...] = ("walk", "collect", "map", "trials", "campaign", "stream", "bench")
+
+
 def add_common_arguments(command: str, parser: argparse.ArgumentParser) -> None:
-    """Flags every command shares: ``--no-progress`` and, for a folder ``--out``, ``--overwrite``."""
+    """Flags every command shares: ``--no-progress`` and, for a folder ``--out``, ``--overwrite``;
+    ``--controller`` for the :data:`WALKING_COMMANDS`."""
     dests = {a.dest for a in parser._actions}
+    if command in WALKING_COMMANDS and "controller" not in dests:
+        from envs.go2.controller_config import CONTROLLER_BACKENDS
+
+        parser.add_argument(
+            "--controller",
+            choices=CONTROLLER_BACKENDS,
+            default=CONTROLLER_BACKENDS[0],
+            help="trot controller (the tree's controller.backend): reference, whose numbers every report "
+            "here comes from, or compiled, the same law compiled with numba, equal to rounding, about 2x "
+            "faster per control tick (default: %(default)s)",
+        )
     if "no_progress" not in dests:
         parser.add_argument(
             "--no-progress",

@@ -62,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         names = [args.component] if args.component else sorted(COMPONENTS)
     results: dict[str, object] = {
+        "controller": args.experiment.controller.backend if getattr(args, "experiment", None) else "reference",
         "machine": {
             "python": platform.python_version(),
             "processor": platform.processor(),
@@ -84,7 +85,12 @@ def run(args: argparse.Namespace) -> int:
         md = Path(args.out).with_suffix(".md")
         if md == Path(args.out):  # --out FILE.md: keep the JSON and the table apart
             md = md.with_name(md.name + ".targets.md")
-        write_text_atomic(md, f"# Issue 22 targets, `go2trav bench {args.component or ''}`\n\n" + table)
+        backend = args.experiment.controller.backend if getattr(args, "experiment", None) else "reference"
+        head = (
+            f"# Issue 22 targets, `go2trav bench {args.component or ''}`\n\n"
+            f"Controller of the `walk`, `closed_loop` and `env` rows: {backend} (`--controller`).\n\n"
+        )
+        write_text_atomic(md, head + table)
         print(table, end="")
     write_json_atomic(args.out, results)
     print(f"wrote {args.out}" + (f" and {md}" if md else ""))

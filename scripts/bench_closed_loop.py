@@ -15,7 +15,8 @@ step's physics, see :mod:`scripts.bench_locomotion`; ``walk_physics_rtf_median``
 own physics). The loop's measured shares of its drive loop:
 ``perception_share`` (rendering and the frame pipeline), ``replanning_share`` (every planning
 request with its costmap and planner) and ``physics_share`` (``stepSimulation``); the rest is
-the controller, the robot's state reads and the contact tracker.
+the controller, the robot's state reads and the contact tracker. The trial and the walking
+beside it use the tree's controller (``--controller``; the reference by default).
 """
 
 from __future__ import annotations
@@ -32,11 +33,12 @@ def bench(args: argparse.Namespace) -> dict:
     from scripts.bench_env import _random_model
     from scripts.bench_locomotion import _measure
     from scripts.closed_loop import TrialSpec, run_trial
-    from scripts.config import ExperimentConfig, override
+    from scripts.config import ExperimentConfig, experiment_controller, override
 
     quick = bool(getattr(args, "quick", False))
     repeats = 1 if quick else max(1, int(getattr(args, "repeats", 3)))
     sim_s = 10.0 if quick else 30.0
+    backend = experiment_controller(args).backend
     loops = []
     with tempfile.TemporaryDirectory() as tmp:
         model_path = str(_random_model(Path(tmp) / "model.pt"))
@@ -44,7 +46,13 @@ def bench(args: argparse.Namespace) -> dict:
             # lethal_tau 0: an untrained model marks no cell lethal, so the robot walks and replans
             exp = override(
                 ExperimentConfig(),
-                {"scenario": "paper_sim", "seed": 0, "trials.max_time_s": sim_s, "costmap.lethal_tau": 0.0},
+                {
+                    "scenario": "paper_sim",
+                    "seed": 0,
+                    "trials.max_time_s": sim_s,
+                    "costmap.lethal_tau": 0.0,
+                    "controller.backend": backend,
+                },
             )
             spec = TrialSpec("offline", trial=k, model_path=model_path, experiment=exp)
             t0, c0 = time.perf_counter(), time.process_time()
@@ -74,7 +82,7 @@ def bench(args: argparse.Namespace) -> dict:
                 }
             )
     steps = 1000 if quick else 5000
-    base = _measure("paper_sim", steps, repeats)
+    base = _measure("paper_sim", steps, repeats, backend=backend)
     rtf = statistics.median(r["rtf_wall"] for r in loops)
     replanning_share = statistics.median(r["replanning_share"] for r in loops)
     perception_share = statistics.median(r["perception_share"] for r in loops)
@@ -83,6 +91,7 @@ def bench(args: argparse.Namespace) -> dict:
     bare, bare_cpu = base["bare_step_rtf_median"], base["bare_step_rtf_cpu_median"]
     return {
         "scenario": "paper_sim",
+        "controller": backend,
         "camera_hz": 2.0,
         "replan_hz": 1.0,
         "repeats": repeats,

@@ -9,6 +9,8 @@ a seeded reset (episodes that end are reset and the clock keeps running):
   (frames at 2 Hz, i.e. one every 5 steps);
 * ``camera_map``: ``Go2TerrainMap-v0``: camera, texture backbone, regressor and map crop.
   Without ``--model`` a random-weight model of the right width stands in (same cost).
+
+The envs use the tree's controller (``--controller``; the reference by default).
 """
 
 from __future__ import annotations
@@ -56,20 +58,23 @@ def bench(args: argparse.Namespace) -> dict:
     import torch
 
     import envs  # noqa: F401  (registers the envs)
+    from scripts.config import experiment_controller
 
     torch.set_num_threads(1)
     quick = bool(getattr(args, "quick", False))
     repeats = 1 if quick else max(1, int(getattr(args, "repeats", 3)))
     scenario = getattr(args, "scenario", None) or "quick"
     n_plain, n_map = (50, 20) if quick else (200, 50)
-    out: dict = {"scenario": scenario, "sim_s_per_step": 0.1, "repeats": repeats}
+    backend = experiment_controller(args).backend
+    out: dict = {"scenario": scenario, "controller": backend, "sim_s_per_step": 0.1, "repeats": repeats}
+    ctrl = {"controller_backend": backend}
     configs = [
-        ("no_camera", "Go2Terrain-v0", {}, n_plain),
-        ("camera", "Go2Terrain-v0", {"observe_rgb": True, "observe_depth": True}, n_map),
+        ("no_camera", "Go2Terrain-v0", ctrl, n_plain),
+        ("camera", "Go2Terrain-v0", {"observe_rgb": True, "observe_depth": True, **ctrl}, n_map),
     ]
     with tempfile.TemporaryDirectory() as tmp:
         model = getattr(args, "model", None) or _random_model(Path(tmp) / "model.pt")
-        configs.append(("camera_map", "Go2TerrainMap-v0", {"model_path": str(model)}, n_map))
+        configs.append(("camera_map", "Go2TerrainMap-v0", {"model_path": str(model), **ctrl}, n_map))
         for name, env_id, kwargs, steps in configs:
             env = gym.make(env_id, scenario=scenario, **kwargs)
             med, best, med_cpu = _steps_per_s(env, steps, repeats)

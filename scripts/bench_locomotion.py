@@ -17,6 +17,10 @@ Two ceilings, both measured in the same run:
   during the timed walk (:attr:`envs.go2.robot.Go2Robot.physics_s`). ``walk_vs_own_physics``
   (median over repeats of walk time's physics share) is walking's rate as a fraction of the
   rate of its own physics alone: the ceiling a faster controller could approach.
+
+Both controllers walk in the same run: the reference (the top-level keys of each world) and
+the compiled one (``controller.backend: compiled``, :mod:`envs.go2.compiled_controller`; the
+same keys under ``compiled``), each with its own bare-stepping phase.
 """
 
 from __future__ import annotations
@@ -25,17 +29,18 @@ import argparse
 import time
 
 
-def _measure(world_name: str, steps: int, repeats: int) -> dict:
+def _measure(world_name: str, steps: int, repeats: int, backend: str = "reference") -> dict:
     import numpy as np
     import pybullet as p
 
+    from envs.go2.locomotion import ControllerConfig
     from envs.session import Go2Session, SessionConfig
     from envs.world.scenario import load_scenario
     from envs.world.sim import SimConfig
     from envs.world.terrain import build_flat_world
 
     cfg = SimConfig()
-    config = SessionConfig(sim=cfg, camera=None, foot_sensor=None)
+    config = SessionConfig(sim=cfg, controller=ControllerConfig(backend=backend), camera=None, foot_sensor=None)
     if world_name == "flat":
         session = Go2Session(None, config, world=build_flat_world(1.1))
     else:
@@ -74,6 +79,7 @@ def _measure(world_name: str, steps: int, repeats: int) -> dict:
         contacts_bare.append(len(p.getContactPoints(bodyA=robot.body_id, physicsClientId=cid)))
         p.removeState(state, physicsClientId=cid)
     out = {
+        "controller": backend,
         "physics_dt_s": cfg.time_step_s,
         "steps": steps,
         "falls": falls,
@@ -103,4 +109,8 @@ def bench(args: argparse.Namespace) -> dict:
     repeats = max(1, int(getattr(args, "repeats", 3)) if not quick else 1)
     steps = 1000 if quick else 5000
     worlds = ["flat"] if quick else ["flat", "paper_sim"]
-    return {w: _measure(w, steps, repeats) for w in worlds}
+    out = {}
+    for w in worlds:
+        out[w] = _measure(w, steps, repeats)
+        out[w]["compiled"] = _measure(w, steps, repeats, backend="compiled")
+    return out

@@ -58,23 +58,53 @@ def _pct(share: Optional[float]) -> Optional[float]:
     return None if share is None else 100.0 * share
 
 
-def _walk_vs_bare(world: str) -> Callable[[dict], Optional[float]]:
+def _walk_vs_bare(world: str, *backend: str) -> Callable[[dict], Optional[float]]:
+    """``backend``: () for the reference (the world's top-level keys), ("compiled",) for the compiled one."""
+
     def read(c: dict) -> Optional[float]:
-        walk = _get(c, "locomotion", world, "walk_rtf_median")
-        bare = _get(c, "locomotion", world, "bare_step_rtf_median")
+        walk = _get(c, "locomotion", world, *backend, "walk_rtf_median")
+        bare = _get(c, "locomotion", world, *backend, "bare_step_rtf_median")
         return None if walk is None or not bare else 100.0 * walk / bare
 
     return read
 
 
-def _walk_vs_own_physics(world: str) -> Callable[[dict], Optional[float]]:
-    return lambda c: _pct(_get(c, "locomotion", world, "walk_vs_own_physics"))
+def _walk_vs_own_physics(world: str, *backend: str) -> Callable[[dict], Optional[float]]:
+    return lambda c: _pct(_get(c, "locomotion", world, *backend, "walk_vs_own_physics"))
+
+
+def _compiled_rows() -> tuple[SpeedTarget, ...]:
+    """The walking rows again for the compiled controller (``locomotion``'s ``compiled`` keys)."""
+    rows = []
+    for world in ("flat", "paper_sim"):
+        rows.append(
+            SpeedTarget(
+                f"compiled controller walking / bare stepping, {world} (`locomotion`, `compiled`)",
+                "%",
+                70.0,
+                True,
+                _walk_vs_bare(world, "compiled"),
+            )
+        )
+    for world in ("flat", "paper_sim"):
+        rows.append(
+            SpeedTarget(
+                f"compiled controller walking / its own physics, {world} (`locomotion`, `compiled.walk_vs_own_physics`)",
+                "%",
+                70.0,
+                True,
+                _walk_vs_own_physics(world, "compiled"),
+            )
+        )
+    return tuple(rows)
 
 
 #: Issue 22's table, plus (marked "its own physics") the walking target against the walk's own
 #: physics: bare stepping from the walk's state steps a robot that has folded onto the ground,
 #: about twice a walking step's physics (``scripts.bench_locomotion``), so the issue's ratio
-#: flatters the controller. Same bound, the stricter ceiling.
+#: flatters the controller. Same bound, the stricter ceiling. The four walking rows come once
+#: more for the compiled controller (``envs.go2.compiled_controller``), measured in the same
+#: run; the ``walk``, ``closed_loop`` and ``env`` rows use the run's ``--controller``.
 TARGETS: tuple[SpeedTarget, ...] = (
     SpeedTarget("controller-only walking / bare stepping, flat (`locomotion`)", "%", 70.0, True, _walk_vs_bare("flat")),
     SpeedTarget(
@@ -94,6 +124,7 @@ TARGETS: tuple[SpeedTarget, ...] = (
         True,
         _walk_vs_own_physics("paper_sim"),
     ),
+    *_compiled_rows(),
     SpeedTarget(
         "`walk` command, quick, 0.5 m/s (`walk`)",
         "x real time",

@@ -23,18 +23,21 @@ import tempfile
 from pathlib import Path
 
 
-def _walk_args(out: Path, duration_s: float) -> argparse.Namespace:
+def _walk_args(out: Path, duration_s: float, experiment) -> argparse.Namespace:
     from scripts import walk
 
     parser = argparse.ArgumentParser()
     walk.add_arguments(parser)
     argv = ["--scenario", "quick", "--cmd", "0.5,0,0", "--duration", str(duration_s), "--seed", "0"]
-    return parser.parse_args(argv + ["--no-progress", "--out", str(out)])
+    args = parser.parse_args(argv + ["--no-progress", "--out", str(out)])
+    args.experiment = experiment  # the bench's tree: its controller
+    return args
 
 
 def bench(args: argparse.Namespace) -> dict:
     """Median, spread and each repeat's ``rtf`` of the walk command (a dict for ``go2trav bench``)."""
     from scripts import walk
+    from scripts.config import experiment_controller
 
     quick = bool(getattr(args, "quick", False))
     repeats = 1 if quick else max(1, int(getattr(args, "repeats", 3)))
@@ -48,14 +51,17 @@ def bench(args: argparse.Namespace) -> dict:
             session_log.setLevel(logging.ERROR)  # the fall warnings of the long walk
             try:
                 with contextlib.redirect_stdout(io.StringIO()):
-                    walk.run(_walk_args(out, duration_s))
+                    walk.run(_walk_args(out, duration_s, getattr(args, "experiment", None)))
             finally:
                 session_log.setLevel(level)
             summary = json.loads((out / "summary.json").read_text())
             runs.append({key: summary[key] for key in ("sim_s", "wall_s", "rtf", "falls")})
     rtfs = [r["rtf"] for r in runs]
+    backend = experiment_controller(args).backend
     return {
-        "command": "go2trav walk --scenario quick --cmd 0.5,0,0 --duration %g --seed 0" % duration_s,
+        "command": "go2trav walk --scenario quick --cmd 0.5,0,0 --duration %g --seed 0 --controller %s"
+        % (duration_s, backend),
+        "controller": backend,
         "repeats": repeats,
         "runs": runs,
         "walk_command_rtf_median": round(statistics.median(rtfs), 3),

@@ -166,7 +166,10 @@ def _run(parser: argparse.ArgumentParser, command: str, argv: list[str]) -> int:
     module = args._module
     argcheck.check(command, args, args._parser)
     explicit = xc.explicit_dests(sub, argv[argv.index(command) + 1 :])
-    args.experiment = xc.resolve(args, getattr(module, "CONFIG_BINDINGS", {}), explicit, file_tree)
+    bindings = dict(getattr(module, "CONFIG_BINDINGS", {}))
+    if hasattr(args, "controller"):  # argcheck.WALKING_COMMANDS
+        bindings["controller"] = ("controller.backend", None)
+    args.experiment = xc.resolve(args, bindings, explicit, file_tree)
     argcheck.prepare_out(command, args)
     rc = int(module.run(args) or 0)
     out = getattr(args, "out", None)

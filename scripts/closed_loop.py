@@ -194,7 +194,7 @@ def _run(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
         # a trial is one core's work (workers run side by side): torch's intra-op threads
         # only contend with the simulation and the other workers (profile: docs/performance.md)
         torch.set_num_threads(1)
-    session = Go2Session(scenario, SessionConfig(camera=CameraConfig() if learned else None))
+    session = Go2Session(scenario, SessionConfig(camera=CameraConfig() if learned else None, controller=exp.controller))
     gt = session.ground_truth
     res = exp.map.resolution_m
     walls = gt.wall_raster(res)

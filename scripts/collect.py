@@ -24,8 +24,10 @@ import numpy as np
 
 from common.defaults import WALK_SPEED_M_S
 from envs.go2.camera import CameraConfig
+from envs.go2.locomotion import ControllerConfig
 from envs.session import Go2Session, SessionConfig
 from scripts.argcheck import DEFAULT_SCENARIO
+from scripts.config import experiment_controller
 from scripts.errors import UserError, load_scenario_arg
 from scripts.io import write_json_atomic
 from scripts.rollout import explore
@@ -80,6 +82,7 @@ def collect(
     progress: bool = True,
     views: int = 1,
     view_age_s: float | None = None,
+    controller: ControllerConfig = ControllerConfig(),
 ) -> dict:
     """Walk and record; returns the summary dict (also written to ``out/summary.json``)."""
     assoc = AssociationConfig()
@@ -87,7 +90,7 @@ def collect(
         assoc = AssociationConfig(max_age_s=view_age_s, max_frames=max(assoc.max_frames, int(4 * view_age_s) + 4))
     bb = make_backbone(backbone)
     cam = CameraConfig() if backbone == "texture" else CameraConfig(width_px=576, height_px=576)
-    session = Go2Session(scenario, SessionConfig(camera=cam))
+    session = Go2Session(scenario, SessionConfig(camera=cam, controller=controller))
     gt = session.ground_truth
     pipeline = TraversabilityPipeline(
         bb,
@@ -241,6 +244,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         views=args.views,
         view_age_s=args.view_age,
+        controller=experiment_controller(args),
     )
     print(
         f"collected {s['samples']} samples ({s['rejected']} contacts rejected, {s['unassociated']} unassociated) "

@@ -4,7 +4,8 @@
 (``map``: :class:`~traversability.mapping.gridmap.GridMapConfig`, ``costmap``:
 :class:`~planning.costmap.CostmapConfig`, ``navigator``: :class:`~planning.navigator.NavigatorConfig`,
 ``continual``: :class:`~traversability.continual.config.ContinualConfig`, ``trials``: :class:`TrialsConfig`,
-``campaign``: :class:`CampaignConfig`);
+``campaign``: :class:`CampaignConfig`, ``controller``: :class:`~envs.go2.controller_config.ControllerConfig`, the
+trot controller of every command that walks the robot, ``backend`` included);
 each value has its default in exactly one of them. A YAML file holds any part of the tree
 (nested mappings; keys left out keep their defaults) and, under ``args:``, values of the
 command's own flags by their argparse name.
@@ -28,6 +29,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from common.config import ConfigMixin, config_to_dict
+from envs.go2.controller_config import ControllerConfig
 from planning.costmap import CostmapConfig
 from planning.navigator import NavigatorConfig
 from scripts.errors import UserError
@@ -84,7 +86,15 @@ class ExperimentConfig(ConfigMixin):
     continual: ContinualConfig = ContinualConfig()
     trials: TrialsConfig = TrialsConfig()
     campaign: CampaignConfig = CampaignConfig()
+    controller: ControllerConfig = ControllerConfig()
     args: dict = field(default_factory=dict)  # the command's flags (argparse dest -> value)
+
+
+def experiment_controller(args: argparse.Namespace) -> ControllerConfig:
+    """The tree's ``controller`` for a command's parsed ``args`` (the defaults when a caller
+    built the namespace without the CLI, which sets ``args.experiment``)."""
+    exp = getattr(args, "experiment", None)
+    return exp.controller if exp is not None else ControllerConfig()
 
 
 _TREE_KEYS = tuple(f.name for f in dataclasses.fields(ExperimentConfig) if f.name != "args")

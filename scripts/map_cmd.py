@@ -23,8 +23,10 @@ from pathlib import Path
 import numpy as np
 
 from common.defaults import WALK_SPEED_M_S
-from envs.session import Go2Session
+from envs.go2.locomotion import ControllerConfig
+from envs.session import Go2Session, SessionConfig
 from scripts.argcheck import DEFAULT_SCENARIO
+from scripts.config import experiment_controller
 from scripts.errors import UserError, load_scenario_arg, parse_weights_arg
 from scripts.experiments.map_metrics import delta_tau
 from scripts.io import write_json_atomic, write_text_atomic
@@ -124,13 +126,14 @@ def build_map(
     progress: bool = True,
     max_range_m: float | None = None,
     map_config=None,
+    controller: ControllerConfig = ControllerConfig(),
 ):
     """Walk with the pipeline live; returns (global_map, session ground truth, pipeline stats, rollout stats).
 
     ``map_config`` (a :class:`GridMapConfig`, e.g. the experiment tree's ``map``) sets the map's
     resolution, EMA and fusion defaults; None: the defaults."""
     model = TraversabilityModel.load(model_path)
-    session = Go2Session(scenario)
+    session = Go2Session(scenario, SessionConfig(controller=controller))
     gt = session.ground_truth
     pipeline = TraversabilityPipeline(
         make_backbone("texture"),
@@ -180,6 +183,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         max_range_m=args.max_range,
         map_config=exp.map if exp is not None else None,
+        controller=experiment_controller(args),
     )
     m = measure_delta_tau(global_map, gt, weights, args.fusion_lambda)
     global_map.save_npz(out / "map.npz")

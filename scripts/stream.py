@@ -133,6 +133,7 @@ def _write_synthetic(out: Path, seed: int = 0) -> Path:
 
 def _record(args, out: Path) -> Path:
     """Record the stream in --scenario (initial floor walk, ordered stream, test walks) under OUT/data."""
+    from scripts.config import experiment_controller
     from scripts.errors import load_scenario_arg
     from scripts.stream_record import record_stream, recording_key, stream_order
 
@@ -144,7 +145,8 @@ def _record(args, out: Path) -> Path:
         raise UserError(str(exc)) from None
     minutes = (1.0, 1.0, 0.5, 1.0) if args.quick else (4.0, 3.0, 1.5, 3.0)  # initial, phase, test, anchor
     data = out / "data"
-    key = recording_key(scenario, args.initial_surface, order, minutes, seed=0)
+    controller = experiment_controller(args)
+    key = recording_key(scenario, args.initial_surface, order, minutes, seed=0, controller=controller)
     if (data / "recording.json").is_file():
         try:
             old_key = json.loads((data / "recording.json").read_text()).get("key")
@@ -161,7 +163,7 @@ def _record(args, out: Path) -> Path:
             f"[stream] the recording in {data} was made with other code, scenario or settings "
             f"(key {old_key}, now {key}): moved to {stale}, recording anew"
         )
-    counts = record_stream(scenario, data, args.initial_surface, order, *minutes, seed=0)
+    counts = record_stream(scenario, data, args.initial_surface, order, *minutes, seed=0, controller=controller)
     print(f"[stream] recorded {counts} into {data}")
     return data
 

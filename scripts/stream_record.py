@@ -82,16 +82,21 @@ def recording_key(
     minutes: tuple[float, float, float],
     seed: int,
     speed: float = WALK_SPEED_M_S,
+    controller=None,
 ) -> str:
     """Fingerprint of what a recording depends on: the scenario's contents, the settings, and
     the source of the simulator and contact code (``envs/``, ``traversability/`` except
     :data:`NOT_RECORDING` -- the continual learner and the optimiser, which only replay it).
 
-    ``go2trav stream`` reuses a recording only when its key matches, so a changed controller,
+    ``go2trav stream`` reuses a recording only when its key matches, so a changed controller
+    (its code or its configuration, ``controller``: a ControllerConfig, default the defaults),
     scenario or minute budget records anew instead of reusing stale contacts.
     """
     import hashlib
     import json
+
+    from common.config import config_to_dict
+    from envs.go2.locomotion import ControllerConfig
 
     root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256()
@@ -104,6 +109,7 @@ def recording_key(
                 "minutes": list(minutes),
                 "seed": seed,
                 "speed": speed,
+                "controller": config_to_dict(controller if controller is not None else ControllerConfig()),
             }
         ).encode()
     )
@@ -128,11 +134,14 @@ def record_stream(
     seed: int = 0,
     speed: float = WALK_SPEED_M_S,
     progress: bool = True,
+    controller=None,
 ) -> dict:
-    """Record the four parts under ``out``; returns counts per part and surface."""
+    """Record the four parts under ``out`` (walking with ``controller``, a ControllerConfig;
+    None: the defaults); returns counts per part and surface."""
     from collections import Counter
 
-    from envs.session import Go2Session
+    from envs.go2.locomotion import ControllerConfig
+    from envs.session import Go2Session, SessionConfig
     from scripts.io import write_json_atomic
     from traversability.learning.dataset import ShardWriter, load_samples
     from traversability.perception.backbones import make_backbone
@@ -140,7 +149,8 @@ def record_stream(
 
     order = stream_order(scenario, initial_surface, order)
     backbone = make_backbone("texture")
-    session = Go2Session(scenario)
+    controller = controller if controller is not None else ControllerConfig()
+    session = Go2Session(scenario, SessionConfig(controller=controller))
     gt = session.ground_truth
 
     log: list[dict] = []
@@ -183,6 +193,7 @@ def record_stream(
         (initial_minutes, minutes_per_phase, test_minutes, anchor_minutes),
         seed,
         speed,
+        controller,
     )
     write_json_atomic(
         out / "recording.json",

@@ -41,11 +41,11 @@ from tqdm import tqdm
 from common.angles import wrap_angle
 from envs.go2.foot_sensor import FootForceSensorConfig
 from envs.go2.kinematics import go2_urdf_path
-from envs.go2.locomotion import ControllerConfig
 from envs.session import Go2Session, SessionConfig, yaw_of
 from envs.world.sim import SimConfig
 from envs.world.terrain import build_flat_world
 from scripts.argcheck import DEFAULT_SCENARIO
+from scripts.config import experiment_controller
 from scripts.errors import UserError, load_scenario_arg
 from scripts.io import save_figure_atomic, write_json_atomic
 from scripts.rollout import BaseCallback, drive
@@ -213,7 +213,10 @@ def run(args: argparse.Namespace) -> int:
     ce = max(1, round(0.004 / args.dt))  # control tick 250 Hz, joint law every physics step
     sensor_cfg = None if getattr(args, "no_foot_sensor", False) else FootForceSensorConfig(seed=args.seed)
     config = SessionConfig(
-        sim=sim_cfg, controller=ControllerConfig(control_every=ce), camera=None, foot_sensor=sensor_cfg
+        sim=sim_cfg,
+        controller=dataclasses.replace(experiment_controller(args), control_every=ce),
+        camera=None,
+        foot_sensor=sensor_cfg,
     )
     if args.friction is not None:
         session = Go2Session(None, config, world=build_flat_world(args.friction))

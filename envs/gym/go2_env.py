@@ -25,6 +25,7 @@ from common.angles import wrap_angle
 from common.exposure import Exposure
 from envs.go2.camera import CameraConfig, CameraFrame
 from envs.go2.kinematics import nominal_q
+from envs.go2.locomotion import CONTROLLER_BACKENDS, ControllerConfig
 from envs.go2.robot import RobotState
 from envs.gym.chase_camera import chase_camera, chase_view
 from envs.gym.start_pose import sample_start
@@ -115,12 +116,16 @@ class Go2TerrainEnv(gym.Env, EzPickle):
     body camera's :class:`~envs.go2.camera.CameraConfig`. ``render_mode="rgb_array"``: a
     third-person chase view, uint8 (``height``, ``width``, 3), 240 x 320 by default (works
     with ``gymnasium.wrappers.RecordVideo``, which needs ``moviepy``: the ``rl`` extra).
+    ``controller_backend``: the trot controller, ``"reference"`` or ``"compiled"`` (the same
+    control law compiled with numba, :mod:`envs.go2.compiled_controller`: about twice as fast
+    per control tick, equal to rounding, so episodes differ from the reference's as runs from
+    nearby states do).
 
     ## Version history
     * v0: initial version; pickles by constructor arguments (EzPickle); terminates with
       ``info["reason"]`` when the robot falls, leaves the world or succeeds; finite
       observation bounds where known (gravity direction, goal); ``width`` / ``height`` of
-      the chase view.
+      the chase view; ``controller_backend`` (default ``"reference"``: unchanged episodes).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -145,6 +150,7 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         render_mode: str | None = None,
         width: int = 320,
         height: int = 240,
+        controller_backend: str = "reference",
     ) -> None:
         EzPickle.__init__(
             self,
@@ -165,7 +171,10 @@ class Go2TerrainEnv(gym.Env, EzPickle):
             render_mode=render_mode,
             width=width,
             height=height,
+            controller_backend=controller_backend,
         )
+        if controller_backend not in CONTROLLER_BACKENDS:
+            raise ValueError(f"controller_backend must be one of {CONTROLLER_BACKENDS}, got {controller_backend!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         if int(frame_skip) < 1:
@@ -195,7 +204,12 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         # no foot-force sensor: nothing in the env reads it (observations are joint and base
         # states), and sampling it cost ~10 % of a step; the physics and controller are the same
         self.session = Go2Session(
-            self.scenario, SessionConfig(camera=self.camera_config if use_camera else None, foot_sensor=None)
+            self.scenario,
+            SessionConfig(
+                controller=ControllerConfig(backend=controller_backend),
+                camera=self.camera_config if use_camera else None,
+                foot_sensor=None,
+            ),
         )
         self.control_dt_s = self.session.control_dt_s
         self.dt = self.control_dt_s * self.frame_skip

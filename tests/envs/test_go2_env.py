@@ -191,3 +191,34 @@ def test_stable_baselines3_check_env():
         warnings.simplefilter("ignore")
         sb3_env_checker.check_env(e, warn=True)
     e.close()
+
+
+def test_the_compiled_controller_backend_steps_the_same_episode_to_rounding():
+    """``controller_backend="compiled"`` walks the reference's episode (flat start of ``quick``,
+    a fixed forward command for 2 s) to within 1 mm; the backend pickles with the env and an
+    unknown one is refused by name."""
+    import pickle
+
+    action = np.array([0.5, 0.0, 0.0], dtype=np.float32)
+    ends = {}
+    for backend in ("reference", "compiled"):
+        e = Go2TerrainEnv("quick", controller_backend=backend)
+        try:
+            e.reset(seed=0)
+            for _ in range(20):
+                _, _, term, trunc, info = e.step(action)
+                assert not (term or trunc)
+            ends[backend] = np.array(info["base_pose"])
+            assert (
+                type(e.session.controller).__name__
+                == {"reference": "TrotController", "compiled": "CompiledTrotController"}[backend]
+            )
+            if backend == "compiled":
+                clone = pickle.loads(pickle.dumps(e))
+                assert type(clone.session.controller).__name__ == "CompiledTrotController"
+                clone.close()
+        finally:
+            e.close()
+    np.testing.assert_allclose(ends["compiled"], ends["reference"], rtol=0, atol=1e-3)
+    with pytest.raises(ValueError, match="controller_backend must be one of"):
+        Go2TerrainEnv("quick", controller_backend="fortran")

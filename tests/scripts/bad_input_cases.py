@@ -17,6 +17,28 @@ CASES = [
         "--scenario",
     ),
     ("walk-no-cmd", ["walk", "--friction", "1", "--duration", "1", "--out", OUT], "--cmd"),
+    (
+        "walk-controller-unknown",
+        ["walk", "--friction", "1", "--cmd", "0,0,0", "--duration", "1", "--controller", "fortran", "--out", OUT],
+        "--controller",
+    ),
+    (
+        "walk-config-controller-unknown",
+        [
+            "walk",
+            "--friction",
+            "1",
+            "--cmd",
+            "0,0,0",
+            "--duration",
+            "1",
+            "--config",
+            "{d}/cfg_controller.yaml",
+            "--out",
+            OUT,
+        ],
+        "'controller': backend must be one of",
+    ),
     ("bad-choice", ["collect", "--backbone", "vgg", "--minutes", "1", "--out", OUT], "--backbone"),
     # collect
     ("collect-minutes-nan", ["collect", *SC, "--minutes", "nan", "--out", OUT], "--minutes"),

@@ -11,8 +11,10 @@ from scripts.bench_targets import SPEED_COMPONENTS, TARGETS, main, speed_targets
 def _components(walk_rtf=8.0, cold_ms=14.0, steps=120.0):
     loc = {"walk_rtf_median": 14.0, "bare_step_rtf_median": 20.0, "walk_vs_own_physics": 0.7}  # 70 %: met
     sim = {"walk_rtf_median": 13.0, "bare_step_rtf_median": 20.0, "walk_vs_own_physics": 0.3}
+    loc["compiled"] = {"walk_rtf_median": 30.0, "bare_step_rtf_median": 20.0, "walk_vs_own_physics": 0.45}
+    sim["compiled"] = {"walk_rtf_median": 27.0, "bare_step_rtf_median": 18.0, "walk_vs_own_physics": 0.72}
     return {
-        "locomotion": {"flat": dict(loc), "paper_sim": sim},
+        "locomotion": {"flat": loc, "paper_sim": sim},
         "walk": {"walk_command_rtf_median": walk_rtf},
         "closed_loop": {
             "closed_loop_rtf_median": 4.3,
@@ -26,23 +28,34 @@ def _components(walk_rtf=8.0, cold_ms=14.0, steps=120.0):
 
 def test_each_target_reads_its_figure_and_bound():
     rows = speed_targets(_components())
-    assert len(rows) == len(TARGETS) == 12
+    assert len(rows) == len(TARGETS) == 16
     by = {r["measure"].split(" (")[0]: r for r in rows}
-    assert [r["measured"] for r in rows] == [70.0, 65.0, 70.0, 30.0, 8.0, 4.3, 30.0, 5.0, 14.0, 2.2, 9.6, 120.0]
-    assert [r["met"] for r in rows] == [True, False, True, False, False, False, False, True, True, True, True, False]
+    walking = [70.0, 65.0, 70.0, 30.0, 150.0, 150.0, 45.0, 72.0]  # reference, then compiled
+    assert [r["measured"] for r in rows] == walking + [8.0, 4.3, 30.0, 5.0, 14.0, 2.2, 9.6, 120.0]
+    assert [r["met"] for r in rows] == [True, False, True, False, True, True, False, True] + [
+        False,
+        False,
+        False,
+        True,
+        True,
+        True,
+        True,
+        False,
+    ]
     assert by["`walk` command, quick, 0.5 m/s"]["target"] == ">= 10"
     assert by["controller-only walking / its own physics, paper_sim"]["target"] == ">= 70"
-    assert rows[8]["target"] == "<= 30" and rows[6]["unit"] == "%"
+    assert by["compiled controller walking / its own physics, paper_sim"]["measured"] == 72.0
+    assert rows[12]["target"] == "<= 30" and rows[10]["unit"] == "%"
 
 
 @pytest.mark.parametrize("walk_rtf, met", [(9.99, False), (10.0, True), (12.0, True)])
 def test_at_least_bounds_are_inclusive(walk_rtf, met):
-    assert speed_targets(_components(walk_rtf=walk_rtf))[4]["met"] is met
+    assert speed_targets(_components(walk_rtf=walk_rtf))[8]["met"] is met
 
 
 def test_at_most_bounds_are_inclusive():
-    assert speed_targets(_components(cold_ms=30.0))[8]["met"] is True
-    assert speed_targets(_components(cold_ms=30.01))[8]["met"] is False
+    assert speed_targets(_components(cold_ms=30.0))[12]["met"] is True
+    assert speed_targets(_components(cold_ms=30.01))[12]["met"] is False
 
 
 def test_a_missing_component_is_not_run_not_failed():
@@ -76,6 +89,8 @@ def test_the_speed_group_runs_every_target_component_and_writes_the_table(tmp_pa
     assert results["targets"] == speed_targets(_components())
     md = (tmp_path / "speed.md").read_text()
     assert "| `walk` command, quick, 0.5 m/s (`walk`) | >= 10 x real time | 8 x real time | **no** |" in md
+    assert "`walk`, `closed_loop` and `env` rows: reference (`--controller`)" in md  # no tree: the default
+    assert results["controller"] == "reference"
 
 
 def test_the_printer_reads_a_bench_file_and_names_a_bad_one(tmp_path, capsys):

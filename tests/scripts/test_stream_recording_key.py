@@ -9,6 +9,7 @@ import pytest
 
 pytest.importorskip("yaml")
 
+from envs.go2.locomotion import ControllerConfig  # noqa: E402
 from envs.world.scenario import load_scenario  # noqa: E402
 from scripts import stream, stream_record  # noqa: E402
 from scripts.stream_record import recording_key  # noqa: E402
@@ -22,6 +23,10 @@ def test_key_depends_on_settings_and_scenario():
     assert base != recording_key(sc, "floor", ["planks", "gravel", "grass"], (4.0, 3.0, 1.5), seed=0)
     assert base != recording_key(sc, "floor", None, (4.0, 3.0, 1.5), seed=1)
     assert base != recording_key(load_scenario("quick"), "floor", None, (4.0, 3.0, 1.5), seed=0)
+    # the controller walks the recording: its backend (or any setting) is part of the key
+    assert base == recording_key(sc, "floor", None, (4.0, 3.0, 1.5), seed=0, controller=ControllerConfig())
+    compiled = ControllerConfig(backend="compiled")
+    assert base != recording_key(sc, "floor", None, (4.0, 3.0, 1.5), seed=0, controller=compiled)
 
 
 def _args():
@@ -31,10 +36,10 @@ def _args():
 def test_a_stale_recording_is_moved_aside_and_recorded_anew(tmp_path, monkeypatch):
     calls = []
 
-    def fake_record(scenario, out, initial_surface, order, *minutes, seed):
+    def fake_record(scenario, out, initial_surface, order, *minutes, seed, controller=None):
         calls.append(minutes)
         out.mkdir(parents=True, exist_ok=True)
-        key = recording_key(scenario, initial_surface, order, minutes, seed)
+        key = recording_key(scenario, initial_surface, order, minutes, seed, controller=controller)
         (out / "recording.json").write_text(json.dumps({"key": key}))
         return {}
 

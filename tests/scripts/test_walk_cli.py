@@ -114,3 +114,36 @@ def test_walk_cli_on_a_scenario_names_its_surfaces(tmp_path):
     assert summary["world"] == {"scenario": "quick"} and summary["falls"] == 0
     # starts on the floor and walks onto the ice patch (x >= 3)
     assert {"floor", "ice"} <= set(summary["per_surface"])
+
+
+@pytest.mark.parametrize("how", ["flag", "config"])
+def test_walk_drives_the_controller_the_tree_names(tmp_path, monkeypatch, how):
+    """``--controller compiled`` (or ``controller: {backend: compiled}`` in ``--config``) walks
+    with the compiled controller, and the run's config.yaml says so; the walk's figures are the
+    reference's to rounding (flat ground, 1.5 s)."""
+    import yaml
+
+    from envs.go2 import compiled_controller
+
+    built = []
+    init = compiled_controller.CompiledTrotController.__init__
+
+    def spy(self, *args, **kwargs):
+        built.append(self)
+        init(self, *args, **kwargs)
+
+    monkeypatch.setattr(compiled_controller.CompiledTrotController, "__init__", spy)
+    argv = ["walk", "--friction", "1.1", "--duration", "1.5", "--settle", "0.5", "--cmd", "0.4,0,0"]
+    assert main(argv + ["--out", str(tmp_path / "ref")]) == 0 and not built
+    if how == "flag":
+        extra = ["--controller", "compiled"]
+    else:
+        (tmp_path / "c.yaml").write_text("controller: {backend: compiled}\n")
+        extra = ["--config", str(tmp_path / "c.yaml")]
+    assert main(argv + extra + ["--out", str(tmp_path / "fast")]) == 0
+    assert len(built) == 1
+    config = yaml.safe_load((tmp_path / "fast" / "config.yaml").read_text())
+    assert config["controller"]["backend"] == "compiled"
+    ref, fast = (json.loads((tmp_path / k / "summary.json").read_text()) for k in ("ref", "fast"))
+    for key in ("vx_mae", "vy_mae", "wz_mae"):
+        assert fast["tracking"][key] == pytest.approx(ref["tracking"][key], abs=1e-6)
