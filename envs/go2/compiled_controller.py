@@ -16,14 +16,13 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import pybullet as p
 import quadprog
 
 from envs.go2 import tick_kernels as K
 from envs.go2.gait import LATE, STANCE, GaitConfig
 from envs.go2.kinematics import FOOT_RADIUS_M, GRAVITY_M_S2
 from envs.go2.locomotion import ControllerConfig, G, TrotController
-from envs.go2.robot import Go2Robot, RobotState, _first, _new_state, _second
+from envs.go2.robot import Go2Robot, RobotState, _new_state
 from envs.go2.stance_qp import _constraints
 
 
@@ -67,7 +66,7 @@ class CompiledTrotController(TrotController):
         current state without commanding the robot, then :meth:`reset` (nothing of it is kept)."""
         s = self.read_state()
         self._control_tick(s)
-        K.joint_law(self._tau_ff, self._Kq, self._Dq, self._q_des, s.q, s.dq)
+        self._joint_law(s.q, s.dq, True)
         self.reset()
 
     # --- reads ------------------------------------------------------------------------
@@ -75,12 +74,7 @@ class CompiledTrotController(TrotController):
         """The robot's state as :meth:`Go2Robot.read_state` gives it, from the compiled kinematics;
         also sets the gravity torques of the tick (``_g_tau``)."""
         r = self.robot
-        cid, body = r.client_id, r.body_id
-        js = p.getJointStates(body, r.joint_ids, physicsClientId=cid)
-        q = np.fromiter(map(_first, js), float, 12)
-        dq = np.fromiter(map(_second, js), float, 12)
-        com, com_quat = p.getBasePositionAndOrientation(body, physicsClientId=cid)
-        v_com, w = p.getBaseVelocity(body, physicsClientId=cid)
+        q, dq, com, com_quat, v_com, w = r.read_raw()
         w = np.array(w)
         pos, quat, R, vel, feet_w, feet_b, jac, g_tau = K.base_and_legs(
             np.array(com),
@@ -96,21 +90,11 @@ class CompiledTrotController(TrotController):
         self._g_tau = g_tau
         return _new_state(r._steps * r.time_step_s, q, dq, r._tau, pos, quat, vel, w, feet_w, jac, feet_b, R)
 
-    # --- one step -----------------------------------------------------------------------
-    def step(self) -> RobotState | None:
-        """One physics step: a control tick every ``control_every`` steps, then the joint law."""
-        s = None
-        if self._step_count % self._control_every == 0:
-            s = self.read_state()
-            self.state = s
-            self._control_tick(s)
-            q, dq = s.q, s.dq
-        else:
-            q, dq = self.robot.read_joints()
-        self._step_count += 1
-        self.robot._command_torques(K.joint_law(self._tau_ff, self._Kq, self._Dq, self._q_des, q, dq))
-        self.robot.step_simulation()
-        return s
+    _read_state = read_state  # what TrotController.step reads at a control tick
+
+    # --- one step: TrotController.step, with these joint law and control tick ---------------
+    def _joint_law(self, q: np.ndarray, dq: np.ndarray, at_tick: bool) -> np.ndarray:
+        return K.joint_law(self._tau_ff, self._Kq, self._Dq, self._q_des, q, dq)
 
     def _control_tick(self, s: RobotState) -> None:
         """Gait, stance QP and swing targets (the reference's order); sets the joint law's terms.

@@ -150,21 +150,30 @@ class TrotController:
         """
         s = None
         if self._step_count % self._control_every == 0:
-            s = self.robot.read_state()
+            s = self._read_state()
             self.state = s
             self._control_tick(s)
             q, dq = s.q, s.dq
         else:
             q, dq = self.robot.read_joints()
         self._step_count += 1
-        if s is not None:  # q_des is the q just read: Kq (q_des - q) is zero
+        self.robot._command_torques(self._joint_law(q, dq, s is not None))  # apply_torques without its checks
+        self.robot.step_simulation()
+        return s
+
+    def _read_state(self) -> RobotState:
+        """The state a control tick reads (:meth:`Go2Robot.read_state`)."""
+        return self.robot.read_state()
+
+    def _joint_law(self, q: np.ndarray, dq: np.ndarray, at_tick: bool) -> np.ndarray:
+        """(12,) float64 tau = tau_ff + Kq (q_des - q) - Dq dq; at a control tick q_des is the q
+        just read, so the Kq term is zero and is left out."""
+        if at_tick:
             tau = self._tau_ff - (self._Dq @ dq.reshape(4, 3, 1))[:, :, 0]
         else:
             e = (self._q_des - q).reshape(4, 3, 1)
             tau = self._tau_ff + ((self._Kq @ e) - (self._Dq @ dq.reshape(4, 3, 1)))[:, :, 0]
-        self.robot._command_torques(tau.reshape(12))  # float64 (12,): apply_torques without its checks
-        self.robot.step_simulation()
-        return s
+        return tau.reshape(12)
 
     def _control_tick(self, s: RobotState) -> None:
         """Gait, stance QP and swing targets; sets the joint law's terms.

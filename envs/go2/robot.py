@@ -184,14 +184,20 @@ class Go2Robot:
         return self.read_state()
 
     # --- reads -------------------------------------------------------------------
-    def read_state(self) -> RobotState:
-        """Read joints and base in batched calls; derive feet and Jacobians."""
+    def read_raw(self) -> tuple[np.ndarray, np.ndarray, tuple, tuple, tuple, tuple]:
+        """(q, dq, com, com_quat, v_com, w): the joints (float64 (12,) arrays) and PyBullet's base
+        inertial frame (position, xyzw, linear and angular velocity, world; tuples), batched reads."""
         cid, body = self.client_id, self.body_id
         js = p.getJointStates(body, self.joint_ids, physicsClientId=cid)
         q = np.fromiter(map(_first, js), float, 12)
         dq = np.fromiter(map(_second, js), float, 12)
         com, com_quat = p.getBasePositionAndOrientation(body, physicsClientId=cid)
         v_com, w = p.getBaseVelocity(body, physicsClientId=cid)
+        return q, dq, com, com_quat, v_com, w
+
+    def read_state(self) -> RobotState:
+        """Read joints and base in batched calls; derive feet and Jacobians."""
+        q, dq, com, com_quat, v_com, w = self.read_raw()
         pos, quat = p.multiplyTransforms(com, com_quat, self._inv_inertial[0], self._inv_inertial[1])
         R = np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
         # velocity of the link origin: v_com - w x (com - origin), in plain floats (same arithmetic)
