@@ -9,7 +9,10 @@ time: the run is meant for an otherwise idle machine), the bound, and whether it
 ``FILE.md``; ``python -m scripts.bench_targets FILE.json`` prints it again. Given several
 runs (``FILE1.json FILE2.json ...``, e.g. the same command repeated on one machine, whose
 figures can move by a third from run to run on a shared VM), it prints each figure's median
-over the runs, its range and every run's value, and judges the target on the median.
+over the runs, its range and every run's value, and judges the target on the median. With
+``--by-controller`` it groups the runs by the controller they ran with (``bench speed
+--controller reference|compiled``, recorded as ``controller`` in the file) and puts each
+group's medians side by side.
 """
 
 from __future__ import annotations
@@ -35,6 +38,9 @@ class SpeedTarget:
     bound: float
     at_least: bool  # True: the figure must be >= bound; False: <= bound
     read: Callable[[dict], Optional[float]]
+    #: measured with the run's ``--controller`` (walk, closed loop, env); the other rows are not
+    #: (``locomotion`` measures both controllers in every run, planning walks no robot)
+    follows_controller: bool = False
 
     def met(self, value: float) -> bool:
         return value >= self.bound if self.at_least else value <= self.bound
@@ -131,6 +137,7 @@ TARGETS: tuple[SpeedTarget, ...] = (
         10.0,
         True,
         lambda c: _get(c, "walk", "walk_command_rtf_median"),
+        True,
     ),
     SpeedTarget(
         "closed loop: camera 2 Hz, pipeline, map, replanning 1 Hz, paper_sim (`closed_loop`)",
@@ -138,6 +145,7 @@ TARGETS: tuple[SpeedTarget, ...] = (
         6.0,
         True,
         lambda c: _get(c, "closed_loop", "closed_loop_rtf_median"),
+        True,
     ),
     SpeedTarget(
         "closed loop: camera rendering + frame pipeline, share of the loop (`closed_loop`)",
@@ -145,6 +153,7 @@ TARGETS: tuple[SpeedTarget, ...] = (
         25.0,
         False,
         lambda c: _pct(_get(c, "closed_loop", "perception_share_median")),
+        True,
     ),
     SpeedTarget(
         "closed loop: replanning (costmap, planner, search), share of the loop (`closed_loop`)",
@@ -152,6 +161,7 @@ TARGETS: tuple[SpeedTarget, ...] = (
         10.0,
         False,
         lambda c: _pct(_get(c, "closed_loop", "replanning_share_median")),
+        True,
     ),
     SpeedTarget(
         "cold first plan, paper_sim oracle (`planning`, `plan_ms_cold`)",
@@ -180,6 +190,7 @@ TARGETS: tuple[SpeedTarget, ...] = (
         150.0,
         True,
         lambda c: _get(c, "env", "no_camera", "steps_per_s_median"),
+        True,
     ),
 )
 
@@ -233,18 +244,61 @@ def runs_markdown(runs: list[list[dict]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _median_cell(values: list[float], unit: str) -> str:
+    if not values:
+        return "–"
+    return f"{statistics.median(values):.4g} {unit} ({min(values):g}-{max(values):g})"
+
+
+def controllers_markdown(groups: dict[str, list[list[dict]]]) -> str:
+    """Runs grouped by the controller they ran with (``--controller``): per target that follows
+    the run's controller, each group's median over its runs with the range, and whether that
+    median meets the target; the other rows give the median over all runs in every column."""
+    names = list(groups)
+    every = [r for n in names for r in groups[n]]
+    head = " | ".join(f"`--controller {n}` ({len(groups[n])} runs): median (range)" for n in names)
+    lines = [
+        f"| measure | target | {head} | met ({', '.join(names)}) |",
+        "| --- | --- |" + " ---: |" * len(names) + " --- |",
+    ]
+    for k, t in enumerate(TARGETS):
+        cells, met = [], []
+        for n in names:
+            pool = groups[n] if t.follows_controller else every
+            values = [r[k]["measured"] for r in pool if r[k]["measured"] is not None]
+            note = "" if t.follows_controller else f", all {len(every)} runs"
+            cells.append(_median_cell(values, t.unit) + note)
+            met.append("–" if not values else ("yes" if t.met(statistics.median(values)) else "**no**"))
+        lines.append(f"| {t.measure} | {t.text} {t.unit} | {' | '.join(cells)} | {' / '.join(met)} |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: Optional[list[str]] = None) -> int:
     parser = argparse.ArgumentParser(description="Print issue 22's target table of `go2trav bench` JSON files.")
     parser.add_argument("bench_json", nargs="+", help="files written by `go2trav bench speed` (or any bench run)")
+    parser.add_argument(
+        "--by-controller",
+        action="store_true",
+        help="group the runs by the controller they ran with (their `controller`; files without one: "
+        "reference) and give each group's medians side by side",
+    )
     args = parser.parse_args(argv)
-    runs = []
+    runs, controllers = [], []
     for path in args.bench_json:
         try:
-            runs.append(speed_targets(json.loads(Path(path).read_text())["components"]))
+            data = json.loads(Path(path).read_text())
+            runs.append(speed_targets(data["components"]))
         except (OSError, ValueError, KeyError, TypeError) as exc:
             print(f"bench_json: cannot read {path!r}: {exc}", file=sys.stderr)
             return 2
-    sys.stdout.write(targets_markdown(runs[0]) if len(runs) == 1 else runs_markdown(runs))
+        controllers.append(str(data.get("controller", "reference")))
+    if args.by_controller:
+        groups: dict[str, list[list[dict]]] = {}
+        for rows, name in zip(runs, controllers):
+            groups.setdefault(name, []).append(rows)
+        sys.stdout.write(controllers_markdown(groups))
+    else:
+        sys.stdout.write(targets_markdown(runs[0]) if len(runs) == 1 else runs_markdown(runs))
     return 0
 
 

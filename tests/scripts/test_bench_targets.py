@@ -116,3 +116,28 @@ def test_several_runs_give_the_median_range_and_each_value(tmp_path, capsys):
         "| `walk` command, quick, 0.5 m/s (`walk`) | >= 10 x real time | 10.5 x real time | 7-11 | 7, 11, 10.5 | yes |"
         in out
     )
+
+
+def test_runs_grouped_by_controller_give_each_groups_medians(tmp_path, capsys):
+    """``--by-controller``: the rows measured with the run's controller (walk, closed loop, env)
+    take each group's median; the others (both controllers' walking, planning) pool every run."""
+    files = []
+    for k, (controller, walk) in enumerate((("reference", 5.0), ("compiled", 7.0), ("compiled", 9.0), (None, 4.0))):
+        f = tmp_path / f"run{k}.json"
+        data = {"components": _components(walk_rtf=walk)}
+        if controller is not None:  # a file of an earlier version names none: the reference
+            data["controller"] = controller
+        f.write_text(json.dumps(data))
+        files.append(str(f))
+    assert main(["--by-controller", *files]) == 0
+    out = capsys.readouterr().out
+    assert (
+        "| `--controller reference` (2 runs): median (range) | `--controller compiled` (2 runs): median (range) |"
+        in out
+    )
+    walk_row = next(line for line in out.splitlines() if line.startswith("| `walk` command"))
+    assert "| 4.5 x real time (4-5) | 8 x real time (7-9) | **no** / **no** |" in walk_row
+    flat_row = next(
+        line for line in out.splitlines() if line.startswith("| controller-only walking / bare stepping, flat")
+    )
+    assert flat_row.count("70 % (70-70), all 4 runs") == 2
