@@ -230,7 +230,7 @@ def _inputs_outside_out(command: str, args: argparse.Namespace, flags: dict[str,
 
 
 #: commands that walk the robot: they take ``--controller`` (the tree's ``controller.backend``)
-WALKING_COMMANDS: tuple[str, ...] = ("walk", "collect", "map", "trials", "campaign", "stream", "bench")
+WALKING_COMMANDS: tuple[str, ...] = ("walk", "collect", "map", "trials", "campaign", "stream", "bench", "rl")
 
 
 def add_common_arguments(command: str, parser: argparse.ArgumentParser) -> None:

@@ -78,8 +78,26 @@ def _plot(episodes: list[dict], path: Path, title: str) -> None:
     save_figure_atomic(fig, path)
 
 
+def _env_controller_backend(args: argparse.Namespace) -> str:
+    """The tree's ``controller.backend`` for the envs, which take no other controller setting:
+    a ``--config`` that changes one is refused by name rather than ignored."""
+    import dataclasses
+
+    from envs.go2.controller_config import ControllerConfig
+    from scripts.config import experiment_controller
+
+    controller = experiment_controller(args)
+    if dataclasses.replace(controller, backend=ControllerConfig().backend) != ControllerConfig():
+        raise UserError(
+            "--config key 'controller': the Gymnasium envs take only controller.backend; "
+            "other controller settings are not used by `rl`"
+        )
+    return controller.backend
+
+
 def run(args: argparse.Namespace) -> int:
     _check(args)
+    backend = _env_controller_backend(args)
     try:
         from stable_baselines3 import PPO
         from stable_baselines3.common.callbacks import BaseCallback
@@ -98,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
     load_scenario_arg(args.scenario)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    kwargs = {"scenario": args.scenario, "start_xy_noise_m": args.start_noise}
+    kwargs = {"scenario": args.scenario, "start_xy_noise_m": args.start_noise, "controller_backend": backend}
     if args.env == "Go2TerrainMap-v0":
         kwargs["model_path"] = args.model
     max_steps = MAX_EPISODE_STEPS if args.max_episode_s is None else max(1, round(args.max_episode_s / 0.1))

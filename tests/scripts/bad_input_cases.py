@@ -320,6 +320,11 @@ CASES = [
     ),
     ("campaign-resume-empty", ["campaign", *SC, "--methods", "oracle", "--resume", "--out", "{d}/empty"], "--resume"),
     ("rl-steps-0", ["rl", "--steps", "0", "--out", OUT], "--steps"),
+    (
+        "rl-config-controller-gain",
+        ["rl", "--steps", "10", "--config", "{d}/cfg_controller_gain.yaml", "--out", OUT],
+        "take only controller.backend",
+    ),
     ("rl-steps-neg", ["rl", "--steps", "-1", "--out", OUT], "--steps"),
     ("rl-n-steps-1", ["rl", "--steps", "10", "--n-steps", "1", "--out", OUT], "--n-steps"),
     ("rl-batch-1", ["rl", "--steps", "10", "--batch-size", "1", "--out", OUT], "--batch-size"),
