@@ -138,9 +138,43 @@ def _section(title: str, path: Path, figures: list[str], base: Path) -> str:
     return f"## {title}\n\n{body.strip()}" + ("\n\n" + "\n".join(figs) if figs else "") + "\n"
 
 
+def _first_change(got, default, prefix: str = "") -> str | None:
+    """The dotted name of the first leaf where ``got`` differs from ``default`` (nested dicts)."""
+    if isinstance(got, dict) and isinstance(default, dict):
+        for key in default:
+            name = _first_change(got.get(key), default[key], f"{prefix}{key}.")
+            if name is not None:
+                return name
+        return None
+    return None if got == default else prefix.rstrip(".")
+
+
+def _refuse_a_changed_tree(args: argparse.Namespace) -> None:
+    """reproduce runs its fixed plan (PLAN and the configs/ files), not the experiment tree: a
+    ``--config`` that changes the tree is refused by the first key it changes, not ignored. A
+    run's own ``config.yaml`` (the default tree) is accepted, so it reruns as it says."""
+    from common.config import config_to_dict
+    from scripts.config import ExperimentConfig
+    from scripts.errors import UserError
+
+    exp = getattr(args, "experiment", None)
+    if exp is None:
+        return
+    got, default = config_to_dict(exp), config_to_dict(ExperimentConfig())
+    got.pop("args", None)
+    default.pop("args", None)
+    key = _first_change(got, default)
+    if key is not None:
+        raise UserError(
+            f"--config key {key!r}: reproduce runs its fixed plan and does not use the experiment tree; "
+            "give --config to the steps (collect, train, map, stream, trials, campaign) instead"
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     from scripts.io import write_json_atomic, write_text_atomic
 
+    _refuse_a_changed_tree(args)
     q = 0 if args.quick else 1
     out = Path(args.out)  # a rerun starts clean: `--overwrite` moved an earlier run aside (scripts.argcheck)
     out.mkdir(parents=True, exist_ok=True)

@@ -321,6 +321,11 @@ CASES = [
     ("campaign-resume-empty", ["campaign", *SC, "--methods", "oracle", "--resume", "--out", "{d}/empty"], "--resume"),
     ("rl-steps-0", ["rl", "--steps", "0", "--out", OUT], "--steps"),
     (
+        "reproduce-config-tree",
+        ["reproduce", "--quick", "--config", "{d}/cfg_map_alpha.yaml", "--out", OUT],
+        "'map.ema_alpha': reproduce runs its fixed plan",
+    ),
+    (
         "rl-config-controller-gain",
         ["rl", "--steps", "10", "--config", "{d}/cfg_controller_gain.yaml", "--out", OUT],
         "take only controller.backend",

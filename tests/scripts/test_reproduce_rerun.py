@@ -61,3 +61,30 @@ def xc_yaml(path):
 
     assert not xc.is_experiment_file(xc.load_yaml(path))  # the stream's own YAML, not an experiment tree
     return xc.load_yaml(path)
+
+
+def test_a_runs_own_config_reruns_and_a_changed_tree_is_refused_by_its_key(tmp_path, monkeypatch, capsys):
+    """reproduce follows its fixed plan: its own config.yaml (the default tree) reruns it; a
+    --config that changes the tree is refused in one line naming the key, before any step."""
+    steps = []
+
+    def failing_step(name, argv, log):
+        steps.append(name)
+        log.append({"step": name, "argv": argv, "rc": 1, "wall_s": 0.0})
+        return False
+
+    monkeypatch.setattr(reproduce, "_step", failing_step)
+    first = tmp_path / "first"
+    assert main(["reproduce", "--quick", "--workers", "1", "--out", str(first)]) == 1  # steps failed
+    (first / "config.yaml").write_text("command: reproduce\nargs: {quick: true, workers: 1}\n")
+    steps.clear()
+    assert main(["reproduce", "--config", str(first / "config.yaml"), "--out", str(tmp_path / "again")]) == 1
+    assert steps and steps[0] == "collect"  # accepted: the steps ran (and failed, as stubbed)
+    steps.clear()
+    capsys.readouterr()
+    changed = tmp_path / "changed.yaml"
+    changed.write_text("controller: {backend: compiled}\n")
+    assert main(["reproduce", "--quick", "--config", str(changed), "--out", str(tmp_path / "no")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "'controller.backend': reproduce runs its fixed plan" in err[0]
+    assert not steps and not (tmp_path / "no").exists()
