@@ -116,9 +116,8 @@ def test_walk_cli_on_a_scenario_names_its_surfaces(tmp_path):
     assert {"floor", "ice"} <= set(summary["per_surface"])
 
 
-@pytest.mark.parametrize("how", ["flag", "config"])
-def test_walk_drives_the_controller_the_tree_names(tmp_path, monkeypatch, how):
-    """``--controller compiled`` (or ``controller: {backend: compiled}`` in ``--config``) walks
+def test_walk_drives_the_controller_the_tree_names(tmp_path, monkeypatch):
+    """``--controller compiled`` and ``controller: {backend: compiled}`` in ``--config`` both walk
     with the compiled controller, and the run's config.yaml says so; the walk's figures are the
     reference's to rounding (flat ground, 1.5 s)."""
     import yaml
@@ -135,15 +134,14 @@ def test_walk_drives_the_controller_the_tree_names(tmp_path, monkeypatch, how):
     monkeypatch.setattr(compiled_controller.CompiledTrotController, "__init__", spy)
     argv = ["walk", "--friction", "1.1", "--duration", "1.5", "--settle", "0.5", "--cmd", "0.4,0,0"]
     assert main(argv + ["--out", str(tmp_path / "ref")]) == 0 and not built
-    if how == "flag":
-        extra = ["--controller", "compiled"]
-    else:
-        (tmp_path / "c.yaml").write_text("controller: {backend: compiled}\n")
-        extra = ["--config", str(tmp_path / "c.yaml")]
-    assert main(argv + extra + ["--out", str(tmp_path / "fast")]) == 0
-    assert len(built) == 1
-    config = yaml.safe_load((tmp_path / "fast" / "config.yaml").read_text())
-    assert config["controller"]["backend"] == "compiled"
-    ref, fast = (json.loads((tmp_path / k / "summary.json").read_text()) for k in ("ref", "fast"))
-    for key in ("vx_mae", "vy_mae", "wz_mae"):
-        assert fast["tracking"][key] == pytest.approx(ref["tracking"][key], abs=1e-6)
+    ref = json.loads((tmp_path / "ref" / "summary.json").read_text())
+    (tmp_path / "c.yaml").write_text("controller: {backend: compiled}\n")
+    for how, extra in (("flag", ["--controller", "compiled"]), ("config", ["--config", str(tmp_path / "c.yaml")])):
+        out = tmp_path / how
+        assert main(argv + extra + ["--out", str(out)]) == 0
+        assert len(built) == (1 if how == "flag" else 2)
+        config = yaml.safe_load((out / "config.yaml").read_text())
+        assert config["controller"]["backend"] == "compiled"
+        fast = json.loads((out / "summary.json").read_text())
+        for key in ("vx_mae", "vy_mae", "wz_mae"):
+            assert fast["tracking"][key] == pytest.approx(ref["tracking"][key], abs=1e-6)
