@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 from scripts.bench_targets import SPEED_COMPONENTS, speed_targets, targets_markdown
+from scripts.config import experiment_controller
 from scripts.errors import UserError
 from scripts.io import write_json_atomic, write_text_atomic
 
@@ -62,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         names = [args.component] if args.component else sorted(COMPONENTS)
     results: dict[str, object] = {
-        "controller": args.experiment.controller.backend if getattr(args, "experiment", None) else "reference",
+        "controller": experiment_controller(args).backend,
         "machine": {
             "python": platform.python_version(),
             "processor": platform.processor(),
@@ -85,10 +86,9 @@ def run(args: argparse.Namespace) -> int:
         md = Path(args.out).with_suffix(".md")
         if md == Path(args.out):  # --out FILE.md: keep the JSON and the table apart
             md = md.with_name(md.name + ".targets.md")
-        backend = args.experiment.controller.backend if getattr(args, "experiment", None) else "reference"
         head = (
             f"# Issue 22 targets, `go2trav bench {args.component or ''}`\n\n"
-            f"Controller of the `walk`, `closed_loop` and `env` rows: {backend} (`--controller`).\n\n"
+            f"Controller of the `walk`, `closed_loop` and `env` rows: {results['controller']} (`--controller`).\n\n"
         )
         write_text_atomic(md, head + table)
         print(table, end="")

@@ -2,7 +2,8 @@
 
 :class:`CompiledTrotController` is :class:`envs.go2.locomotion.TrotController` with the
 state read, the control tick and the joint law replaced by the kernels of
-:mod:`envs.go2.tick_kernels`. The gait clock (:class:`envs.go2.gait.GaitClock`) and the
+:mod:`envs.go2.leg_kernels` (the state read) and :mod:`envs.go2.tick_kernels` (the tick and the
+joint law). The gait clock (:class:`envs.go2.gait.GaitClock`) and the
 stance QP solver (quadprog) are the reference's own. It agrees with the reference to
 rounding, tick by tick (``tests/envs/test_compiled_controller.py``), but not bit for bit,
 and a walk is a chaotic system: over seconds the two controllers' trajectories part as two
@@ -18,6 +19,7 @@ import time
 import numpy as np
 import quadprog
 
+from envs.go2 import leg_kernels as L
 from envs.go2 import tick_kernels as K
 from envs.go2.gait import LATE, STANCE, GaitConfig
 from envs.go2.kinematics import FOOT_RADIUS_M, GRAVITY_M_S2
@@ -38,7 +40,7 @@ class CompiledTrotController(TrotController):
     def __init__(
         self, robot: Go2Robot, gait: GaitConfig = GaitConfig(), config: ControllerConfig = ControllerConfig()
     ) -> None:
-        self._legs = K.leg_model(robot.kin)
+        self._legs = L.leg_model(robot.kin)
         inv_pos, inv_quat = robot._inv_inertial
         self._inv_pos = np.asarray(inv_pos, dtype=float)
         self._inv_quat = np.asarray(inv_quat, dtype=float)
@@ -55,7 +57,6 @@ class CompiledTrotController(TrotController):
         self._limits = np.array([c.max_ground_step_m, c.max_pos_err_m, c.max_yaw_err_rad])
         self._weights = np.asarray(c.qp.weights, dtype=float)
         self._hips = np.array(self._hips_xy, dtype=float)
-        self._yaw_des = np.zeros(1)
         t0 = time.perf_counter()
         self._load_kernels()
         #: wall time of compiling or loading (numba's cache) the kernels at construction, ms
@@ -76,7 +77,7 @@ class CompiledTrotController(TrotController):
         r = self.robot
         q, dq, com, com_quat, v_com, w = r.read_raw()
         w = np.array(w)
-        pos, quat, R, vel, feet_w, feet_b, jac, g_tau = K.base_and_legs(
+        pos, quat, R, vel, feet_w, feet_b, jac, g_tau = L.base_and_legs(
             np.array(com),
             np.array(com_quat),
             np.array(v_com),
@@ -121,7 +122,6 @@ class CompiledTrotController(TrotController):
         gait = self.gait
         mode_l, td, lo = gait.advance(dt, contact.tolist(), walking)
         stance_l = [m == STANCE for m in mode_l]
-        self._yaw_des[0] = self.yaw_des
         aux = K.tick_targets(
             np.array(td),
             np.array(lo),
@@ -133,11 +133,11 @@ class CompiledTrotController(TrotController):
             self.ramped,
             dt,
             self.p_des,
-            self._yaw_des,
+            self.yaw_des,
             self._limits,
             FOOT_RADIUS_M,
         )
-        self.yaw_des = float(self._yaw_des[0])
+        self.yaw_des = float(aux[8])
         stance = np.array(stance_l)
         if any(stance_l):
             if self._qp_count % c.qp_every == 0 or stance_l != self._last_stance_l:
@@ -146,7 +146,6 @@ class CompiledTrotController(TrotController):
         self._q_des = s.q
         self._last_stance_l = stance_l
         late = np.array([m == LATE for m in mode_l])
-        depth = np.minimum(gcfg.late_descent_m_s * (gait.t_s - gait.late_since_s), gcfg.late_max_depth_m)
         K.leg_torques(
             self.forces,
             s.rot,
@@ -155,7 +154,8 @@ class CompiledTrotController(TrotController):
             stance,
             late,
             np.array(gait.swing_progress_list()),
-            depth,
+            gait.late_since_s,
+            gait.t_s,
             self.landing,
             self.liftoff_pos,
             self.ground_z,

@@ -28,6 +28,7 @@ from envs.go2.kinematics import nominal_q
 from envs.go2.locomotion import CONTROLLER_BACKENDS, ControllerConfig
 from envs.go2.robot import RobotState
 from envs.gym.chase_camera import chase_camera, chase_view
+from envs.gym.observation_space import observation_space
 from envs.gym.start_pose import sample_start
 from envs.session import Go2Session, SessionConfig, yaw_of
 from envs.world.scenario import Scenario, load_scenario
@@ -40,7 +41,6 @@ MAX_EPISODE_STEPS = 1800
 
 #: the base may come this close to the world's edge; beyond it the episode terminates
 WORLD_MARGIN_M = 0.3
-_PROPRIO_DIM = 3 + 3 + 3 + 12 + 12
 #: the reward's terms, reported in ``info`` (zero at ``reset``)
 REWARD_TERMS = ("reward_progress", "reward_bad_touchdown", "reward_fall", "reward_out_of_world", "reward_success")
 
@@ -221,24 +221,9 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         self._nominal_q = nominal_q()
 
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
-        lo = np.full(_PROPRIO_DIM, -np.inf, np.float32)
-        lo[6:9] = -1.0  # gravity direction: a unit vector
-        diag = float(math.hypot(*self.scenario.size))  # robot and goal both lie in the world
-        obs: dict[str, spaces.Space] = {
-            "proprio": spaces.Box(lo, -lo, (_PROPRIO_DIM,), np.float32),
-            "goal": spaces.Box(
-                np.array([-diag, -diag, -math.pi], np.float32),
-                np.array([diag, diag, math.pi], np.float32),
-                (3,),
-                np.float32,
-            ),
-        }
-        h, w = self.camera_config.height_px, self.camera_config.width_px
-        if self.observe_rgb:
-            obs["rgb"] = spaces.Box(0, 255, (h, w, 3), np.uint8)
-        if self.observe_depth:
-            obs["depth"] = spaces.Box(0.0, self.camera_config.far_m, (h, w, 1), np.float32)
-        self.observation_space = spaces.Dict(obs)
+        self.observation_space = observation_space(
+            self.scenario.size, self.camera_config, self.observe_rgb, self.observe_depth
+        )
 
         self.last_frames: list[CameraFrame] = []
         self._frame: CameraFrame | None = None

@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from envs.go2 import leg_kernels as L
 from envs.go2 import tick_kernels as K
 from envs.go2.compiled_controller import CompiledTrotController
 from envs.go2.controllers import make_controller
@@ -133,8 +134,8 @@ def test_the_compiled_controller_walks_the_reference_walk():
 
 def test_the_leg_model_refuses_a_chain_it_was_not_written_for():
     kin = Go2Kinematics()
-    K.leg_model(kin)  # the Go2's
+    L.leg_model(kin)  # the Go2's
     placement = kin.model.jointPlacements[2]
     kin.model.jointPlacements[2] = pin.SE3(pin.utils.rotate("z", 0.1), placement.translation)
     with pytest.raises(ValueError, match="FL_thigh_joint"):
-        K.leg_model(kin)
+        L.leg_model(kin)

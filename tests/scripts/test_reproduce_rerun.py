@@ -3,19 +3,27 @@ started clean with the old run kept beside it (the rule of every command, script
 
 from __future__ import annotations
 
+import pytest
+
 from scripts import reproduce
 from scripts.cli import main
 
 
-def test_a_rerun_moves_the_earlier_run_aside(tmp_path, monkeypatch, capsys):
-    steps = []
+@pytest.fixture
+def steps(monkeypatch):
+    """The names of the steps reproduce starts; each is stubbed to fail at once (rc 1)."""
+    started = []
 
     def failing_step(name, argv, log):
-        steps.append(name)
+        started.append(name)
         log.append({"step": name, "argv": argv, "rc": 1, "wall_s": 0.0})
         return False
 
     monkeypatch.setattr(reproduce, "_step", failing_step)
+    return started
+
+
+def test_a_rerun_moves_the_earlier_run_aside(tmp_path, steps, capsys):
     out = tmp_path / "run"
     (out / "collect").mkdir(parents=True)
     (out / "collect" / "shard_000000.npz").write_bytes(b"earlier contacts")
@@ -63,17 +71,9 @@ def xc_yaml(path):
     return xc.load_yaml(path)
 
 
-def test_a_runs_own_config_reruns_and_a_changed_tree_is_refused_by_its_key(tmp_path, monkeypatch, capsys):
+def test_a_runs_own_config_reruns_and_a_changed_tree_is_refused_by_its_key(tmp_path, steps, capsys):
     """reproduce follows its fixed plan: its own config.yaml (the default tree) reruns it; a
     --config that changes the tree is refused in one line naming the key, before any step."""
-    steps = []
-
-    def failing_step(name, argv, log):
-        steps.append(name)
-        log.append({"step": name, "argv": argv, "rc": 1, "wall_s": 0.0})
-        return False
-
-    monkeypatch.setattr(reproduce, "_step", failing_step)
     first = tmp_path / "first"
     assert main(["reproduce", "--quick", "--workers", "1", "--out", str(first)]) == 1  # steps failed
     (first / "config.yaml").write_text("command: reproduce\nargs: {quick: true, workers: 1}\n")
