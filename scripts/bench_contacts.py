@@ -3,9 +3,11 @@
 A paper_sim session (foot-force sensor on, no camera) trots at 0.5 m/s; its samples are
 recorded, then replayed through ``ProprioSample.from_mapping`` and ``ContactTracker.update``
 (sensor flags, as collect / map / trials use it; the torque rule; the sensor with the
-realised-force option, as ``walk`` uses it). Costs are CPU microseconds of this process
-per sample, medians over the repeats; ``*_vs_tick`` divides by the session tick's own
-cost (physics + controller + sensor, 2 physics steps) measured in the same run.
+realised-force option, as ``walk`` uses it), each with the reference GRF estimate and, as
+``*_compiled``, with ``GrfConfig.backend: compiled`` (the numba kernels, equal to rounding).
+Costs are CPU microseconds of this process per sample, medians over the repeats; ``*_vs_tick``
+divides by the session tick's own cost (physics + controller + sensor, 2 physics steps)
+measured in the same run.
 """
 
 from __future__ import annotations
@@ -31,14 +33,17 @@ def _session_samples(ticks: int) -> tuple[list[dict], float]:
     return maps, cpu / ticks * 1e6
 
 
-def _replay(maps: list[dict], mode: str, realised: bool) -> tuple[float, int]:
+def _replay(maps: list[dict], mode: str, realised: bool, backend: str = "reference") -> tuple[float, int]:
     from envs.go2.kinematics import go2_urdf_path
+    from traversability.contacts.grf import GrfConfig
     from traversability.contacts.grf_realised import LegDynamicsGrf
     from traversability.contacts.proprio import ProprioSample
     from traversability.contacts.tracker import ContactTracker, ContactTrackerConfig
 
+    grf = GrfConfig(backend=backend)
     tracker = ContactTracker(
-        ContactTrackerConfig(contact_source=mode), realised_grf=LegDynamicsGrf(go2_urdf_path()) if realised else None
+        ContactTrackerConfig(contact_source=mode, grf=grf),
+        realised_grf=LegDynamicsGrf(go2_urdf_path(), grf) if realised else None,
     )
     outcomes = 0
     c0 = time.process_time()
@@ -53,13 +58,18 @@ def bench(args: argparse.Namespace) -> dict:
     repeats = 1 if quick else max(1, int(getattr(args, "repeats", 3)))
     ticks = 500 if quick else 2500
     out: dict = {"scenario": "paper_sim", "ticks": ticks, "repeats": repeats}
-    tick_us, cases = [], {"sensor": [], "torque": [], "sensor_realised": []}
+    names = ("sensor", "torque", "sensor_realised")
+    cases: dict[str, list[float]] = {n + sfx: [] for n in names for sfx in ("", "_compiled")}
+    tick_us: list[float] = []
     n_out = {}
-    for _ in range(repeats):
+    for k in range(repeats):
         maps, us = _session_samples(ticks)
         tick_us.append(us)
+        if k == 0:  # compile or load the GRF kernels before any timing
+            _replay(maps[:20], "sensor", True, "compiled")
         for name in cases:
-            cost, n_out[name] = _replay(maps, name.split("_")[0], name.endswith("realised"))
+            backend = "compiled" if name.endswith("_compiled") else "reference"
+            cost, n_out[name] = _replay(maps, name.split("_")[0], "realised" in name, backend)
             cases[name].append(cost)
     tick = statistics.median(tick_us)
     out["session_tick_cpu_us_median"] = round(tick, 1)

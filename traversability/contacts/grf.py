@@ -30,6 +30,9 @@ from common.config import ConfigMixin
 from common.fastnp import all_finite, singular_values, solve, svd_full
 from traversability.contacts.proprio import ProprioSample, quat_xyzw_to_matrix  # noqa: F401  (re-exported)
 
+#: values of ``GrfConfig.backend``
+GRF_BACKENDS: tuple[str, ...] = ("reference", "compiled")
+
 
 @dataclass(frozen=True)
 class GrfConfig(ConfigMixin):
@@ -40,13 +43,19 @@ class GrfConfig(ConfigMixin):
       which the feet count as collinear and the plane as degenerate (m).
     * ``plane_max_tilt_rad``: a fitted plane tilted more than this from horizontal is taken as
       degenerate (rad).
+    * ``backend``: ``"reference"`` (default: numpy and LAPACK, the numbers of every report) or
+      ``"compiled"`` (the numba kernels of :mod:`traversability.contacts.grf_kernels`: the same
+      estimate to rounding, several times faster per sample; not bit for bit).
     """
 
     damping_mu: float = 1e-3
     plane_min_spread_m: float = 0.02
     plane_max_tilt_rad: float = float(np.deg2rad(40.0))
+    backend: str = "reference"
 
     def __post_init__(self) -> None:
+        if self.backend not in GRF_BACKENDS:
+            raise ValueError(f"GrfConfig.backend must be one of {list(GRF_BACKENDS)}, got {self.backend!r}")
         check_positive("GrfConfig", "damping_mu", self.damping_mu, allow_zero=True)
         check_positive("GrfConfig", "plane_min_spread_m", self.plane_min_spread_m, allow_zero=True)
         if not (0.0 < self.plane_max_tilt_rad <= np.pi / 2):
@@ -184,10 +193,7 @@ def _plane(pos: np.ndarray, stance: Optional[np.ndarray], config: GrfConfig, fin
     normal = vt[2] / math.sqrt(vt[2].dot(vt[2]))  # np.linalg.norm's arithmetic for a vector
     if normal[2] < 0:
         normal = -normal
-    cos_max = _COS.get(config.plane_max_tilt_rad)
-    if cos_max is None:
-        cos_max = _COS[config.plane_max_tilt_rad] = float(np.cos(config.plane_max_tilt_rad))
-    if normal[2] < cos_max:
+    if normal[2] < _cos_max(config):
         return np.array([0.0, 0.0, 1.0]), False
     return normal, True
 
@@ -208,6 +214,10 @@ def estimate_grf(
     """
     if not isinstance(sample, ProprioSample):
         raise TypeError(f"estimate_grf needs a ProprioSample, got {type(sample).__name__}")
+    if stance is None:
+        stance = sample.contact_flags
+    if config.backend == "compiled":
+        return _estimate_compiled(sample, stance, config, force_base)
     # the sample's arrays are float64 of the right shapes and config's damping is checked:
     # the public functions' checks are skipped, and finiteness is asked of the sample (cached)
     J = sample.foot_jacobians_base
@@ -215,20 +225,122 @@ def estimate_grf(
     if force_base is None:
         force_base = _damped_grf(J, sample.tau.reshape(4, 3), config.damping_mu, j_finite and sample.finite("tau"))
     kappa = _conditioning(J, j_finite)
-    if stance is None:
-        stance = sample.contact_flags
     normal, fitted = _plane(sample.foot_pos_odom, stance, config, sample.finite("foot_pos_odom"))
     return _split(sample, force_base, kappa, normal, fitted)
 
 
-def estimate_grf_like(sample: ProprioSample, like: GrfEstimate, force_base: np.ndarray) -> GrfEstimate:
+def estimate_grf_like(
+    sample: ProprioSample, like: GrfEstimate, force_base: np.ndarray, config: Optional[GrfConfig] = None
+) -> GrfEstimate:
     """:func:`estimate_grf` of the same ``sample`` for another base-frame force ``force_base``.
 
     ``like`` is the sample's estimate with the same ``stance`` and config: its support plane
     and Jacobian conditioning (which do not depend on the force) are reused, not refitted;
-    the result equals ``estimate_grf(sample, stance, config, force_base)``.
+    the result equals ``estimate_grf(sample, stance, config, force_base)``. ``config`` (the
+    one ``like`` was made with) picks the backend of the split; None: the reference.
     """
+    if config is not None and config.backend == "compiled":
+        return _split_compiled(sample, force_base, like.kappa, like.plane_normal_odom, like.plane_fitted)
     return _split(sample, force_base, like.kappa, like.plane_normal_odom, like.plane_fitted)
+
+
+def _new_estimate(force_base, force_odom, fn, ft, kappa, normal, fitted) -> GrfEstimate:
+    """A :class:`GrfEstimate` of these fields, stored as its (frozen) __init__ would, without one
+    object.__setattr__ each."""
+    est = object.__new__(GrfEstimate)
+    est.__dict__.update(
+        force_base=force_base,
+        force_odom=force_odom,
+        normal_n=fn,
+        tangential_odom=ft,
+        kappa=kappa,
+        plane_normal_odom=normal,
+        plane_fitted=fitted,
+    )
+    return est
+
+
+_KERNELS = None  # traversability.contacts.grf_kernels, imported (numba) at the first compiled estimate
+_COMPILED_IDENTITY = np.eye(3)
+
+
+def _kernels():
+    global _KERNELS
+    if _KERNELS is None:
+        from traversability.contacts import grf_kernels
+
+        _KERNELS = grf_kernels
+    return _KERNELS
+
+
+def _rotation_or_identity(sample: ProprioSample) -> tuple[np.ndarray, bool]:
+    """(R, True) of a sample with a finite base orientation, else (identity, False)."""
+    if sample.finite("base_quat_odom"):
+        return sample.base_rot_odom(), True
+    return _COMPILED_IDENTITY, False
+
+
+def _cos_max(config: GrfConfig) -> float:
+    cos_max = _COS.get(config.plane_max_tilt_rad)
+    if cos_max is None:
+        cos_max = _COS[config.plane_max_tilt_rad] = float(np.cos(config.plane_max_tilt_rad))
+    return cos_max
+
+
+_NO_STANCE = np.zeros(4, dtype=bool)
+
+
+def _estimate_compiled(
+    sample: ProprioSample, stance: Optional[np.ndarray], config: GrfConfig, force_base: Optional[np.ndarray]
+) -> GrfEstimate:
+    """:func:`estimate_grf` by the kernels of :mod:`traversability.contacts.grf_kernels` (``backend: compiled``)."""
+    R, rot_ok = _rotation_or_identity(sample)
+    use_tau = force_base is None
+    if use_tau:
+        force_in = _COMPILED_IDENTITY  # unused: the force comes from the torques
+    else:
+        force_in = np.asarray(force_base, dtype=np.float64)
+        if force_in.shape != (4, 3):
+            raise ValueError(f"estimate_grf: force_base must be (4, 3), got {force_in.shape}")
+    if stance is None:
+        has_stance, mask = False, _NO_STANCE
+    else:
+        mask = np.asarray(stance, dtype=bool)
+        if mask.shape != (4,):
+            raise ValueError(f"support_plane_normal: stance must be (4,) bool, got {mask.shape}")
+        has_stance = True
+    out = _kernels().estimate(
+        sample.foot_jacobians_base,
+        sample.tau.reshape(4, 3),
+        force_in,
+        use_tau,
+        sample.foot_pos_odom,
+        mask,
+        has_stance,
+        R,
+        rot_ok,
+        config.damping_mu,
+        config.plane_min_spread_m,
+        _cos_max(config),
+    )
+    return _new_estimate(*out)
+
+
+def _split_compiled(
+    sample: ProprioSample, force_base: np.ndarray, kappa: np.ndarray, normal: np.ndarray, fitted: bool
+) -> GrfEstimate:
+    """:func:`_split` by the compiled kernel."""
+    force_base = np.asarray(force_base, dtype=np.float64)
+    if force_base.shape != (4, 3):
+        raise ValueError(f"estimate_grf: force_base must be (4, 3), got {force_base.shape}")
+    R, rot_ok = _rotation_or_identity(sample)
+    fo, fn, ft = _kernels().split(force_base, R, rot_ok, normal)
+    return _new_estimate(force_base, fo, fn, ft, kappa, normal, fitted)
+
+
+def damped_grf_compiled(J: np.ndarray, tau: np.ndarray, damping_mu: float) -> np.ndarray:
+    """:func:`damped_grf_base` of checked float64 (4, 3, 3) and (4, 3) arrays by the compiled kernel."""
+    return _kernels().damped_grf(J, tau, damping_mu)
 
 
 def _split(
@@ -244,15 +356,4 @@ def _split(
         force_odom = np.full((4, 3), np.nan)
     fn = force_odom @ normal
     ft = force_odom - fn[:, None] * normal[None, :]
-    # GrfEstimate's fields, stored as its (frozen) __init__ would, without one object.__setattr__ each
-    est = object.__new__(GrfEstimate)
-    est.__dict__.update(
-        force_base=force_base,
-        force_odom=force_odom,
-        normal_n=fn,
-        tangential_odom=ft,
-        kappa=kappa,
-        plane_normal_odom=normal,
-        plane_fitted=fitted,
-    )
-    return est
+    return _new_estimate(force_base, force_odom, fn, ft, kappa, normal, fitted)

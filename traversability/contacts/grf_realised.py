@@ -31,7 +31,7 @@ from typing import Optional
 import numpy as np
 
 from common.fastnp import all_finite
-from traversability.contacts.grf import GrfConfig, _damped_grf
+from traversability.contacts.grf import GrfConfig, _damped_grf, damped_grf_compiled
 from traversability.contacts.proprio import JOINT_NAMES, ProprioSample
 
 
@@ -83,6 +83,8 @@ class LegDynamicsGrf:
         q = np.concatenate([sample.base_pos_odom, quat / math.sqrt(quat.dot(quat)), sample.q])
         dyn = np.asarray(self._pin.rnea(self.model, self.data, q, v, a))[6:]
         tau_c = (sample.tau - dyn).reshape(4, 3)
+        if self.config.backend == "compiled":  # NaN rows where J or tau_c is missing, as below
+            return damped_grf_compiled(sample.foot_jacobians_base, tau_c, self.config.damping_mu)
         # damped_grf_base without its checks: float64 arrays of the right shapes, a checked config
         finite = sample.finite("foot_jacobians_base") and all_finite(tau_c)
         return _damped_grf(sample.foot_jacobians_base, tau_c, self.config.damping_mu, finite)

@@ -237,7 +237,7 @@ class ContactTracker:
             f_real = self.realised_grf.force_base(sample)
             # the same plane and conditioning as ``est`` (same sample and stance): only the force differs
             if plane_of_state:
-                real = estimate_grf_like(sample, est, f_real)
+                real = estimate_grf_like(sample, est, f_real, self.config.grf)
             else:
                 real = estimate_grf(sample, state, self.config.grf, force_base=f_real)
             realised_fn, realised_ft = real.normal_n.tolist(), real.tangential_norm_n.tolist()

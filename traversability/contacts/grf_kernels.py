@@ -1,0 +1,288 @@
+"""The GRF estimate of :mod:`traversability.contacts.grf` as numba kernels (``GrfConfig.backend: compiled``).
+
+The same quantities as the reference (Sec. III-B, Eq. paper_damped_grf), per leg and in plain
+loops, with 3 x 3 linear algebra written out instead of LAPACK calls:
+
+* the damped solve ``(J^T J + mu^2 I)^-1 tau`` by Gaussian elimination with partial pivoting
+  (LAPACK's ``gesv`` does the same elimination; a zero pivot falls back, as the reference does,
+  to the pseudo-inverse, here from the eigen-decomposition of the symmetric matrix);
+* ``kappa = sigma_min(J) / sigma_max(J)`` from a one-sided (Hestenes) Jacobi SVD of J, which
+  keeps the small singular values' relative accuracy;
+* the support plane's normal as the eigenvector of the smallest eigenvalue of the stance feet's
+  scatter matrix (the right singular vector the reference takes from the centred points' SVD),
+  and the spread test on the square root of the middle eigenvalue (the second singular value);
+* the rotation into odom and the split ``F_n = F . n``, ``F_t = F - F_n n``.
+
+The results equal the reference's to rounding, not bit for bit (other operations in another
+order): ``tests/traversability/test_grf_compiled.py`` compares both on random and recorded
+samples, missing entries and degenerate planes included. Every jitted function the kernels
+call lives in this file, since numba's cache checks only the kernel's own file.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: cyclic Jacobi sweeps at most (3 x 3 converges in 4-6; the loop stops when a sweep rotates nothing)
+_MAX_SWEEPS = 50
+
+
+@njit(cache=True)
+def _row_finite(J: np.ndarray) -> bool:
+    for a in range(3):
+        for b in range(3):
+            if not math.isfinite(J[a, b]):
+                return False
+    return True
+
+
+@njit(cache=True)
+def _sym_eig3(A: np.ndarray, w: np.ndarray, V: np.ndarray) -> None:
+    """Eigenvalues ``w`` (descending) and eigenvectors (columns of ``V``) of a symmetric 3 x 3 ``A``
+    by cyclic Jacobi rotations (``A`` is not modified)."""
+    S = A.copy()
+    for a in range(3):
+        for b in range(3):
+            V[a, b] = 1.0 if a == b else 0.0
+    for _ in range(_MAX_SWEEPS):
+        rotated = False
+        for p, q in ((0, 1), (0, 2), (1, 2)):
+            apq = S[p, q]
+            if apq == 0.0 or abs(apq) <= 1e-300:
+                continue
+            theta = (S[q, q] - S[p, p]) / (2.0 * apq)
+            t = (1.0 if theta >= 0 else -1.0) / (abs(theta) + math.sqrt(theta * theta + 1.0))
+            if t == 0.0:
+                continue
+            rotated = True
+            c = 1.0 / math.sqrt(t * t + 1.0)
+            s = t * c
+            for k in range(3):
+                skp, skq = S[k, p], S[k, q]
+                S[k, p] = c * skp - s * skq
+                S[k, q] = s * skp + c * skq
+            for k in range(3):
+                spk, sqk = S[p, k], S[q, k]
+                S[p, k] = c * spk - s * sqk
+                S[q, k] = s * spk + c * sqk
+            for k in range(3):
+                vkp, vkq = V[k, p], V[k, q]
+                V[k, p] = c * vkp - s * vkq
+                V[k, q] = s * vkp + c * vkq
+        if not rotated:
+            break
+    # sort descending, columns of V with them
+    order = np.argsort(np.array([-S[0, 0], -S[1, 1], -S[2, 2]]))
+    Vs = V.copy()
+    for j in range(3):
+        w[j] = S[order[j], order[j]]
+        for k in range(3):
+            V[k, j] = Vs[k, order[j]]
+
+
+@njit(cache=True)
+def _singular_values3(J: np.ndarray, out: np.ndarray) -> None:
+    """Singular values of a 3 x 3 ``J``, descending, by one-sided (Hestenes) Jacobi."""
+    U = J.copy()
+    for _ in range(_MAX_SWEEPS):
+        rotated = False
+        for p, q in ((0, 1), (0, 2), (1, 2)):
+            alpha = U[0, p] * U[0, p] + U[1, p] * U[1, p] + U[2, p] * U[2, p]
+            beta = U[0, q] * U[0, q] + U[1, q] * U[1, q] + U[2, q] * U[2, q]
+            gamma = U[0, p] * U[0, q] + U[1, p] * U[1, q] + U[2, p] * U[2, q]
+            if gamma == 0.0 or abs(gamma) <= 1e-16 * math.sqrt(alpha * beta):
+                continue
+            zeta = (beta - alpha) / (2.0 * gamma)
+            t = (1.0 if zeta >= 0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+            if t == 0.0:
+                continue
+            rotated = True
+            c = 1.0 / math.sqrt(1.0 + t * t)
+            s = c * t
+            for k in range(3):
+                ukp, ukq = U[k, p], U[k, q]
+                U[k, p] = c * ukp - s * ukq
+                U[k, q] = s * ukp + c * ukq
+        if not rotated:
+            break
+    for j in range(3):
+        out[j] = math.sqrt(U[0, j] * U[0, j] + U[1, j] * U[1, j] + U[2, j] * U[2, j])
+    out.sort()
+    out[0], out[2] = out[2], out[0]
+
+
+@njit(cache=True)
+def _solve3(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> bool:
+    """``x = A^-1 b`` by Gaussian elimination with partial pivoting; False at a zero pivot."""
+    M = A.copy()
+    r = b.copy()
+    for col in range(3):
+        piv = col
+        for row in range(col + 1, 3):
+            if abs(M[row, col]) > abs(M[piv, col]):
+                piv = row
+        if M[piv, col] == 0.0:
+            return False
+        if piv != col:
+            for k in range(3):
+                M[col, k], M[piv, k] = M[piv, k], M[col, k]
+            r[col], r[piv] = r[piv], r[col]
+        for row in range(col + 1, 3):
+            f = M[row, col] / M[col, col]
+            for k in range(col, 3):
+                M[row, k] -= f * M[col, k]
+            r[row] -= f * r[col]
+    for row in range(2, -1, -1):
+        acc = r[row]
+        for k in range(row + 1, 3):
+            acc -= M[row, k] * x[k]
+        x[row] = acc / M[row, row]
+    return True
+
+
+@njit(cache=True)
+def _pinv_solve3(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
+    """``x = pinv(A) b`` for a symmetric positive semi-definite ``A`` (numpy's cut-off: 1e-15 of the largest)."""
+    w = np.empty(3)
+    V = np.empty((3, 3))
+    _sym_eig3(A, w, V)
+    cut = 1e-15 * abs(w[0])
+    for a in range(3):
+        x[a] = 0.0
+    for j in range(3):
+        if abs(w[j]) > cut:
+            proj = (V[0, j] * b[0] + V[1, j] * b[1] + V[2, j] * b[2]) / w[j]
+            for a in range(3):
+                x[a] += proj * V[a, j]
+
+
+@njit(cache=True)
+def damped_grf(J: np.ndarray, tau: np.ndarray, mu: float) -> np.ndarray:
+    """(4, 3) ``-J (J^T J + mu^2 I)^-1 tau`` per leg (N), NaN rows where J or tau is not finite.
+
+    ``J`` (4, 3, 3) m/rad, ``tau`` (4, 3) N m (Eq. paper_damped_grf, the reference's sign)."""
+    out = np.empty((4, 3))
+    A = np.empty((3, 3))
+    t = np.empty(3)
+    x = np.empty(3)
+    for i in range(4):
+        Ji = J[i]
+        ok = _row_finite(Ji)
+        for a in range(3):
+            t[a] = tau[i, a]
+            ok = ok and math.isfinite(t[a])
+        if not ok:
+            for a in range(3):
+                out[i, a] = np.nan
+            continue
+        for a in range(3):
+            for b in range(3):
+                A[a, b] = Ji[0, a] * Ji[0, b] + Ji[1, a] * Ji[1, b] + Ji[2, a] * Ji[2, b]
+            A[a, a] += mu * mu
+        if not _solve3(A, t, x):
+            _pinv_solve3(A, t, x)
+        for a in range(3):
+            out[i, a] = -(Ji[a, 0] * x[0] + Ji[a, 1] * x[1] + Ji[a, 2] * x[2])
+    return out
+
+
+@njit(cache=True)
+def conditioning(J: np.ndarray) -> np.ndarray:
+    """(4,) ``sigma_min / sigma_max`` of each leg's Jacobian (0 where sigma_max is 0, NaN if missing)."""
+    kappa = np.empty(4)
+    s = np.empty(3)
+    for i in range(4):
+        if not _row_finite(J[i]):
+            kappa[i] = np.nan
+            continue
+        _singular_values3(J[i], s)
+        kappa[i] = s[2] / s[0] if s[0] > 0 else 0.0
+    return kappa
+
+
+@njit(cache=True)
+def support_plane(feet: np.ndarray, stance: np.ndarray, min_spread_m: float, cos_max: float):
+    """(normal (3,), fitted) of the plane through the finite stance feet (``grf.support_plane_normal``)."""
+    horizontal = np.array([0.0, 0.0, 1.0])
+    n = 0
+    c = np.zeros(3)
+    use = np.zeros(4, np.bool_)
+    for i in range(4):
+        if stance[i] and math.isfinite(feet[i, 0]) and math.isfinite(feet[i, 1]) and math.isfinite(feet[i, 2]):
+            use[i] = True
+            n += 1
+            for a in range(3):
+                c[a] += feet[i, a]
+    if n < 3:
+        return horizontal, False
+    for a in range(3):
+        c[a] /= n
+    S = np.zeros((3, 3))
+    for i in range(4):
+        if use[i]:
+            for a in range(3):
+                for b in range(3):
+                    S[a, b] += (feet[i, a] - c[a]) * (feet[i, b] - c[b])
+    w = np.empty(3)
+    V = np.empty((3, 3))
+    _sym_eig3(S, w, V)
+    if math.sqrt(max(w[1], 0.0)) / math.sqrt(n) < max(min_spread_m, 1e-12):
+        return horizontal, False
+    nx, ny, nz = V[0, 2], V[1, 2], V[2, 2]
+    norm = math.sqrt(nx * nx + ny * ny + nz * nz)
+    normal = np.array([nx / norm, ny / norm, nz / norm])
+    if normal[2] < 0:
+        normal = -normal
+    if normal[2] < cos_max:
+        return horizontal, False
+    return normal, True
+
+
+@njit(cache=True)
+def split(force_base: np.ndarray, R: np.ndarray, rot_ok: bool, normal: np.ndarray):
+    """(force_odom (4, 3), F_n (4,), F_t (4, 3)): ``R F`` split along ``normal``; NaN without a rotation."""
+    fo = np.empty((4, 3))
+    fn = np.empty(4)
+    ft = np.empty((4, 3))
+    for i in range(4):
+        for a in range(3):
+            if rot_ok:
+                fo[i, a] = R[a, 0] * force_base[i, 0] + R[a, 1] * force_base[i, 1] + R[a, 2] * force_base[i, 2]
+            else:
+                fo[i, a] = np.nan
+        fn[i] = fo[i, 0] * normal[0] + fo[i, 1] * normal[1] + fo[i, 2] * normal[2]
+        for a in range(3):
+            ft[i, a] = fo[i, a] - fn[i] * normal[a]
+    return fo, fn, ft
+
+
+@njit(cache=True)
+def estimate(
+    J: np.ndarray,
+    tau: np.ndarray,
+    force_in: np.ndarray,
+    use_tau: bool,
+    feet: np.ndarray,
+    stance: np.ndarray,
+    has_stance: bool,
+    R: np.ndarray,
+    rot_ok: bool,
+    mu: float,
+    min_spread_m: float,
+    cos_max: float,
+):
+    """One sample's estimate in one call: (force_base, force_odom, F_n, F_t, kappa, normal, fitted).
+
+    ``use_tau``: the force is the damped estimate from ``tau`` (4, 3), else ``force_in`` (4, 3);
+    ``has_stance`` False: no stance is known, the plane is horizontal."""
+    force = damped_grf(J, tau, mu) if use_tau else force_in.copy()
+    kappa = conditioning(J)
+    if has_stance:
+        normal, fitted = support_plane(feet, stance, min_spread_m, cos_max)
+    else:
+        normal, fitted = np.array([0.0, 0.0, 1.0]), False
+    fo, fn, ft = split(force, R, rot_ok, normal)
+    return force, fo, fn, ft, kappa, normal, fitted
