@@ -208,7 +208,7 @@ def _run(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
     pipeline = TraversabilityPipeline(
         make_backbone("texture"),
         model,
-        PipelineConfig(map=exp.map, association_views=exp.trials.association_views),
+        PipelineConfig(map=exp.map, association_views=exp.trials.association_views, contacts=exp.contacts),
         robot_mass_kg=session.robot.total_mass,
     )
     if learned:

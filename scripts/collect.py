@@ -27,10 +27,11 @@ from envs.go2.camera import CameraConfig
 from envs.go2.locomotion import ControllerConfig
 from envs.session import Go2Session, SessionConfig
 from scripts.argcheck import DEFAULT_SCENARIO
-from scripts.config import experiment_controller
+from scripts.config import experiment_contacts, experiment_controller
 from scripts.errors import UserError, load_scenario_arg
 from scripts.io import write_json_atomic
 from scripts.rollout import explore
+from traversability.contacts.config import ContactTrackerConfig
 from traversability.learning.dataset import ShardWriter, load_samples, shard_paths
 from traversability.perception.association import AssociationConfig
 from traversability.perception.backbones import make_backbone
@@ -83,6 +84,7 @@ def collect(
     views: int = 1,
     view_age_s: float | None = None,
     controller: ControllerConfig = ControllerConfig(),
+    contacts: ContactTrackerConfig = ContactTrackerConfig(),
 ) -> dict:
     """Walk and record; returns the summary dict (also written to ``out/summary.json``)."""
     assoc = AssociationConfig()
@@ -96,7 +98,7 @@ def collect(
         bb,
         model=None,
         robot_mass_kg=session.robot.total_mass,
-        config=PipelineConfig(association_views=views, association=assoc),
+        config=PipelineConfig(association_views=views, association=assoc, contacts=contacts),
     )
     sid = session_id or f"{scenario.name}-collect-{seed}"
     per_surface: Counter = Counter()
@@ -245,6 +247,7 @@ def run(args: argparse.Namespace) -> int:
         views=args.views,
         view_age_s=args.view_age,
         controller=experiment_controller(args),
+        contacts=experiment_contacts(args),
     )
     print(
         f"collected {s['samples']} samples ({s['rejected']} contacts rejected, {s['unassociated']} unassociated) "

@@ -5,7 +5,9 @@
 :class:`~planning.costmap.CostmapConfig`, ``navigator``: :class:`~planning.navigator.NavigatorConfig`,
 ``continual``: :class:`~traversability.continual.config.ContinualConfig`, ``trials``: :class:`TrialsConfig`,
 ``campaign``: :class:`CampaignConfig`, ``controller``: :class:`~envs.go2.controller_config.ControllerConfig`, the
-trot controller of every command that walks the robot, ``backend`` included);
+trot controller of every command that walks the robot, ``backend`` included; ``contacts``:
+:class:`~traversability.contacts.config.ContactTrackerConfig`, the contact tracker of those
+commands, its GRF estimate's ``grf.backend`` included);
 each value has its default in exactly one of them. A YAML file holds any part of the tree
 (nested mappings; keys left out keep their defaults) and, under ``args:``, values of the
 command's own flags by their argparse name.
@@ -33,6 +35,7 @@ from envs.go2.controller_config import ControllerConfig
 from planning.costmap import CostmapConfig
 from planning.navigator import NavigatorConfig
 from scripts.errors import UserError
+from traversability.contacts.config import ContactTrackerConfig
 from traversability.continual.config import ContinualConfig
 from traversability.mapping.gridmap import GridMapConfig
 
@@ -87,14 +90,25 @@ class ExperimentConfig(ConfigMixin):
     trials: TrialsConfig = TrialsConfig()
     campaign: CampaignConfig = CampaignConfig()
     controller: ControllerConfig = ControllerConfig()
+    contacts: ContactTrackerConfig = ContactTrackerConfig()
     args: dict = field(default_factory=dict)  # the command's flags (argparse dest -> value)
 
 
-def experiment_controller(args: argparse.Namespace) -> ControllerConfig:
-    """The tree's ``controller`` for a command's parsed ``args`` (the defaults when a caller
+def experiment_part(args: argparse.Namespace, name: str):
+    """The tree's section ``name`` for a command's parsed ``args`` (its default when a caller
     built the namespace without the CLI, which sets ``args.experiment``)."""
     exp = getattr(args, "experiment", None)
-    return exp.controller if exp is not None else ControllerConfig()
+    return getattr(exp if exp is not None else ExperimentConfig(), name)
+
+
+def experiment_controller(args: argparse.Namespace) -> ControllerConfig:
+    """The tree's ``controller`` for a command's parsed ``args``."""
+    return experiment_part(args, "controller")
+
+
+def experiment_contacts(args: argparse.Namespace) -> ContactTrackerConfig:
+    """The tree's ``contacts`` (the contact tracker) for a command's parsed ``args``."""
+    return experiment_part(args, "contacts")
 
 
 _TREE_KEYS = tuple(f.name for f in dataclasses.fields(ExperimentConfig) if f.name != "args")

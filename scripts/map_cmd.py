@@ -26,11 +26,12 @@ from common.defaults import WALK_SPEED_M_S
 from envs.go2.locomotion import ControllerConfig
 from envs.session import Go2Session, SessionConfig
 from scripts.argcheck import DEFAULT_SCENARIO
-from scripts.config import experiment_controller
+from scripts.config import experiment_contacts, experiment_controller
 from scripts.errors import UserError, load_scenario_arg, parse_weights_arg
 from scripts.experiments.map_metrics import delta_tau
 from scripts.io import write_json_atomic, write_text_atomic
 from scripts.rollout import explore
+from traversability.contacts.config import ContactTrackerConfig
 from traversability.contacts.indicators import WEIGHT_PRESETS
 from traversability.learning.regressor import TraversabilityModel
 from traversability.mapping.global_map import GlobalTraversabilityMap
@@ -127,6 +128,7 @@ def build_map(
     max_range_m: float | None = None,
     map_config=None,
     controller: ControllerConfig = ControllerConfig(),
+    contacts: ContactTrackerConfig = ContactTrackerConfig(),
 ):
     """Walk with the pipeline live; returns (global_map, session ground truth, pipeline stats, rollout stats).
 
@@ -139,7 +141,7 @@ def build_map(
         make_backbone("texture"),
         model=model,
         robot_mass_kg=session.robot.total_mass,
-        config=PipelineConfig(map=map_config or GridMapConfig(), map_max_range_m=max_range_m),
+        config=PipelineConfig(map=map_config or GridMapConfig(), map_max_range_m=max_range_m, contacts=contacts),
     )
     global_map = GlobalTraversabilityMap((0.0, 0.0), scenario.size, pipeline.map.resolution_m, pipeline.map.config)
     pipeline.on_map_update.append(global_map.absorb)
@@ -184,6 +186,7 @@ def run(args: argparse.Namespace) -> int:
         max_range_m=args.max_range,
         map_config=exp.map if exp is not None else None,
         controller=experiment_controller(args),
+        contacts=experiment_contacts(args),
     )
     m = measure_delta_tau(global_map, gt, weights, args.fusion_lambda)
     global_map.save_npz(out / "map.npz")

@@ -79,12 +79,13 @@ def _plot(episodes: list[dict], path: Path, title: str) -> None:
 
 
 def _env_controller_backend(args: argparse.Namespace) -> str:
-    """The tree's ``controller.backend`` for the envs, which take no other controller setting:
-    a ``--config`` that changes one is refused by name rather than ignored."""
+    """The tree's ``controller.backend`` for the envs, which take no other controller setting and
+    no contact-tracker setting: a ``--config`` that changes one is refused by name rather than ignored."""
     import dataclasses
 
     from envs.go2.controller_config import ControllerConfig
-    from scripts.config import experiment_controller
+    from scripts.config import experiment_contacts, experiment_controller
+    from traversability.contacts.config import ContactTrackerConfig
 
     controller = experiment_controller(args)
     if dataclasses.replace(controller, backend=ControllerConfig().backend) != ControllerConfig():
@@ -92,6 +93,8 @@ def _env_controller_backend(args: argparse.Namespace) -> str:
             "--config key 'controller': the Gymnasium envs take only controller.backend; "
             "other controller settings are not used by `rl`"
         )
+    if experiment_contacts(args) != ContactTrackerConfig():
+        raise UserError("--config key 'contacts': the Gymnasium envs take no contact-tracker setting; `rl` uses none")
     return controller.backend
 
 

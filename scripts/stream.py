@@ -133,7 +133,7 @@ def _write_synthetic(out: Path, seed: int = 0) -> Path:
 
 def _record(args, out: Path) -> Path:
     """Record the stream in --scenario (initial floor walk, ordered stream, test walks) under OUT/data."""
-    from scripts.config import experiment_controller
+    from scripts.config import experiment_contacts, experiment_controller
     from scripts.errors import load_scenario_arg
     from scripts.stream_record import record_stream, recording_key, stream_order
 
@@ -145,8 +145,10 @@ def _record(args, out: Path) -> Path:
         raise UserError(str(exc)) from None
     minutes = (1.0, 1.0, 0.5, 1.0) if args.quick else (4.0, 3.0, 1.5, 3.0)  # initial, phase, test, anchor
     data = out / "data"
-    controller = experiment_controller(args)
-    key = recording_key(scenario, args.initial_surface, order, minutes, seed=0, controller=controller)
+    controller, contacts = experiment_controller(args), experiment_contacts(args)
+    key = recording_key(
+        scenario, args.initial_surface, order, minutes, seed=0, controller=controller, contacts=contacts
+    )
     if (data / "recording.json").is_file():
         try:
             old_key = json.loads((data / "recording.json").read_text()).get("key")
@@ -163,7 +165,9 @@ def _record(args, out: Path) -> Path:
             f"[stream] the recording in {data} was made with other code, scenario or settings "
             f"(key {old_key}, now {key}): moved to {stale}, recording anew"
         )
-    counts = record_stream(scenario, data, args.initial_surface, order, *minutes, seed=0, controller=controller)
+    counts = record_stream(
+        scenario, data, args.initial_surface, order, *minutes, seed=0, controller=controller, contacts=contacts
+    )
     print(f"[stream] recorded {counts} into {data}")
     return data
 

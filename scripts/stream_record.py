@@ -83,6 +83,7 @@ def recording_key(
     seed: int,
     speed: float = WALK_SPEED_M_S,
     controller=None,
+    contacts=None,
 ) -> str:
     """Fingerprint of what a recording depends on: the scenario's contents, the settings, and
     the source of the simulator and contact code (``envs/``, ``traversability/`` except
@@ -90,13 +91,15 @@ def recording_key(
 
     ``go2trav stream`` reuses a recording only when its key matches, so a changed controller
     (its code or its configuration, ``controller``: a ControllerConfig, default the defaults),
-    scenario or minute budget records anew instead of reusing stale contacts.
+    contact tracker (``contacts``: a ContactTrackerConfig, default the defaults), scenario or
+    minute budget records anew instead of reusing stale contacts.
     """
     import hashlib
     import json
 
     from common.config import config_to_dict
     from envs.go2.locomotion import ControllerConfig
+    from traversability.contacts.config import ContactTrackerConfig
 
     root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256()
@@ -110,6 +113,7 @@ def recording_key(
                 "seed": seed,
                 "speed": speed,
                 "controller": config_to_dict(controller if controller is not None else ControllerConfig()),
+                "contacts": config_to_dict(contacts if contacts is not None else ContactTrackerConfig()),
             }
         ).encode()
     )
@@ -135,21 +139,25 @@ def record_stream(
     speed: float = WALK_SPEED_M_S,
     progress: bool = True,
     controller=None,
+    contacts=None,
 ) -> dict:
-    """Record the four parts under ``out`` (walking with ``controller``, a ControllerConfig;
-    None: the defaults); returns counts per part and surface."""
+    """Record the four parts under ``out`` (walking with ``controller``, a ControllerConfig, and
+    tracking contacts with ``contacts``, a ContactTrackerConfig; None: the defaults); returns
+    counts per part and surface."""
     from collections import Counter
 
     from envs.go2.locomotion import ControllerConfig
     from envs.session import Go2Session, SessionConfig
     from scripts.io import write_json_atomic
+    from traversability.contacts.config import ContactTrackerConfig
     from traversability.learning.dataset import ShardWriter, load_samples
     from traversability.perception.backbones import make_backbone
-    from traversability.pipeline import TraversabilityPipeline
+    from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
     order = stream_order(scenario, initial_surface, order)
     backbone = make_backbone("texture")
     controller = controller if controller is not None else ControllerConfig()
+    pipeline_config = PipelineConfig(contacts=contacts if contacts is not None else ContactTrackerConfig())
     session = Go2Session(scenario, SessionConfig(controller=controller))
     gt = session.ground_truth
 
@@ -158,7 +166,7 @@ def record_stream(
     def phase(part_name: str, surface: str, minutes: float, phase_seed: int) -> None:
         """One walk on one surface: its own start on that surface, session id and tracker."""
         session.reset(_start_on(gt, surface, phase_seed))
-        pipeline = TraversabilityPipeline(backbone, robot_mass_kg=session.robot.total_mass)
+        pipeline = TraversabilityPipeline(backbone, config=pipeline_config, robot_mass_kg=session.robot.total_mass)
         sid = f"{scenario.name}-{part_name}-{surface}-{phase_seed}"
         with ShardWriter(out / part_name) as writer:
             r = _walk(
@@ -194,6 +202,7 @@ def record_stream(
         seed,
         speed,
         controller,
+        contacts,
     )
     write_json_atomic(
         out / "recording.json",

@@ -45,13 +45,13 @@ from envs.session import Go2Session, SessionConfig, yaw_of
 from envs.world.sim import SimConfig
 from envs.world.terrain import build_flat_world
 from scripts.argcheck import DEFAULT_SCENARIO
-from scripts.config import experiment_controller
+from scripts.config import experiment_contacts, experiment_controller
 from scripts.errors import UserError, load_scenario_arg
 from scripts.io import save_figure_atomic, write_json_atomic
 from scripts.rollout import BaseCallback, drive
 from scripts.walk_truth import _surface_summary, _TruthLog
 from traversability.contacts.grf_realised import LegDynamicsGrf
-from traversability.pipeline import TraversabilityPipeline
+from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -231,8 +231,13 @@ def run(args: argparse.Namespace) -> int:
         session.reset(start)
         # the one stance definition: the tracker (sensor flags, torque rule without a sensor);
         # the realised-force option rides along for the traction table
+        # (the tree's ``contacts``, whose GRF settings the realised-force option shares)
+        contacts = experiment_contacts(args)
         pipeline = TraversabilityPipeline(
-            None, robot_mass_kg=session.robot.total_mass, realised_grf=LegDynamicsGrf(go2_urdf_path())
+            None,
+            config=PipelineConfig(contacts=contacts),
+            robot_mass_kg=session.robot.total_mass,
+            realised_grf=LegDynamicsGrf(go2_urdf_path(), contacts.grf),
         )
         tick_s = session.control_dt_s
         random = RandomCommands(np.random.default_rng(args.seed), bounds) if fixed is None else None

@@ -39,6 +39,12 @@ CASES = [
         ],
         "'controller': backend must be one of",
     ),
+    (
+        "walk-config-grf-backend-unknown",
+        ["walk", "--friction", "1", "--cmd", "0,0,0", "--duration", "1", "--config", "{d}/cfg_grf_backend.yaml"]
+        + ["--out", OUT],
+        "'contacts.grf': GrfConfig.backend must be one of",
+    ),
     ("bad-choice", ["collect", "--backbone", "vgg", "--minutes", "1", "--out", OUT], "--backbone"),
     # collect
     ("collect-minutes-nan", ["collect", *SC, "--minutes", "nan", "--out", OUT], "--minutes"),
@@ -329,6 +335,11 @@ CASES = [
         "rl-config-controller-gain",
         ["rl", "--steps", "10", "--config", "{d}/cfg_controller_gain.yaml", "--out", OUT],
         "take only controller.backend",
+    ),
+    (
+        "rl-config-contacts",
+        ["rl", "--steps", "10", "--config", "{d}/cfg_contacts_compiled.yaml", "--out", OUT],
+        "--config key 'contacts'",
     ),
     ("rl-steps-neg", ["rl", "--steps", "-1", "--out", OUT], "--steps"),
     ("rl-n-steps-1", ["rl", "--steps", "10", "--n-steps", "1", "--out", OUT], "--n-steps"),

@@ -73,6 +73,8 @@ def files(tmp_path_factory, tiny_model_path):
     (d / "cfg_costmap_list.yaml").write_text("costmap: [1, 2]\n")
     (d / "cfg_controller.yaml").write_text("controller: {backend: fortran}\n")
     (d / "cfg_controller_gain.yaml").write_text("controller: {swing_kp: 500}\n")
+    (d / "cfg_grf_backend.yaml").write_text("contacts: {grf: {backend: fortran}}\n")
+    (d / "cfg_contacts_compiled.yaml").write_text("contacts: {grf: {backend: compiled}}\n")
     (d / "cfg_map_alpha.yaml").write_text("map: {ema_alpha: 0.5}\n")
     (d / "cfg_notutf8.yaml").write_bytes(b"train: {}\n# \xff\n")
     (d / "a_file").write_text("x")

@@ -13,6 +13,8 @@ from envs.go2.locomotion import ControllerConfig  # noqa: E402
 from envs.world.scenario import load_scenario  # noqa: E402
 from scripts import stream, stream_record  # noqa: E402
 from scripts.stream_record import recording_key  # noqa: E402
+from traversability.contacts.config import ContactTrackerConfig  # noqa: E402
+from traversability.contacts.grf import GrfConfig  # noqa: E402
 
 
 def test_key_depends_on_settings_and_scenario():
@@ -27,6 +29,10 @@ def test_key_depends_on_settings_and_scenario():
     assert base == recording_key(sc, "floor", None, (4.0, 3.0, 1.5), seed=0, controller=ControllerConfig())
     compiled = ControllerConfig(backend="compiled")
     assert base != recording_key(sc, "floor", None, (4.0, 3.0, 1.5), seed=0, controller=compiled)
+    # so does the contact tracker that finds the recording's contacts
+    assert base == recording_key(sc, "floor", None, (4.0, 3.0, 1.5), seed=0, contacts=ContactTrackerConfig())
+    fast_grf = ContactTrackerConfig(grf=GrfConfig(backend="compiled"))
+    assert base != recording_key(sc, "floor", None, (4.0, 3.0, 1.5), seed=0, contacts=fast_grf)
 
 
 def _args():
@@ -36,10 +42,10 @@ def _args():
 def test_a_stale_recording_is_moved_aside_and_recorded_anew(tmp_path, monkeypatch):
     calls = []
 
-    def fake_record(scenario, out, initial_surface, order, *minutes, seed, controller=None):
+    def fake_record(scenario, out, initial_surface, order, *minutes, seed, controller=None, contacts=None):
         calls.append(minutes)
         out.mkdir(parents=True, exist_ok=True)
-        key = recording_key(scenario, initial_surface, order, minutes, seed, controller=controller)
+        key = recording_key(scenario, initial_surface, order, minutes, seed, controller=controller, contacts=contacts)
         (out / "recording.json").write_text(json.dumps({"key": key}))
         return {}
 

@@ -118,30 +118,42 @@ def test_walk_cli_on_a_scenario_names_its_surfaces(tmp_path):
 
 def test_walk_drives_the_controller_the_tree_names(tmp_path, monkeypatch):
     """``--controller compiled`` and ``controller: {backend: compiled}`` in ``--config`` both walk
-    with the compiled controller, and the run's config.yaml says so; the walk's figures are the
-    reference's to rounding (flat ground, 1.5 s)."""
+    with the compiled controller, and the run's config.yaml says so; the tree's ``contacts`` (here
+    the compiled GRF estimate) reaches the walk's tracker and its realised-force option; the walk's
+    figures are the reference's to rounding (flat ground, 1.5 s)."""
     import yaml
 
     from envs.go2 import compiled_controller
+    from traversability.contacts import tracker
 
-    built = []
-    init = compiled_controller.CompiledTrotController.__init__
+    built, trackers = [], []
+    init, tracker_init = compiled_controller.CompiledTrotController.__init__, tracker.ContactTracker.__init__
 
     def spy(self, *args, **kwargs):
         built.append(self)
         init(self, *args, **kwargs)
 
+    def tracker_spy(self, *args, **kwargs):
+        tracker_init(self, *args, **kwargs)
+        trackers.append(self)
+
     monkeypatch.setattr(compiled_controller.CompiledTrotController, "__init__", spy)
+    monkeypatch.setattr(tracker.ContactTracker, "__init__", tracker_spy)
     argv = ["walk", "--friction", "1.1", "--duration", "1.5", "--settle", "0.5", "--cmd", "0.4,0,0"]
     assert main(argv + ["--out", str(tmp_path / "ref")]) == 0 and not built
+    assert trackers[-1].config.grf.backend == "reference"
     ref = json.loads((tmp_path / "ref" / "summary.json").read_text())
-    (tmp_path / "c.yaml").write_text("controller: {backend: compiled}\n")
+    (tmp_path / "c.yaml").write_text("controller: {backend: compiled}\ncontacts: {grf: {backend: compiled}}\n")
     for how, extra in (("flag", ["--controller", "compiled"]), ("config", ["--config", str(tmp_path / "c.yaml")])):
         out = tmp_path / how
         assert main(argv + extra + ["--out", str(out)]) == 0
         assert len(built) == (1 if how == "flag" else 2)
         config = yaml.safe_load((out / "config.yaml").read_text())
         assert config["controller"]["backend"] == "compiled"
+        grf_backend = "compiled" if how == "config" else "reference"
+        assert config["contacts"]["grf"]["backend"] == grf_backend
+        assert trackers[-1].config.grf.backend == grf_backend
+        assert trackers[-1].realised_grf.config.backend == grf_backend
         fast = json.loads((out / "summary.json").read_text())
         for key in ("vx_mae", "vy_mae", "wz_mae"):
             assert fast["tracking"][key] == pytest.approx(ref["tracking"][key], abs=1e-6)
