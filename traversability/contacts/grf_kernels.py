@@ -74,13 +74,14 @@ def _sym_eig3(A: np.ndarray, w: np.ndarray, V: np.ndarray) -> None:
                 V[k, q] = s * vkp + c * vkq
         if not rotated:
             break
-    # sort descending, columns of V with them
-    order = np.argsort(np.array([-S[0, 0], -S[1, 1], -S[2, 2]]))
-    Vs = V.copy()
+    # sort descending (three compare-and-swaps), the columns of V with them
     for j in range(3):
-        w[j] = S[order[j], order[j]]
-        for k in range(3):
-            V[k, j] = Vs[k, order[j]]
+        w[j] = S[j, j]
+    for i, j in ((0, 1), (1, 2), (0, 1)):
+        if w[i] < w[j]:
+            w[i], w[j] = w[j], w[i]
+            for k in range(3):
+                V[k, i], V[k, j] = V[k, j], V[k, i]
 
 
 @njit(cache=True)
@@ -110,8 +111,9 @@ def _singular_values3(J: np.ndarray, out: np.ndarray) -> None:
             break
     for j in range(3):
         out[j] = math.sqrt(U[0, j] * U[0, j] + U[1, j] * U[1, j] + U[2, j] * U[2, j])
-    out.sort()
-    out[0], out[2] = out[2], out[0]
+    for i, j in ((0, 1), (1, 2), (0, 1)):  # descending
+        if out[i] < out[j]:
+            out[i], out[j] = out[j], out[i]
 
 
 @njit(cache=True)
@@ -233,9 +235,9 @@ def support_plane(feet: np.ndarray, stance: np.ndarray, min_spread_m: float, cos
         return horizontal, False
     nx, ny, nz = V[0, 2], V[1, 2], V[2, 2]
     norm = math.sqrt(nx * nx + ny * ny + nz * nz)
+    if nz < 0:  # the upward one
+        norm = -norm
     normal = np.array([nx / norm, ny / norm, nz / norm])
-    if normal[2] < 0:
-        normal = -normal
     if normal[2] < cos_max:
         return horizontal, False
     return normal, True
