@@ -204,5 +204,6 @@ class CompiledTrotController(TrotController):
             f = np.zeros(3 * n)
             f[2::3] = max(wrench[2], 0.0) / n
         out = np.zeros((4, 3))
-        out[legs] = f.reshape(n, 3)
+        for k, leg in enumerate(legs):  # out[legs] = f.reshape(n, 3) without fancy indexing's cost
+            out[leg] = f[3 * k : 3 * k + 3]
         return out
