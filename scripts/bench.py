@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 from scripts.bench_targets import SPEED_COMPONENTS, speed_targets, targets_markdown
-from scripts.config import experiment_controller
+from scripts.config import experiment_contacts, experiment_controller
 from scripts.errors import UserError
 from scripts.io import write_json_atomic, write_text_atomic
 
@@ -64,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
         names = [args.component] if args.component else sorted(COMPONENTS)
     results: dict[str, object] = {
         "controller": experiment_controller(args).backend,
+        "grf_backend": experiment_contacts(args).grf.backend,
         "machine": {
             "python": platform.python_version(),
             "processor": platform.processor(),
@@ -88,7 +89,9 @@ def run(args: argparse.Namespace) -> int:
             md = md.with_name(md.name + ".targets.md")
         head = (
             f"# Issue 22 targets, `go2trav bench {args.component or ''}`\n\n"
-            f"Controller of the `walk`, `closed_loop` and `env` rows: {results['controller']} (`--controller`).\n\n"
+            f"Controller of the `walk`, `closed_loop` and `env` rows: {results['controller']} (`--controller`); "
+            f"the contact tracker's GRF estimate of the `walk` and `closed_loop` rows: {results['grf_backend']} "
+            "(`contacts.grf.backend`).\n\n"
         )
         write_text_atomic(md, head + table)
         print(table, end="")

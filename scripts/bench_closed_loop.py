@@ -22,6 +22,7 @@ beside it use the tree's controller (``--controller``; the reference by default)
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import statistics
 import tempfile
 import time
@@ -33,7 +34,7 @@ def bench(args: argparse.Namespace) -> dict:
     from scripts.bench_env import _random_model
     from scripts.bench_locomotion import _measure
     from scripts.closed_loop import TrialSpec, run_trial
-    from scripts.config import ExperimentConfig, experiment_controller, override
+    from scripts.config import ExperimentConfig, experiment_contacts, experiment_controller, override
 
     quick = bool(getattr(args, "quick", False))
     repeats = 1 if quick else max(1, int(getattr(args, "repeats", 3)))
@@ -54,6 +55,7 @@ def bench(args: argparse.Namespace) -> dict:
                     "controller.backend": backend,
                 },
             )
+            exp = dataclasses.replace(exp, contacts=experiment_contacts(args))  # the tree's tracker
             spec = TrialSpec("offline", trial=k, model_path=model_path, experiment=exp)
             t0, c0 = time.perf_counter(), time.process_time()
             out = run_trial(spec)

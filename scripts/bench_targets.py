@@ -250,15 +250,23 @@ def _median_cell(values: list[float], unit: str) -> str:
     return f"{statistics.median(values):.4g} {unit} ({min(values):g}-{max(values):g})"
 
 
+def run_label(data: dict) -> str:
+    """What a run's speed rows ran with: its ``--controller`` (files without one: reference) and,
+    when not the reference, the tracker's GRF estimate (``contacts.grf.backend``)."""
+    label = f"`--controller {data.get('controller', 'reference')}`"
+    grf = str(data.get("grf_backend", "reference"))
+    return label if grf == "reference" else f"{label} + `contacts.grf.backend: {grf}`"
+
+
 def controllers_markdown(groups: dict[str, list[list[dict]]]) -> str:
-    """Runs grouped by the controller they ran with (``--controller``): per target that follows
+    """Runs grouped by what they ran with (:func:`run_label`: ``--controller`` and the GRF estimate): per target that follows
     the run's controller, each group's median over its runs with the range, and whether that
     median meets the target; the other rows give the median over all runs in every column."""
     names = list(groups)
     every = [r for n in names for r in groups[n]]
-    head = " | ".join(f"`--controller {n}` ({len(groups[n])} runs): median (range)" for n in names)
+    head = " | ".join(f"{n} ({len(groups[n])} runs): median (range)" for n in names)
     lines = [
-        f"| measure | target | {head} | met ({', '.join(names)}) |",
+        f"| measure | target | {head} | met ({', '.join(n.replace('`--controller ', '').replace('`', '') for n in names)}) |",
         "| --- | --- |" + " ---: |" * len(names) + " --- |",
     ]
     for k, t in enumerate(TARGETS):
@@ -291,7 +299,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         except (OSError, ValueError, KeyError, TypeError) as exc:
             print(f"bench_json: cannot read {path!r}: {exc}", file=sys.stderr)
             return 2
-        controllers.append(str(data.get("controller", "reference")))
+        controllers.append(run_label(data))
     if args.by_controller:
         groups: dict[str, list[list[dict]]] = {}
         for rows, name in zip(runs, controllers):

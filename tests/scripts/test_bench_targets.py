@@ -141,3 +141,14 @@ def test_runs_grouped_by_controller_give_each_groups_medians(tmp_path, capsys):
         line for line in out.splitlines() if line.startswith("| controller-only walking / bare stepping, flat")
     )
     assert flat_row.count("70 % (70-70), all 4 runs") == 2
+    # a run with the compiled GRF estimate (``grf_backend``) is a group of its own
+    extra = tmp_path / "run_grf.json"
+    extra.write_text(
+        json.dumps({"components": _components(walk_rtf=11.0), "controller": "compiled", "grf_backend": "compiled"})
+    )
+    assert main(["--by-controller", *files, str(extra)]) == 0
+    out = capsys.readouterr().out
+    assert "| `--controller compiled` + `contacts.grf.backend: compiled` (1 runs): median (range) |" in out
+    walk_row = next(line for line in out.splitlines() if line.startswith("| `walk` command"))
+    assert "| 11 x real time (11-11) | **no** / **no** / yes |" in walk_row
+    assert "met (reference, compiled, compiled + contacts.grf.backend: compiled)" in out
