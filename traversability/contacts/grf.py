@@ -244,6 +244,14 @@ def estimate_grf_like(
     return _split(sample, force_base, like.kappa, like.plane_normal_odom, like.plane_fitted)
 
 
+def _checked_force(force_base: np.ndarray) -> np.ndarray:
+    """``force_base`` as a float64 (4, 3) array (one leg per row, N)."""
+    force_base = np.asarray(force_base, dtype=np.float64)
+    if force_base.shape != (4, 3):
+        raise ValueError(f"estimate_grf: force_base must be (4, 3), got {force_base.shape}")
+    return force_base
+
+
 def _new_estimate(force_base, force_odom, fn, ft, kappa, normal, fitted) -> GrfEstimate:
     """A :class:`GrfEstimate` of these fields, stored as its (frozen) __init__ would, without one
     object.__setattr__ each."""
@@ -296,12 +304,7 @@ def _estimate_compiled(
     """:func:`estimate_grf` by the kernels of :mod:`traversability.contacts.grf_kernels` (``backend: compiled``)."""
     R, rot_ok = _rotation_or_identity(sample)
     use_tau = force_base is None
-    if use_tau:
-        force_in = _COMPILED_IDENTITY  # unused: the force comes from the torques
-    else:
-        force_in = np.asarray(force_base, dtype=np.float64)
-        if force_in.shape != (4, 3):
-            raise ValueError(f"estimate_grf: force_base must be (4, 3), got {force_in.shape}")
+    force_in = _COMPILED_IDENTITY if use_tau else _checked_force(force_base)  # unused with use_tau
     if stance is None:
         has_stance, mask = False, _NO_STANCE
     else:
@@ -330,9 +333,7 @@ def _split_compiled(
     sample: ProprioSample, force_base: np.ndarray, kappa: np.ndarray, normal: np.ndarray, fitted: bool
 ) -> GrfEstimate:
     """:func:`_split` by the compiled kernel."""
-    force_base = np.asarray(force_base, dtype=np.float64)
-    if force_base.shape != (4, 3):
-        raise ValueError(f"estimate_grf: force_base must be (4, 3), got {force_base.shape}")
+    force_base = _checked_force(force_base)
     R, rot_ok = _rotation_or_identity(sample)
     fo, fn, ft = _kernels().split(force_base, R, rot_ok, normal)
     return _new_estimate(force_base, fo, fn, ft, kappa, normal, fitted)
@@ -347,9 +348,7 @@ def _split(
     sample: ProprioSample, force_base: np.ndarray, kappa: np.ndarray, normal: np.ndarray, fitted: bool
 ) -> GrfEstimate:
     """Rotate ``force_base`` into odom and split it along ``normal``: F_n = F . n, F_t = F - F_n n."""
-    force_base = np.asarray(force_base, dtype=np.float64)
-    if force_base.shape != (4, 3):
-        raise ValueError(f"estimate_grf: force_base must be (4, 3), got {force_base.shape}")
+    force_base = _checked_force(force_base)
     if sample.finite("base_quat_odom"):
         force_odom = force_base @ sample.base_rot_odom().T
     else:

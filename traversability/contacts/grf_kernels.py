@@ -3,9 +3,10 @@
 The same quantities as the reference (Sec. III-B, Eq. paper_damped_grf), per leg and in plain
 loops, with 3 x 3 linear algebra written out instead of LAPACK calls:
 
-* the damped solve ``(J^T J + mu^2 I)^-1 tau`` by Gaussian elimination with partial pivoting
-  (LAPACK's ``gesv`` does the same elimination; a zero pivot falls back, as the reference does,
-  to the pseudo-inverse, here from the eigen-decomposition of the symmetric matrix);
+* the damped solve ``(J^T J + mu^2 I)^-1 tau`` by a Cholesky factorisation (the matrix is
+  symmetric positive definite for ``mu > 0``; the reference's LAPACK ``gesv`` uses an LU
+  factorisation); a singular matrix (``mu = 0``) falls back, as the reference does, to the
+  pseudo-inverse, here from the eigen-decomposition of the symmetric matrix;
 * ``kappa = sigma_min(J) / sigma_max(J)`` from a one-sided (Hestenes) Jacobi SVD of J, which
   keeps the small singular values' relative accuracy;
 * the support plane's normal as the eigenvector of the smallest eigenvalue of the stance feet's
@@ -40,6 +41,15 @@ def _row_finite(J: np.ndarray) -> bool:
 
 
 @njit(cache=True)
+def _rotate_columns(M: np.ndarray, p: int, q: int, c: float, s: float) -> None:
+    """Columns ``p, q`` of ``M`` (3 rows) times the plane rotation ``[[c, s], [-s, c]]``."""
+    for k in range(3):
+        mkp, mkq = M[k, p], M[k, q]
+        M[k, p] = c * mkp - s * mkq
+        M[k, q] = s * mkp + c * mkq
+
+
+@njit(cache=True)
 def _sym_eig3(A: np.ndarray, w: np.ndarray, V: np.ndarray) -> None:
     """Eigenvalues ``w`` (descending) and eigenvectors (columns of ``V``) of a symmetric 3 x 3 ``A``
     by cyclic Jacobi rotations (``A`` is not modified)."""
@@ -60,18 +70,12 @@ def _sym_eig3(A: np.ndarray, w: np.ndarray, V: np.ndarray) -> None:
             rotated = True
             c = 1.0 / math.sqrt(t * t + 1.0)
             s = t * c
-            for k in range(3):
-                skp, skq = S[k, p], S[k, q]
-                S[k, p] = c * skp - s * skq
-                S[k, q] = s * skp + c * skq
+            _rotate_columns(S, p, q, c, s)  # S <- R^T S R: columns, then rows
             for k in range(3):
                 spk, sqk = S[p, k], S[q, k]
                 S[p, k] = c * spk - s * sqk
                 S[q, k] = s * spk + c * sqk
-            for k in range(3):
-                vkp, vkq = V[k, p], V[k, q]
-                V[k, p] = c * vkp - s * vkq
-                V[k, q] = s * vkp + c * vkq
+            _rotate_columns(V, p, q, c, s)
         if not rotated:
             break
     # sort descending (three compare-and-swaps), the columns of V with them
@@ -103,10 +107,7 @@ def _singular_values3(J: np.ndarray, out: np.ndarray) -> None:
             rotated = True
             c = 1.0 / math.sqrt(1.0 + t * t)
             s = c * t
-            for k in range(3):
-                ukp, ukq = U[k, p], U[k, q]
-                U[k, p] = c * ukp - s * ukq
-                U[k, q] = s * ukp + c * ukq
+            _rotate_columns(U, p, q, c, s)
         if not rotated:
             break
     for j in range(3):
@@ -117,31 +118,29 @@ def _singular_values3(J: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def _solve3(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> bool:
-    """``x = A^-1 b`` by Gaussian elimination with partial pivoting; False at a zero pivot."""
-    M = A.copy()
-    r = b.copy()
-    for col in range(3):
-        piv = col
-        for row in range(col + 1, 3):
-            if abs(M[row, col]) > abs(M[piv, col]):
-                piv = row
-        if M[piv, col] == 0.0:
-            return False
-        if piv != col:
-            for k in range(3):
-                M[col, k], M[piv, k] = M[piv, k], M[col, k]
-            r[col], r[piv] = r[piv], r[col]
-        for row in range(col + 1, 3):
-            f = M[row, col] / M[col, col]
-            for k in range(col, 3):
-                M[row, k] -= f * M[col, k]
-            r[row] -= f * r[col]
-    for row in range(2, -1, -1):
-        acc = r[row]
-        for k in range(row + 1, 3):
-            acc -= M[row, k] * x[k]
-        x[row] = acc / M[row, row]
+def _cholesky_solve3(A: np.ndarray, b: np.ndarray, x: np.ndarray) -> bool:
+    """``x = A^-1 b`` for a symmetric positive definite 3 x 3 ``A`` by its Cholesky factor ``L L^T``;
+    False where a pivot is not positive (a singular ``A``: the caller takes the pseudo-inverse)."""
+    d0 = A[0, 0]
+    if not d0 > 0.0:
+        return False
+    l00 = math.sqrt(d0)
+    l10, l20 = A[1, 0] / l00, A[2, 0] / l00
+    d1 = A[1, 1] - l10 * l10
+    if not d1 > 0.0:
+        return False
+    l11 = math.sqrt(d1)
+    l21 = (A[2, 1] - l20 * l10) / l11
+    d2 = A[2, 2] - l20 * l20 - l21 * l21
+    if not d2 > 0.0:
+        return False
+    l22 = math.sqrt(d2)
+    y0 = b[0] / l00
+    y1 = (b[1] - l10 * y0) / l11
+    y2 = (b[2] - l20 * y0 - l21 * y1) / l22
+    x[2] = y2 / l22
+    x[1] = (y1 - l21 * x[2]) / l11
+    x[0] = (y0 - l10 * x[1] - l20 * x[2]) / l00
     return True
 
 
@@ -184,7 +183,7 @@ def damped_grf(J: np.ndarray, tau: np.ndarray, mu: float) -> np.ndarray:
             for b in range(3):
                 A[a, b] = Ji[0, a] * Ji[0, b] + Ji[1, a] * Ji[1, b] + Ji[2, a] * Ji[2, b]
             A[a, a] += mu * mu
-        if not _solve3(A, t, x):
+        if not _cholesky_solve3(A, t, x):
             _pinv_solve3(A, t, x)
         for a in range(3):
             out[i, a] = -(Ji[a, 0] * x[0] + Ji[a, 1] * x[1] + Ji[a, 2] * x[2])
