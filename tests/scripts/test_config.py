@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
@@ -152,3 +153,23 @@ def test_trials_flag_defaults_agree_with_the_tree():
     assert exp.trials == default.trials and exp.costmap == default.costmap
     assert (exp.scenario, exp.seed) == (default.scenario, default.seed)
     assert exp.map.weights == (1.0, 0.0, 0.0, 0.0, 0.0) != default.map.weights  # --weights slip
+
+
+def test_the_compiled_config_file_selects_both_compiled_paths():
+    """configs/compiled.yaml (README "Two GRF estimates, one equation") sets the compiled
+    controller and the compiled GRF estimate, and nothing else of the tree."""
+    from pathlib import Path
+
+    from scripts.config import load_yaml
+
+    data = load_yaml(Path(__file__).resolve().parents[2] / "configs" / "compiled.yaml")
+    exp = build_experiment(data)
+    assert exp.controller.backend == "compiled" and exp.contacts.grf.backend == "compiled"
+    default = ExperimentConfig()
+    assert exp == dataclasses.replace(
+        default,
+        controller=dataclasses.replace(default.controller, backend="compiled"),
+        contacts=dataclasses.replace(
+            default.contacts, grf=dataclasses.replace(default.contacts.grf, backend="compiled")
+        ),
+    )
