@@ -138,3 +138,40 @@ def test_the_tracker_finds_the_same_contacts_with_the_same_indicators(estimator)
             x, y = getattr(a, f.name), getattr(b, f.name)
             if isinstance(x, (float, np.ndarray)):
                 assert _close(x, y, rtol=1e-7), f.name
+
+
+_FRESH_PROCESS = """
+from envs.go2.kinematics import go2_urdf_path
+from tests.traversability.contact_streams import one_foot_stream, trapezoid_n
+from traversability.contacts import grf_kernels
+from traversability.contacts.grf import GrfConfig
+from traversability.contacts.grf_realised import LegDynamicsGrf
+from traversability.contacts.tracker import ContactTracker, ContactTrackerConfig
+
+grf = GrfConfig(backend="compiled")
+kernels = (grf_kernels.estimate, grf_kernels.split, grf_kernels.damped_grf)
+for source in ("sensor", "torque"):
+    tracker = ContactTracker(ContactTrackerConfig(grf=grf, contact_source=source), realised_grf=LegDynamicsGrf(go2_urdf_path(), grf))
+    assert tracker.kernel_load_ms > 0.0
+    before = [len(k.signatures) for k in kernels]
+    flags = (lambda t: 0.1 <= t <= 0.3) if source == "sensor" else None
+    for s in one_foot_stream(trapezoid_n, flags_of_t=flags):
+        tracker.update(s)
+    assert [len(k.signatures) for k in kernels] == before, source
+print("ok")
+"""
+
+
+def test_the_kernels_load_when_the_tracker_is_built_not_in_its_first_samples():
+    """A compiled tracker compiles or loads its kernels at construction (``kernel_load_ms``) for the
+    argument types its samples bring, so no sample pays for compiling (the walk and closed-loop
+    benchmarks time the samples). In a fresh interpreter, so that no earlier test's calls have
+    compiled those types already."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    assert ContactTracker(ContactTrackerConfig()).kernel_load_ms == 0.0
+    root = Path(__file__).resolve().parents[2]
+    run = subprocess.run([sys.executable, "-c", _FRESH_PROCESS], cwd=root, capture_output=True, text=True)
+    assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr[-2000:]

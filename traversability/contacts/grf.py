@@ -19,7 +19,9 @@ compensated (as in the paper), so a swinging leg shows a few newtons.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import time
 from dataclasses import dataclass
 from typing import Optional
 
@@ -270,6 +272,8 @@ def _new_estimate(force_base, force_odom, fn, ft, kappa, normal, fitted) -> GrfE
 
 _KERNELS = None  # traversability.contacts.grf_kernels, imported (numba) at the first compiled estimate
 _COMPILED_IDENTITY = np.eye(3)
+_COMPILED_IDENTITY.setflags(write=False)  # read-only, as a sample's cached rotation: one kernel type
+_NO_FORCE = np.zeros((4, 3))  # the unused force argument when the force comes from the torques
 
 
 def _kernels():
@@ -304,11 +308,13 @@ def _estimate_compiled(
     """:func:`estimate_grf` by the kernels of :mod:`traversability.contacts.grf_kernels` (``backend: compiled``)."""
     R, rot_ok = _rotation_or_identity(sample)
     use_tau = force_base is None
-    force_in = _COMPILED_IDENTITY if use_tau else _checked_force(force_base)  # unused with use_tau
+    force_in = _NO_FORCE if use_tau else _checked_force(force_base)
     if stance is None:
         has_stance, mask = False, _NO_STANCE
     else:
-        mask = np.asarray(stance, dtype=bool)
+        # a writable copy: sensor flags are read-only, the tracker's states are not, and numba
+        # compiles a kernel once per array type
+        mask = np.array(stance, dtype=bool)
         if mask.shape != (4,):
             raise ValueError(f"support_plane_normal: stance must be (4,) bool, got {mask.shape}")
         has_stance = True
@@ -342,6 +348,39 @@ def _split_compiled(
 def damped_grf_compiled(J: np.ndarray, tau: np.ndarray, damping_mu: float) -> np.ndarray:
     """:func:`damped_grf_base` of checked float64 (4, 3, 3) and (4, 3) arrays by the compiled kernel."""
     return _kernels().damped_grf(J, tau, damping_mu)
+
+
+_KERNEL_LOAD_MS: list[float] = []
+
+
+def load_compiled_grf(config: GrfConfig) -> float:
+    """Compile or load (numba's cache) the kernels of ``backend: compiled`` now, for the argument
+    types the tracker and the realised-force option pass, so that no sample pays for it; the wall
+    time in ms of the first call in this process (later calls return it at once)."""
+    if _KERNEL_LOAD_MS:
+        return _KERNEL_LOAD_MS[0]
+    t0 = time.perf_counter()
+    J = np.tile(np.eye(3), (4, 1, 1))
+    sample = ProprioSample(
+        stamp_s=0.0,
+        q=np.zeros(12),
+        dq=np.zeros(12),
+        tau=np.ones(12),
+        base_pos_odom=np.zeros(3),
+        base_quat_odom=np.array([0.0, 0.0, 0.0, 1.0]),
+        base_lin_vel_odom=np.zeros(3),
+        base_ang_vel_odom=np.zeros(3),
+        foot_pos_odom=np.array([[0.2, 0.1, 0.0], [0.2, -0.1, 0.0], [-0.2, 0.1, 0.0], [-0.2, -0.1, 0.0]]),
+        foot_jacobians_base=J,
+        contact_flags=np.ones(4, dtype=bool),
+    )
+    compiled = dataclasses.replace(config, backend="compiled")
+    est = estimate_grf(sample, None, compiled)
+    estimate_grf(sample, np.ones(4, dtype=bool), compiled, force_base=np.ones((4, 3)))
+    estimate_grf_like(sample, est, np.ones((4, 3)), compiled)
+    damped_grf_compiled(sample.foot_jacobians_base, np.ones((4, 3)), compiled.damping_mu)
+    _KERNEL_LOAD_MS.append(1e3 * (time.perf_counter() - t0))
+    return _KERNEL_LOAD_MS[0]
 
 
 def _split(

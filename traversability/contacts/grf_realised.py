@@ -31,7 +31,7 @@ from typing import Optional
 import numpy as np
 
 from common.fastnp import all_finite
-from traversability.contacts.grf import GrfConfig, _damped_grf, damped_grf_compiled
+from traversability.contacts.grf import GrfConfig, _damped_grf, damped_grf_compiled, load_compiled_grf
 from traversability.contacts.proprio import JOINT_NAMES, ProprioSample
 
 
@@ -53,6 +53,8 @@ class LegDynamicsGrf:
         if names != expected:
             raise ValueError(f"LegDynamicsGrf: URDF joint order {names} differs from {expected}")
         self.config = config
+        if config.backend == "compiled":  # its kernels now, not in the first sample
+            load_compiled_grf(config)
         self.reset()
 
     def reset(self) -> None:

@@ -57,7 +57,13 @@ import numpy as np
 
 from common.fastnp import array_sum
 from traversability.contacts.config import CONTACT_SOURCES, GRF_ESTIMATORS, ContactTrackerConfig
-from traversability.contacts.grf import GrfEstimate, check_positive, estimate_grf, estimate_grf_like
+from traversability.contacts.grf import (
+    GrfEstimate,
+    check_positive,
+    estimate_grf,
+    estimate_grf_like,
+    load_compiled_grf,
+)
 from traversability.contacts.outcome import (
     _WINDOW_TOL_S,
     GO2_MASS_KG,
@@ -108,6 +114,8 @@ class ContactTracker:
                 "(ContactTracker(realised_grf=...))"
             )
         self.config = config
+        #: wall time of compiling or loading the compiled GRF kernels here, ms (0: the reference)
+        self.kernel_load_ms = load_compiled_grf(config.grf) if config.grf.backend == "compiled" else 0.0
         self.robot_mass_kg = float(robot_mass_kg)
         self.g = float(g)
         self.realised_grf = realised_grf
