@@ -33,8 +33,9 @@ lint: $(VENV)/.test
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 
+# pytest-xdist: one worker per core (-n auto), idle workers take queued tests (worksteal)
 test: lint
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto --dist worksteal
 
 test-slow: $(VENV)/.test
 	$(PY) -m pytest -q -m slow
