@@ -17,7 +17,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import quadprog
 
 from envs.go2 import leg_kernels as L
 from envs.go2 import tick_kernels as K
@@ -25,7 +24,7 @@ from envs.go2.gait import LATE, STANCE, GaitConfig
 from envs.go2.kinematics import FOOT_RADIUS_M, GRAVITY_M_S2
 from envs.go2.locomotion import ControllerConfig, G, TrotController
 from envs.go2.robot import Go2Robot, RobotState, _new_state
-from envs.go2.stance_qp import _constraints
+from envs.go2.stance_qp import forces_from_normal_equations
 
 
 class CompiledTrotController(TrotController):
@@ -173,7 +172,8 @@ class CompiledTrotController(TrotController):
         )
 
     def _stance_forces(self, s: RobotState, stance_l: list[bool], stance: np.ndarray, aux: np.ndarray) -> np.ndarray:
-        """(4, 3) stance QP forces (world, N): the compiled normal equations, solved by quadprog."""
+        """(4, 3) stance QP forces (world, N): the compiled normal equations, solved as the reference solves
+        its own (:func:`envs.go2.stance_qp.forces_from_normal_equations`: quadprog)."""
         c, qp = self.config, self.config.qp
         g0, g1, g2, g3 = self.ground_z.tolist()
         z_des = (((g0 + g1) + g2) + g3) / 4.0 + c.body_height_m
@@ -196,14 +196,4 @@ class CompiledTrotController(TrotController):
             G,
         )
         legs = [i for i, x in enumerate(stance_l) if x]
-        n = len(legs)
-        C, b = _constraints(n, qp.friction, qp.f_min_n, qp.f_max_n)
-        try:
-            f = quadprog.solve_qp(Gm, a, C, b, 0)[0]
-        except ValueError:  # infeasible: an even vertical split, as the reference
-            f = np.zeros(3 * n)
-            f[2::3] = max(wrench[2], 0.0) / n
-        out = np.zeros((4, 3))
-        for k, leg in enumerate(legs):  # out[legs] = f.reshape(n, 3) without fancy indexing's cost
-            out[leg] = f[3 * k : 3 * k + 3]
-        return out
+        return forces_from_normal_equations(qp, legs, Gm, a, wrench[2])

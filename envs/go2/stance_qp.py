@@ -113,10 +113,9 @@ def solve_stance_forces(
     """
     # a list of flags (the control tick's) is indexed without building an array
     legs = [i for i, x in enumerate(stance) if x] if isinstance(stance, list) else np.flatnonzero(stance)
-    out = np.zeros((4, 3))
     n = len(legs)
     if n == 0:
-        return out
+        return np.zeros((4, 3))
     rows = _ROWS.get(n)
     if rows is None:
         rows = _ROWS[n] = _Rows(n)
@@ -128,11 +127,23 @@ def solve_stance_forces(
     G = AS @ A
     G.ravel()[:: rows.diag_step] += config.regularisation  # a view: G is a fresh C-ordered product
     a = AS @ wrench_des
+    return forces_from_normal_equations(config, legs, G, a, wrench_des[2])
+
+
+def forces_from_normal_equations(
+    config: StanceQPConfig, legs, G: np.ndarray, a: np.ndarray, fz_des: float
+) -> np.ndarray:
+    """(4, 3) stance forces (world, N) of the QP ``min 1/2 f^T G f - a^T f`` under the friction
+    pyramids and normal-force bounds of the stance feet ``legs`` (indices, in order); zero rows
+    for the others. An infeasible QP gives an even vertical split of ``max(fz_des, 0)``."""
+    n = len(legs)
     C, b = _constraints(n, config.friction, config.f_min_n, config.f_max_n)
     try:
         f = quadprog.solve_qp(G, a, C, b, 0)[0]
     except ValueError:
         f = np.zeros(3 * n)
-        f[2::3] = max(wrench_des[2], 0.0) / n
-    out[legs] = f.reshape(n, 3)
+        f[2::3] = max(fz_des, 0.0) / n
+    out = np.zeros((4, 3))
+    for k, leg in enumerate(legs):  # out[legs] = f.reshape(n, 3), without fancy indexing's cost
+        out[leg] = f[3 * k : 3 * k + 3]
     return out

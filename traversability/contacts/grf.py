@@ -19,7 +19,7 @@ compensated (as in the paper), so a swinging leg shows a few newtons.
 
 from __future__ import annotations
 
-import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -350,15 +350,11 @@ def damped_grf_compiled(J: np.ndarray, tau: np.ndarray, damping_mu: float) -> np
     return _kernels().damped_grf(J, tau, damping_mu)
 
 
-_KERNEL_LOAD_MS: list[float] = []
-
-
-def load_compiled_grf(config: GrfConfig) -> float:
+@functools.cache
+def load_compiled_grf() -> float:
     """Compile or load (numba's cache) the kernels of ``backend: compiled`` now, for the argument
     types the tracker and the realised-force option pass, so that no sample pays for it; the wall
     time in ms of the first call in this process (later calls return it at once)."""
-    if _KERNEL_LOAD_MS:
-        return _KERNEL_LOAD_MS[0]
     t0 = time.perf_counter()
     J = np.tile(np.eye(3), (4, 1, 1))
     sample = ProprioSample(
@@ -374,13 +370,12 @@ def load_compiled_grf(config: GrfConfig) -> float:
         foot_jacobians_base=J,
         contact_flags=np.ones(4, dtype=bool),
     )
-    compiled = dataclasses.replace(config, backend="compiled")
+    compiled = GrfConfig(backend="compiled")
     est = estimate_grf(sample, None, compiled)
     estimate_grf(sample, np.ones(4, dtype=bool), compiled, force_base=np.ones((4, 3)))
     estimate_grf_like(sample, est, np.ones((4, 3)), compiled)
     damped_grf_compiled(sample.foot_jacobians_base, np.ones((4, 3)), compiled.damping_mu)
-    _KERNEL_LOAD_MS.append(1e3 * (time.perf_counter() - t0))
-    return _KERNEL_LOAD_MS[0]
+    return 1e3 * (time.perf_counter() - t0)
 
 
 def _split(

@@ -54,7 +54,7 @@ class LegDynamicsGrf:
             raise ValueError(f"LegDynamicsGrf: URDF joint order {names} differs from {expected}")
         self.config = config
         if config.backend == "compiled":  # its kernels now, not in the first sample
-            load_compiled_grf(config)
+            load_compiled_grf()
         self.reset()
 
     def reset(self) -> None:

@@ -115,7 +115,7 @@ class ContactTracker:
             )
         self.config = config
         #: wall time of compiling or loading the compiled GRF kernels here, ms (0: the reference)
-        self.kernel_load_ms = load_compiled_grf(config.grf) if config.grf.backend == "compiled" else 0.0
+        self.kernel_load_ms = load_compiled_grf() if config.grf.backend == "compiled" else 0.0
         self.robot_mass_kg = float(robot_mass_kg)
         self.g = float(g)
         self.realised_grf = realised_grf
