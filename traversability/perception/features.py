@@ -123,6 +123,12 @@ _AB_BINS = np.array([-30.0, -10.0, 10.0, 30.0])  # soft bin centres of a* and b*
 # colour 9 means + 9 stds; per pyramid level (3) 4 first- + 4 second-order energies,
 # |gradient| and |Laplacian|; orientation histograms at 2 levels; LBP at 2 levels; 12 colour bins
 _PER_SCALE_DIM = 18 + 3 * 10 + 2 * _N_OHIST + 2 * _N_LBP + 12
+#: the factors that bring L*a*b* and HSV to about 0..1
+_LAB_SCALE = np.array([0.01, 0.02, 0.02], np.float32)
+_HSV_SCALE = np.array([1.0 / 360.0, 1.0, 1.0], np.float32)
+#: the soft bins' centres per L*, a*, b* channel and their float32 inverse widths, for the kernel
+_SOFT_CENTRES = np.stack([_L_BINS, _AB_BINS, _AB_BINS])
+_SOFT_INV_WIDTH = np.array([np.float32(1.0 / (c[1] - c[0])) for c in _SOFT_CENTRES], np.float64)
 
 
 def _lbp_table() -> np.ndarray:
@@ -154,8 +160,11 @@ class TextureBackbone:
     invariant uniform LBP histogram; last 4 soft bins each of L*, a* and b* (12).
     """
 
-    def __init__(self, config: TextureBackboneConfig = TextureBackboneConfig()) -> None:
+    def __init__(self, config: TextureBackboneConfig = TextureBackboneConfig(), compiled: bool = True) -> None:
         self.config = config
+        #: the per-pixel steps as numba kernels (:mod:`traversability.perception.texture_kernels`,
+        #: equal bit for bit); False runs the numpy expressions, the reference
+        self.compiled = bool(compiled)
         self.descriptor_dim: int = config.descriptor_dim
         self.grid: tuple[int, int] = tuple(config.grid)  # type: ignore[assignment]
         self.input_size: tuple[int, int] | None = tuple(config.input_size)  # type: ignore[assignment]
@@ -169,8 +178,11 @@ class TextureBackbone:
             img = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA)
         moments = self._patch_moments(img)
         pooled = np.stack([self._neighbourhood(moments, s) for s in self.config.scales])  # (S, r, c, M)
-        feats = self._features(pooled)  # (S, r, c, 96)
-        out = feats.transpose(1, 2, 0, 3).reshape(self.grid[0], self.grid[1], -1)
+        if self.compiled:
+            out = self._features_compiled(pooled)
+        else:
+            feats = self._features(pooled)  # (S, r, c, 96)
+            out = feats.transpose(1, 2, 0, 3).reshape(self.grid[0], self.grid[1], -1)
         return FeatureGrid(features=np.ascontiguousarray(out), patch_grid=PatchGrid(H, W, self.grid[0], self.grid[1]))
 
     # -------------------------------------------------------------- per-patch moments
@@ -203,8 +215,12 @@ class TextureBackbone:
         rgbf = img.astype(np.float32) * np.float32(1.0 / 255.0)
         lab = cv2.cvtColor(rgbf, cv2.COLOR_RGB2Lab)  # L 0..100, a/b about -100..100
         hsv = cv2.cvtColor(rgbf, cv2.COLOR_RGB2HSV)  # H degrees (wraps at red), S, V
-        labn = lab * np.array([0.01, 0.02, 0.02], np.float32)
-        hsvn = hsv * np.array([1.0 / 360.0, 1.0, 1.0], np.float32)
+        if self.compiled:  # numpy's broadcast over 3 channels is slow; the same products
+            from traversability.perception.texture_kernels import scale_channels
+
+            labn, hsvn = scale_channels(lab, _LAB_SCALE), scale_channels(hsv, _HSV_SCALE)
+        else:
+            labn, hsvn = lab * _LAB_SCALE, hsv * _HSV_SCALE
         parts = [
             self._pool(rgbf),
             self._pool(labn),
@@ -218,19 +234,19 @@ class TextureBackbone:
         levels.append(cv2.pyrDown(levels[1]))
         hists = []
         for k, level in enumerate(levels):
-            maps, gx, gy = self._derivative_maps(level)
+            maps, gx, gy = self._derivative_maps(level, self.compiled)
             parts.extend(self._pool(m) for m in maps)
             if k < 2:  # gradient-orientation and LBP histograms at the two finer levels
                 hists.append(self._orientation_hist(gx, gy, maps[8]))
-                hists.append(self._hist(self._lbp(level), None, _N_LBP))
+                hists.append(self._lbp_hist(level))
         parts.extend(hists)
         # soft colour histograms at half resolution (means are unaffected, it is 4x cheaper)
         half = cv2.resize(lab, (lab.shape[1] // 2, lab.shape[0] // 2), interpolation=cv2.INTER_AREA)
-        parts.extend(self._pool(m) for m in self._soft_bins(half))
+        parts.extend(self._pool(m) for m in self._soft_bins(half, self.compiled))
         return np.concatenate(parts, axis=2).astype(np.float32, copy=False)
 
     @staticmethod
-    def _derivative_maps(level: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    def _derivative_maps(level: np.ndarray, compiled: bool = False) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
         """Oriented first- and second-derivative energies, |grad| and |Laplacian| (10 maps), gx, gy."""
         g = cv2.GaussianBlur(level, (5, 5), 1.0)
         gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3, scale=0.125)
@@ -238,6 +254,12 @@ class TextureBackbone:
         gxx = cv2.Sobel(g, cv2.CV_32F, 2, 0, ksize=3, scale=0.25)
         gyy = cv2.Sobel(g, cv2.CV_32F, 0, 2, ksize=3, scale=0.25)
         gxy = cv2.Sobel(g, cv2.CV_32F, 1, 1, ksize=3, scale=0.25)
+        if compiled:
+            from traversability.perception.texture_kernels import derivative_energies
+
+            out = np.empty((10,) + gx.shape, np.float32)
+            derivative_energies(gx, gy, gxx, gyy, gxy, out)
+            return list(out), gx, gy
         r = np.float32(np.sqrt(0.5))
         maps = [np.abs(gx), np.abs(gy), np.abs((gx + gy) * r), np.abs((gy - gx) * r)]
         # second derivative along t: c^2 gxx + 2 c s gxy + s^2 gyy at 0, 90, 45, 135 degrees
@@ -251,12 +273,30 @@ class TextureBackbone:
     def _orientation_hist(self, gx: np.ndarray, gy: np.ndarray, mag: np.ndarray) -> np.ndarray:
         """Magnitude-weighted, linearly interpolated unsigned orientation histogram per patch."""
         ang = cv2.phase(gx, gy)  # [0, 2 pi)
-        ang *= np.float32(_N_OHIST / np.pi)  # [0, 2 n): unsigned after & (n - 1)
+        scale = np.float32(_N_OHIST / np.pi)  # [0, 2 n): unsigned after & (n - 1)
+        if self.compiled:
+            from traversability.perception.texture_kernels import orientation_patch_sums
+
+            r, c = self.grid
+            lo_sums, hi_sums = orientation_patch_sums(ang, mag, scale, r, c, _N_OHIST)
+            k = r * c / mag.size  # _hist's scale, each histogram scaled as there, then added
+            return (lo_sums * k + hi_sums * k).reshape(r, c, _N_OHIST)
+        ang *= scale
         lo = ang.astype(np.int32)
         w_hi = (ang - lo) * mag
         lo &= _N_OHIST - 1
         hi = (lo + 1) & (_N_OHIST - 1)
         return self._hist(lo, mag - w_hi, _N_OHIST) + self._hist(hi, w_hi, _N_OHIST)
+
+    def _lbp_hist(self, level: np.ndarray) -> np.ndarray:
+        """Per-patch fractions of the LBP labels of :meth:`_lbp`, (rows, cols, 10)."""
+        if not self.compiled:
+            return self._hist(self._lbp(level), None, _N_LBP)
+        from traversability.perception.texture_kernels import lbp_patch_counts
+
+        r, c = self.grid
+        counts = lbp_patch_counts(level, np.float32(self.config.lbp_threshold), r, c, _LBP_LABEL)
+        return (counts * (r * c / level.size)).reshape(r, c, _N_LBP)
 
     def _lbp(self, level: np.ndarray) -> np.ndarray:
         """Rotation-invariant uniform LBP labels (8 neighbours, radius 1, edge-replicated)."""
@@ -270,8 +310,14 @@ class TextureBackbone:
         return _LBP_LABEL[code]
 
     @staticmethod
-    def _soft_bins(lab: np.ndarray) -> list[np.ndarray]:
+    def _soft_bins(lab: np.ndarray, compiled: bool = False) -> list[np.ndarray]:
         """Triangular memberships of L*, a*, b* in 4 bins each (12 maps; each channel's sum to 1)."""
+        if compiled:
+            from traversability.perception.texture_kernels import soft_bin_maps
+
+            out = np.empty((12,) + lab.shape[:2])
+            soft_bin_maps(np.ascontiguousarray(lab), _SOFT_CENTRES, _SOFT_INV_WIDTH, out)
+            return list(out)
         maps = []
         for ch, centres in ((0, _L_BINS), (1, _AB_BINS), (2, _AB_BINS)):
             inv_width = np.float32(1.0 / (centres[1] - centres[0]))
@@ -288,6 +334,17 @@ class TextureBackbone:
             return m
         out = cv2.blur(m, (size, size), borderType=cv2.BORDER_REFLECT)
         return out.reshape(m.shape)
+
+    def _features_compiled(self, m: np.ndarray) -> np.ndarray:
+        """:meth:`_features` of every scale in one kernel, laid out as the backbone returns them (rows, cols, S * 96)."""
+        from traversability.perception.texture_kernels import texture_descriptors
+
+        o1, o2 = 48, 48 + _N_OHIST + _N_LBP  # the two orientation histograms' first moments
+        # their sums as the reference takes them: numpy's sum over the last axis of the same views
+        totals = np.stack([m[..., o1 : o1 + _N_OHIST].sum(axis=-1), m[..., o2 : o2 + _N_OHIST].sum(axis=-1)], axis=-1)
+        out = np.empty((m.shape[1], m.shape[2], m.shape[0] * _PER_SCALE_DIM), np.float32)
+        texture_descriptors(m, totals, out)
+        return out
 
     @staticmethod
     def _features(m: np.ndarray) -> np.ndarray:
