@@ -24,6 +24,20 @@ from common.angles import wrap_angle
 DISTANCE_MODELS = ("dubins", "reeds_shepp", "se2")
 
 
+def coarse_cost(cost: np.ndarray, blocked: np.ndarray, downsample: bool = True) -> tuple[np.ndarray, int]:
+    """The obstacle heuristic's grid: ``(coarse cost (cx, cy), factor f)``.
+
+    A coarse cell takes the cheapest of its ``f x f`` fine cells and is ``inf`` (blocked) only
+    when all of them are blocked; the fine grid is padded with blocked cells to a multiple of ``f``.
+    """
+    nx, ny = cost.shape
+    f = 2 if downsample else 1
+    cx, cy = -(-nx // f), -(-ny // f)
+    c = np.full((cx * f, cy * f), np.inf)
+    c[:nx, :ny] = np.where(blocked, np.inf, cost)
+    return c.reshape(cx, f, cy, f).min(axis=(1, 3)), f
+
+
 def obstacle_heuristic(
     cost: np.ndarray,
     blocked: np.ndarray,
@@ -35,22 +49,20 @@ def obstacle_heuristic(
 ) -> np.ndarray:
     """Cost-to-goal per fine cell, ``(nx, ny)``, ``inf`` where the goal cannot be reached.
 
-    ``compiled`` runs the same Dijkstra in :func:`planning.lattice_core.grid_dijkstra`
-    (equal distances, no sparse graph to build); False uses scipy, the reference.
+    ``compiled`` runs the same Dijkstra in :class:`planning.lattice_core.LazyObstacleHeuristic`
+    to the end (equal distances, no sparse graph to build); False uses scipy, the reference.
+    The compiled planner settles that Dijkstra only as far as its search asks.
     """
     nx, ny = cost.shape
-    f = 2 if downsample else 1
-    cx, cy = -(-nx // f), -(-ny // f)
-    c = np.full((cx * f, cy * f), np.inf)
-    c[:nx, :ny] = np.where(blocked, np.inf, cost)
-    coarse = c.reshape(cx, f, cy, f).min(axis=(1, 3))  # inf only where every fine cell is blocked
+    coarse, f = coarse_cost(cost, blocked, downsample)
+    cx, cy = coarse.shape
     ok = np.isfinite(coarse)
     a = 1.0 - retrospective_penalty
     if compiled:
-        from planning.lattice_core import grid_dijkstra
+        from planning.lattice_core import LazyObstacleHeuristic
 
-        dist = grid_dijkstra(coarse, goal_cell[0] // f, goal_cell[1] // f, a, cost_penalty, f)
-        return np.repeat(np.repeat(dist, f, axis=0), f, axis=1)[:nx, :ny]
+        lazy = LazyObstacleHeuristic(coarse, (goal_cell[0] // f, goal_cell[1] // f), a, cost_penalty, f)
+        return np.repeat(np.repeat(lazy.settle_all(), f, axis=0), f, axis=1)[:nx, :ny]
     ids = np.arange(cx * cy).reshape(cx, cy)
     rows, cols, w = [], [], []
     for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):

@@ -59,7 +59,7 @@ from common.angles import wrap_angle
 from planning.analytic_expansion import analytic_expansion
 from planning.costmap import Costmap
 from planning.errors import FailureKind, PlanningError
-from planning.heuristics import DistanceHeuristic, obstacle_heuristic
+from planning.heuristics import DistanceHeuristic, coarse_cost, obstacle_heuristic
 from planning.lattice_types import LatticeConfig, PlanResult, path_length  # noqa: F401  (re-exported)
 from planning.node_lattice import LatticeGraph, densify
 from planning.primitives import MotionPrimitives
@@ -84,7 +84,8 @@ class LatticePlanner:
         self._dist = None if model == "none" else DistanceHeuristic(model, primitives.turning_radius_m)
         curve = model if model != "none" else ("se2" if primitives.motion_model == "omni" else "dubins")
         self._curve = self._dist if self._dist is not None else DistanceHeuristic(curve, primitives.turning_radius_m)
-        self._hobs: tuple[tuple[int, int], np.ndarray] | None = None
+        #: the obstacle heuristic of the latest goal cell: ((gx, gy), lazy Dijkstra or flat array)
+        self._hobs: tuple[tuple[int, int], Any] | None = None
         self._core = None
         if cfg.compiled_search and model != "reeds_shepp":
             from planning import lattice_core as core
@@ -150,29 +151,18 @@ class LatticePlanner:
         goal_lat = self.state_pose(gx, gy, gh)
         ny = cm.shape[1]
         a = 1.0 - cfg.retrospective_penalty
-        if cfg.use_obstacle_heuristic:
-            # a planner's costmap is fixed: replans towards the same goal cell reuse the Dijkstra
-            if self._hobs is None or self._hobs[0] != (gx, gy):
-                h = obstacle_heuristic(
-                    cm.cost,
-                    self._blocked,
-                    (gx, gy),
-                    cfg.cost_penalty,
-                    cfg.retrospective_penalty,
-                    cfg.downsample_obstacle_heuristic,
-                    compiled=self._core is not None,
-                ).reshape(-1)
-                self._hobs = ((gx, gy), h)
-            hobs = self._hobs[1]
-        else:
-            hobs = np.zeros(cm.shape[0] * ny)
+        # a planner's costmap is fixed: replans towards the same goal cell reuse the Dijkstra
+        if self._hobs is None or self._hobs[0] != (gx, gy):
+            self._hobs = ((gx, gy), self._obstacle_heuristic(gx, gy))
+        hobs = self._hobs[1]
+        obstacle_at = hobs.at if self._core is not None else lambda ix, iy: hobs[ix * ny + iy]
         angles = self.primitives.heading_angles
         gxw, gyw = goal_lat[0], goal_lat[1]
         rad2 = cfg.distance_heuristic_radius_m**2
         dist = self._dist
 
         def heuristic(ix: int, iy: int, h: int) -> float:
-            ho = hobs[ix * ny + iy]
+            ho = obstacle_at(ix, iy)
             x, y = cm.origin_xy[0] + (ix + 0.5) * res, cm.origin_xy[1] + (iy + 0.5) * res
             d2 = (x - gxw) ** 2 + (y - gyw) ** 2
             if dist is not None and d2 <= rad2:
@@ -255,12 +245,36 @@ class LatticePlanner:
                     heapq.heappush(heap, (gj + hj, j, jx, jy, jh))
         return self._result(t0, "not_found", "search space exhausted: no path to the goal", iterations)
 
+    def _obstacle_heuristic(self, gx: int, gy: int):  # type: ignore[no-untyped-def]
+        """The obstacle heuristic towards goal cell (gx, gy): the compiled search's lazy Dijkstra
+        (:class:`planning.lattice_core.LazyObstacleHeuristic`), or the reference's full array
+        (flat, ``nx * ny``); zeros when ``use_obstacle_heuristic`` is off."""
+        cfg, cm = self.config, self.costmap
+        if self._core is not None:
+            from planning.lattice_core import LazyObstacleHeuristic
+
+            if not cfg.use_obstacle_heuristic:
+                return LazyObstacleHeuristic.off()
+            coarse, f = coarse_cost(cm.cost, self._blocked, cfg.downsample_obstacle_heuristic)
+            a = 1.0 - cfg.retrospective_penalty
+            return LazyObstacleHeuristic(coarse, (gx // f, gy // f), a, cfg.cost_penalty, f)
+        if not cfg.use_obstacle_heuristic:
+            return np.zeros(cm.shape[0] * cm.shape[1])
+        return obstacle_heuristic(
+            cm.cost,
+            self._blocked,
+            (gx, gy),
+            cfg.cost_penalty,
+            cfg.retrospective_penalty,
+            cfg.downsample_obstacle_heuristic,
+        ).reshape(-1)
+
     def _plan_compiled(
         self,
         t0: float,
         start: np.ndarray,
         goal: np.ndarray,
-        hobs: np.ndarray,
+        hobs,  # type: ignore[no-untyped-def]
         s0: tuple[int, int, int],
         h0: float,
         g0: tuple[int, int, int],

@@ -44,6 +44,8 @@ GOAL, EXHAUSTED, ITERATION_LIMIT, YIELD_TIME, YIELD_ANALYTIC, YIELD_GROW = 0, 1,
 MODEL_NONE, MODEL_DUBINS, MODEL_SE2 = 0, 1, 2
 #: layout of the int64 ``state`` vector
 S_SIZE, S_ITER, S_COUNTDOWN, S_PENDING, S_STAGE, S_GEN = 0, 1, 2, 3, 4, 5
+#: layout of the int64 ``dstate`` vector of the obstacle heuristic's Dijkstra: heap size, coarse shape, factor
+D_SIZE, D_CX, D_CY, D_SHIFT, D_OFF = 0, 1, 2, 3, 4
 #: layout of the float64 ``fstate`` vector: popped f and g of the pending state
 F_F, F_G = 0, 1
 #: stages of a pending state
@@ -171,11 +173,89 @@ def _pop(hf: np.ndarray, hs: np.ndarray, n: int) -> int:
 
 
 @njit(cache=True)
-def heuristic(
-    ix: int, iy: int, h: int, hobs: np.ndarray, ny: int, geo: np.ndarray, angles: np.ndarray, model: int
+def _settle(
+    cell: int,
+    c: np.ndarray,
+    dist: np.ndarray,
+    done: np.ndarray,
+    hf: np.ndarray,
+    hs: np.ndarray,
+    dstate: np.ndarray,
+    dparams: np.ndarray,
 ) -> float:
-    """A state's heuristic (cells); ``geo`` = origin x, y, resolution, goal x, y, yaw, radius^2, 1 - retro, rho."""
-    ho = hobs[ix * ny + iy]
+    """The obstacle heuristic's Dijkstra, run on until coarse ``cell`` is settled; its distance.
+
+    The Dijkstra of :func:`planning.heuristics.obstacle_heuristic` over the coarse grid
+    (8-connected, from the goal): the edge u-v of a step of ``f hypot(dx, dy)`` cells weighs
+    ``step (a + cost_penalty 0.5 (n_u + n_v)) + 1e-12``, the same floating-point expression as
+    the sparse graph there, so the distances equal scipy's (each is the minimum over neighbours of
+    ``dist(u) + w(u, v)``). It stops as soon as ``cell`` is popped (``cell = -1``: never) and resumes from its heap at
+    the next call, so a search pays only for the cells whose distance is at most the largest it
+    asks for; a cell the heap never reaches (blocked or cut off) is settled when the heap runs
+    empty, at ``inf``. ``dstate``: heap size, cx, cy; ``dparams``: a (1 - retro), cost penalty,
+    straight and diagonal step (cells); ``c``: the coarse normalised cost, ``inf`` where blocked.
+    """
+    n, cx, cy = dstate[D_SIZE], dstate[D_CX], dstate[D_CY]
+    a, cost_penalty, straight, diagonal = dparams[0], dparams[1], dparams[2], dparams[3]
+    while n > 0 and (cell < 0 or not done[cell]):
+        d, u = hf[0], hs[0]
+        n = _pop(hf, hs, n)
+        if done[u]:
+            continue
+        done[u] = True
+        cu = c[u]
+        if cu == np.inf:
+            continue
+        ux, uy = u // cy, u % cy
+        for ddx in range(-1, 2):
+            vx = ux + ddx
+            if vx < 0 or vx >= cx:
+                continue
+            for ddy in range(-1, 2):
+                vy = uy + ddy
+                if vy < 0 or vy >= cy or (ddx == 0 and ddy == 0):
+                    continue
+                v = vx * cy + vy
+                cv = c[v]
+                if done[v] or cv == np.inf:
+                    continue
+                step = diagonal if ddx != 0 and ddy != 0 else straight
+                dv = d + (step * (a + cost_penalty * 0.5 * (cu + cv)) + 1e-12)
+                if dv < dist[v]:
+                    dist[v] = dv
+                    n = _push(hf, hs, n, dv, v)
+    dstate[D_SIZE] = n
+    return dist[cell] if cell >= 0 else 0.0
+
+
+@njit(cache=True, inline="always")
+def _obstacle_h(ix: int, iy: int, lz: tuple, dstate: np.ndarray, dparams: np.ndarray) -> float:
+    """The obstacle heuristic of fine cell (ix, iy): its coarse cell's settled distance (0 when off)."""
+    if dstate[D_OFF]:
+        return 0.0
+    c, dist, done, hf, hs = lz
+    sh = dstate[D_SHIFT]  # f = 2 ** sh: shifts, not integer divisions, on this hot path
+    cell = (ix >> sh) * dstate[D_CY] + (iy >> sh)
+    if done[cell] or dstate[D_SIZE] == 0:  # settled already (the usual case): no call
+        return dist[cell]
+    return _settle(cell, c, dist, done, hf, hs, dstate, dparams)
+
+
+@njit(cache=True)
+def heuristic(
+    ix: int,
+    iy: int,
+    h: int,
+    lz: tuple,
+    dstate: np.ndarray,
+    dparams: np.ndarray,
+    geo: np.ndarray,
+    angles: np.ndarray,
+    model: int,
+) -> float:
+    """A state's heuristic (cells); ``geo`` = origin x, y, resolution, goal x, y, yaw, radius^2, 1 - retro, rho;
+    ``lz``, ``dstate``, ``dparams``: the obstacle heuristic's Dijkstra (:class:`LazyObstacleHeuristic`)."""
+    ho = _obstacle_h(ix, iy, lz, dstate, dparams)
     res = geo[2]
     x = geo[0] + (ix + 0.5) * res
     y = geo[1] + (iy + 0.5) * res
@@ -216,7 +296,9 @@ def search(
     pdx: np.ndarray,
     pdy: np.ndarray,
     phj: np.ndarray,
-    hobs: np.ndarray,
+    lz: tuple,
+    dstate: np.ndarray,
+    dparams: np.ndarray,
     geo: np.ndarray,
     angles: np.ndarray,
     model: int,
@@ -320,7 +402,7 @@ def search(
                 continue
             gj = gs + c
             if stamp[j] != gen or gj < g[j]:
-                hj = heuristic(jx, jy, jh, hobs, ny, geo, angles, model)
+                hj = heuristic(jx, jy, jh, lz, dstate, dparams, geo, angles, model)
                 if hj == np.inf:
                     continue
                 g[j] = gj
@@ -332,55 +414,45 @@ def search(
         stage = STAGE_NONE
 
 
-@njit(cache=True)
-def grid_dijkstra(coarse: np.ndarray, gx: int, gy: int, a: float, cost_penalty: float, f: int) -> np.ndarray:
-    """Dijkstra from cell (gx, gy) over the 8-connected grid of :func:`planning.heuristics.obstacle_heuristic`.
+class LazyObstacleHeuristic:
+    """The obstacle heuristic's Dijkstra from one goal cell, settled as far as the searches ask (:func:`_settle`).
 
-    ``coarse`` (cx, cy): normalised cost, ``inf`` where blocked. The edge u-v of a step of
-    ``f hypot(dx, dy)`` cells weighs ``step (a + cost_penalty 0.5 (n_u + n_v)) + 1e-12``, the
-    same floating-point expression as the sparse graph there, so the distances equal
-    scipy's (each is the minimum over neighbours of ``dist(u) + w(u, v)``).
+    ``coarse`` (cx, cy): the coarse normalised cost of :func:`planning.heuristics.coarse_cost`,
+    ``inf`` where blocked; ``f`` its downsampling factor; ``goal`` the goal's coarse cell. ``f = 0``
+    makes a heuristic that is 0 everywhere (``use_obstacle_heuristic: false``).
     """
-    cx, cy = coarse.shape
-    c = coarse.ravel()
-    dist = np.full(cx * cy, np.inf)
-    done = np.zeros(cx * cy, np.bool_)
-    cap = 8 * cx * cy + 1
-    hf = np.empty(cap)
-    hs = np.empty(cap, np.int64)
-    g0 = gx * cy + gy
-    dist[g0] = 0.0
-    hf[0], hs[0] = 0.0, g0
-    n = 1
-    straight, diagonal = f * 1.0, f * math.hypot(1.0, 1.0)
-    while n > 0:
-        d, u = hf[0], hs[0]
-        n = _pop(hf, hs, n)
-        if done[u]:
-            continue
-        done[u] = True
-        cu = c[u]
-        if cu == np.inf:
-            continue
-        ux, uy = u // cy, u % cy
-        for ddx in range(-1, 2):
-            vx = ux + ddx
-            if vx < 0 or vx >= cx:
-                continue
-            for ddy in range(-1, 2):
-                vy = uy + ddy
-                if vy < 0 or vy >= cy or (ddx == 0 and ddy == 0):
-                    continue
-                v = vx * cy + vy
-                cv = c[v]
-                if done[v] or cv == np.inf:
-                    continue
-                step = diagonal if ddx != 0 and ddy != 0 else straight
-                dv = d + (step * (a + cost_penalty * 0.5 * (cu + cv)) + 1e-12)
-                if dv < dist[v]:
-                    dist[v] = dv
-                    n = _push(hf, hs, n, dv, v)
-    return dist.reshape(cx, cy)
+
+    def __init__(self, coarse: np.ndarray, goal: tuple[int, int], a: float, cost_penalty: float, f: int) -> None:
+        cx, cy = coarse.shape
+        self.shape, self.goal, self.f = (cx, cy), (int(goal[0]), int(goal[1])), int(f)
+        c = np.ascontiguousarray(coarse, dtype=np.float64).reshape(-1)
+        dist = np.full(cx * cy, np.inf)
+        done = np.zeros(cx * cy, np.bool_)
+        cap = 8 * cx * cy + 1  # every settled cell pushes at most 8 neighbours
+        hf, hs = np.empty(cap), np.empty(cap, np.int64)
+        g0 = self.goal[0] * cy + self.goal[1]
+        dist[g0], hf[0], hs[0] = 0.0, 0.0, g0
+        self.arrays = (c, dist, done, hf, hs)
+        if f not in (0, 1, 2, 4, 8):
+            raise ValueError(f"the downsampling factor must be 0 (off) or a power of two up to 8, got {f}")
+        self.dstate = np.array([1, cx, cy, max(f, 1).bit_length() - 1, int(f == 0)], np.int64)
+        self.dparams = np.array([a, cost_penalty, f * 1.0, f * math.hypot(1.0, 1.0)])
+
+    @classmethod
+    def off(cls) -> "LazyObstacleHeuristic":
+        """A heuristic that is 0 everywhere."""
+        return cls(np.zeros((1, 1)), (0, 0), 1.0, 0.0, 0)
+
+    def at(self, ix: int, iy: int) -> float:
+        """The heuristic (cells) of fine cell (ix, iy), settling the Dijkstra as far as it needs."""
+        return float(_obstacle_h(int(ix), int(iy), self.arrays, self.dstate, self.dparams))
+
+    def settle_all(self) -> np.ndarray:
+        """Run the Dijkstra to the end; every coarse cell's distance (cx, cy), ``inf`` where unreachable."""
+        c, dist, done, hf, hs = self.arrays
+        if self.f:
+            _settle(-1, c, dist, done, hf, hs, self.dstate, self.dparams)
+        return dist.reshape(self.shape)
 
 
 class _WorkArrays:
@@ -502,7 +574,7 @@ class CompiledSearch:
 
     def run(
         self,
-        hobs: np.ndarray,
+        hobs: LazyObstacleHeuristic,
         start: tuple[int, int, int],
         h0: float,
         goal: tuple[int, int, int],
@@ -579,7 +651,6 @@ class CompiledSearch:
                 goal_exact[1],
             ]
         )
-        hobs = np.ascontiguousarray(hobs, dtype=np.float64)
         while True:
             code = search(
                 state,
@@ -606,7 +677,9 @@ class CompiledSearch:
                 self.pdx,
                 self.pdy,
                 self.phj,
-                hobs,
+                hobs.arrays,
+                hobs.dstate,
+                hobs.dparams,
                 geo,
                 self.angles,
                 self.model,
@@ -653,6 +726,7 @@ def warm_up() -> None:
         return
     H, ny = 1, 1
     i64, f64 = np.int64, np.float64
+    lazy = LazyObstacleHeuristic(np.zeros((1, 1)), (0, 0), 1.0, 1.0, 1)
     state = np.zeros(6, i64)
     state[S_GEN] = 1
     one = np.zeros(1, f64)
@@ -681,12 +755,15 @@ def warm_up() -> None:
         np.zeros(0, i64),
         np.zeros(0, i64),
         np.zeros(0, i64),
-        one.copy(),
+        lazy.arrays,
+        lazy.dstate,
+        lazy.dparams,
         np.zeros(9),
         np.zeros(H),
         MODEL_DUBINS,
         np.array([1, ny, H, 0, 1, 0, 0, 0, 0, 10, 0], i64),
         np.zeros(7),
     )
-    grid_dijkstra(np.zeros((1, 1)), 0, 0, 1.0, 1.0, 1)
+    lazy.at(0, 0)
+    lazy.settle_all()
     warm_up.done = True  # type: ignore[attr-defined]

@@ -77,6 +77,33 @@ def test_compiled_obstacle_heuristic_equals_scipy(downsample):
         np.testing.assert_array_equal(ref, fast)
 
 
+@pytest.mark.parametrize("downsample", [False, True])
+def test_lazy_obstacle_heuristic_settles_only_what_it_is_asked_and_equals_scipy(downsample):
+    """The compiled search's lazy Dijkstra: any order of queries gives scipy's distances, and a
+    query near the goal settles a small part of the grid (the point of settling lazily)."""
+    from planning.heuristics import coarse_cost
+    from planning.lattice_core import LazyObstacleHeuristic
+
+    cm = random_map(5)
+    blocked = cm.footprint_lethal_stack(0).all(axis=0)
+    rng = np.random.default_rng(2)
+    nx, ny = cm.shape
+    for goal in ((3, 4), (60, 40), (35, 20)):
+        ref = obstacle_heuristic(cm.cost, blocked, goal, 2.0, 0.015, downsample)
+        coarse, f = coarse_cost(cm.cost, blocked, downsample)
+        lazy = LazyObstacleHeuristic(coarse, (goal[0] // f, goal[1] // f), 1.0 - 0.015, 2.0, f)
+        near = (min(goal[0] + 2, nx - 1), goal[1])
+        assert lazy.at(*near) == ref[near]
+        done = lazy.arrays[2]
+        assert 0 < done.sum() < 0.2 * done.size
+        for ix, iy in zip(rng.integers(0, nx, 300), rng.integers(0, ny, 300)):
+            assert lazy.at(ix, iy) == ref[ix, iy]  # inf where unreachable or blocked
+        full = np.repeat(np.repeat(lazy.settle_all(), f, axis=0), f, axis=1)[:nx, :ny]
+        np.testing.assert_array_equal(full, ref)
+    off = LazyObstacleHeuristic.off()
+    assert off.at(5, 7) == 0.0 and off.at(0, 0) == 0.0
+
+
 @pytest.mark.parametrize("compiled", [True, False])
 def test_move_tables_shared_across_costmaps_of_one_geometry_plan_the_same(compiled):
     """Replanning builds a planner per costmap: the move tables (and the compiled search's
