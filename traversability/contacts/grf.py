@@ -271,8 +271,6 @@ def _new_estimate(force_base, force_odom, fn, ft, kappa, normal, fitted) -> GrfE
 
 
 _KERNELS = None  # traversability.contacts.grf_kernels, imported (numba) at the first compiled estimate
-_COMPILED_IDENTITY = np.eye(3)
-_COMPILED_IDENTITY.setflags(write=False)  # read-only, as a sample's cached rotation: one kernel type
 _NO_FORCE = np.zeros((4, 3))  # the unused force argument when the force comes from the torques
 
 
@@ -283,13 +281,6 @@ def _kernels():
 
         _KERNELS = grf_kernels
     return _KERNELS
-
-
-def _rotation_or_identity(sample: ProprioSample) -> tuple[np.ndarray, bool]:
-    """(R, True) of a sample with a finite base orientation, else (identity, False)."""
-    if sample.finite("base_quat_odom"):
-        return sample.base_rot_odom(), True
-    return _COMPILED_IDENTITY, False
 
 
 def _cos_max(config: GrfConfig) -> float:
@@ -306,7 +297,6 @@ def _estimate_compiled(
     sample: ProprioSample, stance: Optional[np.ndarray], config: GrfConfig, force_base: Optional[np.ndarray]
 ) -> GrfEstimate:
     """:func:`estimate_grf` by the kernels of :mod:`traversability.contacts.grf_kernels` (``backend: compiled``)."""
-    R, rot_ok = _rotation_or_identity(sample)
     use_tau = force_base is None
     force_in = _NO_FORCE if use_tau else _checked_force(force_base)
     if stance is None:
@@ -326,8 +316,7 @@ def _estimate_compiled(
         sample.foot_pos_odom,
         mask,
         has_stance,
-        R,
-        rot_ok,
+        sample.base_quat_odom,  # the kernel builds the rotation (and checks the quaternion)
         config.damping_mu,
         config.plane_min_spread_m,
         _cos_max(config),
@@ -340,8 +329,7 @@ def _split_compiled(
 ) -> GrfEstimate:
     """:func:`_split` by the compiled kernel."""
     force_base = _checked_force(force_base)
-    R, rot_ok = _rotation_or_identity(sample)
-    fo, fn, ft = _kernels().split(force_base, R, rot_ok, normal)
+    fo, fn, ft = _kernels().split(force_base, sample.base_quat_odom, normal)
     return _new_estimate(force_base, fo, fn, ft, kappa, normal, fitted)
 
 

@@ -12,7 +12,8 @@ loops, with 3 x 3 linear algebra written out instead of LAPACK calls:
 * the support plane's normal as the eigenvector of the smallest eigenvalue of the stance feet's
   scatter matrix (the right singular vector the reference takes from the centred points' SVD),
   and the spread test on the square root of the middle eigenvalue (the second singular value);
-* the rotation into odom and the split ``F_n = F . n``, ``F_t = F - F_n n``.
+* the base orientation from the sample's quaternion, the rotation into odom and the split
+  ``F_n = F . n``, ``F_t = F - F_n n``.
 
 The results equal the reference's to rounding, not bit for bit (other operations in another
 order): ``tests/traversability/test_grf_compiled.py`` compares both on random and recorded
@@ -243,8 +244,27 @@ def support_plane(feet: np.ndarray, stance: np.ndarray, min_spread_m: float, cos
 
 
 @njit(cache=True)
-def split(force_base: np.ndarray, R: np.ndarray, rot_ok: bool, normal: np.ndarray):
-    """(force_odom (4, 3), F_n (4,), F_t (4, 3)): ``R F`` split along ``normal``; NaN without a rotation."""
+def rotation(quat: np.ndarray, R: np.ndarray) -> bool:
+    """``R`` (3 x 3) of the base quaternion ``(x, y, z, w)``, normalised first (the formula of
+    :func:`traversability.contacts.proprio.quat_xyzw_to_matrix`); False, ``R`` untouched, when an
+    entry is not finite (a sample's quaternion is never zero: :class:`ProprioSample` refuses it)."""
+    for k in range(4):
+        if not math.isfinite(quat[k]):
+            return False
+    n = math.sqrt(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3])
+    x, y, z, w = quat[0] / n, quat[1] / n, quat[2] / n, quat[3] / n
+    R[0, 0], R[0, 1], R[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+    R[1, 0], R[1, 1], R[1, 2] = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+    R[2, 0], R[2, 1], R[2, 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+    return True
+
+
+@njit(cache=True)
+def split(force_base: np.ndarray, quat: np.ndarray, normal: np.ndarray):
+    """(force_odom (4, 3), F_n (4,), F_t (4, 3)): ``R F`` split along ``normal``, ``R`` the base
+    orientation of quaternion ``quat`` (:func:`rotation`); NaN without a finite quaternion."""
+    R = np.empty((3, 3))
+    rot_ok = rotation(quat, R)
     fo = np.empty((4, 3))
     fn = np.empty(4)
     ft = np.empty((4, 3))
@@ -269,8 +289,7 @@ def estimate(
     feet: np.ndarray,
     stance: np.ndarray,
     has_stance: bool,
-    R: np.ndarray,
-    rot_ok: bool,
+    quat: np.ndarray,
     mu: float,
     min_spread_m: float,
     cos_max: float,
@@ -285,5 +304,5 @@ def estimate(
         normal, fitted = support_plane(feet, stance, min_spread_m, cos_max)
     else:
         normal, fitted = np.array([0.0, 0.0, 1.0]), False
-    fo, fn, ft = split(force, R, rot_ok, normal)
+    fo, fn, ft = split(force, quat, normal)
     return force, fo, fn, ft, kappa, normal, fitted
