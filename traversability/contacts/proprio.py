@@ -28,8 +28,9 @@ Conventions
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from typing import Any, Mapping, Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -171,7 +172,8 @@ class ProprioSample:
         ``None``; every other field is required.
         Unknown keys are refused by name.
         """
-        if not isinstance(data, Mapping):
+        # a dict is a Mapping; the ABC's check (~2 us through typing's alias) is for other types
+        if type(data) is not dict and not isinstance(data, Mapping):
             raise TypeError(f"ProprioSample.from_mapping needs a mapping, got {type(data).__name__}")
         known = cls.field_names()
         keys = data.keys()
