@@ -10,7 +10,9 @@ same search (same primitive costs, heuristic, expansion order and tie-breaking b
   lethal), as in :meth:`LatticePlanner.successors`;
 * the heuristic is ``max(obstacle, (1 - retro) d / resolution)``, ``d`` the Dubins length
   (a transcription of OMPL's ``DubinsStateSpace::distance``, forward only), the Euclidean
-  distance (SE2), or the Euclidean distance beyond ``distance_heuristic_radius_m``.
+  distance (SE2), or the Euclidean distance beyond ``distance_heuristic_radius_m``; the
+  obstacle term comes from :class:`LazyObstacleHeuristic`, whose Dijkstra from the goal is
+  settled only as far as the search asks (as SMAC's), with the distances of the full one.
 
 The search is resumable: :func:`search` runs until it needs the caller and returns a
 code. ``YIELD_TIME`` (every 128 expansions, where the Python loop checks its time limit)
