@@ -1,7 +1,9 @@
 """Benchmark: per-frame time of the backbones, on a rendered ``paper_sim`` frame.
 
 - ``TextureBackbone`` at 288 x 288 on one core (CPU affinity, ``cv2.setNumThreads(1)``),
-  beside its target of 15 ms per frame.
+  beside its target of 15 ms per frame: the default (its per-pixel steps compiled,
+  :mod:`traversability.perception.texture_kernels`) and, in the same run, its numpy reference
+  (``compiled=False``, the same descriptors bit for bit), alternating repeat by repeat.
 - ``DINOv3Backbone`` with the ViT-S/16 architecture (12 layers, 384 wide, 6 heads, patch 16,
   4 register tokens; random weights cost the same as the real ones) at 576 x 576 on 2 torch
   threads, the paper's backbone; skipped with a reason when ``transformers`` is missing.
@@ -35,7 +37,9 @@ def _frame() -> np.ndarray:
     return rgb
 
 
-def _texture(rgb: np.ndarray, frames: int, repeats: int) -> dict:
+def _texture(rgb: np.ndarray, frames: int, repeats: int) -> tuple[dict, dict]:
+    """The default (compiled) texture backbone's entry and its numpy reference's, timed in
+    alternating repeats on one core."""
     import cv2
 
     from traversability.perception.features import TextureBackbone
@@ -45,26 +49,35 @@ def _texture(rgb: np.ndarray, frames: int, repeats: int) -> dict:
     if cpus:
         os.sched_setaffinity(0, {min(cpus)})
     cv2.setNumThreads(1)
+    backbones = (TextureBackbone(), TextureBackbone(compiled=False))
+    per: list[list[float]] = [[], []]
+    cpu: list[list[float]] = [[], []]
     try:
-        b = TextureBackbone()
-        b(rgb)  # warm-up
-        per, cpu = [], []
+        for b in backbones:
+            b(rgb)  # warm-up (the compiled one's kernels load here)
         for _ in range(repeats):
-            t0, c0 = time.perf_counter(), time.thread_time()
-            for _ in range(frames):
-                b(rgb)
-            per.append((time.perf_counter() - t0) * 1e3 / frames)
-            cpu.append((time.thread_time() - c0) * 1e3 / frames)
+            for k, b in enumerate(backbones):
+                t0, c0 = time.perf_counter(), time.thread_time()
+                for _ in range(frames):
+                    b(rgb)
+                per[k].append((time.perf_counter() - t0) * 1e3 / frames)
+                cpu[k].append((time.thread_time() - c0) * 1e3 / frames)
     finally:
         cv2.setNumThreads(old_threads)
         if cpus:
             os.sched_setaffinity(0, cpus)
+    entries = tuple(_texture_entry(b, bool(cpus), frames, repeats, per[k], cpu[k]) for k, b in enumerate(backbones))
+    return entries[0], entries[1]
+
+
+def _texture_entry(b, one_core: bool, frames: int, repeats: int, per: list[float], cpu: list[float]) -> dict:
     ms, cpu_ms = float(np.median(per)), float(np.median(cpu))
     return {
         "input": list(b.input_size),
         "grid": list(b.grid),
         "dim": b.descriptor_dim,
-        "one_core": bool(cpus),
+        "compiled": b.compiled,
+        "one_core": one_core,
         "frames_per_repeat": frames,
         "repeats": repeats,
         "ms_per_frame": round(ms, 3),
@@ -116,11 +129,13 @@ def _dinov3(rgb: np.ndarray, repeats: int, threads: int = 2) -> dict:
 
 
 def bench(args) -> dict:
-    """Texture backbone ms per frame (1 core) beside DINOv3 ViT-S/16 s per frame (2 threads)."""
+    """Texture backbone ms per frame (1 core; compiled and reference) beside DINOv3 ViT-S/16 s per frame (2 threads)."""
     quick = bool(getattr(args, "quick", False))
     repeats = max(1, int(getattr(args, "repeats", 5)))
     rgb = _frame()
+    compiled, reference = _texture(rgb, frames=5 if quick else 20, repeats=repeats)
     return {
-        "texture_288": _texture(rgb, frames=5 if quick else 20, repeats=repeats),
+        "texture_288": compiled,
+        "texture_288_reference": reference,
         "dinov3_vits16_576": _dinov3(rgb, repeats=2 if quick else min(repeats, 5)),
     }

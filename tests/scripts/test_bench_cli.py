@@ -66,3 +66,13 @@ def test_bench_camera_quick_times_a_frame_at_each_size_and_from_an_empty_client(
     # 64 times the pixels: far more than the timing noise of a shared machine
     assert r["sizes"]["576"]["cpu_ms_median"] > r["sizes"]["72"]["cpu_ms_median"]
     assert 0 < r["terrain_pixel_fraction"] < 1  # the view holds terrain and sky
+
+
+def test_bench_backbones_quick_times_the_texture_backbone_compiled_and_its_reference(tmp_path):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "backbones", "--quick", "--repeats", "2", "--out", str(out)]) == 0
+    r = json.loads(out.read_text())["components"]["backbones"]
+    fast, ref = r["texture_288"], r["texture_288_reference"]
+    assert fast["compiled"] is True and ref["compiled"] is False
+    for entry in (fast, ref):
+        assert entry["repeats"] == 2 and entry["cpu_ms_per_frame"] > 0 and entry["dim"] == 384
