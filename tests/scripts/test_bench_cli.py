@@ -68,11 +68,14 @@ def test_bench_camera_quick_times_a_frame_at_each_size_and_from_an_empty_client(
     assert 0 < r["terrain_pixel_fraction"] < 1  # the view holds terrain and sky
 
 
-def test_bench_backbones_quick_times_the_texture_backbone_compiled_and_its_reference(tmp_path):
-    out = tmp_path / "bench.json"
-    assert main(["bench", "backbones", "--quick", "--repeats", "2", "--out", str(out)]) == 0
-    r = json.loads(out.read_text())["components"]["backbones"]
-    fast, ref = r["texture_288"], r["texture_288_reference"]
+def test_bench_backbones_times_the_texture_backbone_compiled_and_its_reference():
+    """`bench backbones`' texture part (its DINOv3 part needs the dino extra and takes seconds)."""
+    import numpy as np
+
+    from scripts.bench_backbones import _texture
+
+    rgb = (np.random.default_rng(0).random((288, 288, 3)) * 255).astype(np.uint8)
+    fast, ref = _texture(rgb, frames=2, repeats=2)
     assert fast["compiled"] is True and ref["compiled"] is False
     for entry in (fast, ref):
         assert entry["repeats"] == 2 and entry["cpu_ms_per_frame"] > 0 and entry["dim"] == 384

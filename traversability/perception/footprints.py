@@ -66,18 +66,34 @@ def nanmedian_last_axis(x: np.ndarray) -> np.ndarray:
 
 
 def patch_median_depth(
-    depth_m: np.ndarray, grid: PatchGrid, min_depth_m: float = 0.1, max_depth_m: float = 8.0
+    depth_m: np.ndarray,
+    grid: PatchGrid,
+    min_depth_m: float = 0.1,
+    max_depth_m: float = 8.0,
+    compiled: bool = True,
 ) -> np.ndarray:
-    """Median of the valid depths inside each patch, (rows, cols); NaN where none is valid."""
-    depth = np.asarray(depth_m, dtype=np.float64)
+    """Median of the valid depths inside each patch, (rows, cols); NaN where none is valid.
+
+    ``compiled``: equal-size patches (the usual case) go through
+    :func:`traversability.perception.footprint_kernels.patch_median_depth_kernel` (the same
+    values); False runs numpy, the reference."""
+    depth = np.asarray(depth_m)
     if depth.shape != (grid.height_px, grid.width_px):
         raise ValueError(f"depth image is {depth.shape}, the patch grid expects {(grid.height_px, grid.width_px)}")
+    equal = grid.height_px % grid.rows == 0 and grid.width_px % grid.cols == 0
+    if compiled and equal and depth.dtype in (np.float32, np.float64):
+        from traversability.perception.footprint_kernels import patch_median_depth_kernel
+
+        return patch_median_depth_kernel(
+            np.ascontiguousarray(depth), grid.rows, grid.cols, float(min_depth_m), float(max_depth_m)
+        )
+    depth = depth.astype(np.float64, copy=False)
     valid = np.isfinite(depth) & (depth >= min_depth_m) & (depth <= max_depth_m)
     d = np.where(valid, depth, np.nan)
     re, ce = grid.row_edges(), grid.col_edges()
     out = np.full((grid.rows, grid.cols), np.nan)
     # Equal-size patches (the usual case) vectorise into one reshape.
-    if grid.height_px % grid.rows == 0 and grid.width_px % grid.cols == 0:
+    if equal:
         ph, pw = grid.height_px // grid.rows, grid.width_px // grid.cols
         blocks = d.reshape(grid.rows, ph, grid.cols, pw).transpose(0, 2, 1, 3).reshape(grid.rows, grid.cols, -1)
         return nanmedian_last_axis(blocks)
@@ -98,8 +114,9 @@ def deproject_patch_corners(
     grid: PatchGrid,
     min_depth_m: float = 0.1,
     max_depth_m: float = 8.0,
+    compiled: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Footprint corners of every patch in odom.
+    """Footprint corners of every patch in odom (``compiled``: :func:`patch_median_depth`'s).
 
     Returns ``corners`` (rows*cols, 4, 3) in odom (corner order: top-left, top-right,
     bottom-right, bottom-left in the image) and ``valid`` (rows*cols,) bool, False where a
@@ -109,7 +126,7 @@ def deproject_patch_corners(
     T = np.asarray(T_odom_cam, dtype=np.float64)
     if K.shape != (3, 3) or T.shape != (4, 4):
         raise ValueError(f"K must be 3 x 3 and T_odom_cam 4 x 4, got {K.shape} and {T.shape}")
-    z = patch_median_depth(depth_m, grid, min_depth_m, max_depth_m).reshape(-1)
+    z = patch_median_depth(depth_m, grid, min_depth_m, max_depth_m, compiled).reshape(-1)
     re, ce = grid.row_edges().astype(np.float64), grid.col_edges().astype(np.float64)
     jj, ii = np.meshgrid(np.arange(grid.cols), np.arange(grid.rows))
     ii, jj = ii.reshape(-1), jj.reshape(-1)
@@ -124,14 +141,20 @@ def deproject_patch_corners(
 
 
 def rasterize_quads(
-    corners_xy: np.ndarray, origin_xy: np.ndarray, resolution_m: float, shape: tuple[int, int]
+    corners_xy: np.ndarray,
+    origin_xy: np.ndarray,
+    resolution_m: float,
+    shape: tuple[int, int],
+    compiled: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cells whose centre lies inside each convex quadrilateral.
 
     ``corners_xy`` is (N, 4, 2) in odom, corners in order around the quad (either sense).
     Returns ``(quad_index, ix, iy)``, three int arrays of equal length, one entry per
     covered (quad, cell) pair; cells outside the grid are dropped. A quad smaller than a
-    cell still covers the cell that holds its centroid, so no patch is lost.
+    cell still covers the cell that holds its centroid, so no patch is lost. ``compiled`` runs
+    :func:`traversability.perception.footprint_kernels.rasterize_quads_kernel` (the same
+    entries in the same order); False runs numpy, the reference.
     """
     q = np.asarray(corners_xy, dtype=np.float64)
     if q.ndim != 3 or q.shape[1:] != (4, 2):
@@ -141,6 +164,10 @@ def rasterize_quads(
     res = float(resolution_m)
     if res <= 0:
         raise ValueError(f"resolution_m must be positive, got {resolution_m}")
+    if compiled:
+        from traversability.perception.footprint_kernels import rasterize_quads_kernel
+
+        return rasterize_quads_kernel(np.ascontiguousarray(q), ox, oy, res, nx, ny)
     finite = np.all(np.isfinite(q), axis=(1, 2))
     idx_all = np.nonzero(finite)[0]
     if idx_all.size == 0:
