@@ -1,21 +1,46 @@
-"""The README's speed table (and the eighth round's in docs/performance.md) is the one that
+"""The README's speed table (and each round's in docs/performance.md) is the one that
 ``scripts.bench_targets`` prints from the committed bench runs, not figures typed in by hand."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from scripts.bench_targets import main
 
 ROOT = Path(__file__).resolve().parents[2]
-RUNS = ROOT / "docs" / "bench" / "eighth_round"
+BENCH = ROOT / "docs" / "bench"
 
 
-def test_the_speed_tables_are_printed_from_the_committed_runs(capsys):
-    files = [str(f) for kind in ("reference", "controller", "full") for f in sorted(RUNS.glob(f"speed_{kind}*.json"))]
+def _printed(capsys, argv: list[str]) -> str:
+    assert main(argv) == 0
+    return capsys.readouterr().out
+
+
+def _by_controller(capsys, runs: Path) -> str:
+    files = [str(f) for kind in ("reference", "controller", "full") for f in sorted(runs.glob(f"speed_{kind}*.json"))]
     assert len(files) == 9
-    assert main(["--by-controller", *files]) == 0
-    table = capsys.readouterr().out
+    table = _printed(capsys, ["--by-controller", *files])
     assert table.count("\n") == 18  # header, rule and the 16 targets
-    for doc in ("README.md", "docs/performance.md"):
+    return table
+
+
+@pytest.mark.parametrize(
+    ("round_dir", "docs"),
+    [("ninth_round", ("README.md", "docs/performance.md")), ("eighth_round", ("docs/performance.md",))],
+)
+def test_the_speed_tables_are_printed_from_the_committed_runs(capsys, round_dir, docs):
+    table = _by_controller(capsys, BENCH / round_dir)
+    for doc in docs:
         assert table in (ROOT / doc).read_text(encoding="utf-8"), doc
+
+
+def test_the_ninth_rounds_before_and_after_tables_are_printed_from_its_runs(capsys):
+    """The previous round's code and this round's, alternating, with both compiled paths."""
+    runs = BENCH / "ninth_round"
+    perf = (ROOT / "docs" / "performance.md").read_text(encoding="utf-8")
+    for pattern in ("speed_old_full*.json", "speed_full*.json"):
+        files = sorted(str(f) for f in runs.glob(pattern))
+        assert len(files) == 3
+        assert _printed(capsys, files) in perf, pattern
