@@ -49,20 +49,20 @@ def obstacle_heuristic(
 ) -> np.ndarray:
     """Cost-to-goal per fine cell, ``(nx, ny)``, ``inf`` where the goal cannot be reached.
 
-    ``compiled`` runs the same Dijkstra in :class:`planning.lattice_core.LazyObstacleHeuristic`
+    ``compiled`` runs the same Dijkstra in :class:`planning.compiled_search.LazyObstacleHeuristic`
     to the end (equal distances, no sparse graph to build); False uses scipy, the reference.
     The compiled planner settles that Dijkstra only as far as its search asks.
     """
     nx, ny = cost.shape
     coarse, f = coarse_cost(cost, blocked, downsample)
     cx, cy = coarse.shape
-    ok = np.isfinite(coarse)
     a = 1.0 - retrospective_penalty
     if compiled:
-        from planning.lattice_core import LazyObstacleHeuristic
+        from planning.compiled_search import LazyObstacleHeuristic
 
         lazy = LazyObstacleHeuristic(coarse, (goal_cell[0] // f, goal_cell[1] // f), a, cost_penalty, f)
         return np.repeat(np.repeat(lazy.settle_all(), f, axis=0), f, axis=1)[:nx, :ny]
+    ok = np.isfinite(coarse)
     ids = np.arange(cx * cy).reshape(cx, cy)
     rows, cols, w = [], [], []
     for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):

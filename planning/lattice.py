@@ -88,11 +88,12 @@ class LatticePlanner:
         self._hobs: tuple[tuple[int, int], Any] | None = None
         self._core = None
         if cfg.compiled_search and model != "reeds_shepp":
+            from planning import compiled_search
             from planning import lattice_core as core
 
             kind = {"none": core.MODEL_NONE, "dubins": core.MODEL_DUBINS, "se2": core.MODEL_SE2}[model]
             gr = self.graph
-            self._core = core.CompiledSearch(
+            self._core = compiled_search.CompiledSearch(
                 gr._tables,
                 gr._stack,
                 gr._cpad,
@@ -247,11 +248,11 @@ class LatticePlanner:
 
     def _obstacle_heuristic(self, gx: int, gy: int):  # type: ignore[no-untyped-def]
         """The obstacle heuristic towards goal cell (gx, gy): the compiled search's lazy Dijkstra
-        (:class:`planning.lattice_core.LazyObstacleHeuristic`), or the reference's full array
+        (:class:`planning.compiled_search.LazyObstacleHeuristic`), or the reference's full array
         (flat, ``nx * ny``); zeros when ``use_obstacle_heuristic`` is off."""
         cfg, cm = self.config, self.costmap
         if self._core is not None:
-            from planning.lattice_core import LazyObstacleHeuristic
+            from planning.compiled_search import LazyObstacleHeuristic
 
             if not cfg.use_obstacle_heuristic:
                 return LazyObstacleHeuristic.off()
@@ -281,7 +282,7 @@ class LatticePlanner:
         goal_lat: tuple[float, float, float],
         tol_cells2: float,
     ) -> PlanResult:
-        """The search of :meth:`plan` in :class:`planning.lattice_core.CompiledSearch`."""
+        """The search of :meth:`plan` in :class:`planning.compiled_search.CompiledSearch`."""
         from planning.lattice_core import GOAL, ITERATION_LIMIT
 
         cfg = self.config

@@ -100,10 +100,10 @@ def bench(args: argparse.Namespace) -> dict:
     }
 
     prims = generate_primitives(0.1, 0.5, "diff", 16)
-    from planning import lattice_core
+    from planning import compiled_search
 
     t0 = time.perf_counter()
-    lattice_core.warm_up()
+    compiled_search.warm_up()
     out["core_load_ms"] = round((time.perf_counter() - t0) * 1e3, 1)
     n = repeats if not quick else min(repeats, 3)
     lattice, result = _lattice_case(costmap, prims, start, goal, n)

@@ -81,8 +81,8 @@ def test_compiled_obstacle_heuristic_equals_scipy(downsample):
 def test_lazy_obstacle_heuristic_settles_only_what_it_is_asked_and_equals_scipy(downsample):
     """The compiled search's lazy Dijkstra: any order of queries gives scipy's distances, and a
     query near the goal settles a small part of the grid (the point of settling lazily)."""
+    from planning.compiled_search import LazyObstacleHeuristic
     from planning.heuristics import coarse_cost
-    from planning.lattice_core import LazyObstacleHeuristic
 
     cm = random_map(5)
     blocked = cm.footprint_lethal_stack(0).all(axis=0)
@@ -108,7 +108,7 @@ def test_lazy_obstacle_heuristic_settles_only_what_it_is_asked_and_equals_scipy(
 def test_move_tables_shared_across_costmaps_of_one_geometry_plan_the_same(compiled):
     """Replanning builds a planner per costmap: the move tables (and the compiled search's
     flat copy) are built once per geometry and give the plans a fresh build gives."""
-    from planning import lattice_core, node_lattice
+    from planning import compiled_search, node_lattice
 
     prims = generate_primitives(0.1, 0.5, "diff", 16)
     cfg = LatticeConfig(compiled_search=compiled)
@@ -124,7 +124,7 @@ def test_move_tables_shared_across_costmaps_of_one_geometry_plan_the_same(compil
         assert shared._core.offs is first._core.offs
     cached = [shared.plan(s, g) for s, g in starts_goals[1]]
     node_lattice._TABLES.clear()
-    lattice_core._FLAT.clear()
+    compiled_search._FLAT.clear()
     fresh = LatticePlanner(b, prims, cfg)
     assert fresh.graph._tables is not first.graph._tables
     for p, q in zip(cached, (fresh.plan(s, g) for s, g in starts_goals[1])):

@@ -71,9 +71,9 @@ def test_plans_with_a_shared_stack_equal_plans_with_a_fresh_one():
 def test_warm_up_compiles_the_signature_a_plan_uses():
     """The first plan of a process must not load a second specialisation of the search (the
     footprint stack is read-only: warm_up compiles for that)."""
-    from planning import lattice_core
+    from planning import compiled_search, lattice_core
 
-    lattice_core.warm_up()
+    compiled_search.warm_up()
     before = set(lattice_core.search.signatures)
     cm, rng = random_map(3), np.random.default_rng(3)
     planner = LatticePlanner(cm, generate_primitives(0.1, 0.5, "diff", 16))
