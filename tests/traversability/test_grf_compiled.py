@@ -102,6 +102,43 @@ def test_the_realised_force_option_and_its_split_agree():
         _assert_same(estimate_grf_like(s, like_ref, f_ref), estimate_grf_like(s, like_comp, f_comp, COMPILED))
 
 
+def test_the_realised_force_kernel_follows_the_reference_through_missing_entries_and_stamps():
+    """``grf_kernels.realised_state`` makes the reference's checks in its order: a missing
+    quaternion, q or dq forgets the previous velocity; a missing base twist, a first sample, or a
+    stamp not after the previous one gives no acceleration; a missing base position gives no force."""
+    ref, comp = LegDynamicsGrf(go2_urdf_path()), LegDynamicsGrf(go2_urdf_path(), COMPILED)
+    keys = ("base_quat_odom", "q", "dq", "base_lin_vel_odom", "base_ang_vel_odom", "base_pos_odom")
+    stamp, seen = 0.0, set()
+    for _ in range(600):
+        data = _mapping(RNG)
+        stamp += float(RNG.choice([0.004, 0.004, 0.004, 0.0, -0.002]))
+        data["stamp_s"] = stamp
+        if RNG.random() < 0.3:
+            key = keys[RNG.integers(len(keys))]
+            a = data[key].copy()
+            a.reshape(-1)[RNG.integers(a.size)] = np.nan
+            data[key] = a
+            seen.add(key)
+        s = ProprioSample.from_mapping(data)
+        f_ref, f_comp = ref.force_base(s), comp.force_base(s)
+        assert _close(f_ref, f_comp)
+        assert (ref._prev is None) == (comp._prev is None)
+        if ref._prev is not None:
+            assert ref._prev[0] == comp._prev[0] and _close(ref._prev[1], comp._prev[1])
+    assert seen == set(keys)
+
+
+def test_the_compiled_tangential_norm_is_the_norm_of_its_tangential_force():
+    for _ in range(300):
+        s = ProprioSample.from_mapping(_mapping(RNG, nan=0.2))
+        est = estimate_grf(s, RNG.random(4) < 0.7, COMPILED)
+        t = est.tangential_odom
+        assert np.array_equal(est.tangential_norm_n, np.linalg.norm(t, axis=-1), equal_nan=True)
+        like = estimate_grf_like(s, est, RNG.normal(0, 50, (4, 3)), COMPILED)
+        t = like.tangential_odom
+        assert np.array_equal(like.tangential_norm_n, np.linalg.norm(t, axis=-1), equal_nan=True)
+
+
 def _walk_samples(ticks: int = 600) -> list[ProprioSample]:
     from envs.session import Go2Session, SessionConfig, proprio_mapping
     from envs.world.terrain import build_flat_world
@@ -149,7 +186,7 @@ from traversability.contacts.grf_realised import LegDynamicsGrf
 from traversability.contacts.tracker import ContactTracker, ContactTrackerConfig
 
 grf = GrfConfig(backend="compiled")
-kernels = (grf_kernels.estimate, grf_kernels.split, grf_kernels.damped_grf)
+kernels = (grf_kernels.estimate, grf_kernels.split, grf_kernels.damped_grf, grf_kernels.realised_state)
 for source in ("sensor", "torque"):
     tracker = ContactTracker(ContactTrackerConfig(grf=grf, contact_source=source), realised_grf=LegDynamicsGrf(go2_urdf_path(), grf))
     assert tracker.kernel_load_ms > 0.0

@@ -88,7 +88,10 @@ class GrfEstimate:
 
     @property
     def tangential_norm_n(self) -> np.ndarray:
-        """``||F_t||`` per leg (N)."""
+        """``||F_t||`` per leg (N); the compiled backend's kernel computes it with the split."""
+        norm = self.__dict__.get("_tangential_norm_n")
+        if norm is not None:
+            return norm
         t = self.tangential_odom
         return np.sqrt(np.add.reduce(t * t, axis=-1))  # np.linalg.norm(t, axis=-1)'s own arithmetic
 
@@ -254,9 +257,10 @@ def _checked_force(force_base: np.ndarray) -> np.ndarray:
     return force_base
 
 
-def _new_estimate(force_base, force_odom, fn, ft, kappa, normal, fitted) -> GrfEstimate:
+def _new_estimate(force_base, force_odom, fn, ft, kappa, normal, fitted, ft_norm=None) -> GrfEstimate:
     """A :class:`GrfEstimate` of these fields, stored as its (frozen) __init__ would, without one
-    object.__setattr__ each."""
+    object.__setattr__ each; ``ft_norm``: ``||F_t||`` as the kernels computed it, kept for
+    :attr:`GrfEstimate.tangential_norm_n`."""
     est = object.__new__(GrfEstimate)
     est.__dict__.update(
         force_base=force_base,
@@ -267,6 +271,8 @@ def _new_estimate(force_base, force_odom, fn, ft, kappa, normal, fitted) -> GrfE
         plane_normal_odom=normal,
         plane_fitted=fitted,
     )
+    if ft_norm is not None:
+        est.__dict__["_tangential_norm_n"] = ft_norm
     return est
 
 
@@ -329,8 +335,8 @@ def _split_compiled(
 ) -> GrfEstimate:
     """:func:`_split` by the compiled kernel."""
     force_base = _checked_force(force_base)
-    fo, fn, ft = _kernels().split(force_base, sample.base_quat_odom, normal)
-    return _new_estimate(force_base, fo, fn, ft, kappa, normal, fitted)
+    fo, fn, ft, ftn = _kernels().split(force_base, sample.base_quat_odom, normal)
+    return _new_estimate(force_base, fo, fn, ft, kappa, normal, fitted, ftn)
 
 
 def damped_grf_compiled(J: np.ndarray, tau: np.ndarray, damping_mu: float) -> np.ndarray:
@@ -363,6 +369,19 @@ def load_compiled_grf() -> float:
     estimate_grf(sample, np.ones(4, dtype=bool), compiled, force_base=np.ones((4, 3)))
     estimate_grf_like(sample, est, np.ones((4, 3)), compiled)
     damped_grf_compiled(sample.foot_jacobians_base, np.ones((4, 3)), compiled.damping_mu)
+    s = sample  # the realised-force option's kernel, with a sample's read-only arrays
+    _kernels().realised_state(
+        s.base_quat_odom,
+        s.base_pos_odom,
+        s.q,
+        s.dq,
+        s.base_lin_vel_odom,
+        s.base_ang_vel_odom,
+        0.0,
+        np.zeros(18),
+        0.0,
+        False,
+    )
     return 1e3 * (time.perf_counter() - t0)
 
 

@@ -260,14 +260,74 @@ def rotation(quat: np.ndarray, R: np.ndarray) -> bool:
 
 
 @njit(cache=True)
+def realised_state(
+    quat: np.ndarray,
+    pos: np.ndarray,
+    q: np.ndarray,
+    dq: np.ndarray,
+    lin_vel: np.ndarray,
+    ang_vel: np.ndarray,
+    stamp: float,
+    prev_v: np.ndarray,
+    prev_stamp: float,
+    has_prev: bool,
+):
+    """The realised-force option's inputs to RNEA (:mod:`traversability.contacts.grf_realised`):
+    ``(status, v, a, q_pin)``.
+
+    ``v`` (18,): pinocchio's free-flyer velocity, the base twist rotated into the base frame
+    (``R^T v_odom``, ``R^T w_odom``, ``R`` of :func:`rotation`) then ``dq``; ``a`` (18,) its
+    backward difference against ``prev_v`` at ``prev_stamp``; ``q_pin`` (19,) the base position,
+    the normalised quaternion and ``q``. ``status``, in the reference's order of checks:
+    0 all three are set; 1 ``quat``, ``q`` or ``dq`` is not finite (nothing is set; the caller
+    forgets its previous velocity); 2 ``v`` is set but there is no acceleration (no previous
+    sample, ``v`` not finite, or ``stamp`` not after ``prev_stamp``); 3 ``v`` and ``a`` are set
+    but the base position is not finite."""
+    v = np.empty(18)
+    a = np.empty(18)
+    q_pin = np.empty(19)
+    R = np.empty((3, 3))
+    ok = rotation(quat, R)
+    for k in range(12):
+        ok = ok and math.isfinite(q[k]) and math.isfinite(dq[k])
+    if not ok:
+        return 1, v, a, q_pin
+    v_ok = True
+    for r in range(3):
+        v[r] = R[0, r] * lin_vel[0] + R[1, r] * lin_vel[1] + R[2, r] * lin_vel[2]
+        v[3 + r] = R[0, r] * ang_vel[0] + R[1, r] * ang_vel[1] + R[2, r] * ang_vel[2]
+        v_ok = v_ok and math.isfinite(v[r]) and math.isfinite(v[3 + r])
+    for k in range(12):
+        v[6 + k] = dq[k]
+    if not (has_prev and v_ok and stamp > prev_stamp):
+        return 2, v, a, q_pin
+    dt = stamp - prev_stamp
+    for k in range(18):
+        a[k] = (v[k] - prev_v[k]) / dt
+    n = math.sqrt(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3])
+    for k in range(3):
+        if not math.isfinite(pos[k]):
+            return 3, v, a, q_pin
+        q_pin[k] = pos[k]
+    for k in range(4):
+        q_pin[3 + k] = quat[k] / n
+    for k in range(12):
+        q_pin[7 + k] = q[k]
+    return 0, v, a, q_pin
+
+
+@njit(cache=True)
 def split(force_base: np.ndarray, quat: np.ndarray, normal: np.ndarray):
-    """(force_odom (4, 3), F_n (4,), F_t (4, 3)): ``R F`` split along ``normal``, ``R`` the base
-    orientation of quaternion ``quat`` (:func:`rotation`); NaN without a finite quaternion."""
+    """(force_odom (4, 3), F_n (4,), F_t (4, 3), ||F_t|| (4,)): ``R F`` split along ``normal``,
+    ``R`` the base orientation of quaternion ``quat`` (:func:`rotation`); NaN without a finite
+    quaternion. The norm sums the squares left to right, as numpy's 3-element reduction does
+    (``GrfEstimate.tangential_norm_n``), so it equals the norm of this ``F_t`` bit for bit."""
     R = np.empty((3, 3))
     rot_ok = rotation(quat, R)
     fo = np.empty((4, 3))
     fn = np.empty(4)
     ft = np.empty((4, 3))
+    ftn = np.empty(4)
     for i in range(4):
         for a in range(3):
             if rot_ok:
@@ -277,7 +337,8 @@ def split(force_base: np.ndarray, quat: np.ndarray, normal: np.ndarray):
         fn[i] = fo[i, 0] * normal[0] + fo[i, 1] * normal[1] + fo[i, 2] * normal[2]
         for a in range(3):
             ft[i, a] = fo[i, a] - fn[i] * normal[a]
-    return fo, fn, ft
+        ftn[i] = math.sqrt(ft[i, 0] * ft[i, 0] + ft[i, 1] * ft[i, 1] + ft[i, 2] * ft[i, 2])
+    return fo, fn, ft, ftn
 
 
 @njit(cache=True)
@@ -294,7 +355,7 @@ def estimate(
     min_spread_m: float,
     cos_max: float,
 ):
-    """One sample's estimate in one call: (force_base, force_odom, F_n, F_t, kappa, normal, fitted).
+    """One sample's estimate in one call: (force_base, force_odom, F_n, F_t, kappa, normal, fitted, ||F_t||).
 
     ``use_tau``: the force is the damped estimate from ``tau`` (4, 3), else ``force_in`` (4, 3);
     ``has_stance`` False: no stance is known, the plane is horizontal."""
@@ -304,5 +365,5 @@ def estimate(
         normal, fitted = support_plane(feet, stance, min_spread_m, cos_max)
     else:
         normal, fitted = np.array([0.0, 0.0, 1.0]), False
-    fo, fn, ft = split(force, quat, normal)
-    return force, fo, fn, ft, kappa, normal, fitted
+    fo, fn, ft, ftn = split(force, quat, normal)
+    return force, fo, fn, ft, kappa, normal, fitted, ftn

@@ -31,8 +31,11 @@ from typing import Optional
 import numpy as np
 
 from common.fastnp import all_finite
-from traversability.contacts.grf import GrfConfig, _damped_grf, damped_grf_compiled, load_compiled_grf
+from traversability.contacts.grf import GrfConfig, _damped_grf, _kernels, damped_grf_compiled, load_compiled_grf
 from traversability.contacts.proprio import JOINT_NAMES, ProprioSample
+
+#: the previous velocity the kernel is given when there is none (it reads it only with ``has_prev``)
+_NO_VELOCITY = np.zeros(18)
 
 
 class LegDynamicsGrf:
@@ -67,6 +70,8 @@ class LegDynamicsGrf:
 
     def force_base(self, sample: ProprioSample) -> np.ndarray:
         """(4, 3) realised ground-on-foot force per leg in the base frame (N); NaN rows if unknown."""
+        if self.config.backend == "compiled":
+            return self._force_base_compiled(sample)
         quat = sample.base_quat_odom
         if not (sample.finite("base_quat_odom") and sample.finite("q") and sample.finite("dq")):
             self._prev = None
@@ -85,8 +90,34 @@ class LegDynamicsGrf:
         q = np.concatenate([sample.base_pos_odom, quat / math.sqrt(quat.dot(quat)), sample.q])
         dyn = np.asarray(self._pin.rnea(self.model, self.data, q, v, a))[6:]
         tau_c = (sample.tau - dyn).reshape(4, 3)
-        if self.config.backend == "compiled":  # NaN rows where J or tau_c is missing, as below
-            return damped_grf_compiled(sample.foot_jacobians_base, tau_c, self.config.damping_mu)
         # damped_grf_base without its checks: float64 arrays of the right shapes, a checked config
         finite = sample.finite("foot_jacobians_base") and all_finite(tau_c)
         return _damped_grf(sample.foot_jacobians_base, tau_c, self.config.damping_mu, finite)
+
+    def _force_base_compiled(self, sample: ProprioSample) -> np.ndarray:
+        """:meth:`force_base` with ``backend: compiled``: the checks, the rotation, ``v``, ``a`` and
+        pinocchio's ``q`` in one kernel (``grf_kernels.realised_state``, the reference's order of
+        checks), then the same RNEA and the compiled damped solve (NaN rows where J or tau_c is
+        missing); equal to the reference to rounding."""
+        prev = self._prev
+        has_prev = prev is not None
+        status, v, a, q = _kernels().realised_state(
+            sample.base_quat_odom,
+            sample.base_pos_odom,
+            sample.q,
+            sample.dq,
+            sample.base_lin_vel_odom,
+            sample.base_ang_vel_odom,
+            sample.stamp_s,
+            prev[1] if has_prev else _NO_VELOCITY,
+            prev[0] if has_prev else 0.0,
+            has_prev,
+        )
+        if status == 1:
+            self._prev = None
+            return np.full((4, 3), np.nan)
+        self._prev = (sample.stamp_s, v)
+        if status:
+            return np.full((4, 3), np.nan)
+        dyn = np.asarray(self._pin.rnea(self.model, self.data, q, v, a))[6:]
+        return damped_grf_compiled(sample.foot_jacobians_base, (sample.tau - dyn).reshape(4, 3), self.config.damping_mu)
