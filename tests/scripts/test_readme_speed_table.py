@@ -28,7 +28,11 @@ def _by_controller(capsys, runs: Path) -> str:
 
 @pytest.mark.parametrize(
     ("round_dir", "docs"),
-    [("ninth_round", ("README.md", "docs/performance.md")), ("eighth_round", ("docs/performance.md",))],
+    [
+        ("tenth_round", ("README.md", "docs/performance.md")),
+        ("ninth_round", ("docs/performance.md",)),
+        ("eighth_round", ("docs/performance.md",)),
+    ],
 )
 def test_the_speed_tables_are_printed_from_the_committed_runs(capsys, round_dir, docs):
     table = _by_controller(capsys, BENCH / round_dir)
@@ -36,9 +40,10 @@ def test_the_speed_tables_are_printed_from_the_committed_runs(capsys, round_dir,
         assert table in (ROOT / doc).read_text(encoding="utf-8"), doc
 
 
-def test_the_ninth_rounds_before_and_after_tables_are_printed_from_its_runs(capsys):
+@pytest.mark.parametrize("round_dir", ["tenth_round", "ninth_round"])
+def test_each_rounds_before_and_after_tables_are_printed_from_its_runs(capsys, round_dir):
     """The previous round's code and this round's, alternating, with both compiled paths."""
-    runs = BENCH / "ninth_round"
+    runs = BENCH / round_dir
     perf = (ROOT / "docs" / "performance.md").read_text(encoding="utf-8")
     for pattern in ("speed_old_full*.json", "speed_full*.json"):
         files = sorted(str(f) for f in runs.glob(pattern))
