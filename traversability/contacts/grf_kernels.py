@@ -13,7 +13,10 @@ loops, with 3 x 3 linear algebra written out instead of LAPACK calls:
   scatter matrix (the right singular vector the reference takes from the centred points' SVD),
   and the spread test on the square root of the middle eigenvalue (the second singular value);
 * the base orientation from the sample's quaternion, the rotation into odom and the split
-  ``F_n = F . n``, ``F_t = F - F_n n``.
+  ``F_n = F . n``, ``F_t = F - F_n n`` (with ``||F_t||``);
+* for the realised-force option (:mod:`traversability.contacts.grf_realised`), its checks and
+  the inputs of its RNEA call: the free-flyer velocity, its backward difference and pinocchio's
+  configuration (RNEA itself stays pinocchio's).
 
 The results equal the reference's to rounding, not bit for bit (other operations in another
 order): ``tests/traversability/test_grf_compiled.py`` compares both on random and recorded
