@@ -4,6 +4,7 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 PIP := $(PY) -m pip
+UV := $(VENV)/bin/uv
 TEST_EXTRAS := test,dino,rl,dist,record
 DEMO_OUT ?= runs/demo
 
@@ -16,12 +17,19 @@ $(VENV)/.torch: | $(PY)
 	$(PIP) install -q torch==2.13.0
 	touch $@
 
-$(VENV)/.core: pyproject.toml $(VENV)/.torch
-	$(PIP) install -q -e .
+# uv installs the project and its dependencies (README "Set-up details": the same versions as
+# pip, in a fraction of the time); torch stays with pip, whose configuration finds the CPU build.
+# uv reads no pip configuration: if it fails (say, a mirror only pip is set up for), pip installs.
+$(VENV)/.uv: $(VENV)/.torch
+	$(PIP) install -q "uv>=0.5"
 	touch $@
 
-$(VENV)/.test: pyproject.toml $(VENV)/.torch
-	$(PIP) install -q -e ".[$(TEST_EXTRAS)]"
+$(VENV)/.core: pyproject.toml $(VENV)/.uv
+	$(UV) pip install -q --python $(PY) -e . || $(PIP) install -q -e .
+	touch $@
+
+$(VENV)/.test: pyproject.toml $(VENV)/.uv
+	$(UV) pip install -q --python $(PY) -e ".[$(TEST_EXTRAS)]" || $(PIP) install -q -e ".[$(TEST_EXTRAS)]"
 	touch $@ $(VENV)/.core
 
 demo: $(VENV)/.core
