@@ -19,9 +19,10 @@ $(VENV)/.torch: | $(PY)
 
 # uv installs the project and its dependencies (README "Set-up details": the same versions as
 # pip, in a fraction of the time); torch stays with pip, whose configuration finds the CPU build.
-# uv reads no pip configuration: if it fails (say, a mirror only pip is set up for), pip installs.
+# uv reads no pip configuration: if it fails (say, a mirror only pip is set up for), or cannot
+# be installed at all, pip installs.
 $(VENV)/.uv: $(VENV)/.torch
-	$(PIP) install -q "uv>=0.5"
+	$(PIP) install -q "uv>=0.5" || echo "uv could not be installed; pip installs the project"
 	touch $@
 
 $(VENV)/.core: pyproject.toml $(VENV)/.uv
