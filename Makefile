@@ -25,12 +25,15 @@ $(VENV)/.uv: $(VENV)/.torch
 	$(PIP) install -q "uv>=0.5" || echo "uv could not be installed; pip installs the project"
 	touch $@
 
+# $(call install,REQUIREMENT): uv, else pip
+install = $(UV) pip install -q --python $(PY) -e $(1) || $(PIP) install -q -e $(1)
+
 $(VENV)/.core: pyproject.toml $(VENV)/.uv
-	$(UV) pip install -q --python $(PY) -e . || $(PIP) install -q -e .
+	$(call install,.)
 	touch $@
 
 $(VENV)/.test: pyproject.toml $(VENV)/.uv
-	$(UV) pip install -q --python $(PY) -e ".[$(TEST_EXTRAS)]" || $(PIP) install -q -e ".[$(TEST_EXTRAS)]"
+	$(call install,".[$(TEST_EXTRAS)]")
 	touch $@ $(VENV)/.core
 
 demo: $(VENV)/.core

@@ -15,6 +15,7 @@ kernel's own file, so every function a kernel calls stays there).
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 
@@ -342,10 +343,9 @@ def _readonly_bools(n: int) -> np.ndarray:
     return a
 
 
+@functools.cache
 def warm_up() -> None:
     """Compile (or load from the cache) :func:`search` once for this process."""
-    if getattr(warm_up, "done", False):
-        return
     H, ny = 1, 1
     i64, f64 = np.int64, np.float64
     lazy = LazyObstacleHeuristic(np.zeros((1, 1)), (0, 0), 1.0, 1.0, 1)
@@ -388,4 +388,3 @@ def warm_up() -> None:
     )
     lazy.at(0, 0)
     lazy.settle_all()
-    warm_up.done = True  # type: ignore[attr-defined]

@@ -38,6 +38,18 @@ def coarse_cost(cost: np.ndarray, blocked: np.ndarray, downsample: bool = True) 
     return c.reshape(cx, f, cy, f).min(axis=(1, 3)), f
 
 
+def lazy_dijkstra(
+    coarse: np.ndarray, f: int, goal_cell: tuple[int, int], cost_penalty: float, retrospective_penalty: float
+):  # type: ignore[no-untyped-def]
+    """:func:`obstacle_heuristic`'s Dijkstra on :func:`coarse_cost`'s grid ``(coarse, f)`` towards the
+    goal's fine cell, as the compiled search's :class:`planning.compiled_search.LazyObstacleHeuristic`
+    (settled only as far as it is asked)."""
+    from planning.compiled_search import LazyObstacleHeuristic
+
+    goal = (goal_cell[0] // f, goal_cell[1] // f)
+    return LazyObstacleHeuristic(coarse, goal, 1.0 - retrospective_penalty, cost_penalty, f)
+
+
 def obstacle_heuristic(
     cost: np.ndarray,
     blocked: np.ndarray,
@@ -55,13 +67,11 @@ def obstacle_heuristic(
     """
     nx, ny = cost.shape
     coarse, f = coarse_cost(cost, blocked, downsample)
+    if compiled:
+        lazy = lazy_dijkstra(coarse, f, goal_cell, cost_penalty, retrospective_penalty)
+        return np.repeat(np.repeat(lazy.settle_all(), f, axis=0), f, axis=1)[:nx, :ny]
     cx, cy = coarse.shape
     a = 1.0 - retrospective_penalty
-    if compiled:
-        from planning.compiled_search import LazyObstacleHeuristic
-
-        lazy = LazyObstacleHeuristic(coarse, (goal_cell[0] // f, goal_cell[1] // f), a, cost_penalty, f)
-        return np.repeat(np.repeat(lazy.settle_all(), f, axis=0), f, axis=1)[:nx, :ny]
     ok = np.isfinite(coarse)
     ids = np.arange(cx * cy).reshape(cx, cy)
     rows, cols, w = [], [], []

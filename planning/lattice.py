@@ -59,7 +59,7 @@ from common.angles import wrap_angle
 from planning.analytic_expansion import analytic_expansion
 from planning.costmap import Costmap
 from planning.errors import FailureKind, PlanningError
-from planning.heuristics import DistanceHeuristic, coarse_cost, obstacle_heuristic
+from planning.heuristics import DistanceHeuristic, coarse_cost, lazy_dijkstra, obstacle_heuristic
 from planning.lattice_types import LatticeConfig, PlanResult, path_length  # noqa: F401  (re-exported)
 from planning.node_lattice import LatticeGraph, densify
 from planning.primitives import MotionPrimitives
@@ -257,8 +257,7 @@ class LatticePlanner:
             if not cfg.use_obstacle_heuristic:
                 return LazyObstacleHeuristic.off()
             coarse, f = coarse_cost(cm.cost, self._blocked, cfg.downsample_obstacle_heuristic)
-            a = 1.0 - cfg.retrospective_penalty
-            return LazyObstacleHeuristic(coarse, (gx // f, gy // f), a, cfg.cost_penalty, f)
+            return lazy_dijkstra(coarse, f, (gx, gy), cfg.cost_penalty, cfg.retrospective_penalty)
         if not cfg.use_obstacle_heuristic:
             return np.zeros(cm.shape[0] * cm.shape[1])
         return obstacle_heuristic(

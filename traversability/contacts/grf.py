@@ -369,19 +369,9 @@ def load_compiled_grf() -> float:
     estimate_grf(sample, np.ones(4, dtype=bool), compiled, force_base=np.ones((4, 3)))
     estimate_grf_like(sample, est, np.ones((4, 3)), compiled)
     damped_grf_compiled(sample.foot_jacobians_base, np.ones((4, 3)), compiled.damping_mu)
-    s = sample  # the realised-force option's kernel, with a sample's read-only arrays
-    _kernels().realised_state(
-        s.base_quat_odom,
-        s.base_pos_odom,
-        s.q,
-        s.dq,
-        s.base_lin_vel_odom,
-        s.base_ang_vel_odom,
-        0.0,
-        np.zeros(18),
-        0.0,
-        False,
-    )
+    # the realised-force option's kernel, with a sample's read-only arrays
+    fields = ("base_quat_odom", "base_pos_odom", "q", "dq", "base_lin_vel_odom", "base_ang_vel_odom")
+    _kernels().realised_state(*(getattr(sample, k) for k in fields), 0.0, np.zeros(18), 0.0, False)
     return 1e3 * (time.perf_counter() - t0)
 
 

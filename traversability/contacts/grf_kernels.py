@@ -33,6 +33,9 @@ from numba import njit
 
 #: cyclic Jacobi sweeps at most (3 x 3 converges in 4-6; the loop stops when a sweep rotates nothing)
 _MAX_SWEEPS = 50
+#: :func:`realised_state`'s outcomes: RNEA's inputs are set; the previous velocity is to be
+#: forgotten; no force this sample (the new velocity is kept)
+REALISED_OK, REALISED_FORGET, REALISED_NO_FORCE = 0, 1, 2
 
 
 @njit(cache=True)
@@ -282,10 +285,10 @@ def realised_state(
     (``R^T v_odom``, ``R^T w_odom``, ``R`` of :func:`rotation`) then ``dq``; ``a`` (18,) its
     backward difference against ``prev_v`` at ``prev_stamp``; ``q_pin`` (19,) the base position,
     the normalised quaternion and ``q``. ``status``, in the reference's order of checks:
-    0 all three are set; 1 ``quat``, ``q`` or ``dq`` is not finite (nothing is set; the caller
-    forgets its previous velocity); 2 ``v`` is set but there is no acceleration (no previous
-    sample, ``v`` not finite, or ``stamp`` not after ``prev_stamp``); 3 ``v`` and ``a`` are set
-    but the base position is not finite."""
+    ``REALISED_OK`` all three are set; ``REALISED_FORGET`` ``quat``, ``q`` or ``dq`` is not finite
+    (nothing is set; the caller forgets its previous velocity); ``REALISED_NO_FORCE`` ``v`` is set
+    but there is no force (no previous sample, ``v`` not finite, ``stamp`` not after
+    ``prev_stamp``, or the base position not finite)."""
     v = np.empty(18)
     a = np.empty(18)
     q_pin = np.empty(19)
@@ -294,7 +297,7 @@ def realised_state(
     for k in range(12):
         ok = ok and math.isfinite(q[k]) and math.isfinite(dq[k])
     if not ok:
-        return 1, v, a, q_pin
+        return REALISED_FORGET, v, a, q_pin
     v_ok = True
     for r in range(3):
         v[r] = R[0, r] * lin_vel[0] + R[1, r] * lin_vel[1] + R[2, r] * lin_vel[2]
@@ -303,20 +306,20 @@ def realised_state(
     for k in range(12):
         v[6 + k] = dq[k]
     if not (has_prev and v_ok and stamp > prev_stamp):
-        return 2, v, a, q_pin
+        return REALISED_NO_FORCE, v, a, q_pin
     dt = stamp - prev_stamp
     for k in range(18):
         a[k] = (v[k] - prev_v[k]) / dt
     n = math.sqrt(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3])
     for k in range(3):
         if not math.isfinite(pos[k]):
-            return 3, v, a, q_pin
+            return REALISED_NO_FORCE, v, a, q_pin
         q_pin[k] = pos[k]
     for k in range(4):
         q_pin[3 + k] = quat[k] / n
     for k in range(12):
         q_pin[7 + k] = q[k]
-    return 0, v, a, q_pin
+    return REALISED_OK, v, a, q_pin
 
 
 @njit(cache=True)

@@ -101,7 +101,8 @@ class LegDynamicsGrf:
         missing); equal to the reference to rounding."""
         prev = self._prev
         has_prev = prev is not None
-        status, v, a, q = _kernels().realised_state(
+        kernels = _kernels()
+        status, v, a, q = kernels.realised_state(
             sample.base_quat_odom,
             sample.base_pos_odom,
             sample.q,
@@ -113,11 +114,11 @@ class LegDynamicsGrf:
             prev[0] if has_prev else 0.0,
             has_prev,
         )
-        if status == 1:
+        if status == kernels.REALISED_FORGET:
             self._prev = None
             return np.full((4, 3), np.nan)
         self._prev = (sample.stamp_s, v)
-        if status:
+        if status == kernels.REALISED_NO_FORCE:
             return np.full((4, 3), np.nan)
         dyn = np.asarray(self._pin.rnea(self.model, self.data, q, v, a))[6:]
         return damped_grf_compiled(sample.foot_jacobians_base, (sample.tau - dyn).reshape(4, 3), self.config.damping_mu)

@@ -31,6 +31,12 @@ from numba import njit
 
 
 @njit(cache=True)
+def _f32_sqrt(v: np.float32) -> np.float32:
+    # the float64 root rounded once to float32 is the correctly rounded float32 root
+    return np.float32(np.sqrt(np.float64(v)))
+
+
+@njit(cache=True)
 def scale_channels(a: np.ndarray, scale: np.ndarray) -> np.ndarray:
     """``a * scale`` for an (h, w, C) float32 image and C float32 factors (numpy's broadcast product)."""
     h, w, nc = a.shape
@@ -65,8 +71,7 @@ def derivative_energies(
             out[5, y, x] = abs(ayy)
             out[6, y, x] = abs(mid + axy)
             out[7, y, x] = abs(mid - axy)
-            # float32 sqrt: the float64 root rounded once to float32 is the correctly rounded one
-            out[8, y, x] = np.float32(math.sqrt(np.float64(a * a + b * b)))
+            out[8, y, x] = _f32_sqrt(a * a + b * b)
             out[9, y, x] = abs(lap)
 
 
@@ -161,12 +166,6 @@ def orientation_patch_sums(
             lo_sums[base + (lo & mask)] += m - w_hi
             hi_sums[base + ((lo + 1) & mask)] += w_hi
     return lo_sums, hi_sums
-
-
-@njit(cache=True)
-def _f32_sqrt(v: np.float32) -> np.float32:
-    # the float64 root rounded once to float32 is the correctly rounded float32 root
-    return np.float32(np.sqrt(np.float64(v)))
 
 
 @njit(cache=True)
