@@ -7,8 +7,11 @@ from pathlib import Path
 from traversability.learning.dataset import ShardWriter
 
 #: the synthetic world's model is far more confident (J ~ 0.1) than the recorded one, so its
-#: null candidates need smaller rates than the default grid holds
-SYNTHETIC_GRID = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9]
+#: null candidates need smaller rates than the default grid holds. Its null-candidate medians
+#: (signed, one seed of the fixture): 1e-5: 5.4 %, 1e-6: 1.1 %, 1e-7: 0.054 %, 1e-8: 0.005 %, so
+#: the rule picks 1e-7 with a rate on each side; each lr of the grid costs K null candidates
+#: in every stream test, so it holds no more rates than that
+SYNTHETIC_GRID = [1e-5, 1e-6, 1e-7, 1e-8]
 
 
 def write_shards(folder: Path, parts):

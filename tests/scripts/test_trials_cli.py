@@ -1,4 +1,4 @@
-"""Trials reproduce for one seed, and Ray runs the same trial function as the process pool."""
+"""Trials reproduce for one seed, in a process pool, in this process and under Ray."""
 
 from __future__ import annotations
 
@@ -11,24 +11,12 @@ from scripts.trials import run_trials, wilson_ci95
 from tests.helpers import trial_metrics, trial_rows
 
 
-def test_same_seed_same_trials(tmp_path):
-    args = [
-        "trials",
-        "--scenario",
-        "quick",
-        "--methods",
-        "oracle,naive",
-        "--trials",
-        "2",
-        "--seed",
-        "3",
-        "--max-time",
-        "40",
-        "--workers",
-        "2",
-    ]
-    assert main(args + ["--out", str(tmp_path / "a")]) == 0
-    assert main(args + ["--out", str(tmp_path / "b")]) == 0
+def test_same_seed_same_trials_whatever_the_worker_count(tmp_path):
+    args = ["trials", "--scenario", "quick", "--methods", "oracle,naive", "--trials", "2", "--seed", "3"]
+    args += ["--max-time", "40"]
+    # a process pool, then this process: each trial's result depends on its seed only
+    assert main(args + ["--workers", "2", "--out", str(tmp_path / "a")]) == 0
+    assert main(args + ["--workers", "1", "--out", str(tmp_path / "b")]) == 0
     a, b = trial_metrics(tmp_path / "a"), trial_metrics(tmp_path / "b")
     assert a == b and len(a) == 4
     assert a[0]["trajectory"] != a[1]["trajectory"]  # per-trial start jitter differs
@@ -47,14 +35,15 @@ def test_same_seed_same_trials(tmp_path):
         assert (tmp_path / "a" / f).stat().st_size > 0
 
 
-def test_ray_backend_matches_the_process_pool(tmp_path):
+def test_ray_backend_matches_the_in_process_run(tmp_path):
+    """Ray runs the same trial function (the process pool: the test above)."""
     pytest.importorskip("ray")
     common = dict(
         scenario_arg="quick", methods=["oracle"], n_trials=2, seed=5, model=None, max_time_s=30.0, progress=False
     )
-    run_trials(out=tmp_path / "pool", workers=2, backend="process", **common)
+    run_trials(out=tmp_path / "here", workers=1, backend="process", **common)
     run_trials(out=tmp_path / "ray", workers=2, backend="ray", **common)
-    assert trial_metrics(tmp_path / "pool") == trial_metrics(tmp_path / "ray")
+    assert trial_metrics(tmp_path / "here") == trial_metrics(tmp_path / "ray")
 
 
 def test_wilson_interval_and_bad_arguments(tmp_path):

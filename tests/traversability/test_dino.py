@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
+from importlib.util import find_spec
+
 import numpy as np
 import pytest
+import torch
 
-pytest.importorskip("transformers")
-torch = pytest.importorskip("torch")
-
-from transformers import DINOv3ViTModel  # noqa: E402
-
-from traversability.perception.backbones import make_backbone  # noqa: E402
-from traversability.perception.dino import (  # noqa: E402
+from traversability.perception.backbones import make_backbone
+from traversability.perception.dino import (
     ENV_DIR,
     IMAGENET_MEAN,
     BackboneUnavailable,
@@ -19,13 +17,19 @@ from traversability.perception.dino import (  # noqa: E402
     DINOv3Config,
     vits16_config,
 )
-from traversability.perception.features import Backbone  # noqa: E402
-from traversability.perception.footprints import PatchGrid  # noqa: E402
+from traversability.perception.features import Backbone
+from traversability.perception.footprints import PatchGrid
+
+# transformers (the `dino` extra) is imported by the tests that run, not at collection: every
+# pytest-xdist worker collects this file, and the import alone takes seconds
+pytestmark = pytest.mark.skipif(find_spec("transformers") is None, reason="needs the `dino` extra (transformers)")
 
 
 @pytest.fixture(scope="module")
 def tiny_dir(tmp_path_factory):
     """A 1-layer, 384-wide DINOv3 ViT/16 with 4 register tokens and random weights, on disk."""
+    from transformers import DINOv3ViTModel
+
     torch.manual_seed(0)
     cfg = vits16_config(num_hidden_layers=1, intermediate_size=64, num_attention_heads=2)
     model = DINOv3ViTModel(cfg)
