@@ -13,7 +13,10 @@ measurement). Real-time factors are sim s / wall s and sim s / CPU s of this pro
 bare stepping measured in the same run (a robot folded onto the ground: about twice a walking
 step's physics, see :mod:`scripts.bench_locomotion`; ``walk_physics_rtf_median`` is the walk's
 own physics). The loop's measured shares of its drive loop:
-``perception_share`` (rendering and the frame pipeline), ``replanning_share`` (every planning
+``perception_share`` (rendering and the frame pipeline; ``render_share`` and
+``frame_pipeline_share`` split it by the camera's and the pipeline's timers: the first is the
+simulated camera, the second the features, association, regression and map updates that a robot
+would run), ``replanning_share`` (every planning
 request with its costmap and planner) and ``physics_share`` (``stepSimulation``); the rest is
 the controller, the robot's state reads and the contact tracker. The trial and the walking
 beside it use the tree's controller (``--controller``; the reference by default).
@@ -27,6 +30,16 @@ import statistics
 import tempfile
 import time
 from pathlib import Path
+
+
+def _perception_split(perception_s: dict) -> dict:
+    """``perception_s``'s share of the loop split in proportion to its two timers: rendering
+    (``render_share``) and the frame pipeline (``frame_pipeline_share``)."""
+    render, frame = perception_s["render"], perception_s["frame_pipeline"]
+    share = perception_s["share_of_loop"]
+    if render + frame <= 0:  # no frame in the loop
+        return {"render_share": 0.0, "frame_pipeline_share": 0.0}
+    return {"render_share": share * render / (render + frame), "frame_pipeline_share": share * frame / (render + frame)}
 
 
 def bench(args: argparse.Namespace) -> dict:
@@ -79,6 +92,8 @@ def bench(args: argparse.Namespace) -> dict:
                     "replanning_share": out["replan_ms"]["share_of_loop"],
                     # measured: camera rendering and the pipeline's frame updates, share of the drive loop
                     "perception_share": out["perception_s"]["share_of_loop"],
+                    # the same, split: the simulated camera (TinyRenderer) and the pipeline's own work
+                    **_perception_split(out["perception_s"]),
                     # measured: the physics steps (stepSimulation), share of the drive loop
                     "physics_share": out["physics_s"]["share_of_loop"],
                 }
@@ -88,6 +103,8 @@ def bench(args: argparse.Namespace) -> dict:
     rtf = statistics.median(r["rtf_wall"] for r in loops)
     replanning_share = statistics.median(r["replanning_share"] for r in loops)
     perception_share = statistics.median(r["perception_share"] for r in loops)
+    render_share = statistics.median(r["render_share"] for r in loops)
+    frame_pipeline_share = statistics.median(r["frame_pipeline_share"] for r in loops)
     physics_share = statistics.median(r["physics_share"] for r in loops)
     rtf_cpu = statistics.median(r["rtf_cpu"] for r in loops)
     bare, bare_cpu = base["bare_step_rtf_median"], base["bare_step_rtf_cpu_median"]
@@ -102,6 +119,8 @@ def bench(args: argparse.Namespace) -> dict:
         "closed_loop_rtf_cpu_median": round(rtf_cpu, 3),
         "replanning_share_median": round(replanning_share, 4),
         "perception_share_median": round(perception_share, 4),
+        "render_share_median": round(render_share, 4),
+        "frame_pipeline_share_median": round(frame_pipeline_share, 4),
         "physics_share_median": round(physics_share, 4),
         "walk_rtf_median": round(base["walk_rtf_median"], 3),
         # the walk's own physics (bench locomotion's walk_physics_*): the ceiling of a faster controller

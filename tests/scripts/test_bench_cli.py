@@ -18,6 +18,10 @@ def test_bench_closed_loop_quick_measures_the_loop_beside_its_ceiling(tmp_path):
     # and the physics steps; the three are parts of one loop
     assert 0 < loop["physics_share"] < 1
     assert loop["perception_share"] + loop["replanning_share"] + loop["physics_share"] < 1
+    # perception split into the simulated camera and the pipeline's own frame updates
+    assert loop["render_share"] > 0 and loop["frame_pipeline_share"] > 0
+    assert abs(loop["render_share"] + loop["frame_pipeline_share"] - loop["perception_share"]) < 1e-12
+    assert r["render_share_median"] == round(loop["render_share"], 4)
 
 
 def test_bench_locomotion_quick_measures_the_walks_own_physics_beside_bare_stepping(tmp_path):

@@ -137,6 +137,10 @@ def test_the_compiled_tangential_norm_is_the_norm_of_its_tangential_force():
         like = estimate_grf_like(s, est, RNG.normal(0, 50, (4, 3)), COMPILED)
         t = like.tangential_odom
         assert np.array_equal(like.tangential_norm_n, np.linalg.norm(t, axis=-1), equal_nan=True)
+    # the norm is cached, so the force it stands for cannot change under it
+    for arr in (est.tangential_odom, est.tangential_norm_n, like.tangential_odom):
+        with pytest.raises(ValueError, match="read-only"):
+            arr[0] = 1.0
 
 
 def _walk_samples(ticks: int = 600) -> list[ProprioSample]:

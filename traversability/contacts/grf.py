@@ -88,7 +88,8 @@ class GrfEstimate:
 
     @property
     def tangential_norm_n(self) -> np.ndarray:
-        """``||F_t||`` per leg (N); the compiled backend's kernel computes it with the split."""
+        """``||F_t||`` per leg (N); the compiled backend's kernel computes it with the split (its
+        estimates then hold ``tangential_odom`` and the norm read-only, so they cannot disagree)."""
         norm = self.__dict__.get("_tangential_norm_n")
         if norm is not None:
             return norm
@@ -272,6 +273,9 @@ def _new_estimate(force_base, force_odom, fn, ft, kappa, normal, fitted, ft_norm
         plane_fitted=fitted,
     )
     if ft_norm is not None:
+        # the cached norm stands for these forces: neither may change in place afterwards
+        ft.setflags(write=False)
+        ft_norm.setflags(write=False)
         est.__dict__["_tangential_norm_n"] = ft_norm
     return est
 
