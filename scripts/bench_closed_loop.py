@@ -14,9 +14,9 @@ bare stepping measured in the same run (a robot folded onto the ground: about tw
 step's physics, see :mod:`scripts.bench_locomotion`; ``walk_physics_rtf_median`` is the walk's
 own physics). The loop's measured shares of its drive loop:
 ``perception_share`` (rendering and the frame pipeline; ``render_share`` and
-``frame_pipeline_share`` split it by the camera's and the pipeline's timers: the first is the
-simulated camera, the second the features, association, regression and map updates that a robot
-would run), ``replanning_share`` (every planning
+``frame_pipeline_share`` are its two parts, timed by the camera and by the pipeline: the first is
+the simulated camera, the second the features, association, regression and map updates that a
+robot would run), ``replanning_share`` (every planning
 request with its costmap and planner) and ``physics_share`` (``stepSimulation``); the rest is
 the controller, the robot's state reads and the contact tracker. The trial and the walking
 beside it use the tree's controller (``--controller``; the reference by default).
@@ -30,16 +30,6 @@ import statistics
 import tempfile
 import time
 from pathlib import Path
-
-
-def _perception_split(perception_s: dict) -> dict:
-    """``perception_s``'s share of the loop split in proportion to its two timers: rendering
-    (``render_share``) and the frame pipeline (``frame_pipeline_share``)."""
-    render, frame = perception_s["render"], perception_s["frame_pipeline"]
-    share = perception_s["share_of_loop"]
-    if render + frame <= 0:  # no frame in the loop
-        return {"render_share": 0.0, "frame_pipeline_share": 0.0}
-    return {"render_share": share * render / (render + frame), "frame_pipeline_share": share * frame / (render + frame)}
 
 
 def bench(args: argparse.Namespace) -> dict:
@@ -93,7 +83,8 @@ def bench(args: argparse.Namespace) -> dict:
                     # measured: camera rendering and the pipeline's frame updates, share of the drive loop
                     "perception_share": out["perception_s"]["share_of_loop"],
                     # the same, split: the simulated camera (TinyRenderer) and the pipeline's own work
-                    **_perception_split(out["perception_s"]),
+                    "render_share": out["perception_s"]["render_share_of_loop"],
+                    "frame_pipeline_share": out["perception_s"]["frame_pipeline_share_of_loop"],
                     # measured: the physics steps (stepSimulation), share of the drive loop
                     "physics_share": out["physics_s"]["share_of_loop"],
                 }

@@ -141,14 +141,17 @@ def _observer(spec: TrialSpec, pipeline, global_map, gt, shape):
 
 
 def _perception(session, render_s0: float, pipeline: TraversabilityPipeline, stats) -> dict:
-    """Rendering (the camera's timer) and the frame updates (the trial's pipeline times each one)."""
+    """Rendering (the camera's timer) and the frame updates (the trial's pipeline times each one),
+    in seconds and as shares of the loop: together, and each (the simulated camera apart from the
+    features, association, regression and map updates a robot would run)."""
     render_s = (session.camera.render_s - render_s0) if session.camera is not None else 0.0
     frame_s = float(np.sum(pipeline.stats.frame_ms)) * 1e-3
-    total = render_s + frame_s
     return {
         "render": round(render_s, 4),
         "frame_pipeline": round(frame_s, 4),
-        "share_of_loop": _share_of_loop(total, stats),
+        "share_of_loop": _share_of_loop(render_s + frame_s, stats),
+        "render_share_of_loop": _share_of_loop(render_s, stats),
+        "frame_pipeline_share_of_loop": _share_of_loop(frame_s, stats),
     }
 
 
