@@ -32,6 +32,25 @@ def test_top_level_help_imports_no_subcommand():
     assert out[0] == "[]" and out[1] == "False False"
 
 
+#: the commands whose modules import the regressor when they register (their figures' and
+#: maps' helpers): every other command checks its flags without torch
+LOADS_THE_MODEL_TO_REGISTER = ("campaign", "map", "trials")
+
+
+def test_a_usage_error_loads_no_torch():
+    """A bad flag is rejected before torch is imported: the experiment tree
+    (:mod:`scripts.config`) names the candidate optimisers without loading it."""
+    commands = sorted(set(COMMANDS) - set(LOADS_THE_MODEL_TO_REGISTER))
+    code = (
+        "import sys, contextlib, io\nfrom scripts.cli import main\n"
+        "with contextlib.redirect_stderr(io.StringIO()):\n"
+        f"    rcs = [main([c, '--no-such-flag']) for c in {commands!r}]\n"
+        "print(rcs, 'torch' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert len(commands) >= 10 and out.split("\n")[0] == f"{[2] * len(commands)} False"
+
+
 def test_full_parser_registers_every_command():
     parser = build_parser()
     args = parser.parse_args(["trials", "--out", "x"])

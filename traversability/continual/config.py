@@ -13,7 +13,7 @@ from dataclasses import dataclass, fields
 
 from common.config import ConfigMixin
 from traversability.continual import gate as _gate
-from traversability.learning.training import OPTIMIZERS
+from traversability.learning.optimizers import OPTIMIZERS
 
 VARIANTS: tuple[str, ...] = ("clp", "replay", "naive")
 
@@ -53,7 +53,7 @@ class ContinualConfig(ConfigMixin):
     batch_size: int = 64
     lambda_e: float = 0.01
     weight_decay: float = 0.0
-    #: candidate optimiser (:data:`traversability.learning.training.OPTIMIZERS`) and its momentum (sgd).
+    #: candidate optimiser (:data:`traversability.learning.optimizers.OPTIMIZERS`) and its momentum (sgd).
     #: adamw: picked by the floor-data rule of :mod:`traversability.continual.lr_calibration`
     #: (:func:`~traversability.continual.lr_calibration.choose_optimizer`) on the quick stream's floor walk;
     #: every stream report recomputes that table on its own floor data

@@ -66,8 +66,8 @@ import numpy as np
 from traversability.continual.config import ContinualConfig
 from traversability.continual.gate import relative_change
 from traversability.continual.learner import ContinualLearner, _xyc
+from traversability.learning.optimizers import OPTIMIZERS
 from traversability.learning.regressor import TraversabilityModel
-from traversability.learning.training import OPTIMIZERS
 
 
 class CalibrationError(ValueError):

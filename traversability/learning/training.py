@@ -24,22 +24,8 @@ import numpy as np
 import torch
 
 from common.config import ConfigMixin
+from traversability.learning.optimizers import OPTIMIZERS, make_optimizer  # noqa: F401  (re-exported)
 from traversability.learning.regressor import TraversabilityModel, evidential_loss
-
-#: optimisers :func:`train_steps` can build: ``adamw`` (per-parameter normalised steps) and
-#: ``sgd`` (steps proportional to the gradient, heavy-ball momentum)
-OPTIMIZERS: tuple[str, ...] = ("adamw", "sgd")
-
-
-def make_optimizer(
-    params, name: str, lr: float, weight_decay: float = 0.0, momentum: float = 0.9
-) -> torch.optim.Optimizer:
-    """A fresh optimiser ``name`` of :data:`OPTIMIZERS` over ``params``."""
-    if name == "adamw":
-        return torch.optim.AdamW(params, lr=lr, weight_decay=weight_decay)
-    if name == "sgd":
-        return torch.optim.SGD(params, lr=lr, momentum=momentum, weight_decay=weight_decay)
-    raise ValueError(f"optimizer must be one of {list(OPTIMIZERS)}, got {name!r}")
 
 
 @dataclass(frozen=True)
