@@ -25,8 +25,11 @@ $(VENV)/.uv: $(VENV)/.torch
 	$(PIP) install -q "uv>=0.5" || echo "uv could not be installed; pip installs the project"
 	touch $@
 
-# $(call install,REQUIREMENT): uv, else pip
-install = $(UV) pip install -q --python $(PY) -e $(1) || $(PIP) install -q -e $(1)
+# $(call install,REQUIREMENT): uv, else pip. uv byte-compiles what it installs (--compile-bytecode),
+# as pip does by default: where PYTHONDONTWRITEBYTECODE is set (it is on these machines), Python
+# writes no .pyc itself, so every process (xdist workers, spawned trial workers, Ray's, each CLI
+# run) would otherwise compile numpy, scipy, numba, ray... from source again (README "Set-up details")
+install = $(UV) pip install -q --compile-bytecode --python $(PY) -e $(1) || $(PIP) install -q -e $(1)
 
 $(VENV)/.core: pyproject.toml $(VENV)/.uv
 	$(call install,.)
