@@ -112,8 +112,7 @@ def test_trials_rerun_from_config_yaml_give_identical_metrics(tmp_path):
     )
     assert main(["trials", "--config", str(a / "config.yaml"), "--out", str(b)]) == 0
     assert trial_metrics(a) == trial_metrics(b) and len(trial_metrics(a)) == 2
-    assert (a / "config.yaml").read_text() == (b / "config.yaml").read_text()
-    assert main(["trials", "--config", str(a / "config.yaml"), "--out", str(tmp_path / "c")]) == 0
+    assert (a / "config.yaml").read_text() == (b / "config.yaml").read_text()  # so b's reruns as a's did
 
 
 @pytest.mark.parametrize(
