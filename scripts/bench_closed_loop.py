@@ -92,11 +92,7 @@ def bench(args: argparse.Namespace) -> dict:
     steps = 1000 if quick else 5000
     base = _measure("paper_sim", steps, repeats, backend=backend)
     rtf = statistics.median(r["rtf_wall"] for r in loops)
-    replanning_share = statistics.median(r["replanning_share"] for r in loops)
-    perception_share = statistics.median(r["perception_share"] for r in loops)
-    render_share = statistics.median(r["render_share"] for r in loops)
-    frame_pipeline_share = statistics.median(r["frame_pipeline_share"] for r in loops)
-    physics_share = statistics.median(r["physics_share"] for r in loops)
+    shares = ("replanning_share", "perception_share", "render_share", "frame_pipeline_share", "physics_share")
     rtf_cpu = statistics.median(r["rtf_cpu"] for r in loops)
     bare, bare_cpu = base["bare_step_rtf_median"], base["bare_step_rtf_cpu_median"]
     return {
@@ -108,11 +104,7 @@ def bench(args: argparse.Namespace) -> dict:
         "loops": loops,
         "closed_loop_rtf_median": round(rtf, 3),
         "closed_loop_rtf_cpu_median": round(rtf_cpu, 3),
-        "replanning_share_median": round(replanning_share, 4),
-        "perception_share_median": round(perception_share, 4),
-        "render_share_median": round(render_share, 4),
-        "frame_pipeline_share_median": round(frame_pipeline_share, 4),
-        "physics_share_median": round(physics_share, 4),
+        **{f"{k}_median": round(statistics.median(r[k] for r in loops), 4) for k in shares},
         "walk_rtf_median": round(base["walk_rtf_median"], 3),
         # the walk's own physics (bench locomotion's walk_physics_*): the ceiling of a faster controller
         "walk_physics_rtf_median": round(base["walk_physics_rtf_median"], 3),
