@@ -1,6 +1,7 @@
 # The compiled per-tick path (README "Two controllers, one control law" and "Two GRF estimates,
 # one equation"): the trot controller's state read, control tick and joint law, and the contact
-# tracker's GRF estimate, as numba kernels. Both agree with the reference to rounding, not bit
+# tracker's GRF estimate (and, without the realised-force option, the tracker itself), as numba
+# kernels. Both agree with the reference to rounding, not bit
 # for bit, so runs with this file are nearby runs of the README's, not the same runs; every
 # figure the README reports comes from the reference. The first run on a machine compiles the
 # kernels (~20 s), later runs load them.

@@ -348,15 +348,13 @@ def damped_grf_compiled(J: np.ndarray, tau: np.ndarray, damping_mu: float) -> np
     return _kernels().damped_grf(J, tau, damping_mu)
 
 
-@functools.cache
-def load_compiled_grf() -> float:
-    """Compile or load (numba's cache) the kernels of ``backend: compiled`` now, for the argument
-    types the tracker and the realised-force option pass, so that no sample pays for it; the wall
-    time in ms of the first call in this process (later calls return it at once)."""
-    t0 = time.perf_counter()
-    J = np.tile(np.eye(3), (4, 1, 1))
-    sample = ProprioSample(
-        stamp_s=0.0,
+def warmup_sample(
+    stamp_s: float, flags: Optional[np.ndarray], foot_force: Optional[np.ndarray] = None
+) -> ProprioSample:
+    """A standing sample (identity Jacobians, unit torques) whose arrays have the types of every
+    sample's, for compiling the kernels before the first real one."""
+    return ProprioSample(
+        stamp_s=stamp_s,
         q=np.zeros(12),
         dq=np.zeros(12),
         tau=np.ones(12),
@@ -365,9 +363,20 @@ def load_compiled_grf() -> float:
         base_lin_vel_odom=np.zeros(3),
         base_ang_vel_odom=np.zeros(3),
         foot_pos_odom=np.array([[0.2, 0.1, 0.0], [0.2, -0.1, 0.0], [-0.2, 0.1, 0.0], [-0.2, -0.1, 0.0]]),
-        foot_jacobians_base=J,
-        contact_flags=np.ones(4, dtype=bool),
+        foot_jacobians_base=np.tile(np.eye(3), (4, 1, 1)),
+        contact_flags=flags,
+        foot_force=foot_force,
+        foot_force_stamp_s=None if foot_force is None else stamp_s,
     )
+
+
+@functools.cache
+def load_compiled_grf() -> float:
+    """Compile or load (numba's cache) the kernels of ``backend: compiled`` now, for the argument
+    types the tracker and the realised-force option pass, so that no sample pays for it; the wall
+    time in ms of the first call in this process (later calls return it at once)."""
+    t0 = time.perf_counter()
+    sample = warmup_sample(0.0, np.ones(4, dtype=bool))
     compiled = GrfConfig(backend="compiled")
     est = estimate_grf(sample, None, compiled)
     estimate_grf(sample, np.ones(4, dtype=bool), compiled, force_base=np.ones((4, 3)))

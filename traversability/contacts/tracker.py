@@ -43,7 +43,10 @@ GRF estimator (``grf_estimator``): ``"torque"`` (default, the paper's Eq.
 paper_damped_grf on the measured torques) or ``"realised"`` (the torques minus the leg's
 dynamics, :mod:`traversability.grf_realised`; needs a ``LegDynamicsGrf`` passed to the
 tracker). When a ``LegDynamicsGrf`` is given, every outcome also carries the realised
-mean F_n and traction index beside the chosen estimator's (``realised_*``). A foot already in stance at the first sample after construction or
+mean F_n and traction index beside the chosen estimator's (``realised_*``). With the compiled GRF
+estimate (``GrfConfig.backend: compiled``) and no ``LegDynamicsGrf``, the tracker runs its
+queues, stance rows and per-sample steps in kernels (:mod:`traversability.contacts.tracker_compiled`),
+with the same outcomes bit for bit. A foot already in stance at the first sample after construction or
 :meth:`ContactTracker.reset` has no observed touchdown; that contact is dropped.
 """
 
@@ -74,6 +77,7 @@ from traversability.contacts.outcome import (
     summarize_outcomes,
 )
 from traversability.contacts.proprio import ProprioSample
+from traversability.contacts.tracker_compiled import CompiledSensorPath, load_compiled_tracker
 
 __all__ = [
     "CONTACT_SOURCES",
@@ -119,12 +123,20 @@ class ContactTracker:
         self.robot_mass_kg = float(robot_mass_kg)
         self.g = float(g)
         self.realised_grf = realised_grf
+        # the compiled estimate without the realised force: state and per-sample path in kernels
+        self._compiled: Optional[CompiledSensorPath] = None
+        if config.grf.backend == "compiled" and realised_grf is None:
+            self._compiled = CompiledSensorPath(config, self.robot_mass_kg, self.g)
+            self.kernel_load_ms += load_compiled_tracker()
         self.reset()
 
     def reset(self) -> None:
         """Forget all state: the next sample is treated as the first one."""
         self._in_stance = np.zeros(4, dtype=bool)
         self._stand_z = [math.nan] * 4  # foot height (odom) at each foot's latest stance sample
+        if self._compiled is not None:  # the kernels' state arrays stand for both
+            self._compiled.reset()
+            self._in_stance, self._stand_z = self._compiled.in_stance, self._compiled.stand_z
         # per foot: the rows of the ongoing stance (None in swing), and whether its touchdown was seen
         self._rows: list[Optional[list[tuple[float, ...]]]] = [None] * 4
         self._observed = np.zeros(4, dtype=bool)
@@ -176,6 +188,8 @@ class ContactTracker:
                 f"ContactTracker.update: stamps must increase; got {sample.stamp_s} after {self._last_stamp}"
             )
         self._last_stamp = sample.stamp_s
+        if self._compiled is not None:
+            return self._update_compiled(sample)
         outcomes: list[ContactOutcome] = []
         if self.config.contact_source == "sensor" and sample.contact_flags is not None:
             self.sensor_samples += 1
@@ -208,6 +222,18 @@ class ContactTracker:
         state = self._torque_rule(sample, est.normal_n)
         # est's support plane is fitted to the stance before this sample, not to ``state``
         return outcomes + self._advance(sample, state, est, plane_of_state=bool(np.array_equal(state, self._in_stance)))
+
+    def _update_compiled(self, sample: ProprioSample) -> list[ContactOutcome]:
+        """:meth:`update`'s steps on the compiled path (:mod:`traversability.contacts.tracker_compiled`)."""
+        path = self._compiled
+        assert path is not None
+        if self.config.contact_source == "sensor" and sample.contact_flags is not None:
+            self.sensor_samples += 1
+            return path.sensor_sample(sample)
+        self.fallback_samples += 1
+        outcomes = path.flush()
+        est = estimate_grf(sample, self._in_stance, self.config.grf)
+        return outcomes + path.advance(sample, self._torque_rule(sample, est.normal_n), est)
 
     def _resolve_flagged(self, final: bool) -> list[ContactOutcome]:
         """Give the flagged samples their stance state once ``sensor_bounce_s`` of flags lies ahead.
