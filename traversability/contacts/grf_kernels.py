@@ -401,13 +401,13 @@ ROW_SIZE = 11
 
 @njit(cache=True)
 def _joint_power(tau: np.ndarray, dq: np.ndarray) -> float:
-    """``sum |tau dq|`` (W) in numpy's pairwise order for 12 entries (``np.add.reduce``: eight
-    partial sums paired, then the last four added in turn); NaN if an entry is not finite and the
-    sum is not (the tracker's rule)."""
+    """``sum |tau dq|`` (W; ``tau`` per leg (4, 3), ``dq`` (12,)) in numpy's pairwise order for 12
+    entries (``np.add.reduce``: eight partial sums paired, then the last four added in turn); NaN if
+    an entry is not finite and the sum is not (the tracker's rule)."""
     p = np.empty(12)
     finite = True
     for k in range(12):
-        p[k] = abs(tau[k] * dq[k])
+        p[k] = abs(tau[k // 3, k % 3] * dq[k])
         finite = finite and math.isfinite(p[k])
     total = ((p[0] + p[1]) + (p[2] + p[3])) + ((p[4] + p[5]) + (p[6] + p[7]))
     for k in range(8, 12):
@@ -464,7 +464,9 @@ def _set_room(I, R, QS) -> None:
 
 
 @njit(cache=True)
-def _resolve(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB) -> int:
+def _resolve(
+    I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB, QJr, QTr, QDr, QFr, QQr
+) -> int:
     """``ContactTracker._resolve_flagged`` (``final`` from ``I``), up to the first sample that closes a stance."""
     cap = QS.shape[0]
     tol = P[P_TOL]
@@ -496,8 +498,10 @@ def _resolve(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, Q
             if seen:
                 for leg in range(4):
                     state[leg] = state[leg] or (in_stance[leg] and not QR[h, leg] and ahead[leg])
+        # the read-only views: the argument types of the tracker's Python calls, whose compiled
+        # estimate (loaded by grf.load_compiled_grf) is then reused, not compiled again
         _, _, fn, _, kappa, _, _, ftn = estimate(
-            QJ[h], QT[h], no_force, True, QF[h], state, True, QQ[h], P[P_MU], P[P_MIN_SPREAD], P[P_COS_MAX]
+            QJr[h], QTr[h], no_force, True, QFr[h], state, True, QQr[h], P[P_MU], P[P_MIN_SPREAD], P[P_COS_MAX]
         )
         closed = _advance(
             I,
@@ -508,9 +512,9 @@ def _resolve(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, Q
             out_n,
             QS[h, 0],
             QS[h, 1],
-            QT[h].ravel(),
-            QD[h],
-            QF[h],
+            QTr[h],
+            QDr[h],
+            QFr[h],
             state,
             fn,
             ftn,
@@ -524,9 +528,13 @@ def _resolve(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, Q
 
 
 @njit(cache=True)
-def _resolved(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB) -> int:
+def _resolved(
+    I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB, QJr, QTr, QDr, QFr, QQr
+) -> int:
     """:func:`_resolve`, then ``I[ROOM]`` for the next call; the number of closed stances."""
-    closed = _resolve(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB)
+    closed = _resolve(
+        I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB, QJr, QTr, QDr, QFr, QQr
+    )
     _set_room(I, R, QS)
     return closed
 
@@ -561,6 +569,11 @@ def tracker_sensor(
     QQ,
     QR,
     QB,
+    QJr,
+    QTr,
+    QDr,
+    QFr,
+    QQr,
     F,
     stamp,
     speed,
@@ -579,11 +592,14 @@ def tracker_sensor(
     cap = QS.shape[0]
     k = I[T_TAIL] % cap
     QS[k, 0], QS[k, 1] = stamp, speed
-    QJ[k] = J
-    QT[k] = tau.reshape((4, 3))
-    QD[k] = dq
-    QF[k] = feet
-    QQ[k] = quat
+    for leg in range(4):  # plain loops: the slice assignments' broadcasting code took seconds to compile
+        for a in range(3):
+            QT[k, leg, a] = tau[3 * leg + a]
+            QD[k, 3 * leg + a] = dq[3 * leg + a]
+            QF[k, leg, a] = feet[leg, a]
+            for b in range(3):
+                QJ[k, leg, a, b] = J[leg, a, b]
+        QQ[k, leg] = quat[leg]
     I[T_TAIL] += 1
     tol = P[P_TOL]
     if t_c <= F[0] + tol:  # a repeated report (sensor warming up): nothing new
@@ -605,11 +621,15 @@ def tracker_sensor(
         QB[s] = P[P_BOUNCE] if has_force else 0.0
         I[T_SPLIT] += 1
     I[T_FINAL] = 0
-    return _resolved(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB)
+    return _resolved(
+        I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB, QJr, QTr, QDr, QFr, QQr
+    )
 
 
 @njit(cache=True)
-def tracker_flush(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB) -> int:
+def tracker_flush(
+    I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB, QJr, QTr, QDr, QFr, QQr
+) -> int:
     """The sensor stopped reporting: every waiting sample keeps the last flags, all are resolved."""
     cap = QS.shape[0]
     while I[T_SPLIT] < I[T_TAIL]:
@@ -618,20 +638,27 @@ def tracker_flush(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, 
         QB[s] = 0.0
         I[T_SPLIT] += 1
     I[T_FINAL] = 1
-    return _resolved(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB)
+    return _resolved(
+        I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB, QJr, QTr, QDr, QFr, QQr
+    )
 
 
 @njit(cache=True)
-def tracker_resume(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB) -> int:
+def tracker_resume(
+    I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB, QJr, QTr, QDr, QFr, QQr
+) -> int:
     """Go on resolving after a call that returned at a closed stance."""
-    return _resolved(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB)
+    return _resolved(
+        I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB, QJr, QTr, QDr, QFr, QQr
+    )
 
 
 @njit(cache=True)
 def tracker_advance(
     I, P, R, in_stance, stand_z, out_legs, out_n, QS, stamp, speed, tau, dq, feet, state, fn, ftn, kappa
 ) -> int:
-    """A sample whose stance ``state`` and estimate (``fn``, ``ftn``, ``kappa``) the torque rule gave."""
+    """A sample whose stance ``state`` and estimate (``fn``, ``ftn``, ``kappa``) the torque rule gave
+    (``tau`` per leg, (4, 3))."""
     closed = _advance(I, R, in_stance, stand_z, out_legs, out_n, stamp, speed, tau, dq, feet, state, fn, ftn, kappa)
     I[T_MORE] = 0
     _set_room(I, R, QS)

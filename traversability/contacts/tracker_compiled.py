@@ -64,6 +64,7 @@ class CompiledSensorPath:
         self._out_legs = np.zeros(4, dtype=np.int64)
         self._out_n = np.zeros(4, dtype=np.int64)
         self._queue = self._new_queue(_QUEUE_SLOTS)
+        self._views_of: tuple | None = None
         self._R = np.empty((4, _ROW_SLOTS, k.ROW_SIZE))
 
     @staticmethod
@@ -103,7 +104,23 @@ class CompiledSensorPath:
         I[k.T_ROOM] = 1
 
     def _state_args(self) -> tuple:
-        return (self._I, self._P, self._R, self.in_stance, self.stand_z, self._out_legs, self._out_n, *self._queue)
+        queue = self._queue
+        if self._views_of is not queue:  # read-only views of J, tau, dq, feet, quaternion (the estimate's inputs)
+            self._views = tuple(a.view() for a in queue[1:6])
+            for v in self._views:
+                v.setflags(write=False)
+            self._views_of = queue
+        return (
+            self._I,
+            self._P,
+            self._R,
+            self.in_stance,
+            self.stand_z,
+            self._out_legs,
+            self._out_n,
+            *queue,
+            *self._views,
+        )
 
     def _collect(self, closed: int) -> list[ContactOutcome]:
         """The outcomes of the stances a kernel call closed, and of those the resolution closes after it."""
@@ -156,12 +173,12 @@ class CompiledSensorPath:
             self._queue[0],
             sample.stamp_s,
             self._speed(sample),
-            sample.tau,
+            sample.tau.reshape(4, 3),
             sample.dq,
             sample.foot_pos_odom,
             np.asarray(state, dtype=bool),
             est.normal_n,
-            est.tangential_norm_n,
+            est.tangential_norm_n.copy(),  # writable, as the kernels' own estimates are
             est.kappa,
         )
         return self._collect(closed)
