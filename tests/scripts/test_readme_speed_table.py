@@ -29,7 +29,8 @@ def _by_controller(capsys, runs: Path) -> str:
 @pytest.mark.parametrize(
     ("round_dir", "docs"),
     [
-        ("tenth_round", ("README.md", "docs/performance.md")),
+        ("thirteenth_round", ("README.md", "docs/performance.md")),
+        ("tenth_round", ("docs/performance.md",)),
         ("ninth_round", ("docs/performance.md",)),
         ("eighth_round", ("docs/performance.md",)),
     ],
@@ -40,7 +41,7 @@ def test_the_speed_tables_are_printed_from_the_committed_runs(capsys, round_dir,
         assert table in (ROOT / doc).read_text(encoding="utf-8"), doc
 
 
-@pytest.mark.parametrize("round_dir", ["tenth_round", "ninth_round"])
+@pytest.mark.parametrize("round_dir", ["thirteenth_round", "tenth_round", "ninth_round"])
 def test_each_rounds_before_and_after_tables_are_printed_from_its_runs(capsys, round_dir):
     """The previous round's code and this round's, alternating, with both compiled paths."""
     runs = BENCH / round_dir
