@@ -4,7 +4,7 @@
 # kernels. Both agree with the reference to rounding, not bit
 # for bit, so runs with this file are nearby runs of the README's, not the same runs; every
 # figure the README reports comes from the reference. The first run on a machine compiles the
-# kernels (~20 s), later runs load them.
+# kernels (~25 s), later runs load them.
 # Use: go2trav walk|collect|map|trials|campaign|stream|bench ... --config configs/compiled.yaml
 controller:
   backend: compiled
