@@ -146,6 +146,21 @@ def test_reset_forgets_the_queue_and_the_stances(walk):
     _assert_same_outcomes(_emitted(reused, walk[200:]), want)
 
 
+@pytest.mark.parametrize("how", ["deepcopy", "pickle"])
+def test_a_copy_taken_mid_walk_goes_on_as_the_original_does(walk, how):
+    """The copy owns its arrays (and the read-only views the kernels read are made again from them)."""
+    import copy
+    import pickle
+
+    tracker = ContactTracker(ContactTrackerConfig(grf=COMPILED))
+    for s in walk[:137]:  # samples queued and stances open
+        tracker.update(s)
+    twin = copy.deepcopy(tracker) if how == "deepcopy" else pickle.loads(pickle.dumps(tracker))
+    want = _emitted(tracker, walk[137:])
+    assert len(want) > 10
+    _assert_same_outcomes(_emitted(twin, walk[137:]), want)
+
+
 def test_only_the_compiled_estimate_without_the_realised_force_takes_the_compiled_path():
     from envs.go2.kinematics import go2_urdf_path
     from traversability.contacts.grf_realised import LegDynamicsGrf

@@ -103,6 +103,19 @@ class CompiledSensorPath:
                 self._R = R
         I[k.T_ROOM] = 1
 
+    def __getstate__(self) -> dict:
+        """Copies and pickles hold the arrays; the kernels' module and the read-only views (views of
+        these very arrays) are made again on the other side."""
+        state = self.__dict__.copy()
+        for key in ("_k", "_views"):
+            state.pop(key, None)
+        state["_views_of"] = None
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._k = _kernels()
+
     def _state_args(self) -> tuple:
         queue = self._queue
         if self._views_of is not queue:  # read-only views of J, tau, dq, feet, quaternion (the estimate's inputs)
