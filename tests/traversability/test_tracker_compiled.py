@@ -99,6 +99,24 @@ def test_a_sensor_that_drops_out_and_returns_hands_over_alike(walk):
     assert len(_assert_identical(mixed)) > 20
 
 
+def test_missing_measurements_come_out_alike(walk):
+    """NaN entries (not measured) in a few samples' torques, rates, Jacobians, feet, orientation or
+    base velocity: the same NaN indicators and confidences on both paths."""
+    rng = np.random.default_rng(5)
+    fields = ("tau", "dq", "foot_jacobians_base", "foot_pos_odom", "base_quat_odom", "base_lin_vel_odom")
+    samples = []
+    for s in walk:
+        m = s.to_mapping()
+        if rng.random() < 0.04:
+            name = fields[rng.integers(len(fields))]
+            arr = np.array(m[name])
+            arr.reshape(-1)[rng.integers(arr.size)] = np.nan
+            m[name] = arr
+        samples.append(ProprioSample.from_mapping(m))
+    for source in ("sensor", "torque"):
+        assert len(_assert_identical(samples, contact_source=source)) > 20
+
+
 @pytest.mark.parametrize("delay", [0, 1, 3])
 def test_late_flags_and_bounces_of_the_sensor_tests_come_out_alike(delay):
     for on in (
