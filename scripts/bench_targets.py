@@ -207,6 +207,8 @@ def speed_targets(components: dict) -> list[dict]:
                 "unit": t.unit,
                 "target": t.text,
                 "measured": None if value is None else round(value, 2),
+                # unrounded: the tables judge and print from it (a rounded 5.997 would read 6)
+                "value": value,
                 "met": None if value is None else t.met(value),
             }
         )
@@ -217,7 +219,7 @@ def targets_markdown(rows: list[dict]) -> str:
     """The target rows as a Markdown table."""
     lines = ["| measure | target | measured | met |", "| --- | --- | ---: | --- |"]
     for r in rows:
-        measured = "–" if r["measured"] is None else f"{r['measured']:g} {r['unit']}"
+        measured = "–" if r["value"] is None else f"{r['value']:.4g} {r['unit']}"
         met = {True: "yes", False: "**no**", None: "not run"}[r["met"]]
         lines.append(f"| {r['measure']} | {r['target']} {r['unit']} | {measured} | {met} |")
     return "\n".join(lines) + "\n"
@@ -231,15 +233,15 @@ def runs_markdown(runs: list[list[dict]]) -> str:
         "| --- | --- | ---: | ---: | --- | --- |",
     ]
     for k, t in enumerate(TARGETS):
-        values = [r[k]["measured"] for r in runs if r[k]["measured"] is not None]
+        values = [r[k]["value"] for r in runs if r[k]["value"] is not None]
         if not values:
             lines.append(f"| {t.measure} | {t.text} {t.unit} | – | – | – | not run |")
             continue
         med = statistics.median(values)
-        each = ", ".join(f"{v:g}" for v in values)
+        each = ", ".join(f"{v:.4g}" for v in values)
         lines.append(
             f"| {t.measure} | {t.text} {t.unit} | {med:.4g} {t.unit} | "
-            f"{min(values):g}-{max(values):g} | {each} | {'yes' if t.met(med) else '**no**'} |"
+            f"{min(values):.4g}-{max(values):.4g} | {each} | {'yes' if t.met(med) else '**no**'} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -247,7 +249,7 @@ def runs_markdown(runs: list[list[dict]]) -> str:
 def _median_cell(values: list[float], unit: str) -> str:
     if not values:
         return "–"
-    return f"{statistics.median(values):.4g} {unit} ({min(values):g}-{max(values):g})"
+    return f"{statistics.median(values):.4g} {unit} ({min(values):.4g}-{max(values):.4g})"
 
 
 def run_label(data: dict) -> str:
@@ -273,7 +275,7 @@ def controllers_markdown(groups: dict[str, list[list[dict]]]) -> str:
         cells, met = [], []
         for n in names:
             pool = groups[n] if t.follows_controller else every
-            values = [r[k]["measured"] for r in pool if r[k]["measured"] is not None]
+            values = [r[k]["value"] for r in pool if r[k]["value"] is not None]
             note = "" if t.follows_controller else f", all {len(every)} runs"
             cells.append(_median_cell(values, t.unit) + note)
             met.append("–" if not values else ("yes" if t.met(statistics.median(values)) else "**no**"))

@@ -58,6 +58,18 @@ def test_at_most_bounds_are_inclusive():
     assert speed_targets(_components(cold_ms=30.01))[12]["met"] is False
 
 
+def test_the_tables_judge_and_print_the_unrounded_figure():
+    """A walk at 9.997x is not 10x: rounded to two decimals it would read, and pass, as 10."""
+    from scripts.bench_targets import controllers_markdown, runs_markdown
+
+    runs = [speed_targets(_components(walk_rtf=v)) for v in (9.996, 9.997, 9.998)]
+    walk_row = next(line for line in runs_markdown(runs).splitlines() if line.startswith("| `walk`"))
+    assert "| 9.997 x real time | 9.996-9.998 | 9.996, 9.997, 9.998 | **no** |" in walk_row
+    by = controllers_markdown({"`--controller reference`": runs})
+    assert "9.997 x real time (9.996-9.998) | **no** |" in by
+    assert "| 9.996 x real time | **no** |" in targets_markdown(runs[0])
+
+
 def test_a_missing_component_is_not_run_not_failed():
     c = _components()
     del c["env"]
