@@ -19,12 +19,17 @@ from __future__ import annotations
 import functools
 import math
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from traversability.contacts.grf import GrfConfig, _cos_max, _kernels, estimate_grf, warmup_sample
 from traversability.contacts.outcome import _WINDOW_TOL_S, ContactOutcome, _record_from_rows, outcome_from_stance
 from traversability.contacts.proprio import ProprioSample
+
+if TYPE_CHECKING:
+    from traversability.contacts.config import ContactTrackerConfig
+    from traversability.contacts.grf import GrfEstimate
 
 #: first ring and row capacities (both double when a sample would not fit)
 _QUEUE_SLOTS = 16
@@ -35,7 +40,7 @@ class CompiledSensorPath:
     """The tracker state of the compiled path; :meth:`sensor_sample`, :meth:`flush` and
     :meth:`advance` are the Python path's steps (``ContactTracker.update``)."""
 
-    def __init__(self, config, robot_mass_kg: float, g: float) -> None:
+    def __init__(self, config: "ContactTrackerConfig", robot_mass_kg: float, g: float) -> None:
         self.config = config
         self.robot_mass_kg = robot_mass_kg
         self.g = g
@@ -179,7 +184,7 @@ class CompiledSensorPath:
             self._grow()
         return self._collect(self._k.tracker_flush(*self._state_args()))
 
-    def advance(self, sample: ProprioSample, state: np.ndarray, est) -> list[ContactOutcome]:
+    def advance(self, sample: ProprioSample, state: np.ndarray, est: "GrfEstimate") -> list[ContactOutcome]:
         """Give ``sample`` its torque-rule ``state`` with the estimate ``est`` (after :meth:`flush`)."""
         closed = self._k.tracker_advance(
             *self._state_args()[:7],
