@@ -33,6 +33,12 @@ TRIAL_METRIC_KEYS = (
 )
 
 
+def trials_argv(trials: int, seed: int, max_time_s: float, methods: str = "oracle,naive") -> list[str]:
+    """``go2trav trials`` on the quick scenario: the arguments the trials tests share."""
+    args = {"--scenario": "quick", "--methods": methods, "--trials": trials, "--seed": seed, "--max-time": max_time_s}
+    return ["trials", *(str(v) for kv in args.items() for v in kv)]
+
+
 def trial_rows(out) -> list[dict]:
     """The rows of a trials run's ``trials.jsonl``."""
     import json

@@ -11,7 +11,7 @@ import yaml
 from scripts.cli import main
 from scripts.config import ExperimentConfig, build_experiment
 from scripts.errors import UserError
-from tests.helpers import trial_metrics, trial_rows
+from tests.helpers import trial_metrics, trial_rows, trials_argv
 
 
 def test_yaml_reaches_ema_alpha_rho_max_lethal_tau_and_weights(tmp_path):
@@ -88,28 +88,7 @@ def test_yaml_reaches_ema_alpha_rho_max_lethal_tau_and_weights(tmp_path):
 
 def test_trials_rerun_from_config_yaml_give_identical_metrics(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
-    assert (
-        main(
-            [
-                "trials",
-                "--scenario",
-                "quick",
-                "--methods",
-                "oracle,naive",
-                "--trials",
-                "1",
-                "--seed",
-                "4",
-                "--max-time",
-                "12",
-                "--lethal-tau",
-                "0.04",
-                "--out",
-                str(a),
-            ]
-        )
-        == 0
-    )
+    assert main(trials_argv(trials=1, seed=4, max_time_s=12) + ["--lethal-tau", "0.04", "--out", str(a)]) == 0
     assert main(["trials", "--config", str(a / "config.yaml"), "--out", str(b)]) == 0
     assert trial_metrics(a) == trial_metrics(b) and len(trial_metrics(a)) == 2
     assert (a / "config.yaml").read_text() == (b / "config.yaml").read_text()  # so b's reruns as a's did

@@ -8,23 +8,11 @@ import pytest
 
 from scripts.cli import main
 from scripts.trials import run_trials, wilson_ci95
-from tests.helpers import trial_metrics, trial_rows
+from tests.helpers import trial_metrics, trial_rows, trials_argv
 
 
 def test_same_seed_same_trials_whatever_the_worker_count(tmp_path):
-    args = [
-        "trials",
-        "--scenario",
-        "quick",
-        "--methods",
-        "oracle,naive",
-        "--trials",
-        "2",
-        "--seed",
-        "3",
-        "--max-time",
-        "40",
-    ]
+    args = trials_argv(trials=2, seed=3, max_time_s=40)
     # a process pool, then this process: each trial's result depends on its seed only
     assert main(args + ["--workers", "2", "--out", str(tmp_path / "a")]) == 0
     assert main(args + ["--workers", "1", "--out", str(tmp_path / "b")]) == 0

@@ -193,12 +193,12 @@ _FRESH_PROCESS = """
 from tests.traversability.contact_streams import one_foot_stream, trapezoid_n
 from tests.traversability.test_contacts_sensor import delayed
 from tests.traversability.test_grf_compiled import _walk_samples
-from traversability.contacts import grf_kernels
+from traversability.contacts import tracker_kernels
 from traversability.contacts.grf import GrfConfig
 from traversability.contacts.tracker import ContactTracker, ContactTrackerConfig
 
-names = ("tracker_sensor", "tracker_flush", "tracker_resume", "tracker_advance")
-kernels = [getattr(grf_kernels, n) for n in names]
+names = ("tracker_sensor", "tracker_resolve", "tracker_advance")
+kernels = [getattr(tracker_kernels, n) for n in names]
 tracker = ContactTracker(ContactTrackerConfig(grf=GrfConfig(backend="compiled")))
 assert tracker.kernel_load_ms > 0.0
 before = [len(k.signatures) for k in kernels]
@@ -222,3 +222,14 @@ def test_the_tracker_kernels_load_when_the_tracker_is_built_not_in_its_first_sam
     root = Path(__file__).resolve().parents[2]
     run = subprocess.run([sys.executable, "-c", _FRESH_PROCESS], cwd=root, capture_output=True, text=True)
     assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr[-2000:]
+
+
+def test_the_tracker_kernels_pin_the_estimate_they_compile_in():
+    """numba's cache checks only a kernel's own file: a change to ``grf_kernels.py`` must come with
+    a new pin in ``tracker_kernels.py`` (until then its kernels compile afresh in every process)."""
+    from traversability.contacts import tracker_kernels
+
+    assert tracker_kernels.grf_kernels_sha256() == tracker_kernels.GRF_KERNELS_SHA256, (
+        "grf_kernels.py changed: set tracker_kernels.GRF_KERNELS_SHA256 to its new sha256"
+    )
+    assert tracker_kernels._CACHE

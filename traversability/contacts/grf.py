@@ -30,7 +30,7 @@ import numpy as np
 from common.checks import check_positive  # noqa: F401  (re-exported for contacts.py)
 from common.config import ConfigMixin
 from common.fastnp import all_finite, singular_values, solve, svd_full
-from traversability.contacts.proprio import ProprioSample, quat_xyzw_to_matrix  # noqa: F401  (re-exported)
+from traversability.contacts.proprio import ProprioSample, quat_xyzw_to_matrix, warmup_sample  # noqa: F401  (re-exported)
 
 #: values of ``GrfConfig.backend``
 GRF_BACKENDS: tuple[str, ...] = ("reference", "compiled")
@@ -346,28 +346,6 @@ def _split_compiled(
 def damped_grf_compiled(J: np.ndarray, tau: np.ndarray, damping_mu: float) -> np.ndarray:
     """:func:`damped_grf_base` of checked float64 (4, 3, 3) and (4, 3) arrays by the compiled kernel."""
     return _kernels().damped_grf(J, tau, damping_mu)
-
-
-def warmup_sample(
-    stamp_s: float, flags: Optional[np.ndarray], foot_force: Optional[np.ndarray] = None
-) -> ProprioSample:
-    """A standing sample (identity Jacobians, unit torques) whose arrays have the types of every
-    sample's, for compiling the kernels before the first real one."""
-    return ProprioSample(
-        stamp_s=stamp_s,
-        q=np.zeros(12),
-        dq=np.zeros(12),
-        tau=np.ones(12),
-        base_pos_odom=np.zeros(3),
-        base_quat_odom=np.array([0.0, 0.0, 0.0, 1.0]),
-        base_lin_vel_odom=np.zeros(3),
-        base_ang_vel_odom=np.zeros(3),
-        foot_pos_odom=np.array([[0.2, 0.1, 0.0], [0.2, -0.1, 0.0], [-0.2, 0.1, 0.0], [-0.2, -0.1, 0.0]]),
-        foot_jacobians_base=np.tile(np.eye(3), (4, 1, 1)),
-        contact_flags=flags,
-        foot_force=foot_force,
-        foot_force_stamp_s=None if foot_force is None else stamp_s,
-    )
 
 
 @functools.cache

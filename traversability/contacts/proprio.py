@@ -252,3 +252,25 @@ class ProprioSample:
     def leg_tau(self, leg: int) -> np.ndarray:
         """The 3 joint torques (N m) of ``leg`` (0..3 = FL, FR, RL, RR)."""
         return self.tau[3 * leg : 3 * leg + 3]
+
+
+def warmup_sample(
+    stamp_s: float, flags: Optional[np.ndarray], foot_force: Optional[np.ndarray] = None
+) -> ProprioSample:
+    """A standing sample (identity Jacobians, unit torques) whose arrays have the types of every
+    sample's, for compiling the kernels before the first real one."""
+    return ProprioSample(
+        stamp_s=stamp_s,
+        q=np.zeros(12),
+        dq=np.zeros(12),
+        tau=np.ones(12),
+        base_pos_odom=np.zeros(3),
+        base_quat_odom=np.array([0.0, 0.0, 0.0, 1.0]),
+        base_lin_vel_odom=np.zeros(3),
+        base_ang_vel_odom=np.zeros(3),
+        foot_pos_odom=np.array([[0.2, 0.1, 0.0], [0.2, -0.1, 0.0], [-0.2, 0.1, 0.0], [-0.2, -0.1, 0.0]]),
+        foot_jacobians_base=np.tile(np.eye(3), (4, 1, 1)),
+        contact_flags=flags,
+        foot_force=foot_force,
+        foot_force_stamp_s=None if foot_force is None else stamp_s,
+    )

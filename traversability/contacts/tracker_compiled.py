@@ -3,7 +3,7 @@
 :class:`~traversability.contacts.tracker.ContactTracker` runs its samples through this path when
 its GRF estimate is the compiled one and no realised force is asked for (the realised-force
 option keeps the Python path, whose RNEA call is pinocchio's). The kernels
-(:mod:`traversability.contacts.grf_kernels`, "The contact tracker's sensor path") hold the
+(:mod:`traversability.contacts.tracker_kernels`) hold the
 samples waiting for their flags and for the bounce look-ahead in a ring of arrays, and each
 foot's stance rows in one array, and do in one call per sample what the Python path does with
 its queues: give every sample the flags of its instant, debounce them, fit the support plane to
@@ -23,9 +23,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from traversability.contacts.grf import GrfConfig, _cos_max, _kernels, estimate_grf, warmup_sample
+from traversability.contacts.grf import GrfConfig, _cos_max, estimate_grf
 from traversability.contacts.outcome import _WINDOW_TOL_S, ContactOutcome, _record_from_rows, outcome_from_stance
-from traversability.contacts.proprio import ProprioSample
+from traversability.contacts.proprio import ProprioSample, warmup_sample
 
 if TYPE_CHECKING:
     from traversability.contacts.config import ContactTrackerConfig
@@ -36,6 +36,13 @@ _QUEUE_SLOTS = 16
 _ROW_SLOTS = 256
 
 
+def _tracker_kernels():
+    """:mod:`traversability.contacts.tracker_kernels`, imported (numba) when a compiled path is built."""
+    from traversability.contacts import tracker_kernels
+
+    return tracker_kernels
+
+
 class CompiledSensorPath:
     """The tracker state of the compiled path; :meth:`sensor_sample`, :meth:`flush` and
     :meth:`advance` are the Python path's steps (``ContactTracker.update``)."""
@@ -44,7 +51,7 @@ class CompiledSensorPath:
         self.config = config
         self.robot_mass_kg = robot_mass_kg
         self.g = g
-        k = _kernels()
+        k = _tracker_kernels()
         self._k = k
         P = np.zeros(6)
         P[k.P_TOL] = _WINDOW_TOL_S
@@ -119,7 +126,7 @@ class CompiledSensorPath:
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
-        self._k = _kernels()
+        self._k = _tracker_kernels()
 
     def _state_args(self) -> tuple:
         queue = self._queue
@@ -151,7 +158,7 @@ class CompiledSensorPath:
                 outcomes.append(outcome_from_stance(record, self.config, self.robot_mass_kg, self.g))
             if not I[k.T_MORE]:
                 return outcomes
-            closed = k.tracker_resume(*self._state_args())
+            closed = k.tracker_resolve(*self._state_args(), False)
 
     @staticmethod
     def _speed(sample: ProprioSample) -> float:
@@ -182,7 +189,7 @@ class CompiledSensorPath:
         """The sensor stopped reporting: the waiting samples keep the last flags and are resolved."""
         if not self._I[self._k.T_ROOM]:
             self._grow()
-        return self._collect(self._k.tracker_flush(*self._state_args()))
+        return self._collect(self._k.tracker_resolve(*self._state_args(), True))
 
     def advance(self, sample: ProprioSample, state: np.ndarray, est: "GrfEstimate") -> list[ContactOutcome]:
         """Give ``sample`` its torque-rule ``state`` with the estimate ``est`` (after :meth:`flush`)."""
