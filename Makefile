@@ -13,16 +13,22 @@ DEMO_OUT ?= runs/demo
 $(PY):
 	$(PYTHON) -m venv $(VENV)
 
-$(VENV)/.torch: | $(PY)
-	$(PIP) install -q torch==2.13.0
+# uv installs torch and the project (README "Set-up details": the same versions as pip, in a
+# fraction of the time). uv reads no pip configuration: if it fails (say, a mirror only pip is
+# set up for), or cannot be installed at all, pip installs.
+$(VENV)/.uv: | $(PY)
+	$(PIP) install -q "uv>=0.5" || echo "uv could not be installed; pip installs torch and the project"
 	touch $@
 
-# uv installs the project and its dependencies (README "Set-up details": the same versions as
-# pip, in a fraction of the time); torch stays with pip, whose configuration finds the CPU build.
-# uv reads no pip configuration: if it fails (say, a mirror only pip is set up for), or cannot
-# be installed at all, pip installs.
-$(VENV)/.uv: $(VENV)/.torch
-	$(PIP) install -q "uv>=0.5" || echo "uv could not be installed; pip installs the project"
+# torch==2.13.0 before the project: pip finds the wheel (its configuration knows where the CPU
+# build lies; on these machines a local folder that uv does not look in), uv installs it from there,
+# byte-compiled on every core (pip alone took about 1.5 times as long, README). Else pip installs it.
+$(VENV)/.torch: $(VENV)/.uv
+	rm -rf $(VENV)/.wheels
+	{ $(PIP) download -q --no-deps -d $(VENV)/.wheels torch==2.13.0 && \
+	  $(UV) pip install -q --compile-bytecode --python $(PY) --find-links $(VENV)/.wheels torch==2.13.0; } || \
+	  $(PIP) install -q torch==2.13.0
+	rm -rf $(VENV)/.wheels
 	touch $@
 
 # $(call install,REQUIREMENT): uv, else pip. uv byte-compiles what it installs (--compile-bytecode),
@@ -31,11 +37,11 @@ $(VENV)/.uv: $(VENV)/.torch
 # run) would otherwise compile numpy, scipy, numba, ray... from source again (README "Set-up details")
 install = $(UV) pip install -q --compile-bytecode --python $(PY) -e $(1) || $(PIP) install -q -e $(1)
 
-$(VENV)/.core: pyproject.toml $(VENV)/.uv
+$(VENV)/.core: pyproject.toml $(VENV)/.torch
 	$(call install,.)
 	touch $@
 
-$(VENV)/.test: pyproject.toml $(VENV)/.uv
+$(VENV)/.test: pyproject.toml $(VENV)/.torch
 	$(call install,".[$(TEST_EXTRAS)]")
 	touch $@ $(VENV)/.core
 
