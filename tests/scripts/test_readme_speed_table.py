@@ -29,7 +29,8 @@ def _by_controller(capsys, runs: Path) -> str:
 @pytest.mark.parametrize(
     ("round_dir", "docs"),
     [
-        ("thirteenth_round", ("README.md", "docs/performance.md")),
+        ("fourteenth_round", ("README.md", "docs/performance.md")),
+        ("thirteenth_round", ("docs/performance.md",)),
         ("tenth_round", ("docs/performance.md",)),
         ("ninth_round", ("docs/performance.md",)),
         ("eighth_round", ("docs/performance.md",)),
