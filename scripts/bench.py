@@ -4,7 +4,10 @@ Components register in :data:`COMPONENTS` as ``name -> "module:function"``; the
 function takes the parsed arguments and returns a JSON-serialisable dict. With
 no component named, every registered component runs. ``speed`` runs the components
 that carry issue 22's targets (:mod:`scripts.bench_targets`) and writes the target
-table beside the JSON file (``FILE.md``).
+table beside the JSON file (``FILE.md``). Every component's dict gains ``machine_load``, and
+the run's ``machine`` gains ``load``: the steal time and the other processes' CPU time while
+it ran (:mod:`scripts.machine_load`), so a reader can tell a figure from an idle machine from
+one measured beside other jobs.
 
 Example::
 
@@ -25,6 +28,7 @@ from scripts.bench_targets import SPEED_COMPONENTS, speed_targets, targets_markd
 from scripts.config import experiment_contacts, experiment_controller
 from scripts.errors import UserError
 from scripts.io import write_json_atomic, write_text_atomic
+from scripts.machine_load import load_between, load_sample, load_summary
 
 #: component name -> "module:function" returning a dict of measurements
 COMPONENTS: dict[str, str] = {
@@ -72,14 +76,18 @@ def run(args: argparse.Namespace) -> int:
         },
         "components": {},
     }
+    run_start = load_sample()
     for name in names:
         module_name, func_name = COMPONENTS[name].split(":")
         func = getattr(importlib.import_module(module_name), func_name)
         t0 = time.perf_counter()
+        start = load_sample()
         out = func(args)
         out["bench_wall_s"] = round(time.perf_counter() - t0, 3)
+        out["machine_load"] = load_between(start, load_sample())  # was the machine otherwise idle?
         results["components"][name] = out
         print(f"{name}: {json.dumps(out)}")
+    load = results["machine"]["load"] = load_between(run_start, load_sample())  # type: ignore[index]
     md = None
     if args.component in (None, "speed"):  # every target's component ran: the table
         results["targets"] = speed_targets(results["components"])
@@ -92,9 +100,11 @@ def run(args: argparse.Namespace) -> int:
             f"Controller of the `walk`, `closed_loop` and `env` rows: {results['controller']} (`--controller`); "
             f"the contact tracker's GRF estimate of the `walk` and `closed_loop` rows: {results['grf_backend']} "
             "(`contacts.grf.backend`).\n\n"
+            f"The machine while it ran (`machine.load`): {load_summary(load)}.\n\n"
         )
         write_text_atomic(md, head + table)
         print(table, end="")
     write_json_atomic(args.out, results)
+    print(f"machine while it ran: {load_summary(load)}")
     print(f"wrote {args.out}" + (f" and {md}" if md else ""))
     return 0

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional
 
+from scripts.machine_load import load_summary
+
 #: the components of ``go2trav bench speed``, in the order they run
 SPEED_COMPONENTS: tuple[str, ...] = ("locomotion", "walk", "closed_loop", "planning", "env")
 
@@ -293,7 +295,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         "reference) and give each group's medians side by side",
     )
     args = parser.parse_args(argv)
-    runs, controllers = [], []
+    runs, controllers, loads = [], [], []
     for path in args.bench_json:
         try:
             data = json.loads(Path(path).read_text())
@@ -302,6 +304,9 @@ def main(argv: Optional[list[str]] = None) -> int:
             print(f"bench_json: cannot read {path!r}: {exc}", file=sys.stderr)
             return 2
         controllers.append(run_label(data))
+        load = (data.get("machine") or {}).get("load")
+        if isinstance(load, dict):  # runs since the fourteenth round record it
+            loads.append(f"- `{path}`: {load_summary(load)}\n")
     if args.by_controller:
         groups: dict[str, list[list[dict]]] = {}
         for rows, name in zip(runs, controllers):
@@ -309,6 +314,8 @@ def main(argv: Optional[list[str]] = None) -> int:
         sys.stdout.write(controllers_markdown(groups))
     else:
         sys.stdout.write(targets_markdown(runs[0]) if len(runs) == 1 else runs_markdown(runs))
+    if loads:
+        sys.stdout.write("\nThe machine while each run ran (`machine.load`):\n\n" + "".join(loads))
     return 0
 
 

@@ -83,3 +83,15 @@ def test_bench_backbones_times_the_texture_backbone_compiled_and_its_reference()
     assert fast["compiled"] is True and ref["compiled"] is False
     for entry in (fast, ref):
         assert entry["repeats"] == 2 and entry["cpu_ms_per_frame"] > 0 and entry["dim"] == 384
+
+
+def test_every_component_records_what_else_the_machine_did(tmp_path):
+    """``machine_load``: steal and other processes' CPU time, per component and for the run."""
+    out = tmp_path / "bench.json"
+    assert main(["bench", "planning", "--quick", "--out", str(out)]) == 0
+    r = json.loads(out.read_text())
+    for load in (r["components"]["planning"]["machine_load"], r["machine"]["load"]):
+        assert load["wall_s"] > 0 and load["cpu_count"] >= 1
+        assert load["other_cpu_s"] >= 0 and load["other_cores_busy"] >= 0
+        assert load["steal_s"] is None or load["steal_s"] >= 0
+    assert r["machine"]["load"]["wall_s"] >= r["components"]["planning"]["machine_load"]["wall_s"]

@@ -103,6 +103,10 @@ def test_the_speed_group_runs_every_target_component_and_writes_the_table(tmp_pa
     assert "| `walk` command, quick, 0.5 m/s (`walk`) | >= 10 x real time | 8 x real time | **no** |" in md
     assert "`walk`, `closed_loop` and `env` rows: reference (`--controller`)" in md  # no tree: the default
     assert results["controller"] == "reference"
+    # what else the machine did, per component and for the run; the table's heading says it
+    assert set(results["components"]["walk"]["machine_load"]) >= {"steal_s", "other_cpu_s", "other_cores_busy"}
+    load = results["machine"]["load"]
+    assert f"The machine while it ran (`machine.load`): steal {load['steal_s']:g} s" in md
 
 
 def test_the_printer_reads_a_bench_file_and_names_a_bad_one(tmp_path, capsys):
@@ -112,6 +116,14 @@ def test_the_printer_reads_a_bench_file_and_names_a_bad_one(tmp_path, capsys):
     assert "| closed loop" in capsys.readouterr().out
     assert main([str(tmp_path / "missing.json")]) == 2
     assert capsys.readouterr().err.startswith("bench_json: cannot read")
+    # a run that recorded the machine's load: one line per file after the table
+    load = {"wall_s": 60.0, "steal_s": 2.5, "other_cpu_s": 30.0, "other_cores_busy": 0.5, "cpu_count": 2}
+    g = tmp_path / "loaded.json"
+    g.write_text(json.dumps({"components": _components(), "machine": {"load": load}}))
+    assert main([str(f), str(g)]) == 0
+    out = capsys.readouterr().out
+    assert out.endswith(f"- `{g}`: steal 2.5 s, other processes 30 CPU s (0.5 cores busy on average), 2 CPUs\n")
+    assert f"`{f}`" not in out  # it recorded none
 
 
 def test_several_runs_give_the_median_range_and_each_value(tmp_path, capsys):
