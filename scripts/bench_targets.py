@@ -300,13 +300,13 @@ def main(argv: Optional[list[str]] = None) -> int:
         try:
             data = json.loads(Path(path).read_text())
             runs.append(speed_targets(data["components"]))
-        except (OSError, ValueError, KeyError, TypeError) as exc:
+            load = (data.get("machine") or {}).get("load")
+            if load is not None:  # runs since the fourteenth round record it
+                loads.append(f"- `{path}`: {load_summary(load)}\n")
+        except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
             print(f"bench_json: cannot read {path!r}: {exc}", file=sys.stderr)
             return 2
         controllers.append(run_label(data))
-        load = (data.get("machine") or {}).get("load")
-        if isinstance(load, dict):  # runs since the fourteenth round record it
-            loads.append(f"- `{path}`: {load_summary(load)}\n")
     if args.by_controller:
         groups: dict[str, list[list[dict]]] = {}
         for rows, name in zip(runs, controllers):

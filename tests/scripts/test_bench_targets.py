@@ -124,6 +124,9 @@ def test_the_printer_reads_a_bench_file_and_names_a_bad_one(tmp_path, capsys):
     out = capsys.readouterr().out
     assert out.endswith(f"- `{g}`: steal 2.5 s, other processes 30 CPU s (0.5 cores busy on average), 2 CPUs\n")
     assert f"`{f}`" not in out  # it recorded none
+    g.write_text(json.dumps({"components": _components(), "machine": {"load": {"steal_s": 1.0}}}))
+    assert main([str(g)]) == 2  # a load without its figures: named, not a traceback
+    assert capsys.readouterr().err.startswith(f"bench_json: cannot read {str(g)!r}")
 
 
 def test_several_runs_give_the_median_range_and_each_value(tmp_path, capsys):
