@@ -31,11 +31,12 @@ def test_a_neighbour_spinning_is_counted_as_other_cpu_and_our_own_work_is_not():
     while time.process_time() - t0 < 0.5:
         pass
     after = load_sample()
-    assert after.own_cpu_s - before.own_cpu_s >= 0.5
+    assert after.own_cpu_s - before.own_cpu_s >= 0.45  # os.times() counts in ticks of ~10 ms
     assert after.busy_s - before.busy_s >= after.own_cpu_s - before.own_cpu_s - 0.05
-    # one core was ours: the others can have used at most the rest
+    # the CPUs give at most cpu_count seconds per wall second; ours are not the others'
     load = load_between(before, after)
-    assert load["other_cpu_s"] <= (load["cpu_count"] - 1) * load["wall_s"] + 0.1
+    own = after.own_cpu_s - before.own_cpu_s
+    assert load["other_cpu_s"] <= load["cpu_count"] * load["wall_s"] - own + 0.1
 
 
 def test_load_between_subtracts_the_own_cpu_and_never_goes_below_zero():
