@@ -51,3 +51,13 @@ def test_each_rounds_before_and_after_tables_are_printed_from_its_runs(capsys, r
         files = sorted(str(f) for f in runs.glob(pattern))
         assert len(files) == 3
         assert _printed(capsys, files) in perf, pattern
+
+
+def test_the_later_series_and_its_machine_load_are_printed_from_its_runs(capsys, monkeypatch):
+    """The fourteenth round's second series, with the machine's load the bench recorded, as
+    docs/performance.md quotes it (the paths as its command gives them, from the repository root)."""
+    monkeypatch.chdir(ROOT)
+    files = [f"docs/bench/fourteenth_round/later_speed_full{k}.json" for k in (1, 2, 3)]
+    table = _printed(capsys, files)
+    assert "The machine while each run ran (`machine.load`):" in table
+    assert table in (ROOT / "docs" / "performance.md").read_text(encoding="utf-8")
