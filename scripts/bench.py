@@ -21,7 +21,6 @@ import argparse
 import importlib
 import json
 import platform
-import time
 from pathlib import Path
 
 from scripts.bench_targets import SPEED_COMPONENTS, speed_targets, targets_markdown
@@ -80,11 +79,10 @@ def run(args: argparse.Namespace) -> int:
     for name in names:
         module_name, func_name = COMPONENTS[name].split(":")
         func = getattr(importlib.import_module(module_name), func_name)
-        t0 = time.perf_counter()
         start = load_sample()
         out = func(args)
-        out["bench_wall_s"] = round(time.perf_counter() - t0, 3)
         out["machine_load"] = load_between(start, load_sample())  # was the machine otherwise idle?
+        out["bench_wall_s"] = out["machine_load"]["wall_s"]
         results["components"][name] = out
         print(f"{name}: {json.dumps(out)}")
     load = results["machine"]["load"] = load_between(run_start, load_sample())  # type: ignore[index]

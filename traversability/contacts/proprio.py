@@ -219,6 +219,11 @@ class ProprioSample:
             ok = cache[name] = all_finite(d[name])
         return ok
 
+    def base_speed_xy(self) -> float:
+        """Planar base speed ``|v_xy|`` (m/s) in odom, with ``np.linalg.norm``'s arithmetic for a vector."""
+        v_xy = self.base_lin_vel_odom[:2]
+        return math.sqrt(v_xy.dot(v_xy))
+
     def base_rot_odom(self) -> np.ndarray:
         """:func:`quat_xyzw_to_matrix` of ``base_quat_odom`` (read-only), computed once per sample.
 

@@ -132,11 +132,12 @@ class ContactTracker:
 
     def reset(self) -> None:
         """Forget all state: the next sample is treated as the first one."""
-        self._in_stance = np.zeros(4, dtype=bool)
-        self._stand_z = [math.nan] * 4  # foot height (odom) at each foot's latest stance sample
         if self._compiled is not None:  # the kernels' state arrays stand for both
             self._compiled.reset()
             self._in_stance, self._stand_z = self._compiled.in_stance, self._compiled.stand_z
+        else:
+            self._in_stance = np.zeros(4, dtype=bool)
+            self._stand_z = [math.nan] * 4  # foot height (odom) at each foot's latest stance sample
         # per foot: the rows of the ongoing stance (None in swing), and whether its touchdown was seen
         self._rows: list[Optional[list[tuple[float, ...]]]] = [None] * 4
         self._observed = np.zeros(4, dtype=bool)
@@ -280,8 +281,7 @@ class ContactTracker:
         joint_power = np.abs(sample.tau * sample.dq)
         total = array_sum(joint_power)  # joint_power.sum()
         power = float(total) if math.isfinite(total) or np.all(np.isfinite(joint_power)) else nan
-        v_xy = sample.base_lin_vel_odom[:2]
-        speed = math.sqrt(v_xy.dot(v_xy))  # np.linalg.norm's own arithmetic for a vector
+        speed = sample.base_speed_xy()
         # per-leg values as plain floats (the rows become float64 again in _record_from_rows)
         fn, ft, kappa = est.normal_n.tolist(), est.tangential_norm_n.tolist(), est.kappa.tolist()
         feet = sample.foot_pos_odom.tolist()

@@ -128,6 +128,10 @@ class CompiledSensorPath:
         self.__dict__.update(state)
         self._k = _tracker_kernels()
 
+    def _core_args(self) -> tuple:
+        """The state every kernel entry takes first: ``I``, ``P``, the rows, the stance state, the closed feet."""
+        return (self._I, self._P, self._R, self.in_stance, self.stand_z, self._out_legs, self._out_n)
+
     def _state_args(self) -> tuple:
         queue = self._queue
         if self._views_of is not queue:  # read-only views of J, tau, dq, feet, quaternion (the estimate's inputs)
@@ -135,17 +139,7 @@ class CompiledSensorPath:
             for v in self._views:
                 v.setflags(write=False)
             self._views_of = queue
-        return (
-            self._I,
-            self._P,
-            self._R,
-            self.in_stance,
-            self.stand_z,
-            self._out_legs,
-            self._out_n,
-            *queue,
-            *self._views,
-        )
+        return (*self._core_args(), *queue, *self._views)
 
     def _collect(self, closed: int) -> list[ContactOutcome]:
         """The outcomes of the stances a kernel call closed, and of those the resolution closes after it."""
@@ -160,11 +154,6 @@ class CompiledSensorPath:
                 return outcomes
             closed = k.tracker_resolve(*self._state_args(), False)
 
-    @staticmethod
-    def _speed(sample: ProprioSample) -> float:
-        v_xy = sample.base_lin_vel_odom[:2]
-        return math.sqrt(v_xy.dot(v_xy))  # the Python path's arithmetic (numpy's dot)
-
     def sensor_sample(self, sample: ProprioSample) -> list[ContactOutcome]:
         """A sample with contact flags: queued, and the samples whose flags are known resolved."""
         if not self._I[self._k.T_ROOM]:
@@ -173,7 +162,7 @@ class CompiledSensorPath:
             *self._state_args(),
             self._F,
             sample.stamp_s,
-            self._speed(sample),
+            sample.base_speed_xy(),
             sample.foot_jacobians_base,
             sample.tau,
             sample.dq,
@@ -187,17 +176,20 @@ class CompiledSensorPath:
 
     def flush(self) -> list[ContactOutcome]:
         """The sensor stopped reporting: the waiting samples keep the last flags and are resolved."""
-        if not self._I[self._k.T_ROOM]:
+        k, I = self._k, self._I
+        if not I[k.T_ROOM]:
             self._grow()
-        return self._collect(self._k.tracker_resolve(*self._state_args(), True))
+        if I[k.T_TAIL] == I[k.T_HEAD]:  # nothing waits (the torque rule's every sample): no kernel call
+            return []
+        return self._collect(k.tracker_resolve(*self._state_args(), True))
 
     def advance(self, sample: ProprioSample, state: np.ndarray, est: "GrfEstimate") -> list[ContactOutcome]:
         """Give ``sample`` its torque-rule ``state`` with the estimate ``est`` (after :meth:`flush`)."""
         closed = self._k.tracker_advance(
-            *self._state_args()[:7],
+            *self._core_args(),
             self._queue[0],
             sample.stamp_s,
-            self._speed(sample),
+            sample.base_speed_xy(),
             sample.tau.reshape(4, 3),
             sample.dq,
             sample.foot_pos_odom,

@@ -117,9 +117,7 @@ def _set_room(I, R, QS) -> None:
 
 
 @njit(cache=_CACHE)
-def _resolve(
-    I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB, QJr, QTr, QDr, QFr, QQr
-) -> int:
+def _resolve(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QR, QB, QJr, QTr, QDr, QFr, QQr) -> int:
     """``ContactTracker._resolve_flagged`` (``final`` from ``I``), up to the first sample that closes a stance."""
     cap = QS.shape[0]
     tol = P[P_TOL]
@@ -181,13 +179,9 @@ def _resolve(
 
 
 @njit(cache=_CACHE)
-def _resolved(
-    I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB, QJr, QTr, QDr, QFr, QQr
-) -> int:
+def _resolved(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QR, QB, QJr, QTr, QDr, QFr, QQr) -> int:
     """:func:`_resolve`, then ``I[ROOM]`` for the next call; the number of closed stances."""
-    closed = _resolve(
-        I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB, QJr, QTr, QDr, QFr, QQr
-    )
+    closed = _resolve(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QR, QB, QJr, QTr, QDr, QFr, QQr)
     _set_room(I, R, QS)
     return closed
 
@@ -283,9 +277,7 @@ def tracker_sensor(
     # raw sensor flags (they come with the force) are debounced; other flags are final
     _give_flags(I, P, QS, QR, QB, in_stance, flags, t_c, P[P_BOUNCE] if has_force else 0.0)
     I[T_FINAL] = 0
-    return _resolved(
-        I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB, QJr, QTr, QDr, QFr, QQr
-    )
+    return _resolved(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QR, QB, QJr, QTr, QDr, QFr, QQr)
 
 
 @njit(cache=_CACHE)
@@ -297,9 +289,7 @@ def tracker_resolve(
     if flush:  # flags of no instant: every waiting sample keeps the last ones, with no bounce window
         _give_flags(I, P, QS, QR, QB, in_stance, in_stance, np.inf, 0.0)
         I[T_FINAL] = 1
-    return _resolved(
-        I, P, R, in_stance, stand_z, out_legs, out_n, QS, QJ, QT, QD, QF, QQ, QR, QB, QJr, QTr, QDr, QFr, QQr
-    )
+    return _resolved(I, P, R, in_stance, stand_z, out_legs, out_n, QS, QR, QB, QJr, QTr, QDr, QFr, QQr)
 
 
 @njit(cache=_CACHE)
