@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -53,11 +54,51 @@ def test_each_rounds_before_and_after_tables_are_printed_from_its_runs(capsys, r
         assert _printed(capsys, files) in perf, pattern
 
 
-def test_the_later_series_and_its_machine_load_are_printed_from_its_runs(capsys, monkeypatch):
-    """The fourteenth round's second series, with the machine's load the bench recorded, as
-    docs/performance.md quotes it (the paths as its command gives them, from the repository root)."""
+@pytest.mark.parametrize("pattern", ["fourteenth_round/later_speed_full{k}.json", "fifteenth_round/speed_full{k}.json"])
+def test_the_later_series_and_its_machine_load_are_printed_from_its_runs(capsys, monkeypatch, pattern):
+    """The fourteenth round's second series and the fifteenth round's, with the machine's load the
+    bench recorded, as docs/performance.md quotes them (the paths as its command gives them, from
+    the repository root)."""
     monkeypatch.chdir(ROOT)
-    files = [f"docs/bench/fourteenth_round/later_speed_full{k}.json" for k in (1, 2, 3)]
+    files = [f"docs/bench/{pattern.format(k=k)}" for k in (1, 2, 3)]
     table = _printed(capsys, files)
     assert "The machine while each run ran (`machine.load`):" in table
     assert table in (ROOT / "docs" / "performance.md").read_text(encoding="utf-8")
+
+
+def test_the_fifteenth_rounds_single_closed_loop_runs_are_quoted_from_their_files():
+    """docs/performance.md's table of the two single closed-loop runs holds each file's figures."""
+    perf = (ROOT / "docs" / "performance.md").read_text(encoding="utf-8")
+    for name in ("closed_loop1", "closed_loop2"):
+        run = json.loads((BENCH / "fifteenth_round" / f"{name}.json").read_text(encoding="utf-8"))
+        c = run["components"]["closed_loop"]
+        load = c["machine_load"]
+        row = next(line for line in perf.splitlines() if line.startswith(f"| `{name}.json` |"))
+        cells = [cell.strip() for cell in row.strip("|").split("|")]
+        assert cells[2:] == [
+            f"{c['closed_loop_rtf_median']}x",
+            f"{c['closed_loop_rtf_cpu_median']}x",
+            f"{c['bare_step_rtf_median']}x",
+            f"{c['walk_rtf_median']}x",
+            f"{load['steal_s']:g} s",
+            f"{load['other_cores_busy']} cores",
+        ], name
+        for share in ("render_share_median", "frame_pipeline_share_median"):  # quoted in the text below it
+            assert f"{100 * c[share]:.2f} %" in perf, (name, share)
+
+
+def test_the_readme_quotes_the_fifteenth_rounds_closed_loop_figures_from_their_files():
+    """The README's sentence on session 18's runs: the two single runs and the series' median and range."""
+    runs = BENCH / "fifteenth_round"
+
+    def loop(name: str) -> dict:
+        return json.loads((runs / f"{name}.json").read_text(encoding="utf-8"))["components"]["closed_loop"]
+
+    one, two = loop("closed_loop1"), loop("closed_loop2")
+    series = sorted(loop(f"speed_full{k}")["closed_loop_rtf_median"] for k in (1, 2, 3))
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    assert (
+        f"gave {one['closed_loop_rtf_median']}x and {two['closed_loop_rtf_median']}x, with bare stepping in the "
+        f"same runs at {one['bare_step_rtf_median']}x and {two['bare_step_rtf_median']}x, and a series of three "
+        f"right after gave {series[1]}x ({series[0]}-{series[2]};"
+    ) in readme
