@@ -41,7 +41,8 @@ def paths_figure(results: list[dict], world_textures, ground_truth):
             )
     ax.plot(*scn.start[:2], "o", color="green", ms=8, mec="k")
     ax.plot(*scn.goal[:2], "*", color="red", ms=14, mec="k")
-    ax.legend(loc="upper right", fontsize=8)
+    if ax.get_legend_handles_labels()[1]:  # no path to label when every trial crashed before moving
+        ax.legend(loc="upper right", fontsize=8)
     ax.set(xlabel="x (m)", ylabel="y (m)", title=f"{scn.name}: paths of every trial")
     return fig
 
@@ -58,8 +59,7 @@ def _tau_figures(taus: dict, out: Path) -> None:
     for method, tau in taus.items():
         t = np.asarray(tau)
         fig, ax = plt.subplots(figsize=(8, 6))
-        cmap = plt.get_cmap("RdYlGn").copy()
-        cmap.set_bad((0.75, 0.75, 0.75))
+        cmap = plt.get_cmap("RdYlGn").with_extremes(bad=(0.75, 0.75, 0.75))
         im = ax.imshow(
             np.ma.masked_invalid(t.T),
             origin="lower",
