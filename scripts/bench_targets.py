@@ -243,15 +243,20 @@ def runs_markdown(runs: list[list[dict]]) -> str:
         each = ", ".join(f"{v:.4g}" for v in values)
         lines.append(
             f"| {t.measure} | {t.text} {t.unit} | {med:.4g} {t.unit} | "
-            f"{min(values):.4g}-{max(values):.4g} | {each} | {'yes' if t.met(med) else '**no**'} |"
+            f"{_span(values)} | {each} | {'yes' if t.met(med) else '**no**'} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _span(values: list[float]) -> str:
+    """``min-max`` of the runs' values, as every table prints them."""
+    return f"{min(values):.4g}-{max(values):.4g}"
 
 
 def _median_cell(values: list[float], unit: str) -> str:
     if not values:
         return "–"
-    return f"{statistics.median(values):.4g} {unit} ({min(values):.4g}-{max(values):.4g})"
+    return f"{statistics.median(values):.4g} {unit} ({_span(values)})"
 
 
 def run_label(data: dict) -> str:

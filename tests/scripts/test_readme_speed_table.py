@@ -66,12 +66,17 @@ def test_the_later_series_and_its_machine_load_are_printed_from_its_runs(capsys,
     assert table in (ROOT / "docs" / "performance.md").read_text(encoding="utf-8")
 
 
+def _fifteenth_closed_loop(name: str) -> dict:
+    """The ``closed_loop`` component of ``docs/bench/fifteenth_round/NAME.json``."""
+    run = json.loads((BENCH / "fifteenth_round" / f"{name}.json").read_text(encoding="utf-8"))
+    return run["components"]["closed_loop"]
+
+
 def test_the_fifteenth_rounds_single_closed_loop_runs_are_quoted_from_their_files():
     """docs/performance.md's table of the two single closed-loop runs holds each file's figures."""
     perf = (ROOT / "docs" / "performance.md").read_text(encoding="utf-8")
     for name in ("closed_loop1", "closed_loop2"):
-        run = json.loads((BENCH / "fifteenth_round" / f"{name}.json").read_text(encoding="utf-8"))
-        c = run["components"]["closed_loop"]
+        c = _fifteenth_closed_loop(name)
         load = c["machine_load"]
         row = next(line for line in perf.splitlines() if line.startswith(f"| `{name}.json` |"))
         cells = [cell.strip() for cell in row.strip("|").split("|")]
@@ -89,13 +94,8 @@ def test_the_fifteenth_rounds_single_closed_loop_runs_are_quoted_from_their_file
 
 def test_the_readme_quotes_the_fifteenth_rounds_closed_loop_figures_from_their_files():
     """The README's sentence on session 18's runs: the two single runs and the series' median and range."""
-    runs = BENCH / "fifteenth_round"
-
-    def loop(name: str) -> dict:
-        return json.loads((runs / f"{name}.json").read_text(encoding="utf-8"))["components"]["closed_loop"]
-
-    one, two = loop("closed_loop1"), loop("closed_loop2")
-    series = sorted(loop(f"speed_full{k}")["closed_loop_rtf_median"] for k in (1, 2, 3))
+    one, two = _fifteenth_closed_loop("closed_loop1"), _fifteenth_closed_loop("closed_loop2")
+    series = sorted(_fifteenth_closed_loop(f"speed_full{k}")["closed_loop_rtf_median"] for k in (1, 2, 3))
     readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
     assert (
         f"gave {one['closed_loop_rtf_median']}x and {two['closed_loop_rtf_median']}x, with bare stepping in the "

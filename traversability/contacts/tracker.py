@@ -132,21 +132,21 @@ class ContactTracker:
 
     def reset(self) -> None:
         """Forget all state: the next sample is treated as the first one."""
-        if self._compiled is not None:  # the kernels' state arrays stand for both
+        self._last_stamp: Optional[float] = None
+        if self._compiled is not None:  # the kernels' arrays hold the queues and rows; two of them stand for both
             self._compiled.reset()
             self._in_stance, self._stand_z = self._compiled.in_stance, self._compiled.stand_z
         else:
             self._in_stance = np.zeros(4, dtype=bool)
             self._stand_z = [math.nan] * 4  # foot height (odom) at each foot's latest stance sample
-        # per foot: the rows of the ongoing stance (None in swing), and whether its touchdown was seen
-        self._rows: list[Optional[list[tuple[float, ...]]]] = [None] * 4
-        self._observed = np.zeros(4, dtype=bool)
-        self._last_stamp: Optional[float] = None
-        self._started = False  # a sample has been given a stance state
-        self._pending: deque[ProprioSample] = deque()  # samples waiting for the flags of their instant
-        # samples with their raw flags and bounce window, awaiting the look-ahead
-        self._flagged: deque[tuple[ProprioSample, np.ndarray, float]] = deque()
-        self._resolved_stamp = -np.inf
+            # per foot: the rows of the ongoing stance (None in swing), and whether its touchdown was seen
+            self._rows: list[Optional[list[tuple[float, ...]]]] = [None] * 4
+            self._observed = np.zeros(4, dtype=bool)
+            self._started = False  # a sample has been given a stance state
+            self._pending: deque[ProprioSample] = deque()  # samples waiting for the flags of their instant
+            # samples with their raw flags and bounce window, awaiting the look-ahead
+            self._flagged: deque[tuple[ProprioSample, np.ndarray, float]] = deque()
+            self._resolved_stamp = -np.inf
         #: samples whose contact state came from the foot-force sensor's flags / the torque rule
         self.sensor_samples = 0
         self.fallback_samples = 0
