@@ -74,20 +74,31 @@ def target_check(summary: Mapping[str, Mapping[str, Any]], ci: Mapping[str, Any]
     return out
 
 
+def promotion_interval(rate: Mapping[str, float] | None, digits: int = 1) -> str:
+    """``"[20.1, 26.9]"``: the CI over runs of a promotion rate (stream_stats.promotion_ci), in %."""
+    return "n/a" if rate is None else f"[{_f(100 * rate['lo'], digits)}, {_f(100 * rate['hi'], digits)}]"
+
+
+def promotion_cell(rate: Mapping[str, float] | None, digits: int = 1) -> str:
+    """``"23.4 [20.1, 26.9]"``: a promotion rate and its CI over runs, in %."""
+    return "n/a" if rate is None else f"{_f(100 * rate['mean'], digits)} {promotion_interval(rate, digits)}"
+
+
 def ci_table(ci: Mapping[str, Any], methods: Sequence[str]) -> list[str]:
     """Markdown rows: seed-mean figure with its paired-bootstrap CI per method, then CL-P - Replay."""
     cell = lambda d: f"{_f(d['mean'])} [{_f(d['lo'])}, {_f(d['hi'])}]"
     level = int(round(100 * ci.get("level", 0.95)))
     lines = [
-        f"| Method | Adapt. % ({level} % CI) | Lab % ({level} % CI) | Anchor NLL % ({level} % CI) |",
-        "| --- | --- | --- | --- |",
+        f"| Method | Adapt. % ({level} % CI) | Lab % ({level} % CI) | Anchor NLL % ({level} % CI) | "
+        f"promoted % ({level} % CI over runs) |",
+        "| --- | --- | --- | --- | --- |",
     ]
     for m in methods:
         if m in ci:
             lines.append(
                 f"| {_LABELS.get(m, m)} | "
                 + " | ".join(cell(ci[m][k]) for k in ("adapt_pct", "lab_pct", "anchor_nll_pct"))
-                + " |"
+                + f" | {promotion_cell(ci[m].get('promoted_fraction'))} |"
             )
     if "clp_minus_replay" in ci:
         lines += [
@@ -187,7 +198,9 @@ def study_sections(summary: Mapping[str, Any], candidate_png: str) -> list[str]:
         out += [
             "",
             f"CL-P promoted {pooled['methods']['clp']['promoted']} of {pooled['methods']['clp']['opportunities']}"
-            f" opportunities ({_f(100 * t['clp_promoted_fraction'], 1)} %; target 25-90 %); anchor reduction "
+            f" opportunities ({_f(100 * t['clp_promoted_fraction'], 1)} %, 95 % CI over runs "
+            f"{promotion_interval(pooled['ci'].get('clp', {}).get('promoted_fraction'))}; target 25-90 %); anchor "
+            "reduction "
             f"{_f(t['anchor_reduction_pct'], 1)} % (target >= 23.1 %, CI of the difference excludes 0: "
             f"{t.get('difference_ci_excludes_0')}); adaptation ratio {_f(t['adapt_ratio'], 3)} (target >= 0.90).",
         ]
@@ -276,7 +289,8 @@ def readme_table(summaries: Mapping[str, Mapping[str, Any]]) -> list[str]:
             f"stream {s['n_stream']}; candidate optimiser {cal.get('optimizer')}, lr {cal['lr_used']:g}; "
             f"study wall time {s['wall_s']:.0f} s."
             + (
-                f" CL-P promoted {_f(100 * t['clp_promoted_fraction'], 1)} %; anchor reduction vs Replay "
+                f" CL-P promoted {_f(100 * t['clp_promoted_fraction'], 1)} % (95 % CI over runs "
+                f"{promotion_interval(ci.get('clp', {}).get('promoted_fraction'))}); anchor reduction vs Replay "
                 f"{_f(t['anchor_reduction_pct'], 1)} % (CL-P - Replay {cell(d)} points); adaptation ratio "
                 f"{_f(t['adapt_ratio'], 3)}."
                 if t and d
@@ -284,6 +298,29 @@ def readme_table(summaries: Mapping[str, Mapping[str, Any]]) -> list[str]:
             )
         )
     return out + [""] + notes
+
+
+def with_promotion_ci(summary: dict[str, Any], run_dir) -> dict[str, Any]:
+    """``summary`` with the pooled promotion-rate CIs, computed from ``run_dir/runs.json`` when a run
+    written before they existed lacks them (the same :func:`~scripts.experiments.stream_stats.promotion_ci`
+    the study calls, with its ``n_boot``)."""
+    from pathlib import Path
+
+    from scripts.experiments.stream_stats import promotion_ci
+
+    ci = summary["all_orders"]["ci"]
+    missing = [m for m in summary["all_orders"]["methods"] if m in ci and "promoted_fraction" not in ci[m]]
+    if not missing:
+        return summary
+    import json
+
+    runs = [r for order in json.loads((Path(run_dir) / "runs.json").read_text()) for r in order["runs"]]
+    n_boot = int(ci.get("n_boot", summary.get("config", {}).get("n_boot", 1000)))
+    for m in missing:
+        rate = promotion_ci(runs, m, n_boot=n_boot, level=float(ci.get("level", 0.95)))
+        if rate is not None:
+            ci[m]["promoted_fraction"] = rate
+    return summary
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -300,8 +337,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     for a in args:
         label, run = a.split("=", 1)
         try:
-            runs[label] = json.loads((Path(run) / "summary.json").read_text())
-        except (OSError, ValueError) as exc:
+            runs[label] = with_promotion_ci(json.loads((Path(run) / "summary.json").read_text()), Path(run))
+        except (OSError, ValueError, KeyError) as exc:
             print(f"{a}: {exc}", file=sys.stderr)
             return 2
     print("\n".join(readme_table(runs)))

@@ -7,6 +7,13 @@ final model). The statistic of a resample is the seed (and order) mean of the me
 the interval reflects how much Table II would move with other test and anchor contacts
 from the same walks; optimiser seeds are averaged, not resampled.
 
+The gate's promotion rate is the one Table II figure that a resample of contacts cannot
+move: that would need the learners rerun. :func:`promotion_ci` therefore resamples whole
+runs: each (seed, stream order) run of a method is one cluster of update opportunities, and
+the statistic is the pooled rate, total promoted / total opportunities (the paper's 53 of 80).
+With 15 runs (5 seeds x 3 orders) the interval says how far the rate would move with other
+optimiser seeds and orders; with one run there is nothing to resample and it has zero width.
+
 Also here: each stream phase's target shift in units of the floor's std (what makes a
 stream harsh or gentle), Eq.-free bookkeeping for the report.
 """
@@ -73,8 +80,10 @@ def bootstrap_table(
     Each run needs ``contacts`` as written by :func:`scripts.experiments.stream_study.run_one`:
     ``adapt`` {surface: (err_before, err_after)}, ``lab`` {surface: (err_initial, err_final)},
     ``anchor`` ((num_initial, den_initial), (num_final, den_final)).
-    Returns ``{method: {"adapt_pct"|"lab_pct"|"anchor_nll_pct": {"mean", "lo", "hi"}}, "clp_minus_replay"
-    : {...}, "anchor_reduction_pct": {...}, "n_boot", "level"}`` (the last two keys only with both methods).
+    Returns ``{method: {"adapt_pct"|"lab_pct"|"anchor_nll_pct": {"mean", "lo", "hi"}, "promoted_fraction":
+    {"mean", "lo", "hi", "n_runs"}}, "clp_minus_replay": {...}, "anchor_reduction_pct": {...}, "adapt_ratio":
+    {...}, "n_boot", "level"}`` (the CL-P - Replay keys only with both methods; ``promoted_fraction`` is
+    :func:`promotion_ci`, over runs, and only where the method had opportunities).
     """
     if n_boot < 1:
         raise ValueError(f"n_boot must be >= 1, got {n_boot}")
@@ -115,6 +124,10 @@ def bootstrap_table(
         )
         per_method[m] = {"adapt_pct": adapt, "lab_pct": lab, "anchor_nll_pct": anc}
     out: dict[str, Any] = {m: {k: _ci(v, level) for k, v in d.items()} for m, d in per_method.items()}
+    for m in out:  # the gate's rate: over runs, not contacts (promotion_ci)
+        rate = promotion_ci(runs, m, n_boot=n_boot, seed=seed, level=level)
+        if rate is not None:
+            out[m]["promoted_fraction"] = rate
     if "clp" in per_method and "replay" in per_method:
         c, r = per_method["clp"]["anchor_nll_pct"], per_method["replay"]["anchor_nll_pct"]
         out["clp_minus_replay"] = _ci(c - r, level)
@@ -123,6 +136,29 @@ def bootstrap_table(
             out["adapt_ratio"] = _ci(per_method["clp"]["adapt_pct"] / per_method["replay"]["adapt_pct"], level)
     out.update(n_boot=int(n_boot), level=float(level))
     return out
+
+
+def promotion_ci(
+    runs: Sequence[Mapping[str, Any]], method: str = "clp", n_boot: int = 1000, seed: int = 0, level: float = 0.95
+) -> dict[str, float] | None:
+    """Cluster-bootstrap CI of a method's pooled promotion rate, total promoted / total opportunities.
+
+    ``runs`` are the study's run records (``method``, ``promoted``, ``opportunities``; ``runs.json``
+    holds them too), one per seed and stream order. Each resample draws the method's runs with
+    replacement. Returns ``{"mean", "lo", "hi", "n_runs"}`` (rates in [0, 1]), or None when the
+    method has no run or no opportunity.
+    """
+    if n_boot < 1:
+        raise ValueError(f"n_boot must be >= 1, got {n_boot}")
+    rs = [r for r in runs if r["method"] == method]
+    promoted = np.array([r["promoted"] for r in rs], dtype=np.float64)
+    opportunities = np.array([r["opportunities"] for r in rs], dtype=np.float64)
+    if not rs or opportunities.sum() <= 0:
+        return None
+    W = _weights(len(rs), n_boot, np.random.default_rng(seed))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rate = (W @ promoted) / (W @ opportunities)
+    return {**_ci(rate, level), "n_runs": len(rs)}
 
 
 def target_shift(

@@ -114,6 +114,10 @@ def test_stream_command_end_to_end(data_dir, tmp_path):
         summary["methods"]["clp"]["anchor_nll_pct"] - summary["methods"]["replay"]["anchor_nll_pct"]
     )
     assert ci["n_boot"] >= 1000
+    for m in ("clp", "replay", "naive"):  # the gate's rate, with its CI over the seeds' runs
+        rate, row = ci[m]["promoted_fraction"], summary["all_orders"]["methods"][m]
+        assert rate["mean"] == pytest.approx(row["promoted"] / row["opportunities"]) and rate["n_runs"] == 2
+        assert rate["lo"] <= rate["mean"] <= rate["hi"]
     assert set(summary["target_shift_floor_std"]) == {"grass", "textured_foam", "foam"}
     assert "95 % CI" in report
     assert (out / "candidate_delta_anchor.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
