@@ -64,6 +64,24 @@ def test_the_full_stream_steps_run_the_readme_refit_study():
     assert cfg.continual.rho_max == 0.0015 and cfg.methods == ("clp", "replay", "naive")
 
 
+def test_the_readme_table_ii_configs_differ_from_the_refit_study_in_one_setting_each():
+    """README Table II's ablation: paper protocol -> + floor fit split replayed -> + refits. Each
+    configs/ file adds one setting to the one before, and none runs the sensitivity table."""
+    from dataclasses import asdict
+
+    from scripts.experiments.stream_study import StreamStudyConfig
+    from scripts.reproduce import CONFIGS_DIR
+
+    paper, floor, refit = (
+        StreamStudyConfig.from_dict(xc_yaml(CONFIGS_DIR / f"stream_{name}.yaml"))
+        for name in ("paper", "floor_replay", "refit")
+    )
+    assert paper.sensitivity_lrs == floor.sensitivity_lrs == refit.sensitivity_lrs == ()
+    assert asdict(paper) == asdict(StreamStudyConfig(sensitivity_lrs=()))
+    assert asdict(floor) == asdict(StreamStudyConfig(sensitivity_lrs=(), replay_initial=True))
+    assert asdict(refit) == {**asdict(floor), "continual": {**asdict(floor.continual), "refit_every": 3}}
+
+
 def xc_yaml(path):
     from scripts import config as xc
 
