@@ -300,6 +300,46 @@ def readme_table(summaries: Mapping[str, Mapping[str, Any]]) -> list[str]:
     return out + [""] + notes
 
 
+def kind_table(summaries: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """README "Candidates by kind": per stream, promoted / opportunities of each method's refit and step
+    candidates, pooled over all orders and seeds (``methods.*.by_candidate``); [] when no run refitted."""
+    cols = [(m, kind) for m in ("clp", "replay") for kind in ("refit", "steps")]
+    rows = []
+    for label, s in summaries.items():
+        methods = s["all_orders"]["methods"]
+        if not any(methods.get(m, {}).get("by_candidate") for m, _ in cols):
+            continue
+        cells = []
+        for m, kind in cols:
+            c = (methods.get(m, {}).get("by_candidate") or {}).get(kind)
+            cells.append(f"{c['promoted']} / {c['opportunities']}" if c else "n/a")
+        rows.append(f"| `{label}` | " + " | ".join(cells) + " |")
+    if not rows:
+        return []
+    head = "| stream | " + " | ".join(f"{_LABELS.get(m, m)} {kind}" for m, kind in cols) + " |"
+    return [head, "|" + " --- |" * (len(cols) + 1)] + rows
+
+
+def ablation_table(rows: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """README "What each half does": one row per study (``{label: summary}``), pooled over all orders
+    and seeds: CL-P's promotions, both methods' adaptation and the CL-P - Replay anchor difference."""
+    first = next(iter(rows.values()))
+    out = [
+        f"| `{first['scenario']}`, {len(first['seeds'])} seeds x {len(first['orders'])} orders | CL-P promoted | "
+        "CL-P Adapt. % | Replay Adapt. % | CL-P - Replay anchor (points) |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for label, s in rows.items():
+        methods, ci = s["all_orders"]["methods"], s["all_orders"]["ci"]
+        d = ci["clp_minus_replay"]
+        out.append(
+            f"| {label} | {methods['clp']['promoted']} / {methods['clp']['opportunities']} | "
+            f"{_f(ci['clp']['adapt_pct']['mean'], 2)} | {_f(ci['replay']['adapt_pct']['mean'], 2)} | "
+            f"{_f(d['mean'], 2)} [{_f(d['lo'], 2)}, {_f(d['hi'], 2)}] |"
+        )
+    return out
+
+
 def with_promotion_ci(summary: dict[str, Any], run_dir) -> dict[str, Any]:
     """``summary`` with the pooled promotion-rate CIs, computed from ``run_dir/runs.json`` when a run
     written before they existed lacks them (the same :func:`~scripts.experiments.stream_stats.promotion_ci`
@@ -323,25 +363,49 @@ def with_promotion_ci(summary: dict[str, Any], run_dir) -> dict[str, Any]:
     return summary
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m scripts.experiments.stream_report LABEL=RUN_DIR ...``: print the README Table II."""
+_USAGE = (
+    "usage: python -m scripts.experiments.stream_report [--ablation] LABEL=RUN_DIR [LABEL=RUN_DIR ...]\n"
+    "  prints README Table II (and, where refits ran, the candidates by kind) from each run's summary.json;\n"
+    "  --ablation: one row per run instead (README 'What each half does')"
+)
+
+
+def load_summaries(pairs: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """``{label: summary}`` from ``LABEL=RUN_DIR`` arguments (see :func:`with_promotion_ci`)."""
     import json
-    import sys
     from pathlib import Path
 
-    args = list(sys.argv[1:] if argv is None else argv)
-    if not args or any("=" not in a for a in args):
-        print("usage: python -m scripts.experiments.stream_report LABEL=RUN_DIR [LABEL=RUN_DIR ...]", file=sys.stderr)
-        return 2
     runs = {}
-    for a in args:
+    for a in pairs:
         label, run = a.split("=", 1)
-        try:
-            runs[label] = with_promotion_ci(json.loads((Path(run) / "summary.json").read_text()), Path(run))
-        except (OSError, ValueError, KeyError) as exc:
-            print(f"{a}: {exc}", file=sys.stderr)
-            return 2
-    print("\n".join(readme_table(runs)))
+        runs[label] = with_promotion_ci(json.loads((Path(run) / "summary.json").read_text()), Path(run))
+    return runs
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m scripts.experiments.stream_report [--ablation] LABEL=RUN_DIR ...``: print the README's
+    Table II (or the ablation) from finished runs."""
+    import sys
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    ablation = "--ablation" in args
+    pairs = [a for a in args if a != "--ablation"]
+    if not pairs or any("=" not in a for a in pairs):
+        print(_USAGE, file=sys.stderr)
+        return 2
+    try:
+        runs = load_summaries(pairs)
+        if ablation:
+            lines = ablation_table(runs)
+        else:
+            kinds = kind_table(runs)
+            lines = readme_table(runs) + (
+                ["", "Candidates by kind, promoted / opportunities:", ""] + kinds if kinds else []
+            )
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"stream_report: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 2
+    print("\n".join(lines))
     return 0
 
 

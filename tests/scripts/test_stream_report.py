@@ -1,4 +1,5 @@
-"""The promotion rate's CI over runs (stream_stats.promotion_ci) and how the report carries it."""
+"""The stream report's README tables: the promotion rate's CI over runs (stream_stats.promotion_ci),
+the candidates by kind, the ablation rows and the command's errors."""
 
 from __future__ import annotations
 
@@ -7,7 +8,15 @@ import json
 import numpy as np
 import pytest
 
-from scripts.experiments.stream_report import ci_table, promotion_cell, readme_table, with_promotion_ci
+from scripts.experiments.stream_report import (
+    ablation_table,
+    ci_table,
+    kind_table,
+    main,
+    promotion_cell,
+    readme_table,
+    with_promotion_ci,
+)
 from scripts.experiments.stream_stats import promotion_ci
 
 
@@ -88,3 +97,45 @@ def test_the_ci_table_has_a_promotion_column():
     assert "promoted % (95 % CI over runs)" in lines[0]
     assert lines[2].endswith("| 23.4 [20.0, 27.0] |") and lines[3].endswith("| n/a |")
     assert promotion_cell(None) == "n/a"
+
+
+def test_kind_table_pools_refit_and_step_candidates_per_method():
+    summary = _summary()
+    methods = summary["all_orders"]["methods"]
+    methods["clp"]["by_candidate"] = {
+        "refit": {"opportunities": 7, "promoted": 2},
+        "steps": {"opportunities": 13, "promoted": 3},
+    }
+    methods["replay"]["by_candidate"] = {
+        "refit": {"opportunities": 7, "promoted": 6},
+        "steps": {"opportunities": 13, "promoted": 12},
+    }
+    lines = kind_table({"stream": summary, "plain": _summary()})
+    assert lines[0] == "| stream | CL-P refit | CL-P steps | Replay refit | Replay steps |"
+    assert lines[2:] == ["| `stream` | 2 / 7 | 3 / 13 | 6 / 7 | 12 / 13 |"]  # a run without refits has no row
+    assert kind_table({"plain": _summary()}) == []
+
+
+def test_ablation_rows_follow_their_runs():
+    a, b = _summary(), _summary()
+    b["all_orders"]["methods"]["clp"]["promoted"] = 9
+    b["all_orders"]["ci"]["clp"]["adapt_pct"]["mean"] = 12.345
+    b["scenario"] = a["scenario"] = "stream"
+    lines = ablation_table({"paper": a, "+ refits": b})
+    assert lines[0].startswith("| `stream`, 2 seeds x 2 orders | CL-P promoted |")
+    assert lines[2] == "| paper | 5 / 20 | 0.00 | 0.00 | 0.00 [-1.00, 1.00] |"
+    assert lines[3] == "| + refits | 9 / 20 | 12.35 | 0.00 | 0.00 [-1.00, 1.00] |"
+
+
+def test_command_prints_from_run_folders_and_refuses_bad_arguments_in_one_line(tmp_path, capsys):
+    summary = _summary()
+    summary["all_orders"]["ci"]["clp"]["promoted_fraction"] = {"mean": 0.25, "lo": 0.2, "hi": 0.3, "n_runs": 2}
+    summary["all_orders"]["ci"]["replay"]["promoted_fraction"] = {"mean": 0.9, "lo": 0.9, "hi": 0.9, "n_runs": 2}
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    assert main([f"stream={tmp_path}"]) == 0
+    assert capsys.readouterr().out.splitlines() == readme_table({"stream": summary})
+    for bad in ([], ["no-equals-sign"], [f"x={tmp_path / 'missing'}"]):
+        assert main(bad) == 2
+        captured = capsys.readouterr()
+        assert captured.out == "" and ("usage:" in captured.err or len(captured.err.splitlines()) == 1)
+    assert main([f"x={tmp_path / 'missing'}"]) == 2 and "missing" in capsys.readouterr().err
