@@ -292,12 +292,25 @@ def readme_table(summaries: Mapping[str, Mapping[str, Any]]) -> list[str]:
                 f" CL-P promoted {_f(100 * t['clp_promoted_fraction'], 1)} % (95 % CI over runs "
                 f"{promotion_interval(ci.get('clp', {}).get('promoted_fraction'))}); anchor reduction vs Replay "
                 f"{_f(t['anchor_reduction_pct'], 1)} % (CL-P - Replay {cell(d)} points); adaptation ratio "
-                f"{_f(t['adapt_ratio'], 3)}."
+                f"{_f(t['adapt_ratio'], 3)}. {target_verdicts(t, ci)}"
                 if t and d
                 else ""
             )
         )
     return out + [""] + notes
+
+
+def target_verdicts(target: Mapping[str, Any], ci: Mapping[str, Any]) -> str:
+    """Issue 15's four targets, met or not, in one sentence (``target`` as :func:`target_check` returns it)."""
+    word = lambda ok: "met" if ok else "**not met**"
+    anchor = target["meets_anchor_target"] and target.get("difference_ci_excludes_0", False)
+    lab = ci.get("replay", {}).get("lab_pct", {}).get("mean")
+    return (
+        f"Targets: CL-P promotes 25-90 %: {word(target['meets_promotion_target'])}; anchor degradation >= 23.1 % "
+        f"below Replay's with the CI of the difference excluding 0: {word(anchor)}; adaptation >= 90 % of "
+        f"Replay's: {word(target['meets_adapt_target'])}; Replay's Lab <= 10 %: "
+        f"{word(lab is not None and np.isfinite(lab) and lab <= 10.0)}."
+    )
 
 
 def kind_table(summaries: Mapping[str, Mapping[str, Any]]) -> list[str]:

@@ -72,7 +72,15 @@ def _summary():
                 "n_boot": 400,
                 "level": 0.95,
             },
-            "target": {"clp_promoted_fraction": 0.25, "anchor_reduction_pct": 50.0, "adapt_ratio": 0.9},
+            "target": {
+                "clp_promoted_fraction": 0.25,
+                "anchor_reduction_pct": 50.0,
+                "adapt_ratio": 0.9,
+                "meets_anchor_target": True,
+                "meets_adapt_target": True,
+                "meets_promotion_target": True,
+                "difference_ci_excludes_0": False,
+            },
         },
     }
 
@@ -139,3 +147,17 @@ def test_command_prints_from_run_folders_and_refuses_bad_arguments_in_one_line(t
         captured = capsys.readouterr()
         assert captured.out == "" and ("usage:" in captured.err or len(captured.err.splitlines()) == 1)
     assert main([f"x={tmp_path / 'missing'}"]) == 2 and "missing" in capsys.readouterr().err
+
+
+def test_the_targets_sentence_follows_the_flags():
+    from scripts.experiments.stream_report import target_verdicts
+
+    summary = _summary()
+    t, ci = summary["all_orders"]["target"], summary["all_orders"]["ci"]
+    text = target_verdicts(t, ci)
+    assert "25-90 %: met;" in text and "excluding 0: **not met**;" in text  # the CI includes 0 here
+    assert "90 % of Replay's: met;" in text and "Lab <= 10 %: met." in text
+    ci["replay"]["lab_pct"]["mean"] = 10.5
+    t["meets_promotion_target"] = False
+    text = target_verdicts(t, ci)
+    assert "25-90 %: **not met**;" in text and "Lab <= 10 %: **not met**." in text
