@@ -199,9 +199,9 @@ def study_sections(summary: Mapping[str, Any], candidate_png: str) -> list[str]:
             "",
             f"CL-P promoted {pooled['methods']['clp']['promoted']} of {pooled['methods']['clp']['opportunities']}"
             f" opportunities ({_f(100 * t['clp_promoted_fraction'], 1)} %, 95 % CI over runs "
-            f"{promotion_interval(pooled['ci'].get('clp', {}).get('promoted_fraction'))}; target 25-90 %); anchor "
-            "reduction "
-            f"{_f(t['anchor_reduction_pct'], 1)} % (target >= 23.1 %, CI of the difference excludes 0: "
+            f"{promotion_interval(pooled['ci'].get('clp', {}).get('promoted_fraction'))}; target 25-90 %); "
+            f"anchor reduction {_f(t['anchor_reduction_pct'], 1)} % (target >= 23.1 %, "
+            "CI of the difference excludes 0: "
             f"{t.get('difference_ci_excludes_0')}); adaptation ratio {_f(t['adapt_ratio'], 3)} (target >= 0.90).",
         ]
     out += candidate_kind_section(pooled["methods"])
@@ -338,7 +338,7 @@ def ablation_table(rows: Mapping[str, Mapping[str, Any]]) -> list[str]:
     and seeds: CL-P's promotions, both methods' adaptation and the CL-P - Replay anchor difference."""
     first = next(iter(rows.values()))
     out = [
-        f"| `{first['scenario']}`, {len(first['seeds'])} seeds x {len(first['orders'])} orders | CL-P promoted | "
+        f"| `{first['scenario']}`, {len(first['seeds'])} seeds x {len(first['orders'])} order(s) | CL-P promoted | "
         "CL-P Adapt. % | Replay Adapt. % | CL-P - Replay anchor (points) |",
         "| --- | --- | --- | --- | --- |",
     ]
@@ -357,6 +357,7 @@ def with_promotion_ci(summary: dict[str, Any], run_dir) -> dict[str, Any]:
     """``summary`` with the pooled promotion-rate CIs, computed from ``run_dir/runs.json`` when a run
     written before they existed lacks them (the same :func:`~scripts.experiments.stream_stats.promotion_ci`
     the study calls, with its ``n_boot``)."""
+    import json
     from pathlib import Path
 
     from scripts.experiments.stream_stats import promotion_ci
@@ -365,8 +366,6 @@ def with_promotion_ci(summary: dict[str, Any], run_dir) -> dict[str, Any]:
     missing = [m for m in summary["all_orders"]["methods"] if m in ci and "promoted_fraction" not in ci[m]]
     if not missing:
         return summary
-    import json
-
     runs = [r for order in json.loads((Path(run_dir) / "runs.json").read_text()) for r in order["runs"]]
     n_boot = int(ci.get("n_boot", summary.get("config", {}).get("n_boot", 1000)))
     for m in missing:

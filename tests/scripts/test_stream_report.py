@@ -130,7 +130,7 @@ def test_ablation_rows_follow_their_runs():
     b["all_orders"]["ci"]["clp"]["adapt_pct"]["mean"] = 12.345
     b["scenario"] = a["scenario"] = "stream"
     lines = ablation_table({"paper": a, "+ refits": b})
-    assert lines[0].startswith("| `stream`, 2 seeds x 2 orders | CL-P promoted |")
+    assert lines[0].startswith("| `stream`, 2 seeds x 2 order(s) | CL-P promoted |")
     assert lines[2] == "| paper | 5 / 20 | 0.00 | 0.00 | 0.00 [-1.00, 1.00] |"
     assert lines[3] == "| + refits | 9 / 20 | 12.35 | 0.00 | 0.00 [-1.00, 1.00] |"
 
