@@ -5,9 +5,11 @@ Example::
     python -m scripts.experiments.quick_table runs/quick_before runs/quick_now
 
 Prints a Markdown table (figure | OLD | NEW) read from each run folder's step summaries:
-Table I (train/report.json), Delta tau (map/summary.json), Table II (stream*/summary.json),
-the navigation trials (trials/summary.json), the campaign (campaign/summary.json) and the
-wall time (reproduce.json). A figure a run lacks shows as "–".
+the collected samples (collect/summary.json), Table I and the distance diagnosis
+(train/report.json), Delta tau (map/summary.json), Table II (stream*/summary.json), the
+navigation trials with slip and with w_sim weights (trials/ and trials_wsim/summary.json), the
+campaign (campaign/summary.json) and the wall time (reproduce.json). A figure a run lacks shows
+as "–". With one run folder it prints that run's column alone (README "Full run, step by step").
 """
 
 from __future__ import annotations
@@ -31,10 +33,16 @@ def figures(run: str | Path) -> dict[str, str]:
     """Figure name -> formatted value for one `reproduce` run folder."""
     run = Path(run)
     out: dict[str, str] = {}
+    collect = _load(run, "collect/summary.json")
+    if collect and "samples" in collect:
+        out["collect: samples"] = str(collect["samples"])
     train = _load(run, "train/report.json")
     for k in ("planar_slip_m", "traction_index") if train else ():
         v = train["indicators"][k]
         out[f"Table I {k}: MAE / R² / C80"] = f"{v['mae']:.4g} / {v['r2']:.3f} / {v['c80']:.1f} %"
+    slip_by_distance = ((train or {}).get("distance") or {}).get("groups", {}).get("all", {}).get("planar_slip_m")
+    if slip_by_distance and slip_by_distance.get("far_to_near_mae") is not None:
+        out["distance diagnosis: slip MAE farthest / nearest bin"] = f"{slip_by_distance['far_to_near_mae']:.3f}"
     mp = _load(run, "map/summary.json")
     if mp:
         m = mp["delta_tau_by_weights"]
@@ -49,11 +57,12 @@ def figures(run: str | Path) -> dict[str, str]:
                     f"{v['adapt_pct']:.2f} / {v['lab_pct']:.2f} / {v['anchor_nll_pct']:.2f} "
                     f"({v['promoted']} of {v['opportunities']})"
                 )
-    tr = _load(run, "trials/summary.json")
-    for meth, v in (tr["methods"] if tr else {}).items():
-        out[f"trials ({tr['scenario']}), {meth}: success, E_bad, L"] = (
-            f"{v['successes']}/{v['trials']}, {_mean(v['e_bad_pct'])} %, {_mean(v['path_length_m'])} m"
-        )
+    for step, weights in (("trials", ""), ("trials_wsim", ", w_sim")):
+        tr = _load(run, f"{step}/summary.json")
+        for meth, v in (tr["methods"] if tr else {}).items():
+            out[f"trials ({tr['scenario']}{weights}), {meth}: success, E_bad, L"] = (
+                f"{v['successes']}/{v['trials']}, {_mean(v['e_bad_pct'])} %, {_mean(v['path_length_m'])} m"
+            )
     camp = _load(run, "campaign/summary.json")
     for meth, v in (camp["methods"] if camp else {}).items():
         rows = v["per_trial"]
@@ -70,14 +79,18 @@ def figures(run: str | Path) -> dict[str, str]:
     return out
 
 
-def table(old: str | Path, new: str | Path, labels: tuple[str, str] = ("before", "now")) -> str:
-    a, b = figures(old), figures(new)
-    lines = [f"| figure | {labels[0]} | {labels[1]} |", "| --- | --- | --- |"]
-    lines += [f"| {k} | {a.get(k, '–')} | {b.get(k, '–')} |" for k in {**a, **b}]
+def table(*runs: str | Path, labels: tuple[str, ...] = ()) -> str:
+    """Markdown table, one column per run folder (labels default to before / now, or "value" alone)."""
+    labels = tuple(labels) or (("before", "now") if len(runs) == 2 else ("value",) * len(runs))
+    cols = [figures(r) for r in runs]
+    lines = ["| figure | " + " | ".join(labels) + " |", "|" + " --- |" * (len(runs) + 1)]
+    keys = {k: None for c in cols for k in c}
+    lines += [f"| {k} | " + " | ".join(c.get(k, "–") for c in cols) + " |" for k in keys]
     return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":
-    if len(sys.argv) not in (3, 5):
-        raise SystemExit("usage: python -m scripts.experiments.quick_table OLD_RUN NEW_RUN [OLD_LABEL NEW_LABEL]")
-    print(table(sys.argv[1], sys.argv[2], tuple(sys.argv[3:5]) or ("before", "now")), end="")
+    args = sys.argv[1:]
+    if len(args) not in (1, 2, 4):
+        raise SystemExit("usage: python -m scripts.experiments.quick_table [OLD_RUN] NEW_RUN [OLD_LABEL NEW_LABEL]")
+    print(table(*args[:2], labels=tuple(args[2:4])), end="")

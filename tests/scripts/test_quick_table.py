@@ -1,0 +1,54 @@
+"""The README's run tables (scripts.experiments.quick_table): figures read from step summaries,
+one column per run, and the README's "Full run, step by step" table printed from its committed run."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from scripts.experiments.quick_table import figures, table
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _write(run: Path, rel: str, data: dict) -> None:
+    (run / rel).parent.mkdir(parents=True, exist_ok=True)
+    (run / rel).write_text(json.dumps(data))
+
+
+def _trials(scenario: str, e_bad: float) -> dict:
+    row = {"successes": 4, "trials": 5, "e_bad_pct": {"mean": e_bad}, "path_length_m": {"mean": 20.125}}
+    return {"scenario": scenario, "methods": {"offline": row}}
+
+
+def test_figures_read_each_step_and_skip_missing_ones(tmp_path):
+    run = tmp_path / "run"
+    _write(run, "collect/summary.json", {"samples": 17549})
+    _write(run, "trials/summary.json", _trials("paper_sim", 0.153))
+    _write(run, "trials_wsim/summary.json", _trials("paper_sim", 51.19))
+    fig = figures(run)
+    assert fig == {
+        "collect: samples": "17549",
+        "trials (paper_sim), offline: success, E_bad, L": "4/5, 0.15 %, 20.12 m",
+        "trials (paper_sim, w_sim), offline: success, E_bad, L": "4/5, 51.19 %, 20.12 m",
+    }
+    _write(run, "map/summary.json", {"delta_tau_by_weights": {"sim": 0.13, "real": 0.2367, "slip": 0.661}})
+    assert figures(run)["Δτ sim / real / slip"] == "0.130 / 0.237 / 0.661"
+
+
+def test_one_column_per_run_and_a_dash_where_a_run_lacks_a_figure(tmp_path):
+    old, new = tmp_path / "old", tmp_path / "new"
+    _write(old, "collect/summary.json", {"samples": 10})
+    _write(new, "collect/summary.json", {"samples": 12})
+    _write(new, "trials/summary.json", _trials("quick", 1.0))
+    lines = table(old, new).splitlines()
+    assert lines[0] == "| figure | before | now |" and lines[2] == "| collect: samples | 10 | 12 |"
+    assert lines[3].endswith("| – | 4/5, 1.00 %, 20.12 m |")
+    assert table(new).splitlines()[:3] == ["| figure | value |", "| --- | --- |", "| collect: samples | 12 |"]
+    assert table(old, new, labels=("a", "b")).startswith("| figure | a | b |")
+
+
+def test_the_readme_full_run_table_is_printed_from_its_committed_run():
+    readme = (ROOT / "README.md").read_text()
+    section = readme[readme.index("### Full run, step by step") : readme.index("### Speed")]
+    assert table(ROOT / "docs" / "results" / "full_steps").strip() in section
