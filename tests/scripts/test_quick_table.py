@@ -52,3 +52,22 @@ def test_the_readme_full_run_table_is_printed_from_its_committed_run():
     readme = (ROOT / "README.md").read_text()
     section = readme[readme.index("### Full run, step by step") : readme.index("### Speed")]
     assert table(ROOT / "docs" / "results" / "full_steps").strip() in section
+
+
+def test_the_readme_campaign_rerun_tables_are_printed_from_its_committed_summary():
+    from itertools import takewhile
+
+    from scripts.campaign_report import report_markdown
+
+    readme = (ROOT / "README.md").read_text()
+    section = readme[readme.index("**Rerun on this machine, partial (this round).**") :]
+    summary = json.loads((ROOT / "docs" / "results" / "campaign_this_machine" / "summary.json").read_text())
+    report = report_markdown(summary).splitlines()
+    for head in (
+        "| method | success | E_bad early (%)",
+        "| method | success | E_bad (%) | L (m) |",
+        "| target | met |",
+    ):
+        start = next(k for k, line in enumerate(report) if line.startswith(head))
+        table = list(takewhile(lambda line: line.startswith("|"), report[start:]))
+        assert len(table) >= 3 and "\n".join(table) in section, head
