@@ -60,7 +60,7 @@ def test_the_readme_campaign_rerun_tables_are_printed_from_its_committed_summary
     from scripts.campaign_report import report_markdown
 
     readme = (ROOT / "README.md").read_text()
-    section = readme[readme.index("**Rerun on this machine, partial (this round).**") :]
+    section = readme[readme.index("**Rerun on this machine (this round).**") :]
     summary = json.loads((ROOT / "docs" / "results" / "campaign_this_machine" / "summary.json").read_text())
     report = report_markdown(summary).splitlines()
     for head in (
