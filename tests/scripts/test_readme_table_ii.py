@@ -1,4 +1,4 @@
-"""README Table II is what ``scripts.experiments.stream_report`` prints from the committed runs'
+"""README Table II is what ``scripts.experiments.stream_readme`` prints from the committed runs'
 summaries (``docs/results/table_ii/``), not figures typed in by hand."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from scripts.experiments.stream_report import ablation_table, kind_table, readme_table
+from scripts.experiments.stream_readme import ablation_table, kind_table, readme_table
 
 ROOT = Path(__file__).resolve().parents[2]
 RUNS = ROOT / "docs" / "results" / "table_ii"
@@ -27,7 +27,7 @@ def _both(study: str) -> dict:
 @pytest.mark.parametrize("study", ["refit", "paper", "quick"])
 def test_each_table_ii_is_printed_from_its_committed_runs(study):
     block = "\n".join(readme_table(_both(study)))
-    assert block in TABLE_II, f"README Table II ({study}) differs from stream_report's output; reprint it"
+    assert block in TABLE_II, f"README Table II ({study}) differs from stream_readme's output; reprint it"
 
 
 def test_the_candidates_by_kind_and_the_ablation_are_printed_from_the_committed_runs():

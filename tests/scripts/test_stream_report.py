@@ -8,15 +8,8 @@ import json
 import numpy as np
 import pytest
 
-from scripts.experiments.stream_report import (
-    ablation_table,
-    ci_table,
-    kind_table,
-    main,
-    promotion_cell,
-    readme_table,
-    with_promotion_ci,
-)
+from scripts.experiments.stream_readme import ablation_table, kind_table, main, readme_table, with_promotion_ci
+from scripts.experiments.stream_report import ci_table, promotion_cell
 from scripts.experiments.stream_stats import promotion_ci
 
 
@@ -150,7 +143,7 @@ def test_command_prints_from_run_folders_and_refuses_bad_arguments_in_one_line(t
 
 
 def test_the_targets_sentence_follows_the_flags():
-    from scripts.experiments.stream_report import target_verdicts
+    from scripts.experiments.stream_readme import target_verdicts
 
     summary = _summary()
     t, ci = summary["all_orders"]["target"], summary["all_orders"]["ci"]

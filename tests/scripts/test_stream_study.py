@@ -151,7 +151,7 @@ def test_stream_command_three_orders(data_dir, tmp_path):
     assert cal["optimizer_rule_choice"] in ("adamw", "sgd", None)
     assert "Candidate optimiser (sensitivity table of the optimiser rule" in report
     # the README's Table II is generated from the run, not typed in
-    from scripts.experiments.stream_report import readme_table
+    from scripts.experiments.stream_readme import readme_table
 
     table = "\n".join(readme_table({"s": summary}))
     clp = summary["all_orders"]["methods"]["clp"]
