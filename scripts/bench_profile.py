@@ -22,6 +22,8 @@ import re
 from collections import Counter
 from pathlib import Path
 
+from scripts.errors import run_entry_point
+
 
 def _stacks(path: str | Path, under: str):
     """(frames, samples) of every stack of the profile that passes through a frame containing ``under``."""
@@ -78,4 +80,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_entry_point(main))

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional
 
+from scripts.errors import run_entry_point
 from scripts.machine_load import load_summary
 
 #: the components of ``go2trav bench speed``, in the order they run
@@ -325,4 +326,4 @@ def main(argv: Optional[list[str]] = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_entry_point(main))

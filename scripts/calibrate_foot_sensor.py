@@ -18,10 +18,12 @@ not choose.) Not a ``go2trav`` command; run it as
 
 from __future__ import annotations
 
+import argparse
 import json
 
 import numpy as np
 
+from scripts.errors import run_entry_point
 from scripts.rollout import BaseCallback, drive
 
 WINDOWS_S = (0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08)
@@ -128,7 +130,10 @@ def calibrate_walk(friction: float, seconds: float = 12.0, speed: float = 0.5, s
     return {"friction": friction, "physical_stances": n, "found": found}
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    argparse.ArgumentParser(
+        prog="python -m scripts.calibrate_foot_sensor", description=__doc__.split("\n\n")[0]
+    ).parse_args(argv)  # takes no arguments: --help, or exit 2 naming an unknown one
     walks = [calibrate_walk(mu) for mu in (0.8, 0.25)]
     worst = {w: min(r["found"][w] for r in walks) for w in WINDOWS_S}
     good = [w for w in WINDOWS_S if worst[w] >= 0.95]
@@ -138,4 +143,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_entry_point(main))

@@ -22,7 +22,7 @@ import tempfile
 from typing import Iterator, Sequence
 
 from scripts import argcheck
-from scripts.errors import UserError  # re-exported for subcommands
+from scripts.errors import UserError, run_entry_point  # UserError re-exported for subcommands
 
 #: subcommand name -> (module implementing it, one-line help = the module docstring's first line).
 #: The help is written here so that ``go2trav --help`` imports no subcommand module;
@@ -179,6 +179,12 @@ def _run(parser: argparse.ArgumentParser, command: str, argv: list[str]) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The ``go2trav`` command: exit status 0, 1 (a step failed), 2 (bad input, one line), 130
+    (interrupted) or 141 (stdout's reader closed early, :func:`scripts.errors.run_entry_point`)."""
+    return run_entry_point(lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     command = _command_of(argv)
     parser = build_parser(command)

@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+import os
+import sys
+from typing import Callable
+
+#: exit status when the reader of stdout went away (``| head``): 128 + SIGPIPE, as a C tool killed by it
+CLOSED_PIPE_STATUS = 141
+
 
 class UserError(Exception):
     """A problem with what the user asked for; printed as one line, exit status 2."""
@@ -29,3 +36,23 @@ def parse_weights_arg(text: str) -> tuple[float, ...]:
         return parse_weights(text)
     except ValueError as exc:
         raise UserError(f"--weights: {exc}") from None
+
+
+def run_entry_point(main: Callable[[], int]) -> int:
+    """``main()``, ending quietly with :data:`CLOSED_PIPE_STATUS` when stdout's reader closes early.
+
+    ``go2trav ... | head`` closes the pipe after a few lines; the next write raises
+    :class:`BrokenPipeError`, which Python would print as a traceback. Following the Python
+    documentation's note on SIGPIPE (``signal`` module), stdout is flushed inside the guard and,
+    on a closed pipe, pointed at ``os.devnull`` so the interpreter's own flush at exit cannot
+    raise again.
+    """
+    try:
+        rc = main()
+        sys.stdout.flush()
+        return rc
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+        return CLOSED_PIPE_STATUS

@@ -38,7 +38,7 @@ from typing import Sequence
 
 import numpy as np
 
-from scripts.errors import UserError
+from scripts.errors import UserError, run_entry_point
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -162,4 +162,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_entry_point(main))

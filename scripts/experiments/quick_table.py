@@ -18,6 +18,8 @@ import json
 import sys
 from pathlib import Path
 
+from scripts.errors import UserError, run_entry_point
+
 
 def _load(run: Path, rel: str) -> dict | None:
     p = run / rel
@@ -89,8 +91,37 @@ def table(*runs: str | Path, labels: tuple[str, ...] = ()) -> str:
     return "\n".join(lines) + "\n"
 
 
-if __name__ == "__main__":
-    args = sys.argv[1:]
-    if len(args) not in (1, 2, 4):
-        raise SystemExit("usage: python -m scripts.experiments.quick_table [OLD_RUN] NEW_RUN [OLD_LABEL NEW_LABEL]")
+USAGE = "usage: python -m scripts.experiments.quick_table [OLD_RUN] NEW_RUN [OLD_LABEL NEW_LABEL]"
+
+
+def check_run(run: str | Path) -> None:
+    """A run folder ``table`` can read: a folder holding at least one readable step summary (else UserError)."""
+    run = Path(run)
+    if not run.is_dir():
+        raise UserError(f"run folder {str(run)!r} is not a folder")
+    try:
+        if not figures(run):
+            raise UserError(f"run folder {str(run)!r} holds none of the step summaries (collect/summary.json, ...)")
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise UserError(
+            f"run folder {str(run)!r}: a step summary cannot be read ({type(exc).__name__}: {exc})"
+        ) from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print :func:`table` of one or two run folders; bad arguments get one line and exit status 2."""
+    args = sys.argv[1:] if argv is None else argv
+    try:
+        if len(args) not in (1, 2, 4) or any(a.startswith("-") for a in args):
+            raise UserError(f"expected RUN, OLD_RUN NEW_RUN or OLD_RUN NEW_RUN OLD_LABEL NEW_LABEL, got {args!r}")
+        for run in args[:2]:
+            check_run(run)
+    except UserError as exc:
+        print(f"quick_table: error: {exc} ({USAGE})", file=sys.stderr)
+        return 2
     print(table(*args[:2], labels=tuple(args[2:4])), end="")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(run_entry_point(main))

@@ -16,6 +16,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from scripts.errors import run_entry_point
 from scripts.experiments.stream_figures import METHOD_LABELS as _LABELS
 from scripts.experiments.stream_report import _f, promotion_interval
 
@@ -176,4 +177,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_entry_point(main))

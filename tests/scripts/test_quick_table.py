@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from scripts.experiments.quick_table import figures, table
+from scripts.experiments.quick_table import figures, main, table
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -71,3 +71,28 @@ def test_the_readme_campaign_rerun_tables_are_printed_from_its_committed_summary
         start = next(k for k, line in enumerate(report) if line.startswith(head))
         table = list(takewhile(lambda line: line.startswith("|"), report[start:]))
         assert len(table) >= 3 and "\n".join(table) in section, head
+
+
+def test_bad_run_folders_get_one_line_and_exit_2(tmp_path, capsys):
+    broken = tmp_path / "broken"
+    _write(broken, "collect/summary.json", {"samples": 3})
+    (broken / "map").mkdir()
+    (broken / "map/summary.json").write_text("{not json")
+    cases = {
+        (str(tmp_path / "missing"),): "is not a folder",
+        (str(tmp_path),): "holds none of the step summaries",
+        (str(broken),): "a step summary cannot be read",
+        ("a", "b", "c"): "expected RUN",
+        ("--help",): "expected RUN",
+    }
+    for args, message in cases.items():
+        assert main(list(args)) == 2, args
+        out, err = capsys.readouterr()
+        assert out == "" and message in err and err.count("\n") == 1, (args, err)
+
+
+def test_main_prints_the_table_of_a_run(tmp_path, capsys):
+    run = tmp_path / "run"
+    _write(run, "collect/summary.json", {"samples": 17549})
+    assert main([str(run)]) == 0
+    assert capsys.readouterr().out == table(run)
