@@ -17,7 +17,12 @@ ROOT = Path(__file__).resolve().parents[2]
 COMMANDS = {
     "go2trav": ["-m", "scripts.cli"],
     "quick_table": ["-m", "scripts.experiments.quick_table", "docs/results/full_steps"],
-    "stream_readme": ["-m", "scripts.experiments.stream_readme", "stream=docs/results/table_ii/refit_stream"],
+    "benchmark_readme": [
+        "-m",
+        "scripts.experiments.benchmark_readme",
+        "variance=docs/results/benchmark/variance",
+        "ema=docs/results/benchmark/ema",
+    ],
     "bench_targets": ["-m", "scripts.bench_targets", "docs/bench/fifteenth_round/speed_full1.json"],
 }
 
@@ -42,7 +47,7 @@ def test_a_closed_pipe_ends_quietly(name):
 
 def test_help_on_a_closed_pipe_ends_quietly():
     """argparse drops its own write errors (``ArgumentParser._print_message``), so --help exits 0."""
-    done = _with_closed_stdout(["-m", "scripts.cli", "trials", "--help"])
+    done = _with_closed_stdout(["-m", "scripts.cli", "--help"])
     assert done.returncode == 0 and done.stderr == "", done.stderr
 
 
