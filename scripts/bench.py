@@ -28,6 +28,7 @@ from scripts.config import experiment_contacts, experiment_controller
 from scripts.errors import UserError
 from scripts.io import write_json_atomic, write_text_atomic
 from scripts.machine_load import load_between, load_sample, load_summary
+from scripts.platform_info import platform_record
 
 #: component name -> "module:function" returning a dict of measurements
 COMPONENTS: dict[str, str] = {
@@ -86,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
         results["components"][name] = out
         print(f"{name}: {json.dumps(out)}")
     load = results["machine"]["load"] = load_between(run_start, load_sample())  # type: ignore[index]
+    results["machine"]["float_path"] = platform_record()  # type: ignore[index]  # after the components imported their libraries
     md = None
     if args.component in (None, "speed"):  # every target's component ran: the table
         results["targets"] = speed_targets(results["components"])
