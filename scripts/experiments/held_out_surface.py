@@ -22,7 +22,7 @@ model's own data (same world, same walk, same speed):
    planar slip on the held-out surface's test contacts, against the measured one.
 
 Writes ``DIR/summary.json`` (settings, calibration, per-seed runs, Table II summary),
-``DIR/report.md`` and ``DIR/config.yaml``. Bad input (unknown surface, a run folder without
+``DIR/report.md``, ``DIR/config.yaml`` and ``DIR/platform.json``. Bad input (unknown surface, a run folder without
 its split, a malformed --seeds) gets one line and exit 2, with nothing written.
 """
 
@@ -39,6 +39,7 @@ from typing import Sequence
 import numpy as np
 
 from scripts.errors import UserError, run_entry_point
+from scripts.platform_info import write_platform_record
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -132,6 +133,7 @@ def run(train_dir: Path, surface: str, methods: Sequence[str], seeds: Sequence[i
     write_json_atomic(out / "summary.json", summary)
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
     write_text_atomic(out / "config.yaml", yaml.safe_dump(study.to_dict(), sort_keys=False))
+    write_platform_record(out)
     return summary
 
 
@@ -157,7 +159,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{m}: adapt {s['adapt_pct']:.2f} %, lab {s['lab_pct']:.2f} %, anchor {s['anchor_nll_pct']:.2f} %, "
             f"promoted {s['promoted']} of {s['opportunities']}"
         )
-    print(f"wrote {args.out}/summary.json, report.md, config.yaml")
+    print(f"wrote {args.out}/summary.json, report.md, config.yaml, platform.json")
     return 0
 
 

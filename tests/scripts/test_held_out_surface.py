@@ -33,6 +33,7 @@ def test_holding_out_ice_runs_every_method_and_writes_its_outputs(tiny_run, tmp_
     # the stream holds only the held-out surface; the anchor and the initial fit never see it
     assert all(r["adapt_per_surface_pct"].keys() == {"ice"} for r in s["runs"])
     assert "Held-out surface `ice`" in (out / "report.md").read_text() and (out / "config.yaml").is_file()
+    assert (out / "platform.json").is_file()
 
 
 def test_an_unknown_surface_is_one_line_exit_2_and_writes_nothing(tiny_run, tmp_path, capsys):  # noqa: F811
