@@ -53,3 +53,35 @@ def test_the_committed_runs_are_the_studies_the_readme_names():
     for s in ("stream", "stream_gentle"):  # make demo's stream: two seeds, one order, the sensitivity table
         quick = _summary(f"quick_{s}")
         assert quick["seeds"] == [42, 43] and len(quick["orders"]) == 1 and quick["sensitivity"]
+
+
+def _float_path(study: str) -> dict:
+    return {f"{s} (ATen default)": _summary(f"{study}_{s}") for s in ("stream", "stream_gentle")}
+
+
+@pytest.mark.parametrize("study", ["aten_default", "quick_aten_default"])
+def test_the_float_path_sensitivity_is_printed_from_its_committed_runs(study):
+    assert "\n".join(readme_table(_float_path(study))) in TABLE_II
+
+
+def test_the_float_path_runs_change_nothing_but_the_kernels():
+    """Same recording, config, seeds, orders and calibrated lr as the run each one repeats."""
+    for base, other in (("refit", "aten_default"), ("quick", "quick_aten_default")):
+        for s in ("stream", "stream_gentle"):
+            a, b = _summary(f"{base}_{s}"), _summary(f"{other}_{s}")
+            for key in ("data", "config", "seeds", "scenario"):
+                assert a[key] == b[key], (base, s, key)
+            assert [o["order"] for o in a["orders"]] == [o["order"] for o in b["orders"]]
+            assert a["calibration"]["lr_used"] == b["calibration"]["lr_used"]
+
+
+def test_the_readme_float_path_verdicts_are_the_runs():
+    """The prose under the float-path table: on the plain kernels `stream` misses the promotion and
+    adaptation targets and `stream_gentle` meets every target, the reverse of the headline's misses."""
+    t = {s: _summary(f"aten_default_{s}")["all_orders"]["target"] for s in ("stream", "stream_gentle")}
+    head = {s: _summary(f"refit_{s}")["all_orders"]["target"] for s in ("stream", "stream_gentle")}
+    assert not t["stream"]["meets_promotion_target"] and not t["stream"]["meets_adapt_target"]
+    assert all(t["stream_gentle"][k] for k in ("meets_promotion_target", "meets_adapt_target", "meets_anchor_target"))
+    assert head["stream"]["meets_promotion_target"] and not head["stream_gentle"]["meets_promotion_target"]
+    claim = "on the plain kernels, `stream` misses the promotion and adaptation targets and `stream_gentle` meets every target"
+    assert claim in " ".join(TABLE_II.split())
