@@ -23,7 +23,6 @@ from typing import Iterator, Sequence
 
 from scripts import argcheck
 from scripts.errors import UserError, run_entry_point  # UserError re-exported for subcommands
-from scripts.platform_info import write_platform_record
 
 #: subcommand name -> (module implementing it, one-line help = the module docstring's first line).
 #: The help is written here so that ``go2trav --help`` imports no subcommand module;
@@ -176,6 +175,8 @@ def _run(parser: argparse.ArgumentParser, command: str, argv: list[str]) -> int:
     out = getattr(args, "out", None)
     if rc == 0 and out is not None and Path(out).is_dir():
         xc.write_run_config(out, command, args, args.experiment)
+        from scripts.platform_info import write_platform_record  # here: --help imports no command's modules
+
         write_platform_record(out)  # what the arithmetic ran on: results are deterministic per machine
     return rc
 
