@@ -38,6 +38,18 @@ def parse_weights_arg(text: str) -> tuple[float, ...]:
         raise UserError(f"--weights: {exc}") from None
 
 
+def _stdout_reader_gone() -> bool:
+    """True when stdout is a pipe whose reading end is closed (poll reports an error on it)."""
+    import select
+
+    try:
+        poller = select.poll()
+        poller.register(sys.stdout.fileno(), select.POLLOUT)
+        return any(events & (select.POLLERR | select.POLLHUP) for _, events in poller.poll(0))
+    except (AttributeError, OSError, ValueError):  # no poll (Windows) or no real stdout: cannot tell
+        return False
+
+
 def run_entry_point(main: Callable[[], int]) -> int:
     """``main()``, ending quietly with :data:`CLOSED_PIPE_STATUS` when stdout's reader closes early.
 
@@ -45,13 +57,16 @@ def run_entry_point(main: Callable[[], int]) -> int:
     :class:`BrokenPipeError`, which Python would print as a traceback. Following the Python
     documentation's note on SIGPIPE (``signal`` module), stdout is flushed inside the guard and,
     on a closed pipe, pointed at ``os.devnull`` so the interpreter's own flush at exit cannot
-    raise again.
+    raise again. A :class:`BrokenPipeError` from anything else (a worker's pipe, a socket) is
+    not this case and propagates.
     """
     try:
         rc = main()
         sys.stdout.flush()
         return rc
     except BrokenPipeError:
+        if not _stdout_reader_gone():
+            raise
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         os.close(devnull)

@@ -55,3 +55,14 @@ def test_the_same_commands_print_when_read():
     for name, args in COMMANDS.items():
         done = subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT, timeout=60)
         assert done.returncode == 0 and done.stdout.strip(), (name, done.returncode, done.stderr)
+
+
+def test_a_broken_pipe_elsewhere_is_not_hidden():
+    """A BrokenPipeError that is not stdout's (a dead worker's pipe) still fails loudly."""
+    code = (
+        "import sys\nfrom scripts.errors import run_entry_point\n"
+        "def main():\n    raise BrokenPipeError(32, 'a worker pipe')\n"
+        "sys.exit(run_entry_point(main))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert done.returncode == 1 and "a worker pipe" in done.stderr
