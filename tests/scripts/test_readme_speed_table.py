@@ -54,9 +54,17 @@ def test_each_rounds_before_and_after_tables_are_printed_from_its_runs(capsys, r
         assert _printed(capsys, files) in perf, pattern
 
 
-@pytest.mark.parametrize("pattern", ["fourteenth_round/later_speed_full{k}.json", "fifteenth_round/speed_full{k}.json"])
+@pytest.mark.parametrize(
+    "pattern",
+    [
+        "fourteenth_round/later_speed_full{k}.json",
+        "fifteenth_round/speed_full{k}.json",
+        "sixteenth_round/speed_full{k}.json",
+        "sixteenth_round/speed_second{k}.json",
+    ],
+)
 def test_the_later_series_and_its_machine_load_are_printed_from_its_runs(capsys, monkeypatch, pattern):
-    """The fourteenth round's second series and the fifteenth round's, with the machine's load the
+    """The fourteenth round's second series, the fifteenth's and the sixteenth's two, with the machine's load the
     bench recorded, as docs/performance.md quotes them (the paths as its command gives them, from
     the repository root)."""
     monkeypatch.chdir(ROOT)
