@@ -110,3 +110,12 @@ def test_the_readme_quotes_the_fifteenth_rounds_closed_loop_figures_from_their_f
         f"same runs at {one['bare_step_rtf_median']}x and {two['bare_step_rtf_median']}x, and a series of three "
         f"right after gave {series[1]}x ({series[0]}-{series[2]};"
     ) in readme
+
+
+def test_the_readme_says_the_sixteenth_rounds_closed_loop_runs_are_below_6x():
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    assert "The sixteenth round's two series of the same code, in a slower state of the VM, are below 6x" in readme
+    for series in ("speed_full", "speed_second"):
+        for k in (1, 2, 3):
+            run = json.loads((BENCH / "sixteenth_round" / f"{series}{k}.json").read_text(encoding="utf-8"))
+            assert run["components"]["closed_loop"]["closed_loop_rtf_median"] < 6.0, (series, k)
