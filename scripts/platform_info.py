@@ -90,13 +90,16 @@ def _runtimes() -> list[dict[str, Any]]:
     from threadpoolctl import threadpool_info
 
     keep = ("user_api", "internal_api", "version", "architecture", "threading_layer", "num_threads")
-    return [
+    runtimes = [
         {
             "library": Path(info["filepath"]).name if info.get("filepath") else None,
             **{k: info[k] for k in keep if k in info},
         }
         for info in threadpool_info()
     ]
+    # threadpool_info lists the runtimes in the order the process loaded them, which varies from
+    # run to run; sorted, two runs on one machine write the same record.
+    return sorted(runtimes, key=lambda r: (str(r.get("user_api")), str(r["library"])))
 
 
 def platform_record() -> dict[str, Any]:

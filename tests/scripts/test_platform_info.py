@@ -46,3 +46,22 @@ def test_recording_imports_no_numeric_library():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT).stdout
     assert out.split() == ["[]", "['python']"]
+
+
+def test_the_runtimes_are_recorded_in_one_order_whatever_order_they_loaded_in(monkeypatch):
+    """threadpoolctl lists runtimes in load order, which varies between runs of one command."""
+    import threadpoolctl
+
+    from scripts.platform_info import _runtimes
+
+    found = [
+        {"filepath": "/x/libopenblas-a.so", "user_api": "blas", "internal_api": "openblas", "num_threads": 2},
+        {"filepath": "/x/libgomp.so.1", "user_api": "openmp", "internal_api": "openmp", "num_threads": 1},
+        {"filepath": "/x/libopenblas-b.so", "user_api": "blas", "internal_api": "openblas", "num_threads": 2},
+    ]
+    records = []
+    for order in (found, found[::-1], found[1:] + found[:1]):
+        monkeypatch.setattr(threadpoolctl, "threadpool_info", lambda order=order: list(order))
+        records.append(_runtimes())
+    assert records[0] == records[1] == records[2]
+    assert [r["library"] for r in records[0]] == ["libopenblas-a.so", "libopenblas-b.so", "libgomp.so.1"]
