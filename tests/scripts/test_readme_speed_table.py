@@ -61,6 +61,7 @@ def test_each_rounds_before_and_after_tables_are_printed_from_its_runs(capsys, r
         "fifteenth_round/speed_full{k}.json",
         "sixteenth_round/speed_full{k}.json",
         "sixteenth_round/speed_second{k}.json",
+        "seventeenth_round/speed_full{k}.json",
     ],
 )
 def test_the_later_series_and_its_machine_load_are_printed_from_its_runs(capsys, monkeypatch, pattern):
@@ -119,3 +120,39 @@ def test_the_readme_says_the_sixteenth_rounds_closed_loop_runs_are_below_6x():
         for k in (1, 2, 3):
             run = json.loads((BENCH / "sixteenth_round" / f"{series}{k}.json").read_text(encoding="utf-8"))
             assert run["components"]["closed_loop"]["closed_loop_rtf_median"] < 6.0, (series, k)
+
+
+def _closed_loop(round_dir: str, name: str) -> dict:
+    run = json.loads((BENCH / round_dir / f"{name}.json").read_text(encoding="utf-8"))
+    return run["components"] | {"targets": {t["measure"]: t for t in run["targets"]}}
+
+
+def test_the_seventeenth_rounds_prose_is_its_runs():
+    """docs/performance.md's sentences under the seventeenth round's table: what met, and the quoted ranges."""
+    perf = " ".join((ROOT / "docs" / "performance.md").read_text(encoding="utf-8").split())
+    runs = [_closed_loop("seventeenth_round", f"speed_full{k}") for k in (1, 2, 3)]
+    slow = [_closed_loop("sixteenth_round", f"{s}{k}") for s in ("speed_full", "speed_second") for k in (1, 2, 3)]
+
+    def median(values):
+        return sorted(values)[len(values) // 2]
+
+    assert median([r["closed_loop"]["closed_loop_rtf_median"] for r in runs]) >= 6.0
+    assert median([r["walk"]["walk_command_rtf_median"] for r in runs]) >= 10.0
+    for series in (slow[:3], slow[3:]):  # "stayed below both"
+        assert median([r["closed_loop"]["closed_loop_rtf_median"] for r in series]) < 6.0
+        assert median([r["walk"]["walk_command_rtf_median"] for r in series]) < 10.0
+    assert "the closed loop's median meets 6x and the `walk` command's meets 10x" in perf
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    assert "the seventeenth round's series, on a fresh VM of the same kind, meets 6x in its median" in readme
+
+    def quoted(key, scale=1.0, unit=""):
+        values = [scale * r["closed_loop"][key] for r in runs]
+        return f"{min(values):.1f}-{max(values):.1f}{unit}"
+
+    assert f"ran at {quoted('bare_step_rtf_median', unit='x')} here" in perf
+    assert f"rendering took {quoted('render_share_median', 100, ' %')} of the loop" in perf
+    assert f"the frame pipeline {quoted('frame_pipeline_share_median', 100, ' %')}" in perf
+    for measure in ("flat (`locomotion`)", "paper_sim (`locomotion`)"):  # "stays below 70 %, in its medians"
+        name = f"controller-only walking / bare stepping, {measure}"
+        assert median([r["targets"][name]["value"] for r in runs]) < 70.0, measure
+    assert "the reference controller stays below 70 % of bare stepping in its medians" in perf
