@@ -96,3 +96,18 @@ def test_main_prints_the_table_of_a_run(tmp_path, capsys):
     _write(run, "collect/summary.json", {"samples": 17549})
     assert main([str(run)]) == 0
     assert capsys.readouterr().out == table(run)
+
+
+def test_the_readme_quick_run_figures_are_those_of_the_committed_run_on_this_vm():
+    """README "Quick run at this commit": its right-hand column (a run on the VM before the restart)
+    holds every figure of the run committed in docs/results/quick_run/ (the fresh VM, 66fac10),
+    wall time apart."""
+    readme = (ROOT / "README.md").read_text()
+    section = readme[readme.index("### Quick run at this commit") : readme.index("### Full run, step by step")]
+    rows = [[c.strip() for c in line.strip("|").split(" | ")] for line in section.splitlines() if line.startswith("| ")]
+    readme_figures = {cells[0]: cells[-1] for cells in rows[1:] if cells[0] != "---"}
+    committed = figures(ROOT / "docs" / "results" / "quick_run")
+    assert set(readme_figures) == set(committed)
+    assert {k: v for k, v in readme_figures.items() if k != "wall time"} == {
+        k: v for k, v in committed.items() if k != "wall time"
+    }
