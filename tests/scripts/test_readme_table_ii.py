@@ -59,18 +59,20 @@ def _float_path(study: str) -> dict:
     return {f"{s} (ATen default)": _summary(f"{study}_{s}") for s in ("stream", "stream_gentle")}
 
 
-@pytest.mark.parametrize("study", ["aten_default", "quick_aten_default"])
+@pytest.mark.parametrize("study", ["aten_default", "quick_aten_default", "paper_aten_default"])
 def test_the_float_path_sensitivity_is_printed_from_its_committed_runs(study):
     assert "\n".join(readme_table(_float_path(study))) in TABLE_II
 
 
 def test_the_float_path_runs_change_nothing_but_the_kernels():
     """Same recording, config, seeds, orders and calibrated lr as the run each one repeats."""
-    for base, other in (("refit", "aten_default"), ("quick", "quick_aten_default")):
+    for base, other in (("refit", "aten_default"), ("quick", "quick_aten_default"), ("paper", "paper_aten_default")):
         for s in ("stream", "stream_gentle"):
             a, b = _summary(f"{base}_{s}"), _summary(f"{other}_{s}")
-            for key in ("data", "config", "seeds", "scenario"):
+            # the paper-protocol pair: recorded anew on the fresh VM, so another path (runs.txt)
+            for key in ("config", "seeds", "scenario") + (("data",) if base != "paper" else ()):
                 assert a[key] == b[key], (base, s, key)
+            assert a["n_stream"] == b["n_stream"] and a["n_anchor"] == b["n_anchor"], (base, s)
             assert [o["order"] for o in a["orders"]] == [o["order"] for o in b["orders"]]
             assert a["calibration"]["lr_used"] == b["calibration"]["lr_used"]
 
@@ -85,3 +87,14 @@ def test_the_readme_float_path_verdicts_are_the_runs():
     assert head["stream"]["meets_promotion_target"] and not head["stream_gentle"]["meets_promotion_target"]
     claim = "on the plain kernels, `stream` misses the promotion and adaptation targets and `stream_gentle` meets every target"
     assert claim in " ".join(TABLE_II.split())
+
+
+def test_the_readme_paper_protocol_float_path_verdicts_are_the_runs():
+    """ "each stream meets and misses the same targets" on both paths, and CL-P "hardly learns"."""
+    for s in ("stream", "stream_gentle"):
+        head = _summary(f"paper_{s}")["all_orders"]["target"]
+        plain = _summary(f"paper_aten_default_{s}")["all_orders"]["target"]
+        verdicts = [k for k in head if k.startswith("meets_")]
+        assert verdicts and {k: head[k] for k in verdicts} == {k: plain[k] for k in verdicts}, s
+        assert max(head["adapt_ratio"], plain["adapt_ratio"]) < 0.1, s
+    assert "each stream meets and misses the same targets" in " ".join(TABLE_II.split())
