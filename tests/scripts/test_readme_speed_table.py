@@ -62,6 +62,7 @@ def test_each_rounds_before_and_after_tables_are_printed_from_its_runs(capsys, r
         "sixteenth_round/speed_full{k}.json",
         "sixteenth_round/speed_second{k}.json",
         "seventeenth_round/speed_full{k}.json",
+        "seventeenth_round/speed_second{k}.json",
     ],
 )
 def test_the_later_series_and_its_machine_load_are_printed_from_its_runs(capsys, monkeypatch, pattern):
@@ -128,31 +129,43 @@ def _closed_loop(round_dir: str, name: str) -> dict:
 
 
 def test_the_seventeenth_rounds_prose_is_its_runs():
-    """docs/performance.md's sentences under the seventeenth round's table: what met, and the quoted ranges."""
+    """docs/performance.md's sentences under the seventeenth round's tables: what met, and the quoted ranges."""
     perf = " ".join((ROOT / "docs" / "performance.md").read_text(encoding="utf-8").split())
-    runs = [_closed_loop("seventeenth_round", f"speed_full{k}") for k in (1, 2, 3)]
+    first, second = (
+        [_closed_loop("seventeenth_round", f"{series}{k}") for k in (1, 2, 3)]
+        for series in ("speed_full", "speed_second")
+    )
     slow = [_closed_loop("sixteenth_round", f"{s}{k}") for s in ("speed_full", "speed_second") for k in (1, 2, 3)]
 
     def median(values):
         return sorted(values)[len(values) // 2]
 
-    assert median([r["closed_loop"]["closed_loop_rtf_median"] for r in runs]) >= 6.0
-    assert median([r["walk"]["walk_command_rtf_median"] for r in runs]) >= 10.0
+    def loop(runs):
+        return median([r["closed_loop"]["closed_loop_rtf_median"] for r in runs])
+
+    def walk(runs):
+        return median([r["walk"]["walk_command_rtf_median"] for r in runs])
+
+    assert loop(first) >= 6.0 and walk(first) >= 10.0
+    assert "In this series the closed loop's median meets 6x and the `walk` command's meets 10x" in perf
     for series in (slow[:3], slow[3:]):  # "stayed below both"
-        assert median([r["closed_loop"]["closed_loop_rtf_median"] for r in series]) < 6.0
-        assert median([r["walk"]["walk_command_rtf_median"] for r in series]) < 10.0
-    assert "the closed loop's median meets 6x and the `walk` command's meets 10x" in perf
+        assert loop(series) < 6.0 and walk(series) < 10.0
+    assert walk(second) >= 10.0 and loop(second) < 6.0
+    assert "In the second series the `walk` command meets 10x again, and the closed loop misses 6x" in perf
     readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
-    assert "the seventeenth round's series, on a fresh VM of the same kind, meets 6x in its median" in readme
+    assert "on a fresh VM of the same kind, a first series meets 6x in its median and a second misses it" in readme
+
+    runs = first + second
 
     def quoted(key, scale=1.0, unit=""):
         values = [scale * r["closed_loop"][key] for r in runs]
         return f"{min(values):.1f}-{max(values):.1f}{unit}"
 
-    assert f"ran at {quoted('bare_step_rtf_median', unit='x')} here" in perf
+    assert f"ran at {quoted('bare_step_rtf_median', unit='x')} (" in perf
     assert f"rendering took {quoted('render_share_median', 100, ' %')} of the loop" in perf
-    assert f"the frame pipeline {quoted('frame_pipeline_share_median', 100, ' %')}" in perf
-    for measure in ("flat (`locomotion`)", "paper_sim (`locomotion`)"):  # "stays below 70 %, in its medians"
-        name = f"controller-only walking / bare stepping, {measure}"
-        assert median([r["targets"][name]["value"] for r in runs]) < 70.0, measure
+    assert f"pipeline {quoted('frame_pipeline_share_median', 100, ' %')} (" in perf
+    for series in (first, second):
+        for measure in ("flat (`locomotion`)", "paper_sim (`locomotion`)"):  # "stays below 70 %, in its medians"
+            name = f"controller-only walking / bare stepping, {measure}"
+            assert median([r["targets"][name]["value"] for r in series]) < 70.0, measure
     assert "the reference controller stays below 70 % of bare stepping in its medians" in perf
