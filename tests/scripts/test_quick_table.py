@@ -111,3 +111,21 @@ def test_the_readme_quick_run_figures_are_those_of_the_committed_run_on_this_vm(
     assert {k: v for k, v in readme_figures.items() if k != "wall time"} == {
         k: v for k, v in committed.items() if k != "wall time"
     }
+
+
+def test_the_campaign_rerun_on_the_fresh_vm_repeats_the_committed_summary():
+    """README "Rerun on this machine": the fresh VM's rerun (docs/results/campaign_this_machine/fresh_vm/)
+    has every figure of the committed summary, per trial included; only the model's path and wall times differ."""
+
+    def figures_only(d):
+        if isinstance(d, dict):
+            return {k: figures_only(v) for k, v in d.items() if k != "model" and "wall" not in k}
+        if isinstance(d, list):
+            return [figures_only(v) for v in d]
+        return d
+
+    here = ROOT / "docs" / "results" / "campaign_this_machine"
+    old, new = (json.loads((d / "summary.json").read_text()) for d in (here, here / "fresh_vm"))
+    assert sum(len(m["per_trial"]) for m in new["methods"].values()) == 150
+    assert figures_only(old) == figures_only(new)
+    assert old["model"] != new["model"]
