@@ -18,13 +18,12 @@ has more worlds with offline E_bad within 3 pp of oracle's; ties go to the highe
 
 from __future__ import annotations
 
-import json
 import sys
-from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from scripts.benchmark_report import format_value, report_markdown
 from scripts.errors import UserError, run_entry_point
+from scripts.experiments.labelled_runs import read_labelled_summaries
 
 #: issue 21's benchmark targets: median Delta tau, worlds within 3 pp of oracle, failed plans per trial
 MIN_MEDIAN_DELTA_TAU = 0.45
@@ -132,23 +131,7 @@ def section(summaries: Mapping[str, Mapping[str, Any]]) -> str:
 
 def load(pairs: Sequence[str]) -> dict[str, dict]:
     """``LABEL=DIR`` arguments -> {label: DIR/summary.json}; a bad one raises a one-line UserError."""
-    if not pairs:
-        raise UserError("give at least one LABEL=DIR (a `go2trav benchmark` run folder)")
-    out: dict[str, dict] = {}
-    for pair in pairs:
-        label, sep, folder = pair.partition("=")
-        if not sep or not label or not folder:
-            raise UserError(f"expected LABEL=DIR, got {pair!r}")
-        path = Path(folder) / "summary.json"
-        try:
-            summary = json.loads(path.read_text())
-            missing = [k for k in ("aggregate", "per_world", "worlds", "budget") if k not in summary]
-        except (OSError, ValueError, TypeError) as exc:
-            raise UserError(f"{pair}: {str(path)!r} cannot be read ({type(exc).__name__}: {exc})") from None
-        if missing:
-            raise UserError(f"{pair}: {str(path)!r} is not a benchmark summary (no key {missing[0]!r})")
-        out[label] = summary
-    return out
+    return read_labelled_summaries(pairs, ("aggregate", "per_world", "worlds", "budget"), "`go2trav benchmark` run")
 
 
 def main(argv: list[str] | None = None) -> int:

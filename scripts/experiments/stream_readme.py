@@ -16,7 +16,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from scripts.errors import run_entry_point
+from scripts.errors import UserError, run_entry_point
 from scripts.experiments.stream_figures import METHOD_LABELS as _LABELS
 from scripts.experiments.stream_report import _f, promotion_interval
 
@@ -139,14 +139,13 @@ _USAGE = (
 
 def load_summaries(pairs: Sequence[str]) -> dict[str, dict[str, Any]]:
     """``{label: summary}`` from ``LABEL=RUN_DIR`` arguments (see :func:`with_promotion_ci`)."""
-    import json
     from pathlib import Path
 
-    runs = {}
-    for a in pairs:
-        label, run = a.split("=", 1)
-        runs[label] = with_promotion_ci(json.loads((Path(run) / "summary.json").read_text()), Path(run))
-    return runs
+    from scripts.experiments.labelled_runs import read_labelled_summaries
+
+    runs = read_labelled_summaries(pairs, what="`go2trav stream` run")
+    folders = dict(pair.split("=", 1) for pair in pairs)  # the last of a repeated label, as in runs
+    return {label: with_promotion_ci(summary, Path(folders[label])) for label, summary in runs.items()}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -169,7 +168,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             lines = readme_table(runs) + (
                 ["", "Candidates by kind, promoted / opportunities:", ""] + kinds if kinds else []
             )
-    except (OSError, ValueError, KeyError) as exc:
+    except (OSError, ValueError, KeyError, UserError) as exc:
         print(f"stream_readme: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 2
     print("\n".join(lines))

@@ -1,0 +1,34 @@
+"""``LABEL=DIR`` arguments of the README printers (``stream_readme``, ``benchmark_readme``): each run's
+``DIR/summary.json`` under its label, or a one-line :class:`~scripts.errors.UserError`."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Sequence
+
+from scripts.errors import UserError
+
+
+def read_labelled_summaries(
+    pairs: Sequence[str], required: Sequence[str] = (), what: str = "run"
+) -> dict[str, dict[str, Any]]:
+    """``{label: DIR/summary.json}``; a malformed pair, an unreadable file or a summary without one of
+    ``required``'s keys raises a one-line UserError naming the argument."""
+    if not pairs:
+        raise UserError(f"give at least one LABEL=DIR (a {what} folder)")
+    out: dict[str, dict[str, Any]] = {}
+    for pair in pairs:
+        label, sep, folder = pair.partition("=")
+        if not sep or not label or not folder:
+            raise UserError(f"expected LABEL=DIR, got {pair!r}")
+        path = Path(folder) / "summary.json"
+        try:
+            summary = json.loads(path.read_text())
+            missing = [k for k in required if k not in summary]
+        except (OSError, ValueError, TypeError) as exc:
+            raise UserError(f"{pair}: {str(path)!r} cannot be read ({type(exc).__name__}: {exc})") from None
+        if missing:
+            raise UserError(f"{pair}: {str(path)!r} is not a {what} summary (no key {missing[0]!r})")
+        out[label] = summary
+    return out
