@@ -123,7 +123,8 @@ def test_the_readme_says_the_sixteenth_rounds_closed_loop_runs_are_below_6x():
             assert run["components"]["closed_loop"]["closed_loop_rtf_median"] < 6.0, (series, k)
 
 
-def _closed_loop(round_dir: str, name: str) -> dict:
+def _bench_run(round_dir: str, name: str) -> dict:
+    """A committed bench run's components, with its targets by measure under ``"targets"``."""
     run = json.loads((BENCH / round_dir / f"{name}.json").read_text(encoding="utf-8"))
     return run["components"] | {"targets": {t["measure"]: t for t in run["targets"]}}
 
@@ -132,10 +133,10 @@ def test_the_seventeenth_rounds_prose_is_its_runs():
     """docs/performance.md's sentences under the seventeenth round's tables: what met, and the quoted ranges."""
     perf = " ".join((ROOT / "docs" / "performance.md").read_text(encoding="utf-8").split())
     first, second = (
-        [_closed_loop("seventeenth_round", f"{series}{k}") for k in (1, 2, 3)]
+        [_bench_run("seventeenth_round", f"{series}{k}") for k in (1, 2, 3)]
         for series in ("speed_full", "speed_second")
     )
-    slow = [_closed_loop("sixteenth_round", f"{s}{k}") for s in ("speed_full", "speed_second") for k in (1, 2, 3)]
+    slow = [_bench_run("sixteenth_round", f"{s}{k}") for s in ("speed_full", "speed_second") for k in (1, 2, 3)]
 
     def median(values):
         return sorted(values)[len(values) // 2]
