@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
-import platform
 from pathlib import Path
 
 from scripts.bench_targets import SPEED_COMPONENTS, speed_targets, targets_markdown
@@ -69,11 +68,9 @@ def run(args: argparse.Namespace) -> int:
     results: dict[str, object] = {
         "controller": experiment_controller(args).backend,
         "grf_backend": experiment_contacts(args).grf.backend,
-        "machine": {
-            "python": platform.python_version(),
-            "processor": platform.processor(),
-            "platform": platform.platform(),
-        },
+        # the machine: what else ran (``load``) and its float path (``float_path``: CPU, OS, Python
+        # and library versions, BLAS/OpenMP runtimes; the record every run's platform.json holds)
+        "machine": {},
         "components": {},
     }
     run_start = load_sample()

@@ -1,6 +1,7 @@
 """`go2trav bench closed_loop` runs one learned closed-loop trial beside bare stepping (issue 22)."""
 
 import json
+import platform
 
 from scripts.cli import main
 
@@ -95,3 +96,7 @@ def test_every_component_records_what_else_the_machine_did(tmp_path):
         assert load["other_cpu_s"] >= 0 and load["other_cores_busy"] >= 0
         assert load["steal_s"] is None or load["steal_s"] >= 0
     assert r["machine"]["load"]["wall_s"] >= r["components"]["planning"]["machine_load"]["wall_s"]
+    # the machine once: its float path holds the CPU, OS and versions (no second copy beside it)
+    assert set(r["machine"]) == {"load", "float_path"}
+    assert r["machine"]["float_path"]["libraries"]["python"] == platform.python_version()
+    assert r["machine"]["float_path"]["os"] == platform.platform()
