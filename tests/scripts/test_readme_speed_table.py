@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -170,3 +171,73 @@ def test_the_seventeenth_rounds_prose_is_its_runs():
             name = f"controller-only walking / bare stepping, {measure}"
             assert median([r["targets"][name]["value"] for r in series]) < 70.0, measure
     assert "the reference controller stays below 70 % of bare stepping in its medians" in perf
+
+
+def _series(round_dir: str, stem: str) -> list[dict]:
+    return [_bench_run(round_dir, f"{stem}{k}") for k in (1, 2, 3)]
+
+
+def _median_target(series: list[dict], measure: str) -> float:
+    return sorted(r["targets"][measure]["value"] for r in series)[1]
+
+
+def test_the_performance_index_points_at_rounds_that_say_what_it_says():
+    """docs/performance.md's index: each round it names is a section, and its verdicts are the committed series'."""
+    perf = (ROOT / "docs" / "performance.md").read_text(encoding="utf-8")
+    head, rest = perf.split("## Seventeenth round", 1)
+    index = head.split("## Where to read what", 1)[1]
+    headings = [line for line in ("## Seventeenth round" + rest).splitlines() if line.startswith("## ")]
+    rows = [line for line in index.splitlines() if line.startswith("| ") and line[2:5] not in ("iss", "---")]
+    assert len(rows) == 8
+    for row in rows:  # "Seventeenth, Fifteenth rounds", "Round 3", '"How `plan_ms` is measured"'
+        for item in re.sub(r" \([^)]*\)", "", row.rstrip(" |").split(" | ")[-1]).split(", "):
+            if item.startswith('"'):
+                assert f"## {item.strip(chr(34))}\n" in perf, item
+            else:
+                name = item if item.startswith("Round") else item.split()[0] + " round"
+                assert any(h.startswith(f"## {name}") for h in headings), item
+
+    walk, loop = (
+        "`walk` command, quick, 0.5 m/s (`walk`)",
+        next(
+            m
+            for m in _bench_run("seventeenth_round", "speed_full1")["targets"]
+            if m.startswith("closed loop: camera 2 Hz")
+        ),
+    )
+    share = "closed loop: camera rendering + frame pipeline, share of the loop (`closed_loop`)"
+    env = "Gymnasium env without camera (`env`, `no_camera`)"
+    met = [
+        ("seventeenth_round", "speed_full"),
+        ("seventeenth_round", "speed_second"),
+        ("fourteenth_round", "speed_full"),
+    ]
+    slow = [("sixteenth_round", "speed_full"), ("sixteenth_round", "speed_second")]
+    for round_dir, stem in met:  # walk: met in the seventeenth and fourteenth rounds' series
+        assert _median_target(_series(round_dir, stem), walk) >= 10.0, (round_dir, stem)
+    for round_dir, stem in slow:  # missed in the sixteenth round's
+        assert _median_target(_series(round_dir, stem), walk) < 10.0, (round_dir, stem)
+    loops = {
+        (round_dir, stem): _median_target(_series(round_dir, stem), loop)
+        for round_dir, stem in [
+            *met,
+            *slow,
+            ("fourteenth_round", "later_speed_full"),
+            ("fifteenth_round", "speed_full"),
+        ]
+    }
+    assert min(loops.values()) < 6.0 <= max(loops.values())  # met in some series, missed in others
+    for round_dir, stem in loops:  # rendering + frame pipeline: never met
+        assert _median_target(_series(round_dir, stem), share) > 25.0, (round_dir, stem)
+    env_missed = [k for k in loops if _median_target(_series(*k), env) < 150.0]  # the env: met but in one series
+    assert env_missed == [("sixteenth_round", "speed_second")]
+    for stem in ("speed_full", "speed_second"):  # the reference controller below 70 %, the compiled one above
+        series = _series("seventeenth_round", stem)
+        for world in ("flat", "paper_sim"):
+            assert _median_target(series, f"controller-only walking / bare stepping, {world} (`locomotion`)") < 70.0
+            assert (
+                _median_target(
+                    series, f"compiled controller walking / bare stepping, {world} (`locomotion`, `compiled`)"
+                )
+                >= 70.0
+            )
