@@ -64,6 +64,8 @@ def test_each_rounds_before_and_after_tables_are_printed_from_its_runs(capsys, r
         "sixteenth_round/speed_second{k}.json",
         "seventeenth_round/speed_full{k}.json",
         "seventeenth_round/speed_second{k}.json",
+        "eighteenth_round/speed_full{k}.json",
+        "eighteenth_round/speed_second{k}.json",
     ],
 )
 def test_the_later_series_and_its_machine_load_are_printed_from_its_runs(capsys, monkeypatch, pattern):
@@ -184,9 +186,8 @@ def _median_target(series: list[dict], measure: str) -> float:
 def test_the_performance_index_points_at_rounds_that_say_what_it_says():
     """docs/performance.md's index: each round it names is a section, and its verdicts are the committed series'."""
     perf = (ROOT / "docs" / "performance.md").read_text(encoding="utf-8")
-    head, rest = perf.split("## Seventeenth round", 1)
-    index = head.split("## Where to read what", 1)[1]
-    headings = [line for line in ("## Seventeenth round" + rest).splitlines() if line.startswith("## ")]
+    index, rest = perf.split("## Where to read what", 1)[1].split("\n## ", 1)
+    headings = [line for line in ("\n## " + rest).splitlines() if line.startswith("## ")]
     rows = [line for line in index.splitlines() if line.startswith("| ") and line[2:5] not in ("iss", "---")]
     assert len(rows) == 8
     for row in rows:  # "Seventeenth, Fifteenth rounds", "Round 3", '"How `plan_ms` is measured"'
@@ -213,9 +214,10 @@ def test_the_performance_index_points_at_rounds_that_say_what_it_says():
         ("fourteenth_round", "speed_full"),
     ]
     slow = [("sixteenth_round", "speed_full"), ("sixteenth_round", "speed_second")]
+    slow += [("eighteenth_round", "speed_full"), ("eighteenth_round", "speed_second")]
     for round_dir, stem in met:  # walk: met in the seventeenth and fourteenth rounds' series
         assert _median_target(_series(round_dir, stem), walk) >= 10.0, (round_dir, stem)
-    for round_dir, stem in slow:  # missed in the sixteenth round's
+    for round_dir, stem in slow:  # missed in the sixteenth and eighteenth rounds'
         assert _median_target(_series(round_dir, stem), walk) < 10.0, (round_dir, stem)
     loops = {
         (round_dir, stem): _median_target(_series(round_dir, stem), loop)
@@ -230,7 +232,7 @@ def test_the_performance_index_points_at_rounds_that_say_what_it_says():
     for round_dir, stem in loops:  # rendering + frame pipeline: never met
         assert _median_target(_series(round_dir, stem), share) > 25.0, (round_dir, stem)
     env_missed = [k for k in loops if _median_target(_series(*k), env) < 150.0]  # the env: met but in one series
-    assert env_missed == [("sixteenth_round", "speed_second")]
+    assert env_missed == [("sixteenth_round", "speed_second"), ("eighteenth_round", "speed_full")]
     for stem in ("speed_full", "speed_second"):  # the reference controller below 70 %, the compiled one above
         series = _series("seventeenth_round", stem)
         for world in ("flat", "paper_sim"):
@@ -241,3 +243,32 @@ def test_the_performance_index_points_at_rounds_that_say_what_it_says():
                 )
                 >= 70.0
             )
+
+
+def test_the_eighteenth_rounds_prose_is_its_runs():
+    """docs/performance.md's sentences under the eighteenth round's tables: what missed, the steal, the quoted ranges."""
+    perf = " ".join((ROOT / "docs" / "performance.md").read_text(encoding="utf-8").split())
+    runs = [_bench_run("eighteenth_round", f"{s}{k}") for s in ("speed_full", "speed_second") for k in (1, 2, 3)]
+    walk = "`walk` command, quick, 0.5 m/s (`walk`)"
+    loop = next(m for m in runs[0]["targets"] if m.startswith("closed loop: camera 2 Hz"))
+    for series in (runs[:3], runs[3:]):
+        assert _median_target(series, loop) < 6.0 and _median_target(series, walk) < 10.0
+    assert "Both series miss the closed loop's 6x and the `walk` command's 10x in their medians" in perf
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    assert "The eighteenth round's two series of the same code on that VM, in a slower state" in readme
+    assert 'miss both 6x and 10x (docs/performance.md, "Eighteenth round")' in readme
+    steal = [
+        json.loads((BENCH / "eighteenth_round" / f"{s}{k}.json").read_text())["machine"]["load"]["steal_s"]
+        for s in ("speed_full", "speed_second")
+        for k in (1, 2, 3)
+    ]
+    assert sum(x >= 1.0 for x in steal) == 5 and "five runs of six saw a second or more of steal" in perf
+
+    def quoted(key, scale=1.0, unit=""):
+        values = [scale * r["closed_loop"][key] for r in runs]
+        return f"{min(values):.1f}-{max(values):.1f}{unit}"
+
+    assert f"bare stepping in the closed-loop bench ran at {quoted('bare_step_rtf_median', unit='x')} (" in perf
+    assert f"({quoted('closed_loop_rtf_cpu_median', unit='x')}, `closed_loop_rtf_cpu_median`)" in perf
+    assert f"rendering {quoted('render_share_median', 100, ' %')} of the loop" in perf
+    assert f"frame pipeline {quoted('frame_pipeline_share_median', 100, ' %')}." in perf
