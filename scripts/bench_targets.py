@@ -6,7 +6,10 @@ in one process, so every figure comes from the same run on the same machine stat
 target below names the component and the figure it reads (medians over the repeats, wall
 time: the run is meant for an otherwise idle machine), the bound, and whether it is met.
 ``bench`` writes the table into ``FILE.json`` (``targets``) and as Markdown into
-``FILE.md``; ``python -m scripts.bench_targets FILE.json`` prints it again. Given several
+``FILE.md``; ``python -m scripts.bench_targets FILE.json`` prints it again. Two rows have no bound: the
+closed loop as a share of bare stepping and of controller-only walking in the same run (issue
+22 asks for the loop as a ratio to its run's ceiling); their ``met`` is None, "no target" in the
+tables. Given several
 runs (``FILE1.json FILE2.json ...``, e.g. the same command repeated on one machine, whose
 figures can move by a third from run to run on a shared VM), it prints each figure's median
 over the runs, its range and every run's value, and judges the target on the median. With
@@ -34,24 +37,44 @@ SPEED_COMPONENTS: tuple[str, ...] = ("locomotion", "walk", "closed_loop", "plann
 
 @dataclass(frozen=True)
 class SpeedTarget:
-    """One row of issue 22's table: ``read`` takes the run's components and returns the figure."""
+    """One row of issue 22's table: ``read`` takes the run's components and returns the figure.
+    A row without a ``bound`` is a figure the issue asks to show beside the targets (a ratio to the
+    ceiling measured in the same run), with no target of its own."""
 
     measure: str
     unit: str
-    bound: float
+    bound: Optional[float]
     at_least: bool  # True: the figure must be >= bound; False: <= bound
     read: Callable[[dict], Optional[float]]
     #: measured with the run's ``--controller`` (walk, closed loop, env); the other rows are not
     #: (``locomotion`` measures both controllers in every run, planning walks no robot)
     follows_controller: bool = False
 
-    def met(self, value: float) -> bool:
+    def met(self, value: float) -> Optional[bool]:
+        """Whether ``value`` meets the bound; None for a row without one."""
+        if self.bound is None:
+            return None
         return value >= self.bound if self.at_least else value <= self.bound
+
+    def verdict(self, value: float) -> str:
+        """The table's ``met`` cell for ``value``: yes, **no**, or "no target"."""
+        return {True: "yes", False: "**no**", None: "no target"}[self.met(value)]
 
     @property
     def text(self) -> str:
-        """The bound as the table shows it, e.g. ``>= 10``."""
+        """The bound, e.g. ``>= 10``; "–" for a row without one."""
+        if self.bound is None:
+            return "–"
         return (">= " if self.at_least else "<= ") + f"{self.bound:g}"
+
+    @property
+    def cell(self) -> str:
+        """The table's ``target`` cell: the bound with its unit, e.g. ``>= 10 x real time``."""
+        return _target_cell(self.text, self.unit)
+
+
+def _target_cell(text: str, unit: str) -> str:
+    return text if text == "–" else f"{text} {unit}"
 
 
 def _get(components: dict, *keys: str) -> Optional[float]:
@@ -80,6 +103,12 @@ def _walk_vs_bare(world: str, *backend: str) -> Callable[[dict], Optional[float]
 
 def _walk_vs_own_physics(world: str, *backend: str) -> Callable[[dict], Optional[float]]:
     return lambda c: _pct(_get(c, "locomotion", world, *backend, "walk_vs_own_physics"))
+
+
+def _closed_loop_vs_walk(c: dict) -> Optional[float]:
+    """The closed loop's real-time factor over controller-only walking's, both from ``closed_loop``."""
+    loop, walk = _get(c, "closed_loop", "closed_loop_rtf_median"), _get(c, "closed_loop", "walk_rtf_median")
+    return None if loop is None or not walk else 100.0 * loop / walk
 
 
 def _compiled_rows() -> tuple[SpeedTarget, ...]:
@@ -148,6 +177,23 @@ TARGETS: tuple[SpeedTarget, ...] = (
         6.0,
         True,
         lambda c: _get(c, "closed_loop", "closed_loop_rtf_median"),
+        True,
+    ),
+    # issue 22, item 5: the closed loop as ratios to what the same run measured beside it
+    SpeedTarget(
+        "closed loop / bare stepping in the same run, paper_sim (`closed_loop`, `closed_loop_vs_bare`)",
+        "%",
+        None,
+        True,
+        lambda c: _pct(_get(c, "closed_loop", "closed_loop_vs_bare")),
+        True,
+    ),
+    SpeedTarget(
+        "closed loop / controller-only walking in the same run, paper_sim (`closed_loop`)",
+        "%",
+        None,
+        True,
+        _closed_loop_vs_walk,
         True,
     ),
     SpeedTarget(
@@ -223,8 +269,8 @@ def targets_markdown(rows: list[dict]) -> str:
     lines = ["| measure | target | measured | met |", "| --- | --- | ---: | --- |"]
     for r in rows:
         measured = "–" if r["value"] is None else f"{r['value']:.4g} {r['unit']}"
-        met = {True: "yes", False: "**no**", None: "not run"}[r["met"]]
-        lines.append(f"| {r['measure']} | {r['target']} {r['unit']} | {measured} | {met} |")
+        met = {True: "yes", False: "**no**", None: "not run" if r["value"] is None else "no target"}[r["met"]]
+        lines.append(f"| {r['measure']} | {_target_cell(r['target'], r['unit'])} | {measured} | {met} |")
     return "\n".join(lines) + "\n"
 
 
@@ -238,14 +284,11 @@ def runs_markdown(runs: list[list[dict]]) -> str:
     for k, t in enumerate(TARGETS):
         values = [r[k]["value"] for r in runs if r[k]["value"] is not None]
         if not values:
-            lines.append(f"| {t.measure} | {t.text} {t.unit} | – | – | – | not run |")
+            lines.append(f"| {t.measure} | {t.cell} | – | – | – | not run |")
             continue
         med = statistics.median(values)
         each = ", ".join(f"{v:.4g}" for v in values)
-        lines.append(
-            f"| {t.measure} | {t.text} {t.unit} | {med:.4g} {t.unit} | "
-            f"{_span(values)} | {each} | {'yes' if t.met(med) else '**no**'} |"
-        )
+        lines.append(f"| {t.measure} | {t.cell} | {med:.4g} {t.unit} | {_span(values)} | {each} | {t.verdict(med)} |")
     return "\n".join(lines) + "\n"
 
 
@@ -286,8 +329,8 @@ def controllers_markdown(groups: dict[str, list[list[dict]]]) -> str:
             values = [r[k]["value"] for r in pool if r[k]["value"] is not None]
             note = "" if t.follows_controller else f", all {len(every)} runs"
             cells.append(_median_cell(values, t.unit) + note)
-            met.append("–" if not values else ("yes" if t.met(statistics.median(values)) else "**no**"))
-        lines.append(f"| {t.measure} | {t.text} {t.unit} | {' | '.join(cells)} | {' / '.join(met)} |")
+            met.append("–" if not values else t.verdict(statistics.median(values)))
+        lines.append(f"| {t.measure} | {t.cell} | {' | '.join(cells)} | {' / '.join(met)} |")
     return "\n".join(lines) + "\n"
 
 

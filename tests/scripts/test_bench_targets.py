@@ -18,6 +18,8 @@ def _components(walk_rtf=8.0, cold_ms=14.0, steps=120.0):
         "walk": {"walk_command_rtf_median": walk_rtf},
         "closed_loop": {
             "closed_loop_rtf_median": 4.3,
+            "closed_loop_vs_bare": 0.215,  # 4.3x over bare stepping at 20x
+            "walk_rtf_median": 17.2,
             "perception_share_median": 0.3,
             "replanning_share_median": 0.05,
         },
@@ -28,13 +30,15 @@ def _components(walk_rtf=8.0, cold_ms=14.0, steps=120.0):
 
 def test_each_target_reads_its_figure_and_bound():
     rows = speed_targets(_components())
-    assert len(rows) == len(TARGETS) == 16
+    assert len(rows) == len(TARGETS) == 18
     by = {r["measure"].split(" (")[0]: r for r in rows}
     walking = [70.0, 65.0, 70.0, 30.0, 150.0, 150.0, 45.0, 72.0]  # reference, then compiled
-    assert [r["measured"] for r in rows] == walking + [8.0, 4.3, 30.0, 5.0, 14.0, 2.2, 9.6, 120.0]
+    assert [r["measured"] for r in rows] == walking + [8.0, 4.3, 21.5, 25.0, 30.0, 5.0, 14.0, 2.2, 9.6, 120.0]
     assert [r["met"] for r in rows] == [True, False, True, False, True, True, False, True] + [
         False,
         False,
+        None,  # the closed loop's two ratios to the same run's ceilings: shown, no target of their own
+        None,
         False,
         True,
         True,
@@ -45,7 +49,13 @@ def test_each_target_reads_its_figure_and_bound():
     assert by["`walk` command, quick, 0.5 m/s"]["target"] == ">= 10"
     assert by["controller-only walking / its own physics, paper_sim"]["target"] == ">= 70"
     assert by["compiled controller walking / its own physics, paper_sim"]["measured"] == 72.0
-    assert rows[12]["target"] == "<= 30" and rows[10]["unit"] == "%"
+    assert rows[14]["target"] == "<= 30" and rows[12]["unit"] == "%"
+    assert rows[10]["target"] == rows[11]["target"] == "–" and rows[10]["unit"] == "%"
+    table = targets_markdown(rows)
+    assert (
+        "| closed loop / bare stepping in the same run, paper_sim (`closed_loop`, `closed_loop_vs_bare`) | – | 21.5 % | no target |"
+        in table
+    )
 
 
 @pytest.mark.parametrize("walk_rtf, met", [(9.99, False), (10.0, True), (12.0, True)])
@@ -54,8 +64,8 @@ def test_at_least_bounds_are_inclusive(walk_rtf, met):
 
 
 def test_at_most_bounds_are_inclusive():
-    assert speed_targets(_components(cold_ms=30.0))[12]["met"] is True
-    assert speed_targets(_components(cold_ms=30.01))[12]["met"] is False
+    assert speed_targets(_components(cold_ms=30.0))[14]["met"] is True
+    assert speed_targets(_components(cold_ms=30.01))[14]["met"] is False
 
 
 def test_the_tables_judge_and_print_the_unrounded_figure():

@@ -24,7 +24,7 @@ def _by_controller(capsys, runs: Path) -> str:
     files = [str(f) for kind in ("reference", "controller", "full") for f in sorted(runs.glob(f"speed_{kind}*.json"))]
     assert len(files) == 9
     table = _printed(capsys, ["--by-controller", *files])
-    assert table.count("\n") == 18  # header, rule and the 16 targets
+    assert table.count("\n") == 20  # header, rule and the 18 rows (16 targets, 2 ratios)
     return table
 
 
@@ -53,6 +53,13 @@ def test_each_rounds_before_and_after_tables_are_printed_from_its_runs(capsys, r
         files = sorted(str(f) for f in runs.glob(pattern))
         assert len(files) == 3
         assert _printed(capsys, files) in perf, pattern
+
+
+def test_the_fourteenth_rounds_compiled_series_is_printed_from_its_runs(capsys):
+    """Its three runs with both compiled paths, on their own (the by-controller table pools them with the rest)."""
+    files = sorted(str(f) for f in (BENCH / "fourteenth_round").glob("speed_full*.json"))
+    assert len(files) == 3
+    assert _printed(capsys, files) in (ROOT / "docs" / "performance.md").read_text(encoding="utf-8")
 
 
 @pytest.mark.parametrize(
@@ -272,3 +279,16 @@ def test_the_eighteenth_rounds_prose_is_its_runs():
     assert f"({quoted('closed_loop_rtf_cpu_median', unit='x')}, `closed_loop_rtf_cpu_median`)" in perf
     assert f"rendering {quoted('render_share_median', 100, ' %')} of the loop" in perf
     assert f"frame pipeline {quoted('frame_pipeline_share_median', 100, ' %')}." in perf
+
+
+def test_the_readme_says_bare_stepping_fell_further_than_the_loop_in_the_slow_state():
+    """The two ratio rows' paragraph: the eighteenth round's closed loop kept a larger share of bare stepping."""
+
+    def share(round_dir, stems):
+        runs = [_bench_run(round_dir, f"{stem}{k}") for stem in stems for k in (1, 2, 3)]
+        return sorted(r["closed_loop"]["closed_loop_vs_bare"] for r in runs)[len(runs) // 2]
+
+    both = ("speed_full", "speed_second")
+    assert share("eighteenth_round", both) > share("seventeenth_round", both)
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    assert "in the eighteenth round's slow state of the VM it fell further than the loop did" in readme
