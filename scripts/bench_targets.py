@@ -58,7 +58,7 @@ class SpeedTarget:
 
     def verdict(self, value: float) -> str:
         """The table's ``met`` cell for ``value``: yes, **no**, or "no target"."""
-        return {True: "yes", False: "**no**", None: "no target"}[self.met(value)]
+        return _VERDICT[self.met(value)]
 
     @property
     def text(self) -> str:
@@ -71,6 +71,10 @@ class SpeedTarget:
     def cell(self) -> str:
         """The table's ``target`` cell: the bound with its unit, e.g. ``>= 10 x real time``."""
         return _target_cell(self.text, self.unit)
+
+
+#: the tables' ``met`` cell of a measured figure: met, missed, or a row without a bound
+_VERDICT = {True: "yes", False: "**no**", None: "no target"}
 
 
 def _target_cell(text: str, unit: str) -> str:
@@ -269,7 +273,7 @@ def targets_markdown(rows: list[dict]) -> str:
     lines = ["| measure | target | measured | met |", "| --- | --- | ---: | --- |"]
     for r in rows:
         measured = "–" if r["value"] is None else f"{r['value']:.4g} {r['unit']}"
-        met = {True: "yes", False: "**no**", None: "not run" if r["value"] is None else "no target"}[r["met"]]
+        met = "not run" if r["value"] is None else _VERDICT[r["met"]]
         lines.append(f"| {r['measure']} | {_target_cell(r['target'], r['unit'])} | {measured} | {met} |")
     return "\n".join(lines) + "\n"
 

@@ -81,3 +81,19 @@ def assert_equal_to_recording(recorded: dict, now: dict) -> None:
                 f"{new[tuple(first)]!r} vs {old[tuple(first)]!r}); on a CPU other than the recording's, "
                 "PyBullet and OpenBLAS may round differently: re-record with the old code there"
             )
+
+
+def figures_only(summary, drop_keys: tuple[str, ...] = (), run_folder: str | None = None):
+    """A run summary without what two runs of one command may differ in: wall times (every key with
+    ``wall`` in it), the keys ``drop_keys``, and paths under ``run_folder`` (replaced by ``"PATH"``)."""
+    if isinstance(summary, dict):
+        return {
+            k: figures_only(v, drop_keys, run_folder)
+            for k, v in summary.items()
+            if "wall" not in k and k not in drop_keys
+        }
+    if isinstance(summary, list):
+        return [figures_only(v, drop_keys, run_folder) for v in summary]
+    if run_folder is not None and isinstance(summary, str) and summary.startswith(run_folder):
+        return "PATH"
+    return summary

@@ -141,10 +141,11 @@ def load_summaries(pairs: Sequence[str]) -> dict[str, dict[str, Any]]:
     """``{label: summary}`` from ``LABEL=RUN_DIR`` arguments (see :func:`with_promotion_ci`)."""
     from pathlib import Path
 
-    from scripts.experiments.labelled_runs import read_labelled_summaries
+    from scripts.experiments.labelled_runs import labelled_folders, read_summaries
 
-    runs = read_labelled_summaries(pairs, what="`go2trav stream` run")
-    folders = dict(pair.split("=", 1) for pair in pairs)  # the last of a repeated label, as in runs
+    what = "`go2trav stream` run"
+    folders = labelled_folders(pairs, what)
+    runs = read_summaries(folders, what=what)
     return {label: with_promotion_ci(summary, Path(folders[label])) for label, summary in runs.items()}
 
 

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from scripts.experiments.benchmark_readme import fusion_choice, issue21_targets, main, section
+from tests.helpers import figures_only
 
 ROOT = Path(__file__).resolve().parents[2]
 RUNS = ROOT / "docs" / "results" / "benchmark"
@@ -78,21 +79,14 @@ def test_the_ema_config_is_the_default_tree_but_for_the_papers_fusion():
     assert asdict(exp) == asdict(replace(default, map=replace(default.map, temporal="ema")))
 
 
-def _figures_only(d, runs: str):
-    """A summary without its wall times and without the paths under the run folder ``runs``."""
-    if isinstance(d, dict):
-        return {k: _figures_only(v, runs) for k, v in d.items() if "wall" not in k}
-    if isinstance(d, list):
-        return [_figures_only(v, runs) for v in d]
-    return "PATH" if isinstance(d, str) and d.startswith(runs) else d
-
-
 def test_the_fresh_vm_rerun_repeats_both_committed_benchmarks():
     """docs/results/benchmark/fresh_vm/: every world's and step's figures again; only paths and wall times differ."""
     for fusion in ("variance", "ema"):
         old, new = (json.loads((d / fusion / "summary.json").read_text()) for d in (RUNS, RUNS / "fresh_vm"))
         assert len(new["per_world"]) == 10 and new["aggregate"]["delta_tau"]["median"] is not None
-        assert _figures_only(old, "/work/runs/s20/") == _figures_only(new, "/work/runs/s22/"), fusion
+        assert figures_only(old, run_folder="/work/runs/s20/") == figures_only(new, run_folder="/work/runs/s22/"), (
+            fusion
+        )
         assert old["wall_s"] != new["wall_s"]  # two runs, not one file twice
     readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
     assert "the same two commands gave both summaries again, every world's and every step's figures" in readme

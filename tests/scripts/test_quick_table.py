@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from scripts.experiments.quick_table import figures, main, table
+from tests.helpers import figures_only
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -117,15 +118,8 @@ def test_the_campaign_rerun_on_the_fresh_vm_repeats_the_committed_summary():
     """README "Rerun on this machine": the fresh VM's rerun (docs/results/campaign_this_machine/fresh_vm/)
     has every figure of the committed summary, per trial included; only the model's path and wall times differ."""
 
-    def figures_only(d):
-        if isinstance(d, dict):
-            return {k: figures_only(v) for k, v in d.items() if k != "model" and "wall" not in k}
-        if isinstance(d, list):
-            return [figures_only(v) for v in d]
-        return d
-
     here = ROOT / "docs" / "results" / "campaign_this_machine"
     old, new = (json.loads((d / "summary.json").read_text()) for d in (here, here / "fresh_vm"))
     assert sum(len(m["per_trial"]) for m in new["methods"].values()) == 150
-    assert figures_only(old) == figures_only(new)
+    assert figures_only(old, drop_keys=("model",)) == figures_only(new, drop_keys=("model",))
     assert old["model"] != new["model"]

@@ -15,6 +15,11 @@ ROOT = Path(__file__).resolve().parents[2]
 BENCH = ROOT / "docs" / "bench"
 
 
+def _prose(doc: str) -> str:
+    """A document's text with its line breaks and runs of spaces as single spaces (sentences span lines)."""
+    return " ".join((ROOT / doc).read_text(encoding="utf-8").split())
+
+
 def _printed(capsys, argv: list[str]) -> str:
     assert main(argv) == 0
     return capsys.readouterr().out
@@ -116,7 +121,7 @@ def test_the_readme_quotes_the_fifteenth_rounds_closed_loop_figures_from_their_f
     """The README's sentence on session 18's runs: the two single runs and the series' median and range."""
     one, two = _fifteenth_closed_loop("closed_loop1"), _fifteenth_closed_loop("closed_loop2")
     series = sorted(_fifteenth_closed_loop(f"speed_full{k}")["closed_loop_rtf_median"] for k in (1, 2, 3))
-    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    readme = _prose("README.md")
     assert (
         f"gave {one['closed_loop_rtf_median']}x and {two['closed_loop_rtf_median']}x, with bare stepping in the "
         f"same runs at {one['bare_step_rtf_median']}x and {two['bare_step_rtf_median']}x, and a series of three "
@@ -125,7 +130,7 @@ def test_the_readme_quotes_the_fifteenth_rounds_closed_loop_figures_from_their_f
 
 
 def test_the_readme_says_the_sixteenth_rounds_closed_loop_runs_are_below_6x():
-    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    readme = _prose("README.md")
     assert "The sixteenth round's two series of the same code, in a slower state of the VM, are below 6x" in readme
     for series in ("speed_full", "speed_second"):
         for k in (1, 2, 3):
@@ -133,29 +138,45 @@ def test_the_readme_says_the_sixteenth_rounds_closed_loop_runs_are_below_6x():
             assert run["components"]["closed_loop"]["closed_loop_rtf_median"] < 6.0, (series, k)
 
 
+def _bench_json(round_dir: str, name: str) -> dict:
+    return json.loads((BENCH / round_dir / f"{name}.json").read_text(encoding="utf-8"))
+
+
 def _bench_run(round_dir: str, name: str) -> dict:
     """A committed bench run's components, with its targets by measure under ``"targets"``."""
-    run = json.loads((BENCH / round_dir / f"{name}.json").read_text(encoding="utf-8"))
+    run = _bench_json(round_dir, name)
     return run["components"] | {"targets": {t["measure"]: t for t in run["targets"]}}
+
+
+def _series(round_dir: str, stem: str) -> list[dict]:
+    return [_bench_run(round_dir, f"{stem}{k}") for k in (1, 2, 3)]
+
+
+def _median(values: list[float]) -> float:
+    return sorted(values)[len(values) // 2]
+
+
+def _median_target(series: list[dict], measure: str) -> float:
+    return _median([r["targets"][measure]["value"] for r in series])
+
+
+def _quoted_range(runs: list[dict], key: str, scale: float = 1.0, unit: str = "") -> str:
+    """``min-max`` of a closed-loop figure over ``runs``, as the prose quotes it (one decimal)."""
+    values = [scale * r["closed_loop"][key] for r in runs]
+    return f"{min(values):.1f}-{max(values):.1f}{unit}"
 
 
 def test_the_seventeenth_rounds_prose_is_its_runs():
     """docs/performance.md's sentences under the seventeenth round's tables: what met, and the quoted ranges."""
-    perf = " ".join((ROOT / "docs" / "performance.md").read_text(encoding="utf-8").split())
-    first, second = (
-        [_bench_run("seventeenth_round", f"{series}{k}") for k in (1, 2, 3)]
-        for series in ("speed_full", "speed_second")
-    )
-    slow = [_bench_run("sixteenth_round", f"{s}{k}") for s in ("speed_full", "speed_second") for k in (1, 2, 3)]
-
-    def median(values):
-        return sorted(values)[len(values) // 2]
+    perf = _prose("docs/performance.md")
+    first, second = (_series("seventeenth_round", stem) for stem in ("speed_full", "speed_second"))
+    slow = _series("sixteenth_round", "speed_full") + _series("sixteenth_round", "speed_second")
 
     def loop(runs):
-        return median([r["closed_loop"]["closed_loop_rtf_median"] for r in runs])
+        return _median([r["closed_loop"]["closed_loop_rtf_median"] for r in runs])
 
     def walk(runs):
-        return median([r["walk"]["walk_command_rtf_median"] for r in runs])
+        return _median([r["walk"]["walk_command_rtf_median"] for r in runs])
 
     assert loop(first) >= 6.0 and walk(first) >= 10.0
     assert "In this series the closed loop's median meets 6x and the `walk` command's meets 10x" in perf
@@ -163,31 +184,18 @@ def test_the_seventeenth_rounds_prose_is_its_runs():
         assert loop(series) < 6.0 and walk(series) < 10.0
     assert walk(second) >= 10.0 and loop(second) < 6.0
     assert "In the second series the `walk` command meets 10x again, and the closed loop misses 6x" in perf
-    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    readme = _prose("README.md")
     assert "on a fresh VM of the same kind, a first series meets 6x in its median and a second misses it" in readme
 
     runs = first + second
-
-    def quoted(key, scale=1.0, unit=""):
-        values = [scale * r["closed_loop"][key] for r in runs]
-        return f"{min(values):.1f}-{max(values):.1f}{unit}"
-
-    assert f"ran at {quoted('bare_step_rtf_median', unit='x')} (" in perf
-    assert f"rendering took {quoted('render_share_median', 100, ' %')} of the loop" in perf
-    assert f"pipeline {quoted('frame_pipeline_share_median', 100, ' %')} (" in perf
+    assert f"ran at {_quoted_range(runs, 'bare_step_rtf_median', unit='x')} (" in perf
+    assert f"rendering took {_quoted_range(runs, 'render_share_median', 100, ' %')} of the loop" in perf
+    assert f"pipeline {_quoted_range(runs, 'frame_pipeline_share_median', 100, ' %')} (" in perf
     for series in (first, second):
         for measure in ("flat (`locomotion`)", "paper_sim (`locomotion`)"):  # "stays below 70 %, in its medians"
             name = f"controller-only walking / bare stepping, {measure}"
-            assert median([r["targets"][name]["value"] for r in series]) < 70.0, measure
+            assert _median_target(series, name) < 70.0, measure
     assert "the reference controller stays below 70 % of bare stepping in its medians" in perf
-
-
-def _series(round_dir: str, stem: str) -> list[dict]:
-    return [_bench_run(round_dir, f"{stem}{k}") for k in (1, 2, 3)]
-
-
-def _median_target(series: list[dict], measure: str) -> float:
-    return sorted(r["targets"][measure]["value"] for r in series)[1]
 
 
 def test_the_performance_index_points_at_rounds_that_say_what_it_says():
@@ -254,41 +262,37 @@ def test_the_performance_index_points_at_rounds_that_say_what_it_says():
 
 def test_the_eighteenth_rounds_prose_is_its_runs():
     """docs/performance.md's sentences under the eighteenth round's tables: what missed, the steal, the quoted ranges."""
-    perf = " ".join((ROOT / "docs" / "performance.md").read_text(encoding="utf-8").split())
-    runs = [_bench_run("eighteenth_round", f"{s}{k}") for s in ("speed_full", "speed_second") for k in (1, 2, 3)]
+    perf = _prose("docs/performance.md")
+    stems = ("speed_full", "speed_second")
+    runs = [r for stem in stems for r in _series("eighteenth_round", stem)]
     walk = "`walk` command, quick, 0.5 m/s (`walk`)"
     loop = next(m for m in runs[0]["targets"] if m.startswith("closed loop: camera 2 Hz"))
     for series in (runs[:3], runs[3:]):
         assert _median_target(series, loop) < 6.0 and _median_target(series, walk) < 10.0
     assert "Both series miss the closed loop's 6x and the `walk` command's 10x in their medians" in perf
-    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    readme = _prose("README.md")
     assert "The eighteenth round's two series of the same code on that VM, in a slower state" in readme
     assert 'miss both 6x and 10x (docs/performance.md, "Eighteenth round")' in readme
     steal = [
-        json.loads((BENCH / "eighteenth_round" / f"{s}{k}.json").read_text())["machine"]["load"]["steal_s"]
-        for s in ("speed_full", "speed_second")
-        for k in (1, 2, 3)
+        _bench_json("eighteenth_round", f"{stem}{k}")["machine"]["load"]["steal_s"] for stem in stems for k in (1, 2, 3)
     ]
     assert sum(x >= 1.0 for x in steal) == 5 and "five runs of six saw a second or more of steal" in perf
-
-    def quoted(key, scale=1.0, unit=""):
-        values = [scale * r["closed_loop"][key] for r in runs]
-        return f"{min(values):.1f}-{max(values):.1f}{unit}"
-
-    assert f"bare stepping in the closed-loop bench ran at {quoted('bare_step_rtf_median', unit='x')} (" in perf
-    assert f"({quoted('closed_loop_rtf_cpu_median', unit='x')}, `closed_loop_rtf_cpu_median`)" in perf
-    assert f"rendering {quoted('render_share_median', 100, ' %')} of the loop" in perf
-    assert f"frame pipeline {quoted('frame_pipeline_share_median', 100, ' %')}." in perf
+    assert (
+        f"bare stepping in the closed-loop bench ran at {_quoted_range(runs, 'bare_step_rtf_median', unit='x')} ("
+        in perf
+    )
+    assert f"({_quoted_range(runs, 'closed_loop_rtf_cpu_median', unit='x')}, `closed_loop_rtf_cpu_median`)" in perf
+    assert f"rendering {_quoted_range(runs, 'render_share_median', 100, ' %')} of the loop" in perf
+    assert f"frame pipeline {_quoted_range(runs, 'frame_pipeline_share_median', 100, ' %')}." in perf
 
 
 def test_the_readme_says_bare_stepping_fell_further_than_the_loop_in_the_slow_state():
     """The two ratio rows' paragraph: the eighteenth round's closed loop kept a larger share of bare stepping."""
 
     def share(round_dir, stems):
-        runs = [_bench_run(round_dir, f"{stem}{k}") for stem in stems for k in (1, 2, 3)]
-        return sorted(r["closed_loop"]["closed_loop_vs_bare"] for r in runs)[len(runs) // 2]
+        return _median([r["closed_loop"]["closed_loop_vs_bare"] for stem in stems for r in _series(round_dir, stem)])
 
     both = ("speed_full", "speed_second")
     assert share("eighteenth_round", both) > share("seventeenth_round", both)
-    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    readme = _prose("README.md")
     assert "in the eighteenth round's slow state of the VM it fell further than the loop did" in readme
