@@ -296,3 +296,50 @@ def test_the_readme_says_bare_stepping_fell_further_than_the_loop_in_the_slow_st
     assert share("eighteenth_round", both) > share("seventeenth_round", both)
     readme = _prose("README.md")
     assert "in the eighteenth round's slow state of the VM it fell further than the loop did" in readme
+
+
+def _ci_log(name: str) -> dict[str, float]:
+    """One timed clean-clone ``make test`` of the nineteenth round (``timed_ci.sh``): set-up, pytest, total, steal (s)."""
+    text = (BENCH / "nineteenth_round" / f"ci_{name}.txt").read_text(encoding="utf-8")
+    total, steal_ticks = re.search(r"^total ([0-9.]+) steal_ticks (\d+)$", text, re.M).groups()
+    return {
+        "set-up": float(re.search(r"^ *([0-9.]+) touch \.venv/\.test", text, re.M).group(1)),
+        "pytest": float(re.search(r"^ *[0-9.]+ 917 passed in ([0-9.]+)s", text, re.M).group(1)),
+        "total": float(total),
+        "steal": int(steal_ticks) / 100,  # /proc/stat counts in USER_HZ, 100 per second
+    }
+
+
+def test_the_nineteenth_rounds_table_and_prose_are_its_logs():
+    """Compiling on first import: the table is the six logs, the sentences under it their differences."""
+    perf = _prose("docs/performance.md")
+    pairs = [("main1", "lazy1"), ("main2", "lazy2"), ("lazy3", "main3")]
+    logs = {name: _ci_log(name) for pair in pairs for name in pair}
+    for k, pair in enumerate(pairs, 1):
+        for name in pair:
+            f = logs[name]
+            cells = " | ".join(f"{f[c]:.1f} s" for c in ("set-up", "pytest", "total", "steal"))
+            assert f"| {k} | `ci_{name}.txt` | {cells} |" in perf, name
+    main_, lazy = ({n: logs[f"{kind}{k}"] for k, n in ((1, 1), (2, 2), (3, 3))} for kind in ("main", "lazy"))
+    shorter = [main_[k]["set-up"] - lazy[k]["set-up"] for k in (1, 2, 3)]
+    assert f"set-up is {min(shorter):.0f}-{max(shorter):.0f} s shorter" in perf
+    longer = [lazy[k]["pytest"] - main_[k]["pytest"] for k in (2, 3)]  # the two pairs with similar steal
+    assert all(abs(lazy[k]["steal"] - main_[k]["steal"]) < 3.0 for k in (2, 3))
+    assert f"pytest {min(longer):.0f}-{max(longer):.0f} s longer in the two pairs with similar steal" in perf
+    saved = {k: main_[k]["total"] - lazy[k]["total"] for k in (1, 2, 3)}
+    assert saved[2] > 0 > saved[3]
+    assert f"saved {saved[2]:.1f} s in the second pair and lost {-saved[3]:.1f} s in the third" in perf
+    more_steal = main_[1]["steal"] - lazy[1]["steal"]
+    assert f"first pair's {saved[1]:.0f} s comes with {more_steal:.0f} s more steal on main's side" in perf
+    counts = json.loads((BENCH / "nineteenth_round" / "pyc_counts.json").read_text(encoding="utf-8"))
+    assert (
+        f"{counts['main']['pyc_files']} `.pyc` files for {counts['main']['py_files']} `.py` files; "
+        f"the variant's {counts['lazy']['pyc_files']}"
+    ) in perf
+    totals = sorted(f["total"] for f in logs.values())
+    assert totals[0] > 4 * 60 + 16  # every run above the issue's bound
+
+    def min_s(t: float) -> str:
+        return f"{int(round(t)) // 60} min {int(round(t)) % 60} s"
+
+    assert f"issue 22's 4 min 16 s, main's included ({min_s(totals[0])} to {min_s(totals[-1])})" in perf
