@@ -304,7 +304,7 @@ def _ci_log(name: str) -> dict[str, float]:
     total, steal_ticks = re.search(r"^total ([0-9.]+) steal_ticks (\d+)$", text, re.M).groups()
     return {
         "set-up": float(re.search(r"^ *([0-9.]+) touch \.venv/\.test", text, re.M).group(1)),
-        "pytest": float(re.search(r"^ *[0-9.]+ 917 passed in ([0-9.]+)s", text, re.M).group(1)),
+        "pytest": float(re.search(r"^ *[0-9.]+ \d+ passed in ([0-9.]+)s", text, re.M).group(1)),
         "total": float(total),
         "steal": int(steal_ticks) / 100,  # /proc/stat counts in USER_HZ, 100 per second
     }
@@ -320,7 +320,7 @@ def test_the_nineteenth_rounds_table_and_prose_are_its_logs():
             f = logs[name]
             cells = " | ".join(f"{f[c]:.1f} s" for c in ("set-up", "pytest", "total", "steal"))
             assert f"| {k} | `ci_{name}.txt` | {cells} |" in perf, name
-    main_, lazy = ({n: logs[f"{kind}{k}"] for k, n in ((1, 1), (2, 2), (3, 3))} for kind in ("main", "lazy"))
+    main_, lazy = ({k: logs[f"{kind}{k}"] for k in (1, 2, 3)} for kind in ("main", "lazy"))  # by pair
     shorter = [main_[k]["set-up"] - lazy[k]["set-up"] for k in (1, 2, 3)]
     assert f"set-up is {min(shorter):.0f}-{max(shorter):.0f} s shorter" in perf
     longer = [lazy[k]["pytest"] - main_[k]["pytest"] for k in (2, 3)]  # the two pairs with similar steal
