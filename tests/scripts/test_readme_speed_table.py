@@ -298,15 +298,20 @@ def test_the_readme_says_bare_stepping_fell_further_than_the_loop_in_the_slow_st
     assert "in the eighteenth round's slow state of the VM it fell further than the loop did" in readme
 
 
-def _ci_log(name: str) -> dict[str, float]:
-    """One timed clean-clone ``make test`` of the nineteenth round (``timed_ci.sh``): set-up, pytest, total, steal (s)."""
-    text = (BENCH / "nineteenth_round" / f"ci_{name}.txt").read_text(encoding="utf-8")
+def _ci_log(name: str, round_dir: str = "nineteenth_round") -> dict[str, float]:
+    """One timed clean-clone ``make test`` (``timed_ci.sh``): set-up, pytest, total, steal (s), tests passed and skipped."""
+    text = (BENCH / round_dir / f"ci_{name}.txt").read_text(encoding="utf-8")
     total, steal_ticks = re.search(r"^total ([0-9.]+) steal_ticks (\d+)$", text, re.M).groups()
+    passed, skipped, pytest_s = re.search(
+        r"^ *[0-9.]+ (\d+) passed(?:, (\d+) skipped)?(?:, \d+ deselected)? in ([0-9.]+)s", text, re.M
+    ).groups()
     return {
         "set-up": float(re.search(r"^ *([0-9.]+) touch \.venv/\.test", text, re.M).group(1)),
-        "pytest": float(re.search(r"^ *[0-9.]+ \d+ passed in ([0-9.]+)s", text, re.M).group(1)),
+        "pytest": float(pytest_s),
         "total": float(total),
         "steal": int(steal_ticks) / 100,  # /proc/stat counts in USER_HZ, 100 per second
+        "passed": int(passed),
+        "skipped": int(skipped or 0),
     }
 
 
@@ -343,3 +348,46 @@ def test_the_nineteenth_rounds_table_and_prose_are_its_logs():
         return f"{int(round(t)) // 60} min {int(round(t)) % 60} s"
 
     assert f"issue 22's 4 min 16 s, main's included ({min_s(totals[0])} to {min_s(totals[-1])})" in perf
+
+
+def test_the_twentieth_rounds_table_and_prose_are_its_logs():
+    """``make test`` beside the code of issue 22's day: the table is the eight logs, the sentences under it theirs."""
+    perf = _prose("docs/performance.md")
+    pairs = [("main1", "old1"), ("old2", "main2"), ("main3", "old3"), ("old4", "main4")]
+    logs = {name: _ci_log(name, "twentieth_round") for pair in pairs for name in pair}
+    for k, pair in enumerate(pairs, 1):
+        for name in pair:
+            f = logs[name]
+            code = "main bdab7a7" if name.startswith("main") else "7ff9a3b"
+            tests = f"{f['passed']}" + (f" (+{f['skipped']} skipped)" if f["skipped"] else "")
+            times = [f"{f[c]:.1f} s" for c in ("set-up", "pytest", "total", "steal")]
+            row = " | ".join([str(k), f"`ci_{name}.txt`", code, *times[:2], tests, *times[2:]])
+            assert f"| {row} |" in perf, name
+    main_, old = ([logs[f"{kind}{k}"] for k in (1, 2, 3, 4)] for kind in ("main", "old"))  # by pair
+
+    def span(runs, key):
+        values = sorted(r[key] for r in runs)
+        return f"{values[0]:.1f}-{values[-1]:.1f} s"
+
+    gains = [o["total"] - m["total"] for m, o in zip(main_, old)]
+    assert min(gains) > 0
+    assert '`make test` was shorter in each of four pairs (docs/performance.md, "Twentieth round")' in _prose(
+        "README.md"
+    )
+    assert (
+        "was shorter in each pair, by " + ", ".join(f"{g:.1f}" for g in gains[:-1]) + f" and {gains[-1]:.1f} s" in perf
+    )
+    assert f"took {span(main_, 'set-up')} against pip's {span(old, 'set-up')}" in perf
+    (main_tests,), (old_tests,) = ({r["passed"] for r in runs} for runs in (main_, old))
+    assert f"ran {main_tests} tests in {span(main_, 'pytest')} over the two cores" in perf
+    assert f"against the old code's {old_tests} in {span(old, 'pytest')} in one process" in perf
+    bound = 4 * 60 + 16
+    under, over = [r for r in main_ if r["total"] <= bound], [r for r in main_ if r["total"] > bound]
+    assert (len(under), len(over)) == (3, 1)
+    assert (
+        f"Three of main's four runs are under 4 min 16 s ({span(under, 'total')}; the fourth {over[0]['total']:.1f} s)"
+        in perf
+    )
+    old_under = sorted(r["total"] for r in old if r["total"] <= bound)
+    assert f"and two of the old code's ({old_under[0]:.1f} and {old_under[1]:.1f} s)" in perf
+    assert {r["skipped"] for r in old} == {10} and "The old code's ten Nav2 lattice-file tests skipped" in perf
