@@ -29,6 +29,9 @@ from common.angles import wrap_angle
 
 MOTION_MODELS = ("ackermann", "diff", "omni")
 _TWO_PI = 2.0 * math.pi
+#: the largest turning radius the generator takes, in grid cells: its search window spans four
+#: radii each way, and its time and memory grow with the window's area (200 cells: about 4 s)
+MAX_TURNING_RADIUS_CELLS = 200
 
 
 @dataclass(frozen=True)
@@ -208,6 +211,17 @@ def _turn_poses(t1: float, t2: float, r: float, a0: float, delta: float, spacing
     return out
 
 
+def check_turning_radius(turning_radius_m: float, resolution_m: float) -> None:
+    """Raise ValueError when the generator cannot take ``turning_radius_m`` on a grid of
+    ``resolution_m`` (more than :data:`MAX_TURNING_RADIUS_CELLS` cells)."""
+    if turning_radius_m / resolution_m > MAX_TURNING_RADIUS_CELLS:
+        raise ValueError(
+            f"turning radius {turning_radius_m:g} m is {turning_radius_m / resolution_m:.0f} cells of "
+            f"{resolution_m:g} m; the generator takes at most {MAX_TURNING_RADIUS_CELLS} (its search window, "
+            "four radii each way, grows with their square)"
+        )
+
+
 def generate_primitives(
     resolution_m: float,
     turning_radius_m: float = 0.5,
@@ -228,6 +242,7 @@ def generate_primitives(
         raise ValueError(
             f"resolution_m and turning_radius_m must be positive, got {resolution_m} and {turning_radius_m}"
         )
+    check_turning_radius(turning_radius_m, resolution_m)
     vecs = lattice_vectors(num_headings)
     angles = tuple(math.atan2(y, x) % _TWO_PI for x, y in vecs)
     dmax = max_heading_change if max_heading_change is not None else (2 if num_headings == 16 else 1)

@@ -59,6 +59,13 @@ class CliParser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see {self.prog} --help)\n")
 
+    def _get_values(self, action: argparse.Action, arg_strings: list[str]):  # type: ignore[override]
+        """Refuse an empty value for any flag: ``--costmap ''`` would otherwise read as not given,
+        and a ``type=Path`` flag would turn it into the current folder."""
+        if action.option_strings and any(not s.strip() for s in arg_strings):
+            self.error(f"argument {'/'.join(action.option_strings)}: must not be empty")
+        return super()._get_values(action, arg_strings)
+
 
 class HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
     """Keeps the module docstrings' layout and appends each flag's default to its help."""

@@ -106,9 +106,33 @@ def _campaign(args: argparse.Namespace) -> None:
 
 
 def _stream(args: argparse.Namespace) -> None:
+    parse_seeds(args.seeds)
     for flag, value in (("--data", args.data), ("--recording", args.recording)):
         if value is not None:
             _input_path(flag, value, "folder")
+    if args.order is not None:
+        names = [s.strip() for s in args.order.split(",") if s.strip()]
+        if not names:
+            raise _fail("--order", args.order, "names no surface")
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise _fail("--order", args.order, f"names {', '.join(twice)} more than once")
+    if args.data is not None or args.synthetic:  # these come split and ordered: the flags would do nothing
+        source = "--data" if args.data is not None else "--synthetic"
+        for flag, given in (
+            ("--order", args.order is not None),
+            ("--initial-surface", args.initial_surface != args._parser.get_default("initial_surface")),
+        ):
+            if given:
+                raise UserError(
+                    f"{flag} applies to --recording and to the stream recorded in --scenario; {source} "
+                    "comes split and ordered"
+                )
+
+
+def _rl(args: argparse.Namespace) -> None:
+    if args.n_steps is not None and args.n_steps > args.steps:
+        raise _fail("--n-steps", args.n_steps, f"must be <= --steps ({args.steps}): one rollout, longer than the run")
 
 
 def _train(args: argparse.Namespace) -> None:
@@ -137,6 +161,7 @@ EXTRA: dict[str, Callable[[argparse.Namespace], None]] = {
     "train": _train,
     "map": _map,
     "benchmark": _benchmark,
+    "rl": _rl,
 }
 
 #: the scenario every command uses when none is given

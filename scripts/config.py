@@ -34,6 +34,7 @@ from common.config import ConfigMixin, config_to_dict
 from envs.go2.controller_config import ControllerConfig
 from planning.costmap import CostmapConfig
 from planning.navigator import NavigatorConfig
+from planning.primitives import check_turning_radius
 from scripts.errors import UserError
 from traversability.contacts.config import ContactTrackerConfig
 from traversability.continual.config import ContinualConfig
@@ -144,7 +145,7 @@ def build_experiment(data: Mapping[str, Any] | None = None, base: ExperimentConf
     _check_keys(base, data)
     merged = _merge(config_to_dict(base), data)
     try:
-        return TypeAdapter(ExperimentConfig).validate_python(merged)
+        exp = TypeAdapter(ExperimentConfig).validate_python(merged)
     except ValidationError as exc:
         err = exc.errors()[0]
         key = ".".join(str(p) for p in err["loc"])
@@ -152,6 +153,11 @@ def build_experiment(data: Mapping[str, Any] | None = None, base: ExperimentConf
         if err.get("type") == "value_error":  # a dataclass's own check, which names its key
             raise UserError(f"--config key {key!r}: {err['msg'].removeprefix('Value error, ')}") from None
         raise UserError(f"--config key {key!r}: {err['msg']}, got {value!r}") from None
+    try:  # across sections: the closed loop's primitives are generated on the map's grid
+        check_turning_radius(exp.navigator.turning_radius_m, exp.map.resolution_m)
+    except ValueError as exc:
+        raise UserError(f"--config key 'navigator.turning_radius_m': {exc} (map.resolution_m)") from None
+    return exp
 
 
 def override(exp: ExperimentConfig, values: Mapping[str, Any]) -> ExperimentConfig:
@@ -203,6 +209,8 @@ def split_config_argv(argv: Sequence[str]) -> tuple[list[str], str | None]:
             path = a.split("=", 1)[1]
         else:
             rest.append(a)
+    if path is not None and not path.strip():
+        raise UserError("argument --config: must not be empty")  # as every other flag (scripts.argcheck.CliParser)
     return rest, path
 
 

@@ -108,7 +108,10 @@ def make_planner(name: str, costmap: Any, sections: dict, args: argparse.Namespa
         if args.primitives:
             prims = load_nav2_primitives(args.primitives)
         else:
-            prims = generate_primitives(costmap.resolution_m, args.turning_radius, args.motion_model, args.headings)
+            try:
+                prims = generate_primitives(costmap.resolution_m, args.turning_radius, args.motion_model, args.headings)
+            except ValueError as exc:
+                raise UserError(f"--turning-radius {args.turning_radius:g}: {exc}") from None
         return LatticePlanner(costmap, prims, LatticeConfig.from_dict(sections.get("lattice")))
     data = dict(sections.get("sampling") or {})
     data.setdefault("planner", name)

@@ -29,6 +29,7 @@ import shutil
 import time
 from pathlib import Path
 
+from scripts.argcheck import parse_seeds
 from scripts.errors import UserError
 
 LAYOUT = ("initial", "anchor", "stream", "test")
@@ -68,21 +69,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=0.2,
         help="share of DATA/initial held out as anchor when DATA/anchor is absent (default 0.2)",
     )
-
-
-def parse_seeds(text: str) -> list[int]:
-    """'42-46' -> [42, ..., 46]; '1,5,7' -> [1, 5, 7]."""
-    try:
-        if "-" in text.strip().lstrip("-"):
-            a, b = text.split("-", 1)
-            seeds = list(range(int(a), int(b) + 1))
-        else:
-            seeds = [int(s) for s in text.split(",") if s.strip()]
-    except ValueError:
-        raise UserError(f"--seeds {text!r}: expected 'A-B' or a comma list of integers") from None
-    if not seeds:
-        raise UserError(f"--seeds {text!r} gives no seed")
-    return seeds
 
 
 def load_stream_data(data: Path, anchor_fraction: float = 0.2):
@@ -142,7 +128,9 @@ def _record(args, out: Path) -> Path:
     try:
         order = stream_order(scenario, args.initial_surface, order)
     except ValueError as exc:
-        raise UserError(str(exc)) from None
+        flag = "--initial-surface" if args.initial_surface not in scenario.surfaces else "--order"
+        raise UserError(f"{flag}: {exc}") from None
+    out.mkdir(parents=True, exist_ok=True)  # after the checks: bad input writes nothing
     minutes = (1.0, 1.0, 0.5, 1.0) if args.quick else (4.0, 3.0, 1.5, 3.0)  # initial, phase, test, anchor
     data = out / "data"
     controller, contacts = experiment_controller(args), experiment_contacts(args)
@@ -206,7 +194,6 @@ def _load_parts(args, out: Path):
     """(initial, anchor, stream, tests, data source) from --recording, --data, --synthetic or a new recording."""
     data = args.data
     if data is None and not args.synthetic and args.recording is None:
-        out.mkdir(parents=True, exist_ok=True)
         data = _record(args, out)
     if args.recording is not None:
         from scripts.experiments.stream_study import split_recording
@@ -224,7 +211,7 @@ def _load_parts(args, out: Path):
 
 
 def run(args: argparse.Namespace) -> int:
-    seeds = parse_seeds(args.seeds)
+    seeds = list(parse_seeds(args.seeds))  # checked by scripts.argcheck before the run
     out: Path = args.out
     if sum(x is not None and x is not False for x in (args.data, args.recording, args.synthetic or None)) > 1:
         raise UserError("give only one of --data, --recording and --synthetic")

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from planning.primitives import (
+    MAX_TURNING_RADIUS_CELLS,
     generate_primitives,
     lattice_vectors,
     load_nav2_primitives,
@@ -85,3 +86,13 @@ def test_lattice_vectors_and_bad_heading_count():
         generate_primitives(0.1, 0.5, "diff", 12)
     with pytest.raises(ValueError, match="motion_model"):
         generate_primitives(0.1, 0.5, "tank", 16)
+
+
+def test_a_turning_radius_beyond_the_generators_window_is_refused():
+    """The search window spans four radii each way: 1e10 m once ran out of memory instead."""
+    res = 0.1
+    with pytest.raises(ValueError, match=f"at most {MAX_TURNING_RADIUS_CELLS}"):
+        generate_primitives(res, 1e10)
+    with pytest.raises(ValueError, match="cells of 0.1 m"):
+        generate_primitives(res, (MAX_TURNING_RADIUS_CELLS + 1) * res)
+    assert generate_primitives(res, 2.0).turning_radius_m == 2.0  # 20 cells: well inside

@@ -269,6 +269,22 @@ CASES = [
     # plan
     ("plan-both-sources", ["plan", *SC, "--oracle", "--costmap", "{d}/nokeys.npz", "--out", OUT], "--costmap"),
     ("plan-no-source", ["plan", *SC, "--out", OUT], "--oracle"),
+    # an empty value read as "not given" (plan planned on the defaults) or, for a path, as "."
+    ("empty-value-costmap", ["plan", *SC, "--oracle", "--costmap", "", "--out", OUT], "argument --costmap: must not"),
+    ("empty-value-start", ["plan", *SC, "--oracle", "--start", " ", "--out", OUT], "argument --start: must not"),
+    ("empty-value-scenario", ["plan", "--oracle", "--scenario", "", "--out", OUT], "argument --scenario: must not"),
+    ("empty-value-out", ["world", *SC, "--out", ""], "argument --out: must not be empty"),
+    # the generator's window grows with the radius squared: 1e10 m ran out of memory
+    (
+        "plan-turning-radius-huge",
+        ["plan", *SC, "--oracle", "--turning-radius", "1e10", "--out", OUT],
+        "--turning-radius",
+    ),
+    (
+        "trials-config-turning-radius-huge",
+        ["trials", *SC, "--methods", "oracle", "--config", "{d}/cfg_turning_radius.yaml", "--out", OUT],
+        "'navigator.turning_radius_m'",
+    ),
     (
         "plan-costmap-missing",
         ["plan", "--costmap", "{d}/none.npz", "--start", "1,1,0", "--goal", "2,2,0", "--out", OUT],
@@ -343,6 +359,12 @@ CASES = [
     ),
     ("rl-steps-neg", ["rl", "--steps", "-1", "--out", OUT], "--steps"),
     ("rl-n-steps-1", ["rl", "--steps", "10", "--n-steps", "1", "--out", OUT], "--n-steps"),
+    # a rollout buffer of 1e10 steps ran out of memory
+    (
+        "rl-n-steps-above-steps",
+        ["rl", "--steps", "64", "--n-steps", "9999999999", "--out", OUT],
+        "--n-steps 9999999999",
+    ),
     ("rl-batch-1", ["rl", "--steps", "10", "--batch-size", "1", "--out", OUT], "--batch-size"),
     ("rl-epochs-0", ["rl", "--steps", "10", "--epochs", "0", "--out", OUT], "--epochs"),
     ("rl-noise-neg", ["rl", "--steps", "10", "--start-noise", "-1", "--out", OUT], "--start-noise"),
@@ -375,6 +397,20 @@ CASES = [
         "--config",
     ),
     ("stream-scenario", ["stream", "--scenario", "nowhere", "--synthetic", "--out", OUT], "scenario 'nowhere'"),
+    # a negative seed reached numpy after the initial fit; repeated seeds would count one run twice
+    ("stream-seeds-negative", ["stream", "--synthetic", "--seeds", "-1", "--out", OUT], "--seeds '-1'"),
+    ("stream-seeds-repeated", ["stream", "--synthetic", "--seeds", "42,42", "--out", OUT], "--seeds '42,42'"),
+    ("stream-seeds-backwards", ["stream", "--synthetic", "--seeds", "46-42", "--out", OUT], "--seeds '46-42'"),
+    ("stream-order-empty", ["stream", *SC, "--order", ",", "--out", OUT], "--order ','"),
+    ("stream-order-repeated", ["stream", *SC, "--order", "ice,ice", "--out", OUT], "--order 'ice,ice'"),
+    ("stream-order-unknown", ["stream", *SC, "--order", "mud", "--out", OUT], "--order: stream order names"),
+    ("stream-order-unused", ["stream", "--synthetic", "--order", "ice", "--out", OUT], "--order applies to"),
+    (
+        "stream-initial-unused",
+        ["stream", "--synthetic", "--initial-surface", "ice", "--out", OUT],
+        "--initial-surface applies to",
+    ),
+    ("stream-initial-unknown", ["stream", *SC, "--initial-surface", "mud", "--out", OUT], "--initial-surface:"),
     # reproduce
     ("reproduce-workers-0", ["reproduce", "--quick", "--workers", "0", "--out", OUT], "--workers"),
     ("reproduce-seed-neg", ["reproduce", "--quick", "--seed", "-1", "--out", OUT], "--seed"),

@@ -74,6 +74,7 @@ def files(tmp_path_factory, tiny_model_path):
     (d / "cfg_controller.yaml").write_text("controller: {backend: fortran}\n")
     (d / "cfg_controller_gain.yaml").write_text("controller: {swing_kp: 500}\n")
     (d / "cfg_grf_backend.yaml").write_text("contacts: {grf: {backend: fortran}}\n")
+    (d / "cfg_turning_radius.yaml").write_text("navigator: {turning_radius_m: 1.0e10}\n")
     (d / "cfg_contacts_compiled.yaml").write_text("contacts: {grf: {backend: compiled}}\n")
     (d / "cfg_map_alpha.yaml").write_text("map: {ema_alpha: 0.5}\n")
     (d / "cfg_notutf8.yaml").write_bytes(b"train: {}\n# \xff\n")
@@ -145,3 +146,33 @@ def test_a_real_process_prints_one_line_and_exits_2(tmp_path, argv, needle):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in proc.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_the_readme_gives_the_generators_turning_radius_bound():
+    from planning.primitives import MAX_TURNING_RADIUS_CELLS
+
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    assert f"a turning radius is at most {MAX_TURNING_RADIUS_CELLS} grid cells" in readme
+
+
+def _valued_flags() -> list[tuple[str, str, int]]:
+    """(command, --flag, how many values it takes at least) for every flag of every command that takes one."""
+    from scripts.cli import build_parser
+
+    sub = build_parser()._subparsers._group_actions[0].choices
+    return [
+        (name, next(s for s in a.option_strings if s.startswith("--")), a.nargs if isinstance(a.nargs, int) else 1)
+        for name, p in sub.items()
+        for a in p._actions
+        if a.option_strings and a.nargs != 0 and any(s.startswith("--") for s in a.option_strings)
+    ]
+
+
+def test_an_empty_value_is_refused_for_every_flag_of_every_command(capsys):
+    """``--costmap ''`` once read as not given, and ``--out ''`` as the current folder."""
+    flags = _valued_flags()
+    assert len(flags) > 100 and len({c for c, _, _ in flags}) == 13  # every command's flags
+    for command, flag, n in flags:
+        assert main([command, flag, *[" "] * n]) == 2, (command, flag)
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith(f"go2trav {command}: error: argument {flag}: must not be empty")
