@@ -371,9 +371,11 @@ def test_the_twentieth_rounds_table_and_prose_are_its_logs():
 
     gains = [o["total"] - m["total"] for m, o in zip(main_, old)]
     assert min(gains) > 0
-    assert '`make test` was shorter in each of four pairs (docs/performance.md, "Twentieth round")' in _prose(
-        "README.md"
-    )
+    readme = _prose("README.md")
+    assert '`make test` was shorter in each of four pairs (docs/performance.md, "Twentieth round")' in readme
+    assert "the code issue 22's first profiles were taken at (7ff9a3b)" in readme
+    assert "7ff9a3b, main when the issue's first profiles were taken" in perf
+    assert "## Top-10 self time, before the changes (today's main, 7ff9a3b) " in perf  # that section's heading
     assert (
         "was shorter in each pair, by " + ", ".join(f"{g:.1f}" for g in gains[:-1]) + f" and {gains[-1]:.1f} s" in perf
     )
