@@ -36,6 +36,7 @@ from scripts.argcheck_commands import (  # noqa: F401  (re-exported)
     EXTRA,
     check_pose,
     check_pose_in_world,
+    parse_order,
     parse_seeds,
 )
 from scripts.argcheck_paths import (  # noqa: F401  (re-exported)
@@ -199,9 +200,6 @@ def check(command: str, args: argparse.Namespace, parser: argparse.ArgumentParse
     flags = {a.dest: a for a in parser._actions}
     check_numbers(command, args, flags)
     ns = vars(args)
-    for dest in ("session_id",):
-        if dest in ns and ns[dest] is not None and not str(ns[dest]).strip():
-            raise _fail(_flag(flags, dest), ns[dest], "must not be empty")
     if ns.get("scenario") is not None and command not in ("plan",):
         check_scenario(ns["scenario"])
     if ns.get("config") is not None:

@@ -95,6 +95,20 @@ def parse_seeds(text) -> tuple[int, ...]:
     return seeds
 
 
+def parse_order(text: str | None) -> list[str] | None:
+    """``stream --order``: ``'grass,ice'`` -> ``['grass', 'ice']``, None when not given. Raises
+    UserError naming --order for a list that names no surface or one twice."""
+    if text is None:
+        return None
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    if not names:
+        raise _fail("--order", text, "names no surface")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise _fail("--order", text, f"names {', '.join(twice)} more than once")
+    return names
+
+
 def _campaign(args: argparse.Namespace) -> None:
     _trials(args)
     parse_seeds(args.seeds)
@@ -110,13 +124,7 @@ def _stream(args: argparse.Namespace) -> None:
     for flag, value in (("--data", args.data), ("--recording", args.recording)):
         if value is not None:
             _input_path(flag, value, "folder")
-    if args.order is not None:
-        names = [s.strip() for s in args.order.split(",") if s.strip()]
-        if not names:
-            raise _fail("--order", args.order, "names no surface")
-        twice = sorted({n for n in names if names.count(n) > 1})
-        if twice:
-            raise _fail("--order", args.order, f"names {', '.join(twice)} more than once")
+    parse_order(args.order)
     if args.data is not None or args.synthetic:  # these come split and ordered: the flags would do nothing
         source = "--data" if args.data is not None else "--synthetic"
         for flag, given in (

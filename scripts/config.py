@@ -227,6 +227,10 @@ def apply_file_args(parser: argparse.ArgumentParser, command: str, data: Mapping
         raise UserError(f"config args {unknown} are not flags of `go2trav {command}`")
     for dest, value in file_args.items():
         act = actions[dest]
+        if isinstance(value, str) and not value.strip():  # as on the command line (argcheck.CliParser)
+            raise UserError(
+                f"--config key 'args.{dest}' ({act.option_strings[-1] if act.option_strings else dest}): must not be empty"
+            )
         act.default = tuple(value) if isinstance(value, list) and act.nargs not in (None, "?") else value
         act.required = False
     given = {dest for dest, v in file_args.items() if v not in (None, False)}

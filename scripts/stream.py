@@ -29,7 +29,7 @@ import shutil
 import time
 from pathlib import Path
 
-from scripts.argcheck import parse_seeds
+from scripts.argcheck import parse_order, parse_seeds
 from scripts.errors import UserError
 
 LAYOUT = ("initial", "anchor", "stream", "test")
@@ -124,7 +124,7 @@ def _record(args, out: Path) -> Path:
     from scripts.stream_record import record_stream, recording_key, stream_order
 
     scenario = load_scenario_arg(args.scenario)
-    order = None if args.order is None else [s.strip() for s in args.order.split(",") if s.strip()]
+    order = parse_order(args.order)
     try:
         order = stream_order(scenario, args.initial_surface, order)
     except ValueError as exc:
@@ -200,7 +200,7 @@ def _load_parts(args, out: Path):
         from traversability.learning.dataset import load_samples
 
         try:
-            order = None if args.order is None else [s.strip() for s in args.order.split(",") if s.strip()]
+            order = parse_order(args.order)
             parts = split_recording(load_samples(args.recording), args.initial_surface, order)
         except (FileNotFoundError, ValueError) as exc:
             raise UserError(f"--recording {args.recording}: {exc}") from None

@@ -75,6 +75,7 @@ def files(tmp_path_factory, tiny_model_path):
     (d / "cfg_controller_gain.yaml").write_text("controller: {swing_kp: 500}\n")
     (d / "cfg_grf_backend.yaml").write_text("contacts: {grf: {backend: fortran}}\n")
     (d / "cfg_turning_radius.yaml").write_text("navigator: {turning_radius_m: 1.0e10}\n")
+    (d / "cfg_args_empty.yaml").write_text("command: collect\nargs: {session_id: ' '}\n")
     (d / "cfg_contacts_compiled.yaml").write_text("contacts: {grf: {backend: compiled}}\n")
     (d / "cfg_map_alpha.yaml").write_text("map: {ema_alpha: 0.5}\n")
     (d / "cfg_notutf8.yaml").write_bytes(b"train: {}\n# \xff\n")
