@@ -69,7 +69,13 @@ class CliParser(argparse.ArgumentParser):
 
 
 class HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
-    """Keeps the module docstrings' layout and appends each flag's default to its help."""
+    """Keeps the module docstrings' layout and appends each valued flag's default to its help: not a
+    switch's (off), nor a default of None (not given), which the help states in words where it matters."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.nargs == 0 or action.default is None:
+            return action.help
+        return super()._get_help_string(action)
 
 
 # ----------------------------------------------------------------------------- ranges

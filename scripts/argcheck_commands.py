@@ -124,18 +124,7 @@ def _stream(args: argparse.Namespace) -> None:
     for flag, value in (("--data", args.data), ("--recording", args.recording)):
         if value is not None:
             _input_path(flag, value, "folder")
-    parse_order(args.order)
-    if args.data is not None or args.synthetic:  # these come split and ordered: the flags would do nothing
-        source = "--data" if args.data is not None else "--synthetic"
-        for flag, given in (
-            ("--order", args.order is not None),
-            ("--initial-surface", args.initial_surface != args._parser.get_default("initial_surface")),
-        ):
-            if given:
-                raise UserError(
-                    f"{flag} applies to --recording and to the stream recorded in --scenario; {source} "
-                    "comes split and ordered"
-                )
+    parse_order(args.order)  # where --order applies: scripts.argcheck_scope
 
 
 def _rl(args: argparse.Namespace) -> None:

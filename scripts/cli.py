@@ -22,6 +22,7 @@ import tempfile
 from typing import Iterator, Sequence
 
 from scripts import argcheck
+from scripts.argcheck_scope import check_scope
 from scripts.errors import UserError, run_entry_point  # UserError re-exported for subcommands
 
 #: subcommand name -> (module implementing it, one-line help = the module docstring's first line).
@@ -145,11 +146,10 @@ def _command_of(argv: Sequence[str]) -> str:
     return ""
 
 
-def _run(parser: argparse.ArgumentParser, command: str, argv: list[str]) -> int:
+def parse_checked(parser: argparse.ArgumentParser, command: str, argv: list[str]) -> argparse.Namespace:
     """Parse with ``--config`` applied (see :mod:`scripts.config`), check the arguments
-    (:mod:`scripts.argcheck`) before any work, run, and write ``config.yaml``."""
-    from pathlib import Path
-
+    (:mod:`scripts.argcheck`), resolve the experiment tree (``args.experiment``) and refuse a
+    flag given where it does nothing (:mod:`scripts.argcheck_scope`): all that comes before any work."""
     from scripts import config as xc
 
     sub = parser._subparsers._group_actions[0].choices[command]
@@ -170,6 +170,18 @@ def _run(parser: argparse.ArgumentParser, command: str, argv: list[str]) -> int:
     if hasattr(args, "controller"):  # argcheck.WALKING_COMMANDS
         bindings["controller"] = ("controller.backend", None)
     args.experiment = xc.resolve(args, bindings, explicit, file_tree)
+    check_scope(command, args, explicit, args.experiment, sub)  # a flag given where it does nothing
+    return args
+
+
+def _run(parser: argparse.ArgumentParser, command: str, argv: list[str]) -> int:
+    """:func:`parse_checked`, then prepare ``--out``, run, and write ``config.yaml``."""
+    from pathlib import Path
+
+    from scripts import config as xc
+
+    args = parse_checked(parser, command, argv)
+    module = args._module
     argcheck.prepare_out(command, args)
     rc = int(module.run(args) or 0)
     out = getattr(args, "out", None)

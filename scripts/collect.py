@@ -52,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--speed",
         type=float,
         default=WALK_SPEED_M_S,
-        help=f"walking speed on the route, m/s (default {WALK_SPEED_M_S})",
+        help="walking speed on the route, m/s",
     )
     parser.add_argument(
         "--views", type=int, default=1, help="pre-touchdown views per contact (1 = the paper's most recent frame)"

@@ -74,12 +74,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--speed",
         type=float,
         default=WALK_SPEED_M_S,
-        help=f"walking speed on the route, m/s (default {WALK_SPEED_M_S})",
+        help="walking speed on the route, m/s",
     )
     parser.add_argument(
         "--weights",
         default="sim",
-        help="fusion weights: a preset (sim, real, slip) or five numbers (default sim = w_sim)",
+        help="fusion weights: a preset (sim, real, slip) or five numbers (sim = the paper's w_sim)",
     )
     parser.add_argument("--fusion-lambda", type=float, default=None, help="lambda of q = mu - lambda sqrt(v)")
     parser.add_argument(
@@ -92,8 +92,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--nav2-mode",
         choices=("raw", "trinary"),
         default="raw",
-        help="map_server mode of traversability.yaml: raw keeps every cost (default), "
-        "trinary reads mid costs as unknown",
+        help="map_server mode of traversability.yaml: raw keeps every cost, trinary reads mid costs as unknown",
     )
     add_fusion_arguments(parser)
     parser.add_argument("--out", required=True, help="output folder")

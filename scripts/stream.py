@@ -37,7 +37,7 @@ LAYOUT = ("initial", "anchor", "stream", "test")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", default="stream", help="scenario the stream was recorded in (for the report)")
-    parser.add_argument("--seeds", default="42-46", help="optimisation seeds: '42-46' or '42,43' (default 42-46)")
+    parser.add_argument("--seeds", default="42-46", help="optimisation seeds: '42-46' or '42,43'")
     parser.add_argument("--out", required=True, type=Path, help="run folder for the results")
     parser.add_argument(
         "--data", type=Path, default=None, help="recorded shards: DATA/{initial,anchor,stream,test}/shard_*.npz"
@@ -67,7 +67,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--anchor-fraction",
         type=float,
         default=0.2,
-        help="share of DATA/initial held out as anchor when DATA/anchor is absent (default 0.2)",
+        help="share of DATA/initial held out as anchor when DATA/anchor is absent",
     )
 
 

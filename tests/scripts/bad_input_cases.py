@@ -1,10 +1,12 @@
 """The bad-input table of :mod:`tests.scripts.test_bad_inputs`: (id, argv, text the single
 stderr line must contain) per case. Here the cases that any command meets (argparse's own errors,
 the experiment tree, scenario files, ``--out``, empty values); each command's own flags are in
-:mod:`tests.scripts.bad_input_command_cases`. ``{out}`` is the test's ``--out``, ``{d}`` the folder
+:mod:`tests.scripts.bad_input_command_cases`, flags given where they do nothing in
+:mod:`tests.scripts.bad_input_scope_cases`. ``{out}`` is the test's ``--out``, ``{d}`` the folder
 of prepared bad inputs and ``{model}`` a valid checkpoint."""
 
 from tests.scripts.bad_input_command_cases import COMMAND_CASES, OUT, SC
+from tests.scripts.bad_input_scope_cases import SCOPE_CASES
 
 # (id, argv, text the single stderr line must contain)
 SHARED_CASES = [
@@ -112,4 +114,4 @@ SHARED_CASES = [
     ),
 ]
 
-CASES = SHARED_CASES + COMMAND_CASES
+CASES = SHARED_CASES + COMMAND_CASES + SCOPE_CASES

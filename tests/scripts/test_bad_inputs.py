@@ -86,8 +86,11 @@ def files(tmp_path_factory, tiny_model_path):
     (d / "other_campaign").mkdir()  # a campaign folder of another campaign, for campaign --resume
     (d / "other_campaign" / "campaign.json").write_text('{"scenario": "stream"}')
     np.savez(d / "nokeys.npz", foo=np.zeros(3))
+    np.savez(d / "costmap.npz", tau=np.ones((30, 30)), origin_xy=np.zeros(2), resolution_m=0.1)
+    (d / "lattice.json").write_bytes((ROOT / "tests" / "data" / "nav2_lattice" / "5cm_0.5m_diff.json").read_bytes())
     (d / "prims.json").write_text("{not json")
     _shards(d / "good")
+    (d / "with_anchor" / "anchor").mkdir(parents=True)  # a stream layout that brings DATA/anchor
     _shards(d / "inf", poison=np.inf)
     _shards(d / "nan", poison=np.nan)
     trunc = _shards(d / "trunc")

@@ -33,8 +33,14 @@ def test_every_flag_has_help_and_every_default_is_shown(command, capsys):
     assert main([command, "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
     for action in sp._actions:
-        if action.option_strings and action.default not in (None, argparse.SUPPRESS) and action.dest != "help":
+        valued = action.nargs != 0  # a switch (--quick, --paper) is off unless given
+        if action.option_strings and valued and action.default not in (None, argparse.SUPPRESS):
             assert f"(default: {action.default})" in text, f"{command} {action.option_strings}"
+    assert "(default: None)" not in text and "(default: False)" not in text
+    formatter = sp._get_formatter()
+    for action in sp._actions:  # each flag states its default once: in words or appended, not both
+        shown = formatter._expand_help(action) if action.help else ""
+        assert shown.lower().count("(default") <= 1, f"{command} {action.option_strings}: {shown}"
     assert "--no-progress" in text
     if command not in argcheck.OUT_IS_FILE:
         assert "--overwrite" in text

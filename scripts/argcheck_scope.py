@@ -1,0 +1,120 @@
+"""Flags given where they do nothing: refused, not silently ignored (README, "Errors").
+
+A flag often applies to one mode of its command only: ``plan --time-limit`` to the sampling
+planners, ``trials --model`` to the learned methods, ``stream --anchor-fraction`` to a ``--data``
+folder without ``DATA/anchor``. Given in another mode, the command would run and succeed
+without it, and the user would read results they did not ask for. :func:`check_scope` refuses
+such a flag with one line that names it and says where it applies.
+
+Only flags given on the command line count (``explicit``): the ``args:`` of a run's
+``config.yaml`` hold every flag, defaults included, and a rerun takes them as defaults. The
+check runs after the experiment tree is resolved, so a mode that a ``--config`` sets (the
+methods of ``trials.methods``, ``campaign.retention_scenario``) is the mode the run will have.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from scripts.errors import UserError
+
+__all__ = ["SCOPE", "ScopeRule", "check_scope"]
+
+LEARNED_METHODS = ("offline", "clp", "replay")
+SAMPLING_PLANNERS = "bitstar, rrtstar, aorrtc"
+
+
+@dataclass(frozen=True)
+class ScopeRule:
+    """``flags`` (dests) do nothing when ``unread(args, tree)`` returns a reason; None when they apply."""
+
+    flags: tuple[str, ...]
+    unread: Callable[[argparse.Namespace, Any], str | None]
+
+
+def _lattice_with_file(args: argparse.Namespace, tree: Any) -> str | None:
+    if args.planner == "lattice" and args.primitives:
+        return "applies to generated primitives; the Nav2 file --primitives defines the lattice"
+    return None
+
+
+def _no_learned_method(methods: Any) -> str | None:
+    if not any(m in LEARNED_METHODS for m in methods):
+        return (
+            f"applies to the learned methods ({', '.join(LEARNED_METHODS)}); the methods {','.join(methods)} have none"
+        )
+    return None
+
+
+def _stream_split(args: argparse.Namespace, tree: Any) -> str | None:
+    if args.data is not None or args.synthetic:
+        source = "--data" if args.data is not None else "--synthetic"
+        return f"applies to --recording and to the stream recorded in --scenario; {source} comes split and ordered"
+    return None
+
+
+def _anchor_fraction(args: argparse.Namespace, tree: Any) -> str | None:
+    if args.data is None:
+        return "applies to --data without an anchor folder; the other sources bring DATA/anchor"
+    if (Path(args.data) / "anchor").is_dir():
+        return f"applies to --data without an anchor folder; {Path(args.data) / 'anchor'} exists"
+    return None
+
+
+#: command -> the rules of its flags that apply in one mode only
+SCOPE: dict[str, tuple[ScopeRule, ...]] = {
+    "plan": (
+        ScopeRule(
+            ("resolution", "unfavorable_tau"),
+            lambda a, t: "applies to --oracle; a --costmap brings its own cells and tau" if a.costmap else None,
+        ),
+        ScopeRule(
+            ("time_limit",),
+            lambda a, t: (
+                f"applies to the sampling planners ({SAMPLING_PLANNERS}); the lattice's limit is "
+                "max_planning_time_s in the lattice: section of --config"
+                if a.planner == "lattice"
+                else None
+            ),
+        ),
+        ScopeRule(("motion_model", "turning_radius", "headings"), _lattice_with_file),
+        ScopeRule(
+            ("primitives", "headings"),
+            lambda a, t: "applies to --planner lattice" if a.planner != "lattice" else None,
+        ),
+    ),
+    "trials": (ScopeRule(("model",), lambda a, t: _no_learned_method(t.trials.methods)),),
+    "campaign": (
+        ScopeRule(("model",), lambda a, t: _no_learned_method(t.campaign.methods)),
+        ScopeRule(
+            ("retention_trials",),
+            lambda a, t: "applies with --retention-scenario" if t.campaign.retention_scenario is None else None,
+        ),
+    ),
+    "rl": (
+        ScopeRule(
+            ("model",), lambda a, t: "applies to --env Go2TerrainMap-v0" if a.env != "Go2TerrainMap-v0" else None
+        ),
+    ),
+    "stream": (
+        ScopeRule(("order", "initial_surface"), _stream_split),
+        ScopeRule(("anchor_fraction",), _anchor_fraction),
+    ),
+}
+
+
+def check_scope(
+    command: str, args: argparse.Namespace, explicit: set[str], tree: Any, parser: argparse.ArgumentParser
+) -> None:
+    """Raise :class:`UserError` for the first flag in ``explicit`` that ``command``'s mode does not read."""
+    flags = {a.dest: a.option_strings[-1] for a in parser._actions if a.option_strings}
+    for rule in SCOPE.get(command, ()):
+        given = [d for d in rule.flags if d in explicit]
+        if not given:
+            continue
+        reason = rule.unread(args, tree)
+        if reason is not None:
+            raise UserError(f"{flags[given[0]]} {reason}")
