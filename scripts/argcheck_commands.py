@@ -119,12 +119,34 @@ def _campaign(args: argparse.Namespace) -> None:
             raise _fail("--retention-scenario", args.retention_scenario, str(exc)) from None
 
 
+def stream_scenario(args: argparse.Namespace) -> str:
+    """``stream``'s scenario: ``--scenario``; without it, the one ``DATA/recording.json`` names
+    (``--data`` from an earlier recording), else :data:`DEFAULT_STREAM_SCENARIO`. A ``--scenario``
+    that the recording contradicts is refused: the report would name the wrong world."""
+    import json
+    from pathlib import Path
+
+    recorded = None
+    record = Path(args.data) / "recording.json" if args.data is not None else None
+    if record is not None and record.is_file():
+        try:
+            recorded = json.loads(record.read_text(encoding="utf-8")).get("scenario")
+        except (OSError, ValueError, AttributeError) as exc:
+            raise _fail("--data", str(args.data), f"unreadable {record.name} ({exc})") from None
+    if args.scenario is None:
+        return recorded or DEFAULT_STREAM_SCENARIO
+    if recorded is not None and check_scenario(args.scenario).name != recorded:
+        raise _fail("--scenario", args.scenario, f"--data {args.data} was recorded in {recorded!r}")
+    return args.scenario
+
+
 def _stream(args: argparse.Namespace) -> None:
     parse_seeds(args.seeds)
     for flag, value in (("--data", args.data), ("--recording", args.recording)):
         if value is not None:
             _input_path(flag, value, "folder")
     parse_order(args.order)  # where --order applies: scripts.argcheck_scope
+    stream_scenario(args)
 
 
 def _rl(args: argparse.Namespace) -> None:
@@ -163,3 +185,5 @@ EXTRA: dict[str, Callable[[argparse.Namespace], None]] = {
 
 #: the scenario every command uses when none is given
 DEFAULT_SCENARIO = "paper_sim"
+#: ``stream``'s, the continual-learning world (README, ``go2trav stream``)
+DEFAULT_STREAM_SCENARIO = "stream"

@@ -16,7 +16,9 @@ OUT/events/. ``--synthetic`` first writes a synthetic stream (Gaussian surface c
 to OUT/data and uses it. With none of ``--data``, ``--recording`` and ``--synthetic``, the
 stream is recorded in ``--scenario`` (default ``stream``) into OUT/data first, once: a
 floor walk, an anchor floor walk, one walk per new surface in order, and one test walk per
-surface (``scripts.stream_record``), and reused when OUT/data already holds it. The
+surface (``scripts.stream_record``), and reused when OUT/data already holds it. With ``--data``
+from such a recording, the scenario is the one DATA/recording.json names (a ``--scenario``
+that contradicts it is refused). The
 candidate lr is calibrated on DATA/initial's fit / model-selection split before the
 stream (``traversability.continual.lr_calibration``) unless ``--lr`` is given.
 """
@@ -30,13 +32,19 @@ import time
 from pathlib import Path
 
 from scripts.argcheck import parse_order, parse_seeds
+from scripts.argcheck_commands import DEFAULT_STREAM_SCENARIO, stream_scenario
 from scripts.errors import UserError
 
 LAYOUT = ("initial", "anchor", "stream", "test")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", default="stream", help="scenario the stream was recorded in (for the report)")
+    parser.add_argument(
+        "--scenario",
+        default=None,
+        help=f"scenario the stream is recorded in, or was (--data: default the one DATA/recording.json names; "
+        f"else {DEFAULT_STREAM_SCENARIO})",
+    )
     parser.add_argument("--seeds", default="42-46", help="optimisation seeds: '42-46' or '42,43'")
     parser.add_argument("--out", required=True, type=Path, help="run folder for the results")
     parser.add_argument(
@@ -212,6 +220,7 @@ def _load_parts(args, out: Path):
 
 def run(args: argparse.Namespace) -> int:
     seeds = list(parse_seeds(args.seeds))  # checked by scripts.argcheck before the run
+    args.scenario = stream_scenario(args)  # --scenario, or the one --data was recorded in
     out: Path = args.out
     if sum(x is not None and x is not False for x in (args.data, args.recording, args.synthetic or None)) > 1:
         raise UserError("give only one of --data, --recording and --synthetic")

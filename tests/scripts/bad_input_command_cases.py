@@ -313,6 +313,13 @@ COMMAND_CASES = [
         "--initial-surface applies to",
     ),
     ("stream-initial-unknown", ["stream", *SC, "--initial-surface", "mud", "--out", OUT], "--initial-surface:"),
+    # the report would name another world than the recording's
+    (
+        "stream-scenario-not-recorded",
+        ["stream", "--data", "{d}/recorded", "--scenario", "stream_gentle", "--out", OUT],
+        "was recorded in 'stream'",
+    ),
+    ("stream-recording-json-bad", ["stream", "--data", "{d}/recorded_bad", "--out", OUT], "recording.json"),
     # reproduce
     ("reproduce-workers-0", ["reproduce", "--quick", "--workers", "0", "--out", OUT], "--workers"),
     ("reproduce-seed-neg", ["reproduce", "--quick", "--seed", "-1", "--out", OUT], "--seed"),

@@ -91,6 +91,10 @@ def files(tmp_path_factory, tiny_model_path):
     (d / "prims.json").write_text("{not json")
     _shards(d / "good")
     (d / "with_anchor" / "anchor").mkdir(parents=True)  # a stream layout that brings DATA/anchor
+    (d / "recorded").mkdir()  # a stream recording's DATA: recording.json names its scenario
+    (d / "recorded" / "recording.json").write_text('{"key": "k", "scenario": "stream"}')
+    (d / "recorded_bad").mkdir()
+    (d / "recorded_bad" / "recording.json").write_text("{cut short")
     _shards(d / "inf", poison=np.inf)
     _shards(d / "nan", poison=np.nan)
     trunc = _shards(d / "trunc")
