@@ -86,9 +86,10 @@ SCOPE: dict[str, tuple[ScopeRule, ...]] = {
             lambda a, t: "applies to --planner lattice" if a.planner != "lattice" else None,
         ),
     ),
-    "trials": (ScopeRule(("model",), lambda a, t: _no_learned_method(t.trials.methods)),),
+    # naive plans on tau = 1 and oracle on the ground truth: no learned map to fuse or weight
+    "trials": (ScopeRule(("model", "weights", "fusion"), lambda a, t: _no_learned_method(t.trials.methods)),),
     "campaign": (
-        ScopeRule(("model",), lambda a, t: _no_learned_method(t.campaign.methods)),
+        ScopeRule(("model", "weights", "fusion"), lambda a, t: _no_learned_method(t.campaign.methods)),
         ScopeRule(
             ("retention_trials",),
             lambda a, t: "applies with --retention-scenario" if t.campaign.retention_scenario is None else None,
@@ -110,7 +111,10 @@ def check_scope(
     command: str, args: argparse.Namespace, explicit: set[str], tree: Any, parser: argparse.ArgumentParser
 ) -> None:
     """Raise :class:`UserError` for the first flag in ``explicit`` that ``command``'s mode does not read."""
-    flags = {a.dest: a.option_strings[-1] for a in parser._actions if a.option_strings}
+    flags: dict[str, str] = {}  # dest -> its flags ("--fusion/--paper" share one dest)
+    for a in parser._actions:
+        if a.option_strings:
+            flags[a.dest] = f"{flags[a.dest]}/{a.option_strings[-1]}" if a.dest in flags else a.option_strings[-1]
     for rule in SCOPE.get(command, ()):
         given = [d for d in rule.flags if d in explicit]
         if not given:

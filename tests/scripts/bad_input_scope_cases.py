@@ -68,6 +68,21 @@ SCOPE_CASES = [
         "--model applies to the learned methods",
     ),
     (
+        "trials-weights-unused",
+        ["trials", *SC, "--methods", "naive,oracle", "--weights", "sim", "--out", OUT],
+        "--weights applies to the learned methods",
+    ),
+    (
+        "trials-paper-unused",
+        ["trials", *SC, "--methods", "oracle", "--paper", "--out", OUT],
+        "--fusion/--paper applies to the learned methods",
+    ),
+    (
+        "campaign-fusion-unused",
+        ["campaign", *SC, "--methods", "naive", "--fusion", "ema", "--out", OUT],
+        "--fusion/--paper applies to the learned methods",
+    ),
+    (
         "campaign-model-unused",
         ["campaign", *SC, "--methods", "oracle", "--model", "{model}", "--out", OUT],
         "--model applies to the learned methods",

@@ -47,6 +47,7 @@ APPLIES = [
         ["plan", "--costmap", "{d}/costmap.npz", "--start", "1,1,0", "--goal", "2,2,0", "--primitives", "{lattice}"],
     ),
     ("trials-learned", ["trials", "--methods", "naive,offline", "--model", "{model}"]),
+    ("trials-learned-map", ["trials", "--methods", "clp", "--model", "{model}", "--weights", "sim", "--paper"]),
     ("campaign-learned", ["campaign", "--methods", "clp", "--model", "{model}"]),
     (
         "campaign-retention",
