@@ -42,7 +42,7 @@ from planning.errors import FailureKind, PlanningError
 from planning.evaluate import path_cost_integral
 from planning.follower import FollowerConfig, RegulatedPurePursuit
 from planning.lattice import LatticeConfig, LatticePlanner
-from planning.primitives import MotionPrimitives, generate_primitives
+from planning.primitives import HEADING_COUNTS, MOTION_MODELS, MotionPrimitives, generate_primitives
 from planning.recovery import Recoveries, RecoveryConfig, RecoveryKind, nearest_free_pose, segment
 
 
@@ -72,6 +72,10 @@ class NavigatorConfig(ConfigMixin):
             check_positive("NavigatorConfig", key, getattr(self, key), allow_zero=True)
         if self.switch_margin >= 1:
             raise ValueError(f"NavigatorConfig.switch_margin must be < 1, got {self.switch_margin}")
+        if self.motion_model not in MOTION_MODELS:  # the primitives are generated when a trial starts
+            raise ValueError(f"NavigatorConfig.motion_model must be one of {MOTION_MODELS}, got {self.motion_model!r}")
+        if self.num_headings not in HEADING_COUNTS:
+            raise ValueError(f"NavigatorConfig.num_headings must be one of {HEADING_COUNTS}, got {self.num_headings}")
 
 
 @dataclass

@@ -172,9 +172,14 @@ def load_nav2_primitives(path: str | os.PathLike) -> MotionPrimitives:
 
 
 # ---------------------------------------------------------------------------- generation
+#: the grid-aligned heading counts of generated primitives -> each quarter's smallest grid vectors
+_QUARTER_VECTORS = {4: [(1, 0)], 8: [(1, 0), (1, 1)], 16: [(1, 0), (2, 1), (1, 1), (1, 2)]}
+HEADING_COUNTS = tuple(_QUARTER_VECTORS)
+
+
 def lattice_vectors(num_headings: int) -> list[tuple[int, int]]:
     """Smallest grid vectors of the headings (4, 8 or 16 headings, counter-clockwise from +x)."""
-    base = {4: [(1, 0)], 8: [(1, 0), (1, 1)], 16: [(1, 0), (2, 1), (1, 1), (1, 2)]}
+    base = _QUARTER_VECTORS
     if num_headings not in base:
         raise ValueError(f"num_headings must be 4, 8 or 16 (grid-aligned headings), got {num_headings}")
     out = []

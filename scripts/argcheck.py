@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -50,6 +49,7 @@ from scripts.argcheck_paths import (  # noqa: F401  (re-exported)
     check_scenario,
     check_yaml,
 )
+from scripts.ranges import AT_LEAST_1, FRACTION, POSITIVE, SEED, Range
 
 __all__ = ["CliParser", "HelpFormatter", "RANGES", "Range", "add_common_arguments", "check", "prepare_out"]
 
@@ -80,36 +80,6 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefau
 
 # ----------------------------------------------------------------------------- ranges
 
-
-@dataclass(frozen=True)
-class Range:
-    """``lo <= v <= hi`` (``<`` where open); ``None`` leaves that side unbounded."""
-
-    lo: float | None = None
-    hi: float | None = None
-    lo_open: bool = False
-    hi_open: bool = False
-
-    def contains(self, v: float) -> bool:
-        if self.lo is not None and (v <= self.lo if self.lo_open else v < self.lo):
-            return False
-        return not (self.hi is not None and (v >= self.hi if self.hi_open else v > self.hi))
-
-    def __str__(self) -> str:
-        def fmt(v: float) -> str:
-            return str(v) if isinstance(v, int) else f"{v:g}"
-
-        if self.hi is None:
-            return f"{'>' if self.lo_open else '>='} {fmt(self.lo)}"
-        if self.lo is None:
-            return f"{'<' if self.hi_open else '<='} {fmt(self.hi)}"
-        return f"in {'(' if self.lo_open else '['}{fmt(self.lo)}, {fmt(self.hi)}{')' if self.hi_open else ']'}"
-
-
-POSITIVE = Range(0.0, lo_open=True)
-AT_LEAST_1 = Range(1)
-FRACTION = Range(0.0, 1.0)
-SEED = Range(0, 2**32 - 1)
 
 #: command -> flag dest -> range of its value (each element for nargs flags); ``"*"`` applies to all
 RANGES: dict[str, dict[str, Range]] = {

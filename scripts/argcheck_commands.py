@@ -66,15 +66,6 @@ def _plan(args: argparse.Namespace) -> None:
         check_costmap("--costmap", args.costmap)
 
 
-def _trials(args: argparse.Namespace) -> None:
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    if any(m in ("offline", "clp", "replay") for m in methods) and not args.model:
-        raise UserError(
-            f"--model is required: --methods {args.methods!r} includes learned methods, which need "
-            "a model.pt of `go2trav train`"
-        )
-
-
 def parse_seeds(text) -> tuple[int, ...]:
     """``'0-2'`` -> (0, 1, 2); ``'3,5'`` -> (3, 5); a list passes through. Raises UserError naming --seeds."""
     if isinstance(text, (list, tuple)):
@@ -95,6 +86,20 @@ def parse_seeds(text) -> tuple[int, ...]:
     return seeds
 
 
+def parse_methods(text) -> tuple[str, ...]:
+    """``trials``/``campaign --methods``: ``'offline,clp'`` -> ``('offline', 'clp')``; a sequence
+    passes through. Raises UserError naming --methods for an unknown, repeated or missing method."""
+    from scripts.closed_loop_methods import METHODS
+
+    names = tuple(m.strip() for m in text.split(",") if m.strip()) if isinstance(text, str) else tuple(text)
+    bad = [m for m in names if m not in METHODS]
+    if bad:
+        raise _fail("--methods", text, f"unknown {bad}; choose from {list(METHODS)}")
+    if not names or len(set(names)) != len(names):
+        raise _fail("--methods", text, f"give distinct methods of {list(METHODS)}")
+    return names
+
+
 def parse_order(text: str | None) -> list[str] | None:
     """``stream --order``: ``'grass,ice'`` -> ``['grass', 'ice']``, None when not given. Raises
     UserError naming --order for a list that names no surface or one twice."""
@@ -109,14 +114,14 @@ def parse_order(text: str | None) -> list[str] | None:
     return names
 
 
+def _trials(args: argparse.Namespace) -> None:  # --model, where the methods need it: scripts.argcheck_scope
+    parse_methods(args.methods)
+
+
 def _campaign(args: argparse.Namespace) -> None:
     _trials(args)
     parse_seeds(args.seeds)
-    if args.retention_scenario is not None:
-        try:
-            check_scenario(args.retention_scenario)
-        except UserError as exc:
-            raise _fail("--retention-scenario", args.retention_scenario, str(exc)) from None
+    # the retention scenario, the flag's or a --config's: scripts.argcheck_scope
 
 
 def stream_scenario(args: argparse.Namespace) -> str:

@@ -4,7 +4,9 @@ A flag often applies to one mode of its command only: ``plan --time-limit`` to t
 planners, ``trials --model`` to the learned methods, ``stream --anchor-fraction`` to a ``--data``
 folder without ``DATA/anchor``. Given in another mode, the command would run and succeed
 without it, and the user would read results they did not ask for. :func:`check_scope` refuses
-such a flag with one line that names it and says where it applies.
+such a flag with one line that names it and says where it applies. It also refuses a mode
+that lacks what it needs (:data:`NEEDED`: the learned methods' ``--model``), judged, like the
+rest, on the resolved tree, where a ``--config`` may have set the methods.
 
 Only flags given on the command line count (``explicit``): the ``args:`` of a run's
 ``config.yaml`` hold every flag, defaults included, and a rerun takes them as defaults. The
@@ -19,11 +21,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+from scripts.closed_loop_methods import LEARNED
 from scripts.errors import UserError
 
-__all__ = ["SCOPE", "ScopeRule", "check_scope"]
+__all__ = ["NEEDED", "SCOPE", "ScopeRule", "check_scope"]
 
-LEARNED_METHODS = ("offline", "clp", "replay")
 SAMPLING_PLANNERS = "bitstar, rrtstar, aorrtc"
 
 
@@ -42,9 +44,17 @@ def _lattice_with_file(args: argparse.Namespace, tree: Any) -> str | None:
 
 
 def _no_learned_method(methods: Any) -> str | None:
-    if not any(m in LEARNED_METHODS for m in methods):
+    if not any(m in LEARNED for m in methods):
+        return f"applies to the learned methods ({', '.join(LEARNED)}); the methods {','.join(methods)} have none"
+    return None
+
+
+def _model_needed(methods: Any, model: Any) -> str | None:
+    learned = [m for m in methods if m in LEARNED]
+    if learned and not model:
         return (
-            f"applies to the learned methods ({', '.join(LEARNED_METHODS)}); the methods {','.join(methods)} have none"
+            f"--model is required: the methods {','.join(methods)} include learned methods "
+            f"({', '.join(learned)}), which need a model.pt of `go2trav train`"
         )
     return None
 
@@ -61,6 +71,18 @@ def _anchor_fraction(args: argparse.Namespace, tree: Any) -> str | None:
         return "applies to --data without an anchor folder; the other sources bring DATA/anchor"
     if (Path(args.data) / "anchor").is_dir():
         return f"applies to --data without an anchor folder; {Path(args.data) / 'anchor'} exists"
+    return None
+
+
+def _bench_controller(args: argparse.Namespace, tree: Any) -> str | None:
+    from scripts.bench import CONTROLLER_COMPONENTS, component_names  # registered with the command
+
+    try:
+        names = component_names(args.component)
+    except UserError:
+        return None  # an unknown component: the command names it
+    if not set(names) & set(CONTROLLER_COMPONENTS):
+        return f"applies to the components {', '.join(CONTROLLER_COMPONENTS)} (locomotion walks both controllers)"
     return None
 
 
@@ -95,6 +117,18 @@ SCOPE: dict[str, tuple[ScopeRule, ...]] = {
             lambda a, t: "applies with --retention-scenario" if t.campaign.retention_scenario is None else None,
         ),
     ),
+    "walk": (
+        ScopeRule(
+            ("seed",),
+            lambda a, t: (
+                "applies to --random-commands and the foot-force sensor's noise; --cmd with "
+                "--no-foot-sensor draws nothing"
+                if not a.random_commands and a.no_foot_sensor
+                else None
+            ),
+        ),
+    ),
+    "bench": (ScopeRule(("controller",), _bench_controller),),
     "rl": (
         ScopeRule(
             ("model",), lambda a, t: "applies to --env Go2TerrainMap-v0" if a.env != "Go2TerrainMap-v0" else None
@@ -107,10 +141,35 @@ SCOPE: dict[str, tuple[ScopeRule, ...]] = {
 }
 
 
+def _campaign_needs(args: argparse.Namespace, tree: Any) -> str | None:
+    from scripts.argcheck_paths import check_scenario
+
+    reason = _model_needed(tree.campaign.methods, tree.trials.model)
+    if reason is None and tree.campaign.retention_scenario is not None:  # read after the campaign's trials
+        try:
+            check_scenario(tree.campaign.retention_scenario)
+        except UserError as exc:
+            return f"--retention-scenario {tree.campaign.retention_scenario!r} (campaign.retention_scenario): {exc}"
+    return reason
+
+
+#: command -> what its resolved mode needs: a reason to refuse, or None (the tree's methods,
+#: model and retention scenario, which a --config may set as well as the flags)
+NEEDED: dict[str, Callable[[argparse.Namespace, Any], str | None]] = {
+    "trials": lambda a, t: _model_needed(t.trials.methods, t.trials.model),
+    "campaign": _campaign_needs,
+}
+
+
 def check_scope(
     command: str, args: argparse.Namespace, explicit: set[str], tree: Any, parser: argparse.ArgumentParser
 ) -> None:
-    """Raise :class:`UserError` for the first flag in ``explicit`` that ``command``'s mode does not read."""
+    """Raise :class:`UserError` for what the resolved mode of ``command`` needs and lacks
+    (:data:`NEEDED`), then for the first flag in ``explicit`` that the mode does not read."""
+    need = NEEDED.get(command)
+    reason = need(args, tree) if need is not None else None
+    if reason is not None:
+        raise UserError(reason)
     flags: dict[str, str] = {}  # dest -> its flags ("--fusion/--paper" share one dest)
     for a in parser._actions:
         if a.option_strings:

@@ -45,6 +45,17 @@ COMPONENTS: dict[str, str] = {
 }
 #: group name -> the components it runs, in order
 GROUPS: dict[str, tuple[str, ...]] = {"speed": SPEED_COMPONENTS}
+#: the components that walk the robot with ``--controller``'s controller (``locomotion`` walks both)
+CONTROLLER_COMPONENTS: tuple[str, ...] = ("walk", "closed_loop", "env")
+
+
+def component_names(component: str | None) -> list[str]:
+    """The components ``go2trav bench COMPONENT`` runs: one, a group's, or (None) all."""
+    if component is not None and component not in COMPONENTS and component not in GROUPS:
+        raise UserError(f"component {component!r} is unknown; choose from {sorted(COMPONENTS)} or {sorted(GROUPS)}")
+    if component in GROUPS:
+        return list(GROUPS[component])
+    return [component] if component else sorted(COMPONENTS)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -57,14 +68,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.component is not None and args.component not in COMPONENTS and args.component not in GROUPS:
-        raise UserError(
-            f"component {args.component!r} is unknown; choose from {sorted(COMPONENTS)} or {sorted(GROUPS)}"
-        )
-    if args.component in GROUPS:
-        names = list(GROUPS[args.component])
-    else:
-        names = [args.component] if args.component else sorted(COMPONENTS)
+    names = component_names(args.component)
     results: dict[str, object] = {
         "controller": experiment_controller(args).backend,
         "grf_backend": experiment_contacts(args).grf.backend,
@@ -94,7 +98,9 @@ def run(args: argparse.Namespace) -> int:
             md = md.with_name(md.name + ".targets.md")
         head = (
             f"# Issue 22 targets, `go2trav bench {args.component or ''}`\n\n"
-            f"Controller of the `walk`, `closed_loop` and `env` rows: {results['controller']} (`--controller`); "
+            f"Controller of the {', '.join(f'`{c}`' for c in CONTROLLER_COMPONENTS[:-1])} and "
+            f"`{CONTROLLER_COMPONENTS[-1]}` rows: "
+            f"{results['controller']} (`--controller`); "
             f"the contact tracker's GRF estimate of the `walk` and `closed_loop` rows: {results['grf_backend']} "
             "(`contacts.grf.backend`).\n\n"
             f"The machine while it ran (`machine.load`): {load_summary(load)}.\n\n"

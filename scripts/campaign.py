@@ -40,12 +40,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from scripts.argcheck import parse_seeds
+from scripts.closed_loop_methods import LEARNED
 from scripts.pool import add_parallel_arguments
 from scripts.trials import CONFIG_BINDINGS as TRIAL_BINDINGS
 from scripts.trials import _methods, add_trial_loop_arguments
 
 CARRIED = ("clp", "replay")  # methods whose learner state goes from trial to trial
-LEARNED = ("offline", "clp", "replay")
 STATE = "state"
 IDENTITY = "campaign.json"
 

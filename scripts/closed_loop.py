@@ -37,6 +37,7 @@ from envs.session import Go2Session, SessionConfig, yaw_of
 from envs.world.scenario import load_scenario
 from planning.costmap import Costmap, oracle_costmap
 from planning.navigator import Navigator
+from scripts.closed_loop_methods import LEARNED, METHODS  # noqa: F401  (re-exported)
 from scripts.config import ExperimentConfig
 from scripts.recording import RecordingCallback, trial_observer
 from scripts.rollout import ContinualCallback, TrajectoryCallback, drive
@@ -49,8 +50,6 @@ from traversability.mapping.global_map import GlobalTraversabilityMap
 from traversability.perception.backbones import make_backbone
 from traversability.pipeline import PipelineConfig, TraversabilityPipeline
 
-METHODS = ("offline", "clp", "replay", "naive", "oracle")
-LEARNED = ("offline", "clp", "replay")
 ORACLE_UNFAVORABLE_TAU = 0.2
 
 

@@ -35,7 +35,9 @@ from envs.go2.controller_config import ControllerConfig
 from planning.costmap import CostmapConfig
 from planning.navigator import NavigatorConfig
 from planning.primitives import check_turning_radius
+from scripts.config_ranges import tree_number_problem
 from scripts.errors import UserError
+from scripts.pool import BACKENDS
 from traversability.contacts.config import ContactTrackerConfig
 from traversability.continual.config import ContinualConfig
 from traversability.mapping.gridmap import GridMapConfig
@@ -65,6 +67,20 @@ class TrialsConfig(ConfigMixin):
     #: ``collect --views N`` builds the offline data the same way
     association_views: int = 1
 
+    def __post_init__(self) -> None:
+        _check_methods("TrialsConfig", self.methods)
+        if self.backend not in BACKENDS:
+            raise ValueError(f"TrialsConfig.backend must be one of {BACKENDS}, got {self.backend!r}")
+
+
+def _check_methods(owner: str, methods: Sequence[str]) -> None:
+    """A non-empty list of distinct closed-loop methods (``scripts.closed_loop.METHODS``)."""
+    from scripts.closed_loop_methods import METHODS
+
+    bad = [m for m in methods if m not in METHODS]
+    if not methods or bad or len(set(methods)) != len(methods):
+        raise ValueError(f"{owner}.methods must name distinct methods of {list(METHODS)}, got {list(methods)}")
+
 
 @dataclass(frozen=True)
 class CampaignConfig(ConfigMixin):
@@ -76,6 +92,11 @@ class CampaignConfig(ConfigMixin):
     seeds: tuple[int, ...] = (0, 1, 2)
     retention_scenario: str | None = None
     retention_trials: int = 3
+
+    def __post_init__(self) -> None:
+        _check_methods("CampaignConfig", self.methods)
+        if not self.seeds or len(set(self.seeds)) != len(self.seeds):
+            raise ValueError(f"CampaignConfig.seeds must be distinct and at least one, got {list(self.seeds)}")
 
 
 @dataclass(frozen=True)
@@ -153,6 +174,10 @@ def build_experiment(data: Mapping[str, Any] | None = None, base: ExperimentConf
         if err.get("type") == "value_error":  # a dataclass's own check, which names its key
             raise UserError(f"--config key {key!r}: {err['msg'].removeprefix('Value error, ')}") from None
         raise UserError(f"--config key {key!r}: {err['msg']}, got {value!r}") from None
+    problem = tree_number_problem({k: v for k, v in config_to_dict(exp).items() if k != "args"})
+    if problem is not None:
+        key, value, rule = problem
+        raise UserError(f"--config key {key!r}: {rule}, got {value!r}")
     try:  # across sections: the closed loop's primitives are generated on the map's grid
         check_turning_radius(exp.navigator.turning_radius_m, exp.map.resolution_m)
     except ValueError as exc:

@@ -220,7 +220,9 @@ def run_trials(
 
 
 def _methods(text: str) -> tuple[str, ...]:
-    return tuple(m.strip() for m in text.split(",") if m.strip())
+    from scripts.argcheck_commands import parse_methods
+
+    return parse_methods(text)
 
 
 def _weights(text):

@@ -112,6 +112,18 @@ SHARED_CASES = [
         ["collect", *SC, "--minutes", "0.1", "--config", "{d}/cfg_args_empty.yaml", "--out", OUT],
         "--config key 'args.session_id' (--session-id): must not be empty",
     ),
+    # a --config's tree: what the flags refuse, it refuses too, before any work
+    (
+        "config-retention-scenario",
+        ["campaign", *SC, "--config", "{d}/cfg_retention.yaml", "--out", OUT],
+        "--retention-scenario 'atlantis' (campaign.retention_scenario)",
+    ),
+    ("config-no-seeds", ["campaign", *SC, "--config", "{d}/cfg_no_seeds.yaml", "--out", OUT], "seeds"),
+    (
+        "config-max-time-nan",
+        ["trials", *SC, "--config", "{d}/cfg_max_time.yaml", "--out", OUT],
+        "--config key 'trials.max_time_s': must be a finite number",
+    ),
 ]
 
 CASES = SHARED_CASES + COMMAND_CASES + SCOPE_CASES

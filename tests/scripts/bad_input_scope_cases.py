@@ -92,5 +92,15 @@ SCOPE_CASES = [
         ["campaign", *SC, "--methods", "oracle", "--retention-trials", "2", "--out", OUT],
         "--retention-trials applies with --retention-scenario",
     ),
+    (
+        "walk-seed-unused",
+        ["walk", *SC, "--cmd", "0.5,0,0", "--duration", "1", "--no-foot-sensor", "--seed", "3", "--out", OUT],
+        "--seed applies to --random-commands",
+    ),
+    (
+        "bench-controller-unused",
+        ["bench", "planning", "--controller", "compiled", "--out", "{out}.json"],
+        "--controller applies to the components walk",
+    ),
     ("rl-model-unused", ["rl", "--steps", "10", "--model", "{model}", "--out", OUT], "--model applies to --env"),
 ]

@@ -57,6 +57,11 @@ APPLIES = [
         "campaign-retention-in-config",
         ["campaign", "--config", "{d}/retention.yaml", "--methods", "oracle", "--retention-trials", "2"],
     ),
+    ("walk-seed-random", ["walk", "--random-commands", "--duration", "1", "--no-foot-sensor", "--seed", "3"]),
+    ("walk-seed-sensor", ["walk", "--cmd", "0.5,0,0", "--duration", "1", "--seed", "3"]),
+    ("bench-controller-walk", ["bench", "walk", "--controller", "compiled"]),
+    ("bench-controller-speed", ["bench", "speed", "--controller", "compiled"]),
+    ("bench-controller-all", ["bench", "--controller", "compiled"]),
     ("rl-map-env", ["rl", "--steps", "10", "--env", "Go2TerrainMap-v0", "--model", "{model}"]),
 ]
 
@@ -74,6 +79,11 @@ def test_the_mode_a_config_sets_is_the_one_checked(paths):
         _parse(
             ["trials", "--config", f"{paths['d']}/naive_only.yaml", "--model", paths["model"], "--out", paths["out"]]
         )
+
+
+def test_methods_a_config_sets_need_no_model_they_do_not_use(paths):
+    """trials.methods [naive] in --config: no --model needed (the check used the flag's default)."""
+    _parse(["trials", "--config", f"{paths['d']}/naive_only.yaml", "--out", paths["out"]])
 
 
 def test_a_default_is_not_a_flag_given(paths):

@@ -26,7 +26,7 @@ def test_top_level_help_imports_no_subcommand():
         "    try: main(['--help'])\n    except SystemExit: pass\n"
         "print(sorted(m for m in sys.modules if m.startswith('scripts.') and m not in "
         "('scripts.cli', 'scripts.errors', 'scripts.argcheck', 'scripts.argcheck_paths', 'scripts.argcheck_commands',"
-        " 'scripts.argcheck_scope')))\n"
+        " 'scripts.argcheck_scope', 'scripts.ranges', 'scripts.closed_loop_methods')))\n"
         "print('torch' in sys.modules, 'pybullet' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split("\n")

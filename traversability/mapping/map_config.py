@@ -45,7 +45,7 @@ class GridMapConfig(ConfigMixin):
         if not (math.isfinite(self.resolution_m) and self.resolution_m > 0):
             raise ValueError(f"GridMapConfig.resolution_m must be positive, got {self.resolution_m}")
         n = self.size_m / self.resolution_m
-        if abs(n - round(n)) > 1e-6 or round(n) < 1:
+        if not math.isfinite(n) or abs(n - round(n)) > 1e-6 or round(n) < 1:
             raise ValueError(
                 f"GridMapConfig.size_m ({self.size_m}) must be a whole number of "
                 f"cells of resolution_m ({self.resolution_m})"

@@ -1,0 +1,9 @@
+"""The closed-loop methods (paper, Sec. IV-D), in one place: the trial runner
+(:mod:`scripts.closed_loop`), the experiment tree's checks (:mod:`scripts.config`) and the flag checks
+(:mod:`scripts.argcheck_scope`) read them here, a module light enough for any of them to import."""
+
+#: every method a trial can run: the offline model, the continual learner (CL-P), replay without
+#: the anchor gate, tau = 1 everywhere (naive) and the ground truth (oracle)
+METHODS: tuple[str, ...] = ("offline", "clp", "replay", "naive", "oracle")
+#: the methods whose map a model learns: they need a ``--model``
+LEARNED: tuple[str, ...] = ("offline", "clp", "replay")
