@@ -123,6 +123,14 @@ def experiment_part(args: argparse.Namespace, name: str):
     return getattr(exp if exp is not None else ExperimentConfig(), name)
 
 
+def experiment_scenario(args: argparse.Namespace) -> str:
+    """The scenario a command runs in: the tree's ``scenario`` (``--scenario`` when given, else a
+    ``--config``'s, else ``--scenario``'s default); ``args.scenario`` when a caller built the
+    namespace without the CLI."""
+    exp = getattr(args, "experiment", None)
+    return exp.scenario if exp is not None else args.scenario
+
+
 def experiment_controller(args: argparse.Namespace) -> ControllerConfig:
     """The tree's ``controller`` for a command's parsed ``args``."""
     return experiment_part(args, "controller")

@@ -98,9 +98,15 @@ def overview_view(world, width: int, height: int):
     return rgb
 
 
+#: flag dest -> experiment-tree key: a --config's ``scenario:`` is the world this command runs in
+CONFIG_BINDINGS = {"scenario": ("scenario", None)}
+
+
 def run(args: argparse.Namespace) -> int:
+    from scripts.config import experiment_scenario
     from scripts.errors import load_scenario_arg
 
+    args.scenario = experiment_scenario(args)  # what OUT/config.yaml's args record
     scenario = load_scenario_arg(args.scenario)  # before the simulator is imported: one clean line
 
     import cv2

@@ -151,3 +151,39 @@ def test_the_compiled_config_file_selects_both_compiled_paths():
             default.contacts, grf=dataclasses.replace(default.contacts.grf, backend="compiled")
         ),
     )
+
+
+#: commands with their own --config format (plan: costmap/lattice sections; stream: StreamStudyConfig)
+OWN_CONFIG = ("plan", "stream")
+
+
+@pytest.mark.parametrize("command", ["collect", "walk", "world", "rl", "trials", "campaign"])
+def test_a_configs_scenario_is_the_world_the_command_runs_in(command, tmp_path):
+    """`scenario:` in an experiment YAML reaches every command with --scenario (it was ignored by
+    collect, walk, world and rl, which ran in --scenario's default); --scenario given still wins."""
+    from scripts.cli import build_parser, parse_checked
+    from scripts.config import experiment_scenario
+
+    (tmp_path / "exp.yaml").write_text("scenario: quick\ntrials: {methods: [oracle]}\ncampaign: {methods: [oracle]}\n")
+    need = {
+        "collect": ["--minutes", "0.1"],
+        "walk": ["--cmd", "0.5,0,0", "--duration", "1"],
+        "rl": ["--steps", "10"],
+    }.get(command, [])
+    base = [command, *need, "--config", str(tmp_path / "exp.yaml"), "--out", str(tmp_path / "out")]
+    assert experiment_scenario(parse_checked(build_parser(command), command, base)) == "quick"
+    given = parse_checked(build_parser(command), command, [*base, "--scenario", "stream"])
+    assert experiment_scenario(given) == "stream"
+
+
+def test_every_command_with_a_scenario_flag_binds_the_trees_scenario():
+    import importlib
+
+    from scripts.cli import COMMANDS, build_parser
+
+    for command, (module_name, _) in COMMANDS.items():
+        sub = build_parser(command)._subparsers._group_actions[0].choices[command]
+        if command in OWN_CONFIG or not any(a.dest == "scenario" for a in sub._actions):
+            continue
+        bindings = getattr(importlib.import_module(module_name), "CONFIG_BINDINGS", {})
+        assert bindings.get("scenario", (None,))[0] == "scenario", command
