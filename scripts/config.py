@@ -290,6 +290,20 @@ def explicit_dests(parser: argparse.ArgumentParser, argv: Sequence[str]) -> set[
     return set(vars(ns))
 
 
+#: commands whose run config.yaml recorded the tree's default scenario before they bound it (45b8715)
+SCENARIO_BOUND_LATE = ("collect", "walk", "world", "rl")
+
+
+def run_file_scenario(command: str, file_tree: Mapping[str, Any]) -> dict[str, Any]:
+    """``file_tree`` with an older run config.yaml's scenario mended: for :data:`SCENARIO_BOUND_LATE`
+    the tree's ``scenario`` was its default, not the world walked, which the file's ``args``
+    hold (these commands now record the same scenario in both)."""
+    walked = (file_tree.get("args") or {}).get("scenario") if isinstance(file_tree.get("args"), Mapping) else None
+    if command in SCENARIO_BOUND_LATE and walked is not None and file_tree.get("scenario") != walked:
+        return {**file_tree, "scenario": walked}
+    return dict(file_tree)
+
+
 def resolve(
     args: argparse.Namespace, bindings: Mapping[str, Any], explicit: set[str], file_tree: Mapping[str, Any]
 ) -> ExperimentConfig:

@@ -187,3 +187,17 @@ def test_every_command_with_a_scenario_flag_binds_the_trees_scenario():
             continue
         bindings = getattr(importlib.import_module(module_name), "CONFIG_BINDINGS", {})
         assert bindings.get("scenario", (None,))[0] == "scenario", command
+
+
+def test_an_older_run_config_reruns_in_the_world_it_walked(tmp_path):
+    """A collect config.yaml from before collect bound the tree's scenario: the tree holds the
+    default (paper_sim), args the world walked (quick); the rerun walks quick."""
+    from scripts.cli import build_parser, parse_checked
+    from scripts.config import experiment_scenario
+
+    old = tmp_path / "config.yaml"
+    old.write_text("command: collect\nscenario: paper_sim\nargs: {scenario: quick, minutes: 0.1, seed: 0}\n")
+    args = parse_checked(
+        build_parser("collect"), "collect", ["collect", "--config", str(old), "--out", str(tmp_path / "o")]
+    )
+    assert experiment_scenario(args) == "quick"
