@@ -160,7 +160,7 @@ def parse_checked(parser: argparse.ArgumentParser, command: str, argv: list[str]
         argcheck.check_yaml("--config", str(path))
         data = xc.load_yaml(path)
         if not own_config or xc.is_experiment_file(data):
-            argv, file_tree = rest, xc.run_file_scenario(command, data)
+            argv, file_tree = rest, xc.run_file_tree(command, data)
             xc.apply_file_args(sub, command, data)
     args = parser.parse_args(argv)
     module = args._module

@@ -290,18 +290,35 @@ def explicit_dests(parser: argparse.ArgumentParser, argv: Sequence[str]) -> set[
     return set(vars(ns))
 
 
-#: commands whose run config.yaml recorded the tree's default scenario before they bound it (45b8715)
-SCENARIO_BOUND_LATE = ("collect", "walk", "world", "rl")
+#: command -> the root keys its run config.yaml recorded as the tree's defaults, beside the values
+#: used in ``args:``, before it bound them (scenario: 45b8715; seed: the commit after)
+BOUND_LATE: dict[str, tuple[str, ...]] = {
+    "collect": ("scenario", "seed"),
+    "walk": ("scenario", "seed"),
+    "world": ("scenario",),
+    "rl": ("scenario", "seed"),
+    "map": ("seed",),
+}
 
 
-def run_file_scenario(command: str, file_tree: Mapping[str, Any]) -> dict[str, Any]:
-    """``file_tree`` with an older run config.yaml's scenario mended: for :data:`SCENARIO_BOUND_LATE`
-    the tree's ``scenario`` was its default, not the world walked, which the file's ``args``
-    hold (these commands now record the same scenario in both)."""
-    walked = (file_tree.get("args") or {}).get("scenario") if isinstance(file_tree.get("args"), Mapping) else None
-    if command in SCENARIO_BOUND_LATE and walked is not None and file_tree.get("scenario") != walked:
-        return {**file_tree, "scenario": walked}
-    return dict(file_tree)
+def run_file_tree(command: str, file_tree: Mapping[str, Any]) -> dict[str, Any]:
+    """``file_tree`` with an older run config.yaml's root keys mended: for :data:`BOUND_LATE`,
+    the tree held its default, not the value used, which the file's ``args`` hold (these commands
+    now record the same value in both, so a newer file is unchanged)."""
+    used = file_tree.get("args")
+    tree = dict(file_tree)
+    if isinstance(used, Mapping):
+        for key in BOUND_LATE.get(command, ()):
+            if used.get(key) is not None and tree.get(key) != used[key]:
+                tree[key] = used[key]
+    return tree
+
+
+def experiment_seed(args: argparse.Namespace) -> int:
+    """The seed a command draws from: the tree's ``seed`` (``--seed`` when given, else a
+    ``--config``'s, else ``--seed``'s default); ``args.seed`` without the CLI's tree."""
+    exp = getattr(args, "experiment", None)
+    return exp.seed if exp is not None else args.seed
 
 
 def resolve(

@@ -159,6 +159,7 @@ def _weights(text):
 #: flag dest -> (experiment-tree key, converter); the tree's ``map`` (ema_alpha, ...) builds the map
 CONFIG_BINDINGS = {
     "scenario": ("scenario", None),
+    "seed": ("seed", None),
     "weights": ("map.weights", _weights),
     "fusion": ("map.temporal", None),
 }
@@ -173,6 +174,8 @@ def run(args: argparse.Namespace) -> int:
     exp = getattr(args, "experiment", None)
     weights = list(exp.map.weights) if exp is not None else list(parse_weights_arg(args.weights))
     scenario = load_scenario_arg(exp.scenario if exp is not None else args.scenario)
+    if exp is not None:
+        args.seed = exp.seed  # the route's seed: --seed, else a --config's seed:, else --seed's default
 
     out = Path(args.out)
     global_map, gt, pstats, rstats = build_map(

@@ -98,14 +98,14 @@ def _env_controller_backend(args: argparse.Namespace) -> str:
     return controller.backend
 
 
-#: flag dest -> experiment-tree key: a --config's ``scenario:`` is the world this command runs in
-CONFIG_BINDINGS = {"scenario": ("scenario", None)}
+#: flag dest -> experiment-tree key: a --config's ``scenario:`` and ``seed:`` are this command's
+CONFIG_BINDINGS = {"scenario": ("scenario", None), "seed": ("seed", None)}
 
 
 def run(args: argparse.Namespace) -> int:
-    from scripts.config import experiment_scenario
+    from scripts.config import experiment_scenario, experiment_seed
 
-    args.scenario = experiment_scenario(args)  # what OUT/config.yaml's args record
+    args.scenario, args.seed = experiment_scenario(args), experiment_seed(args)  # what config.yaml's args record
     _check(args)
     backend = _env_controller_backend(args)
     try:

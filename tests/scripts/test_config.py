@@ -153,51 +153,60 @@ def test_the_compiled_config_file_selects_both_compiled_paths():
     )
 
 
-#: commands with their own --config format (plan: costmap/lattice sections; stream: StreamStudyConfig)
-OWN_CONFIG = ("plan", "stream")
+#: commands with their own --config format (plan: costmap/lattice sections; stream: StreamStudyConfig;
+#: train: regressor sections)
+OWN_CONFIG = ("plan", "stream", "train")
 
 
 @pytest.mark.parametrize("command", ["collect", "walk", "world", "rl", "trials", "campaign"])
 def test_a_configs_scenario_is_the_world_the_command_runs_in(command, tmp_path):
-    """`scenario:` in an experiment YAML reaches every command with --scenario (it was ignored by
-    collect, walk, world and rl, which ran in --scenario's default); --scenario given still wins."""
+    """`scenario:` and `seed:` in an experiment YAML reach every command with --scenario or --seed
+    (collect, walk, world and rl ignored them, map the seed); --scenario given still wins."""
     from scripts.cli import build_parser, parse_checked
-    from scripts.config import experiment_scenario
+    from scripts.config import experiment_scenario, experiment_seed
 
-    (tmp_path / "exp.yaml").write_text("scenario: quick\ntrials: {methods: [oracle]}\ncampaign: {methods: [oracle]}\n")
+    (tmp_path / "exp.yaml").write_text(
+        "scenario: quick\nseed: 7\ntrials: {methods: [oracle]}\ncampaign: {methods: [oracle]}\n"
+    )
     need = {
         "collect": ["--minutes", "0.1"],
         "walk": ["--cmd", "0.5,0,0", "--duration", "1"],
         "rl": ["--steps", "10"],
     }.get(command, [])
     base = [command, *need, "--config", str(tmp_path / "exp.yaml"), "--out", str(tmp_path / "out")]
-    assert experiment_scenario(parse_checked(build_parser(command), command, base)) == "quick"
+    args = parse_checked(build_parser(command), command, base)
+    assert experiment_scenario(args) == "quick"
+    if hasattr(args, "seed"):
+        assert experiment_seed(args) == 7
     given = parse_checked(build_parser(command), command, [*base, "--scenario", "stream"])
     assert experiment_scenario(given) == "stream"
 
 
-def test_every_command_with_a_scenario_flag_binds_the_trees_scenario():
+def test_every_command_with_a_scenario_or_seed_flag_binds_the_trees():
     import importlib
 
     from scripts.cli import COMMANDS, build_parser
 
     for command, (module_name, _) in COMMANDS.items():
         sub = build_parser(command)._subparsers._group_actions[0].choices[command]
-        if command in OWN_CONFIG or not any(a.dest == "scenario" for a in sub._actions):
+        if command in OWN_CONFIG or command in ("reproduce", "benchmark"):  # fixed plans, seeds per step
             continue
         bindings = getattr(importlib.import_module(module_name), "CONFIG_BINDINGS", {})
-        assert bindings.get("scenario", (None,))[0] == "scenario", command
+        for key in ("scenario", "seed"):
+            if any(a.dest == key for a in sub._actions):
+                assert bindings.get(key, (None,))[0] == key, (command, key)
 
 
 def test_an_older_run_config_reruns_in_the_world_it_walked(tmp_path):
-    """A collect config.yaml from before collect bound the tree's scenario: the tree holds the
-    default (paper_sim), args the world walked (quick); the rerun walks quick."""
+    """A collect config.yaml from before collect bound the tree's scenario and seed: the tree holds
+    the defaults (paper_sim, 0), args the world walked and the route's seed (quick, 4); the rerun
+    walks quick on route 4."""
     from scripts.cli import build_parser, parse_checked
-    from scripts.config import experiment_scenario
+    from scripts.config import experiment_scenario, experiment_seed
 
     old = tmp_path / "config.yaml"
-    old.write_text("command: collect\nscenario: paper_sim\nargs: {scenario: quick, minutes: 0.1, seed: 0}\n")
+    old.write_text("command: collect\nscenario: paper_sim\nseed: 0\nargs: {scenario: quick, minutes: 0.1, seed: 4}\n")
     args = parse_checked(
         build_parser("collect"), "collect", ["collect", "--config", str(old), "--out", str(tmp_path / "o")]
     )
-    assert experiment_scenario(args) == "quick"
+    assert experiment_scenario(args) == "quick" and experiment_seed(args) == 4
