@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -165,16 +166,24 @@ def _merge(base: dict, data: Mapping[str, Any]) -> dict:
     return out
 
 
+@functools.lru_cache(maxsize=1)
+def _tree_adapter():
+    """pydantic's validator of the tree, built once per process (building it takes longer than a validation)."""
+    from pydantic import TypeAdapter
+
+    return TypeAdapter(ExperimentConfig)
+
+
 def build_experiment(data: Mapping[str, Any] | None = None, base: ExperimentConfig | None = None) -> ExperimentConfig:
     """The validated tree: ``base`` (default: all defaults) overridden by the nested mapping ``data``."""
-    from pydantic import TypeAdapter, ValidationError
+    from pydantic import ValidationError
 
     base = base if base is not None else ExperimentConfig()
     data = dict(data or {})
     _check_keys(base, data)
     merged = _merge(config_to_dict(base), data)
     try:
-        exp = TypeAdapter(ExperimentConfig).validate_python(merged)
+        exp = _tree_adapter().validate_python(merged)
     except ValidationError as exc:
         err = exc.errors()[0]
         key = ".".join(str(p) for p in err["loc"])
