@@ -248,15 +248,15 @@ def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
     default = _string(_require(d, "default_surface", ""), "default_surface")
     if default not in surfaces:
         raise _fail("default_surface", default, f"unknown surface (known: {', '.join(surfaces)})")
-    raw_patches = d.get("patches") or []
+    raw_patches = [] if d.get("patches") is None else d["patches"]  # absent or empty: none; 0 or '' is not a list
     if not isinstance(raw_patches, list):
         raise _fail("patches", raw_patches, "must be a list")
     patches = tuple(_patch(p, i, surfaces, size) for i, p in enumerate(raw_patches))  # type: ignore[arg-type]
-    raw_elev = d.get("elevation") or []
+    raw_elev = [] if d.get("elevation") is None else d["elevation"]  # absent or empty: none; 0 or '' is not a list
     if not isinstance(raw_elev, list):
         raise _fail("elevation", raw_elev, "must be a list")
     elevation = tuple(_elevation(e, i, size) for i, e in enumerate(raw_elev))  # type: ignore[arg-type]
-    raw_walls = d.get("walls") or []
+    raw_walls = [] if d.get("walls") is None else d["walls"]  # absent or empty: none; 0 or '' is not a list
     if not isinstance(raw_walls, list):
         raise _fail("walls", raw_walls, "must be a list")
     walls = []

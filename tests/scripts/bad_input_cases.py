@@ -81,6 +81,12 @@ SHARED_CASES = [
     ("scenario-top-list", ["rl", "--scenario", "{d}/toplist.yaml", "--steps", "10", "--out", OUT], "<top level>"),
     ("scenario-nan-size", ["world", "--scenario", "{d}/nansize.yaml", "--out", OUT], "size"),
     ("scenario-unknown-surface", ["world", "--scenario", "{d}/unknownsurf.yaml", "--out", OUT], "patches[0].surface"),
+    # a falsy non-list read as "no patches": the world was built without them
+    (
+        "scenario-patches-zero",
+        ["world", "--scenario", "{d}/patches0.yaml", "--out", OUT],
+        "'patches' = 0: must be a list",
+    ),
     # --out
     ("out-is-file", ["collect", *SC, "--minutes", "1", "--out", "{d}/a_file"], "--out"),
     ("out-under-file", ["world", *SC, "--out", "{d}/a_file/sub"], "--out"),

@@ -63,6 +63,7 @@ def files(tmp_path_factory, tiny_model_path):
         "toplist": b"- 1\n- 2\n",
         "nansize": _scenario(size="size: [.nan, 6.0]").encode(),
         "unknownsurf": QUICK.replace("{surface: ice", "{surface: mud").encode(),
+        "patches0": QUICK.replace("patches:\n  - {surface: ice, rect: [3.0, 1.8, 5.0, 4.6]}", "patches: 0").encode(),
     }
     for name, data in scen.items():
         (d / f"{name}.yaml").write_bytes(data)
