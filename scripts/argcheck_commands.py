@@ -42,12 +42,10 @@ def _walk(args: argparse.Namespace) -> None:
         if len(cmd) != 3 or not all(math.isfinite(v) for v in cmd):
             raise _fail("--cmd", args.cmd, "must be vx,vy,wz (three finite numbers)")
     if args.start:
-        if args.friction is not None:
-            x, y, _ = check_pose("--start", args.start)
-            if max(abs(x), abs(y)) > 35.0:
-                raise _fail("--start", args.start, "lies off the 80 x 80 m flat plane (|x|, |y| <= 35 m)")
-        else:
-            check_pose_in_world("--start", args.start, check_scenario(args.scenario or DEFAULT_SCENARIO))
+        x, y, _ = check_pose("--start", args.start)
+        if args.friction is not None and max(abs(x), abs(y)) > 35.0:
+            raise _fail("--start", args.start, "lies off the 80 x 80 m flat plane (|x|, |y| <= 35 m)")
+        # in a scenario: checked against the tree's world (a --config may set it), scripts.argcheck_scope
 
 
 def _plan(args: argparse.Namespace) -> None:

@@ -153,11 +153,21 @@ def _campaign_needs(args: argparse.Namespace, tree: Any) -> str | None:
     return reason
 
 
+def _walk_start_in_world(args: argparse.Namespace, tree: Any) -> str | None:
+    from scripts.argcheck_commands import check_pose_in_world
+    from scripts.argcheck_paths import check_scenario
+
+    if args.start and args.friction is None:  # the world walked: --scenario, or a --config's scenario:
+        check_pose_in_world("--start", args.start, check_scenario(tree.scenario))
+    return None
+
+
 #: command -> what its resolved mode needs: a reason to refuse, or None (the tree's methods,
-#: model and retention scenario, which a --config may set as well as the flags)
+#: model, retention scenario and world, which a --config may set as well as the flags)
 NEEDED: dict[str, Callable[[argparse.Namespace, Any], str | None]] = {
     "trials": lambda a, t: _model_needed(t.trials.methods, t.trials.model),
     "campaign": _campaign_needs,
+    "walk": _walk_start_in_world,
 }
 
 

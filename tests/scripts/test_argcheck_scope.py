@@ -114,3 +114,14 @@ def test_the_readme_names_every_rule():
         for rule in rules:
             for dest in rule.flags:
                 assert f"--{dest.replace('_', '-')}" in text, (command, dest)
+
+
+def test_walks_start_is_checked_in_the_world_a_config_sets(paths):
+    """--start 7.9,5.9,0 lies inside paper_sim (--scenario's default) but too near quick's edge
+    (8 x 6 m) for the robot's footprint, and quick is the world a --config's scenario: walks in."""
+    cfg = Path(paths["d"]) / "quick.yaml"
+    cfg.write_text("scenario: quick\n")
+    argv = ["walk", "--cmd", "0.5,0,0", "--duration", "1", "--start", "7.9,5.9,0", "--out", paths["out"]]
+    _parse(argv)  # in paper_sim
+    with pytest.raises(UserError, match="--start"):
+        _parse([*argv, "--config", str(cfg)])
