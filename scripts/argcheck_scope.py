@@ -1,12 +1,14 @@
-"""Flags given where they do nothing: refused, not silently ignored (README, "Errors").
+"""The checks that need the resolved mode of a run: flags given where they do nothing (refused,
+not silently ignored), and what the mode needs (README, "Errors").
 
 A flag often applies to one mode of its command only: ``plan --time-limit`` to the sampling
 planners, ``trials --model`` to the learned methods, ``stream --anchor-fraction`` to a ``--data``
 folder without ``DATA/anchor``. Given in another mode, the command would run and succeed
 without it, and the user would read results they did not ask for. :func:`check_scope` refuses
-such a flag with one line that names it and says where it applies. It also refuses a mode
-that lacks what it needs (:data:`NEEDED`: the learned methods' ``--model``), judged, like the
-rest, on the resolved tree, where a ``--config`` may have set the methods.
+such a flag with one line that names it and says where it applies (:data:`SCOPE`). It also
+refuses a mode that lacks what it needs (:data:`NEEDED`: the learned methods' ``--model``, a
+retention scenario that loads, a ``walk --start`` inside the world walked), judged on the
+resolved tree, where a ``--config`` may have set the methods or the world.
 
 Only flags given on the command line count (``explicit``): the ``args:`` of a run's
 ``config.yaml`` hold every flag, defaults included, and a rerun takes them as defaults. The
