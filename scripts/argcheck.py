@@ -49,7 +49,7 @@ from scripts.argcheck_paths import (  # noqa: F401  (re-exported)
     check_scenario,
     check_yaml,
 )
-from scripts.ranges import AT_LEAST_1, FRACTION, POSITIVE, SEED, Range
+from scripts.ranges import AT_LEAST_1, FRACTION, LETHAL_TAU, POSITIVE, SEED, TRIALS, WORKERS, Range
 
 __all__ = ["CliParser", "HelpFormatter", "RANGES", "Range", "add_common_arguments", "check", "prepare_out"]
 
@@ -94,29 +94,29 @@ RANGES: dict[str, dict[str, Range]] = {
         "max_range": POSITIVE,
     },
     "trials": {
-        "trials": Range(1, 10000),
-        "workers": Range(1, 256),
+        "trials": TRIALS,
+        "workers": WORKERS,
         "max_time": POSITIVE,
         "start_jitter": Range(0.0, 10.0),
-        "lethal_tau": Range(0.0, 1.0, hi_open=True),
+        "lethal_tau": LETHAL_TAU,
     },
     "campaign": {
-        "trials": Range(1, 10000),
+        "trials": TRIALS,
         "retention_trials": Range(0, 10000),
-        "workers": Range(1, 256),
+        "workers": WORKERS,
         "max_time": POSITIVE,
         "start_jitter": Range(0.0, 10.0),
-        "lethal_tau": Range(0.0, 1.0, hi_open=True),
+        "lethal_tau": LETHAL_TAU,
     },
-    "reproduce": {"workers": Range(1, 256)},
+    "reproduce": {"workers": WORKERS},
     "benchmark": {
         "worlds": Range(1, 1000),
-        "workers": Range(1, 256),
+        "workers": WORKERS,
         "collect_minutes": POSITIVE,
         "views": Range(1, 64),
         "max_epochs": Range(1, 100000),
         "map_minutes": POSITIVE,
-        "trials": Range(1, 10000),
+        "trials": TRIALS,
         "max_time": POSITIVE,
     },
     "stream": {"anchor_fraction": Range(0.0, 1.0, lo_open=True, hi_open=True), "stream_orders": Range(1, 100)},
@@ -133,7 +133,7 @@ RANGES: dict[str, dict[str, Range]] = {
         "turning_radius": POSITIVE,
         "time_limit": POSITIVE,
         "cost_inflation": Range(0.0, 5.0),
-        "lethal_tau": Range(0.0, 1.0, hi_open=True),
+        "lethal_tau": LETHAL_TAU,
     },
     "rl": {
         "steps": AT_LEAST_1,

@@ -87,14 +87,12 @@ def parse_seeds(text) -> tuple[int, ...]:
 def parse_methods(text) -> tuple[str, ...]:
     """``trials``/``campaign --methods``: ``'offline,clp'`` -> ``('offline', 'clp')``; a sequence
     passes through. Raises UserError naming --methods for an unknown, repeated or missing method."""
-    from scripts.closed_loop_methods import METHODS
+    from scripts.closed_loop_methods import methods_problem
 
     names = tuple(m.strip() for m in text.split(",") if m.strip()) if isinstance(text, str) else tuple(text)
-    bad = [m for m in names if m not in METHODS]
-    if bad:
-        raise _fail("--methods", text, f"unknown {bad}; choose from {list(METHODS)}")
-    if not names or len(set(names)) != len(names):
-        raise _fail("--methods", text, f"give distinct methods of {list(METHODS)}")
+    problem = methods_problem(names)
+    if problem is not None:
+        raise _fail("--methods", text, problem)
     return names
 
 

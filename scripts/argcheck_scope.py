@@ -160,7 +160,10 @@ def _walk_start_in_world(args: argparse.Namespace, tree: Any) -> str | None:
     from scripts.argcheck_paths import check_scenario
 
     if args.start and args.friction is None:  # the world walked: --scenario, or a --config's scenario:
-        check_pose_in_world("--start", args.start, check_scenario(tree.scenario))
+        try:
+            check_pose_in_world("--start", args.start, check_scenario(tree.scenario))
+        except UserError as exc:
+            return str(exc)
     return None
 
 

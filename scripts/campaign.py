@@ -333,12 +333,7 @@ def run(args: argparse.Namespace) -> int:
     from scripts.errors import UserError
 
     exp = getattr(args, "experiment", None) or ExperimentConfig()
-    cc, tc = exp.campaign, exp.trials
-    from scripts.closed_loop import METHODS
-
-    bad = [m for m in cc.methods if m not in METHODS]
-    if bad or not cc.methods:
-        raise UserError(f"--methods {','.join(cc.methods)!r}: unknown {bad}; choose from {list(METHODS)}")
+    cc, tc = exp.campaign, exp.trials  # methods known and distinct: CampaignConfig checks them
     if any(m in LEARNED for m in cc.methods) and (not tc.model or not Path(tc.model).is_file()):
         raise UserError(f"--model {tc.model!r} does not exist; the learned methods need a model.pt of `go2trav train`")
     if args.resume and args.overwrite:

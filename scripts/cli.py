@@ -170,6 +170,7 @@ def parse_checked(parser: argparse.ArgumentParser, command: str, argv: list[str]
     if hasattr(args, "controller"):  # argcheck.WALKING_COMMANDS
         bindings["controller"] = ("controller.backend", None)
     args.experiment = xc.resolve(args, bindings, explicit, file_tree)
+    xc.record_root_keys(args, bindings)  # --scenario/--seed hold the tree's: what the run uses and records
     check_scope(command, args, explicit, args.experiment, sub)  # a flag given where it does nothing
     return args
 

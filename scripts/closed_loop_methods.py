@@ -7,3 +7,13 @@
 METHODS: tuple[str, ...] = ("offline", "clp", "replay", "naive", "oracle")
 #: the methods whose map a model learns: they need a ``--model``
 LEARNED: tuple[str, ...] = ("offline", "clp", "replay")
+
+
+def methods_problem(methods) -> str | None:
+    """What is wrong with a list of methods to run (unknown, repeated or none), or None."""
+    bad = [m for m in methods if m not in METHODS]
+    if bad:
+        return f"unknown {bad}; choose from {list(METHODS)}"
+    if not methods or len(set(methods)) != len(methods):
+        return f"give distinct methods of {list(METHODS)}"
+    return None

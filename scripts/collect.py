@@ -27,7 +27,7 @@ from envs.go2.camera import CameraConfig
 from envs.go2.locomotion import ControllerConfig
 from envs.session import Go2Session, SessionConfig
 from scripts.argcheck import DEFAULT_SCENARIO
-from scripts.config import experiment_contacts, experiment_controller, experiment_scenario, experiment_seed
+from scripts.config import ROOT_BINDINGS, experiment_contacts, experiment_controller
 from scripts.errors import UserError, load_scenario_arg
 from scripts.io import write_json_atomic
 from scripts.rollout import explore
@@ -215,11 +215,10 @@ def folder_summary(out: Path, this_session: dict) -> dict:
 
 
 #: flag dest -> experiment-tree key: a --config's ``scenario:`` and ``seed:`` are this command's
-CONFIG_BINDINGS = {"scenario": ("scenario", None), "seed": ("seed", None)}
+CONFIG_BINDINGS = ROOT_BINDINGS
 
 
 def run(args: argparse.Namespace) -> int:
-    args.scenario, args.seed = experiment_scenario(args), experiment_seed(args)  # what config.yaml's args record
     if args.minutes <= 0:
         raise UserError(f"--minutes must be > 0, got {args.minutes}")
     scenario = load_scenario_arg(args.scenario)

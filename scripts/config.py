@@ -75,11 +75,10 @@ class TrialsConfig(ConfigMixin):
 
 
 def _check_methods(owner: str, methods: Sequence[str]) -> None:
-    """A non-empty list of distinct closed-loop methods (``scripts.closed_loop.METHODS``)."""
-    from scripts.closed_loop_methods import METHODS
+    """A non-empty list of distinct closed-loop methods (``scripts.closed_loop_methods``)."""
+    from scripts.closed_loop_methods import METHODS, methods_problem
 
-    bad = [m for m in methods if m not in METHODS]
-    if not methods or bad or len(set(methods)) != len(methods):
+    if methods_problem(methods) is not None:
         raise ValueError(f"{owner}.methods must name distinct methods of {list(METHODS)}, got {list(methods)}")
 
 
@@ -321,6 +320,18 @@ def run_file_tree(command: str, file_tree: Mapping[str, Any]) -> dict[str, Any]:
             if used.get(key) is not None and tree.get(key) != used[key]:
                 tree[key] = used[key]
     return tree
+
+
+#: the tree's root keys as flags of the same name: a command binding them runs in its tree's world and seed
+ROOT_BINDINGS: dict[str, tuple[str, None]] = {"scenario": ("scenario", None), "seed": ("seed", None)}
+
+
+def record_root_keys(args: argparse.Namespace, bindings: Mapping[str, Any]) -> None:
+    """Set ``args.scenario`` and ``args.seed`` to the resolved tree's where the command binds them:
+    the command reads them there, and its config.yaml's ``args:`` then agree with its tree."""
+    for dest, value in (("scenario", experiment_scenario), ("seed", experiment_seed)):
+        if bindings.get(dest) == ROOT_BINDINGS[dest]:
+            setattr(args, dest, value(args))
 
 
 def experiment_seed(args: argparse.Namespace) -> int:

@@ -17,13 +17,9 @@ from __future__ import annotations
 import math
 from typing import Any, Iterator
 
-from scripts.ranges import AT_LEAST_1, POSITIVE, SEED, Range
+from scripts.ranges import AT_LEAST_1, LETHAL_TAU, POSITIVE, SEED, TRIALS, WORKERS, Range
 
 __all__ = ["TREE_RANGES", "tree_number_problem"]
-
-TRIALS = Range(1, 10000)
-WORKERS = Range(1, 256)
-LETHAL_TAU = Range(0.0, 1.0, hi_open=True)
 
 #: dotted key -> range of its value (of each element, for a sequence)
 TREE_RANGES: dict[str, Range] = {

@@ -174,8 +174,6 @@ def run(args: argparse.Namespace) -> int:
     exp = getattr(args, "experiment", None)
     weights = list(exp.map.weights) if exp is not None else list(parse_weights_arg(args.weights))
     scenario = load_scenario_arg(exp.scenario if exp is not None else args.scenario)
-    if exp is not None:
-        args.seed = exp.seed  # the route's seed: --seed, else a --config's seed:, else --seed's default
 
     out = Path(args.out)
     global_map, gt, pstats, rstats = build_map(

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["AT_LEAST_1", "FRACTION", "NON_NEGATIVE", "POSITIVE", "SEED", "Range"]
+__all__ = ["AT_LEAST_1", "FRACTION", "LETHAL_TAU", "NON_NEGATIVE", "POSITIVE", "SEED", "TRIALS", "WORKERS", "Range"]
 
 
 @dataclass(frozen=True)
@@ -38,3 +38,6 @@ AT_LEAST_1 = Range(1)
 FRACTION = Range(0.0, 1.0)
 NON_NEGATIVE = Range(0.0)
 SEED = Range(0, 2**32 - 1)
+TRIALS = Range(1, 10000)  #: trials per method or chain
+WORKERS = Range(1, 256)  #: parallel processes
+LETHAL_TAU = Range(0.0, 1.0, hi_open=True)  #: tau below this is lethal

@@ -99,13 +99,11 @@ def _env_controller_backend(args: argparse.Namespace) -> str:
 
 
 #: flag dest -> experiment-tree key: a --config's ``scenario:`` and ``seed:`` are this command's
+#: (scripts.config.ROOT_BINDINGS, written out: this module registers without importing the tree)
 CONFIG_BINDINGS = {"scenario": ("scenario", None), "seed": ("seed", None)}
 
 
 def run(args: argparse.Namespace) -> int:
-    from scripts.config import experiment_scenario, experiment_seed
-
-    args.scenario, args.seed = experiment_scenario(args), experiment_seed(args)  # what config.yaml's args record
     _check(args)
     backend = _env_controller_backend(args)
     try:

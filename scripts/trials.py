@@ -249,16 +249,13 @@ CONFIG_BINDINGS = {
 
 
 def run(args: argparse.Namespace) -> int:
-    from scripts.closed_loop import LEARNED, METHODS
+    from scripts.closed_loop import LEARNED
     from scripts.config import ExperimentConfig, override
     from scripts.errors import UserError, load_scenario_arg
 
     exp = getattr(args, "experiment", None) or ExperimentConfig()
     tc = exp.trials
-    methods = list(tc.methods)
-    bad = [m for m in methods if m not in METHODS]
-    if bad or not methods:
-        raise UserError(f"--methods {','.join(methods)!r}: unknown {bad}; choose from {list(METHODS)}")
+    methods = list(tc.methods)  # known and distinct: TrialsConfig checks them
     if any(m in LEARNED for m in methods):
         if not tc.model or not Path(tc.model).is_file():
             raise UserError(

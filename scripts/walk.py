@@ -45,7 +45,7 @@ from envs.session import Go2Session, SessionConfig, yaw_of
 from envs.world.sim import SimConfig
 from envs.world.terrain import build_flat_world
 from scripts.argcheck import DEFAULT_SCENARIO
-from scripts.config import experiment_contacts, experiment_controller, experiment_scenario, experiment_seed
+from scripts.config import ROOT_BINDINGS, experiment_contacts, experiment_controller
 from scripts.errors import UserError, load_scenario_arg
 from scripts.io import save_figure_atomic, write_json_atomic
 from scripts.rollout import BaseCallback, drive
@@ -199,13 +199,10 @@ class _WalkLog(BaseCallback):
 
 
 #: flag dest -> experiment-tree key: a --config's ``scenario:`` and ``seed:`` are this command's
-CONFIG_BINDINGS = {"scenario": ("scenario", None), "seed": ("seed", None)}
+CONFIG_BINDINGS = ROOT_BINDINGS
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.friction is None:
-        args.scenario = experiment_scenario(args)  # what OUT/config.yaml's args record
-    args.seed = experiment_seed(args)
     if args.duration <= 0 or args.settle < 0:
         raise UserError(f"--duration must be > 0 and --settle >= 0, got {args.duration}, {args.settle}")
     if args.friction is not None and args.friction <= 0:

@@ -103,10 +103,8 @@ CONFIG_BINDINGS = {"scenario": ("scenario", None)}
 
 
 def run(args: argparse.Namespace) -> int:
-    from scripts.config import experiment_scenario
     from scripts.errors import load_scenario_arg
 
-    args.scenario = experiment_scenario(args)  # what OUT/config.yaml's args record
     scenario = load_scenario_arg(args.scenario)  # before the simulator is imported: one clean line
 
     import cv2
