@@ -13,7 +13,7 @@ DEMO_OUT ?= runs/demo
 $(PY):
 	$(PYTHON) -m venv $(VENV)
 
-# uv installs torch and the project (README "Set-up details": the same versions as pip, in a
+# uv installs torch and the project (docs/setup.md: the same versions as pip, in a
 # fraction of the time). uv reads no pip configuration: if it fails (say, a mirror only pip is
 # set up for), or cannot be installed at all, pip installs.
 $(VENV)/.uv: | $(PY)
@@ -22,7 +22,7 @@ $(VENV)/.uv: | $(PY)
 
 # torch==2.13.0 before the project: pip finds the wheel (its configuration knows where the CPU
 # build lies; on these machines a local folder that uv does not look in), uv installs it from there,
-# byte-compiled on every core (pip alone took about 1.5 times as long, README). Else pip installs it.
+# byte-compiled on every core (pip alone took about 1.5 times as long, docs/setup.md). Else pip installs it.
 $(VENV)/.torch: $(VENV)/.uv
 	rm -rf $(VENV)/.wheels
 	{ $(PIP) download -q --no-deps -d $(VENV)/.wheels torch==2.13.0 && \
@@ -34,7 +34,7 @@ $(VENV)/.torch: $(VENV)/.uv
 # $(call install,REQUIREMENT): uv, else pip. uv byte-compiles what it installs (--compile-bytecode),
 # as pip does by default: where PYTHONDONTWRITEBYTECODE is set (it is on these machines), Python
 # writes no .pyc itself, so every process (xdist workers, spawned trial workers, Ray's, each CLI
-# run) would otherwise compile numpy, scipy, numba, ray... from source again (README "Set-up details")
+# run) would otherwise compile numpy, scipy, numba, ray... from source again (docs/setup.md)
 install = $(UV) pip install -q --compile-bytecode --python $(PY) -e $(1) || $(PIP) install -q -e $(1)
 
 $(VENV)/.core: pyproject.toml $(VENV)/.torch

@@ -371,9 +371,9 @@ def test_the_twentieth_rounds_table_and_prose_are_its_logs():
 
     gains = [o["total"] - m["total"] for m, o in zip(main_, old)]
     assert min(gains) > 0
-    readme = _prose("README.md")
-    assert '`make test` was shorter in each of four pairs (docs/performance.md, "Twentieth round")' in readme
-    assert "the code issue 22's first profiles were taken at (7ff9a3b)" in readme
+    setup = _prose("docs/setup.md")  # the README's set-up timings, moved there
+    assert '`make test` was shorter in each of four pairs (docs/performance.md, "Twentieth round")' in setup
+    assert "the code issue 22's first profiles were taken at (7ff9a3b)" in setup
     assert "7ff9a3b, main when the issue's first profiles were taken" in perf
     assert "## Top-10 self time, before the changes (today's main, 7ff9a3b) " in perf  # that section's heading
     assert (
