@@ -84,6 +84,22 @@ def test_calibration_takes_the_top_of_the_stable_range(fitted, monkeypatch):
         cal.calibrate_lr(m, fit, sel, cc)
 
 
+def test_a_diverging_lr_is_never_calibrated(fitted, monkeypatch):
+    """A null candidate that diverges gives a NaN change: the stable range ends below that lr,
+    and the error names a finite lr as the closest."""
+    m, fit, sel = fitted
+    medians = {1e2: np.nan, 1e-3: 0.001, 1e-4: 0.0}
+    monkeypatch.setattr(cal, "null_candidate_changes", lambda m_, f_, s_, c_, lr: np.full(5, medians[lr]))
+    c = cal.calibrate_lr(m, fit, sel, ContinualConfig(lr_grid=tuple(medians)))
+    assert c.chosen_lr == 1e-3
+    medians.update({1e-3: np.nan, 1e-4: 0.01})
+    with pytest.raises(cal.CalibrationError, match=r"closest lr 0\.0001 changes J by 0\.01000"):
+        cal.calibrate_lr(m, fit, sel, ContinualConfig(lr_grid=tuple(medians)))
+    row = {"floor_matched": True, "informative_median_gain": np.nan, "optimizer": "sgd"}
+    assert cal.choose_optimizer([row, {**row, "informative_median_gain": -0.1, "optimizer": "adamw"}]) == "adamw"
+    assert cal.choose_optimizer([row]) is None
+
+
 def test_null_changes_are_signed_and_informative_candidates_learn(fitted):
     m, fit, sel = fitted
     cc = ContinualConfig(calibration_k=3)

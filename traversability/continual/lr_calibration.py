@@ -58,6 +58,7 @@ stream never reach this module.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -187,10 +188,11 @@ def _medians(model, fit_set, selection_set, config: ContinualConfig, grid):
 
 
 def _stable(grid, med: dict[float, float], rho_max: float) -> list[float]:
-    """The lrs from the smallest of ``grid`` up to (not including) the first whose median exceeds rho_max."""
+    """The lrs from the smallest of ``grid`` up to (not including) the first whose median exceeds
+    rho_max, or is not a number (a null candidate that diverged: NaN meets no bound)."""
     out = []
     for lr in sorted(grid):
-        if med[lr] > rho_max:
+        if not med[lr] <= rho_max:
             break
         out.append(lr)
     return out
@@ -207,7 +209,7 @@ def calibrate_lr(model: TraversabilityModel, fit_set, selection_set, config: Con
     med, med_abs = _medians(model, fit_set, selection_set, config, grid)
     ok = _stable(grid, med, config.rho_max)
     if not ok:
-        best = min(grid, key=lambda lr: med[lr])
+        best = min(grid, key=lambda lr: (math.isnan(med[lr]), med[lr]))  # a NaN is never the closest
         raise CalibrationError(
             f"lr_grid {list(grid)}: no lr keeps the median null-candidate change <= rho_max "
             f"{config.rho_max} ({config.optimizer}); closest lr {best:g} changes J by {med[best]:.5f}"
@@ -273,7 +275,7 @@ def optimizer_table(
 
 def choose_optimizer(table: list[dict[str, Any]]) -> str | None:
     """The optimiser whose candidates gain most on the synthetic new surface at its floor-matched lr."""
-    best = [r for r in table if r["floor_matched"]]
+    best = [r for r in table if r["floor_matched"] and math.isfinite(r["informative_median_gain"])]
     return min(best, key=lambda r: r["informative_median_gain"])["optimizer"] if best else None
 
 
