@@ -16,8 +16,9 @@ Contact detection, chosen by ``ContactTrackerConfig.contact_source``:
   the sample it describes. A foot the flags unload for at most ``sensor_bounce_s`` (20 ms,
   calibrated by ``scripts/calibrate_foot_sensor.py`` on walks no reported figure uses)
   before loading again bounced at impact and stays in stance (flags that come without a
-  ``foot_force`` are taken as final stance states, with no look-ahead). t_td and t_lo are therefore the stamps of the first and last
-  sample the sensor saw loaded, not the stamps at which the report came in. A sample
+  ``foot_force`` are taken as final stance states, with no look-ahead). t_td is therefore the stamp of the first sample the sensor saw loaded,
+  and t_lo that of the first it saw unloaded after the stance (the liftoff sample, which
+  the contact includes, below), not the stamps at which the reports came in. A sample
   without flags (no sensor) falls back to the torque rule below; :attr:`ContactTracker.
   fallback_samples` counts those samples, :attr:`ContactTracker.sensor_samples` the others.
 * ``"torque"``: the torque rule below, whatever the samples carry (today's rule).
