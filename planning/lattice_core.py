@@ -367,6 +367,8 @@ def search(
                 v = np.inf if stack[offs[o] + base] else cpad[coffs[o] + base]
                 if v > m or math.isnan(v):
                     m = v
+            if m == np.inf:  # the footprint is lethal somewhere (a cost_penalty of 0 would make 0 * inf NaN)
+                continue
             if rot[k]:
                 c = rot_pen * (1.0 + cost_pen * m) * fac[pt, k]
             else:

@@ -179,14 +179,16 @@ class LatticeGraph:
         t = self._tables[h]
         base = (ix + self.pad) * self._nyp + (iy + self.pad)
         m = np.maximum.reduceat(self._cf[t["offs"] + base], t["starts"])
-        c = (
-            np.where(
-                t["rot"],
-                self.config.rotation_penalty * (1.0 + self.config.cost_penalty * m),
-                t["a_lc"] + t["cp_lc"] * m,
+        with np.errstate(invalid="ignore"):  # 0 * inf where a penalty is 0: masked just below
+            c = (
+                np.where(
+                    t["rot"],
+                    self.config.rotation_penalty * (1.0 + self.config.cost_penalty * m),
+                    t["a_lc"] + t["cp_lc"] * m,
+                )
+                * t["fac"][parent_turn]
             )
-            * t["fac"][parent_turn]
-        )
+        c[m == np.inf] = np.inf  # a lethal footprint, whatever the penalties
         out = []
         for k, ck in enumerate(c.tolist()):
             if ck != math.inf:

@@ -131,3 +131,29 @@ def test_move_tables_shared_across_costmaps_of_one_geometry_plan_the_same(compil
         assert (p.status, p.reason, p.expansions, p.cost) == (q.status, q.reason, q.expansions, q.cost)
         np.testing.assert_array_equal(p.poses, q.poses)
     assert LatticePlanner(random_map(12, shape=(60, 50)), prims, cfg).graph._tables is not fresh.graph._tables
+
+
+@pytest.mark.parametrize("cost_penalty,rotation_penalty", [(0.0, 5.0), (2.0, 0.0), (0.0, 0.0)])
+def test_zero_penalties_never_plan_through_lethal_cells(cost_penalty, rotation_penalty):
+    """A lethal footprint is no move whatever the penalties (0 * inf was NaN, and NaN is not inf):
+    around a lethal block both searches find the same collision-free path; through a wall, none."""
+    tau = np.ones((60, 40))
+    tau[25:35, 0:30] = 0.0
+    cm = Costmap.from_tau(tau, (0.0, 0.0), 0.1)
+    prims = generate_primitives(0.1, 0.5, "diff", 16)
+    cfg = dict(cost_penalty=cost_penalty, rotation_penalty=rotation_penalty)
+    results = [
+        LatticePlanner(cm, prims, LatticeConfig(compiled_search=c, **cfg)).plan((1.0, 1.5, 0.0), (5.0, 1.5, 0.0))
+        for c in (False, True)
+    ]
+    assert all(r.found for r in results) and results[0].cost == results[1].cost
+    assert not any(cm.pose_lethal(r.poses[:, 0], r.poses[:, 1], r.poses[:, 2]).any() for r in results)
+    planner = LatticePlanner(cm, prims, LatticeConfig(**cfg))
+    assert all(math.isfinite(m[3]) for m in planner.successors(27, 20, 0))  # inside the block: rotations at most
+    wall = np.ones((60, 40))
+    wall[28:32, :] = 0.0
+    cw = Costmap.from_tau(wall, (0.0, 0.0), 0.1, CostmapConfig(use_footprint=False))
+    for c in (False, True):
+        off = dict(use_analytic_expansion=False, use_obstacle_heuristic=False, compiled_search=c)
+        r = LatticePlanner(cw, prims, LatticeConfig(**cfg, **off)).plan((1.0, 2.0, 0.0), (5.0, 2.0, 0.0))
+        assert r.status == "not_found"
