@@ -11,7 +11,8 @@ cells, ``CostmapConfig.unknown_cost`` where tau is NaN (unknown is traversable, 
 set, or off the map. The robot's footprint (the Go2's body, about 0.70 x 0.31 m) is checked
 as an oriented rectangle: for each of ``footprint_bins`` heading bins the lethal mask is
 dilated by the cells the rectangle can cover over that bin, so a lookup per pose answers
-"does the footprint touch a lethal cell or leave the world" (conservatively).
+"does the footprint touch a lethal cell or leave the world" (approximately: see
+:meth:`Costmap.footprint_offsets`).
 
 Lethal cells come in two kinds: *hard* ones (walls, the optional ``lethal`` mask) and *learned*
 ones (tau below ``lethal_tau``, :attr:`Costmap.soft_lethal`). Learned scores are costs, never
@@ -247,10 +248,14 @@ class Costmap:
     def footprint_offsets(self, bin_index: int) -> tuple[np.ndarray, np.ndarray]:
         """Cell offsets a footprint centred in a cell can touch over heading bin ``bin_index``.
 
-        The rectangle is grown by half a cell on every side (the pose may lie anywhere in its
-        cell) and swept over the bin's yaw span, so the check errs on the safe side. The
-        offsets depend on the configuration and resolution only: they are computed once per
-        process (read-only arrays), not once per costmap.
+        The rectangle is grown by half a cell on every side along the body's axes (for the pose
+        lying anywhere in its cell), sampled every third of a cell and at five yaws across the bin.
+        That is approximate, not a proof of clearance: a pose near its cell's corner displaces the
+        body by up to r / sqrt(2) along a body axis at 45 degrees, so the rectangle can reach up to
+        (sqrt(2) - 1) r / 2 (about a fifth of a cell) past the grown one, and the sampling can miss
+        a cell the rectangle only grazes. Where a strict check matters, ``footprint_padding_m`` adds
+        the margin. The offsets depend on the configuration and resolution only: they are computed
+        once per process (read-only arrays), not once per costmap.
         """
         key = (self.config, self.resolution_m, int(bin_index))
         if key not in _FOOTPRINT_OFFSETS:
