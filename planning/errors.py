@@ -11,8 +11,11 @@ class FailureKind(str, Enum):
     BAD_POSE = "bad_pose"  #: start or goal is not three finite numbers
     OFF_MAP = "off_map"  #: start or goal lies outside the costmap
     IN_COLLISION = "in_collision"  #: the footprint at start or goal touches a lethal cell
-    NOT_FOUND = "not_found"  #: the search ended without reaching the goal
-    TIMED_OUT = "timed_out"  #: the search ran out of time or iterations
+    #: the search ended without reaching the goal: the search space exhausted, or the iteration
+    #: limit reached (Nav2's max_iterations, "before failing (in case unreachable)"); the result's
+    #: reason says which
+    NOT_FOUND = "not_found"
+    TIMED_OUT = "timed_out"  #: the search ran out of time (``max_planning_time_s``)
 
     @classmethod
     def from_status(cls, status: str) -> "FailureKind":
