@@ -4,7 +4,8 @@ Now and then the search tries to reach the exact goal pose with one OMPL curve (
 SE2, :class:`planning.heuristics.DistanceHeuristic`); the curve is taken if it is short
 enough, its footprint touches no lethal cell and no cell under it costs more than
 ``analytic_expansion_max_cost``. Its cost is SMAC's traversal cost along the curve, times
-``non_straight_penalty`` when it turns.
+``non_straight_penalty`` when its end headings differ (a curve between equal headings, an
+S-curve included, is charged as straight: the rule looks at the ends, not along the curve).
 """
 
 from __future__ import annotations
