@@ -8,7 +8,12 @@ are), with step cost ``step ((1 - retro) + cost_penalty mean(n_u, n_v))``; cells
 footprint is lethal at every heading are blocked. It is a good estimate, not a proven lower
 bound. The distance heuristic is the length of the shortest Dubins (forward only) or
 Reeds-Shepp curve, or the Euclidean distance (SE2, for omnidirectional bases), times
-``1 - retro``: a lower bound for primitives whose turns respect the turning radius.
+``1 - retro``: a lower bound for primitives whose turns respect the turning radius. The
+``diff`` set's rotations in place do not (each costs ``rotation_penalty``, less than a
+Dubins loop), so there the Dubins term, which ``distance_heuristic: auto`` picks for every
+model but ``omni`` (as SMAC uses Dubins for a lattice without reversing), can overestimate: a
+turn on the spot may then come out dearer than the search's optimum. With the analytic
+expansion on (the default), the search usually ends in a Dubins shot either way.
 """
 
 from __future__ import annotations
