@@ -69,7 +69,7 @@ class CostmapConfig(ConfigMixin):
             raise ValueError(f"CostmapConfig.lethal_tau must lie in [0, 1], got {self.lethal_tau}")
         for key in ("footprint_length_m", "footprint_width_m"):
             check_positive("CostmapConfig", key, getattr(self, key))
-        if self.footprint_padding_m < 0:
+        if not self.footprint_padding_m >= 0:
             raise ValueError(f"CostmapConfig.footprint_padding_m must be >= 0, got {self.footprint_padding_m}")
         if not self.cost_inflation_m >= 0:
             raise ValueError(f"CostmapConfig.cost_inflation_m must be >= 0, got {self.cost_inflation_m}")
@@ -131,8 +131,8 @@ class Costmap:
         tau = np.asarray(tau, dtype=np.float64)
         if tau.ndim != 2:
             raise ValueError(f"tau must be a 2-D array indexed [ix, iy], got shape {tau.shape}")
-        known = np.isfinite(tau)
-        if np.any(known & ((tau < 0) | (tau > 1))):
+        known = ~np.isnan(tau)  # +-inf is known, and out of range
+        if np.any(known & ~((tau >= 0) & (tau <= 1))):
             raise ValueError("tau must lie in [0, 1] (NaN marks unknown cells)")
         cost = np.where(known, 1.0 - np.where(known, tau, 0.0), config.unknown_cost)
         dead = known & (tau < config.lethal_tau)

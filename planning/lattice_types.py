@@ -58,7 +58,13 @@ class LatticeConfig(ConfigMixin):
         ):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"LatticeConfig.{name} must be >= 0, got {getattr(self, name)}")
-        if self.non_straight_penalty < 1.0:
+        if not self.analytic_expansion_ratio > 0:
+            raise ValueError(f"LatticeConfig.analytic_expansion_ratio must be > 0, got {self.analytic_expansion_ratio}")
+        if not self.analytic_expansion_max_cost >= 0:
+            raise ValueError(
+                f"LatticeConfig.analytic_expansion_max_cost must be >= 0, got {self.analytic_expansion_max_cost}"
+            )
+        if not self.non_straight_penalty >= 1.0:
             raise ValueError(f"LatticeConfig.non_straight_penalty must be >= 1, got {self.non_straight_penalty}")
         if not 0 <= self.retrospective_penalty < 1:
             raise ValueError("LatticeConfig.retrospective_penalty must lie in [0, 1)")

@@ -146,6 +146,16 @@ def _command_of(argv: Sequence[str]) -> str:
     return ""
 
 
+def _refuse_nonfinite(data: dict) -> None:
+    """A NaN or infinite number in a ``--config`` file: one line naming its key (exit 2)."""
+    from scripts.config_ranges import nonfinite_number
+    from scripts.errors import UserError
+
+    bad = nonfinite_number(data)
+    if bad is not None:
+        raise UserError(f"--config key {bad[0]!r}: must be a finite number, got {bad[1]!r}")
+
+
 def parse_checked(parser: argparse.ArgumentParser, command: str, argv: list[str]) -> argparse.Namespace:
     """Parse with ``--config`` applied (see :mod:`scripts.config`), check the arguments
     (:mod:`scripts.argcheck`), resolve the experiment tree (``args.experiment``) and refuse a
@@ -162,6 +172,8 @@ def parse_checked(parser: argparse.ArgumentParser, command: str, argv: list[str]
         if not own_config or xc.is_experiment_file(data):
             argv, file_tree = rest, xc.run_file_tree(command, data)
             xc.apply_file_args(sub, command, data)
+        else:  # the command's own sections: its loader checks the rest, this the numbers' finiteness
+            _refuse_nonfinite(data)
     args = parser.parse_args(argv)
     module = args._module
     argcheck.check(command, args, args._parser)

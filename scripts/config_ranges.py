@@ -67,12 +67,23 @@ def _numbers(tree: Any, prefix: str = "") -> Iterator[tuple[str, float]]:
         yield prefix, tree
 
 
+def nonfinite_number(tree: dict) -> tuple[str, float] | None:
+    """The first (key, value) of ``tree`` that is NaN or infinite; None when there is none. The
+    one rule for every ``--config`` file, also those ``plan``, ``stream`` and ``train`` read as
+    their own sections (:func:`scripts.cli.parse_checked`)."""
+    for key, v in _numbers(tree):
+        if isinstance(v, float) and not math.isfinite(v):
+            return key, v
+    return None
+
+
 def tree_number_problem(tree: dict) -> tuple[str, float, str] | None:
     """The first (key, value, what it must be) of ``tree`` (``config_to_dict`` of the tree, the
     ``args`` section left out) that breaks a rule above; None when every number is fine."""
+    bad = nonfinite_number(tree)
+    if bad is not None:
+        return *bad, "must be a finite number"
     for key, v in _numbers(tree):
-        if isinstance(v, float) and not math.isfinite(v):
-            return key, v, "must be a finite number"
         r = TREE_RANGES.get(key)
         if r is not None and not r.contains(v):
             return key, v, f"must be {r}"

@@ -259,6 +259,7 @@ def run(args: argparse.Namespace) -> int:
         choose_optimizer,
         optimizer_table,
     )
+    from traversability.learning.training import FitError
 
     cfg = _study_config(args, seeds)
     initial, anchor, stream, tests, data = _load_parts(args, out)
@@ -268,7 +269,10 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UserError(f"{data}: {exc}") from None
     t0 = time.perf_counter()
-    model = train_initial_model(initial, cfg, progress=not args.no_progress)
+    try:
+        model = train_initial_model(initial, cfg, progress=not args.no_progress)
+    except FitError as exc:
+        raise UserError(f"init_train: the floor model's fit failed: {exc}") from None
     fit_idx, sel_idx = initial_split(initial, cfg)
     try:  # the floor fit / model-selection split only: never the anchor, the tests or the stream
         continual, calibration = calibrated_config(model, initial[fit_idx], initial[sel_idx], cfg.continual, lr=args.lr)

@@ -20,7 +20,6 @@ Example::
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 from scripts.errors import UserError
@@ -247,7 +246,7 @@ def run(args: argparse.Namespace) -> int:
     from traversability.learning.dataset import grouped_split, load_samples_counted
     from traversability.learning.distance_diagnosis import distance_diagnosis, distance_figure
     from traversability.learning.regressor import TraversabilityModel
-    from traversability.learning.training import fit
+    from traversability.learning.training import FitError, fit
 
     torch.set_num_threads(max(1, args.threads))
     reg_cfg, train_cfg = _configs(args)
@@ -279,12 +278,10 @@ def run(args: argparse.Namespace) -> int:
         model = TraversabilityModel.from_training_data(*train.arrays, config=reg_cfg, seed=args.seed)
     except ValueError as exc:
         raise UserError(f"cannot fit the scalers on the training split: {exc}") from exc
-    result = fit(model, train, val, train_cfg, seed=args.seed, progress=not args.no_progress)
-    if result.best_epoch < 0 or not math.isfinite(result.best_val_nll):
-        raise UserError(
-            f"validation selected no epoch (best_val_nll {result.best_val_nll} after "
-            f"{result.epochs_run} epochs); no model written to --out {args.out}"
-        )
+    try:
+        result = fit(model, train, val, train_cfg, seed=args.seed, progress=not args.no_progress)
+    except FitError as exc:
+        raise UserError(f"{exc}; no model written to --out {args.out}") from None
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

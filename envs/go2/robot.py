@@ -309,4 +309,5 @@ class Go2Robot:
         roll = np.arctan2(R[2, 1], R[2, 2])
         pitch = -np.arcsin(min(max(R[2, 0], -1.0), 1.0))
         h = s.base_pos[2] - float(self.ground_height(s.base_pos[0], s.base_pos[1]))
-        return bool(h < FALL_HEIGHT_M or abs(roll) > FALL_TILT_RAD or abs(pitch) > FALL_TILT_RAD)
+        upright = h >= FALL_HEIGHT_M and abs(roll) <= FALL_TILT_RAD and abs(pitch) <= FALL_TILT_RAD
+        return not bool(upright)  # a non-finite state is fallen, not upright

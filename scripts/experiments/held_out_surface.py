@@ -63,7 +63,7 @@ def run(train_dir: Path, surface: str, methods: Sequence[str], seeds: Sequence[i
     from scripts.train import load_training_split
     from traversability.continual.lr_calibration import CalibrationError, calibrated_config
     from traversability.learning.regressor import RegressorConfig, TraversabilityModel
-    from traversability.learning.training import TrainConfig, fit
+    from traversability.learning.training import FitError, TrainConfig, fit
 
     samples, tr, va, te = load_training_split(train_dir)
     names = sorted(set(samples.surface.tolist()))
@@ -79,7 +79,10 @@ def run(train_dir: Path, surface: str, methods: Sequence[str], seeds: Sequence[i
     # 1. initial model without the surface: the run's own fit / model-selection split
     fit_idx, sel_idx = tr[~held[tr]], va[~held[va]]
     model = TraversabilityModel.from_training_data(*samples[fit_idx].arrays, config=reg_cfg, seed=0)
-    fit(model, samples[fit_idx], samples[sel_idx], train_cfg, seed=0, progress=False)
+    try:
+        fit(model, samples[fit_idx], samples[sel_idx], train_cfg, seed=0, progress=False)
+    except FitError as exc:
+        raise UserError(f"{train_dir}/report.json's train config: the initial fit failed: {exc}") from None
     # 2. the candidate lr, by the null-candidate rule on those splits only
     study = StreamStudyConfig(methods=tuple(methods), seeds=tuple(seeds))
     try:

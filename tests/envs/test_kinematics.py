@@ -89,3 +89,16 @@ def test_bad_inputs_are_refused():
         KIN.foot_positions_base(np.zeros(11))
     with pytest.raises(ValueError, match="leg"):
         KIN.leg_ik(7, np.zeros(3))
+
+
+def test_a_non_finite_state_is_fallen():
+    """NaN compares False with every bound: such a base was 'upright' before."""
+    from types import SimpleNamespace
+
+    from envs.go2.robot import Go2Robot
+
+    ground = SimpleNamespace(ground_height=lambda x, y: 0.0)
+    upright = SimpleNamespace(rot=np.eye(3), base_pos=np.array([0.0, 0.0, 0.3]))
+    assert not Go2Robot.is_fallen(ground, upright)
+    assert Go2Robot.is_fallen(ground, SimpleNamespace(rot=np.eye(3), base_pos=np.array([0.0, 0.0, np.nan])))
+    assert Go2Robot.is_fallen(ground, SimpleNamespace(rot=np.full((3, 3), np.nan), base_pos=upright.base_pos))

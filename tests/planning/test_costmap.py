@@ -34,6 +34,11 @@ def test_bad_inputs_are_refused_by_name():
         CostmapConfig.from_dict({"unknown_cots": 0.5})
     with pytest.raises(ValueError, match="tau must lie"):
         Costmap.from_tau(np.array([[1.5]]), (0, 0), 0.1)
+    for inf in (-np.inf, np.inf):  # was taken for unknown ground (cost 0.5), -inf the worst included
+        with pytest.raises(ValueError, match="tau must lie"):
+            Costmap.from_tau(np.array([[0.5, inf]]), (0, 0), 0.1)
+    with pytest.raises(ValueError, match="footprint_padding_m"):
+        CostmapConfig(footprint_padding_m=float("nan"))
     with pytest.raises(ValueError, match="lethal mask"):
         Costmap.from_tau(np.ones((2, 2)), (0, 0), 0.1, lethal=np.zeros((3, 2), bool))
     with pytest.raises(ValueError, match="resolution_m"):

@@ -191,6 +191,11 @@ def test_bad_requests_are_clear_errors(prims01):
         planner.plan((1.0, 1.0), (9.0, 1.0, 0.0))
     with pytest.raises(ValueError, match="unknown key"):
         LatticeConfig.from_dict({"cost_penalti": 3})
+    for key in ("analytic_expansion_ratio", "analytic_expansion_max_cost", "non_straight_penalty"):
+        with pytest.raises(ValueError, match=key):  # a NaN max_cost switched the curves' cost cap off
+            LatticeConfig(**{key: float("nan")})
+    with pytest.raises(ValueError, match="analytic_expansion_ratio"):
+        LatticeConfig(analytic_expansion_ratio=0.0)  # the countdown divides by it
 
 
 def test_limits_report_their_reason(prims01):

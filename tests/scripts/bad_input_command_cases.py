@@ -113,6 +113,13 @@ COMMAND_CASES = [
         ["train", "--data", "{d}/good", "--config", "{d}/cfg_epochs.yaml", "--out", OUT],
         "--config",
     ),
+    # a command's own sections: NaN passed its dataclass's `< 0` checks, and fit() then ran every
+    # epoch for a model it could not validate
+    (
+        "train-config-nan",
+        ["train", "--data", "{d}/good", "--config", "{d}/cfg_train_nan.yaml", "--out", OUT],
+        "'train.min_delta': must be a finite number",
+    ),
     # walk
     (
         "walk-duration-nan",
@@ -225,6 +232,11 @@ COMMAND_CASES = [
         ["plan", *SC, "--oracle", "--config", "{d}/cfg_costmap_list.yaml", "--out", OUT],
         "--config",
     ),
+    (
+        "plan-config-inf",
+        ["plan", *SC, "--oracle", "--config", "{d}/cfg_costmap_inf.yaml", "--out", OUT],
+        "'costmap.footprint_padding_m': must be a finite number",
+    ),
     ("plan-start-two", ["plan", *SC, "--oracle", "--start", "1,2", "--out", OUT], "--start"),
     # rl
     # campaign
@@ -297,6 +309,11 @@ COMMAND_CASES = [
         "stream-config-malformed",
         ["stream", "--synthetic", "--config", "{d}/cfg_malformed.yaml", "--out", OUT],
         "--config",
+    ),
+    (
+        "stream-config-nan",
+        ["stream", "--synthetic", "--config", "{d}/cfg_continual_nan.yaml", "--out", OUT],
+        "'continual.lambda_e': must be a finite number",
     ),
     ("stream-scenario", ["stream", "--scenario", "nowhere", "--synthetic", "--out", OUT], "scenario 'nowhere'"),
     # a negative seed reached numpy after the initial fit; repeated seeds would count one run twice

@@ -71,6 +71,9 @@ def files(tmp_path_factory, tiny_model_path):
     (d / "cfg_list.yaml").write_text("- 1\n")
     (d / "cfg_unknown.yaml").write_text("optimiser: {lr: 1}\n")
     (d / "cfg_epochs.yaml").write_text("train: {max_epochs: -1}\n")
+    (d / "cfg_train_nan.yaml").write_text("train: {min_delta: .nan}\n")
+    (d / "cfg_costmap_inf.yaml").write_text("costmap: {footprint_padding_m: .inf}\n")
+    (d / "cfg_continual_nan.yaml").write_text("n_boot: 100\ncontinual: {lambda_e: .nan}\n")  # stream's own
     (d / "cfg_costmap_list.yaml").write_text("costmap: [1, 2]\n")
     (d / "cfg_controller.yaml").write_text("controller: {backend: fortran}\n")
     (d / "cfg_controller_gain.yaml").write_text("controller: {swing_kp: 500}\n")

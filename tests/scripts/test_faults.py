@@ -63,11 +63,11 @@ def test_no_model_is_written_when_validation_selects_no_epoch(tmp_path, capsys, 
 
     data = tmp_path / "data"
     _write_shards(data, n=200)
-    real_fit = training.fit
 
-    def never_selects(*a, **k):
-        res = real_fit(*a, **k)
-        return type(res)(**{**res.__dict__, "best_epoch": -1, "best_val_nll": float("inf")})
+    def never_selects(*a, **k):  # what fit() raises when no epoch's validation NLL is finite
+        raise training.FitError(
+            "validation selected no epoch: the validation NLL was finite after none of the 2 epochs"
+        )
 
     monkeypatch.setattr(training, "fit", never_selects)
     assert (

@@ -109,6 +109,10 @@ def test_config_refuses_unknown_keys_and_bad_values():
         ContinualConfig(max_steps=2.5)
     with pytest.raises(ValueError, match="mode"):
         ContinualConfig(mode="async")
+    nan = float("nan")
+    for bad in ({"lambda_e": nan}, {"weight_decay": nan}, {"lr_grid": (1e-3, nan)}, {"informative_shift_std": nan}):
+        with pytest.raises(ValueError, match=next(iter(bad))):  # each passed a `< 0` or min() check
+            ContinualConfig(**bad)
     with pytest.raises(ValueError, match="anchor"):
         ContinualLearner(_model(), (np.zeros((0, DIM)), np.zeros((0, 5)), np.zeros((0, 5))))
     with pytest.raises(ValueError, match="descriptor"):

@@ -198,3 +198,21 @@ def test_every_nth_candidate_is_a_refit_on_everything_held(monkeypatch):
     )
     _feed(naive, *_data(200, seed=2))
     assert naive.events and all(e["candidate"] == "steps" for e in naive.events)  # naive replays nothing
+
+
+def test_a_refit_that_validates_no_epoch_is_a_non_finite_candidate(monkeypatch):
+    """A diverged refit (fit() raises FitError) is rejected as non-finite, never judged on the
+    weights it could not validate."""
+    import traversability.continual.learner as learner_mod
+    from traversability.learning.training import FitError
+
+    def diverged(*_a, **_k):
+        raise FitError("validation selected no epoch")
+
+    monkeypatch.setattr(learner_mod, "refit_candidate", diverged)
+    offline, selection = _data(300, seed=6), _data(60, seed=7)
+    cfg = ContinualConfig(seed=1, refit_every=1)
+    learner = ContinualLearner(_model(), _data(50, 9), cfg, offline=offline, selection=selection, trainer=_no_train)
+    _feed(learner, *_data(200, seed=2))
+    assert learner.events and all(e["reason"] == "non_finite_candidate" for e in learner.events)
+    assert learner.counts["promoted"] == 0

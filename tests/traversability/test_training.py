@@ -102,3 +102,19 @@ def test_train_config_from_dict():
         TrainConfig.from_dict({"learning_rate": 0.01})
     with pytest.raises(ValueError, match="patience"):
         TrainConfig(patience=0)
+
+
+def test_a_fit_that_validates_no_epoch_raises():
+    """A diverged fit (every validation NLL non-finite) raises instead of returning the untrained
+    weights as if selected; NaN settings are refused by the config itself."""
+    from traversability.learning.training import FitError
+
+    rng = np.random.default_rng(1)
+    basis = np.linalg.qr(rng.standard_normal((384, 384)))[0]
+    tr, va = heteroscedastic(200, rng, basis), heteroscedastic(50, rng, basis)
+    model = TraversabilityModel.from_training_data(*tr, seed=0)
+    with pytest.raises(FitError, match="validation selected no epoch"):
+        fit(model, tr, va, TrainConfig(lr=1e12, max_epochs=3, patience=2), seed=0, progress=False)
+    for key in ("weight_decay", "min_delta", "lambda_e"):
+        with pytest.raises(ValueError, match=key):
+            TrainConfig(**{key: float("nan")})

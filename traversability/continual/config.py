@@ -9,6 +9,7 @@ runs it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 
 from common.config import ConfigMixin
@@ -89,9 +90,9 @@ class ContinualConfig(ConfigMixin):
             object.__setattr__(self, "lr_grid", tuple(float(v) for v in self.lr_grid))
         except (TypeError, ValueError):
             raise ValueError(f"ContinualConfig.lr_grid must be a list of numbers, got {self.lr_grid!r}") from None
-        if not self.lr_grid or min(self.lr_grid) <= 0:
+        if not self.lr_grid or not all(v > 0 and math.isfinite(v) for v in self.lr_grid):
             raise ValueError(
-                f"ContinualConfig.lr_grid must be a non-empty list of numbers > 0, got {list(self.lr_grid)}"
+                f"ContinualConfig.lr_grid must be a non-empty list of finite numbers > 0, got {list(self.lr_grid)}"
             )
         for name, allowed in (
             ("variant", VARIANTS),
@@ -121,9 +122,11 @@ class ContinualConfig(ConfigMixin):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"ContinualConfig.{name} must be >= 1, got {getattr(self, name)}")
         for name in ("replay_max", "refit_every"):
-            if getattr(self, name) < 0:
+            if not getattr(self, name) >= 0:
                 raise ValueError(f"ContinualConfig.{name} must be >= 0, got {getattr(self, name)}")
-        if not self.lr > 0 or self.lambda_e < 0 or self.weight_decay < 0:
+        if not self.informative_shift_std > 0:
+            raise ValueError(f"ContinualConfig.informative_shift_std must be > 0, got {self.informative_shift_std}")
+        if not (self.lr > 0 and self.lambda_e >= 0 and self.weight_decay >= 0):  # NaN fails each
             raise ValueError(
                 f"ContinualConfig needs lr > 0, lambda_e >= 0, weight_decay >= 0; got "
                 f"{self.lr}, {self.lambda_e}, {self.weight_decay}"

@@ -48,7 +48,7 @@ from traversability.continual.refit import refit_candidate
 from traversability.continual.replay import DescriptorIndex, SlipMemory, is_validation, replay_set
 from traversability.learning.metrics import nll_contributions
 from traversability.learning.regressor import Prediction, TraversabilityModel
-from traversability.learning.training import train_steps
+from traversability.learning.training import FitError, train_steps
 
 #: trainer(candidate, X, Y, C, steps, seed) -> None: updates the candidate in place
 Trainer = Callable[[TraversabilityModel, np.ndarray, np.ndarray, np.ndarray, int, int], None]
@@ -287,17 +287,22 @@ class ContinualLearner:
         with self._lock:
             return replay_set(self.memory, self._offline, self.config, rng, self._dim, everything)
 
-    def train_candidate(self, k: int, rec_train) -> tuple[TraversabilityModel, tuple]:
+    def train_candidate(self, k: int, rec_train) -> tuple[TraversabilityModel | None, tuple]:
         """Candidate of update ``k``: a copy of the deployed model trained <= max_steps on the
         recent-train block plus its replay draw (Eq. paper_replay_set), with a fresh optimiser.
-        Returns (candidate, replay set). The calibration's null candidates use exactly this."""
+        Returns (candidate, replay set); the candidate is None for a refit that validated no
+        epoch (:class:`~traversability.learning.training.FitError`), which the gate rejects as
+        non-finite. The calibration's null candidates (step candidates) use exactly this."""
         cfg = self.config
         rng = np.random.default_rng([cfg.seed, k])
         if self.is_refit(k):  # every memory and offline row; new parameters (module refit)
             rep = self._replay(rng, everything=True)
             data = tuple(np.concatenate([a, b]) for a, b in zip(rec_train, rep))
             seed = int(rng.integers(2**31))
-            return refit_candidate(self.deployed, data, self._selection, seed, cfg.lambda_e), rep
+            try:
+                return refit_candidate(self.deployed, data, self._selection, seed, cfg.lambda_e), rep
+            except FitError:
+                return None, rep
         rep = self._replay(rng)
         X, Y, C = (np.concatenate([a, b]) for a, b in zip(rec_train, rep))
         cand = self.deployed.copy()
@@ -315,7 +320,7 @@ class ContinualLearner:
         cand, rep = self.train_candidate(k, rec_train)
         Xa, Ya, Ca = self._anchor
         probe = np.concatenate([rec_val[0], Xa[: cfg.probe_size]])
-        finite = _finite_outputs(cand, probe)
+        finite = cand is not None and _finite_outputs(cand, probe)
         j = {"J_rec_cur": current.nll(*rec_val), "J_anc_cur": current.nll(Xa, Ya, Ca)}
         if finite:
             j.update(J_rec_cand=cand.nll(*rec_val), J_anc_cand=cand.nll(Xa, Ya, Ca))

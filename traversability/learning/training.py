@@ -46,8 +46,13 @@ class TrainConfig(ConfigMixin):
             if not getattr(self, name) > 0:
                 raise ValueError(f"TrainConfig.{name} must be positive, got {getattr(self, name)}")
         for name in ("weight_decay", "min_delta", "lambda_e"):
-            if getattr(self, name) < 0:
+            if not getattr(self, name) >= 0:  # NaN included
                 raise ValueError(f"TrainConfig.{name} must be >= 0, got {getattr(self, name)}")
+
+
+class FitError(ValueError):
+    """:func:`fit` validated no epoch: the validation NLL was not finite after any of them (a
+    diverged fit). No weights are kept that validation could not select."""
 
 
 @dataclass
@@ -160,7 +165,8 @@ def fit(
 
     ``train_set`` / ``val_set``: a :class:`~traversability.learning.dataset.SampleSet` or a tuple
     (X, Y, C). The model's scalers must already be fitted on the training split
-    (:meth:`TraversabilityModel.from_training_data`).
+    (:meth:`TraversabilityModel.from_training_data`). Raises :class:`FitError` when no epoch's
+    validation NLL is finite (the model then holds the last epoch's weights: discard it).
     """
     config = config or TrainConfig()
     Xt, Yt, Ct = _arrays(train_set)
@@ -199,6 +205,8 @@ def fit(
     finally:
         if bar is not None:
             bar.close()
+    if best[1] < 0:
+        raise FitError(f"validation selected no epoch: the validation NLL was finite after none of the {epoch} epochs")
     model.net.load_state_dict(best[2])
     model.net.eval()
     model.set_score_reference(Xt)
