@@ -106,11 +106,15 @@ class NavigatorStats:
         self.failures[kind] = self.failures.get(kind, 0) + 1
 
 
+def nearest_index(path: np.ndarray, pose: np.ndarray) -> int:
+    """Index of the path's pose nearest to ``pose`` in position: where what is left of the path starts."""
+    return int(np.argmin(np.hypot(path[:, 0] - pose[0], path[:, 1] - pose[1])))
+
+
 def is_cheaper(costmap: Costmap, new_path: np.ndarray, old_path: np.ndarray, pose: np.ndarray, margin: float) -> bool:
     """Whether ``new_path`` is cheaper than what is left of ``old_path`` by ``margin``, both charged
     on ``costmap``; an old path that crosses lethal cells is always replaced."""
-    nearest = int(np.argmin(np.hypot(old_path[:, 0] - pose[0], old_path[:, 1] - pose[1])))
-    rest = np.vstack([pose[None, :], old_path[nearest:]])
+    rest = np.vstack([pose[None, :], old_path[nearest_index(old_path, pose) :]])
     old_cost = path_cost_integral(costmap, rest)
     return not math.isfinite(old_cost) or path_cost_integral(costmap, new_path) < (1.0 - margin) * old_cost
 
@@ -157,13 +161,14 @@ class Navigator:
         pose = np.asarray(pose, dtype=float)
         return math.hypot(*(self.goal[:2] - pose[:2])), abs(wrap_angle(self.goal[2] - pose[2]))
 
-    def _path_invalid(self) -> bool:
+    def _path_invalid(self, pose: np.ndarray) -> bool:
+        """Whether what is left of the path, from its pose nearest the robot on, touches a lethal
+        cell (as Nav2's planner server checks a path): ground already walked over does not count."""
         p = self.path
-        return (
-            p is not None
-            and self.planner is not None
-            and bool(self.planner.costmap.pose_lethal(p[:, 0], p[:, 1], p[:, 2]).any())
-        )
+        if p is None or self.planner is None:
+            return False
+        rest = p[nearest_index(p, pose) :]
+        return bool(self.planner.costmap.pose_lethal(rest[:, 0], rest[:, 1], rest[:, 2]).any())
 
     def _relocated(self, cm: Costmap, pose: np.ndarray, kind: RecoveryKind, toward) -> np.ndarray | None:
         """The nearest free pose of a pose whose footprint touches learned-lethal cells only, else None."""
@@ -243,7 +248,7 @@ class Navigator:
         recovering = self.recovery.command(t, pose)
         if recovering is not None:
             return recovering
-        invalid = self._path_invalid()
+        invalid = self._path_invalid(pose)
         # after a failed plan with no path, the next attempt waits for the replan period (or the
         # end of a recovery behaviour) instead of failing again at every tick
         due = t + 1e-9 >= self._next_replan or (self.path is None and not self._failed)

@@ -9,6 +9,7 @@ import pytest
 
 from planning.costmap import Costmap
 from planning.errors import FailureKind
+from planning.lattice import LatticePlanner
 from planning.navigator import Navigator, NavigatorConfig, is_cheaper
 from tests.helpers import unicycle
 
@@ -74,3 +75,21 @@ def test_a_callable_costmap_is_fetched_at_every_replan():
         Navigator(NavigatorConfig(), (1, 1, 0), costmap)
     with pytest.raises(ValueError, match="NavigatorConfig.switch_margin"):
         NavigatorConfig(switch_margin=1.5)
+
+
+def test_ground_already_walked_over_does_not_invalidate_the_path():
+    """Only what is left of the path, from its pose nearest the robot on, is checked (as Nav2's
+    planner server checks a path): lethal ground behind the robot leaves it valid."""
+    cm = Costmap.from_tau(np.ones((60, 40)), (0.0, 0.0), 0.1)
+    nav = Navigator(NavigatorConfig(), (4.5, 2.0, 0.0), cm)
+    nav.command(0.0, (1.0, 2.0, 0.0))
+    path = nav.path
+    pose = np.array([2.5, 2.0, 0.0])
+    for lethal_x, invalid in (((1.2, 1.6), False), ((3.2, 3.6), True)):
+        lethal = np.zeros((60, 40), bool)
+        lethal[int(lethal_x[0] * 10) : int(lethal_x[1] * 10), 15:25] = True  # across the path
+        nav.planner = LatticePlanner(
+            Costmap.from_tau(np.ones((60, 40)), (0.0, 0.0), 0.1, lethal=lethal), nav.primitives
+        )
+        nav.path = path
+        assert nav._path_invalid(pose) is invalid, lethal_x
