@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from scripts.trials_report import finite_values, student_t_ci95
+
 EARLY = (1, 2)
 LATE_N = 3
 PER_TRIAL_KEYS = ("trial", "seed", "success", "e_bad_pct", "path_length_m", "time_s", "promoted", "gate_rejected")
@@ -21,16 +23,9 @@ PER_TRIAL_KEYS = ("trial", "seed", "success", "e_bad_pct", "path_length_m", "tim
 
 def over_seeds(values: list[float]) -> dict:
     """Mean and 95 % Student-t interval of per-seed values (``ci95`` None with fewer than 2)."""
-    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
-    if v.size == 0:
-        return {"mean": None, "ci95": None, "per_seed": list(values)}
-    mean = float(v.mean())
-    if v.size < 2:
-        return {"mean": mean, "ci95": None, "per_seed": list(values)}
-    from scipy.stats import t
-
-    half = float(t.ppf(0.975, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
-    return {"mean": mean, "ci95": [mean - half, mean + half], "per_seed": list(values)}
+    v = finite_values(values)
+    mean = float(v.mean()) if v.size else None
+    return {"mean": mean, "ci95": student_t_ci95(v), "per_seed": list(values)}
 
 
 def candidate_summary(rows: list[dict]) -> dict | None:
@@ -92,9 +87,14 @@ def candidate_summary(rows: list[dict]) -> dict | None:
     }
 
 
-def _window_mean(rows: list[dict], key: str, trials: set[int]) -> float | None:
-    v = [r.get(key) for r in rows if r["trial"] in trials and r.get(key) is not None]
+def _mean_of(rows: list[dict], key: str) -> float | None:
+    """Mean of ``key`` over the rows that hold it (a crashed trial holds no metrics); None if none does."""
+    v = [r.get(key) for r in rows if r.get(key) is not None]
     return float(np.mean(v)) if v else None
+
+
+def _window_mean(rows: list[dict], key: str, trials: set[int]) -> float | None:
+    return _mean_of([r for r in rows if r["trial"] in trials], key)
 
 
 def summarise(results: list[dict], methods: list[str], seeds: list[int], n_trials: int) -> dict:
@@ -124,9 +124,7 @@ def summarise(results: list[dict], methods: list[str], seeds: list[int], n_trial
                 "trials": len(ret),
                 "success_rate": float(np.mean([bool(r.get("success")) for r in ret])),
                 **{
-                    key: over_seeds(
-                        [float(np.mean([r[key] for r in rs])) if rs else None for rs in ret_by_seed.values()]
-                    )
+                    key: over_seeds([_mean_of(rs, key) for rs in ret_by_seed.values()])
                     for key in ("e_bad_pct", "path_length_m")
                 },
             }

@@ -28,15 +28,31 @@ def wilson_ci95(k: int, n: int) -> tuple[float, float]:
     return (max(0.0, c - h), min(1.0, c + h))
 
 
-def _stats(values: list[float]) -> dict:
+def finite_values(values):
+    """The finite numbers of ``values`` (None and NaN left out) as a float array."""
     import numpy as np
 
-    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
+    return np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
+
+
+def student_t_ci95(v) -> list[float] | None:
+    """95 % Student-t interval of the mean of the sample ``v`` (n - 1 degrees of freedom, on the
+    standard error); None with fewer than 2 values, where no interval exists."""
+    if len(v) < 2:
+        return None
+    from scipy.stats import t
+
+    mean, half = float(v.mean()), float(t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v)))
+    return [mean - half, mean + half]
+
+
+def _stats(values: list[float]) -> dict:
+    """Mean, sample std and 95 % Student-t interval over trials (std and ci95 None for one trial)."""
+    v = finite_values(values)
     if v.size == 0:
         return {"mean": None, "std": None, "ci95": None}
-    sd = float(v.std(ddof=1)) if v.size > 1 else 0.0
-    half = 1.959964 * sd / math.sqrt(v.size) if v.size > 1 else 0.0
-    return {"mean": float(v.mean()), "std": sd, "ci95": [float(v.mean() - half), float(v.mean() + half)]}
+    sd = float(v.std(ddof=1)) if v.size > 1 else None
+    return {"mean": float(v.mean()), "std": sd, "ci95": student_t_ci95(v)}
 
 
 def summarise(results: list[dict], methods: list[str]) -> dict:
@@ -72,7 +88,9 @@ def summarise(results: list[dict], methods: list[str]) -> dict:
 
 def _fmt(s: dict, key: str, digits: int = 2) -> str:
     v = s[key]
-    return "n/a" if v["mean"] is None else f"{v['mean']:.{digits}f} ± {v['std']:.{digits}f}"
+    if v["mean"] is None:
+        return "n/a"
+    return f"{v['mean']:.{digits}f}" + ("" if v["std"] is None else f" ± {v['std']:.{digits}f}")
 
 
 def report_markdown(summary: dict, scenario_name: str, n_trials: int, weights=None) -> str:
@@ -94,7 +112,8 @@ def report_markdown(summary: dict, scenario_name: str, n_trials: int, weights=No
     lines += [
         "",
         "E_bad counts foot touchdowns whose contact point lies on unfavourable ground truth "
-        "(the paper's 'steps taken in unfavourable regions'). Mean ± sample std over trials.",
+        "(the paper's 'steps taken in unfavourable regions'). Mean ± sample std over trials "
+        "(the mean alone for one trial); `summary.json`'s `ci95` is the 95 % Student-t interval.",
     ]
     errs = {m: s["errors"] for m, s in summary.items() if s["errors"]}
     if errs:

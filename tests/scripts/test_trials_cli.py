@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from scripts.cli import main
@@ -84,3 +85,36 @@ def test_trials_run_on_an_unseen_scenario_file(tmp_path):
     rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
     assert len(rows) == 2 and all("error" not in r for r in rows)
     assert json.loads((out / "summary.json").read_text())["scenario"] == "generated_s21"
+
+
+def test_trial_statistics_use_the_student_t_interval():
+    """Five trials: the t quantile with 4 degrees of freedom (2.776, not the normal 1.96); one
+    trial: no std and no interval (the report prints the mean alone). The campaign's intervals
+    over seeds are the same function."""
+    from scipy.stats import t
+
+    from scripts.campaign_report import over_seeds
+    from scripts.trials_report import _fmt, summarise
+
+    L = [20.1, 20.9, 21.4, 20.3, 20.6]
+    rows = [{"method": "m", "trial": k, "success": True, "path_length_m": v} for k, v in enumerate(L)]
+    s = summarise(rows, ["m"])["m"]["path_length_m"]
+    half = t.ppf(0.975, 4) * np.std(L, ddof=1) / np.sqrt(5)
+    assert s["ci95"] == pytest.approx([np.mean(L) - half, np.mean(L) + half])
+    assert s["ci95"] == pytest.approx(over_seeds(L)["ci95"])
+    one = summarise(rows[:1], ["m"])["m"]
+    assert one["path_length_m"] == {"mean": 20.1, "std": None, "ci95": None}
+    assert _fmt(one, "path_length_m") == "20.10"
+    empty = over_seeds([None, float("nan")])
+    assert empty["mean"] is None and empty["ci95"] is None
+
+
+def test_a_crashed_retention_trial_leaves_the_campaign_summary_whole():
+    """A crashed trial holds no metrics; the retention means skip it, as the chains' windows do."""
+    from scripts.campaign_report import summarise
+
+    ok = {"method": "m", "seed": 0, "trial": 1, "success": True, "e_bad_pct": 2.0, "path_length_m": 10.0, "wall_s": 1}
+    crashed = {"method": "m", "seed": 0, "trial": 2, "success": False, "reason": "error", "error": "boom", "wall_s": 1}
+    rows = [{**ok, "phase": "campaign"}, {**ok, "phase": "retention"}, {**crashed, "phase": "retention"}]
+    out = summarise(rows, ["m"], [0], 1)["m"]
+    assert out["retention"]["e_bad_pct"]["mean"] == 2.0 and out["errors"] == ["boom"]
