@@ -51,7 +51,9 @@ class Go2TerrainEnv(gym.Env, EzPickle):
 
     ## Action space
     ``Box(-1, 1, (3,), float32)``, scaled by ``command_limits`` to the base-frame velocity
-    command of the gait controller (which ramps towards it with its acceleration limits).
+    command of the gait controller (which ramps towards it with its acceleration limits). The
+    limits may be lower than the defaults, not higher: the defaults are the controller's own
+    command limits (``ControllerConfig.max_cmd``), where it clips.
 
     | Num | Action                          | Default limit | Unit  |
     |-----|---------------------------------|---------------|-------|
@@ -82,14 +84,16 @@ class Go2TerrainEnv(gym.Env, EzPickle):
     :attr:`last_frames` for wrappers (e.g. :class:`envs.gym.wrappers.TraversabilityObservation`).
 
     ## Rewards
-    ``reward = progress - bad_touchdown + success - fall`` (all terms are in ``info``):
+    ``reward`` is the sum of the five terms in ``info``, each with its sign (penalties are
+    negative), i.e. ``progress - bad_touchdown_penalty x bad touchdowns - fall_penalty x
+    [fall or out of world] + success_bonus x [success]``:
 
     * ``reward_progress``: ``progress_weight`` x (decrease of the distance to the goal, m)
       + ``yaw_progress_weight`` x (decrease of |yaw error|, rad);
-    * ``reward_bad_touchdown``: ``bad_touchdown_penalty`` per foot touchdown (swing ->
+    * ``reward_bad_touchdown``: ``-bad_touchdown_penalty`` per foot touchdown (swing ->
       stance of the gait controller) whose point lies on an unfavourable surface;
-    * ``reward_fall``: ``fall_penalty`` once, at a fall;
-    * ``reward_out_of_world``: ``fall_penalty`` once, when the base leaves the world;
+    * ``reward_fall``: ``-fall_penalty`` once, at a fall;
+    * ``reward_out_of_world``: ``-fall_penalty`` once, when the base leaves the world;
     * ``reward_success``: ``success_bonus`` once, at success.
 
     ## Episode end
@@ -97,8 +101,10 @@ class Go2TerrainEnv(gym.Env, EzPickle):
     the base leaves the world (comes within ``WORLD_MARGIN_M`` = 0.3 m of its edge; charged
     ``fall_penalty`` as ``reward_out_of_world``) or on success (position error <= 0.2 m and
     yaw error <= 0.25 rad); ``info["reason"]`` is then ``"fall"``, ``"out_of_world"`` or
-    ``"success"`` (``None`` while the episode runs). Truncated after 180 s
-    (``max_episode_steps=1800`` at registration).
+    ``"success"`` (``None`` while the episode runs). Truncated after 1800 steps
+    (``max_episode_steps`` at registration): 180 s at the default ``frame_skip``, and
+    ``1800 x frame_skip x 4 ms`` otherwise. ``metadata["render_fps"]`` is the instance's
+    step rate, ``1 / dt``, so a recorded video plays in real time.
 
     ## Info
     ``distance_m``, ``yaw_error_rad``, ``is_success``, ``fallen``, ``touchdowns``,
@@ -125,7 +131,9 @@ class Go2TerrainEnv(gym.Env, EzPickle):
     * v0: initial version; pickles by constructor arguments (EzPickle); terminates with
       ``info["reason"]`` when the robot falls, leaves the world or succeeds; finite
       observation bounds where known (gravity direction, goal); ``width`` / ``height`` of
-      the chase view; ``controller_backend`` (default ``"reference"``: unchanged episodes).
+      the chase view; ``controller_backend`` (default ``"reference"``: unchanged episodes);
+      ``command_limits`` above the controller's own refused (they were clipped there), and
+      ``metadata["render_fps"]`` follows ``frame_skip`` (episodes unchanged).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -182,6 +190,12 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         limits = np.asarray(command_limits, dtype=np.float64)
         if limits.shape != (3,) or not np.all(np.isfinite(limits)) or np.any(limits <= 0):
             raise ValueError(f"command_limits must be 3 positive numbers, got {command_limits}")
+        ceiling = np.asarray(ControllerConfig().max_cmd)
+        if np.any(limits > ceiling):
+            raise ValueError(
+                f"command_limits {list(map(float, limits))} exceed the gait controller's command limits "
+                f"{list(map(float, ceiling))} (ControllerConfig.max_cmd), where a larger command is clipped"
+            )
         if start_xy_noise_m < 0 or start_yaw_noise_rad < 0:
             raise ValueError("start_xy_noise_m and start_yaw_noise_rad must be >= 0")
         self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
@@ -213,6 +227,8 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         )
         self.control_dt_s = self.session.control_dt_s
         self.dt = self.control_dt_s * self.frame_skip
+        fps = 1.0 / self.dt
+        self.metadata = {**type(self).metadata, "render_fps": int(round(fps)) if abs(fps - round(fps)) < 1e-6 else fps}
         # Bit-exact episodes whatever came before: overlapping pairs in a deterministic
         # order, and one snapshot of the freshly built world that every reset restores.
         p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=self.session.client_id)
@@ -240,7 +256,8 @@ class Go2TerrainEnv(gym.Env, EzPickle):
 
     @property
     def state(self) -> RobotState:
-        """The robot state at the end of the last step."""
+        """The robot state of the last step: read at the start of its last control tick, one
+        tick (4 ms) before the step's end. The observation and the episode checks use it."""
         return self.session.state
 
     @property

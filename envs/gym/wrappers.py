@@ -174,8 +174,12 @@ def make_map_env(
     )
     env_kwargs["capture_frames"] = True
     env = Go2TerrainEnv(**env_kwargs)
-    pipeline = TraversabilityPipeline(bb, model)
-    wrapped = TraversabilityObservation(env, pipeline, size=map_size, resolution_m=map_resolution_m)
+    try:
+        pipeline = TraversabilityPipeline(bb, model)
+        wrapped = TraversabilityObservation(env, pipeline, size=map_size, resolution_m=map_resolution_m)
+    except Exception:
+        env.close()  # its PyBullet client and texture folder
+        raise
     wrapped._make_kwargs = make_kwargs
     return wrapped
 

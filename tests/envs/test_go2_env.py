@@ -159,7 +159,16 @@ def test_make_with_scenario_file_and_errors(tmp_path):
         Go2TerrainEnv("quick", render_mode="human")
     with pytest.raises(ValueError, match="command_limits"):
         Go2TerrainEnv("quick", command_limits=(1.0, 0.0, 1.0))
+    with pytest.raises(ValueError, match="exceed the gait controller's command limits"):
+        Go2TerrainEnv("quick", command_limits=(2.0, 0.5, 1.2))  # half the action would be clipped there
     assert MAX_EPISODE_STEPS * 0.1 == pytest.approx(180.0)
+
+
+def test_render_fps_is_the_step_rate():
+    """RecordVideo takes its frame rate from metadata["render_fps"]: 1 / dt, per instance."""
+    fast = Go2TerrainEnv("quick", frame_skip=10)
+    assert fast.metadata["render_fps"] == 25 and Go2TerrainEnv.metadata["render_fps"] == 10
+    fast.close()
 
 
 def test_make_by_module_prefix_and_record_episode_statistics():

@@ -151,3 +151,16 @@ def test_map_env_pickles_and_bounds_the_known_channels(model_path):
                 TraversabilityPipeline(make_backbone("texture"), tiny_model()),
             )
         )
+
+
+def test_a_refused_map_wrapper_closes_the_env_it_built(model_path):
+    """make_map_env builds the env before the wrapper checks its arguments: a refusal closes it."""
+    import pybullet as p
+
+    def clients():
+        return [i for i in range(64) if p.getConnectionInfo(i)["isConnected"]]
+
+    before = clients()
+    with pytest.raises(ValueError, match="size"):
+        make_map_env(model_path, scenario="quick", map_size=0)
+    assert clients() == before
