@@ -6,6 +6,15 @@ metric z-depth in metres, ``inf`` where nothing lies within ``far_m``. The intri
 use continuous pixel coordinates (pixel (u, v) spans [u, u+1) x [v, v+1)), principal point
 at the image centre.
 
+**Known offset, kept.** TinyRenderer draws pixel (u, v) from the ray through (u, v + 1) of
+``K``, its lower-left corner, not through its centre (u + 0.5, v + 0.5): the returned ``K``
+is half a pixel off on both axes (the drawn image's principal point is (W/2 + 0.5, H/2 - 0.5)).
+The perception code deprojects with ``K`` as returned, so patch footprints land a little
+short of where the pixels looked, by more at longer range. Every committed study is measured
+with this ``K``; a corrected one changes every learned figure, so it waits for a round that
+reruns them. ``tests/envs/test_camera_geometry.py`` measures the offset against a rendered
+ground plane.
+
 The body-mounted camera of DESIGN.md sits 0.30 m ahead of and 0.05 m above the base origin,
 pitched 30 degrees down, with an 80 degree field of view and a 0.1-8 m depth range.
 """

@@ -82,7 +82,8 @@ class Elevation:
 
 @dataclass(frozen=True)
 class Wall:
-    """A static box obstacle standing on ``rect`` with ``height`` metres (planning: lethal)."""
+    """A static box obstacle standing on ``rect``, ``height`` metres above the highest ground under it
+    (its bottom on the lowest, so it stands on a slope too; planning: lethal)."""
 
     rect: tuple[float, float, float, float]
     height: float = 0.5

@@ -282,15 +282,23 @@ def build_world(scenario: Scenario, client_id: int | None = None, config: Terrai
         walls = []
         for w in scenario.walls:
             x0, y0, x1, y1 = w.rect
-            half = [(x1 - x0) / 2, (y1 - y0) / 2, w.height / 2]
-            base_z = float(np.max(gt.height_at(np.array([x0, x1, x0, x1]), np.array([y0, y0, y1, y1]))))
+            # from the lowest ground under the footprint to w.height above its highest, so a wall
+            # on a slope or a bump stands on the ground everywhere (on flat ground: w.height tall)
+            gx, gy = np.meshgrid(
+                *(np.linspace(a, b, max(2, int(np.ceil((b - a) / 0.05)) + 1)) for a, b in ((x0, x1), (y0, y1)))
+            )
+            under = gt.height_at(gx.ravel(), gy.ravel())
+            low, high = float(np.min(under)), float(np.max(under))
+            tall = high - low + w.height
+            half = [(x1 - x0) / 2, (y1 - y0) / 2, tall / 2]
+            base_z = low
             col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)
             vis = p.createVisualShape(
                 p.GEOM_BOX, halfExtents=half, rgbaColor=list(config.wall_color), physicsClientId=cid
             )
             walls.append(
                 p.createMultiBody(
-                    0, col, vis, basePosition=[(x0 + x1) / 2, (y0 + y1) / 2, base_z + w.height / 2], physicsClientId=cid
+                    0, col, vis, basePosition=[(x0 + x1) / 2, (y0 + y1) / 2, base_z + tall / 2], physicsClientId=cid
                 )
             )
     except BaseException:

@@ -159,3 +159,30 @@ def test_a_world_built_from_the_cached_meshes_walks_as_a_fresh_one():
     terrain._MESHES.clear()
     assert np.array_equal(a, walk(build_world(scn)))
     fresh.close()
+
+
+def test_a_wall_on_a_ramp_stands_on_the_ground():
+    """A wall's bottom is the lowest ground under it and its top ``height`` above the highest:
+    placed on the highest corner, it floated above the ramp's low side (found in review)."""
+    scn = parse_scenario(
+        {
+            "name": "w",
+            "size": [8, 4],
+            "default_surface": "f",
+            "surfaces": {"f": {"friction": 1.0, "favorable": True}},
+            "elevation": [{"kind": "ramp", "rect": [2, 0, 4, 4], "rise": 0.12, "axis": "x"}],
+            "walls": [{"rect": [2.0, 1.0, 4.0, 2.0], "height": 0.5}],
+            "start": [1, 3, 0],
+            "goal": [7, 3, 0],
+        }
+    )
+    w = build_world(scn)
+    try:
+        for x in (2.05, 3.0, 3.95):
+            g = float(w.ground_truth.height_at(x, 1.5))
+            up = p.rayTest([x, 1.5, g + 0.001], [x, 1.5, g + 1.0], physicsClientId=w.client_id)[0]
+            down = p.rayTest([x, 1.5, 2.0], [x, 1.5, g + 0.001], physicsClientId=w.client_id)[0]
+            assert up[0] == -1, x  # no gap under the wall: the ray starts inside it
+            assert down[3][2] == pytest.approx(0.12 + 0.5, abs=1e-3), x  # its top: 0.5 above the highest ground
+    finally:
+        w.close()
