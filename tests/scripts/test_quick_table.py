@@ -101,7 +101,7 @@ def test_main_prints_the_table_of_a_run(tmp_path, capsys):
 
 def test_the_readme_quick_run_figures_are_those_of_the_committed_run_on_this_vm():
     """README "Quick run at this commit": its right-hand column (a run on the VM before the restart)
-    holds every figure of the run committed in docs/results/quick_run/ (the fresh VM, 66fac10),
+    holds every figure of the run committed in docs/results/quick_run/ (the fresh VM, ac6ab2a),
     wall time apart."""
     readme = (ROOT / "README.md").read_text()
     section = readme[readme.index("### Quick run at this commit") : readme.index("### Full run, step by step")]
