@@ -117,6 +117,8 @@ def _trials(args: argparse.Namespace) -> None:  # --model, where the methods nee
 def _campaign(args: argparse.Namespace) -> None:
     _trials(args)
     parse_seeds(args.seeds)
+    if args.resume and args.overwrite:  # here, before --overwrite moves the folder aside
+        raise UserError("--resume continues the campaign in --out; --overwrite would move it aside: give one")
     # the retention scenario, the flag's or a --config's: scripts.argcheck_scope
 
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from scripts.closed_loop_methods import LEARNED
+from scripts.closed_loop_methods import CONTINUAL, LEARNED, TRAIN_RUN_FILES
 from scripts.errors import UserError
 
 __all__ = ["NEEDED", "SCOPE", "ScopeRule", "check_scope"]
@@ -57,6 +57,13 @@ def _model_needed(methods: Any, model: Any) -> str | None:
         return (
             f"--model is required: the methods {','.join(methods)} include learned methods "
             f"({', '.join(learned)}), which need a model.pt of `go2trav train`"
+        )
+    continual = [m for m in methods if m in CONTINUAL]
+    missing = [n for n in TRAIN_RUN_FILES if model and not (Path(model).parent / n).is_file()]
+    if continual and missing:
+        return (
+            f"--model {model}: its folder holds no {missing[0]}; {', '.join(continual)} need the whole "
+            "folder `go2trav train` wrote (an interrupted train, or a model.pt copied out?)"
         )
     return None
 

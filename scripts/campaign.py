@@ -336,8 +336,6 @@ def run(args: argparse.Namespace) -> int:
     cc, tc = exp.campaign, exp.trials  # methods known and distinct: CampaignConfig checks them
     if any(m in LEARNED for m in cc.methods) and (not tc.model or not Path(tc.model).is_file()):
         raise UserError(f"--model {tc.model!r} does not exist; the learned methods need a model.pt of `go2trav train`")
-    if args.resume and args.overwrite:
-        raise UserError("--resume continues the campaign in --out; --overwrite would move it aside: give one")
     if tc.model:
         exp = override(exp, {"trials.model": str(Path(tc.model).resolve())})
     args.experiment = exp

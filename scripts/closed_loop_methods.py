@@ -7,6 +7,11 @@
 METHODS: tuple[str, ...] = ("offline", "clp", "replay", "naive", "oracle")
 #: the methods whose map a model learns: they need a ``--model``
 LEARNED: tuple[str, ...] = ("offline", "clp", "replay")
+#: the methods that keep learning: their learner also reads the train run beside the model
+#: (``report.json`` and ``split.npz``: the anchor, replay and model-selection splits)
+CONTINUAL: tuple[str, ...] = ("clp", "replay")
+#: what :data:`CONTINUAL` methods read from the model's folder
+TRAIN_RUN_FILES: tuple[str, ...] = ("report.json", "split.npz")
 
 
 def methods_problem(methods) -> str | None:

@@ -110,6 +110,8 @@ def _step(name: str, argv: list[str], log: list[dict], prefix: str = "reproduce"
         error = None
     except Exception as exc:  # a failed step is reported; later steps that need it are skipped
         rc, error = 1, f"{type(exc).__name__}: {exc}"
+    if rc == 130:  # the step was interrupted (Ctrl-C): so is the whole run, not just this step
+        raise KeyboardInterrupt
     log.append(
         {
             "step": name,

@@ -231,6 +231,12 @@ def load_training_split(run_dir):
     from traversability.learning.regressor import RegressorConfig
 
     run_dir = Path(run_dir)
+    for name in ("report.json", "split.npz"):
+        if not (run_dir / name).is_file():
+            raise UserError(
+                f"--model {run_dir / 'model.pt'}: its folder holds no {name}; the learned methods need "
+                "the whole folder `go2trav train` wrote (an interrupted train, or a model.pt copied out?)"
+            )
     report = json.loads((run_dir / "report.json").read_text())
     split = np.load(run_dir / "split.npz")
     samples = load_samples_counted(report["data"], drop_nonfinite=report.get("drop_nonfinite", False))[0]
@@ -285,7 +291,6 @@ def run(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    model.save(out / "model.pt")
     # the split travels with the model: the continual learner's anchor is the test split,
     # which took no part in fitting or model selection (paper, Sec. III-D)
     write_bytes_atomic(out / "split.npz", _npz_bytes(train=tr, val=va, test=te))
@@ -317,6 +322,7 @@ def run(args: argparse.Namespace) -> int:
     write_json_atomic(out / "report.json", report)
     write_text_atomic(out / "report.md", _markdown(report, args.domain) + _distance_markdown(report["distance"]))
     save_figure_atomic(distance_figure(report["distance"]), out / "distance.png")
+    model.save(out / "model.pt")  # last: a model.pt stands beside the split and report it needs
     for name, r in per.items():
         print(f"{name:>22s}: MAE {r['mae']:.4g}  R2 {r['r2']:.3f}  C80 {r['c80']:.1f}%  NLL {r['nll']:.3f}")
     slip = report["distance"].get("groups", {}).get("all", {}).get("planar_slip_m", {})

@@ -28,7 +28,13 @@ def paths(tmp_path, tiny_model_path):
     np.savez(tmp_path / "costmap.npz", tau=np.ones((30, 30)), origin_xy=np.zeros(2), resolution_m=0.1)
     (tmp_path / "retention.yaml").write_text("campaign: {retention_scenario: paper_sim}\n")
     (tmp_path / "naive_only.yaml").write_text("trials: {methods: [naive]}\n")
-    return {"d": str(tmp_path), "out": str(tmp_path / "out"), "model": str(tiny_model_path), "lattice": str(LATTICE)}
+    run = tmp_path / "train"  # clp and replay also need the train run's files beside the model
+    run.mkdir()
+    model = run / "model.pt"
+    model.write_bytes(Path(tiny_model_path).read_bytes())
+    for name in ("report.json", "split.npz"):
+        (run / name).write_bytes(b"")
+    return {"d": str(tmp_path), "out": str(tmp_path / "out"), "model": str(model), "lattice": str(LATTICE)}
 
 
 APPLIES = [

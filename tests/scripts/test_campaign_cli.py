@@ -294,3 +294,16 @@ def test_refit_candidates_and_multi_view_samples_reach_a_campaign(world, tiny_ru
         assert cands and all(c["candidate"] == "refit" for c in cands)  # every opportunity refits
     # the same walk pairs each contact with up to 3 views of its cell: more samples reach the learner
     assert observed[3] > observed[1] > 0
+
+
+def test_resume_with_overwrite_is_refused_before_anything_moves(tmp_path, capsys):
+    """Both flags: one line, exit 2, and the campaign folder stays where it is (it was moved
+    aside first, then refused)."""
+    out = tmp_path / "camp"
+    out.mkdir()
+    (out / "campaign.json").write_text("{}")
+    argv = ["campaign", "--scenario", "quick", "--methods", "oracle", "--trials", "1", "--seeds", "0"]
+    assert main([*argv, "--resume", "--overwrite", "--out", str(out)]) == 2
+    err = capsys.readouterr()
+    assert "--resume" in err.err and len(err.err.strip().splitlines()) == 1 and "moved" not in err.out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["camp"] and (out / "campaign.json").is_file()

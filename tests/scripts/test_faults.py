@@ -205,3 +205,28 @@ def test_overwrite_moves_the_old_run_aside_and_stream_keeps_its_recording(tmp_pa
     assert sorted(p.name for p in prev.iterdir()) == ["summary.json", "tau_offline.png"]
     prev2 = argcheck.prepare_out("trials", argparse.Namespace(out=str(out), overwrite=True))
     assert not out.exists() and (prev2 / "data" / "key.json").is_file() and prev2 != prev
+
+
+def test_an_interrupted_step_interrupts_the_whole_run(monkeypatch):
+    """A step's Ctrl-C comes back from cli.main as exit status 130: reproduce and benchmark, which
+    run their steps through it, stop there (KeyboardInterrupt, exit 130) instead of counting a
+    failed step and going on with the next."""
+    import scripts.cli as cli
+    from scripts.reproduce import _step
+
+    log: list[dict] = []
+    monkeypatch.setattr(cli, "main", lambda argv: 1)
+    assert _step("collect", ["collect"], log) is False and log[-1]["rc"] == 1  # a failure: the run goes on
+    monkeypatch.setattr(cli, "main", lambda argv: 130)
+    with pytest.raises(KeyboardInterrupt):
+        _step("collect", ["collect"], log)
+
+
+def test_a_model_without_its_train_folder_is_one_line(tmp_path, capsys, tiny_model_path):
+    """The learned methods read the train folder beside model.pt (report.json, split.npz): a lone
+    model.pt (copied out, or an interrupted train before train wrote it last) is refused in one line."""
+    argv = ["trials", "--scenario", "quick", "--methods", "clp", "--trials", "1", "--model", str(tiny_model_path)]
+    assert main([*argv, "--out", str(tmp_path / "t")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "holds no report.json" in err[0] and "Traceback" not in err[0]
+    assert not (tmp_path / "t").exists()  # refused before any work
