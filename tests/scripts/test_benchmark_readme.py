@@ -90,3 +90,28 @@ def test_the_fresh_vm_rerun_repeats_both_committed_benchmarks():
         assert old["wall_s"] != new["wall_s"]  # two runs, not one file twice
     readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
     assert "the same two commands gave both summaries again, every world's and every step's figures" in readme
+
+
+def _differing(a, b, key=""):
+    """The leaf paths where two figure trees differ (list indices kept)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return [d for k in sorted(set(a) | set(b)) for d in _differing(a.get(k), b.get(k), f"{key}.{k}")]
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        return [d for i, (x, y) in enumerate(zip(a, b)) for d in _differing(x, y, f"{key}[{i}]")]
+    return [] if a == b else [key]
+
+
+def test_the_session26_rerun_differs_only_where_the_readme_says():
+    """docs/results/benchmark/session26/ (ac6ab2a, the navigator's path check from the robot on):
+    variance repeats every figure; ema every one but world 9's offline trial (path length, replans)."""
+    for fusion, expected in (
+        ("variance", []),
+        ("ema", [".per_world[9].methods.offline.path_length_m[0]", ".per_world[9].methods.offline.replans[0]"]),
+    ):
+        old, new = (json.loads((d / fusion / "summary.json").read_text()) for d in (RUNS, RUNS / "session26"))
+        drop = ("model",)
+        assert _differing(figures_only(old, drop, "/work/runs/s20/"), figures_only(new, drop, "/work/runs/s26/")) == (
+            expected
+        ), fusion
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    assert "`ema` too but for one trial, world 9's offline one, whose path length and replans changed" in readme
