@@ -13,7 +13,7 @@ The perception code deprojects with ``K`` as returned, so patch footprints land 
 short of where the pixels looked, by more at longer range. Every committed study is measured
 with this ``K``; a corrected one changes every learned figure, so it waits for a round that
 reruns them. ``tests/envs/test_camera_geometry.py`` measures the offset against a rendered
-ground plane.
+ground plane; ``docs/results/camera_k_whatif/`` holds a quick run with the corrected ``K``.
 
 The body-mounted camera of DESIGN.md sits 0.30 m ahead of and 0.05 m above the base origin,
 pitched 30 degrees down, with an 80 degree field of view and a 0.1-8 m depth range.

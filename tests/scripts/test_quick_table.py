@@ -123,3 +123,14 @@ def test_the_campaign_rerun_on_the_fresh_vm_repeats_the_committed_summary():
     assert sum(len(m["per_trial"]) for m in new["methods"].values()) == 150
     assert figures_only(old, drop_keys=("model",)) == figures_only(new, drop_keys=("model",))
     assert old["model"] != new["model"]
+
+
+def test_the_camera_k_what_if_table_is_its_two_runs():
+    """docs/results/camera_k_whatif/README.md: the table quick_table prints from main's quick run and
+    the run with the corrected principal point (a measurement for the next round, not main's figures)."""
+    here = ROOT / "docs" / "results" / "camera_k_whatif"
+    doc = (here / "README.md").read_text()
+    assert table(ROOT / "docs" / "results" / "quick_run", here).strip() in doc
+    assert "cx = W/2 + 0.5, cy = H/2 - 0.5" in doc and "+ 0.5], [0.0, f, self.height_px / 2 - 0.5]" in (
+        here / "intrinsics.diff"
+    ).read_text()
