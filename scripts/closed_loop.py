@@ -236,17 +236,22 @@ def _run(spec: TrialSpec, learner: ContinualLearner | None = None) -> dict:
         callbacks.append(RecordingCallback(observer, navigator))
     render_s0 = session.camera.render_s if session.camera is not None else 0.0
     physics_s0 = session.robot.physics_s
-    stats = drive(
-        session,
-        pipeline,
-        lambda t, x, y, yaw: navigator.command(t, (x, y, yaw)),
-        exp.trials.max_time_s,
-        stop=lambda _s: navigator.succeeded,
-        command_hz=exp.trials.command_hz,
-        recover_falls=False,
-        callbacks=callbacks,
-        favorable_at=gt.favorable_at,
-    )
+    try:
+        stats = drive(
+            session,
+            pipeline,
+            lambda t, x, y, yaw: navigator.command(t, (x, y, yaw)),
+            exp.trials.max_time_s,
+            stop=lambda _s: navigator.succeeded,
+            command_hz=exp.trials.command_hz,
+            recover_falls=False,
+            callbacks=callbacks,
+            favorable_at=gt.favorable_at,
+        )
+    except BaseException:
+        if observer is not None:
+            observer.discard()  # a crashed or interrupted trial leaves no half-written recording
+        raise
     physics_s = session.robot.physics_s - physics_s0
     reason = "success" if navigator.succeeded else "fall" if stats.falls else "timeout"
     s = session.state

@@ -45,6 +45,7 @@ class TrialObserver(Protocol):
     def on_tick(self, state) -> None: ...
     def on_plan(self, t_s: float, path: np.ndarray) -> None: ...
     def close(self) -> dict[str, str]: ...
+    def discard(self) -> None: ...  # a trial that crashed or was interrupted: leave nothing behind
 
 
 def _stamp(t_s: float) -> dict:
@@ -230,6 +231,11 @@ class McapRecorder:
         write_bytes_atomic(self.path, self._buf.getvalue())
         return {"mcap": str(self.path)}
 
+    def discard(self) -> None:
+        """Drop the recording (it lives in memory until :meth:`close`)."""
+        if self._pending.append in self.pipeline.on_outcome:
+            self.pipeline.on_outcome.remove(self._pending.append)
+
 
 class Observers:
     """Several observers behind one: each hook goes to all of them."""
@@ -254,6 +260,10 @@ class Observers:
         for o in self.observers:
             files.update(o.close())
         return files
+
+    def discard(self) -> None:
+        for o in self.observers:
+            o.discard()
 
 
 def trial_observer(

@@ -92,3 +92,10 @@ class VideoRecorder:
         self._out.close()
         os.replace(self._tmp, self.path)
         return {"video": str(self.path)}
+
+    def discard(self) -> None:
+        """Close the writer and delete the temporary file: no half-written video is left."""
+        try:
+            self._out.close()
+        finally:
+            self._tmp.unlink(missing_ok=True)

@@ -116,6 +116,7 @@ def run(args: argparse.Namespace) -> int:
     from gymnasium.wrappers import RecordEpisodeStatistics
 
     import envs  # noqa: F401  (registers the envs)
+    from common.atomic import write_atomic
     from envs.gym.go2_env import MAX_EPISODE_STEPS
     from scripts.errors import load_scenario_arg
     from scripts.io import write_json_atomic
@@ -165,7 +166,7 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     model.learn(total_timesteps=args.steps, callback=_Episodes(), progress_bar=False)
     wall = time.perf_counter() - t0
-    model.save(out / "policy.zip")
+    write_atomic(out / "policy.zip", model.save)  # SB3 writes the zip into the open temporary file
     env.close()
     write_json_atomic(out / "episodes.json", episodes)
     _plot(episodes, out / "learning_curve.png", f"PPO on {args.env} ({args.scenario})")

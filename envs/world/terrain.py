@@ -24,7 +24,7 @@ from __future__ import annotations
 import shutil
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
@@ -64,7 +64,6 @@ class World:
     build_s: float
     textures: dict[str, np.ndarray]
     owns_client: bool = False
-    _texture_dir: Path | None = field(default=None, repr=False)
 
     def surface_of_body(self, body_id: int) -> str | None:
         """Surface name of a terrain body (None for walls or other bodies)."""
@@ -75,9 +74,6 @@ class World:
         return float(p.getDynamicsInfo(int(body_id), -1, physicsClientId=self.client_id)[1])
 
     def close(self) -> None:
-        if self._texture_dir is not None:
-            shutil.rmtree(self._texture_dir, ignore_errors=True)
-            self._texture_dir = None
         if self.owns_client and p.isConnected(self.client_id):
             p.disconnect(self.client_id)
 
@@ -302,10 +298,13 @@ def build_world(scenario: Scenario, client_id: int | None = None, config: Terrai
                 )
             )
     except BaseException:
-        shutil.rmtree(tex_dir, ignore_errors=True)
         if owns:
             p.disconnect(cid)
         raise
+    finally:
+        # PyBullet read every texture at loadTexture: the files are not needed past this point, and
+        # an interrupted run (Ctrl-C, kill) would leave the folder behind in TMPDIR
+        shutil.rmtree(tex_dir, ignore_errors=True)
     return World(
         client_id=cid,
         scenario=scenario,
@@ -315,5 +314,4 @@ def build_world(scenario: Scenario, client_id: int | None = None, config: Terrai
         build_s=time.perf_counter() - t0,
         textures=textures,
         owns_client=owns,
-        _texture_dir=tex_dir,
     )

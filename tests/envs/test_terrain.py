@@ -186,3 +186,17 @@ def test_a_wall_on_a_ramp_stands_on_the_ground():
             assert down[3][2] == pytest.approx(0.12 + 0.5, abs=1e-3), x  # its top: 0.5 above the highest ground
     finally:
         w.close()
+
+
+def test_building_a_world_leaves_no_texture_folder(tmp_path, monkeypatch):
+    """The texture PNGs live only while PyBullet loads them: an interrupted run used to leave a
+    go2trav_tex_* folder in TMPDIR for every world it had built."""
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    w = build_world(load_scenario("quick"))
+    try:
+        assert list(tmp_path.iterdir()) == []
+        assert w.textures  # the images stay in memory, for the map's texture rasters
+    finally:
+        w.close()

@@ -131,6 +131,7 @@ def test_the_camera_k_what_if_table_is_its_two_runs():
     here = ROOT / "docs" / "results" / "camera_k_whatif"
     doc = (here / "README.md").read_text()
     assert table(ROOT / "docs" / "results" / "quick_run", here).strip() in doc
-    assert "cx = W/2 + 0.5, cy = H/2 - 0.5" in doc and "+ 0.5], [0.0, f, self.height_px / 2 - 0.5]" in (
-        here / "intrinsics.diff"
-    ).read_text()
+    assert (
+        "cx = W/2 + 0.5, cy = H/2 - 0.5" in doc
+        and "+ 0.5], [0.0, f, self.height_px / 2 - 0.5]" in (here / "intrinsics.diff").read_text()
+    )

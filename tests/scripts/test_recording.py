@@ -135,3 +135,22 @@ def test_recording_does_not_change_the_trial(tmp_path):
     plain, rec = (json.loads((tmp_path / d / "trials.jsonl").read_text().splitlines()[0]) for d in ("plain", "rec"))
     for key in ("trajectory", "touchdowns", "e_bad_pct", "path_length_m", "time_s"):
         assert plain[key] == rec[key], key
+
+
+def test_a_discarded_video_leaves_no_file(tmp_path):
+    """A trial that crashes or is interrupted discards its recorders: the video's temporary file
+    goes (it was left behind), and no video appears under its final name."""
+    pytest.importorskip("imageio_ffmpeg")
+    import numpy as np
+
+    from scripts.recording_video import VideoRecorder
+
+    frame = np.zeros((240, 320, 3), np.uint8)
+    kept = VideoRecorder(tmp_path / "kept" / "clp_trial0.mp4", lambda: np.zeros((4, 4)), 0.1)
+    kept._out.append_data(frame)
+    kept.close()
+    assert [f.name for f in (tmp_path / "kept").iterdir()] == ["clp_trial0.mp4"]
+    dropped = VideoRecorder(tmp_path / "videos" / "clp_trial0.mp4", lambda: np.zeros((4, 4)), 0.1)
+    dropped._out.append_data(frame)
+    dropped.discard()
+    assert list((tmp_path / "videos").iterdir()) == []
