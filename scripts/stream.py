@@ -145,22 +145,25 @@ def _record(args, out: Path) -> Path:
     key = recording_key(
         scenario, args.initial_surface, order, minutes, seed=0, controller=controller, contacts=contacts
     )
-    if (data / "recording.json").is_file():
+    if data.exists():
+        old_key = None
         try:
             old_key = json.loads((data / "recording.json").read_text()).get("key")
-        except (OSError, ValueError):
-            old_key = None
-        if old_key == key:
+        except (OSError, ValueError):  # no recording.json: a recording that was interrupted
+            pass
+        if old_key is not None and old_key == key:
             print(f"[stream] reusing the recording in {data} (key {key})")
             return data
         stale = data.with_name("data.stale")
         if stale.exists():
             shutil.rmtree(stale)
-        data.rename(stale)
-        print(
-            f"[stream] the recording in {data} was made with other code, scenario or settings "
-            f"(key {old_key}, now {key}): moved to {stale}, recording anew"
+        data.rename(stale)  # never record into a folder that holds shards: they would be added to
+        why = (
+            f"was made with other code, scenario or settings (key {old_key}, now {key})"
+            if old_key is not None
+            else "is unfinished (no recording.json: an interrupted run)"
         )
+        print(f"[stream] the recording in {data} {why}: moved to {stale}, recording anew")
     counts = record_stream(
         scenario, data, args.initial_surface, order, *minutes, seed=0, controller=controller, contacts=contacts
     )

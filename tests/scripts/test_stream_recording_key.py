@@ -61,3 +61,24 @@ def test_a_stale_recording_is_moved_aside_and_recorded_anew(tmp_path, monkeypatc
     # the same code and settings: reused, not recorded again
     assert stream._record(_args(), tmp_path) == data
     assert len(calls) == 1
+
+
+def test_an_unfinished_recording_is_moved_aside_not_added_to(tmp_path, monkeypatch):
+    """OUT/data with shards but no recording.json (a run killed mid-recording): the new recording
+    goes into an empty folder; before, its shards were numbered on after the old ones and the
+    mixture was approved by the new recording.json."""
+    seen = []
+
+    def fake_record(scenario, out, initial_surface, order, *minutes, seed, controller=None, contacts=None):
+        seen.append(sorted(p.name for p in out.rglob("*")) if out.exists() else [])
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "recording.json").write_text("{}")
+        return {}
+
+    monkeypatch.setattr(stream_record, "record_stream", fake_record)
+    partial = tmp_path / "data" / "initial"
+    partial.mkdir(parents=True)
+    (partial / "shard_000000.npz").write_bytes(b"half a walk")
+    stream._record(_args(), tmp_path)
+    assert seen == [[]]  # recorded into an empty folder
+    assert (tmp_path / "data.stale" / "initial" / "shard_000000.npz").read_bytes() == b"half a walk"
