@@ -203,15 +203,39 @@ def run_chain_trial(task: ChainTask) -> dict:
 # ------------------------------------------------------------------ the campaign (main process)
 
 
+def _content_sha256(path_or_name: str | None) -> str | None:
+    """SHA-256 of a model or scenario file's bytes (a built-in scenario's own YAML); None for none."""
+    import hashlib
+    from importlib import resources
+
+    from envs.world.scenario import BUILTIN_DIR
+
+    if not path_or_name:
+        return None
+    path = Path(path_or_name)
+    if not path.is_file():
+        builtin = resources.files("envs") / BUILTIN_DIR / f"{path_or_name}.yaml"
+        if not builtin.is_file():
+            return None
+        return hashlib.sha256(builtin.read_bytes()).hexdigest()
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
 def identity(exp) -> dict:
     """What makes two runs the same campaign (``--resume`` refuses another): every tree key but
-    the parallelism (workers, backend) and the flags' record."""
+    the parallelism (workers, backend) and the flags' record, and the contents of the model and
+    scenario files (``inputs_sha256``: a file replaced at the same path is another campaign)."""
     from common.config import config_to_dict
 
     tree = config_to_dict(exp)
     tree.pop("args", None)
     for k in ("workers", "backend"):
         tree["trials"].pop(k, None)
+    tree["inputs_sha256"] = {
+        "trials.model": _content_sha256(exp.trials.model),
+        "scenario": _content_sha256(exp.scenario),
+        "campaign.retention_scenario": _content_sha256(exp.campaign.retention_scenario),
+    }
     return tree
 
 
@@ -222,6 +246,8 @@ def _check_resume(out: Path, ident: dict) -> None:
     if not path.is_file():
         raise UserError(f"--resume {str(out)!r}: holds no campaign ({IDENTITY} is missing)")
     old = json.loads(path.read_text())
+    if "inputs_sha256" not in old:  # a campaign begun before the file contents were recorded
+        ident = {k: v for k, v in ident.items() if k != "inputs_sha256"}
 
     def first_difference(a, b, prefix=""):
         for k in sorted(set(a) | set(b), key=lambda k: (k != "scenario", k)):  # the scenario first

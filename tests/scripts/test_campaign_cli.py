@@ -307,3 +307,25 @@ def test_resume_with_overwrite_is_refused_before_anything_moves(tmp_path, capsys
     err = capsys.readouterr()
     assert "--resume" in err.err and len(err.err.strip().splitlines()) == 1 and "moved" not in err.out
     assert sorted(p.name for p in tmp_path.iterdir()) == ["camp"] and (out / "campaign.json").is_file()
+
+
+def test_resume_refuses_a_model_replaced_at_the_same_path(tmp_path):
+    """The campaign's identity holds the model's and scenarios' contents: a retrained model.pt at
+    the old path is another campaign (it was accepted, mixing trials of two models)."""
+    from scripts.campaign import IDENTITY, _check_resume, identity
+    from scripts.config import ExperimentConfig, override
+    from scripts.errors import UserError
+
+    model = tmp_path / "model.pt"
+    model.write_bytes(b"first model")
+    exp = override(ExperimentConfig(), {"trials.model": str(model)})
+    out = tmp_path / "camp"
+    out.mkdir()
+    (out / IDENTITY).write_text(json.dumps(identity(exp)))
+    _check_resume(out, identity(exp))  # the same files: resumes
+    model.write_bytes(b"a retrained model")
+    with pytest.raises(UserError, match="inputs_sha256.trials.model"):
+        _check_resume(out, identity(exp))
+    old = {k: v for k, v in identity(exp).items() if k != "inputs_sha256"}  # a campaign begun before
+    (out / IDENTITY).write_text(json.dumps(old))
+    _check_resume(out, identity(exp))
