@@ -97,7 +97,8 @@ class McapRecorder:
         self._buf = io.BytesIO()
         self._writer = Writer(self._buf)
         self._schemas = {
-            name: self._writer.register_msgdef(name, msgdef(name))
+            # the schema's name as ROS 2 spells a message type (MCAP's ros2msg: "sensor_msgs/msg/Image")
+            name: self._writer.register_msgdef(name.replace("/", "/msg/", 1), msgdef(name))
             for name in (
                 "tf2_msgs/TFMessage",
                 "nav_msgs/OccupancyGrid",

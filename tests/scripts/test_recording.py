@@ -15,12 +15,12 @@ from scripts.recording import SLIP_RED_M, occupancy_data, slip_colour
 
 pytest.importorskip("mcap_ros2")
 
-TOPICS = {
-    "/tf": "tf2_msgs/TFMessage",
-    "/traversability": "nav_msgs/OccupancyGrid",
-    "/plan": "nav_msgs/Path",
-    "/camera/image/compressed": "sensor_msgs/CompressedImage",
-    "/touchdowns": "visualization_msgs/MarkerArray",
+TOPICS = {  # schema names as ROS 2 spells the types (MCAP's ros2msg registry: "sensor_msgs/msg/PointCloud2")
+    "/tf": "tf2_msgs/msg/TFMessage",
+    "/traversability": "nav_msgs/msg/OccupancyGrid",
+    "/plan": "nav_msgs/msg/Path",
+    "/camera/image/compressed": "sensor_msgs/msg/CompressedImage",
+    "/touchdowns": "visualization_msgs/msg/MarkerArray",
 }
 
 
