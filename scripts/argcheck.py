@@ -241,14 +241,36 @@ def add_common_arguments(command: str, parser: argparse.ArgumentParser) -> None:
             action="store_true",
             help="rerun into a folder that holds files: move them to OUT.prev-<date>-<time> first (default: refuse)",
         )
+    elif "out" in dests:
+        parser.add_argument(
+            "--overwrite",
+            action="store_true",
+            help="replace an existing --out file: move it to OUT.prev-<date>-<time>.json first (default: refuse)",
+        )
+
+
+def _move_file_aside(command: str, out: Path) -> Path | None:
+    """An existing ``--out`` file goes to ``OUT.prev-<date>-<time><suffix>``; returns where, or None."""
+    if not out.is_file():
+        return None
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    previous, k = out.with_name(f"{out.stem}.prev-{stamp}{out.suffix}"), 1
+    while previous.exists():
+        k += 1
+        previous = out.with_name(f"{out.stem}.prev-{stamp}-{k}{out.suffix}")
+    out.rename(previous)
+    print(f"go2trav {command}: --out {out} held an earlier result: moved to {previous}", flush=True)
+    return previous
 
 
 def prepare_out(command: str, args: argparse.Namespace) -> Path | None:
     """After :func:`check`: with ``--overwrite``, move what ``--out`` holds to
     ``OUT.prev-<date>-<time>`` (except :data:`OUT_KEEP`); returns that folder, or ``None``."""
-    if command in OUT_IS_FILE or not getattr(args, "overwrite", False) or getattr(args, "append", False):
+    if not getattr(args, "overwrite", False) or getattr(args, "append", False):
         return None
     out = Path(args.out).resolve()
+    if command in OUT_IS_FILE:
+        return _move_file_aside(command, out)
     keep = set(OUT_KEEP.get(command, ()))
     entries = [p for p in out.iterdir() if p.name not in keep] if out.is_dir() else []
     if not entries:

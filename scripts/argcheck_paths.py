@@ -51,6 +51,13 @@ def check_out(command: str, value: str, overwrite: bool, append: bool) -> None:
     if command in OUT_IS_FILE:
         if p.is_dir():
             raise _fail("--out", value, "is a folder; give the JSON file to write")
+        if p.is_file() and not overwrite:
+            raise _fail(
+                "--out",
+                value,
+                "already holds an earlier result; give a new file, or --overwrite to move it to "
+                "OUT.prev-<date>-<time>.json",
+            )
     elif p.exists() and not p.is_dir():
         raise _fail("--out", value, "is an existing file; give a folder")
     anc = _existing_ancestor(p if command not in OUT_IS_FILE else p.parent)

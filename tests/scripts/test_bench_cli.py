@@ -100,3 +100,22 @@ def test_every_component_records_what_else_the_machine_did(tmp_path):
     assert set(r["machine"]) == {"load", "float_path"}
     assert r["machine"]["float_path"]["libraries"]["python"] == platform.python_version()
     assert r["machine"]["float_path"]["os"] == platform.platform()
+
+
+def test_an_earlier_result_is_refused_or_moved_aside_never_replaced(tmp_path, capsys):
+    """bench's --out is a file: an existing one is refused in one line (it was silently replaced),
+    and --overwrite moves it to OUT.prev-<date>-<time>.json before anything is written."""
+    import argparse
+
+    from scripts.argcheck import prepare_out
+    from scripts.cli import main
+
+    out = tmp_path / "bench.json"
+    out.write_text('{"earlier": "result"}')
+    assert main(["bench", "planning", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out" in err[0] and "--overwrite" in err[0]
+    assert out.read_text() == '{"earlier": "result"}'
+    moved = prepare_out("bench", argparse.Namespace(out=str(out), overwrite=True))
+    assert moved is not None and moved.read_text() == '{"earlier": "result"}' and not out.exists()
+    assert moved.name.startswith("bench.prev-") and moved.suffix == ".json"
