@@ -393,3 +393,24 @@ def test_the_twentieth_rounds_table_and_prose_are_its_logs():
     old_under = sorted(r["total"] for r in old if r["total"] <= bound)
     assert f"and two of the old code's ({old_under[0]:.1f} and {old_under[1]:.1f} s)" in perf
     assert {r["skipped"] for r in old} == {10} and "The old code's ten Nav2 lattice-file tests skipped" in perf
+
+
+def test_session26s_make_test_table_is_its_logs():
+    """docs/performance.md, "Session 26": each row is its log's figures."""
+    perf = _prose("docs/performance.md")
+    for name, code in (
+        ("a1fecc7_1", "a1fecc7"),
+        ("a1fecc7_2", "a1fecc7"),
+        ("9c0a72b", "9c0a72b"),
+        ("b614657", "b614657"),
+    ):
+        f = _ci_log(name, "session26")
+        row = (
+            f"| `ci_{name}.txt` | {code} | {f['set-up']:.1f} s | {f['pytest']:.1f} s | {f['passed']} | "
+            f"{f['total']:.1f} s | {f['steal']:.1f} s |"
+        )
+        assert row in perf, name
+    bound = 4 * 60 + 16
+    new = [_ci_log(n, "session26")["total"] for n in ("a1fecc7_1", "a1fecc7_2", "9c0a72b")]
+    assert sum(t > bound for t in new) == 2 and _ci_log("b614657", "session26")["total"] < bound
+    assert "Two of the three runs of this session's code are above 4 min 16 s" in perf
