@@ -396,7 +396,7 @@ def test_the_twentieth_rounds_table_and_prose_are_its_logs():
 
 
 def test_session26s_make_test_table_is_its_logs():
-    """docs/performance.md, "Session 26": each row is its log's figures."""
+    """docs/performance.md, "Twenty-first round" (session 26): each row is its log's figures."""
     perf = _prose("docs/performance.md")
     for name, code in (
         ("a1fecc7_1", "a1fecc7"),
