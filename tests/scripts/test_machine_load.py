@@ -8,6 +8,7 @@ from scripts.machine_load import LoadSample, load_between, load_sample, load_sum
 
 _SPIN = """
 import time, sys
+sys.stdin.readline()  # spin only once the parent has taken its first sample
 t0 = time.process_time()
 while time.process_time() - t0 < 0.4:
     pass
@@ -20,6 +21,8 @@ def test_a_neighbour_spinning_is_counted_as_other_cpu_and_our_own_work_is_not():
     child = subprocess.Popen([sys.executable, "-c", _SPIN], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
         before = load_sample()
+        child.stdin.write("go\n")
+        child.stdin.flush()
         assert child.stdout.readline().strip() == "spun"  # 0.4 s of its CPU time, not yet waited for
         after = load_sample()
     finally:
