@@ -403,6 +403,7 @@ def test_session26s_make_test_table_is_its_logs():
         ("a1fecc7_2", "a1fecc7"),
         ("9c0a72b", "9c0a72b"),
         ("b614657", "b614657"),
+        ("e638380", "e638380"),
     ):
         f = _ci_log(name, "session26")
         row = (
@@ -411,6 +412,7 @@ def test_session26s_make_test_table_is_its_logs():
         )
         assert row in perf, name
     bound = 4 * 60 + 16
-    new = [_ci_log(n, "session26")["total"] for n in ("a1fecc7_1", "a1fecc7_2", "9c0a72b")]
-    assert sum(t > bound for t in new) == 2 and _ci_log("b614657", "session26")["total"] < bound
-    assert "Two of the three runs of this session's code are above 4 min 16 s" in perf
+    new = [_ci_log(n, "session26")["total"] for n in ("a1fecc7_1", "a1fecc7_2", "9c0a72b", "e638380")]
+    old = _ci_log("b614657", "session26")["total"]
+    assert sum(t > bound for t in new) == 2 and old < bound and new[-1] < old
+    assert "Two of the four runs of this session's code are above 4 min 16 s, and two below" in perf
