@@ -231,7 +231,9 @@ def load_training_split(run_dir):
     from traversability.learning.regressor import RegressorConfig
 
     run_dir = Path(run_dir)
-    for name in ("report.json", "split.npz"):
+    from scripts.closed_loop_methods import TRAIN_RUN_FILES
+
+    for name in TRAIN_RUN_FILES:
         if not (run_dir / name).is_file():
             raise UserError(
                 f"--model {run_dir / 'model.pt'}: its folder holds no {name}; the learned methods need "

@@ -21,3 +21,9 @@ def chase_view(client_id: int, base_pos: np.ndarray, yaw: float, camera: CameraC
     eye = np.array([x - 2.2 * math.cos(yaw), y - 2.2 * math.sin(yaw), z + 1.3])
     rgb, _, _ = render(client_id, look_at(eye, np.array([x, y, z])), camera)
     return rgb
+
+
+def step_rate_fps(dt_s: float) -> float:
+    """``metadata["render_fps"]`` of an env stepping every ``dt_s``: 1 / dt, an int where it is one."""
+    fps = 1.0 / dt_s
+    return int(round(fps)) if abs(fps - round(fps)) < 1e-6 else fps

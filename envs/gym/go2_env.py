@@ -18,7 +18,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pybullet as p
-from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from common.angles import wrap_angle
@@ -27,7 +26,8 @@ from envs.go2.camera import CameraConfig, CameraFrame
 from envs.go2.kinematics import nominal_q
 from envs.go2.locomotion import CONTROLLER_BACKENDS, ControllerConfig
 from envs.go2.robot import RobotState
-from envs.gym.chase_camera import chase_camera, chase_view
+from envs.gym.action_space import action_space, checked_command_limits, command_of
+from envs.gym.chase_camera import chase_camera, chase_view, step_rate_fps
 from envs.gym.observation_space import observation_space
 from envs.gym.start_pose import sample_start
 from envs.session import Go2Session, SessionConfig, yaw_of
@@ -132,8 +132,7 @@ class Go2TerrainEnv(gym.Env, EzPickle):
       ``info["reason"]`` when the robot falls, leaves the world or succeeds; finite
       observation bounds where known (gravity direction, goal); ``width`` / ``height`` of
       the chase view; ``controller_backend`` (default ``"reference"``: unchanged episodes);
-      ``command_limits`` above the controller's own refused (they were clipped there), and
-      ``metadata["render_fps"]`` follows ``frame_skip`` (episodes unchanged).
+      ``command_limits`` above the controller's refused; ``render_fps`` follows ``frame_skip``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -187,15 +186,7 @@ class Go2TerrainEnv(gym.Env, EzPickle):
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         if int(frame_skip) < 1:
             raise ValueError(f"frame_skip must be >= 1, got {frame_skip}")
-        limits = np.asarray(command_limits, dtype=np.float64)
-        if limits.shape != (3,) or not np.all(np.isfinite(limits)) or np.any(limits <= 0):
-            raise ValueError(f"command_limits must be 3 positive numbers, got {command_limits}")
-        ceiling = np.asarray(ControllerConfig().max_cmd)
-        if np.any(limits > ceiling):
-            raise ValueError(
-                f"command_limits {list(map(float, limits))} exceed the gait controller's command limits "
-                f"{list(map(float, ceiling))} (ControllerConfig.max_cmd), where a larger command is clipped"
-            )
+        limits = checked_command_limits(command_limits)
         if start_xy_noise_m < 0 or start_yaw_noise_rad < 0:
             raise ValueError("start_xy_noise_m and start_yaw_noise_rad must be >= 0")
         self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
@@ -227,8 +218,7 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         )
         self.control_dt_s = self.session.control_dt_s
         self.dt = self.control_dt_s * self.frame_skip
-        fps = 1.0 / self.dt
-        self.metadata = {**type(self).metadata, "render_fps": int(round(fps)) if abs(fps - round(fps)) < 1e-6 else fps}
+        self.metadata = {**type(self).metadata, "render_fps": step_rate_fps(self.dt)}
         # Bit-exact episodes whatever came before: overlapping pairs in a deterministic
         # order, and one snapshot of the freshly built world that every reset restores.
         p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=self.session.client_id)
@@ -236,7 +226,7 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         self.session.reset(self.scenario.start)  # a valid state before the first reset()
         self._nominal_q = nominal_q()
 
-        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.action_space = action_space()
         self.observation_space = observation_space(
             self.scenario.size, self.camera_config, self.observe_rgb, self.observe_depth
         )
@@ -356,10 +346,7 @@ class Go2TerrainEnv(gym.Env, EzPickle):
         return self._get_obs(), self._info(dict.fromkeys(REWARD_TERMS, 0.0), False, False)
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (3,) or not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be 3 finite numbers, got {action!r}")
-        cmd = np.clip(a, -1.0, 1.0) * self.command_limits
+        cmd = command_of(action, self.command_limits)
         self.session.set_command(float(cmd[0]), float(cmd[1]), float(cmd[2]))
         self.last_frames = []
         gt = self.session.ground_truth

@@ -203,13 +203,13 @@ def test_every_nth_candidate_is_a_refit_on_everything_held(monkeypatch):
 def test_a_refit_that_validates_no_epoch_is_a_non_finite_candidate(monkeypatch):
     """A diverged refit (fit() raises FitError) is rejected as non-finite, never judged on the
     weights it could not validate."""
-    import traversability.continual.learner as learner_mod
+    import traversability.continual.refit as refit_mod
     from traversability.learning.training import FitError
 
     def diverged(*_a, **_k):
         raise FitError("validation selected no epoch")
 
-    monkeypatch.setattr(learner_mod, "refit_candidate", diverged)
+    monkeypatch.setattr(refit_mod, "fit", diverged)  # the refit's own fit diverges
     offline, selection = _data(300, seed=6), _data(60, seed=7)
     cfg = ContinualConfig(seed=1, refit_every=1)
     learner = ContinualLearner(_model(), _data(50, 9), cfg, offline=offline, selection=selection, trainer=_no_train)

@@ -48,7 +48,7 @@ from traversability.continual.refit import refit_candidate
 from traversability.continual.replay import DescriptorIndex, SlipMemory, is_validation, replay_set
 from traversability.learning.metrics import nll_contributions
 from traversability.learning.regressor import Prediction, TraversabilityModel
-from traversability.learning.training import FitError, train_steps
+from traversability.learning.training import train_steps
 
 #: trainer(candidate, X, Y, C, steps, seed) -> None: updates the candidate in place
 Trainer = Callable[[TraversabilityModel, np.ndarray, np.ndarray, np.ndarray, int, int], None]
@@ -82,12 +82,6 @@ class _Buffer:
         if not self.X:
             return np.zeros((0, self.dim), np.float32), np.zeros((0, 5)), np.zeros((0, 5))
         return np.stack(self.X).astype(np.float32), np.stack(self.Y), np.stack(self.C)
-
-
-def _finite_outputs(model: TraversabilityModel, X: np.ndarray) -> bool:
-    if len(X) == 0:
-        return True
-    return all(bool(np.all(np.isfinite(p))) for p in model.predict_standardised(X))
 
 
 def remove_stale_candidates(checkpoint_path: Path) -> list[Path]:
@@ -291,18 +285,15 @@ class ContinualLearner:
         """Candidate of update ``k``: a copy of the deployed model trained <= max_steps on the
         recent-train block plus its replay draw (Eq. paper_replay_set), with a fresh optimiser.
         Returns (candidate, replay set); the candidate is None for a refit that validated no
-        epoch (:class:`~traversability.learning.training.FitError`), which the gate rejects as
-        non-finite. The calibration's null candidates (step candidates) use exactly this."""
+        epoch (:func:`~traversability.continual.refit.refit_candidate`), which the gate rejects
+        as non-finite. The calibration's null candidates (step candidates) use exactly this."""
         cfg = self.config
         rng = np.random.default_rng([cfg.seed, k])
         if self.is_refit(k):  # every memory and offline row; new parameters (module refit)
             rep = self._replay(rng, everything=True)
             data = tuple(np.concatenate([a, b]) for a, b in zip(rec_train, rep))
             seed = int(rng.integers(2**31))
-            try:
-                return refit_candidate(self.deployed, data, self._selection, seed, cfg.lambda_e), rep
-            except FitError:
-                return None, rep
+            return refit_candidate(self.deployed, data, self._selection, seed, cfg.lambda_e), rep
         rep = self._replay(rng)
         X, Y, C = (np.concatenate([a, b]) for a, b in zip(rec_train, rep))
         cand = self.deployed.copy()
@@ -320,7 +311,7 @@ class ContinualLearner:
         cand, rep = self.train_candidate(k, rec_train)
         Xa, Ya, Ca = self._anchor
         probe = np.concatenate([rec_val[0], Xa[: cfg.probe_size]])
-        finite = cand is not None and _finite_outputs(cand, probe)
+        finite = cand is not None and cand.outputs_finite(probe)
         j = {"J_rec_cur": current.nll(*rec_val), "J_anc_cur": current.nll(Xa, Ya, Ca)}
         if finite:
             j.update(J_rec_cand=cand.nll(*rec_val), J_anc_cand=cand.nll(Xa, Ya, Ca))
@@ -381,7 +372,7 @@ class ContinualLearner:
         try:
             cand.save(staging)
             loaded = TraversabilityModel.load(staging, expected=cand.config)
-            if not _finite_outputs(loaded, probe):
+            if not loaded.outputs_finite(probe):
                 raise ValueError("reloaded candidate gives non-finite outputs on the probe batch")
             os.replace(staging, self.checkpoint_path)
             fsync_dir(self.checkpoint_path.parent)

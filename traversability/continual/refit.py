@@ -19,7 +19,7 @@ every candidate; the anchor and the recent validation block never reach it.
 from __future__ import annotations
 
 from traversability.learning.regressor import EvidentialRegressor, TraversabilityModel
-from traversability.learning.training import TrainConfig, fit
+from traversability.learning.training import FitError, TrainConfig, fit
 
 
 def refit_candidate(
@@ -28,13 +28,17 @@ def refit_candidate(
     selection_set: tuple,
     seed: int,
     lambda_e: float = 0.01,
-) -> TraversabilityModel:
+) -> TraversabilityModel | None:
     """A model with ``deployed``'s config, scalers and score normaliser, fitted anew on
     ``train_set`` (X, Y, C) with early stopping on ``selection_set`` (the offline
-    model-selection split)."""
+    model-selection split); None when no epoch validates (:class:`FitError`: a diverged fit, whose
+    weights the gate must not judge)."""
     cand = TraversabilityModel(
         EvidentialRegressor(deployed.config, seed=int(seed)), deployed.x_scaler, deployed.y_scaler, deployed.score
     )
-    fit(cand, train_set, selection_set, TrainConfig(lambda_e=lambda_e), seed=int(seed), progress=False)
+    try:
+        fit(cand, train_set, selection_set, TrainConfig(lambda_e=lambda_e), seed=int(seed), progress=False)
+    except FitError:
+        return None
     cand.score = deployed.score  # fit set a reference on its own training rows: keep tau's
     return cand

@@ -245,6 +245,10 @@ class TraversabilityModel:
         X = _as_2d(X, self.config.input_dim, "X")
         return torch.from_numpy(self.x_scaler.transform(X).astype(np.float32))
 
+    def outputs_finite(self, X: np.ndarray) -> bool:
+        """Whether every NIG parameter the model gives for ``X`` is finite (True for no rows)."""
+        return len(X) == 0 or all(bool(np.all(np.isfinite(p))) for p in self.predict_standardised(X))
+
     def predict_standardised(self, X: np.ndarray, batch_size: int = 8192) -> tuple[np.ndarray, ...]:
         """NIG parameters (gamma, nu, alpha, beta) in standardised target units, float64 (N, 5)."""
         X = _as_2d(X, self.config.input_dim, "X")
