@@ -203,22 +203,16 @@ def run_chain_trial(task: ChainTask) -> dict:
 # ------------------------------------------------------------------ the campaign (main process)
 
 
-def _content_sha256(path_or_name: str | None) -> str | None:
-    """SHA-256 of a model or scenario file's bytes (a built-in scenario's own YAML); None for none."""
+def _content_sha256(path_or_name: str | None, scenario: bool = True) -> str | None:
+    """SHA-256 of a scenario's YAML text (a built-in's own, by name) or of a model file's bytes."""
     import hashlib
-    from importlib import resources
 
-    from envs.world.scenario import BUILTIN_DIR
+    from envs.world.scenario import scenario_text
 
-    if not path_or_name:
+    if not path_or_name or not (scenario or Path(path_or_name).is_file()):
         return None
-    path = Path(path_or_name)
-    if not path.is_file():
-        builtin = resources.files("envs") / BUILTIN_DIR / f"{path_or_name}.yaml"
-        if not builtin.is_file():
-            return None
-        return hashlib.sha256(builtin.read_bytes()).hexdigest()
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    data = scenario_text(path_or_name)[0].encode() if scenario else Path(path_or_name).read_bytes()
+    return hashlib.sha256(data).hexdigest()
 
 
 def identity(exp) -> dict:
@@ -232,7 +226,7 @@ def identity(exp) -> dict:
     for k in ("workers", "backend"):
         tree["trials"].pop(k, None)
     tree["inputs_sha256"] = {
-        "trials.model": _content_sha256(exp.trials.model),
+        "trials.model": _content_sha256(exp.trials.model, scenario=False),
         "scenario": _content_sha256(exp.scenario),
         "campaign.retention_scenario": _content_sha256(exp.campaign.retention_scenario),
     }

@@ -51,6 +51,17 @@ def builtin_scenarios() -> tuple[str, ...]:
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load a built-in scenario by name, or a YAML file by path."""
+    text, source = scenario_text(name_or_path)
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"scenario '{name_or_path}' is not valid YAML: {str(exc).splitlines()[0]}") from None
+    return parse_scenario(data, source=source)
+
+
+def scenario_text(name_or_path: str | Path) -> tuple[str, str]:
+    """The YAML text of a built-in scenario (by name) or of a file (by path), and its source label
+    (``builtin:NAME`` or the path); a :class:`ScenarioError` when there is none."""
     s = str(name_or_path)
     path = Path(s)
     if path.suffix in (".yaml", ".yml") or path.exists():
@@ -70,8 +81,4 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             )
         text = (resources.files("envs") / BUILTIN_DIR / f"{s}.yaml").read_text()
         source = f"builtin:{s}"
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"scenario '{s}' is not valid YAML: {str(exc).splitlines()[0]}") from None
-    return parse_scenario(data, source=source)
+    return text, source
